@@ -1,0 +1,17 @@
+//! Criterion benchmarks of `intent`: one binary, one module per subsystem.
+
+use criterion::{criterion_group, criterion_main};
+
+mod assist;
+mod hmm;
+mod psd;
+mod vq;
+
+criterion_group!(
+    benches,
+    psd::benches,
+    vq::benches,
+    hmm::benches,
+    assist::benches
+);
+criterion_main!(benches);

@@ -1,0 +1,1 @@
+//! Haptic assistance laws and the intent arbiter (paper §4).

@@ -1,0 +1,1 @@
+//! Multi-stream discrete hidden Markov models (paper §3.2).

@@ -1,0 +1,1 @@
+//! PSD framing of a velocity stream (paper §3.1, eq. 3).

@@ -1,0 +1,1 @@
+//! The online recogniser: one velocity sample in, an intent decision out.

@@ -1,0 +1,1 @@
+//! Vector quantisation: LBG codebooks and nearest-codeword encoding.

@@ -1,0 +1,1 @@
+//! Python bindings for `intent` (not built yet: see the README's status table).

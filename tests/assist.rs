@@ -1,0 +1,1 @@
+//! Tests of the assist module (filled in by its issue).

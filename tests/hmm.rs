@@ -1,0 +1,1 @@
+//! Tests of the hmm module (filled in by its issue).

@@ -1,0 +1,1 @@
+//! Allocation-free checks of the hmm module.

@@ -1,0 +1,1 @@
+//! Tests of the psd module (filled in by its issue).

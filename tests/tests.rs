@@ -1,0 +1,9 @@
+//! Integration tests of the `intent` package: one binary, one module per subsystem.
+
+mod util;
+
+mod assist;
+mod decompose;
+mod hmm;
+mod psd;
+mod vq;

@@ -1,0 +1,1 @@
+//! Tests of the vq module (filled in by its issue).
