@@ -1,0 +1,24 @@
+#!/usr/bin/env bash
+# Runs every test of the project: the Rust workspace (unit, integration,
+# allocation-free and doc tests) and, once the Python package exists, the
+# Python suite in a virtual environment this script creates and fills itself.
+set -euo pipefail
+cd "$(dirname "$0")/.."
+
+echo "== Rust: cargo test (workspace) =="
+cargo test --workspace --exclude intent-py
+
+if [ -d python/tests ] && ls python/tests/test_*.py >/dev/null 2>&1; then
+    echo "== Python: venv, build, pytest =="
+    VENV="${INTENT_VENV:-.venv}"
+    if [ ! -x "$VENV/bin/python" ]; then
+        python3 -m venv "$VENV"
+    fi
+    "$VENV/bin/python" -m pip install --quiet --upgrade pip
+    "$VENV/bin/python" -m pip install --quiet -r python/requirements-test.txt
+    # Build into the shared target/ so the Rust build above is reused.
+    "$VENV/bin/python" -m pip install --quiet --no-build-isolation --force-reinstall --no-deps .
+    "$VENV/bin/python" -m pytest -q python/tests
+else
+    echo "== Python: no tests yet (python/tests/test_*.py), skipped =="
+fi
