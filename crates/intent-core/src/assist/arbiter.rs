@@ -1,0 +1,493 @@
+//! The arbiter: decided intent → active law → one safe device force per
+//! servo tick (paper §4 and §5.3, plus what mature haptics libraries add:
+//! blending on every switch, viscous damping, saturation, a force-rate limit).
+
+use super::{
+    check_non_negative, check_positive, ActiveLaw, Damping, EffectorState, FieldParams, Intent,
+    Law, LawOutput, ObstacleField, PathFixture, Scene, TargetField, DEFAULT_BLEND_TIME,
+    DEFAULT_FIXTURE_STIFFNESS, DEFAULT_FORCE_LIMIT,
+};
+use crate::geometry::{Vec2, Vector};
+use crate::Error;
+
+/// The norm clamp aims this much below the limit (relative 2⁻⁴⁹ ≈ 1.8·10⁻¹⁵,
+/// eight units in the last place) so that rounding in the scaling, in a later
+/// convex combination (blend, rate limit) or in the caller's own norm never
+/// lands above the limit.
+const SATURATION_SHRINK: f64 = 1.0 - 1.0 / (1u64 << 49) as f64;
+
+/// Scales `force` (N) down to norm `limit` (N) when it is longer, keeping its
+/// direction; returns the force and whether it was scaled.
+///
+/// The result's norm is at most `limit`·(1 − 2⁻⁴⁹), so it stays ≤ `limit`
+/// after rounding. A non-finite force (or one whose norm overflows) gives
+/// zero and `true`; a non-finite or negative `limit` is treated as 0.
+pub fn saturate<V: Vector>(force: V, limit: f64) -> (V, bool) {
+    let limit = if limit.is_finite() {
+        limit.max(0.0)
+    } else {
+        0.0
+    };
+    let n = force.norm();
+    if !n.is_finite() {
+        return (V::ZERO, true);
+    }
+    let cap = limit * SATURATION_SHRINK;
+    if n > cap {
+        (force * (cap / n), true)
+    } else {
+        (force, false)
+    }
+}
+
+/// Settings of the [`Arbiter`]; every field is SI and documented with its
+/// default ([`ArbiterConfig::default`]); [`ArbiterConfig::paper`] is the
+/// paper-faithful variant.
+#[derive(Clone, Copy, Debug, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+pub struct ArbiterConfig {
+    /// Path-fixture stiffness k_o orthogonal to the path, N/m (default 500,
+    /// paper §4.1).
+    pub fixture_stiffness: f64,
+    /// The target field, used while aligning (default [`FieldParams::TARGET`]).
+    pub target_field: FieldParams,
+    /// The obstacle field, used while avoiding (default
+    /// [`FieldParams::OBSTACLE`]). Its radius is also the radius within which
+    /// the fixture is off (paper eq. 11).
+    pub obstacle_field: FieldParams,
+    /// Damping of the stopping law, N·s/m (default 0: no force while
+    /// stopping, as in the paper).
+    pub stopping_damping: f64,
+    /// Viscous damping added to every law's force, N·s/m (default 0: off).
+    pub damping: f64,
+    /// Time over which the force blends linearly from the old to the new law
+    /// after every switch (and from zero at start-up and after a fault), s
+    /// (default 0.05; 0 switches instantly, as in the paper).
+    pub blend_time: f64,
+    /// Limit on the norm of the output force, N (default 3.3, a Geomagic
+    /// Touch's peak).
+    pub force_limit: f64,
+    /// Limit on the rate of change of the output force, N/s (default `None`:
+    /// off). When set, ‖F_k − F_(k−1)‖ ≤ rate_limit·dt on every tick that is
+    /// not a fault (see [`Arbiter`]).
+    pub rate_limit: Option<f64>,
+}
+
+impl Default for ArbiterConfig {
+    fn default() -> Self {
+        Self {
+            fixture_stiffness: DEFAULT_FIXTURE_STIFFNESS,
+            target_field: FieldParams::TARGET,
+            obstacle_field: FieldParams::OBSTACLE,
+            stopping_damping: 0.0,
+            damping: 0.0,
+            blend_time: DEFAULT_BLEND_TIME,
+            force_limit: DEFAULT_FORCE_LIMIT,
+            rate_limit: None,
+        }
+    }
+}
+
+impl ArbiterConfig {
+    /// The paper's assistance (§4, §5.3) for the comparison in the
+    /// experiment: the default laws, switched instantly (no blending, no
+    /// start-up ramp), no damping, no rate limit.
+    ///
+    /// Two things stay that the paper does not mention: the norm clamp (the
+    /// device saturates at its peak force anyway, and the output must never
+    /// exceed it) and the fields' central ramp (eq. 12 has no direction at
+    /// the centre; without it the output would be NaN there).
+    pub fn paper() -> Self {
+        Self {
+            blend_time: 0.0,
+            ..Self::default()
+        }
+    }
+
+    /// Checks every setting.
+    ///
+    /// # Errors
+    /// [`Error::NonFinite`] for a NaN or infinite setting and
+    /// [`Error::OutOfRange`] for one outside its range, naming it:
+    /// `fixture stiffness`, `field stiffness`, `field margin`, `core radius`
+    /// (≥ 0, > 0, > 0 as [`FieldParams::validate`]), `stopping damping`,
+    /// `damping`, `blend time` (≥ 0), `force limit`, `rate limit` (> 0).
+    pub fn validate(&self) -> Result<(), Error> {
+        check_non_negative("fixture stiffness", self.fixture_stiffness)?;
+        self.target_field.validate()?;
+        self.obstacle_field.validate()?;
+        check_non_negative("stopping damping", self.stopping_damping)?;
+        check_non_negative("damping", self.damping)?;
+        check_non_negative("blend time", self.blend_time)?;
+        check_positive("force limit", self.force_limit)?;
+        if let Some(rate) = self.rate_limit {
+            check_positive("rate limit", rate)?;
+        }
+        Ok(())
+    }
+
+    /// The following law of this configuration.
+    pub fn path_fixture(&self) -> PathFixture {
+        PathFixture {
+            stiffness: self.fixture_stiffness,
+            obstacle_margin: self.obstacle_field.margin,
+        }
+    }
+
+    /// The aligning law of this configuration.
+    pub fn target_field_law(&self) -> TargetField {
+        TargetField {
+            params: self.target_field,
+        }
+    }
+
+    /// The avoiding law of this configuration.
+    pub fn obstacle_field_law(&self) -> ObstacleField {
+        ObstacleField {
+            params: self.obstacle_field,
+        }
+    }
+
+    /// The stopping law of this configuration.
+    pub fn stopping_law(&self) -> Damping {
+        Damping {
+            coefficient: self.stopping_damping,
+        }
+    }
+}
+
+/// One law per intent, for [`Arbiter::update_with`]; borrowed, so a user law
+/// can live anywhere (stack, static) without allocation.
+#[derive(Clone, Copy)]
+pub struct LawSet<'a, V: Vector = Vec2> {
+    /// The law while following.
+    pub following: &'a dyn Law<V>,
+    /// The law while aligning.
+    pub aligning: &'a dyn Law<V>,
+    /// The law while avoiding.
+    pub avoiding: &'a dyn Law<V>,
+    /// The law while stopping.
+    pub stopping: &'a dyn Law<V>,
+}
+
+impl<'a, V: Vector> LawSet<'a, V> {
+    /// The law for `intent`.
+    pub fn law(&self, intent: Intent) -> &'a dyn Law<V> {
+        match intent {
+            Intent::Following => self.following,
+            Intent::Aligning => self.aligning,
+            Intent::Avoiding => self.avoiding,
+            Intent::Stopping => self.stopping,
+        }
+    }
+}
+
+/// What happened on a tick besides the force.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct Flags {
+    /// Why the tick was a fault (zero force), if it was: the first NaN,
+    /// infinity or out-of-range value found in dt, the state, the scene or a
+    /// law's result.
+    pub fault: Option<Error>,
+    /// The norm clamp scaled the force (a law's force or the total).
+    pub saturated: bool,
+    /// The rate limit shortened the change of force.
+    pub rate_limited: bool,
+    /// A blend is still in progress after this tick.
+    pub blending: bool,
+}
+
+/// The arbiter's answer for one tick.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ArbiterOutput<V = Vec2> {
+    /// Force to command, N: finite, norm ≤ the force limit.
+    pub force: V,
+    /// The law (or regime) in charge on this tick; [`ActiveLaw::None`] on a fault.
+    pub active: ActiveLaw,
+    /// Progress of the current blend, 0 to 1 (1: the law's force alone).
+    pub blend: f64,
+    /// Fault, saturation, rate-limit and blending flags.
+    pub flags: Flags,
+}
+
+/// The stateful arbiter: call [`Arbiter::update`] once per servo tick.
+///
+/// Each tick: check dt, the state and the scene; evaluate the law of the
+/// decided intent (following → [`PathFixture`], aligning → [`TargetField`]
+/// of the nearest target, avoiding → [`ObstacleField`] of the nearest
+/// obstacle, stopping → [`Damping`] with
+/// [`stopping_damping`](ArbiterConfig::stopping_damping), no intent → no
+/// force); clamp that force to the limit; blend; add viscous damping; clamp
+/// the total; finally, rate-limit.
+///
+/// **Blending.** Whenever the [`ActiveLaw`] changes (a new intent, a new
+/// nearest target or obstacle, the fixture switching off or on at an
+/// obstacle's field radius), the arbiter freezes the force it was giving,
+/// F_from, and outputs (1 − α)·F_from + α·F_law with α rising linearly from
+/// dt/T to 1 over the blend time T. A switch in the middle of a blend starts
+/// from the current blended force, so nothing steps. The arbiter also starts
+/// (and restarts after a fault or [`reset`](Arbiter::reset)) from zero force,
+/// which ramps assistance in.
+///
+/// **Bounds on the change of force per tick** (F_k the output of tick k,
+/// dt_k its time step, L the force limit):
+/// - always: F_k is finite and ‖F_k‖ ≤ L;
+/// - with a rate limit R: ‖F_k − F_(k−1)‖ ≤ R·dt_k on every tick that is not
+///   itself a fault, whatever the intent sequence, the scene or the motion.
+///   The rate limit is the last stage and moves the output along the
+///   straight line toward the clamped total, so it keeps ‖F_k‖ ≤ L too;
+/// - with blending alone, the blend adds at most (dt_k/T)·‖F_law − F_from‖
+///   ≤ 2L·dt_k/T per tick; the law's own change with the motion comes on top
+///   (k·‖Δx‖ for a spring, b·‖Δv‖ for damping). For a hand at rest the bound
+///   is exactly ‖F_k − F_(k−1)‖ ≤ 2L·dt_k/T, at every switch included.
+///
+/// **Faults.** A NaN or infinite dt, position, velocity or scene value, a
+/// dt ≤ 0, a negative radius, or a law error gives zero force at once and
+/// the error in [`Flags::fault`]. The zero bypasses the rate limit on
+/// purpose: removing force cannot push the hand, and a force computed from
+/// bad input (or held stale) can. The arbiter then restarts from zero, so on
+/// the first good tick the force ramps in again (by the blend and the rate
+/// limit, when set) instead of stepping.
+///
+/// The arbiter never panics and never allocates.
+#[derive(Clone, Copy, Debug)]
+pub struct Arbiter<V: Vector = Vec2> {
+    config: ArbiterConfig,
+    /// The law in charge; `None` at start and after a fault or reset.
+    active: Option<ActiveLaw>,
+    /// Force the current blend starts from (after the per-law clamp), N.
+    from: V,
+    /// Blend progress α in [0, 1].
+    progress: f64,
+    /// Last blended law force (before damping), N.
+    blended: V,
+    /// Last output, N.
+    output: V,
+}
+
+impl<V: Vector> Default for Arbiter<V> {
+    fn default() -> Self {
+        Self::with_valid_config(ArbiterConfig::default())
+    }
+}
+
+impl<V: Vector> Arbiter<V> {
+    /// An arbiter with the given settings, starting from zero force.
+    ///
+    /// # Errors
+    /// As [`ArbiterConfig::validate`].
+    pub fn new(config: ArbiterConfig) -> Result<Self, Error> {
+        config.validate()?;
+        Ok(Self::with_valid_config(config))
+    }
+
+    fn with_valid_config(config: ArbiterConfig) -> Self {
+        Self {
+            config,
+            active: None,
+            from: V::ZERO,
+            progress: 0.0,
+            blended: V::ZERO,
+            output: V::ZERO,
+        }
+    }
+
+    /// The settings.
+    pub fn config(&self) -> &ArbiterConfig {
+        &self.config
+    }
+
+    /// Replaces the settings, keeping the current force and blend (the new
+    /// limits apply from the next tick on).
+    ///
+    /// # Errors
+    /// As [`ArbiterConfig::validate`]; the old settings stay on error.
+    pub fn set_config(&mut self, config: ArbiterConfig) -> Result<(), Error> {
+        config.validate()?;
+        self.config = config;
+        Ok(())
+    }
+
+    /// Back to the start: zero force, no law, the next force ramps in.
+    pub fn reset(&mut self) {
+        *self = Self::with_valid_config(self.config);
+    }
+
+    /// The force output by the last tick, N.
+    pub fn force(&self) -> V {
+        self.output
+    }
+
+    /// The law in charge after the last tick (`None` before the first good
+    /// tick and after a fault).
+    pub fn active(&self) -> Option<ActiveLaw> {
+        self.active
+    }
+
+    /// One servo tick with the built-in laws of the configuration.
+    ///
+    /// `intent` is the recogniser's decision (`None`: no decision yet, no
+    /// assistance), `state` the end-effector's position (m) and velocity
+    /// (m/s), `scene` the path, targets and obstacles, `dt` the time since
+    /// the previous tick (s, > 0; 0.001 at 1 kHz).
+    pub fn update(
+        &mut self,
+        intent: Option<Intent>,
+        state: &EffectorState<V>,
+        scene: &Scene<'_, V>,
+        dt: f64,
+    ) -> ArbiterOutput<V> {
+        let config = self.config;
+        self.run(
+            |s, sc| match intent {
+                None => Ok(LawOutput::NONE),
+                Some(Intent::Following) => config.path_fixture().evaluate(s, sc),
+                Some(Intent::Aligning) => config.target_field_law().evaluate(s, sc),
+                Some(Intent::Avoiding) => config.obstacle_field_law().evaluate(s, sc),
+                Some(Intent::Stopping) => config.stopping_law().evaluate(s, sc),
+            },
+            state,
+            scene,
+            dt,
+        )
+    }
+
+    /// One servo tick with the caller's laws: as [`update`](Arbiter::update),
+    /// with `laws.law(intent)` in place of the built-in law. Blending,
+    /// damping, saturation, the rate limit and the fault handling are the same.
+    pub fn update_with(
+        &mut self,
+        laws: &LawSet<'_, V>,
+        intent: Option<Intent>,
+        state: &EffectorState<V>,
+        scene: &Scene<'_, V>,
+        dt: f64,
+    ) -> ArbiterOutput<V> {
+        self.run(
+            |s, sc| match intent {
+                None => Ok(LawOutput::NONE),
+                Some(i) => laws.law(i).evaluate(s, sc),
+            },
+            state,
+            scene,
+            dt,
+        )
+    }
+
+    fn run<E>(
+        &mut self,
+        evaluate: E,
+        state: &EffectorState<V>,
+        scene: &Scene<'_, V>,
+        dt: f64,
+    ) -> ArbiterOutput<V>
+    where
+        E: FnOnce(&EffectorState<V>, &Scene<'_, V>) -> Result<LawOutput<V>, Error>,
+    {
+        match self.step(evaluate, state, scene, dt) {
+            Ok(out) => out,
+            Err(error) => self.fault(error),
+        }
+    }
+
+    fn step<E>(
+        &mut self,
+        evaluate: E,
+        state: &EffectorState<V>,
+        scene: &Scene<'_, V>,
+        dt: f64,
+    ) -> Result<ArbiterOutput<V>, Error>
+    where
+        E: FnOnce(&EffectorState<V>, &Scene<'_, V>) -> Result<LawOutput<V>, Error>,
+    {
+        check_positive("dt", dt)?;
+        if !state.position.is_finite() {
+            return Err(Error::NonFinite {
+                what: "position",
+                index: 0,
+            });
+        }
+        if !state.velocity.is_finite() {
+            return Err(Error::NonFinite {
+                what: "velocity",
+                index: 0,
+            });
+        }
+        scene.validate()?;
+        let law = evaluate(state, scene)?;
+        if !law.force.is_finite() {
+            return Err(Error::NonFinite {
+                what: "law force",
+                index: 0,
+            });
+        }
+        let limit = self.config.force_limit;
+        let (law_force, law_saturated) = saturate(law.force, limit);
+
+        if self.active != Some(law.active) {
+            self.active = Some(law.active);
+            self.from = self.blended;
+            self.progress = 0.0;
+        }
+        let t = self.config.blend_time;
+        self.progress = if t > 0.0 {
+            (self.progress + dt / t).min(1.0)
+        } else {
+            1.0
+        };
+        let blended = if self.progress >= 1.0 {
+            law_force
+        } else {
+            self.from + (law_force - self.from) * self.progress
+        };
+        self.blended = blended;
+
+        let mut total = blended;
+        if self.config.damping > 0.0 {
+            total -= state.velocity * self.config.damping;
+        }
+        if !total.is_finite() || !total.norm().is_finite() {
+            return Err(Error::NonFinite {
+                what: "force",
+                index: 0,
+            });
+        }
+        let (mut total, total_saturated) = saturate(total, limit);
+
+        let mut rate_limited = false;
+        if let Some(rate) = self.config.rate_limit {
+            let max_step = rate * dt;
+            let delta = total - self.output;
+            let n = delta.norm();
+            if n > max_step {
+                total = self.output + delta * (max_step / n);
+                rate_limited = true;
+            }
+        }
+        self.output = total;
+        Ok(ArbiterOutput {
+            force: total,
+            active: law.active,
+            blend: self.progress,
+            flags: Flags {
+                fault: None,
+                saturated: law_saturated || total_saturated,
+                rate_limited,
+                blending: self.progress < 1.0,
+            },
+        })
+    }
+
+    fn fault(&mut self, error: Error) -> ArbiterOutput<V> {
+        self.reset();
+        ArbiterOutput {
+            force: V::ZERO,
+            active: ActiveLaw::None,
+            blend: 0.0,
+            flags: Flags {
+                fault: Some(error),
+                ..Flags::default()
+            },
+        }
+    }
+}
