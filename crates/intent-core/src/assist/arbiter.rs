@@ -28,16 +28,26 @@ pub fn saturate<V: Vector>(force: V, limit: f64) -> (V, bool) {
     } else {
         0.0
     };
+    match saturate_finite(force, limit) {
+        Some(out) => out,
+        None => (V::ZERO, true),
+    }
+}
+
+/// [`saturate`] for a valid `limit`; `None` when the norm of `force` is not
+/// finite. The common case (inside the limit) costs one dot product.
+fn saturate_finite<V: Vector>(force: V, limit: f64) -> Option<(V, bool)> {
+    let cap = limit * SATURATION_SHRINK;
+    let n2 = force.norm_squared();
+    if n2 <= cap * cap {
+        return Some((force, false));
+    }
+    // Outside (or NaN, or the square overflowed): the overflow-safe norm.
     let n = force.norm();
     if !n.is_finite() {
-        return (V::ZERO, true);
+        return None;
     }
-    let cap = limit * SATURATION_SHRINK;
-    if n > cap {
-        (force * (cap / n), true)
-    } else {
-        (force, false)
-    }
+    Some((force * (cap / n), true))
 }
 
 /// Settings of the [`Arbiter`]; every field is SI and documented with its
@@ -446,20 +456,21 @@ impl<V: Vector> Arbiter<V> {
         if self.config.damping > 0.0 {
             total -= state.velocity * self.config.damping;
         }
-        if !total.is_finite() || !total.norm().is_finite() {
+        let Some((mut total, total_saturated)) = saturate_finite(total, limit) else {
             return Err(Error::NonFinite {
                 what: "force",
                 index: 0,
             });
-        }
-        let (mut total, total_saturated) = saturate(total, limit);
+        };
 
         let mut rate_limited = false;
         if let Some(rate) = self.config.rate_limit {
             let max_step = rate * dt;
             let delta = total - self.output;
-            let n = delta.norm();
-            if n > max_step {
+            // Both ends lie within the limit, so the square cannot overflow.
+            let n2 = delta.norm_squared();
+            if n2 > max_step * max_step {
+                let n = crate::math::sqrt(n2);
                 total = self.output + delta * (max_step / n);
                 rate_limited = true;
             }

@@ -73,8 +73,8 @@ pub fn project_on_path<V: Vector>(p: V, path: &[V]) -> Result<Option<PathProject
     else {
         return Ok(None);
     };
-    let mut best: Option<PathProjection<V>> = None;
-    let mut best_d2 = f64::INFINITY;
+    // (segment, s, point, squared distance, segment vector, squared length)
+    let mut best: Option<(usize, f64, V, f64, V, f64)> = None;
     let mut seen_first = false;
     for (segment, w) in path.windows(2).enumerate().take(last + 1) {
         let (a, b) = (w[0], w[1]);
@@ -93,21 +93,19 @@ pub fn project_on_path<V: Vector>(p: V, path: &[V]) -> Result<Option<PathProject
         seen_first = true;
         let point = a + ab * s;
         let d2 = (p - point).norm_squared();
-        if d2 < best_d2 {
-            best_d2 = d2;
-            best = Some(PathProjection {
-                segment,
-                s,
-                point,
-                distance: 0.0,
-                tangent: ab * (1.0 / crate::math::sqrt(len2)),
-            });
+        if best.is_none_or(|b| d2 < b.3) {
+            best = Some((segment, s, point, d2, ab, len2));
         }
     }
-    Ok(best.map(|mut b| {
-        b.distance = (p - b.point).norm();
-        b
-    }))
+    Ok(
+        best.map(|(segment, s, point, d2, ab, len2)| PathProjection {
+            segment,
+            s,
+            point,
+            distance: crate::math::sqrt(d2),
+            tangent: ab * (1.0 / crate::math::sqrt(len2)),
+        }),
+    )
 }
 
 /// The fixture force at `p` (m) for the path `path` (m) with orthogonal
