@@ -848,6 +848,31 @@ fn invalid_settings_are_rejected() {
     assert_eq!(arbiter.config(), &ok);
 }
 
+#[test]
+fn lowering_the_limit_takes_effect_at_once_even_with_a_rate_limit() {
+    let path = [v(0.0, 0.0), v(0.1, 0.0)];
+    let scene = Scene::new(&path, &[], &[]);
+    let config = ArbiterConfig {
+        rate_limit: Some(10.0),
+        ..ArbiterConfig::paper()
+    };
+    let mut arbiter = Arbiter::new(config).unwrap();
+    let state = at_rest(v(0.05, 0.01)); // 5 N asked
+    for _ in 0..1000 {
+        arbiter.update(Some(Intent::Following), &state, &scene, DT);
+    }
+    assert!((arbiter.force().norm() - DEFAULT_FORCE_LIMIT).abs() < ROUNDING);
+    arbiter
+        .set_config(ArbiterConfig {
+            force_limit: 1.0,
+            ..config
+        })
+        .unwrap();
+    let out = arbiter.update(Some(Intent::Following), &state, &scene, DT);
+    assert!(out.force.norm() <= 1.0);
+    assert!((out.force.norm() - 1.0).abs() < ROUNDING);
+}
+
 // ---------------------------------------------------------------- properties
 
 /// One tick of a random run: intent (4 = none), position, velocity, dt, and

@@ -260,6 +260,26 @@ pub struct ArbiterOutput<V = Vec2> {
 /// limit, when set) instead of stepping.
 ///
 /// The arbiter never panics and never allocates.
+///
+/// # Examples
+/// ```
+/// use intent_core::assist::{Arbiter, ArbiterConfig, EffectorState, Intent, Scene};
+/// use intent_core::Vec2;
+///
+/// let path = [Vec2::new(0.0, 0.0), Vec2::new(0.1, 0.0)];
+/// let scene = Scene::new(&path, &[], &[]);
+/// let mut arbiter = Arbiter::new(ArbiterConfig::paper())?;
+/// // 4 mm above the path: the fixture pulls down with 500 N/m · 4 mm = 2 N.
+/// let state = EffectorState::new(Vec2::new(0.05, 0.004), Vec2::default());
+/// let out = arbiter.update(Some(Intent::Following), &state, &scene, 0.001);
+/// assert!((out.force.y + 2.0).abs() < 1e-12 && out.flags.fault.is_none());
+/// // A NaN anywhere: zero force and a flag, never a NaN.
+/// let bad = EffectorState::new(Vec2::new(f64::NAN, 0.0), Vec2::default());
+/// let out = arbiter.update(Some(Intent::Following), &bad, &scene, 0.001);
+/// assert_eq!(out.force, Vec2::default());
+/// assert!(out.flags.fault.is_some());
+/// # Ok::<(), intent_core::Error>(())
+/// ```
 #[derive(Clone, Copy, Debug)]
 pub struct Arbiter<V: Vector = Vec2> {
     config: ArbiterConfig,
@@ -307,14 +327,22 @@ impl<V: Vector> Arbiter<V> {
         &self.config
     }
 
-    /// Replaces the settings, keeping the current force and blend (the new
-    /// limits apply from the next tick on).
+    /// Replaces the settings, keeping the current force and blend.
+    ///
+    /// A lower force limit takes effect at once: the remembered forces are
+    /// clamped to it, so the next output is within it even when the rate
+    /// limit would otherwise move it down slowly (this is the one way the
+    /// output can change by more than the rate bound between two ticks).
     ///
     /// # Errors
     /// As [`ArbiterConfig::validate`]; the old settings stay on error.
     pub fn set_config(&mut self, config: ArbiterConfig) -> Result<(), Error> {
         config.validate()?;
         self.config = config;
+        let limit = config.force_limit;
+        self.output = saturate(self.output, limit).0;
+        self.blended = saturate(self.blended, limit).0;
+        self.from = saturate(self.from, limit).0;
         Ok(())
     }
 

@@ -26,6 +26,17 @@ use crate::Error;
 /// [`Error::NonFinite`] for a non-finite argument (`position`, `centre`,
 /// `field radius`, `field stiffness`, `core radius`); [`Error::OutOfRange`]
 /// for a negative radius or stiffness or a core radius that is not > 0.
+///
+/// # Examples
+/// ```
+/// use intent_core::assist::attractive_field;
+/// use intent_core::Vec2;
+///
+/// // r = 20 mm, k = 20 N/m, 12 mm from the centre: 20 · 0.008 = 0.16 N inward.
+/// let f = attractive_field(Vec2::new(0.012, 0.0), Vec2::new(0.0, 0.0), 0.02, 20.0, 0.002)?;
+/// assert!((f.x + 0.16).abs() < 1e-12 && f.y == 0.0);
+/// # Ok::<(), intent_core::Error>(())
+/// ```
 pub fn attractive_field<V: Vector>(
     p: V,
     centre: V,
