@@ -28,5 +28,6 @@ pub mod recognizer;
 pub mod rng;
 pub mod vq;
 
+pub use assist::Intent;
 pub use error::Error;
 pub use geometry::{Vec2, Vec3, Vector};
