@@ -58,7 +58,7 @@ impl Trainer {
             f64s: vec![0.0; len.f64s],
             f32s: vec![0.0; len.f32s],
             u16s: vec![0; len.u16s],
-            history: vec![LbgStep::default(); required_history_len(params.size, params.max_iter)],
+            history: vec![LbgStep::default(); required_history_len(params)],
             codebook: vec![0.0; params.size * DIM],
         }
     }

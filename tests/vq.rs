@@ -4,7 +4,7 @@
 use crate::util;
 use intent::core::vq::{
     lbg, required_history_len, squared_distance, Codebook, LbgParams, LbgReport, LbgStep,
-    LbgWorkspace,
+    LbgWorkspace, SplitSchedule,
 };
 use intent::core::Error;
 use proptest::prelude::*;
@@ -47,7 +47,7 @@ impl Trainer {
             f64s: vec![0.0; len.f64s],
             f32s: vec![0.0; len.f32s],
             u16s: vec![0; len.u16s],
-            history: vec![LbgStep::default(); required_history_len(params.size, params.max_iter)],
+            history: vec![LbgStep::default(); required_history_len(params)],
             codebook: vec![0.0; params.size * dim],
         }
     }
@@ -403,24 +403,43 @@ fn sizes_that_are_not_powers_of_two_have_exactly_that_many_live_codewords() {
 
 #[test]
 fn empty_cells_are_refilled_on_duplicated_data() {
-    // 12 distinct points, each repeated 40 times: splitting makes empty
-    // cells, and only a codeword on every point leaves none dead.
-    let dim = 2;
-    let mut rng = util::rng(9);
-    let points = util::uniform_f32(&mut rng, 12 * dim, -1.0, 1.0);
-    let mut vectors = Vec::new();
-    for _ in 0..40 {
-        vectors.extend_from_slice(&points);
+    // 100 copies of 0, 100 of 1, and single 5 and 6. Splitting a codeword
+    // that sits exactly on the copies of 0 leaves one half empty (all
+    // copies tie and go to the lower index); only refilling puts a codeword
+    // on each of the four values.
+    let mut vectors = vec![0.0f32; 100];
+    vectors.extend(std::iter::repeat_n(1.0f32, 100));
+    vectors.extend([5.0f32, 6.0]);
+    for schedule in [SplitSchedule::Double, SplitSchedule::WorstHalf] {
+        for seed in 0..4 {
+            let params = LbgParams {
+                size: 4,
+                schedule,
+                seed,
+                ..LbgParams::default()
+            };
+            let (t, report) = train(&vectors, 1, &params);
+            assert_eq!(report.dead_codewords, 0, "{schedule:?} seed {seed}");
+            let mut words = t.codebook.clone();
+            words.sort_by(f32::total_cmp);
+            assert_eq!(words, [0.0, 1.0, 5.0, 6.0], "{schedule:?} seed {seed}");
+            assert_eq!(report.distortion, 0.0);
+            assert_history_monotone(&t.history[..report.history_len]);
+        }
     }
+}
+
+#[test]
+fn fewer_distinct_vectors_than_codewords_are_reported_dead() {
+    let vectors = [2.0f32, 2.0, 2.0, 7.0, 7.0];
     let params = LbgParams {
-        size: 12,
+        size: 4,
         ..LbgParams::default()
     };
-    let (t, report) = train(&vectors, dim, &params);
-    assert_eq!(report.dead_codewords, 0);
-    let (live, distinct) = live_and_distinct(&t.codebook, dim, &vectors);
-    assert_eq!((live, distinct), (12, true));
+    let (t, report) = train(&vectors, 1, &params);
+    assert_eq!(report.dead_codewords, 2);
     assert_eq!(report.distortion, 0.0);
+    assert!(t.codebook.iter().all(|c| c.is_finite()));
 }
 
 #[test]
@@ -586,8 +605,46 @@ fn training_errors_are_specific() {
 }
 
 #[test]
-fn history_bound_covers_every_size() {
-    assert_eq!(required_history_len(1, 100), 1);
-    assert_eq!(required_history_len(2, 10), 12);
-    assert_eq!(required_history_len(5, 10), 1 + 3 * 11);
+fn history_bound_counts_the_rounds_of_each_schedule() {
+    let p = |size, schedule| LbgParams {
+        size,
+        max_iter: 10,
+        schedule,
+        ..LbgParams::default()
+    };
+    assert_eq!(required_history_len(&p(1, SplitSchedule::Double)), 1);
+    assert_eq!(required_history_len(&p(2, SplitSchedule::Double)), 12);
+    // Double: 1 → 2 → 4 → 5; worst half: 1 → 2 → 3 → 5 → 8.
+    assert_eq!(
+        required_history_len(&p(5, SplitSchedule::Double)),
+        1 + 3 * 11
+    );
+    assert_eq!(
+        required_history_len(&p(8, SplitSchedule::WorstHalf)),
+        1 + 4 * 11
+    );
+}
+
+#[test]
+fn both_schedules_visit_the_documented_sizes_and_stay_monotone() {
+    let dim = 4;
+    let mut rng = util::rng(8);
+    let vectors = util::uniform_f32(&mut rng, 1000 * dim, 0.0, 1.0);
+    for (schedule, sizes) in [
+        (SplitSchedule::Double, vec![1usize, 2, 4, 8, 16, 20]),
+        (SplitSchedule::WorstHalf, vec![1, 2, 3, 5, 8, 12, 18, 20]),
+    ] {
+        let params = LbgParams {
+            size: 20,
+            schedule,
+            ..LbgParams::default()
+        };
+        let (t, report) = train(&vectors, dim, &params);
+        let history = &t.history[..report.history_len];
+        let mut seen: Vec<usize> = history.iter().map(|h| h.codewords).collect();
+        seen.dedup();
+        assert_eq!(seen, sizes, "{schedule:?}");
+        assert_history_monotone(history);
+        assert_eq!(live_and_distinct(&t.codebook, dim, &vectors), (20, true));
+    }
 }

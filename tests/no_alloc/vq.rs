@@ -20,7 +20,7 @@ fn training_and_encoding_are_allocation_free() {
     let mut f64s = vec![0.0f64; len.f64s];
     let mut f32s = vec![0.0f32; len.f32s];
     let mut u16s = vec![0u16; len.u16s];
-    let mut history = vec![LbgStep::default(); required_history_len(params.size, params.max_iter)];
+    let mut history = vec![LbgStep::default(); required_history_len(&params)];
     let mut codebook = vec![0.0f32; params.size * dim];
     let mut symbols = vec![0u16; n];
 

@@ -7,10 +7,14 @@
 //!    pₖ = ε · max(|cₖ|, s), where ε = [`LbgParams::split_epsilon`] (relative)
 //!    and s is an absolute floor, the root-mean-square deviation per
 //!    component of the training set around its mean (so a zero component
-//!    still splits, and the floor scales with the data). While the doubled
-//!    size would not pass [`LbgParams::size`] every codeword splits; in the
-//!    last round only the `size − K` cells with the largest total distortion
-//!    split (ties to the lower index), so any size ≥ 1 is reached exactly.
+//!    still splits, and the floor scales with the data). Which cells split is
+//!    set by [`LbgParams::schedule`]: HTK/SPTK split every cell
+//!    ([`SplitSchedule::Double`]); the default splits only the ⌈K/2⌉ cells
+//!    with the largest total distortion per round
+//!    ([`SplitSchedule::WorstHalf`]), so a size grows by about 1.5× and
+//!    codewords go where the error is. Either way the last round splits only
+//!    as many of the worst cells as are missing (ties to the lower index), so
+//!    any size ≥ 1 is reached exactly.
 //! 3. Lloyd iterations at that size: assign every vector to its nearest
 //!    codeword, move every codeword to the centroid of its cell, until the
 //!    relative improvement (D_prev − D)/D ≤ [`LbgParams::tol`] or
@@ -32,7 +36,7 @@
 //! size and starts a new run of entries, which may be higher than the last
 //! entry of the previous size.
 
-use super::codebook::{Codebook, MAX_CODEWORDS};
+use super::codebook::{squared_distance, Codebook, MAX_CODEWORDS};
 use crate::error::check_finite_f32;
 use crate::rng::SplitMix64;
 use crate::Error;
@@ -54,6 +58,35 @@ pub struct LbgParams {
     /// Seed of the [`SplitMix64`] that picks the vector an empty cell is
     /// refilled with.
     pub seed: u64,
+    /// Which cells split in each round. Default [`SplitSchedule::WorstHalf`].
+    pub schedule: SplitSchedule,
+}
+
+/// Which cells of a K-codeword codebook split in one LBG round.
+///
+/// On 20 000 vectors of a 24-cluster 9-D mixture (benches/vq.rs) `Double`
+/// ended at a mean distortion of 0.0698 (32 codewords) and 0.0320 (256),
+/// `WorstHalf` at 0.0447 and 0.0284: splitting every cell wastes codewords on
+/// tight clusters that Lloyd iterations cannot move far enough.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+pub enum SplitSchedule {
+    /// Every cell splits (K → 2K), as in HTK and SPTK.
+    Double,
+    /// The ⌈K/2⌉ cells with the largest total distortion split (K → ≈1.5K).
+    #[default]
+    WorstHalf,
+}
+
+impl SplitSchedule {
+    /// Cells to split at size `k` on the way to `size` (> k).
+    fn splits(self, k: usize, size: usize) -> usize {
+        let m = match self {
+            SplitSchedule::Double => k,
+            SplitSchedule::WorstHalf => k.div_ceil(2),
+        };
+        m.min(size - k)
+    }
 }
 
 impl Default for LbgParams {
@@ -64,6 +97,7 @@ impl Default for LbgParams {
             tol: 1e-4,
             split_epsilon: 0.01,
             seed: 0,
+            schedule: SplitSchedule::WorstHalf,
         }
     }
 }
@@ -134,16 +168,16 @@ impl LbgWorkspace<'_> {
     }
 }
 
-/// History entries [`train`] can produce at most for these settings: one
-/// for the mean, then per split round one plus one per Lloyd iteration.
-pub fn required_history_len(size: usize, max_iter: usize) -> usize {
+/// History entries [`train`] can produce at most with `params`: one for the
+/// mean, then per split round one plus one per Lloyd iteration.
+pub fn required_history_len(params: &LbgParams) -> usize {
     let mut rounds = 0usize;
     let mut k = 1usize;
-    while k < size {
-        k = k.saturating_mul(2);
+    while k < params.size {
+        k += params.schedule.splits(k, params.size);
         rounds += 1;
     }
-    1usize.saturating_add(rounds.saturating_mul(max_iter.saturating_add(1)))
+    1usize.saturating_add(rounds.saturating_mul(params.max_iter.saturating_add(1)))
 }
 
 /// Trains a codebook of `params.size` codewords on `vectors` (row-major,
@@ -265,7 +299,7 @@ pub fn train(
     let mut iterations = 0usize;
     let mut converged = true;
     while k < size {
-        let m = k.min(size - k);
+        let m = params.schedule.splits(k, size);
         state.split(k, m, eps, floor, order);
         k += m;
         let (d, iters, done) = state.lloyd(k, params.max_iter, params.tol);
@@ -405,8 +439,9 @@ impl State<'_, '_, '_> {
     }
 
     /// Moves each empty cell's codeword onto a vector of the most populated
-    /// cell that differs from that cell's codeword. Returns whether any
-    /// codeword moved.
+    /// cell that has a vector away from its codeword (positive cell
+    /// distortion), drawn with the seeded generator among those vectors.
+    /// Returns whether any codeword moved.
     fn refill(&mut self, k: usize) -> bool {
         let dim = self.dim;
         let mut moved = false;
@@ -414,36 +449,44 @@ impl State<'_, '_, '_> {
             if self.counts[e] != 0.0 {
                 continue;
             }
-            let mut big = 0;
-            for j in 1..k {
-                if self.counts[j] > self.counts[big] {
-                    big = j;
+            // Try cells from the most populated down; a cell whose vectors
+            // all sit on its codeword cannot give one away usefully.
+            let chosen = loop {
+                let mut big = None;
+                for j in 0..k {
+                    let better = match big {
+                        None => true,
+                        Some(b) => self.counts[j] > self.counts[b],
+                    };
+                    if self.counts[j] >= 2.0 && self.cell_dist[j] > 0.0 && better {
+                        big = Some(j);
+                    }
                 }
-            }
-            if self.counts[big] < 2.0 {
-                break;
-            }
-            let centre = &self.codebook[big * dim..(big + 1) * dim];
-            let differs = |x: &[f32]| x.iter().zip(centre).any(|(a, b)| a != b);
-            let members = self
-                .vectors
-                .chunks_exact(dim)
-                .zip(self.labels.iter())
-                .filter(|(x, l)| usize::from(**l) == big && differs(x))
-                .count();
-            if members == 0 {
-                break;
-            }
-            let pick = self.rng.next_below(members);
-            let chosen = self
-                .vectors
-                .chunks_exact(dim)
-                .zip(self.labels.iter())
-                .enumerate()
-                .filter(|(_, (x, l))| usize::from(**l) == big && differs(x))
-                .nth(pick)
-                .map(|(i, _)| i);
-            let Some(i) = chosen else {
+                let Some(big) = big else {
+                    break None;
+                };
+                let centre = &self.codebook[big * dim..(big + 1) * dim];
+                let differs = |x: &[f32]| x.iter().zip(centre).any(|(a, b)| a != b);
+                let candidates = || {
+                    self.vectors
+                        .chunks_exact(dim)
+                        .zip(self.labels.iter())
+                        .enumerate()
+                        .filter(|(_, (x, l))| usize::from(**l) == big && differs(x))
+                };
+                let members = candidates().count();
+                if members == 0 {
+                    self.cell_dist[big] = 0.0;
+                    continue;
+                }
+                let pick = self.rng.next_below(members);
+                if let Some((i, (x, _))) = candidates().nth(pick) {
+                    let d = f64::from(squared_distance(x, centre));
+                    break Some((i, big, d));
+                }
+                self.cell_dist[big] = 0.0;
+            };
+            let Some((i, big, d)) = chosen else {
                 break;
             };
             for (c, v) in self.codebook[e * dim..(e + 1) * dim]
@@ -454,6 +497,7 @@ impl State<'_, '_, '_> {
             }
             self.labels[i] = e as u16;
             self.counts[big] -= 1.0;
+            self.cell_dist[big] = (self.cell_dist[big] - d).max(0.0);
             self.counts[e] = 1.0;
             moved = true;
         }

@@ -12,5 +12,6 @@ pub mod lbg;
 
 pub use codebook::{squared_distance, Codebook, Nearest, MAX_CODEWORDS};
 pub use lbg::{
-    required_history_len, train, LbgParams, LbgReport, LbgStep, LbgWorkspace, WorkspaceLen,
+    required_history_len, train, LbgParams, LbgReport, LbgStep, LbgWorkspace, SplitSchedule,
+    WorkspaceLen,
 };
