@@ -149,10 +149,11 @@ fn nearest_by_hand_and_ties_go_to_the_lowest_index() {
 }
 
 fn codebook_strategy() -> impl Strategy<Value = (usize, Vec<f32>, Vec<f32>)> {
-    // Small integers make exact ties common; `dim` up to 40 covers the
-    // tiled kernel (≤ 32) and the row-scan fallback.
+    // Small integers make exact ties common. `dim` covers the fixed-size
+    // tiled kernels (5, 9, 17), the run-time tiled kernel (≤ 32) and the
+    // row-scan fallback (> 32).
     (
-        prop_oneof![1usize..=12, 30usize..=40],
+        prop_oneof![1usize..=12, 16usize..=18, 30usize..=40],
         1usize..=70,
         0usize..=60,
         any::<bool>(),

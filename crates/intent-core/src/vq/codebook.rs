@@ -225,15 +225,17 @@ impl Codebook<'_> {
             let mut tile = [[0.0f32; TILE]; TILE_MAX_DIM];
             let mut batches = vectors.chunks_exact(TILE * dim);
             for batch in batches.by_ref() {
-                for (lane, x) in batch.chunks_exact(dim).enumerate() {
+                for (x, lane) in batch.chunks_exact(dim).zip(0..TILE) {
                     for (row, v) in tile.iter_mut().zip(x) {
-                        if let Some(t) = row.get_mut(lane) {
-                            *t = *v;
-                        }
+                        row[lane] = *v;
                     }
                 }
-                let (best_d, best_i) =
-                    scan_tile(self.codewords, dim, tile.get(..dim).unwrap_or(&[]));
+                let (best_d, best_i) = match dim {
+                    5 => scan_tile_fixed::<5>(self.codewords, &tile),
+                    9 => scan_tile_fixed::<9>(self.codewords, &tile),
+                    17 => scan_tile_fixed::<17>(self.codewords, &tile),
+                    _ => scan_tile(self.codewords, dim, tile.get(..dim).unwrap_or(&[])),
+                };
                 for (lane, x) in batch.chunks_exact(dim).enumerate() {
                     let nearest = Nearest {
                         index: best_i[lane] as usize,
@@ -265,15 +267,52 @@ fn scan_tile(codewords: &[f32], dim: usize, tile: &[[f32; TILE]]) -> ([f32; TILE
     for (index, c) in codewords.chunks_exact(dim).enumerate() {
         let mut acc = [0.0f32; TILE];
         for (ck, xk) in c.iter().zip(tile) {
-            for (a, x) in acc.iter_mut().zip(xk) {
-                let t = x - ck;
-                *a += t * t;
+            #[allow(clippy::needless_range_loop)]
+            for l in 0..TILE {
+                let t = xk[l] - ck;
+                acc[l] += t * t;
             }
         }
-        for ((a, d), b) in acc.iter().zip(best_d.iter_mut()).zip(best_i.iter_mut()) {
-            if *a < *d {
-                *d = *a;
-                *b = index as u32;
+        #[allow(clippy::needless_range_loop)]
+        for l in 0..TILE {
+            if acc[l] < best_d[l] {
+                best_d[l] = acc[l];
+                best_i[l] = index as u32;
+            }
+        }
+    }
+    (best_d, best_i)
+}
+
+/// [`scan_tile`] for a dimension known at compile time: the PSD sizes of
+/// frames of 8, 16 and 32 samples (5, 9, 17 bins). With the dimension fixed
+/// the component loop unrolls and the tile rows stay in registers (measured
+/// 52 → 95 M vectors/s at 32 codewords with AVX-512 enabled, 31 → 36 M with
+/// the baseline SSE2).
+#[inline(always)]
+fn scan_tile_fixed<const D: usize>(
+    codewords: &[f32],
+    tile: &[[f32; TILE]; TILE_MAX_DIM],
+) -> ([f32; TILE], [u32; TILE]) {
+    let mut best_d = [f32::INFINITY; TILE];
+    let mut best_i = [0u32; TILE];
+    let Some(tile) = tile.first_chunk::<D>() else {
+        return (best_d, best_i);
+    };
+    for (index, c) in codewords.chunks_exact(D).enumerate() {
+        let mut acc = [0.0f32; TILE];
+        for (ck, xk) in c.iter().zip(tile) {
+            #[allow(clippy::needless_range_loop)]
+            for l in 0..TILE {
+                let t = xk[l] - ck;
+                acc[l] += t * t;
+            }
+        }
+        #[allow(clippy::needless_range_loop)]
+        for l in 0..TILE {
+            if acc[l] < best_d[l] {
+                best_d[l] = acc[l];
+                best_i[l] = index as u32;
             }
         }
     }
