@@ -140,6 +140,9 @@ fn nearest_by_hand_and_ties_go_to_the_lowest_index() {
     assert_eq!(cb.nearest(&[0.9]).unwrap().index, 1);
     assert_eq!(cb.nearest(&[0.5]).unwrap().index, 0);
     assert_eq!(cb.nearest(&[4.0]).unwrap().index, 2);
+    assert_eq!(cb.codeword(2), Some(&[5.0f32][..]));
+    assert_eq!(cb.codeword(4), None);
+    assert_eq!(cb.codeword(usize::MAX), None);
     let mut symbols = [9u16; 20];
     let vectors: Vec<f32> = (0..20).map(|i| i as f32 * 0.25).collect();
     cb.encode(&vectors, &mut symbols).unwrap();

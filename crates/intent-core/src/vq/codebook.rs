@@ -120,8 +120,8 @@ impl<'a> Codebook<'a> {
 
     /// Codeword `index`, or `None` when out of range.
     pub fn codeword(&self, index: usize) -> Option<&'a [f32]> {
-        self.codewords
-            .get(index * self.dim..index.checked_add(1)? * self.dim)
+        let start = index.checked_mul(self.dim)?;
+        self.codewords.get(start..start.checked_add(self.dim)?)
     }
 
     /// The nearest codeword of one `vector` (length `dim`).
