@@ -471,13 +471,14 @@ fn any_config() -> impl Strategy<Value = FrameConfig> {
 }
 
 proptest! {
-    #![proptest_config(ProptestConfig::with_cases(200))]
+    #![proptest_config(ProptestConfig::with_cases(300))]
 
     #[test]
     fn streaming_equals_batch_bit_for_bit(
         c in any_config(),
         signal in prop::collection::vec(-10.0f32..10.0, 0..700),
-        chunks in prop::collection::vec(1usize..90, 1..8),
+        // Short chunks exercise the buffer; long ones the in-place frames.
+        chunks in prop::collection::vec(prop_oneof![1usize..20, 1usize..800], 1..8),
     ) {
         let mut out = vec![0.0; c.output_len(signal.len())];
         let frames = PsdEstimator::new(c).batch(&signal, &mut out).unwrap();

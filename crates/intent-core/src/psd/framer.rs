@@ -1,9 +1,41 @@
 //! Streaming PSD framing: one sample in, a PSD out whenever a frame completes.
 
 use super::config::{FrameConfig, MAX_BINS, MAX_FRAME_LEN};
-use super::spectrum::{check_out, PsdEstimator};
-use crate::error::check_finite_f32;
+use super::spectrum::{check_finite, check_out, Kernel, Pipeline, PsdEstimator, RealFft, Size};
 use crate::Error;
+
+/// Runs `$call` with the const generic `$k` bound to the frame length.
+macro_rules! dispatch {
+    ($frame_len:expr, $k:ident => $call:expr) => {
+        match $frame_len {
+            8 => {
+                const $k: usize = 8;
+                $call
+            }
+            16 => {
+                const $k: usize = 16;
+                $call
+            }
+            32 => {
+                const $k: usize = 32;
+                $call
+            }
+            64 => {
+                const $k: usize = 64;
+                $call
+            }
+            128 => {
+                const $k: usize = 128;
+                $call
+            }
+            256 => {
+                const $k: usize = 256;
+                $call
+            }
+            frame_len => Err(Error::UnsupportedFrameLength { frame_len }),
+        }
+    };
+}
 
 /// Cuts a sample stream into overlapping frames and returns the one-sided
 /// PSD of each frame as soon as its last sample arrives (paper §3.1).
@@ -153,21 +185,8 @@ impl Framer {
         let n_bins = self.psd.config().n_bins();
         let frames = self.frames_after(samples.len());
         check_out("out", frames.saturating_mul(n_bins), out.len())?;
-        check_finite_f32("samples", samples)?;
-        let Self {
-            psd,
-            buffer,
-            filled,
-            ..
-        } = self;
-        let mut rows = out.chunks_exact_mut(n_bins);
-        let mut result = Ok(());
-        let written = feed(psd.config(), buffer, filled, samples, |frame| {
-            if let Some(row) = rows.next() {
-                result = result.and(psd.frame_unchecked(frame, row));
-            }
-        });
-        result.map(|()| written)
+        check_finite("samples", samples)?;
+        dispatch!(self.psd.config().frame_len(), K => self.push_slice_k::<K>(samples, out))
     }
 
     /// Pushes many samples and calls `on_frame` with the PSD (k/2 + 1 bins)
@@ -179,26 +198,78 @@ impl Framer {
     /// sample is NaN or infinite. The whole slice is checked first: on error
     /// nothing is consumed, `on_frame` is not called and the framer is
     /// unchanged.
-    pub fn push_slice_with<F>(&mut self, samples: &[f32], mut on_frame: F) -> Result<usize, Error>
+    pub fn push_slice_with<F>(&mut self, samples: &[f32], on_frame: F) -> Result<usize, Error>
     where
         F: FnMut(&[f32]),
     {
-        check_finite_f32("samples", samples)?;
+        check_finite("samples", samples)?;
+        dispatch!(self.psd.config().frame_len(), K => self.push_slice_with_k::<K, F>(samples, on_frame))
+    }
+
+    fn push_slice_k<const K: usize>(
+        &mut self,
+        samples: &[f32],
+        out: &mut [f32],
+    ) -> Result<usize, Error>
+    where
+        Size<K>: RealFft<K>,
+    {
+        let Self {
+            psd,
+            buffer,
+            filled,
+            ..
+        } = self;
+        let (Some(kernel), Some(frame)) = (psd.kernel::<K>(), buffer.first_chunk_mut::<K>()) else {
+            return Err(Error::UnsupportedFrameLength { frame_len: K });
+        };
+        let mut rows = out.chunks_exact_mut(K / 2 + 1);
+        let completed = feed(
+            &kernel,
+            psd.config().hop(),
+            frame,
+            filled,
+            samples,
+            |spectrum| {
+                if let Some(row) = rows.next() {
+                    kernel.power(spectrum, row);
+                }
+            },
+        );
+        Ok(completed)
+    }
+
+    fn push_slice_with_k<const K: usize, F>(
+        &mut self,
+        samples: &[f32],
+        mut on_frame: F,
+    ) -> Result<usize, Error>
+    where
+        Size<K>: RealFft<K>,
+        F: FnMut(&[f32]),
+    {
         let Self {
             psd,
             buffer,
             filled,
             output,
         } = self;
-        let n_bins = psd.config().n_bins();
-        let mut result = Ok(());
-        let completed = feed(psd.config(), buffer, filled, samples, |frame| {
-            if result.is_ok() {
-                result = psd.frame_unchecked(frame, output);
-                on_frame(&output[..n_bins]);
-            }
-        });
-        result.map(|()| completed)
+        let (Some(kernel), Some(frame)) = (psd.kernel::<K>(), buffer.first_chunk_mut::<K>()) else {
+            return Err(Error::UnsupportedFrameLength { frame_len: K });
+        };
+        let psd_out = &mut output[..K / 2 + 1];
+        let completed = feed(
+            &kernel,
+            psd.config().hop(),
+            frame,
+            filled,
+            samples,
+            |spectrum| {
+                kernel.power(spectrum, psd_out);
+                on_frame(psd_out);
+            },
+        );
+        Ok(completed)
     }
 
     /// Keeps the last k − hop samples of a completed frame as the start of the next.
@@ -211,32 +282,70 @@ impl Framer {
     }
 }
 
-/// Appends `samples` to the frame buffer, calling `on_frame` with each
-/// completed frame (k samples) before sliding it by the hop; returns the
+/// Frames the stream `buffer[..*filled] ++ samples` (the buffer holds the
+/// start of the next frame), hands the packed spectrum of every frame it
+/// completes to `sink` (through a [`Pipeline`], all before it returns),
+/// keeps the start of the following frame in the buffer and returns the
 /// number of frames completed.
-#[inline]
-fn feed(
-    config: &FrameConfig,
-    buffer: &mut [f32; MAX_FRAME_LEN],
+///
+/// Frames that lie wholly inside `samples` are read from it in place; only
+/// the few that straddle the buffer and `samples` are assembled, so a long
+/// slice costs about what a batch over it does.
+#[inline(always)]
+fn feed<const K: usize>(
+    kernel: &Kernel<'_, K>,
+    hop: usize,
+    buffer: &mut [f32; K],
     filled: &mut usize,
     samples: &[f32],
-    mut on_frame: impl FnMut(&[f32]),
-) -> usize {
-    let (k, hop) = (config.frame_len(), config.hop());
-    let mut rest = samples;
-    let mut completed = 0;
-    while !rest.is_empty() {
-        let take = (k - *filled).min(rest.len());
-        let (now, later) = rest.split_at(take);
-        buffer[*filled..*filled + take].copy_from_slice(now);
-        *filled += take;
-        rest = later;
-        if *filled == k {
-            on_frame(&buffer[..k]);
-            buffer.copy_within(hop..k, 0);
-            *filled = k - hop;
-            completed += 1;
+    mut sink: impl FnMut(&[f32; K]),
+) -> usize
+where
+    Size<K>: RealFft<K>,
+{
+    let held = *filled;
+    let total = held + samples.len();
+    if total < K {
+        buffer[held..total].copy_from_slice(samples);
+        *filled = total;
+        return 0;
+    }
+    // Positions below count from the start of the buffer: frame j starts at
+    // j·hop; those starting before `held` straddle the buffer and `samples`.
+    let n_frames = (total - K) / hop + 1;
+    let mut pipeline = Pipeline::<K>::new();
+    let mut assembled = [0.0f32; K];
+    for start in (0..n_frames).map(|j| j * hop) {
+        let frame = if start >= held {
+            match samples
+                .get(start - held..)
+                .and_then(<[f32]>::first_chunk::<K>)
+            {
+                Some(frame) => frame,
+                None => break,
+            }
+        } else {
+            let from_buffer = held - start;
+            assembled[..from_buffer].copy_from_slice(&buffer[start..held]);
+            assembled[from_buffer..].copy_from_slice(&samples[..K - from_buffer]);
+            &assembled
+        };
+        if let Some(spectrum) = pipeline.push(kernel, frame) {
+            sink(spectrum);
         }
     }
-    completed
+    if let Some(spectrum) = pipeline.finish() {
+        sink(spectrum);
+    }
+    // Keep everything from the next frame's start (fewer than K samples).
+    let next = n_frames * hop;
+    let keep = total - next;
+    if next >= held {
+        buffer[..keep].copy_from_slice(&samples[next - held..]);
+    } else {
+        buffer.copy_within(next..held, 0);
+        buffer[held - next..keep].copy_from_slice(samples);
+    }
+    *filled = keep;
+    n_frames
 }

@@ -5,7 +5,6 @@ use microfft::Complex32;
 
 use super::config::{FrameConfig, MAX_FRAME_LEN};
 use super::window::fill_hamming;
-use crate::error::check_finite_f32;
 use crate::Error;
 
 /// The PSD of one frame and of whole signals, for one [`FrameConfig`].
@@ -122,7 +121,7 @@ impl PsdEstimator {
             });
         }
         check_out("out", self.config.n_bins(), out.len())?;
-        check_finite_f32("frame", frame)?;
+        check_finite("frame", frame)?;
         self.frame_unchecked(frame, out)
     }
 
@@ -142,7 +141,7 @@ impl PsdEstimator {
     /// (the index is the sample's). Nothing is written on error.
     pub fn batch(&self, signal: &[f32], out: &mut [f32]) -> Result<usize, Error> {
         check_out("out", self.config.output_len(signal.len()), out.len())?;
-        check_finite_f32("signal", signal)?;
+        check_finite("signal", signal)?;
         match self.config.frame_len() {
             8 => self.batch_k::<8>(signal, out),
             16 => self.batch_k::<16>(signal, out),
@@ -157,8 +156,8 @@ impl PsdEstimator {
     /// The PSD of one frame whose length (k) and values were checked, into
     /// `out`, which holds at least k/2 + 1 values.
     ///
-    /// The errors cannot occur for a checked frame: they stand in for the
-    /// panics that a failed fixed-size conversion would otherwise need.
+    /// The error cannot occur for a checked frame: it stands in for the
+    /// panic that a failed fixed-size conversion would otherwise need.
     #[inline]
     pub(crate) fn frame_unchecked(&self, frame: &[f32], out: &mut [f32]) -> Result<(), Error> {
         match self.config.frame_len() {
@@ -172,17 +171,31 @@ impl PsdEstimator {
         }
     }
 
+    /// The window as a fixed-size array and the bin scales, for a kernel
+    /// generic over k = K; `None` only if K is not this estimator's k.
+    #[inline]
+    pub(crate) fn kernel<const K: usize>(&self) -> Option<Kernel<'_, K>> {
+        if K != self.config.frame_len() {
+            return None;
+        }
+        let window = self.window.first_chunk::<K>()?;
+        Some(Kernel {
+            window,
+            scales: self.scales,
+        })
+    }
+
     #[inline]
     fn frame_k<const K: usize>(&self, frame: &[f32], out: &mut [f32]) -> Result<(), Error>
     where
         Size<K>: RealFft<K>,
     {
-        let (Some(window), Some(frame)) =
-            (self.window.first_chunk::<K>(), frame.first_chunk::<K>())
-        else {
+        let (Some(kernel), Some(frame)) = (self.kernel::<K>(), frame.first_chunk::<K>()) else {
             return Err(Error::UnsupportedFrameLength { frame_len: K });
         };
-        one_sided_psd::<K>(frame, window, self.scales, out);
+        let mut spectrum = [0.0f32; K];
+        kernel.transform(frame, &mut spectrum);
+        kernel.power(&spectrum, out);
         Ok(())
     }
 
@@ -190,19 +203,30 @@ impl PsdEstimator {
     where
         Size<K>: RealFft<K>,
     {
-        let Some(window) = self.window.first_chunk::<K>() else {
+        let Some(kernel) = self.kernel::<K>() else {
             return Err(Error::UnsupportedFrameLength { frame_len: K });
         };
         let hop = self.config.hop();
         let n_frames = self.config.n_frames(signal.len());
-        let rows = out.chunks_exact_mut(K / 2 + 1).take(n_frames);
+        let mut rows = out.chunks_exact_mut(K / 2 + 1);
+        let mut pipeline = Pipeline::<K>::new();
         let mut written = 0;
-        for (start, row) in (0..).step_by(hop).zip(rows) {
+        let mut emit = |spectrum: &[f32; K]| {
+            if let Some(row) = rows.next() {
+                kernel.power(spectrum, row);
+                written += 1;
+            }
+        };
+        for start in (0..n_frames).map(|f| f * hop) {
             let Some(frame) = signal.get(start..).and_then(<[f32]>::first_chunk::<K>) else {
                 break;
             };
-            one_sided_psd::<K>(frame, window, self.scales, row);
-            written += 1;
+            if let Some(spectrum) = pipeline.push(&kernel, frame) {
+                emit(spectrum);
+            }
+        }
+        if let Some(spectrum) = pipeline.finish() {
+            emit(spectrum);
         }
         Ok(written)
     }
@@ -234,32 +258,112 @@ pub(crate) fn check_out(what: &'static str, required: usize, actual: usize) -> R
     }
 }
 
-/// The per-frame kernel shared by the batch and the streaming paths, so both
-/// give the same bits: window, real FFT, one-sided power (paper eq. 3).
-#[inline(always)]
-fn one_sided_psd<const K: usize>(
-    frame: &[f32; K],
-    window: &[f32; K],
+/// Errors with [`Error::NonFinite`] at the first NaN or infinity of `values`.
+///
+/// Scans blocks branch-free (so the compiler vectorises the scan) and looks
+/// for the index only in the block that fails: several times faster than a
+/// per-element early exit on long signals.
+pub(crate) fn check_finite(what: &'static str, values: &[f32]) -> Result<(), Error> {
+    const BLOCK: usize = 64;
+    for (b, block) in values.chunks(BLOCK).enumerate() {
+        if !block.iter().fold(true, |all, v| all & v.is_finite()) {
+            let within = block.iter().position(|v| !v.is_finite()).unwrap_or(0);
+            return Err(Error::NonFinite {
+                what,
+                index: b * BLOCK + within,
+            });
+        }
+    }
+    Ok(())
+}
+
+/// The per-frame kernel of paper eq. 3 for k = K, shared by the batch and
+/// the streaming paths so both give the same bits.
+#[derive(Clone, Copy, Debug)]
+pub(crate) struct Kernel<'a, const K: usize> {
+    window: &'a [f32; K],
     scales: Scales,
-    out: &mut [f32],
-) where
+}
+
+impl<const K: usize> Kernel<'_, K>
+where
     Size<K>: RealFft<K>,
 {
-    let mut x = [0.0f32; K];
-    for ((x, &sample), &h) in x.iter_mut().zip(frame).zip(window) {
-        *x = sample * h;
+    /// Windows `frame` and real-FFTs it into `spectrum`, in `microfft`'s
+    /// packed layout: `[re z₀, z_{k/2}, re z₁, im z₁, …]`.
+    #[inline(always)]
+    pub(crate) fn transform(&self, frame: &[f32; K], spectrum: &mut [f32; K]) {
+        for ((x, &sample), &h) in spectrum.iter_mut().zip(frame).zip(self.window) {
+            *x = sample * h;
+        }
+        // The FFT works in place: its output is a view of `spectrum`.
+        let _ = Size::<K>::rfft(spectrum);
     }
-    let z = Size::<K>::rfft(&mut x);
-    let half = K / 2;
-    let (Some(&dc), Some(out)) = (z.first(), out.get_mut(..=half)) else {
-        return;
-    };
-    // microfft packs the real Nyquist coefficient z_{k/2} into the imaginary
-    // part of the (real) DC bin.
-    out[0] = dc.re * dc.re * scales.single;
-    out[half] = dc.im * dc.im * scales.single;
-    for (p, z) in out[1..half].iter_mut().zip(&z[1..]) {
-        *p = (z.re * z.re + z.im * z.im) * scales.paired;
+
+    /// Writes the one-sided PSD of a packed `spectrum` to `out[..=K/2]`
+    /// (nothing if `out` is shorter).
+    #[inline(always)]
+    pub(crate) fn power(&self, spectrum: &[f32; K], out: &mut [f32]) {
+        let half = K / 2;
+        let Some(out) = out.get_mut(..=half) else {
+            return;
+        };
+        let Scales { single, paired } = self.scales;
+        // microfft packs the real Nyquist coefficient z_{k/2} into the
+        // imaginary part of the (real) DC bin.
+        out[0] = spectrum[0] * spectrum[0] * single;
+        out[half] = spectrum[1] * spectrum[1] * single;
+        for (p, z) in out[1..half]
+            .iter_mut()
+            .zip(spectrum.chunks_exact(2).skip(1))
+        {
+            *p = (z[0] * z[0] + z[1] * z[1]) * paired;
+        }
+    }
+}
+
+/// Two frames in flight: the power of frame f is computed after the FFT of
+/// frame f + 1. Reading an FFT's output right after it was written stalls
+/// the CPU (the narrow stores cannot forward to the wide loads of the power
+/// loop); one FFT in between hides that. The numbers are the same.
+pub(crate) struct Pipeline<const K: usize> {
+    spectra: [[f32; K]; 2],
+    /// Slot the next frame goes to.
+    next: usize,
+    /// Whether the other slot holds a spectrum not yet handed out.
+    pending: bool,
+}
+
+impl<const K: usize> Pipeline<K>
+where
+    Size<K>: RealFft<K>,
+{
+    /// An empty pipeline.
+    #[inline]
+    pub(crate) fn new() -> Self {
+        Self {
+            spectra: [[0.0; K]; 2],
+            next: 0,
+            pending: false,
+        }
+    }
+
+    /// Transforms `frame`; returns the spectrum of the frame pushed before
+    /// it, if there was one.
+    #[inline(always)]
+    pub(crate) fn push(&mut self, kernel: &Kernel<'_, K>, frame: &[f32; K]) -> Option<&[f32; K]> {
+        let slot = self.next & 1;
+        kernel.transform(frame, &mut self.spectra[slot]);
+        self.next = slot ^ 1;
+        let previous = core::mem::replace(&mut self.pending, true);
+        previous.then_some(&self.spectra[slot ^ 1])
+    }
+
+    /// Returns the spectrum of the last frame pushed, if not handed out yet.
+    #[inline]
+    pub(crate) fn finish(&mut self) -> Option<&[f32; K]> {
+        let pending = core::mem::replace(&mut self.pending, false);
+        pending.then_some(&self.spectra[(self.next ^ 1) & 1])
     }
 }
 
@@ -271,14 +375,14 @@ pub(crate) struct Size<const K: usize>;
 /// Nyquist coefficient in the imaginary part of the first.
 pub(crate) trait RealFft<const K: usize> {
     /// Transforms `x` in place and returns the k/2 packed coefficients.
-    fn rfft(x: &mut [f32; K]) -> &[Complex32];
+    fn rfft(x: &mut [f32; K]) -> &mut [Complex32];
 }
 
 macro_rules! real_fft {
     ($($k:literal => $f:path),* $(,)?) => {$(
         impl RealFft<$k> for Size<$k> {
             #[inline(always)]
-            fn rfft(x: &mut [f32; $k]) -> &[Complex32] {
+            fn rfft(x: &mut [f32; $k]) -> &mut [Complex32] {
                 $f(x)
             }
         }
