@@ -145,3 +145,25 @@ impl TryFrom<FrameConfigFields> for FrameConfig {
         Self::new(fields.frame_len, fields.hop, fields.window)
     }
 }
+
+#[cfg(all(test, feature = "serde"))]
+mod tests {
+    use super::*;
+    use serde::de::value::{Error as DeError, MapDeserializer};
+    use serde::Deserialize;
+
+    fn from_map(entries: [(&'static str, usize); 2]) -> Result<FrameConfig, DeError> {
+        FrameConfig::deserialize(MapDeserializer::<_, DeError>::new(entries.into_iter()))
+    }
+
+    #[test]
+    fn deserialising_validates_and_defaults_the_window() {
+        let config = from_map([("frame_len", 32), ("hop", 8)]);
+        assert_eq!(
+            config.ok(),
+            FrameConfig::new(32, 8, WindowKind::Symmetric).ok()
+        );
+        assert!(from_map([("frame_len", 16), ("hop", 0)]).is_err());
+        assert!(from_map([("frame_len", 20), ("hop", 4)]).is_err());
+    }
+}

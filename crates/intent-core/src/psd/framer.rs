@@ -4,39 +4,6 @@ use super::config::{FrameConfig, MAX_BINS, MAX_FRAME_LEN};
 use super::spectrum::{check_finite, check_out, Kernel, Pipeline, PsdEstimator, RealFft, Size};
 use crate::Error;
 
-/// Runs `$call` with the const generic `$k` bound to the frame length.
-macro_rules! dispatch {
-    ($frame_len:expr, $k:ident => $call:expr) => {
-        match $frame_len {
-            8 => {
-                const $k: usize = 8;
-                $call
-            }
-            16 => {
-                const $k: usize = 16;
-                $call
-            }
-            32 => {
-                const $k: usize = 32;
-                $call
-            }
-            64 => {
-                const $k: usize = 64;
-                $call
-            }
-            128 => {
-                const $k: usize = 128;
-                $call
-            }
-            256 => {
-                const $k: usize = 256;
-                $call
-            }
-            frame_len => Err(Error::UnsupportedFrameLength { frame_len }),
-        }
-    };
-}
-
 /// Cuts a sample stream into overlapping frames and returns the one-sided
 /// PSD of each frame as soon as its last sample arrives (paper §3.1).
 ///
@@ -44,6 +11,7 @@ macro_rules! dispatch {
 /// the framer emits exactly the frames a [`PsdEstimator::batch`] over the
 /// same samples would, with bit-identical values (the same kernel). All
 /// storage is inline and sized for k ≤ 256 (about 3 KiB); nothing allocates.
+/// The slice forms also use 3·k values of stack (3 KiB at k = 256).
 ///
 /// # Errors and state
 /// A NaN or infinite sample is rejected: the call returns

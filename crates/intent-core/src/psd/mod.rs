@@ -37,6 +37,41 @@
 //! # Ok::<(), intent_core::Error>(())
 //! ```
 
+/// Runs `$call` with the const generic `$k` bound to the frame length; any
+/// other length (a checked [`FrameConfig`] never has one) gives
+/// [`Error::UnsupportedFrameLength`](crate::Error::UnsupportedFrameLength).
+macro_rules! dispatch {
+    ($frame_len:expr, $k:ident => $call:expr) => {
+        match $frame_len {
+            8 => {
+                const $k: usize = 8;
+                $call
+            }
+            16 => {
+                const $k: usize = 16;
+                $call
+            }
+            32 => {
+                const $k: usize = 32;
+                $call
+            }
+            64 => {
+                const $k: usize = 64;
+                $call
+            }
+            128 => {
+                const $k: usize = 128;
+                $call
+            }
+            256 => {
+                const $k: usize = 256;
+                $call
+            }
+            frame_len => Err(Error::UnsupportedFrameLength { frame_len }),
+        }
+    };
+}
+
 mod config;
 mod framer;
 mod spectrum;

@@ -142,15 +142,7 @@ impl PsdEstimator {
     pub fn batch(&self, signal: &[f32], out: &mut [f32]) -> Result<usize, Error> {
         check_out("out", self.config.output_len(signal.len()), out.len())?;
         check_finite("signal", signal)?;
-        match self.config.frame_len() {
-            8 => self.batch_k::<8>(signal, out),
-            16 => self.batch_k::<16>(signal, out),
-            32 => self.batch_k::<32>(signal, out),
-            64 => self.batch_k::<64>(signal, out),
-            128 => self.batch_k::<128>(signal, out),
-            256 => self.batch_k::<256>(signal, out),
-            frame_len => Err(Error::UnsupportedFrameLength { frame_len }),
-        }
+        dispatch!(self.config.frame_len(), K => self.batch_k::<K>(signal, out))
     }
 
     /// The PSD of one frame whose length (k) and values were checked, into
@@ -160,15 +152,7 @@ impl PsdEstimator {
     /// panic that a failed fixed-size conversion would otherwise need.
     #[inline]
     pub(crate) fn frame_unchecked(&self, frame: &[f32], out: &mut [f32]) -> Result<(), Error> {
-        match self.config.frame_len() {
-            8 => self.frame_k::<8>(frame, out),
-            16 => self.frame_k::<16>(frame, out),
-            32 => self.frame_k::<32>(frame, out),
-            64 => self.frame_k::<64>(frame, out),
-            128 => self.frame_k::<128>(frame, out),
-            256 => self.frame_k::<256>(frame, out),
-            frame_len => Err(Error::UnsupportedFrameLength { frame_len }),
-        }
+        dispatch!(self.config.frame_len(), K => self.frame_k::<K>(frame, out))
     }
 
     /// The window as a fixed-size array and the bin scales, for a kernel
