@@ -21,7 +21,9 @@ use crate::Error;
 /// rate is taken as k (so bins are one unit apart). This equals
 /// `scipy.signal.spectrogram(x, fs=k, window=h, nperseg=k,
 /// noverlap=k−hop, detrend=False, scaling="density", mode="psd")`: scipy's
-/// density scaling divides by fs·Σh², which is H when fs = k.
+/// density scaling divides by fs·Σh², which is H when fs = k. For a
+/// density in (unit of x)²/Hz at a real sample rate f_s (Hz; 100 Hz in the
+/// paper), multiply every bin by k/f_s.
 ///
 /// The window is computed in f64 and stored in f32; H is the f64 sum over the
 /// stored f32 window, and the scale factors 1/H and 2/H are rounded once to f32.
