@@ -108,6 +108,14 @@ pub enum Error {
         /// Count the other input has.
         actual: usize,
     },
+    /// Training sequence number `index` has probability zero under the
+    /// current model, so it has no posterior to learn from. Fix: give the
+    /// initial model no zero emission probabilities (for example with
+    /// `hmm::init_random`) or train with a positive emission pseudo-count.
+    ImpossibleSequence {
+        /// Index of the sequence in the training set.
+        index: usize,
+    },
 }
 
 impl fmt::Display for Error {
@@ -151,6 +159,10 @@ impl fmt::Display for Error {
             Error::Mismatch { what, expected, actual } => {
                 write!(f, "{what}: expected {expected}, got {actual}")
             }
+            Error::ImpossibleSequence { index } => write!(
+                f,
+                "training sequence {index} has probability zero under the current model"
+            ),
         }
     }
 }
