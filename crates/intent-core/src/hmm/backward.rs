@@ -117,7 +117,8 @@ pub fn backward_scaled(
     check_buffer("work", backward_workspace_len(n), work.len())?;
     if scales[..t_len].iter().any(|&c| !(c > 0.0 && c.is_finite())) {
         return Err(Error::OutOfRange {
-            what: "scales (must be the positive scales of forward_scaled; the sequence is impossible)",
+            what:
+                "scales (must be the positive scales of forward_scaled; the sequence is impossible)",
         });
     }
     let w = &mut work[..n];

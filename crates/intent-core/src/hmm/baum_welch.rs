@@ -248,20 +248,22 @@ pub fn baum_welch(
     }
     let mut position = 0;
     for window in data.iter() {
-        window.check_symbols(shape.n_symbols()).map_err(|e| match e {
-            Error::SymbolOutOfRange {
-                stream,
-                position: p,
-                symbol,
-                n_symbols,
-            } => Error::SymbolOutOfRange {
-                stream,
-                position: position + p,
-                symbol,
-                n_symbols,
-            },
-            other => other,
-        })?;
+        window
+            .check_symbols(shape.n_symbols())
+            .map_err(|e| match e {
+                Error::SymbolOutOfRange {
+                    stream,
+                    position: p,
+                    symbol,
+                    n_symbols,
+                } => Error::SymbolOutOfRange {
+                    stream,
+                    position: position + p,
+                    symbol,
+                    n_symbols,
+                },
+                other => other,
+            })?;
         position += window.len();
     }
     check_buffer(

@@ -63,7 +63,10 @@ pub fn posteriors_from_log_likelihoods(
             what: "log_likelihoods",
         });
     }
-    for (what, len) in [("log_priors", log_priors.len()), ("posteriors", posteriors.len())] {
+    for (what, len) in [
+        ("log_priors", log_priors.len()),
+        ("posteriors", posteriors.len()),
+    ] {
         if len != c {
             return Err(Error::LengthMismatch {
                 what,
@@ -72,7 +75,10 @@ pub fn posteriors_from_log_likelihoods(
             });
         }
     }
-    for (what, values) in [("log_likelihoods", log_likelihoods), ("log_priors", log_priors)] {
+    for (what, values) in [
+        ("log_likelihoods", log_likelihoods),
+        ("log_priors", log_priors),
+    ] {
         if let Some(index) = values
             .iter()
             .position(|&p| p.is_nan() || p == f64::INFINITY)

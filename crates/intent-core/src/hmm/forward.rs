@@ -230,7 +230,8 @@ pub(crate) fn transition5(model: &HmmView<'_>) -> [[f64; 5]; 5] {
 fn step5(u: &[f64; 5], a: &[[f64; 5]; 5]) -> [f64; 5] {
     let mut v = [0.0; 5];
     for (j, vj) in v.iter_mut().enumerate() {
-        *vj = (u[0] * a[0][j] + u[1] * a[1][j]) + (u[2] * a[2][j] + u[3] * a[3][j]) + u[4] * a[4][j];
+        *vj =
+            (u[0] * a[0][j] + u[1] * a[1][j]) + (u[2] * a[2][j] + u[3] * a[3][j]) + u[4] * a[4][j];
     }
     v
 }

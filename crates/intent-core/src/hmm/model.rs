@@ -56,7 +56,9 @@ impl<'a> Shape<'a> {
             return Err(Error::ZeroSize { what: "n_states" });
         }
         if n_symbols.is_empty() {
-            return Err(Error::Empty { what: "n_symbols (streams)" });
+            return Err(Error::Empty {
+                what: "n_symbols (streams)",
+            });
         }
         let mut total: usize = 0;
         for &m in n_symbols {
@@ -195,9 +197,16 @@ fn check_len(what: &'static str, expected: usize, actual: usize) -> Result<(), E
     }
 }
 
-/// Checks that `values` holds `rows` probability rows of length `cols`.
-fn check_rows(what: &'static str, values: &[f64], cols: usize) -> Result<(), Error> {
-    for (row, r) in values.chunks_exact(cols).enumerate() {
+/// Checks that `values` holds probability rows of length `cols`, numbering
+/// them from `first_row` in errors.
+fn check_rows(
+    what: &'static str,
+    values: &[f64],
+    cols: usize,
+    first_row: usize,
+) -> Result<(), Error> {
+    for (k, r) in values.chunks_exact(cols).enumerate() {
+        let row = first_row + k;
         let mut sum = 0.0;
         for &p in r {
             if p < 0.0 {
@@ -224,12 +233,17 @@ fn validate(
     check_finite_f64("start", start)?;
     check_finite_f64("transition", transition)?;
     check_finite_f64("emission", emission)?;
-    check_rows("start", start, shape.n_states)?;
-    check_rows("transition", transition, shape.n_states)?;
+    check_rows("start", start, shape.n_states, 0)?;
+    check_rows("transition", transition, shape.n_states, 0)?;
     let mut offset = 0;
-    for &m in shape.n_symbols {
+    for (s, &m) in shape.n_symbols.iter().enumerate() {
         let len = shape.n_states * m;
-        check_rows("emission", &emission[offset..offset + len], m)?;
+        check_rows(
+            "emission",
+            &emission[offset..offset + len],
+            m,
+            s * shape.n_states,
+        )?;
         offset += len;
     }
     Ok(())
@@ -254,8 +268,10 @@ impl<'a> HmmView<'a> {
     ///
     /// # Errors
     /// [`Error::LengthMismatch`] for a slice of the wrong length,
-    /// [`Error::NonFinite`] for a NaN or infinity, [`Error::NotStochastic`]
-    /// for a negative entry or a row whose sum is not one.
+    /// [`Error::NonFinite`] for a NaN or infinity (flat index into the
+    /// slice), [`Error::NotStochastic`] for a negative entry or a row whose
+    /// sum is not one; for emissions its `row` counts the rows of all streams
+    /// in order (stream s, state j → N·s + j).
     ///
     /// # Examples
     /// ```

@@ -46,7 +46,11 @@ pub fn baum_welch_workspace_len(shape: &Shape<'_>, max_len: usize) -> usize {
 }
 
 /// [`Error::BufferTooSmall`] unless `actual >= required`.
-pub(crate) fn check_buffer(what: &'static str, required: usize, actual: usize) -> Result<(), Error> {
+pub(crate) fn check_buffer(
+    what: &'static str,
+    required: usize,
+    actual: usize,
+) -> Result<(), Error> {
     if actual < required {
         Err(Error::BufferTooSmall {
             what,
