@@ -1344,3 +1344,60 @@ proptest! {
         }
     }
 }
+
+#[test]
+fn lock_step_classifier_equals_the_log_space_twin_for_every_kernel() {
+    // Lock-step groups of four N = 5 models take a banded kernel (all upper
+    // bidiagonal), a dense one (otherwise) and a per-model fallback (tiny
+    // emissions); models beyond a group of four are scored one at a time.
+    let mut r = rng(3012);
+    let ms = [6usize, 4];
+    let lr1 = Topology::LeftRight { max_jump: 1 };
+    let mut tiny = random_model(&mut r, 5, &ms, Topology::Ergodic);
+    for j in 0..5 {
+        let row = &mut tiny.emis[j * 6..(j + 1) * 6];
+        row[5] = 1e-250;
+        let rest: f64 = row[..5].iter().sum();
+        row[..5]
+            .iter_mut()
+            .for_each(|x| *x *= (1.0 - 1e-250) / rest);
+    }
+    let sets: Vec<Vec<Model>> = vec![
+        (0..4).map(|_| random_model(&mut r, 5, &ms, lr1)).collect(),
+        (0..4)
+            .map(|_| random_model(&mut r, 5, &ms, Topology::Ergodic))
+            .collect(),
+        vec![
+            random_model(&mut r, 5, &ms, lr1),
+            random_model(&mut r, 5, &ms, Topology::LeftRight { max_jump: 2 }),
+            tiny.clone(),
+            random_model(&mut r, 5, &ms, lr1),
+        ],
+        (0..6)
+            .map(|k| random_model(&mut r, if k == 4 { 3 } else { 5 }, &ms, lr1))
+            .collect(),
+    ];
+    let mut obs = random_symbols(&mut r, 300, &ms);
+    for t in (10..300).step_by(37) {
+        obs[t * 2] = 5; // the tiny symbol, for the fallback
+    }
+    for models in &sets {
+        let views: Vec<HmmView<'_>> = models.iter().map(|m| m.view()).collect();
+        let priors = vec![0.0; views.len()];
+        let classifier = Classifier::new(&views, &priors).unwrap();
+        let mut work = vec![0.0; classifier.workspace_len()];
+        let mut ll = vec![0.0; views.len()];
+        classifier
+            .score(&Window::new(&obs, 2).unwrap(), &mut work, &mut ll)
+            .unwrap();
+        for (k, m) in models.iter().enumerate() {
+            let expected = score_log_space(m, &obs);
+            assert!(
+                rel_close(ll[k], expected, LONG_REL),
+                "model {k}: {} vs {expected}",
+                ll[k]
+            );
+            assert!(rel_close(score(m, &obs), expected, LONG_REL));
+        }
+    }
+}

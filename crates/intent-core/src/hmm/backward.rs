@@ -38,18 +38,15 @@ pub fn forward_scaled(
         window,
         &mut alpha[..t_len * n],
         &mut scales[..t_len],
-        None,
     ))
 }
 
-/// The scaled forward pass over a checked window, optionally keeping every
-/// step's emission probabilities b_j(O_t) in `emissions` (T×N).
-pub(crate) fn forward_lattice(
+/// The scaled forward pass over a checked window.
+fn forward_lattice(
     model: &HmmView<'_>,
     window: &Window<'_>,
     alpha: &mut [f64],
     scales: &mut [f64],
-    mut emissions: Option<&mut [f64]>,
 ) -> f64 {
     let n = model.n_states();
     let mut acc = LogAccumulator::new();
@@ -67,14 +64,7 @@ pub(crate) fn forward_lattice(
         } else {
             mul_transition(model.transition, n, &done[(t - 1) * n..], v);
         }
-        if let Some(e) = emissions.as_deref_mut() {
-            let e = &mut e[t * n..(t + 1) * n];
-            e.fill(1.0);
-            mul_emission(model, tuple, e);
-            v.iter_mut().zip(e.iter()).for_each(|(x, b)| *x *= b);
-        } else {
-            mul_emission(model, tuple, v);
-        }
+        mul_emission(model, tuple, v);
         let c: f64 = v.iter().sum();
         if c <= 0.0 {
             impossible = true;
@@ -82,7 +72,12 @@ pub(crate) fn forward_lattice(
             scales[t] = 0.0;
             continue;
         }
-        v.iter_mut().for_each(|x| *x /= c);
+        let r = 1.0 / c;
+        if r.is_finite() {
+            v.iter_mut().for_each(|x| *x *= r);
+        } else {
+            v.iter_mut().for_each(|x| *x /= c);
+        }
         scales[t] = c;
         acc.push(c);
     }
@@ -169,7 +164,7 @@ pub fn posteriors(
     let (beta_prev, rest) = rest.split_at_mut(n);
     let w = &mut rest[..n];
     // α̂ goes straight into `gamma`; the backward pass multiplies β̂ in.
-    let ll = forward_lattice(model, window, gamma, scales, None);
+    let ll = forward_lattice(model, window, gamma, scales);
     if ll == f64::NEG_INFINITY {
         gamma.fill(0.0);
         return Ok(ll);

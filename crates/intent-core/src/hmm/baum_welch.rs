@@ -25,8 +25,8 @@
 //! so left-right models stay left-right. Emission zeros become ε-positive when
 //! ε > 0, which is the point of the pseudo-count.
 
-use super::backward::forward_lattice;
-use super::model::HmmMut;
+use super::forward::LogAccumulator;
+use super::model::{HmmMut, HmmView};
 use super::window::Window;
 use super::workspace::{baum_welch_workspace_len, check_buffer};
 use crate::Error;
@@ -314,6 +314,20 @@ fn split_accumulators(
     (start, transition, emission, rest)
 }
 
+/// The accumulators of one E-step.
+struct Accumulators<'w> {
+    start: &'w mut [f64],
+    transition: &'w mut [f64],
+    emission: &'w mut [f64],
+}
+
+/// Per-sequence lattices: α̂ (T×N), b_j(O_t) (T×N), c_t (T).
+struct Lattices<'w> {
+    alpha: &'w mut [f64],
+    emissions: &'w mut [f64],
+    scales: &'w mut [f64],
+}
+
 /// Accumulates the expected counts of every sequence under the current model
 /// and returns the total log-likelihood.
 fn e_step(model: &HmmMut<'_>, data: &Sequences<'_>, workspace: &mut [f64]) -> Result<f64, Error> {
@@ -325,70 +339,297 @@ fn e_step(model: &HmmMut<'_>, data: &Sequences<'_>, workspace: &mut [f64]) -> Re
     acc_start.fill(0.0);
     acc_trans.fill(0.0);
     acc_emis.fill(0.0);
+    let mut acc = Accumulators {
+        start: acc_start,
+        transition: acc_trans,
+        emission: acc_emis,
+    };
     let t_max = data.max_len();
     let (alpha, rest) = scratch.split_at_mut(t_max * n);
     let (emissions, rest) = rest.split_at_mut(t_max * n);
     let (scales, rest) = rest.split_at_mut(t_max);
-    let (beta, rest) = rest.split_at_mut(n);
-    let (beta_prev, rest) = rest.split_at_mut(n);
-    let w = &mut rest[..n];
-    let a = view.transition;
+    let rolling = &mut rest[..3 * n];
     let mut total = 0.0;
     for (index, window) in data.iter().enumerate() {
         let t_len = window.len();
-        let alpha = &mut alpha[..t_len * n];
-        let emissions = &mut emissions[..t_len * n];
-        let scales = &mut scales[..t_len];
-        let ll = forward_lattice(&view, &window, alpha, scales, Some(emissions));
+        let (symbols, _) = window.pieces();
+        let lattices = Lattices {
+            alpha: &mut alpha[..t_len * n],
+            emissions: &mut emissions[..t_len * n],
+            scales: &mut scales[..t_len],
+        };
+        let ll = if n == 5 {
+            sequence_fixed::<5>(&view, symbols, lattices, &mut acc)
+        } else {
+            sequence_dynamic(&view, symbols, lattices, rolling, &mut acc)
+        };
         if ll == f64::NEG_INFINITY {
             return Err(Error::ImpossibleSequence { index });
         }
         total += ll;
-        let (pieces, _) = window.pieces();
-        let s_count = shape.n_streams();
-        beta.fill(1.0);
-        for t in (0..t_len).rev() {
-            let alpha_t = &alpha[t * n..(t + 1) * n];
-            // γ_t(j) = α̂_t(j) β̂_t(j) into the emission counts of each stream.
-            let tuple = &pieces[t * s_count..(t + 1) * s_count];
-            let mut offset = 0;
-            for (&o, &m) in tuple.iter().zip(shape.n_symbols()) {
-                let column = &mut acc_emis[offset + usize::from(o)..];
-                for j in 0..n {
-                    column[j * m] += alpha_t[j] * beta[j];
-                }
-                offset += n * m;
-            }
-            if t == 0 {
-                for j in 0..n {
-                    acc_start[j] += alpha_t[j] * beta[j];
-                }
-                break;
-            }
-            // w_j = b_j(O_t) β̂_t(j) / c_t; ξ_{t−1}(i, j) = α̂_{t−1}(i) a_ij w_j;
-            // β̂_{t−1}(i) = Σ_j a_ij w_j.
-            let c = scales[t];
-            let e_t = &emissions[t * n..(t + 1) * n];
-            for j in 0..n {
-                w[j] = e_t[j] * beta[j] / c;
-            }
-            let alpha_prev = &alpha[(t - 1) * n..t * n];
-            for i in 0..n {
-                let row = &a[i * n..(i + 1) * n];
-                let acc_row = &mut acc_trans[i * n..(i + 1) * n];
-                let ai = alpha_prev[i];
-                let mut b = 0.0;
-                for j in 0..n {
-                    let aw = row[j] * w[j];
-                    acc_row[j] += ai * aw;
-                    b += aw;
-                }
-                beta_prev[i] = b;
-            }
-            beta.copy_from_slice(beta_prev);
-        }
     }
     Ok(total)
+}
+
+/// Normalises `v` by its sum `c > 0` (multiplying by 1/c, as hmmlearn's
+/// scaling does, unless c is so small that 1/c overflows).
+#[inline(always)]
+fn normalise_by(v: &mut [f64], c: f64) {
+    let r = 1.0 / c;
+    if r.is_finite() {
+        v.iter_mut().for_each(|x| *x *= r);
+    } else {
+        v.iter_mut().for_each(|x| *x /= c);
+    }
+}
+
+/// b_j(tuple) = Π_s b_j^s(tuple[s]) for every state, into `e` (N).
+#[inline(always)]
+fn emissions_of(view: &HmmView<'_>, tuple: &[u16], e: &mut [f64]) {
+    let n = e.len();
+    let mut offset = 0;
+    for (s, (&o, &m)) in tuple.iter().zip(view.shape.n_symbols()).enumerate() {
+        let column = &view.emission[offset + usize::from(o)..];
+        for (j, ej) in e.iter_mut().enumerate() {
+            let b = column[j * m];
+            *ej = if s == 0 { b } else { *ej * b };
+        }
+        offset += n * m;
+    }
+}
+
+/// Adds γ_t(j) to the emission counts of the symbols of `tuple`.
+#[inline(always)]
+fn count_emissions(view: &HmmView<'_>, tuple: &[u16], gamma: &[f64], acc: &mut [f64]) {
+    let n = gamma.len();
+    let mut offset = 0;
+    for (&o, &m) in tuple.iter().zip(view.shape.n_symbols()) {
+        let column = &mut acc[offset + usize::from(o)..];
+        for (j, &g) in gamma.iter().enumerate() {
+            column[j * m] += g;
+        }
+        offset += n * m;
+    }
+}
+
+/// Σ_k x_k for a compile-time length, as a balanced tree for N = 5 (three
+/// levels of additions instead of four on the serial chain).
+#[inline(always)]
+fn sum_fixed<const N: usize>(x: &[f64; N]) -> f64 {
+    if N == 5 {
+        ((x[0] + x[1]) + (x[2] + x[3])) + x[4]
+    } else {
+        x.iter().sum()
+    }
+}
+
+/// One sequence's E-step for a compile-time N (the N = 5 fast path): the
+/// recursions of [`sequence_dynamic`] with the per-step vectors in registers,
+/// balanced sums, and the forward normalisation applied one step late
+/// (ũ_t = ((ũ_{t−1} A) ∘ b(O_t)) / c_{t−1}, so the division leaves the serial
+/// chain; α̂_t = ũ_t / c_t is stored off the chain). Equal to the dynamic path
+/// to rounding.
+// Index loops: (i, j) address the transition array and the flat lattices.
+#[allow(clippy::needless_range_loop)]
+fn sequence_fixed<const N: usize>(
+    view: &HmmView<'_>,
+    symbols: &[u16],
+    lat: Lattices<'_>,
+    acc: &mut Accumulators<'_>,
+) -> f64 {
+    let s_count = view.shape.n_streams();
+    // at[j][i] = a_ij: column j of A as a row, for the forward dot products.
+    let mut a = [[0.0; N]; N];
+    let mut at = [[0.0; N]; N];
+    for (i, (row, src)) in a
+        .iter_mut()
+        .zip(view.transition.chunks_exact(N))
+        .enumerate()
+    {
+        row.copy_from_slice(src);
+        for j in 0..N {
+            at[j][i] = src[j];
+        }
+    }
+    let t_len = lat.scales.len();
+    for (tuple, e) in symbols
+        .chunks_exact(s_count)
+        .zip(lat.emissions.chunks_exact_mut(N))
+    {
+        emissions_of(view, tuple, e);
+    }
+    // Forward (Rabiner's scaling, normalisation deferred by one step).
+    let mut log_p = LogAccumulator::new();
+    let mut u = [0.0; N];
+    let mut r_prev = 1.0;
+    for t in 0..t_len {
+        let e = &lat.emissions[t * N..(t + 1) * N];
+        let mut v = [0.0; N];
+        for j in 0..N {
+            let into = if t == 0 {
+                view.start[j]
+            } else {
+                let mut terms = [0.0; N];
+                for i in 0..N {
+                    terms[i] = u[i] * at[j][i];
+                }
+                sum_fixed(&terms)
+            };
+            v[j] = into * e[j] * r_prev;
+        }
+        let c = sum_fixed(&v);
+        if c.partial_cmp(&0.0) != Some(core::cmp::Ordering::Greater) {
+            return f64::NEG_INFINITY;
+        }
+        let r = 1.0 / c;
+        let alpha_t = &mut lat.alpha[t * N..(t + 1) * N];
+        if r.is_finite() {
+            for j in 0..N {
+                alpha_t[j] = v[j] * r;
+            }
+            u = v;
+            r_prev = r;
+        } else {
+            // c is subnormal: normalise now (u ≤ 1 keeps the next step finite).
+            for j in 0..N {
+                alpha_t[j] = v[j] / c;
+            }
+            u.copy_from_slice(alpha_t);
+            r_prev = 1.0;
+        }
+        lat.scales[t] = c;
+        log_p.push(c);
+    }
+    // Backward, accumulating γ and ξ.
+    let mut beta = [1.0; N];
+    for t in (0..t_len).rev() {
+        let alpha_t = &lat.alpha[t * N..(t + 1) * N];
+        let mut gamma = [0.0; N];
+        for j in 0..N {
+            gamma[j] = alpha_t[j] * beta[j];
+        }
+        count_emissions(
+            view,
+            &symbols[t * s_count..(t + 1) * s_count],
+            &gamma,
+            acc.emission,
+        );
+        if t == 0 {
+            for j in 0..N {
+                acc.start[j] += gamma[j];
+            }
+            break;
+        }
+        // f_j = b_j(O_t) / c_t does not depend on β: off the serial chain.
+        let mut f = [0.0; N];
+        f.copy_from_slice(&lat.emissions[t * N..(t + 1) * N]);
+        normalise_by(&mut f, lat.scales[t]);
+        let mut w = [0.0; N];
+        for j in 0..N {
+            w[j] = f[j] * beta[j];
+        }
+        let alpha_prev = &lat.alpha[(t - 1) * N..t * N];
+        for i in 0..N {
+            let acc_row = &mut acc.transition[i * N..(i + 1) * N];
+            let mut aw = [0.0; N];
+            for j in 0..N {
+                aw[j] = a[i][j] * w[j];
+                acc_row[j] += alpha_prev[i] * aw[j];
+            }
+            beta[i] = sum_fixed(&aw);
+        }
+    }
+    log_p.total()
+}
+
+/// One sequence's E-step for any N (module docs give the recursions);
+/// `rolling` holds 3·N scratch values. Returns ln P(O), or −∞ (nothing
+/// accumulated) for an impossible sequence.
+// Index loops: (i, j) address the transition matrix and the flat lattices.
+#[allow(clippy::needless_range_loop)]
+fn sequence_dynamic(
+    view: &HmmView<'_>,
+    symbols: &[u16],
+    lat: Lattices<'_>,
+    rolling: &mut [f64],
+    acc: &mut Accumulators<'_>,
+) -> f64 {
+    let n = view.shape.n_states();
+    let s_count = view.shape.n_streams();
+    let a = view.transition;
+    let t_len = lat.scales.len();
+    let (beta, rest) = rolling.split_at_mut(n);
+    let (w, rest) = rest.split_at_mut(n);
+    let gamma = &mut rest[..n];
+    for (tuple, e) in symbols
+        .chunks_exact(s_count)
+        .zip(lat.emissions.chunks_exact_mut(n))
+    {
+        emissions_of(view, tuple, e);
+    }
+    let mut log_p = LogAccumulator::new();
+    for t in 0..t_len {
+        let (done, rest) = lat.alpha.split_at_mut(t * n);
+        let v = &mut rest[..n];
+        let e = &lat.emissions[t * n..(t + 1) * n];
+        for j in 0..n {
+            let into = if t == 0 {
+                view.start[j]
+            } else {
+                let u = &done[(t - 1) * n..];
+                let mut x = 0.0;
+                for i in 0..n {
+                    x += u[i] * a[i * n + j];
+                }
+                x
+            };
+            v[j] = into * e[j];
+        }
+        let c: f64 = v.iter().sum();
+        if c.partial_cmp(&0.0) != Some(core::cmp::Ordering::Greater) {
+            return f64::NEG_INFINITY;
+        }
+        normalise_by(v, c);
+        lat.scales[t] = c;
+        log_p.push(c);
+    }
+    beta.fill(1.0);
+    for t in (0..t_len).rev() {
+        let alpha_t = &lat.alpha[t * n..(t + 1) * n];
+        for j in 0..n {
+            gamma[j] = alpha_t[j] * beta[j];
+        }
+        count_emissions(
+            view,
+            &symbols[t * s_count..(t + 1) * s_count],
+            gamma,
+            acc.emission,
+        );
+        if t == 0 {
+            for j in 0..n {
+                acc.start[j] += gamma[j];
+            }
+            break;
+        }
+        let e = &lat.emissions[t * n..(t + 1) * n];
+        for j in 0..n {
+            w[j] = e[j] * beta[j];
+        }
+        normalise_by(w, lat.scales[t]);
+        let alpha_prev = &lat.alpha[(t - 1) * n..t * n];
+        for i in 0..n {
+            let row = &a[i * n..(i + 1) * n];
+            let acc_row = &mut acc.transition[i * n..(i + 1) * n];
+            let mut b = 0.0;
+            for j in 0..n {
+                let aw = row[j] * w[j];
+                acc_row[j] += alpha_prev[i] * aw;
+                b += aw;
+            }
+            beta[i] = b;
+        }
+    }
+    log_p.total()
 }
 
 /// Divides a count row by its sum (plus `eps` per entry), keeping zeros of

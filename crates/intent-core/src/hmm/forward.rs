@@ -225,13 +225,32 @@ pub(crate) fn transition5(model: &HmmView<'_>) -> [[f64; 5]; 5] {
     a
 }
 
+/// Whether a 5-state transition matrix is upper bidiagonal (left-right with
+/// a maximum jump of one, the paper's topology): a_ij = 0 unless j ∈ {i, i+1}.
+pub(crate) fn is_bidiagonal5(transition: &[f64]) -> bool {
+    transition
+        .iter()
+        .enumerate()
+        .all(|(k, &a)| a == 0.0 || matches!((k % 5).wrapping_sub(k / 5), 0 | 1))
+}
+
 /// `u · A` for N = 5, each sum as a balanced tree (shorter dependency chain).
+/// With `BAND` (A upper bidiagonal) the known zero terms are skipped; the
+/// result is bit-identical, since adding an exact zero changes nothing.
 #[inline(always)]
-fn step5(u: &[f64; 5], a: &[[f64; 5]; 5]) -> [f64; 5] {
+fn step5<const BAND: bool>(u: &[f64; 5], a: &[[f64; 5]; 5]) -> [f64; 5] {
     let mut v = [0.0; 5];
-    for (j, vj) in v.iter_mut().enumerate() {
-        *vj =
-            (u[0] * a[0][j] + u[1] * a[1][j]) + (u[2] * a[2][j] + u[3] * a[3][j]) + u[4] * a[4][j];
+    if BAND {
+        v[0] = u[0] * a[0][0];
+        for j in 1..5 {
+            v[j] = u[j - 1] * a[j - 1][j] + u[j] * a[j][j];
+        }
+    } else {
+        for (j, vj) in v.iter_mut().enumerate() {
+            *vj = (u[0] * a[0][j] + u[1] * a[1][j])
+                + (u[2] * a[2][j] + u[3] * a[3][j])
+                + u[4] * a[4][j];
+        }
     }
     v
 }
@@ -243,6 +262,14 @@ fn sum5(u: &[f64; 5]) -> f64 {
 
 /// Lazily rescaled forward for N = 5; `None` asks for the per-step fallback.
 fn lazy5(model: &HmmView<'_>, window: &Window<'_>) -> Option<f64> {
+    if is_bidiagonal5(model.transition) {
+        lazy5_kernel::<true>(model, window)
+    } else {
+        lazy5_kernel::<false>(model, window)
+    }
+}
+
+fn lazy5_kernel<const BAND: bool>(model: &HmmView<'_>, window: &Window<'_>) -> Option<f64> {
     let a = transition5(model);
     let mut tuples = window.iter();
     let first = tuples.next()?;
@@ -260,7 +287,7 @@ fn lazy5(model: &HmmView<'_>, window: &Window<'_>) -> Option<f64> {
         u.iter_mut().for_each(|x| *x *= r);
     }
     for tuple in tuples {
-        let mut v = step5(&u, &a);
+        let mut v = step5::<BAND>(&u, &a);
         mul_emission5(model, tuple, &mut v);
         u = v;
         let s = sum5(&u);
@@ -276,86 +303,127 @@ fn lazy5(model: &HmmView<'_>, window: &Window<'_>) -> Option<f64> {
     Some(log_scale + ln(sum5(&u)))
 }
 
-/// Four N = 5 models advanced in lock-step over the same window (independent
-/// dependency chains interleave); `None` for a model that needs the per-step
-/// fallback.
-// Index loops: the same (i, j, k) addresses three differently shaped arrays.
+/// Lanes of the lock-step scorer: models advanced together.
+const LANES: usize = 4;
+
+/// `v[j][k] *= b_j^{(k)}(tuple)` for the four lock-step models.
+#[inline(always)]
+fn mul_emission5x4(models: &[&HmmView<'_>; LANES], tuple: &[u16], v: &mut [[f64; LANES]; 5]) {
+    let mut offset = 0;
+    for (&o, &m) in tuple.iter().zip(models[0].shape.n_symbols()) {
+        let start = offset + usize::from(o);
+        for (k, model) in models.iter().enumerate() {
+            let column = &model.emission[start..start + 4 * m + 1];
+            v[0][k] *= column[0];
+            v[1][k] *= column[m];
+            v[2][k] *= column[2 * m];
+            v[3][k] *= column[3 * m];
+            v[4][k] *= column[4 * m];
+        }
+        offset += 5 * m;
+    }
+}
+
+/// Rescales the lanes whose sum fell below [`RESCALE_BELOW`]; marks as
+/// failed (and resets) those below [`FALLBACK_BELOW`].
+#[inline(always)]
+fn rescale5x4(u: &mut [[f64; LANES]; 5], log_scale: &mut [f64; LANES], failed: &mut [bool; LANES]) {
+    let mut s = [0.0; LANES];
+    for (k, sk) in s.iter_mut().enumerate() {
+        *sk = (u[0][k] + u[1][k]) + (u[2][k] + u[3][k]) + u[4][k];
+    }
+    if s.iter().any(|&x| x < RESCALE_BELOW) {
+        for (k, &sk) in s.iter().enumerate() {
+            if sk < RESCALE_BELOW {
+                if sk < FALLBACK_BELOW {
+                    failed[k] = true;
+                    // Keep the lane finite; its result is discarded.
+                    u.iter_mut().for_each(|row| row[k] = 0.2);
+                } else {
+                    log_scale[k] += ln(sk);
+                    let r = 1.0 / sk;
+                    u.iter_mut().for_each(|row| row[k] *= r);
+                }
+            }
+        }
+    }
+}
+
+/// Four N = 5 models advanced in lock-step over the same window (their
+/// independent dependency chains interleave); `None` for a model that needs
+/// the per-step fallback.
+pub(crate) fn lockstep5x4(
+    models: [&HmmView<'_>; LANES],
+    window: &Window<'_>,
+) -> [Option<f64>; LANES] {
+    if models.iter().all(|m| is_bidiagonal5(m.transition)) {
+        lockstep5x4_kernel::<true>(models, window)
+    } else {
+        lockstep5x4_kernel::<false>(models, window)
+    }
+}
+
+// Index loops: the same (i, j, k) addresses differently shaped arrays.
 #[allow(clippy::needless_range_loop)]
-pub(crate) fn lockstep5x4(models: [&HmmView<'_>; 4], window: &Window<'_>) -> [Option<f64>; 4] {
-    const K: usize = 4;
-    // at[i][j][k] = a_ij of model k: the innermost loop runs over models.
-    let mut at = [[[0.0; K]; 5]; 5];
-    let mut u = [[0.0; K]; 5];
+fn lockstep5x4_kernel<const BAND: bool>(
+    models: [&HmmView<'_>; LANES],
+    window: &Window<'_>,
+) -> [Option<f64>; LANES] {
+    // at[i][j][k] = a_ij of model k: the innermost index runs over models.
+    let mut at = [[[0.0; LANES]; 5]; 5];
+    let mut u = [[0.0; LANES]; 5];
     for (k, model) in models.iter().enumerate() {
-        for i in 0..5 {
-            for j in 0..5 {
-                at[i][j][k] = model.transition[i * 5 + j];
+        for (i, (row, src)) in at
+            .iter_mut()
+            .zip(model.transition.chunks_exact(5))
+            .enumerate()
+        {
+            for (cell, &a) in row.iter_mut().zip(src) {
+                cell[k] = a;
             }
             u[i][k] = model.start[i];
         }
     }
-    let mut log_scale = [0.0; K];
-    let mut failed = [false; K];
+    let mut log_scale = [0.0; LANES];
+    let mut failed = [false; LANES];
     let mut tuples = window.iter();
     let Some(first) = tuples.next() else {
-        return [None; K];
+        return [None; LANES];
     };
-    let emit = |tuple: &[u16], v: &mut [[f64; K]; 5]| {
-        let mut offset = 0;
-        for (&o, &m) in tuple.iter().zip(models[0].shape.n_symbols()) {
-            let start = offset + usize::from(o);
-            for (k, model) in models.iter().enumerate() {
-                let column = &model.emission[start..start + 4 * m + 1];
-                v[0][k] *= column[0];
-                v[1][k] *= column[m];
-                v[2][k] *= column[2 * m];
-                v[3][k] *= column[3 * m];
-                v[4][k] *= column[4 * m];
+    mul_emission5x4(&models, first, &mut u);
+    rescale5x4(&mut u, &mut log_scale, &mut failed);
+    for tuple in tuples {
+        // Gather the emissions first so the product below stays vectorised.
+        let mut e = [[1.0; LANES]; 5];
+        mul_emission5x4(&models, tuple, &mut e);
+        let mut v = [[0.0; LANES]; 5];
+        if BAND {
+            for k in 0..LANES {
+                v[0][k] = u[0][k] * at[0][0][k] * e[0][k];
             }
-            offset += 5 * m;
-        }
-    };
-    let rescale = |u: &mut [[f64; K]; 5], log_scale: &mut [f64; K], failed: &mut [bool; K]| {
-        let mut s = [0.0; K];
-        for (k, sk) in s.iter_mut().enumerate() {
-            *sk = (u[0][k] + u[1][k]) + (u[2][k] + u[3][k]) + u[4][k];
-        }
-        if s.iter().any(|&x| x < RESCALE_BELOW) {
-            for k in 0..K {
-                if s[k] < RESCALE_BELOW {
-                    if s[k] < FALLBACK_BELOW {
-                        failed[k] = true;
-                        // Keep the lane finite; its result is discarded.
-                        u.iter_mut().for_each(|row| row[k] = 0.2);
-                    } else {
-                        log_scale[k] += ln(s[k]);
-                        let r = 1.0 / s[k];
-                        u.iter_mut().for_each(|row| row[k] *= r);
-                    }
+            for j in 1..5 {
+                for k in 0..LANES {
+                    v[j][k] = (u[j - 1][k] * at[j - 1][j][k] + u[j][k] * at[j][j][k]) * e[j][k];
+                }
+            }
+        } else {
+            for j in 0..5 {
+                for k in 0..LANES {
+                    v[j][k] = ((u[0][k] * at[0][j][k] + u[1][k] * at[1][j][k])
+                        + (u[2][k] * at[2][j][k] + u[3][k] * at[3][j][k])
+                        + u[4][k] * at[4][j][k])
+                        * e[j][k];
                 }
             }
         }
-    };
-    emit(first, &mut u);
-    rescale(&mut u, &mut log_scale, &mut failed);
-    for tuple in tuples {
-        let mut v = [[0.0; K]; 5];
-        for (j, vj) in v.iter_mut().enumerate() {
-            for k in 0..K {
-                vj[k] = (u[0][k] * at[0][j][k] + u[1][k] * at[1][j][k])
-                    + (u[2][k] * at[2][j][k] + u[3][k] * at[3][j][k])
-                    + u[4][k] * at[4][j][k];
-            }
-        }
-        emit(tuple, &mut v);
         u = v;
-        rescale(&mut u, &mut log_scale, &mut failed);
+        rescale5x4(&mut u, &mut log_scale, &mut failed);
     }
-    let mut out = [None; K];
-    for k in 0..K {
+    let mut out = [None; LANES];
+    for (k, o) in out.iter_mut().enumerate() {
         if !failed[k] {
             let s = (u[0][k] + u[1][k]) + (u[2][k] + u[3][k]) + u[4][k];
-            out[k] = Some(log_scale[k] + ln(s));
+            *o = Some(log_scale[k] + ln(s));
         }
     }
     out
