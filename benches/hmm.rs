@@ -68,18 +68,24 @@ pub fn benches(c: &mut Criterion) {
     let mut log_priors = [0.0; 4];
     uniform_log_priors(&mut log_priors);
     let classifier = Classifier::new(&views, &log_priors).unwrap();
+    let mut buffer = vec![0.0; Classifier::packed_len(&views)];
+    let packed = Classifier::new_packed(&views, &log_priors, &mut buffer).unwrap();
     let (mut ll, mut post) = ([0.0; 4], [0.0; 4]);
     for t in [40usize, 10_000] {
         let obs = symbols(8, t);
         let window = Window::new(&obs, 2).unwrap();
         group.throughput(Throughput::Elements(4 * t as u64));
-        group.bench_with_input(BenchmarkId::new("model_steps", t), &t, |b, _| {
-            b.iter(|| {
-                classifier
-                    .classify(black_box(&window), &mut work, &mut ll, &mut post)
-                    .unwrap()
-            })
-        });
+        for (name, c) in [
+            ("model_steps", &classifier),
+            ("packed_model_steps", &packed),
+        ] {
+            group.bench_with_input(BenchmarkId::new(name, t), &t, |b, _| {
+                b.iter(|| {
+                    c.classify(black_box(&window), &mut work, &mut ll, &mut post)
+                        .unwrap()
+                })
+            });
+        }
     }
     group.finish();
 

@@ -947,7 +947,9 @@ fn classifier_recovers_classes_of_sampled_sequences() {
     let views: Vec<HmmView<'_>> = trained.iter().map(|m| m.view()).collect();
     let mut log_priors = vec![0.0; 5];
     uniform_log_priors(&mut log_priors);
-    let classifier = Classifier::new(&views, &log_priors).unwrap();
+    let mut buffer = vec![0.0; Classifier::packed_len(&views)];
+    assert_eq!(buffer.len(), 16 * 20, "one lock-step group of 16 symbols");
+    let classifier = Classifier::new_packed(&views, &log_priors, &mut buffer).unwrap();
     let mut work = vec![0.0; classifier.workspace_len()];
     let (mut ll, mut post) = (vec![0.0; 5], vec![0.0; 5]);
     let (mut labels, mut decisions) = (Vec::new(), Vec::new());
@@ -1290,6 +1292,24 @@ fn bad_inputs_give_specific_errors() {
     ));
     let pair = [model, model];
     let even = [0.0, 0.0];
+    assert_eq!(
+        Classifier::packed_len(&[model; 4]),
+        0,
+        "N = 2: no lock-step group"
+    );
+    let shape5 = Shape::new(5, &ms).unwrap();
+    let (mut s5, mut a5, mut b5) = ([0.0; 5], [0.0; 25], [0.0; 25]);
+    init_random(&shape5, Topology::default(), 1, &mut s5, &mut a5, &mut b5).unwrap();
+    let five = HmmView::new(shape5, &s5, &a5, &b5).unwrap();
+    assert_eq!(Classifier::packed_len(&[five; 4]), 5 * 20);
+    assert!(matches!(
+        Classifier::new_packed(&[five; 4], &[0.0; 4], &mut [0.0; 99]),
+        Err(Error::BufferTooSmall {
+            what: "buffer",
+            required: 100,
+            actual: 99
+        })
+    ));
     let classifier = Classifier::new(&pair, &even).unwrap();
     assert!(matches!(
         classifier.classify(

@@ -110,8 +110,9 @@ fn classifier_is_allocation_free() {
     let mut work = vec![0.0; 2 * N];
     let (mut ll, mut post) = ([0.0; 4], [0.0; 4]);
     let mut confusion = [0u64; 16];
+    let mut packed = vec![0.0; Classifier::packed_len(&views)];
     let (decided, allocations) = count_allocations(|| {
-        let classifier = Classifier::new(&views, &log_priors).unwrap();
+        let classifier = Classifier::new_packed(&views, &log_priors, &mut packed).unwrap();
         let w = Window::new(&obs, 2).unwrap();
         let decided = classifier
             .classify(&w, &mut work, &mut ll, &mut post)

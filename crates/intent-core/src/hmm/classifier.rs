@@ -2,7 +2,9 @@
 //! the class of the most likely model): per-class log-likelihoods, log-priors,
 //! posteriors by a stable softmax, the argmax, and a confusion matrix.
 
-use super::forward::{check_window, lockstep5x4, normalised, score_unchecked};
+use super::forward::{
+    check_window, lockstep5x4, normalised, pack_group5x4, score_unchecked, PACKED_BLOCK,
+};
 use super::model::HmmView;
 use super::window::Window;
 use super::workspace::{check_buffer, forward_workspace_len};
@@ -118,12 +120,48 @@ fn softmax(log_likelihoods: &[f64], log_priors: &[f64], posteriors: &mut [f64]) 
 ///
 /// The models must share their streams and alphabets; their state counts
 /// may differ. Runs of four consecutive N = 5 models are scored in lock-step
-/// (same results as one at a time, to rounding).
+/// (same results as one at a time, to rounding); [`Classifier::new_packed`]
+/// also copies their emissions into a lane-major table in a caller buffer,
+/// which makes each lock-step read contiguous (same results, bit for bit).
 #[derive(Clone, Copy, Debug)]
 pub struct Classifier<'m, 'a> {
     models: &'m [HmmView<'a>],
     log_priors: &'m [f64],
     max_states: usize,
+    packed: Option<&'m [f64]>,
+}
+
+/// A scoring unit: four consecutive N = 5 models in lock-step, or one model.
+#[derive(Clone, Copy)]
+enum Unit {
+    /// Models k..k+4 in lock-step.
+    Group(usize),
+    /// Model k alone.
+    Single(usize),
+}
+
+/// The scoring units of `models`, in order.
+fn units<'s>(models: &'s [HmmView<'_>]) -> impl Iterator<Item = Unit> + 's {
+    let mut k = 0;
+    core::iter::from_fn(move || {
+        if k >= models.len() {
+            return None;
+        }
+        if k + 4 <= models.len() && models[k..k + 4].iter().all(|m| m.n_states() == 5) {
+            k += 4;
+            Some(Unit::Group(k - 4))
+        } else {
+            k += 1;
+            Some(Unit::Single(k - 1))
+        }
+    })
+}
+
+/// Number of lock-step groups of `models`.
+fn group_count(models: &[HmmView<'_>]) -> usize {
+    units(models)
+        .filter(|u| matches!(u, Unit::Group(_)))
+        .count()
 }
 
 impl<'m, 'a> Classifier<'m, 'a> {
@@ -173,7 +211,46 @@ impl<'m, 'a> Classifier<'m, 'a> {
             models,
             log_priors,
             max_states,
+            packed: None,
         })
+    }
+
+    /// Length of the buffer [`Classifier::new_packed`] needs for `models`:
+    /// Σ_s M_s · 20 per lock-step group of four consecutive N = 5 models
+    /// (0 if there is none).
+    pub fn packed_len(models: &[HmmView<'_>]) -> usize {
+        let Some(first) = models.first() else {
+            return 0;
+        };
+        let symbols: usize = first.shape.n_symbols().iter().sum();
+        group_count(models) * symbols * PACKED_BLOCK
+    }
+
+    /// As [`Classifier::new`], and packs the lock-step groups' emissions into
+    /// `buffer` (at least [`Classifier::packed_len`] elements), which the
+    /// classifier then reads instead of the models' emission slices.
+    ///
+    /// # Errors
+    /// As [`Classifier::new`]; [`Error::BufferTooSmall`] for a short buffer.
+    pub fn new_packed(
+        models: &'m [HmmView<'a>],
+        log_priors: &'m [f64],
+        buffer: &'m mut [f64],
+    ) -> Result<Self, Error> {
+        let mut classifier = Self::new(models, log_priors)?;
+        let len = Self::packed_len(models);
+        check_buffer("buffer", len, buffer.len())?;
+        let per_group = len / group_count(models).max(1);
+        let mut chunks = buffer.chunks_exact_mut(per_group.max(1));
+        for unit in units(models) {
+            if let (Unit::Group(k), Some(chunk)) = (unit, chunks.next()) {
+                let group = [&models[k], &models[k + 1], &models[k + 2], &models[k + 3]];
+                pack_group5x4(group, chunk);
+            }
+        }
+        let packed: &'m [f64] = buffer;
+        classifier.packed = Some(&packed[..len]);
+        Ok(classifier)
     }
 
     /// Number of classes C.
@@ -220,26 +297,30 @@ impl<'m, 'a> Classifier<'m, 'a> {
         // All models share model 0's alphabets, so one check covers them.
         check_window(&self.models[0], window)?;
         check_buffer("work", self.workspace_len(), work.len())?;
-        let mut k = 0;
-        while k < c {
-            if k + 4 <= c && self.models[k..k + 4].iter().all(|m| m.n_states() == 5) {
-                let group = [
-                    &self.models[k],
-                    &self.models[k + 1],
-                    &self.models[k + 2],
-                    &self.models[k + 3],
-                ];
-                let results = lockstep5x4(group, window);
-                for (g, result) in results.iter().enumerate() {
-                    log_likelihoods[k + g] = match result {
-                        Some(ll) => *ll,
-                        None => normalised(group[g], window, work),
-                    };
+        let models = self.models;
+        let per_group = self
+            .packed
+            .map_or(0, |p| p.len() / group_count(models).max(1));
+        let mut g = 0;
+        for unit in units(models) {
+            match unit {
+                Unit::Group(k) => {
+                    let group = [&models[k], &models[k + 1], &models[k + 2], &models[k + 3]];
+                    let table = self
+                        .packed
+                        .and_then(|p| p.get(g * per_group..(g + 1) * per_group));
+                    g += 1;
+                    let results = lockstep5x4(group, table, window);
+                    for (lane, result) in results.iter().enumerate() {
+                        log_likelihoods[k + lane] = match result {
+                            Some(value) => *value,
+                            None => normalised(group[lane], window, work),
+                        };
+                    }
                 }
-                k += 4;
-            } else {
-                log_likelihoods[k] = score_unchecked(&self.models[k], window, work);
-                k += 1;
+                Unit::Single(k) => {
+                    log_likelihoods[k] = score_unchecked(&models[k], window, work);
+                }
             }
         }
         Ok(())

@@ -19,6 +19,12 @@
 //! on the serial dependency chain from one step to the next) and falls back
 //! to per-step normalisation, with logarithms of products of scales taken
 //! before they underflow, if one step shrinks the sum below [`FALLBACK_BELOW`].
+//!
+//! Fast paths, chosen at run time and equal to the general recursion to
+//! rounding: N = 5 uses fixed-size arrays and balanced sums; an upper
+//! bidiagonal A (left-right with a maximum jump of one, the paper's model)
+//! skips its exact-zero terms (bit-identical); the classifier advances runs
+//! of four N = 5 models in lock-step so their independent chains overlap.
 
 use super::model::HmmView;
 use super::window::Window;
@@ -324,6 +330,69 @@ fn mul_emission5x4(models: &[&HmmView<'_>; LANES], tuple: &[u16], v: &mut [[f64;
     }
 }
 
+/// Elements per (stream, symbol) in a packed lock-step emission table: one
+/// value per state and lane.
+pub(crate) const PACKED_BLOCK: usize = 5 * LANES;
+
+/// Writes the lane-major emission table of a lock-step group of four N = 5
+/// models sharing alphabets: entry `((Σ_{r<s} M_r + o) · 5 + j) · 4 + k` =
+/// b_j^s(o) of model k, so one step reads 20 contiguous values per stream.
+/// `out` holds at least Σ_s M_s · 20 elements.
+pub(crate) fn pack_group5x4(models: [&HmmView<'_>; LANES], out: &mut [f64]) {
+    let mut offset = 0;
+    let mut symbol_base = 0;
+    for &m in models[0].shape.n_symbols() {
+        for o in 0..m {
+            let block = &mut out[(symbol_base + o) * PACKED_BLOCK..][..PACKED_BLOCK];
+            for j in 0..5 {
+                for (k, model) in models.iter().enumerate() {
+                    block[j * LANES + k] = model.emission[offset + j * m + o];
+                }
+            }
+        }
+        offset += 5 * m;
+        symbol_base += m;
+    }
+}
+
+/// `v[j][k] *= b_j^{(k)}(tuple)` from a packed table ([`pack_group5x4`]);
+/// the same products in the same order as [`mul_emission5x4`].
+#[inline(always)]
+fn mul_emission5x4_packed(
+    table: &[f64],
+    n_symbols: &[usize],
+    tuple: &[u16],
+    v: &mut [[f64; LANES]; 5],
+) {
+    let mut symbol_base = 0;
+    for (&o, &m) in tuple.iter().zip(n_symbols) {
+        let start = (symbol_base + usize::from(o)) * PACKED_BLOCK;
+        let block = &table[start..start + PACKED_BLOCK];
+        for (j, row) in v.iter_mut().enumerate() {
+            for (k, x) in row.iter_mut().enumerate() {
+                *x *= block[j * LANES + k];
+            }
+        }
+        symbol_base += m;
+    }
+}
+
+/// The emission gather of the lock-step kernel, from the models or a packed table.
+#[inline(always)]
+fn emit5x4<const PACKED: bool>(
+    models: &[&HmmView<'_>; LANES],
+    table: &[f64],
+    n_symbols: &[usize],
+    tuple: &[u16],
+    v: &mut [[f64; LANES]; 5],
+) {
+    if PACKED {
+        mul_emission5x4_packed(table, n_symbols, tuple, v);
+    } else {
+        mul_emission5x4(models, tuple, v);
+    }
+}
+
 /// Rescales the lanes whose sum fell below [`RESCALE_BELOW`]; marks as
 /// failed (and resets) those below [`FALLBACK_BELOW`].
 #[inline(always)]
@@ -352,23 +421,29 @@ fn rescale5x4(u: &mut [[f64; LANES]; 5], log_scale: &mut [f64; LANES], failed: &
 /// Four N = 5 models advanced in lock-step over the same window (their
 /// independent dependency chains interleave); `None` for a model that needs
 /// the per-step fallback.
+/// `packed`, if given, is the group's table from [`pack_group5x4`].
 pub(crate) fn lockstep5x4(
     models: [&HmmView<'_>; LANES],
+    packed: Option<&[f64]>,
     window: &Window<'_>,
 ) -> [Option<f64>; LANES] {
-    if models.iter().all(|m| is_bidiagonal5(m.transition)) {
-        lockstep5x4_kernel::<true>(models, window)
-    } else {
-        lockstep5x4_kernel::<false>(models, window)
+    let band = models.iter().all(|m| is_bidiagonal5(m.transition));
+    match (band, packed) {
+        (true, Some(table)) => lockstep5x4_kernel::<true, true>(models, table, window),
+        (false, Some(table)) => lockstep5x4_kernel::<false, true>(models, table, window),
+        (true, None) => lockstep5x4_kernel::<true, false>(models, &[], window),
+        (false, None) => lockstep5x4_kernel::<false, false>(models, &[], window),
     }
 }
 
 // Index loops: the same (i, j, k) addresses differently shaped arrays.
 #[allow(clippy::needless_range_loop)]
-fn lockstep5x4_kernel<const BAND: bool>(
+fn lockstep5x4_kernel<const BAND: bool, const PACKED: bool>(
     models: [&HmmView<'_>; LANES],
+    table: &[f64],
     window: &Window<'_>,
 ) -> [Option<f64>; LANES] {
+    let n_symbols = models[0].shape.n_symbols();
     // at[i][j][k] = a_ij of model k: the innermost index runs over models.
     let mut at = [[[0.0; LANES]; 5]; 5];
     let mut u = [[0.0; LANES]; 5];
@@ -390,12 +465,16 @@ fn lockstep5x4_kernel<const BAND: bool>(
     let Some(first) = tuples.next() else {
         return [None; LANES];
     };
-    mul_emission5x4(&models, first, &mut u);
+    emit5x4::<PACKED>(&models, table, n_symbols, first, &mut u);
     rescale5x4(&mut u, &mut log_scale, &mut failed);
+    // Σ α̂ never grows (c_t ≤ 1), so checking it every other step sees every
+    // fall below the thresholds that a per-step check would, one step later
+    // at most, and the thresholds leave room for two steps.
+    let mut odd = false;
     for tuple in tuples {
         // Gather the emissions first so the product below stays vectorised.
         let mut e = [[1.0; LANES]; 5];
-        mul_emission5x4(&models, tuple, &mut e);
+        emit5x4::<PACKED>(&models, table, n_symbols, tuple, &mut e);
         let mut v = [[0.0; LANES]; 5];
         if BAND {
             for k in 0..LANES {
@@ -417,8 +496,12 @@ fn lockstep5x4_kernel<const BAND: bool>(
             }
         }
         u = v;
-        rescale5x4(&mut u, &mut log_scale, &mut failed);
+        if odd {
+            rescale5x4(&mut u, &mut log_scale, &mut failed);
+        }
+        odd = !odd;
     }
+    rescale5x4(&mut u, &mut log_scale, &mut failed);
     let mut out = [None; LANES];
     for (k, o) in out.iter_mut().enumerate() {
         if !failed[k] {
