@@ -1,1 +1,640 @@
-//! The online recogniser: one velocity sample in, an intent decision out.
+//! The online recogniser: one velocity sample in, an intent decision out
+//! (SPEC §3.5).
+//!
+//! Per sample: split the velocity against the reference direction
+//! ([`crate::decompose`]), push the two components into two PSD framers.
+//! Whenever a frame completes (every `hop` samples): turn both spectra into
+//! features, encode each with its stream's codebook, append the symbol pair
+//! to a ring of the last W frames, score the ring under every class model,
+//! turn the scores into posteriors and update the decision with hysteresis.
+//!
+//! The recogniser owns only fixed-size state (no allocation, no borrow); the
+//! trained model is a [`RecognizerModel`] of views over the caller's slices,
+//! passed to every [`Recognizer::push`]. That keeps one model shareable by
+//! many recognisers and lets owned wrappers (Python, the simulator) hold both
+//! without self-references.
+//!
+//! # Examples
+//! ```
+//! use intent_core::hmm::{HmmView, Shape};
+//! use intent_core::recognizer::{Recognizer, RecognizerConfig, RecognizerModel};
+//! use intent_core::vq::Codebook;
+//! use intent_core::Vec2;
+//!
+//! // Two one-codeword codebooks of 9-D spectra and one single-state model per
+//! // class: the smallest model there is (a real one comes from training).
+//! let codewords = [0.0f32; 9];
+//! let book = Codebook::new(&codewords, 9)?;
+//! let symbols = [1usize, 1];
+//! let shape = Shape::new(1, &symbols)?;
+//! let one = HmmView::new(shape, &[1.0], &[1.0], &[1.0, 1.0])?;
+//! let models = [one, one];
+//! let log_priors = [0.0f64.ln(), 1.0f64.ln()]; // class 1 certain
+//! let model = RecognizerModel::new(book, book, &models, &log_priors)?;
+//!
+//! let config = RecognizerConfig { window: 2, min_frames: 1, ..RecognizerConfig::default() };
+//! let mut recognizer = Recognizer::new(config, &model)?;
+//! let mut last = None;
+//! for _ in 0..40 {
+//!     last = recognizer.push(&model, Vec2::new(0.01, 0.0), Vec2::new(1.0, 0.0))?.decision;
+//! }
+//! assert_eq!(last, Some(1));
+//! # Ok::<(), intent_core::Error>(())
+//! ```
+
+use crate::decompose::decompose_planar;
+use crate::geometry::{self, Vec2, Vector};
+use crate::hmm::{Classifier, HmmView, Window};
+use crate::psd::{FrameConfig, Framer, MAX_BINS};
+use crate::vq::Codebook;
+use crate::Error;
+
+/// Number of observation streams: the velocity along and across the reference.
+pub const N_STREAMS: usize = 2;
+/// Longest window of frames the recogniser can hold.
+pub const MAX_WINDOW: usize = 64;
+/// Most class models the recogniser can score.
+pub const MAX_CLASSES: usize = 8;
+/// Most states a class model may have.
+pub const MAX_STATES: usize = 32;
+
+/// How a PSD vector becomes the feature vector the codebooks quantise.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[cfg_attr(feature = "serde", serde(rename_all = "snake_case"))]
+pub enum Features {
+    /// The PSD bins as they are, (m/s)² per bin (the paper).
+    #[default]
+    Power,
+    /// ln(P + floor) per bin: spectra of slow and fast motions differ by
+    /// orders of magnitude, and a Euclidean codebook on raw power spends
+    /// nearly all its codewords on the fastest frames. `floor` in (m/s)²
+    /// keeps a still hand finite.
+    LogPower {
+        /// Added to every bin before the logarithm, (m/s)²; must be > 0.
+        floor: f32,
+    },
+}
+
+impl Features {
+    /// Checks the parameters.
+    ///
+    /// # Errors
+    /// [`Error::OutOfRange`] for a log floor that is not finite and > 0.
+    pub fn validate(&self) -> Result<(), Error> {
+        match *self {
+            Features::Power => Ok(()),
+            Features::LogPower { floor } if floor.is_finite() && floor > 0.0 => Ok(()),
+            Features::LogPower { .. } => Err(Error::OutOfRange {
+                what: "features.floor (must be finite and > 0)",
+            }),
+        }
+    }
+
+    /// Turns PSD bins into features in place.
+    pub fn apply(&self, bins: &mut [f32]) {
+        if let Features::LogPower { floor } = *self {
+            for b in bins.iter_mut() {
+                *b = crate::math::lnf(*b + floor);
+            }
+        }
+    }
+}
+
+/// Settings of the online recogniser.
+#[derive(Clone, Copy, Debug, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+pub struct RecognizerConfig {
+    /// PSD framing of both streams (default k = 16, hop 8, symmetric Hamming).
+    pub framing: FrameConfig,
+    /// Feature transform before quantisation.
+    pub features: Features,
+    /// W: frames in the scored window (default 8: 16 + 7·8 = 72 samples,
+    /// 0.72 s at 100 Hz). Training windows must have the same length.
+    pub window: usize,
+    /// Frames the ring must hold before the first decision (1..=window;
+    /// default = window).
+    pub min_frames: usize,
+    /// Velocity sample rate, Hz (the paper's 100 Hz).
+    pub sample_rate_hz: f64,
+    /// How long a new class must lead, s, before the decision switches to it
+    /// (rounded up to whole frame hops; 0 switches at once). Default 0.16 s
+    /// (two hops at the default framing).
+    pub hysteresis_s: f64,
+}
+
+impl Default for RecognizerConfig {
+    fn default() -> Self {
+        Self {
+            framing: FrameConfig::default(),
+            features: Features::Power,
+            window: 8,
+            min_frames: 8,
+            sample_rate_hz: 100.0,
+            hysteresis_s: 0.16,
+        }
+    }
+}
+
+impl RecognizerConfig {
+    /// Checks the settings.
+    ///
+    /// # Errors
+    /// [`Error::ZeroSize`] for a zero window or min_frames,
+    /// [`Error::BufferTooSmall`] for a window above [`MAX_WINDOW`],
+    /// [`Error::OutOfRange`] for min_frames above the window, a sample rate
+    /// that is not finite and > 0, a hysteresis that is not finite and ≥ 0,
+    /// or a bad feature floor.
+    pub fn validate(&self) -> Result<(), Error> {
+        if self.window == 0 {
+            return Err(Error::ZeroSize { what: "window" });
+        }
+        if self.window > MAX_WINDOW {
+            return Err(Error::BufferTooSmall {
+                what: "recogniser window capacity (MAX_WINDOW)",
+                required: self.window,
+                actual: MAX_WINDOW,
+            });
+        }
+        if self.min_frames == 0 {
+            return Err(Error::ZeroSize { what: "min_frames" });
+        }
+        if self.min_frames > self.window {
+            return Err(Error::OutOfRange {
+                what: "min_frames (must not exceed window)",
+            });
+        }
+        if !(self.sample_rate_hz.is_finite() && self.sample_rate_hz > 0.0) {
+            return Err(Error::OutOfRange {
+                what: "sample_rate_hz (must be finite and > 0)",
+            });
+        }
+        if !(self.hysteresis_s.is_finite() && self.hysteresis_s >= 0.0) {
+            return Err(Error::OutOfRange {
+                what: "hysteresis_s (must be finite and >= 0)",
+            });
+        }
+        self.features.validate()
+    }
+
+    /// Time between two frames, s.
+    pub fn frame_period_s(&self) -> f64 {
+        self.framing.hop() as f64 / self.sample_rate_hz
+    }
+
+    /// Samples one training window spans: k + (W − 1)·hop.
+    pub fn window_samples(&self) -> usize {
+        self.framing.frame_len() + (self.window.saturating_sub(1)) * self.framing.hop()
+    }
+
+    /// Consecutive scorings a new leader needs before the decision switches.
+    fn hysteresis_frames(&self) -> u32 {
+        let frames = libm::ceil(self.hysteresis_s / self.frame_period_s() - 1e-9);
+        if frames <= 0.0 {
+            0
+        } else if frames >= f64::from(u32::MAX) {
+            u32::MAX
+        } else {
+            frames as u32
+        }
+    }
+}
+
+/// A trained recogniser model: one codebook per stream and one HMM per class,
+/// as views over the caller's slices.
+#[derive(Clone, Copy, Debug)]
+pub struct RecognizerModel<'a> {
+    codebooks: [Codebook<'a>; N_STREAMS],
+    classifier: Classifier<'a, 'a>,
+}
+
+impl<'a> RecognizerModel<'a> {
+    /// Puts the parts together: `parallel` quantises the spectra of the
+    /// velocity along the reference, `orthogonal` those across it; class k is
+    /// `models[k]` with log-prior `log_priors[k]`.
+    ///
+    /// # Errors
+    /// [`Error::Mismatch`] unless both codebooks have the same dimension,
+    /// every model has two streams whose alphabets are the codebook sizes;
+    /// [`Error::BufferTooSmall`] for more than [`MAX_CLASSES`] classes or a
+    /// model above [`MAX_STATES`] states; the classifier's own errors.
+    pub fn new(
+        parallel: Codebook<'a>,
+        orthogonal: Codebook<'a>,
+        models: &'a [HmmView<'a>],
+        log_priors: &'a [f64],
+    ) -> Result<Self, Error> {
+        if parallel.dim() != orthogonal.dim() {
+            return Err(Error::Mismatch {
+                what: "dimension of the orthogonal codebook vs the parallel one",
+                expected: parallel.dim(),
+                actual: orthogonal.dim(),
+            });
+        }
+        if models.len() > MAX_CLASSES {
+            return Err(Error::BufferTooSmall {
+                what: "recogniser class capacity (MAX_CLASSES)",
+                required: models.len(),
+                actual: MAX_CLASSES,
+            });
+        }
+        let sizes = [parallel.size(), orthogonal.size()];
+        for model in models {
+            if model.n_states() > MAX_STATES {
+                return Err(Error::BufferTooSmall {
+                    what: "recogniser state capacity (MAX_STATES)",
+                    required: model.n_states(),
+                    actual: MAX_STATES,
+                });
+            }
+            let symbols = model.shape().n_symbols();
+            if symbols.len() != N_STREAMS {
+                return Err(Error::Mismatch {
+                    what: "streams of a class model (the recogniser has two)",
+                    expected: N_STREAMS,
+                    actual: symbols.len(),
+                });
+            }
+            for (&m, &k) in symbols.iter().zip(sizes.iter()) {
+                if m != k {
+                    return Err(Error::Mismatch {
+                        what: "symbols of a model stream vs its codebook size",
+                        expected: k,
+                        actual: m,
+                    });
+                }
+            }
+        }
+        let classifier = Classifier::new(models, log_priors)?;
+        Ok(Self {
+            codebooks: [parallel, orthogonal],
+            classifier,
+        })
+    }
+
+    /// Number of classes C.
+    pub fn n_classes(&self) -> usize {
+        self.classifier.n_classes()
+    }
+
+    /// Dimension of the feature vectors (k/2 + 1 for the framing it was trained with).
+    pub fn feature_dim(&self) -> usize {
+        self.codebooks[0].dim()
+    }
+
+    /// The codebooks, parallel stream first.
+    pub fn codebooks(&self) -> &[Codebook<'a>; N_STREAMS] {
+        &self.codebooks
+    }
+
+    /// The classifier over the class models.
+    pub fn classifier(&self) -> &Classifier<'a, 'a> {
+        &self.classifier
+    }
+
+    /// Encodes one frame's feature vectors (parallel, orthogonal) into a symbol pair.
+    ///
+    /// # Errors
+    /// As [`Codebook::nearest`].
+    pub fn encode(&self, parallel: &[f32], orthogonal: &[f32]) -> Result<[u16; N_STREAMS], Error> {
+        let p = self.codebooks[0].nearest(parallel)?.index;
+        let o = self.codebooks[1].nearest(orthogonal)?.index;
+        // Codebook sizes are at most 65536, so indices fit u16.
+        Ok([p as u16, o as u16])
+    }
+}
+
+/// What one [`Recognizer::push`] reports.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct Output {
+    /// The current decision (class index), `None` until the ring holds
+    /// `min_frames` frames (or while every class finds the window impossible).
+    pub decision: Option<usize>,
+    /// Posterior of the decided class at the latest scoring (0 without a decision).
+    pub posterior: f64,
+    /// The class with the highest posterior at the latest scoring.
+    pub leader: Option<usize>,
+    /// True when this sample completed a frame (and the window was scored).
+    pub frame_completed: bool,
+    /// True when this push switched the decision.
+    pub switched: bool,
+}
+
+/// The online recogniser's state: framers, symbol ring, scores and the
+/// hysteresis. Fixed size (a few KiB), no allocation, no borrow.
+#[derive(Clone, Debug)]
+pub struct Recognizer {
+    config: RecognizerConfig,
+    framers: [Framer; N_STREAMS],
+    ring: [u16; N_STREAMS * MAX_WINDOW],
+    oldest: usize,
+    len: usize,
+    n_classes: usize,
+    log_likelihoods: [f64; MAX_CLASSES],
+    posteriors: [f64; MAX_CLASSES],
+    work: [f64; 2 * MAX_STATES],
+    reference: Option<Vec2>,
+    leader: Option<usize>,
+    challenger: Option<usize>,
+    challenger_frames: u32,
+    hysteresis_frames: u32,
+    decision: Option<usize>,
+    samples: u64,
+    frames: u64,
+}
+
+impl Recognizer {
+    /// A recogniser with `config`, for use with `model`.
+    ///
+    /// # Errors
+    /// The config's errors ([`RecognizerConfig::validate`]);
+    /// [`Error::Mismatch`] if the model's feature dimension is not the
+    /// framing's k/2 + 1.
+    pub fn new(config: RecognizerConfig, model: &RecognizerModel<'_>) -> Result<Self, Error> {
+        config.validate()?;
+        if model.feature_dim() != config.framing.n_bins() {
+            return Err(Error::Mismatch {
+                what: "codebook dimension vs PSD bins of the framing",
+                expected: config.framing.n_bins(),
+                actual: model.feature_dim(),
+            });
+        }
+        Ok(Self {
+            config,
+            framers: [Framer::new(config.framing), Framer::new(config.framing)],
+            ring: [0; N_STREAMS * MAX_WINDOW],
+            oldest: 0,
+            len: 0,
+            n_classes: model.n_classes(),
+            log_likelihoods: [0.0; MAX_CLASSES],
+            posteriors: [0.0; MAX_CLASSES],
+            work: [0.0; 2 * MAX_STATES],
+            reference: None,
+            leader: None,
+            challenger: None,
+            challenger_frames: 0,
+            hysteresis_frames: config.hysteresis_frames(),
+            decision: None,
+            samples: 0,
+            frames: 0,
+        })
+    }
+
+    /// The settings.
+    pub fn config(&self) -> &RecognizerConfig {
+        &self.config
+    }
+
+    /// Forgets everything heard so far (framers, ring, scores, decision,
+    /// held reference direction). Call it across a gap in the data.
+    pub fn reset(&mut self) {
+        for framer in &mut self.framers {
+            framer.reset();
+        }
+        self.oldest = 0;
+        self.len = 0;
+        self.log_likelihoods = [0.0; MAX_CLASSES];
+        self.posteriors = [0.0; MAX_CLASSES];
+        self.reference = None;
+        self.leader = None;
+        self.challenger = None;
+        self.challenger_frames = 0;
+        self.decision = None;
+        self.samples = 0;
+        self.frames = 0;
+    }
+
+    /// The current decision (class index).
+    pub fn decision(&self) -> Option<usize> {
+        self.decision
+    }
+
+    /// Per-class natural-log likelihoods of the latest scored window (C entries).
+    pub fn log_likelihoods(&self) -> &[f64] {
+        self.log_likelihoods.get(..self.n_classes).unwrap_or(&[])
+    }
+
+    /// Per-class posteriors of the latest scored window (C entries, sum 1 or all 0).
+    pub fn posteriors(&self) -> &[f64] {
+        self.posteriors.get(..self.n_classes).unwrap_or(&[])
+    }
+
+    /// Samples pushed since construction or the last reset.
+    pub fn samples(&self) -> u64 {
+        self.samples
+    }
+
+    /// Frames completed since construction or the last reset.
+    pub fn frames(&self) -> u64 {
+        self.frames
+    }
+
+    /// Frames held in the window ring (≤ W).
+    pub fn frames_in_window(&self) -> usize {
+        self.len
+    }
+
+    /// Pushes one velocity sample `velocity` (m/s) with the current reference
+    /// direction `reference` (any length; a zero-length or non-finite one
+    /// means "no direction here", and the last valid direction is held).
+    ///
+    /// `model` must be the model the recogniser was built for (same class
+    /// count and feature dimension); it is checked cheaply on every call.
+    ///
+    /// # Errors
+    /// [`Error::NonFinite`] for a non-finite velocity (nothing is consumed:
+    /// the state is as before the call); [`Error::Mismatch`] for a model of
+    /// another shape.
+    pub fn push(
+        &mut self,
+        model: &RecognizerModel<'_>,
+        velocity: Vec2,
+        reference: Vec2,
+    ) -> Result<Output, Error> {
+        if model.n_classes() != self.n_classes {
+            return Err(Error::Mismatch {
+                what: "classes of the model vs the recogniser's",
+                expected: self.n_classes,
+                actual: model.n_classes(),
+            });
+        }
+        if model.feature_dim() != self.config.framing.n_bins() {
+            return Err(Error::Mismatch {
+                what: "codebook dimension vs PSD bins of the framing",
+                expected: self.config.framing.n_bins(),
+                actual: model.feature_dim(),
+            });
+        }
+        if !velocity.is_finite() {
+            return Err(Error::NonFinite {
+                what: "velocity",
+                index: 0,
+            });
+        }
+        if let Some(d) = geometry::normalize(reference) {
+            self.reference = Some(d);
+        }
+        let parts = decompose_planar(velocity, self.reference.unwrap_or(Vec2::ZERO));
+        // f32 saturates for absurd speeds; the framer would reject an infinity.
+        let along = clamp_f32(parts.parallel);
+        let across = clamp_f32(parts.orthogonal);
+
+        let bins = self.config.framing.n_bins();
+        let mut spectra = [[0.0f32; MAX_BINS]; N_STREAMS];
+        let [framer_p, framer_o] = &mut self.framers;
+        let completed_p = copy_frame(framer_p.push(along)?, &mut spectra[0]);
+        let completed_o = copy_frame(framer_o.push(across)?, &mut spectra[1]);
+        self.samples += 1;
+        let mut output = Output {
+            decision: self.decision,
+            posterior: self.decided_posterior(),
+            leader: self.leader,
+            frame_completed: false,
+            switched: false,
+        };
+        // Both framers share one configuration, so they complete together.
+        if !(completed_p && completed_o) {
+            return Ok(output);
+        }
+        let [spectrum_p, spectrum_o] = &mut spectra;
+        let (feat_p, feat_o) = (&mut spectrum_p[..bins], &mut spectrum_o[..bins]);
+        self.config.features.apply(feat_p);
+        self.config.features.apply(feat_o);
+        let symbols = model.encode(feat_p, feat_o)?;
+        self.push_symbols(symbols);
+        self.frames += 1;
+        output.frame_completed = true;
+        if self.len >= self.config.min_frames {
+            output.switched = self.score(model)?;
+        }
+        output.decision = self.decision;
+        output.posterior = self.decided_posterior();
+        output.leader = self.leader;
+        Ok(output)
+    }
+
+    /// Pushes many samples (`velocities[i]` with `references[i]`) and writes
+    /// the decision after each into `decisions`; returns how many samples
+    /// completed a frame. Gives exactly the decisions of pushing one by one.
+    ///
+    /// # Errors
+    /// [`Error::LengthMismatch`] unless the three slices have equal lengths;
+    /// a push error stops at that sample (earlier samples are consumed and
+    /// their decisions written).
+    pub fn push_slice(
+        &mut self,
+        model: &RecognizerModel<'_>,
+        velocities: &[Vec2],
+        references: &[Vec2],
+        decisions: &mut [Option<usize>],
+    ) -> Result<usize, Error> {
+        if references.len() != velocities.len() {
+            return Err(Error::LengthMismatch {
+                what: "references",
+                expected: velocities.len(),
+                actual: references.len(),
+            });
+        }
+        if decisions.len() != velocities.len() {
+            return Err(Error::LengthMismatch {
+                what: "decisions",
+                expected: velocities.len(),
+                actual: decisions.len(),
+            });
+        }
+        let mut frames = 0;
+        for ((&v, &d), out) in velocities.iter().zip(references).zip(decisions.iter_mut()) {
+            let result = self.push(model, v, d)?;
+            frames += usize::from(result.frame_completed);
+            *out = result.decision;
+        }
+        Ok(frames)
+    }
+
+    fn decided_posterior(&self) -> f64 {
+        self.decision
+            .and_then(|c| self.posteriors.get(c).copied())
+            .unwrap_or(0.0)
+    }
+
+    fn push_symbols(&mut self, symbols: [u16; N_STREAMS]) {
+        let capacity = self.config.window;
+        let slot = if self.len < capacity {
+            let slot = (self.oldest + self.len) % capacity;
+            self.len += 1;
+            slot
+        } else {
+            let slot = self.oldest;
+            self.oldest = (self.oldest + 1) % capacity;
+            slot
+        };
+        if let Some(dst) = self.ring.get_mut(slot * N_STREAMS..(slot + 1) * N_STREAMS) {
+            dst.copy_from_slice(&symbols);
+        }
+    }
+
+    /// Scores the ring and applies the hysteresis; true when the decision switched.
+    fn score(&mut self, model: &RecognizerModel<'_>) -> Result<bool, Error> {
+        let capacity = self.config.window;
+        let ring = self.ring.get(..capacity * N_STREAMS).unwrap_or(&[]);
+        let window = Window::ring(ring, N_STREAMS, self.oldest, self.len)?;
+        let c = self.n_classes;
+        let work_len = model.classifier().workspace_len();
+        let (Some(lls), Some(posts), Some(work)) = (
+            self.log_likelihoods.get_mut(..c),
+            self.posteriors.get_mut(..c),
+            self.work.get_mut(..work_len),
+        ) else {
+            return Err(Error::BufferTooSmall {
+                what: "recogniser scratch",
+                required: work_len,
+                actual: 2 * MAX_STATES,
+            });
+        };
+        let leader = model.classifier().classify(&window, work, lls, posts)?;
+        self.leader = leader;
+        let Some(leader) = leader else {
+            return Ok(false);
+        };
+        if self.decision.is_none() {
+            self.decision = Some(leader);
+            self.challenger = None;
+            self.challenger_frames = 0;
+            return Ok(true);
+        }
+        if self.decision == Some(leader) {
+            self.challenger = None;
+            self.challenger_frames = 0;
+            return Ok(false);
+        }
+        if self.challenger == Some(leader) {
+            self.challenger_frames = self.challenger_frames.saturating_add(1);
+        } else {
+            self.challenger = Some(leader);
+            self.challenger_frames = 0;
+        }
+        if self.challenger_frames >= self.hysteresis_frames {
+            self.decision = Some(leader);
+            self.challenger = None;
+            self.challenger_frames = 0;
+            return Ok(true);
+        }
+        Ok(false)
+    }
+}
+
+fn clamp_f32(x: f64) -> f32 {
+    x.clamp(f64::from(f32::MIN), f64::from(f32::MAX)) as f32
+}
+
+fn copy_frame(frame: Option<&[f32]>, dst: &mut [f32; MAX_BINS]) -> bool {
+    match frame {
+        Some(bins) => {
+            for (d, s) in dst.iter_mut().zip(bins) {
+                *d = *s;
+            }
+            true
+        }
+        None => false,
+    }
+}
