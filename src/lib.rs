@@ -4,3 +4,5 @@
 
 pub use intent_core as core;
 pub use intent_sim as sim;
+
+pub mod log;

@@ -1,8 +1,39 @@
-//! The `intent` command line.
+//! The `intent` command line. `main` is the one place where outcomes become
+//! exit codes: 0 ok, 1 error, 2 usage (clap), 3 finished with warnings (for
+//! example a truncated log read up to the fault).
+
+mod cli;
+mod commands;
 
 use std::process::ExitCode;
 
+use clap::Parser;
+
+use commands::Outcome;
+
+/// Exit code when the command finished but reported warnings.
+const EXIT_WARNINGS: u8 = 3;
+/// Exit code for errors.
+const EXIT_ERROR: u8 = 1;
+/// Exit code for usage errors (the same as clap's own).
+const EXIT_USAGE: u8 = 2;
+
 fn main() -> ExitCode {
-    eprintln!("intent: no commands yet");
-    ExitCode::from(1)
+    let cli = match cli::Cli::try_parse() {
+        Ok(cli) => cli,
+        Err(e) => {
+            // --help and --version are "errors" to clap that go to stdout.
+            let code = if e.use_stderr() { EXIT_USAGE } else { 0 };
+            let _ = e.print();
+            return ExitCode::from(code);
+        }
+    };
+    match commands::run(cli) {
+        Ok(Outcome::Success) => ExitCode::SUCCESS,
+        Ok(Outcome::Warnings) => ExitCode::from(EXIT_WARNINGS),
+        Err(e) => {
+            eprintln!("intent: error: {e:#}");
+            ExitCode::from(EXIT_ERROR)
+        }
+    }
 }

@@ -1,0 +1,32 @@
+//! One module per subcommand; each exposes `Args` (clap) and `run`.
+
+pub mod inspect;
+
+use crate::cli::{Cli, Command};
+
+/// How a command that did not fail finished.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Outcome {
+    /// Everything as expected (exit 0).
+    Success,
+    /// Finished, but warnings were printed (exit 3).
+    Warnings,
+}
+
+impl Outcome {
+    /// `Warnings` when `warned`, else `Success`.
+    pub fn from_warnings(warned: bool) -> Self {
+        if warned {
+            Self::Warnings
+        } else {
+            Self::Success
+        }
+    }
+}
+
+/// Runs the chosen subcommand.
+pub fn run(cli: Cli) -> anyhow::Result<Outcome> {
+    match cli.command {
+        Command::Inspect(args) => inspect::run(&args),
+    }
+}

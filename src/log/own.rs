@@ -1,0 +1,209 @@
+//! The project's own JSON channels (written by `intent_sim::record`):
+//! message parsing and reading a whole [`TrialLog`] back.
+//!
+//! JSON numbers are parsed with serde_json's `float_roundtrip`, so every
+//! `f64` the recorder wrote comes back bit for bit; a `null` log-likelihood
+//! reads back as −∞.
+
+use std::collections::BTreeMap;
+use std::path::Path;
+
+use intent_sim::record::{self, Circle, TrialLog, TrialSample, TrialScene, CLASSES};
+use serde::Deserialize;
+
+use super::read::{read_log, LogVisitor, MessageRef, ReadReport};
+use super::LogError;
+
+/// A planar vector as the recorder writes it.
+#[derive(Debug, Clone, Copy, Deserialize)]
+pub struct Xy {
+    /// x component.
+    pub x: f64,
+    /// y component.
+    pub y: f64,
+}
+
+impl From<Xy> for [f64; 2] {
+    fn from(v: Xy) -> Self {
+        [v.x, v.y]
+    }
+}
+
+/// `intent.DeviceState`.
+#[derive(Debug, Clone, Copy, Deserialize)]
+pub struct DeviceStateMsg {
+    /// Time, s.
+    pub t: f64,
+    /// Position, m.
+    pub position: Xy,
+    /// Velocity, m/s.
+    pub velocity: Xy,
+}
+
+/// `intent.Label`.
+#[derive(Debug, Clone, Copy, Deserialize)]
+pub struct LabelMsg {
+    /// Time, s.
+    pub t: f64,
+    /// Class index (0 following, 1 aligning, 2 avoiding, 3 stopping).
+    pub class: u8,
+}
+
+/// `intent.AssistanceForce`.
+#[derive(Debug, Clone, Copy, Deserialize)]
+pub struct ForceMsg {
+    /// Time, s.
+    pub t: f64,
+    /// Force, N.
+    pub force: Xy,
+}
+
+/// `intent.RecogniserOutput`.
+#[derive(Debug, Clone, Copy, Deserialize)]
+pub struct RecogniserMsg {
+    /// Time, s.
+    pub t: f64,
+    /// Decision (class index) or none yet.
+    pub decision: Option<usize>,
+    /// Posterior per class.
+    pub posterior: [f64; CLASSES],
+    /// Log-likelihood per class; `None` = −∞.
+    pub log_likelihood: [Option<f64>; CLASSES],
+}
+
+#[derive(Debug, Clone, Deserialize)]
+struct CircleMsg {
+    name: String,
+    centre: Xy,
+    radius: f64,
+}
+
+/// `intent.Scene`.
+#[derive(Debug, Clone, Deserialize)]
+struct SceneMsg {
+    path: Vec<Xy>,
+    targets: Vec<CircleMsg>,
+    obstacles: Vec<CircleMsg>,
+    end_effector_radius: f64,
+}
+
+impl From<SceneMsg> for TrialScene {
+    fn from(s: SceneMsg) -> Self {
+        let circle = |c: CircleMsg| Circle {
+            name: c.name,
+            centre: c.centre.into(),
+            radius: c.radius,
+        };
+        TrialScene {
+            path: s.path.into_iter().map(Into::into).collect(),
+            targets: s.targets.into_iter().map(circle).collect(),
+            obstacles: s.obstacles.into_iter().map(circle).collect(),
+            end_effector_radius: s.end_effector_radius,
+        }
+    }
+}
+
+#[derive(Default)]
+struct TrialCollector {
+    /// Raw payloads per schema name, in file order.
+    payloads: BTreeMap<&'static str, Vec<Vec<u8>>>,
+    /// Topic per schema name (for error messages).
+    topics: BTreeMap<&'static str, String>,
+    /// Our schema names by schema id.
+    schema_names: BTreeMap<u16, &'static str>,
+    /// Our schema name by channel id.
+    wanted: BTreeMap<u16, &'static str>,
+}
+
+const TRIAL_SCHEMAS: [&str; 5] = [
+    record::SCENE.schema_name,
+    record::DEVICE_STATE.schema_name,
+    record::ASSISTANCE_FORCE.schema_name,
+    record::LABEL.schema_name,
+    record::RECOGNISER_OUTPUT.schema_name,
+];
+
+impl LogVisitor for TrialCollector {
+    fn schema(&mut self, schema: &super::SchemaInfo) -> Result<(), LogError> {
+        if let Some(name) = TRIAL_SCHEMAS.iter().find(|n| **n == schema.name) {
+            self.schema_names.insert(schema.id, name);
+        }
+        Ok(())
+    }
+
+    fn channel(&mut self, channel: &super::ChannelInfo) -> Result<(), LogError> {
+        if let Some(name) = self.schema_names.get(&channel.schema_id) {
+            if channel.message_encoding == record::MESSAGE_ENCODING {
+                self.wanted.insert(channel.id, name);
+                self.topics.insert(name, channel.topic.clone());
+            }
+        }
+        Ok(())
+    }
+
+    fn message(&mut self, m: MessageRef<'_>) -> Result<(), LogError> {
+        if let Some(name) = self.wanted.get(&m.header.channel_id) {
+            self.payloads.entry(name).or_default().push(m.data.to_vec());
+        }
+        Ok(())
+    }
+}
+
+fn parse_all<'a, T: Deserialize<'a>>(
+    path: &Path,
+    c: &'a TrialCollector,
+    schema: &'static str,
+) -> Result<Vec<T>, LogError> {
+    let Some(list) = c.payloads.get(schema) else {
+        return Ok(Vec::new());
+    };
+    list.iter()
+        .enumerate()
+        .map(|(i, bytes)| {
+            serde_json::from_slice(bytes).map_err(|e| LogError::Decode {
+                path: path.to_path_buf(),
+                topic: c.topics.get(schema).cloned().unwrap_or_default(),
+                index: i as u64,
+                detail: e.to_string(),
+            })
+        })
+        .collect()
+}
+
+/// Reads a trial log written by `intent_sim::record` back into a
+/// [`TrialLog`]: the scene from `intent.Scene`, the samples by joining the
+/// k-th message of each per-sample channel. A truncated log gives the samples
+/// every channel has (the report's faults say what happened).
+///
+/// # Errors
+/// As [`read_log`]; [`LogError::Decode`] if a message does not match its schema.
+pub fn read_trial_log(path: &Path) -> Result<(TrialLog, ReadReport), LogError> {
+    let mut c = TrialCollector::default();
+    let report = read_log(path, &mut c)?;
+    let scene: Vec<SceneMsg> = parse_all(path, &c, record::SCENE.schema_name)?;
+    let device: Vec<DeviceStateMsg> = parse_all(path, &c, record::DEVICE_STATE.schema_name)?;
+    let force: Vec<ForceMsg> = parse_all(path, &c, record::ASSISTANCE_FORCE.schema_name)?;
+    let label: Vec<LabelMsg> = parse_all(path, &c, record::LABEL.schema_name)?;
+    let rec: Vec<RecogniserMsg> = parse_all(path, &c, record::RECOGNISER_OUTPUT.schema_name)?;
+    let n = device
+        .len()
+        .min(force.len())
+        .min(label.len())
+        .min(rec.len());
+    let samples = (0..n)
+        .map(|i| TrialSample {
+            t: device[i].t,
+            position: device[i].position.into(),
+            velocity: device[i].velocity.into(),
+            force: force[i].force.into(),
+            label: label[i].class,
+            decision: rec[i].decision,
+            posterior: rec[i].posterior,
+            log_likelihood: rec[i]
+                .log_likelihood
+                .map(|v| v.unwrap_or(f64::NEG_INFINITY)),
+        })
+        .collect();
+    let scene = scene.into_iter().next().map(Into::into).unwrap_or_default();
+    Ok((TrialLog { scene, samples }, report))
+}
