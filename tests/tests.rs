@@ -3,7 +3,9 @@
 mod util;
 
 mod assist;
+mod cli;
 mod decompose;
 mod hmm;
+mod log;
 mod psd;
 mod vq;

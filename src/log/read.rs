@@ -38,6 +38,13 @@ use super::LogError;
 const MAGIC_LEN: u64 = 8;
 /// Opcode (1 byte) + record length (8 bytes).
 const RECORD_PREFIX: u64 = 9;
+/// Largest uncompressed chunk accepted, bytes (writers use 1–8 MiB).
+const MAX_CHUNK_BYTES: u64 = 1 << 30;
+/// Largest accepted compression ratio of a chunk; zstd on sensor logs gives
+/// 3–30, on constant data a few hundred.
+const MAX_CHUNK_RATIO: u64 = 1024;
+/// Uncompressed sizes up to this are always accepted, bytes.
+const MIN_CHUNK_LIMIT: u64 = 64 << 20;
 
 /// A schema as first seen in the data section.
 #[derive(Debug, Clone, PartialEq, Eq, Serialize)]
@@ -451,7 +458,7 @@ impl<V: LogVisitor> Walk<'_, V> {
 
     /// Handles one top-level record at `offset`. A bad chunk is recorded as
     /// a fault here and does not stop the walk.
-    fn top_level(&mut self, opcode: u8, data: &[u8], offset: u64) -> Result<(), Stop> {
+    fn top_level(&mut self, opcode: u8, body: &[u8], offset: u64) -> Result<(), Stop> {
         if opcode == op::DATA_END {
             self.past_data_end = true;
             return Ok(());
@@ -461,56 +468,105 @@ impl<V: LogVisitor> Walk<'_, V> {
             return Ok(());
         }
         let record =
-            mcap::parse_record(opcode, data).map_err(|e| Self::malformed(e.to_string()))?;
+            mcap::parse_record(opcode, body).map_err(|e| Self::malformed(e.to_string()))?;
         let Record::Chunk { header, data } = record else {
             return self.record(record);
         };
         self.report.chunks += 1;
         self.report.compressions.insert(header.compression.clone());
-        let reader = match mcap::read::ChunkReader::new(header, &data) {
-            Ok(r) => r,
+        // The chunk reader allocates the stated uncompressed size up front:
+        // refuse sizes a corrupt header could claim (see MAX_CHUNK_RATIO).
+        let compressed = data.len() as u64;
+        let plausible = if header.compression.is_empty() {
+            header.uncompressed_size <= compressed
+        } else {
+            header.uncompressed_size
+                <= MAX_CHUNK_BYTES.min(
+                    compressed
+                        .saturating_mul(MAX_CHUNK_RATIO)
+                        .max(MIN_CHUNK_LIMIT),
+                )
+        };
+        if !plausible {
+            self.add_fault(
+                FaultKind::BadChunk {
+                    detail: format!(
+                        "stated uncompressed size {} bytes is implausible for {compressed} bytes of {} data",
+                        header.uncompressed_size,
+                        if header.compression.is_empty() { "uncompressed" } else { &header.compression }
+                    ),
+                },
+                offset,
+                None,
+                false,
+            );
+            return Ok(());
+        }
+        // Bounded by the (plausible) stated size: a corrupt record length
+        // inside the chunk is an error, not a huge allocation.
+        let limit = usize::try_from(header.uncompressed_size.max(compressed)).unwrap_or(usize::MAX);
+        let records = match unpack_chunk(body, limit, true) {
+            Ok(records) => records,
             Err(e) => {
-                self.add_fault(
-                    FaultKind::BadChunk {
+                let kind = match e {
+                    McapError::BadChunkCrc { saved, calculated } => {
+                        FaultKind::BadChunkCrc { saved, calculated }
+                    }
+                    e => FaultKind::BadChunk {
                         detail: e.to_string(),
                     },
-                    offset,
-                    None,
-                    false,
-                );
+                };
+                // How many messages are lost, from an unchecked second look.
+                let dropped = unpack_chunk(body, limit, false).ok().map(|r| {
+                    r.iter()
+                        .filter(|r| matches!(r, Record::Message { .. }))
+                        .count() as u64
+                });
+                self.add_fault(kind, offset, dropped, false);
                 return Ok(());
             }
         };
-        // Collect first: nothing from a chunk is delivered before its CRC matched.
-        let mut records = Vec::new();
-        for r in reader {
-            match r {
-                Ok(r) => records.push(r),
-                Err(e) => {
-                    let dropped = records
-                        .iter()
-                        .filter(|r| matches!(r, Record::Message { .. }))
-                        .count() as u64;
-                    let kind = match e {
-                        McapError::BadChunkCrc { saved, calculated } => {
-                            FaultKind::BadChunkCrc { saved, calculated }
-                        }
-                        e => FaultKind::BadChunk {
-                            detail: e.to_string(),
-                        },
-                    };
-                    // The CRC is checked at the chunk's end, so `dropped` is
-                    // the chunk's whole message count for a bad CRC.
-                    self.add_fault(kind, offset, Some(dropped), false);
-                    return Ok(());
-                }
-            }
-        }
         for r in records {
             self.record(r)?;
         }
         Ok(())
     }
+}
+
+/// Unpacks one chunk record `body`: decompresses it (zstd, lz4 or none),
+/// checks its CRC before anything is returned when `validate` (unless the
+/// writer stored 0), and returns its records. Every inner record and the
+/// decompressed size are bounded by `limit` bytes.
+fn unpack_chunk(
+    body: &[u8],
+    limit: usize,
+    validate: bool,
+) -> Result<Vec<Record<'static>>, McapError> {
+    let options = LinearReaderOptions::default()
+        .with_skip_start_magic(true)
+        .with_skip_end_magic(true)
+        .with_validate_chunk_crcs(validate)
+        .with_prevalidate_chunk_crcs(validate)
+        .with_record_length_limit(limit);
+    let mut reader = LinearReader::new_with_options(options);
+    // The reader reads a stream of records: give it this one chunk record.
+    let mut prefix = [0u8; RECORD_PREFIX as usize];
+    prefix[0] = op::CHUNK;
+    prefix[1..].copy_from_slice(&(body.len() as u64).to_le_bytes());
+    let mut source = (&prefix[..]).chain(body);
+    let mut out = Vec::new();
+    while let Some(event) = reader.next_event() {
+        match event? {
+            LinearReadEvent::ReadRequest(need) => {
+                let n = source.read(reader.insert(need))?;
+                reader.notify_read(n);
+            }
+            LinearReadEvent::Record { opcode, data } => {
+                out.push(mcap::parse_record(opcode, data)?.into_owned());
+            }
+        }
+    }
+    Ok(out)
 }
 
 /// Reads `buf.len()` bytes or up to end of file; retries on `Interrupted`.
