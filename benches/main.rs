@@ -4,6 +4,7 @@ use criterion::{criterion_group, criterion_main};
 
 mod assist;
 mod hmm;
+mod log;
 mod psd;
 mod vq;
 
@@ -12,6 +13,7 @@ criterion_group!(
     psd::benches,
     vq::benches,
     hmm::benches,
-    assist::benches
+    assist::benches,
+    log::benches
 );
 criterion_main!(benches);

@@ -632,6 +632,10 @@ fn trial_round_trip_is_exact() {
     let (back, report) = own::read_trial_log(&path).unwrap();
     assert!(report.faults.is_empty());
     assert_eq!(back, log);
+    // For tests/data/check_json_schemas.py (schema validation in Python).
+    if let Some(keep) = std::env::var_os("INTENT_KEEP_TRIAL") {
+        std::fs::copy(&path, keep).unwrap();
+    }
     // Small chunks, all checked.
     assert!(report.chunks > 3, "{} chunks", report.chunks);
     assert_eq!(report.compressions.iter().collect::<Vec<_>>(), vec!["zstd"]);
