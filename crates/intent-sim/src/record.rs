@@ -374,10 +374,7 @@ pub fn pose_message(t: f64, position: [f64; 2]) -> Vec<u8> {
     json!({
         "timestamp": timestamp(t),
         "frame_id": FRAME_ID,
-        "pose": {
-            "position": {"x": position[0], "y": position[1], "z": 0.0},
-            "orientation": {"x": 0.0, "y": 0.0, "z": 0.0, "w": 1.0},
-        },
+        "pose": planar_pose(position),
     })
     .to_string()
     .into_bytes()
@@ -400,12 +397,13 @@ pub fn scene_message(scene: &TrialScene) -> Vec<u8> {
     .into_bytes()
 }
 
-const IDENTITY_POSE_Z0: fn([f64; 2]) -> Value = |p| {
+/// A Foxglove pose at (x, y, 0) with the identity orientation.
+fn planar_pose(p: [f64; 2]) -> Value {
     json!({
         "position": {"x": p[0], "y": p[1], "z": 0.0},
         "orientation": {"x": 0.0, "y": 0.0, "z": 0.0, "w": 1.0},
     })
-};
+}
 
 fn sphere_entity(t: f64, id: &str, c: &Circle, rgba: [f64; 4]) -> Value {
     let d = 2.0 * c.radius;
@@ -413,7 +411,7 @@ fn sphere_entity(t: f64, id: &str, c: &Circle, rgba: [f64; 4]) -> Value {
         t,
         id,
         vec![json!({
-            "pose": IDENTITY_POSE_Z0(c.centre),
+            "pose": planar_pose(c.centre),
             "size": {"x": d, "y": d, "z": d},
             "color": {"r": rgba[0], "g": rgba[1], "b": rgba[2], "a": rgba[3]},
         })],
@@ -450,7 +448,7 @@ pub fn foxglove_scene_message(t: f64, scene: &TrialScene) -> Vec<u8> {
         vec![],
         vec![json!({
             "type": 0,
-            "pose": IDENTITY_POSE_Z0([0.0, 0.0]),
+            "pose": planar_pose([0.0, 0.0]),
             "thickness": 0.001,
             "scale_invariant": false,
             "points": path_points,
