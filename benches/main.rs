@@ -5,6 +5,7 @@ use criterion::{criterion_group, criterion_main};
 mod assist;
 mod hmm;
 mod psd;
+mod sim;
 mod vq;
 
 criterion_group!(
@@ -12,6 +13,7 @@ criterion_group!(
     psd::benches,
     vq::benches,
     hmm::benches,
-    assist::benches
+    assist::benches,
+    sim::benches
 );
 criterion_main!(benches);

@@ -6,4 +6,5 @@ mod assist;
 mod decompose;
 mod hmm;
 mod psd;
+mod sim;
 mod vq;

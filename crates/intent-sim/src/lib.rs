@@ -1,3 +1,19 @@
 //! `intent-sim`: the planar device simulator, the synthetic operator and the
-//! paper's experiment (not built yet: see the README's status table).
+//! closed-loop trial of the paper's experiment (Yu, Dubey & Pernalete, ICRA
+//! 2005, §5), all in SI units.
+//!
+//! - [`scene`]: the task scene (JSON format, validation, the paper's default).
+//! - [`device`]: the end-effector as a rapier2d body at 1 kHz, contacts.
+//! - [`operator`]: the synthetic operator (sub-movements, hand impedance,
+//!   noise, tremor, speed–accuracy governor) and its subjects.
+//! - [`trial`]: one closed loop operator → device ← assistance, its trace and
+//!   metrics, and the pluggable [`trial::Assistance`] hook.
+//! - [`windows`]: labelled windows of velocity components for recognition.
 #![forbid(unsafe_code)]
+#![deny(missing_docs)]
+
+pub mod device;
+pub mod operator;
+pub mod scene;
+pub mod trial;
+pub mod windows;

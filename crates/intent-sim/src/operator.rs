@@ -1,0 +1,745 @@
+//! The synthetic operator: plans sub-movements through the task, holds the
+//! stylus through a compliant hand, and adapts its speed to the error it
+//! perceives.
+//!
+//! Everything it does comes from what it perceives (the end-effector
+//! position, delayed by a visual feedback latency, and the task's
+//! "target acquired" events) and from its own plan. It never knows whether
+//! any assistance is on: assistance forces change the end-effector motion
+//! through the hand's impedance, the operator sees the result, and its
+//! speed, corrections and dwell success follow from that closed loop.
+//!
+//! # Mechanisms and their sources
+//! - **Sub-movements.** Each movement is a minimum-jerk displacement of the
+//!   hand's equilibrium point (Flash & Hogan 1985, "The coordination of arm
+//!   movements", J. Neurosci. 5), and successive sub-movements overlap and
+//!   superpose (Flash & Henis 1991, "Arm trajectory modifications during
+//!   reaching towards visual targets", J. Cogn. Neurosci. 3; Morasso &
+//!   Mussa-Ivaldi 1982): the next planned sub-movement starts when the
+//!   previous one has run [`Subject::overlap`] of its duration.
+//! - **Plan of a path segment.** A transport reach along the nominal segment
+//!   to an approach point [`Subject::align_distance`] short of the goal
+//!   (following), then a homing reach into the goal (aligning): the
+//!   two-component model of aiming (Woodworth 1899; Elliott, Helsen & Chua
+//!   2001, "A century later: Woodworth's two-component model of goal-directed
+//!   aiming", Psychol. Bull. 127). An obstacle within reach of the segment
+//!   gets a detour (avoiding): from an entry point on the segment one
+//!   clearance before the obstacle's projection, through three via-points on
+//!   the clearance circle (`obstacle radius + end-effector radius + `
+//!   [`Subject::obstacle_margin`]) at 135°, 90° and 45° from the segment
+//!   direction on the side the segment passes, to an exit point one
+//!   clearance after it.
+//! - **Movement time.** Fitts' law in its Shannon form, T = a + b·log2(1 +
+//!   D/W) (Fitts 1954; MacKenzie 1992), with W the accuracy the sub-movement
+//!   needs (path tolerance, target size, obstacle margin), times the
+//!   governor factor below.
+//! - **Speed–accuracy governor.** The operator keeps a leaky average ē (time
+//!   constant [`Subject::governor_time`]) of the deviation it perceives
+//!   between the end-effector and the line of the sub-movement it is making
+//!   (following and avoiding only), and stretches every new sub-movement by
+//!   g = 1 + [`Subject::governor_gain`]·ē / [`Subject::path_tolerance`]. With
+//!   signal-dependent noise this is the optimised-submovement trade-off of
+//!   Meyer, Abrams, Kornblum, Wright & Smith 1988 ("Optimality in human motor
+//!   performance", Psychol. Rev. 95): the more error the operator sees, the
+//!   slower it moves. A fixture that keeps the error small therefore lets it
+//!   move faster, without the operator knowing about the fixture.
+//! - **Corrective sub-movements.** While following or avoiding, a perceived
+//!   deviation beyond the current leg's tolerance (half its Fitts width:
+//!   [`Subject::path_tolerance`] following, [`Subject::obstacle_margin`]
+//!   avoiding) triggers a corrective
+//!   sub-movement back to the line, at most one at a time and only once the
+//!   previous one's result can be seen (after the feedback delay). While
+//!   homing, once all sub-movements have ended and the feedback delay has
+//!   passed, a perceived position farther than [`Subject::target_margin`] of
+//!   the goal radius from its centre triggers a corrective sub-movement to
+//!   the centre (Meyer et al. 1988; Elliott et al. 2001). Otherwise it holds.
+//! - **Visual feedback delay.** Position is perceived [`Subject::feedback_delay`]
+//!   late (about 100–150 ms for visually guided corrections: Saunders & Knill
+//!   2003, "Humans use continuous visual feedback from the hand to control
+//!   fast reaching movements", Exp. Brain Res. 152; Keele & Posner 1968).
+//! - **Dwell.** A goal counts only after the end-effector centre stays inside
+//!   for the scene's dwell time; leaving resets it (the trial enforces this;
+//!   the operator just sees the acquisition event, after its feedback delay,
+//!   and starts the next segment [`Subject::reaction_time`] later).
+//! - **Hand impedance.** The hand is a spring–damper between the planned
+//!   equilibrium point and the stylus (the equilibrium-point view of Flash
+//!   1987, "The control of hand equilibrium trajectories in multi-joint arm
+//!   movements", Biol. Cybern. 57; Hogan 1984): F = K (x_eq − x) +
+//!   B (v_eq − v), and the hand's effective mass moves with the stylus. Arm
+//!   endpoint stiffness is a few hundred N/m (Mussa-Ivaldi, Hogan & Bizzi
+//!   1985, J. Neurosci. 5; Tsuji, Morasso, Goto & Ito 1995, Biol. Cybern.
+//!   72), so a device force of 1 N moves the hand by millimetres.
+//! - **Signal-dependent noise.** Harris & Wolpert 1998 ("Signal-dependent
+//!   noise determines motor planning", Nature 394): motor noise grows with the
+//!   command. Two forms: (1) each sub-movement's executed displacement errs
+//!   by a Gaussian with SD [`Subject::endpoint_noise`]·D/T along the movement
+//!   and [`Subject::lateral_ratio`] times that across it (Meyer et al. 1988;
+//!   errors elongated along the movement: Gordon, Ghilardi & Ghez 1994,
+//!   Exp. Brain Res. 99); (2) a slowly wandering offset of the equilibrium
+//!   point: a leaky random walk (leak [`Subject::drift_time`]) whose
+//!   increments have SD [`Subject::drift_noise`]·(|v_eq| +
+//!   [`Subject::drift_floor`])·√dt, i.e. proportional to the planned speed,
+//!   so it grows with the distance covered and the speed.
+//! - **Physiological tremor.** An 8–12 Hz narrow-band oscillation of the
+//!   equilibrium point (Elble & Koller 1990, "Tremor"; McAuley & Marsden
+//!   2000, "Physiological and pathological tremors and rhythmic central motor
+//!   control", Brain 123): white noise through a lightly damped resonator at
+//!   [`Subject::tremor_frequency`] with RMS [`Subject::tremor_amplitude`] per
+//!   axis.
+//!
+//! # Ground-truth labels
+//! Every servo step carries one class index ([`FOLLOWING`], [`ALIGNING`],
+//! [`AVOIDING`], [`STOPPING`], the order of the paper's Table 2):
+//! - while at least one sub-movement is running, the label of the most
+//!   recently started one: transport reaches along a path segment and their
+//!   corrections are *following*; reaches to and from the via-point beside
+//!   an obstacle and their corrections are *avoiding*; the homing reach into
+//!   a goal (object, destination, or the home zone) and the corrective
+//!   sub-movements into it are *aligning*;
+//! - while homing with nothing running but the operator not yet content
+//!   (waiting to see the result of a correction, or about to correct):
+//!   *aligning*;
+//! - otherwise (before the start, holding still in a goal during the dwell,
+//!   the reaction before the next segment, the final stop): *stopping*.
+
+use intent_core::geometry::{closest_point_on_segment, normalize, Vector};
+use intent_core::Vec2;
+use rand::SeedableRng;
+use rand_chacha::ChaCha8Rng;
+use rand_distr::{Distribution, StandardNormal};
+
+use crate::scene::{Goal, Scene};
+
+/// Class index: reaching along a path segment.
+pub const FOLLOWING: usize = 0;
+/// Class index: the final corrective approach into a goal.
+pub const ALIGNING: usize = 1;
+/// Class index: the detour around an obstacle.
+pub const AVOIDING: usize = 2;
+/// Class index: dwell and stop phases.
+pub const STOPPING: usize = 3;
+/// Number of intent classes.
+pub const NUM_CLASSES: usize = 4;
+/// Class names in index order.
+pub const CLASS_NAMES: [&str; NUM_CLASSES] = ["following", "aligning", "avoiding", "stopping"];
+
+/// Parameters of one synthetic subject. SI units; see the module docs for
+/// what each mechanism is and where it comes from.
+#[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct Subject {
+    /// Label, e.g. "subject 1".
+    pub name: String,
+    /// Effective hand mass moving with the stylus, kg.
+    pub hand_mass: f64,
+    /// Hand endpoint stiffness, N/m.
+    pub hand_stiffness: f64,
+    /// Hand endpoint damping, N·s/m.
+    pub hand_damping: f64,
+    /// Fitts intercept a, s.
+    pub fitts_a: f64,
+    /// Fitts slope b, s/bit.
+    pub fitts_b: f64,
+    /// Fraction of a planned sub-movement's duration after which the next
+    /// planned one starts (0 < overlap ≤ 1).
+    pub overlap: f64,
+    /// Visual feedback latency, s.
+    pub feedback_delay: f64,
+    /// Time from perceiving a goal acquired to starting the next segment, s.
+    pub reaction_time: f64,
+    /// Rest at the origin before the first movement, s.
+    pub start_delay: f64,
+    /// Endpoint noise coefficient k, s: SD of the along-movement endpoint
+    /// error is k·D/T (m).
+    pub endpoint_noise: f64,
+    /// Ratio of the across-movement to the along-movement endpoint SD.
+    pub lateral_ratio: f64,
+    /// Wander coefficient σ, √s: the equilibrium offset is a leaky random
+    /// walk with increments of SD σ·(|v_eq| + drift_floor)·√dt (m), so a
+    /// movement of length D and duration T ≪ drift_time wanders by about
+    /// σ·D/√T, and steady motion at speed v by σ·v·√(drift_time/2).
+    pub drift_noise: f64,
+    /// Speed-equivalent floor of the wander at rest, m/s.
+    pub drift_floor: f64,
+    /// Leak time constant of the wander, s.
+    pub drift_time: f64,
+    /// RMS of the tremor of the equilibrium point per axis, m.
+    pub tremor_amplitude: f64,
+    /// Tremor centre frequency, Hz (8–12).
+    pub tremor_frequency: f64,
+    /// Perceived deviation from the intended line that triggers a
+    /// correction while following or avoiding, m; also the Fitts width
+    /// (W = 2·tolerance) of transport reaches.
+    pub path_tolerance: f64,
+    /// Fraction of a goal's radius the operator wants to be within before
+    /// it holds still.
+    pub target_margin: f64,
+    /// Clearance the operator keeps beyond contact with an obstacle, m.
+    pub obstacle_margin: f64,
+    /// Distance before a goal's centre where the transport reach ends and
+    /// the homing reach begins, m.
+    pub align_distance: f64,
+    /// Governor gain: duration factor per unit of ē / path_tolerance.
+    pub governor_gain: f64,
+    /// Time constant of the governor's perceived-deviation average, s.
+    pub governor_time: f64,
+}
+
+impl Subject {
+    /// The base subject the four paper subjects vary (values are ours,
+    /// chosen to give the paper's order of time and error unassisted).
+    pub fn base(name: &str) -> Self {
+        Subject {
+            name: name.to_string(),
+            hand_mass: 0.5,
+            hand_stiffness: 300.0,
+            hand_damping: 15.0,
+            fitts_a: 0.20,
+            fitts_b: 0.45,
+            overlap: 0.7,
+            feedback_delay: 0.12,
+            reaction_time: 0.25,
+            start_delay: 0.5,
+            endpoint_noise: 0.05,
+            lateral_ratio: 0.5,
+            drift_noise: 0.20,
+            drift_floor: 0.005,
+            drift_time: 1.0,
+            tremor_amplitude: 0.15e-3,
+            tremor_frequency: 10.0,
+            path_tolerance: 0.015,
+            target_margin: 0.6,
+            obstacle_margin: 0.008,
+            align_distance: 0.015,
+            governor_gain: 2.0,
+            governor_time: 2.0,
+        }
+    }
+
+    /// The four subjects of the experiment: different speed (Fitts slope),
+    /// noise and tremor frequency.
+    pub fn paper_subjects() -> Vec<Subject> {
+        let mut s = Vec::with_capacity(4);
+        let mut a = Subject::base("subject 1");
+        a.tremor_frequency = 9.0;
+        s.push(a);
+        let mut b = Subject::base("subject 2");
+        b.fitts_b = 0.42;
+        b.drift_noise = 0.17;
+        b.endpoint_noise = 0.04;
+        b.tremor_frequency = 10.5;
+        s.push(b);
+        let mut c = Subject::base("subject 3");
+        c.fitts_b = 0.50;
+        c.drift_noise = 0.23;
+        c.endpoint_noise = 0.06;
+        c.tremor_amplitude = 0.2e-3;
+        c.tremor_frequency = 8.5;
+        s.push(c);
+        let mut d = Subject::base("subject 4");
+        d.fitts_b = 0.44;
+        d.drift_noise = 0.20;
+        d.endpoint_noise = 0.05;
+        d.tremor_frequency = 11.5;
+        s.push(d);
+        s
+    }
+}
+
+/// What the operator senses at one servo step.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct Sensed {
+    /// End-effector position now, m (the hand is mechanically coupled to it;
+    /// the planner sees it only after the feedback delay).
+    pub position: Vec2,
+    /// End-effector velocity now, m/s.
+    pub velocity: Vec2,
+    /// How many goals the task has counted as acquired so far.
+    pub goals_acquired: usize,
+}
+
+/// The operator's output at one servo step.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct Command {
+    /// Force the hand applies to the stylus, N.
+    pub force: Vec2,
+    /// Ground-truth intent class of this step.
+    pub label: usize,
+    /// The hand's equilibrium point (plan + noise + tremor), m.
+    pub equilibrium: Vec2,
+}
+
+/// Counts of what the operator did in a trial.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, serde::Serialize)]
+pub struct OperatorStats {
+    /// Planned (non-corrective) sub-movements started.
+    pub planned: usize,
+    /// Corrective sub-movements started.
+    pub corrections: usize,
+}
+
+#[derive(Clone, Copy, Debug)]
+struct SubMovement {
+    t0: f64,
+    duration: f64,
+    displacement: Vec2,
+    label: usize,
+    corrective: bool,
+}
+
+impl SubMovement {
+    fn phase(&self, t: f64) -> f64 {
+        ((t - self.t0) / self.duration).clamp(0.0, 1.0)
+    }
+}
+
+/// Minimum-jerk position profile s(τ) = 10τ³ − 15τ⁴ + 6τ⁵ (Flash & Hogan 1985).
+pub fn min_jerk(tau: f64) -> f64 {
+    let t = tau.clamp(0.0, 1.0);
+    t * t * t * (10.0 + t * (-15.0 + 6.0 * t))
+}
+
+/// Derivative ds/dτ = 30τ²(1 − τ)² of [`min_jerk`].
+pub fn min_jerk_rate(tau: f64) -> f64 {
+    if !(0.0..=1.0).contains(&tau) {
+        return 0.0;
+    }
+    30.0 * tau * tau * (1.0 - tau) * (1.0 - tau)
+}
+
+/// Fitts' movement time in the Shannon form, a + b·log2(1 + D/W) (s).
+pub fn fitts_time(a: f64, b: f64, distance: f64, width: f64) -> f64 {
+    a + b * (1.0 + distance.max(0.0) / width.max(1e-6)).log2()
+}
+
+/// One planned leg: a sub-movement to an intended via-point.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Leg {
+    /// Intended end point, m.
+    pub to: Vec2,
+    /// Class of the leg.
+    pub label: usize,
+    /// Fitts width for its duration, m.
+    pub width: f64,
+}
+
+/// (cos, sin) of the detour via-points' angles from the segment direction
+/// (135°, 90°, 45°): three points on the clearance circle; the chords
+/// between them stay within cos 22.5° ≈ 0.92 of the clearance.
+const DETOUR_ARC: [(f64, f64); 3] = [
+    (
+        -core::f64::consts::FRAC_1_SQRT_2,
+        core::f64::consts::FRAC_1_SQRT_2,
+    ),
+    (0.0, 1.0),
+    (
+        core::f64::consts::FRAC_1_SQRT_2,
+        core::f64::consts::FRAC_1_SQRT_2,
+    ),
+];
+
+/// The legs the operator plans for the path segment from `from` to `goal`
+/// (module docs: transport, detour around obstacles, homing).
+pub fn plan_segment(scene: &Scene, subject: &Subject, from: Vec2, goal: &Goal) -> Vec<Leg> {
+    let mut legs = Vec::new();
+    let Some(u) = normalize(goal.center - from) else {
+        legs.push(Leg {
+            to: goal.center,
+            label: ALIGNING,
+            width: 2.0 * subject.target_margin * goal.radius,
+        });
+        return legs;
+    };
+    let length = (goal.center - from).norm();
+    let n = u.perp();
+    let follow_w = 2.0 * subject.path_tolerance;
+    let avoid_w = 2.0 * subject.obstacle_margin;
+    // Obstacles near the segment, in order along it.
+    let mut blocking: Vec<(f64, Vec2, Vec2, f64)> = scene
+        .obstacles
+        .iter()
+        .filter_map(|o| {
+            let clearance = o.radius + scene.end_effector_radius + subject.obstacle_margin;
+            let (q, s) = closest_point_on_segment(o.center, from, goal.center);
+            let along = s * length;
+            let interior = along > 0.0 && along < length;
+            ((o.center - q).norm() < clearance && interior).then(|| {
+                // Pass on the side of the segment (the shorter detour).
+                let side = if (q - o.center).dot(n) >= 0.0 { n } else { -n };
+                (along, o.center, side, clearance)
+            })
+        })
+        .collect();
+    blocking.sort_by(|a, b| a.0.total_cmp(&b.0));
+    let mut cursor = 0.0;
+    for (along, center, side, clearance) in blocking {
+        let entry = (along - clearance).max(cursor);
+        if entry > cursor + subject.path_tolerance {
+            legs.push(Leg {
+                to: from + u * entry,
+                label: FOLLOWING,
+                width: follow_w,
+            });
+        }
+        for (c, s) in DETOUR_ARC {
+            legs.push(Leg {
+                to: center + (u * c + side * s) * clearance,
+                label: AVOIDING,
+                width: avoid_w,
+            });
+        }
+        let exit = (along + clearance).min(length);
+        legs.push(Leg {
+            to: from + u * exit,
+            label: AVOIDING,
+            width: avoid_w,
+        });
+        cursor = exit;
+    }
+    let approach = (length - subject.align_distance).max(cursor);
+    if approach > cursor + subject.path_tolerance {
+        legs.push(Leg {
+            to: from + u * approach,
+            label: FOLLOWING,
+            width: follow_w,
+        });
+    }
+    legs.push(Leg {
+        to: goal.center,
+        label: ALIGNING,
+        width: 2.0 * subject.target_margin * goal.radius,
+    });
+    legs
+}
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum Mode {
+    /// Before the start or after an acquisition: waiting to plan the next segment.
+    Waiting { until_step: u64 },
+    /// Executing the planned legs of a segment.
+    Transport,
+    /// All legs started; the homing reach and its corrections.
+    Homing { content: bool },
+    /// The last goal has been acquired.
+    Done,
+}
+
+/// Second-order narrow-band tremor generator for one axis.
+#[derive(Clone, Copy, Debug, Default)]
+struct Resonator {
+    x: f64,
+    v: f64,
+}
+
+/// Time constant of the stage that smooths the wander, s (removes the
+/// white-noise roughness above a few Hz without changing its slow course).
+const DRIFT_SMOOTHING: f64 = 0.05;
+
+/// Damping ratio of the tremor resonator: Q = 1/(2ζ) = 5, a peak about 2 Hz
+/// wide, like the 8–12 Hz band of physiological tremor.
+const TREMOR_DAMPING_RATIO: f64 = 0.1;
+
+/// The synthetic operator of one trial.
+pub struct Operator {
+    subject: Subject,
+    scene: Scene,
+    goals: Vec<Goal>,
+    path: Vec<Vec2>,
+    rng: ChaCha8Rng,
+    dt: f64,
+    step: u64,
+    history: Vec<(Vec2, usize)>,
+    mode: Mode,
+    goal_index: usize,
+    legs: Vec<Leg>,
+    next_leg: usize,
+    next_leg_time: f64,
+    last_via: Vec2,
+    current_line: (Vec2, Vec2),
+    current_label: usize,
+    current_tolerance: f64,
+    base: Vec2,
+    active: Vec<SubMovement>,
+    last_end_time: f64,
+    correction_ready_time: f64,
+    deviation_avg: f64,
+    drift: Vec2,
+    drift_source: Vec2,
+    tremor: [Resonator; 2],
+    stats: OperatorStats,
+}
+
+impl Operator {
+    /// A fresh operator at rest at the scene's origin, with its own seeded
+    /// noise (ChaCha8: the same seed gives the same stream on every
+    /// platform and `rand` version).
+    pub fn new(scene: &Scene, subject: &Subject, dt: f64, seed: u64) -> Self {
+        let delay_steps = (subject.feedback_delay / dt).round().max(0.0) as usize;
+        let reaction_steps = (subject.start_delay / dt).round().max(0.0) as u64;
+        Operator {
+            subject: subject.clone(),
+            scene: scene.clone(),
+            goals: scene.goals(),
+            path: scene.nominal_path(),
+            rng: ChaCha8Rng::seed_from_u64(seed),
+            dt,
+            step: 0,
+            history: vec![(scene.origin, 0); delay_steps.max(1)],
+            mode: Mode::Waiting {
+                until_step: reaction_steps,
+            },
+            goal_index: 0,
+            legs: Vec::new(),
+            next_leg: 0,
+            next_leg_time: 0.0,
+            last_via: scene.origin,
+            current_line: (scene.origin, scene.origin),
+            current_label: STOPPING,
+            current_tolerance: subject.path_tolerance,
+            base: scene.origin,
+            active: Vec::with_capacity(8),
+            last_end_time: 0.0,
+            correction_ready_time: 0.0,
+            deviation_avg: 0.5 * subject.path_tolerance,
+            drift: Vec2::ZERO,
+            drift_source: Vec2::ZERO,
+            tremor: [Resonator::default(); 2],
+            stats: OperatorStats::default(),
+        }
+    }
+
+    /// What the operator has done so far.
+    pub fn stats(&self) -> OperatorStats {
+        self.stats
+    }
+
+    /// The subject's parameters.
+    pub fn subject(&self) -> &Subject {
+        &self.subject
+    }
+
+    /// The governor's current duration factor g ≥ 1.
+    pub fn governor_factor(&self) -> f64 {
+        1.0 + self.subject.governor_gain * self.deviation_avg / self.subject.path_tolerance
+    }
+
+    fn gauss(&mut self) -> f64 {
+        StandardNormal.sample(&mut self.rng)
+    }
+
+    fn start(&mut self, t: f64, displacement: Vec2, width: f64, label: usize, corrective: bool) {
+        let d = displacement.norm();
+        // The governor paces path movements (following, avoiding); homing
+        // into a goal is paced by the goal's size alone.
+        let pace = if label == ALIGNING {
+            1.0
+        } else {
+            self.governor_factor()
+        };
+        let duration = fitts_time(self.subject.fitts_a, self.subject.fitts_b, d, width) * pace;
+        // Signal-dependent endpoint noise, SD ∝ mean speed D/T (Meyer et al. 1988).
+        let sd = self.subject.endpoint_noise * d / duration;
+        let (along, across) = (
+            self.gauss() * sd,
+            self.gauss() * sd * self.subject.lateral_ratio,
+        );
+        let executed = match normalize(displacement) {
+            Some(u) => displacement + u * along + u.perp() * across,
+            None => displacement,
+        };
+        self.active.push(SubMovement {
+            t0: t,
+            duration,
+            displacement: executed,
+            label,
+            corrective,
+        });
+        if corrective {
+            self.stats.corrections += 1;
+        } else {
+            self.stats.planned += 1;
+        }
+        if corrective {
+            self.correction_ready_time = t + duration + self.subject.feedback_delay;
+        }
+    }
+
+    fn begin_segment(&mut self, t: f64, perceived: Vec2) {
+        let Some(goal) = self.goals.get(self.goal_index).copied() else {
+            self.mode = Mode::Done;
+            return;
+        };
+        let from = self.path.get(self.goal_index).copied().unwrap_or(perceived);
+        self.legs = plan_segment(&self.scene, &self.subject, from, &goal);
+        self.next_leg = 0;
+        self.last_via = perceived;
+        self.next_leg_time = t;
+        self.mode = Mode::Transport;
+    }
+
+    /// Advances the operator by one servo step at time `t` (s).
+    pub fn step(&mut self, t: f64, sensed: Sensed) -> Command {
+        // Perception through the feedback delay.
+        let slot = (self.step as usize) % self.history.len();
+        let (perceived, perceived_acquired) = self.history[slot];
+        self.history[slot] = (sensed.position, sensed.goals_acquired);
+        self.step += 1;
+
+        self.plan(t, perceived, perceived_acquired);
+
+        // Equilibrium point: base + superposed sub-movements.
+        let mut x_eq = self.base;
+        let mut v_eq = Vec2::ZERO;
+        let mut latest: Option<(f64, usize)> = None;
+        let mut finished = false;
+        for m in &self.active {
+            let tau = m.phase(t);
+            x_eq += m.displacement * min_jerk(tau);
+            v_eq += m.displacement * (min_jerk_rate(tau) / m.duration);
+            if tau < 1.0 && latest.is_none_or(|(t0, _)| m.t0 >= t0) {
+                latest = Some((m.t0, m.label));
+            }
+            finished |= tau >= 1.0;
+        }
+        if finished {
+            let mut base = self.base;
+            let mut end = self.last_end_time;
+            self.active.retain(|m| {
+                if m.phase(t) >= 1.0 {
+                    base += m.displacement;
+                    end = end.max(m.t0 + m.duration);
+                    false
+                } else {
+                    true
+                }
+            });
+            self.base = base;
+            self.last_end_time = end;
+        }
+
+        let label = match (latest, self.mode) {
+            (Some((_, l)), _) => l,
+            (None, Mode::Homing { content: false }) => ALIGNING,
+            _ => STOPPING,
+        };
+
+        // Signal-dependent wander: a leaky random walk of the equilibrium
+        // point driven by noise ∝ planned speed, smoothed by a short
+        // first-order stage so it stays differentiable, then tremor.
+        let speed = v_eq.norm();
+        let intensity = self.subject.drift_noise * (speed + self.subject.drift_floor);
+        let decay = (-self.dt / self.subject.drift_time).exp();
+        let kick = intensity * self.dt.sqrt();
+        let (gx, gy) = (self.gauss(), self.gauss());
+        self.drift_source = self.drift_source * decay + Vec2::new(gx, gy) * kick;
+        let smooth = 1.0 - (-self.dt / DRIFT_SMOOTHING).exp();
+        self.drift = self.drift + (self.drift_source - self.drift) * smooth;
+        let omega = 2.0 * std::f64::consts::PI * self.subject.tremor_frequency;
+        // White noise of intensity g² through x'' + 2ζωx' + ω²x gives
+        // var(x) = g²/(4ζω³): choose g for the requested RMS.
+        let gain = self.subject.tremor_amplitude
+            * (4.0 * TREMOR_DAMPING_RATIO * omega * omega * omega).sqrt();
+        let mut tremor = [0.0; 2];
+        for (axis, r) in tremor.iter_mut().zip(0..2) {
+            let w = self.gauss();
+            let res = &mut self.tremor[r];
+            res.v += (-2.0 * TREMOR_DAMPING_RATIO * omega * res.v - omega * omega * res.x)
+                * self.dt
+                + gain * self.dt.sqrt() * w;
+            res.x += res.v * self.dt;
+            *axis = res.x;
+        }
+        let equilibrium = x_eq + self.drift + Vec2::new(tremor[0], tremor[1]);
+        let force = (equilibrium - sensed.position) * self.subject.hand_stiffness
+            + (v_eq - sensed.velocity) * self.subject.hand_damping;
+        Command {
+            force,
+            label,
+            equilibrium,
+        }
+    }
+
+    fn plan(&mut self, t: f64, perceived: Vec2, acquired: usize) {
+        match self.mode {
+            Mode::Done => {}
+            Mode::Waiting { until_step } => {
+                if self.step >= until_step {
+                    self.begin_segment(t, perceived);
+                }
+            }
+            Mode::Transport | Mode::Homing { .. } => {
+                if acquired > self.goal_index {
+                    self.goal_index = acquired;
+                    let reaction = (self.subject.reaction_time / self.dt).round() as u64;
+                    self.mode = if self.goal_index >= self.goals.len() {
+                        Mode::Done
+                    } else {
+                        Mode::Waiting {
+                            until_step: self.step + reaction,
+                        }
+                    };
+                    return;
+                }
+                if self.mode == Mode::Transport {
+                    self.transport(t, perceived);
+                } else {
+                    self.homing(t, perceived);
+                }
+            }
+        }
+    }
+
+    fn transport(&mut self, t: f64, perceived: Vec2) {
+        if t >= self.next_leg_time {
+            if let Some(leg) = self.legs.get(self.next_leg).copied() {
+                let displacement = leg.to - self.last_via;
+                self.start(t, displacement, leg.width, leg.label, false);
+                let duration = self.active.last().map_or(0.0, |m| m.duration);
+                self.current_line = (self.last_via, leg.to);
+                self.current_label = leg.label;
+                self.current_tolerance = 0.5 * leg.width;
+                self.last_via = leg.to;
+                self.next_leg += 1;
+                self.next_leg_time = t + self.subject.overlap * duration;
+                if leg.label == ALIGNING {
+                    self.mode = Mode::Homing { content: false };
+                    return;
+                }
+            }
+        }
+        // Perceived deviation from the intended line: governor and corrections.
+        let (a, b) = self.current_line;
+        let (q, s) = closest_point_on_segment(perceived, a, b);
+        let error = perceived - q;
+        let deviation = error.norm();
+        let k = self.dt / self.subject.governor_time;
+        self.deviation_avg += (deviation - self.deviation_avg) * k;
+        let interior = s > 0.0 && s < 1.0;
+        let busy = self.active.iter().any(|m| m.corrective);
+        if interior
+            && deviation > self.current_tolerance
+            && !busy
+            && t >= self.correction_ready_time
+        {
+            let label = self.current_label;
+            let width = 2.0 * self.current_tolerance;
+            self.start(t, -error, width, label, true);
+        }
+    }
+
+    fn homing(&mut self, t: f64, perceived: Vec2) {
+        let Some(goal) = self.goals.get(self.goal_index).copied() else {
+            return;
+        };
+        if !self.active.is_empty() || t < self.last_end_time + self.subject.feedback_delay {
+            return;
+        }
+        let error = goal.center - perceived;
+        let margin = self.subject.target_margin * goal.radius;
+        if error.norm() > margin {
+            self.start(t, error, 2.0 * margin, ALIGNING, true);
+            self.mode = Mode::Homing { content: false };
+        } else {
+            self.mode = Mode::Homing { content: true };
+        }
+    }
+}

@@ -1,0 +1,542 @@
+//! One closed-loop trial at 1 kHz: operator → device ← assistance.
+//!
+//! Each servo step (1 ms): the task checks goal acquisition; every
+//! [`TrialConfig::sample_every`] steps (100 Hz) the assistance observes the
+//! end-effector ([`Assistance::observe`]) and may return a decided class;
+//! the operator computes its hand force from what it senses; the assistance
+//! computes its force ([`Assistance::force`]); the device integrates the sum.
+//!
+//! # Reference direction (the task-progress tracker)
+//! [`ProgressTracker`] gives the recogniser its reference direction without
+//! reading the operator's plan: the nominal path is the polyline origin →
+//! targets → origin; the current segment is the one ending at the first goal
+//! not yet acquired (acquisition is a task event the environment observes,
+//! like a grasp in the paper's scene), so progress only moves forward; the
+//! reference is the unit vector from the end-effector toward the end of that
+//! segment (paper eq. 8), zero when the end-effector is on it. It also
+//! reports progress along the path as `segment + s` with `s` the projection
+//! parameter on the current segment, kept monotone.
+//!
+//! # Metrics
+//! - Execution time: from the first step outside the home zone (leaving the
+//!   origin) to the step the end-effector entered the home zone for the stay
+//!   that completed the trial (the return). A trial not completed by
+//!   [`TrialConfig::time_cap`] reports the time up to the cap and
+//!   `completed = false`.
+//! - Path error: mean distance from the end-effector centre to the nominal
+//!   path over the 1 kHz steps of the execution interval, leaving out steps
+//!   within [`TrialConfig::obstacle_field_radius`] of an obstacle centre (the
+//!   detour, where the paper's fixture is off, eq. 11).
+//! - Peak and RMS norm of the assistance force over the execution interval.
+//! - Contacts: contact starts and steps in contact with an obstacle (see
+//!   [`crate::device`]).
+
+use intent_core::geometry::{closest_point_on_segment, normalize, Vector};
+use intent_core::Vec2;
+
+use crate::device::{Device, DeviceParams};
+use crate::operator::{Operator, OperatorStats, Sensed, Subject, STOPPING};
+use crate::scene::{Goal, Scene, SceneError};
+
+/// An assistance policy plugged into the trial loop.
+///
+/// The trial calls [`observe`](Assistance::observe) at the recognition rate
+/// (100 Hz) and [`force`](Assistance::force) at every servo step (1 kHz).
+pub trait Assistance {
+    /// Forget all state; called once before a trial starts.
+    fn reset(&mut self);
+    /// One recognition sample at time `t` (s): end-effector `position` (m),
+    /// `velocity` (m/s) and the unit `reference` direction of the task (zero
+    /// when undefined). Returns the decided intent class when a decision is
+    /// made (or re-confirmed) at this sample, else `None`.
+    fn observe(&mut self, t: f64, position: Vec2, velocity: Vec2, reference: Vec2)
+        -> Option<usize>;
+    /// The assistance force (N) for the servo step at time `t` (s) of length
+    /// `dt` (s), given the current intent class `label` (the last decision,
+    /// or the ground truth when [`TrialConfig::oracle_labels`] is set).
+    fn force(&mut self, t: f64, position: Vec2, velocity: Vec2, label: usize, dt: f64) -> Vec2;
+}
+
+/// No assistance: never decides, never pushes.
+#[derive(Clone, Copy, Debug, Default)]
+pub struct NoAssistance;
+
+impl Assistance for NoAssistance {
+    fn reset(&mut self) {}
+    fn observe(&mut self, _: f64, _: Vec2, _: Vec2, _: Vec2) -> Option<usize> {
+        None
+    }
+    fn force(&mut self, _: f64, _: Vec2, _: Vec2, _: usize, _: f64) -> Vec2 {
+        Vec2::ZERO
+    }
+}
+
+/// Settings of a trial.
+#[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct TrialConfig {
+    /// Device mechanics and servo period.
+    pub device: DeviceParams,
+    /// Servo steps per recognition sample (10 at 1 kHz = 100 Hz, the paper's rate).
+    pub sample_every: usize,
+    /// Longest simulated time, s; a trial not done by then is not completed.
+    pub time_cap: f64,
+    /// Radius around each obstacle centre left out of the path error, m
+    /// (default 30 mm: twice the obstacle radius, our choice for the
+    /// obstacle field radius; the paper does not give its r).
+    pub obstacle_field_radius: f64,
+    /// Keep the per-step (1 kHz) trace; the 100 Hz samples are always kept.
+    pub record_steps: bool,
+    /// Hand the assistance the operator's ground-truth label instead of its
+    /// own last decision (perfect recognition, to study the laws alone).
+    pub oracle_labels: bool,
+    /// Class handed to [`Assistance::force`] before the first decision.
+    pub initial_label: usize,
+}
+
+impl Default for TrialConfig {
+    fn default() -> Self {
+        TrialConfig {
+            device: DeviceParams::default(),
+            sample_every: 10,
+            time_cap: 60.0,
+            obstacle_field_radius: 0.030,
+            record_steps: true,
+            oracle_labels: false,
+            initial_label: STOPPING,
+        }
+    }
+}
+
+/// Why a trial could not run.
+#[derive(Debug, thiserror::Error)]
+pub enum TrialError {
+    /// The scene is invalid.
+    #[error(transparent)]
+    Scene(#[from] SceneError),
+    /// A setting is out of range.
+    #[error("trial config: {0}")]
+    Config(String),
+}
+
+/// One servo step of the trace.
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize)]
+pub struct StepRecord {
+    /// Time at the start of the step, s.
+    pub t: f64,
+    /// End-effector position before the step, m.
+    pub position: Vec2,
+    /// End-effector velocity before the step, m/s.
+    pub velocity: Vec2,
+    /// Hand force applied during the step, N.
+    pub operator_force: Vec2,
+    /// Assistance force applied during the step, N.
+    pub assistance_force: Vec2,
+    /// Ground-truth intent class.
+    pub label: u8,
+    /// Class handed to the assistance.
+    pub assist_label: u8,
+    /// Touching an obstacle after the step.
+    pub in_contact: bool,
+}
+
+/// One 100 Hz recognition sample.
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize)]
+pub struct SampleRecord {
+    /// Time, s.
+    pub t: f64,
+    /// End-effector position, m.
+    pub position: Vec2,
+    /// End-effector velocity, m/s.
+    pub velocity: Vec2,
+    /// Unit reference direction (zero when undefined).
+    pub reference: Vec2,
+    /// Current nominal path segment (segment i ends at goal i).
+    pub segment: usize,
+    /// Progress along the path, segment + s (monotone).
+    pub progress: f64,
+    /// Ground-truth intent class at this sample.
+    pub label: usize,
+    /// The class the assistance decided at this sample, if any.
+    pub decision: Option<usize>,
+}
+
+/// A task event.
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize)]
+pub enum Event {
+    /// The end-effector centre entered goal `goal`.
+    Entered {
+        /// Time, s.
+        t: f64,
+        /// Goal index (targets in order, then home).
+        goal: usize,
+    },
+    /// Goal `goal` was acquired (dwell completed).
+    Acquired {
+        /// Time, s.
+        t: f64,
+        /// Goal index.
+        goal: usize,
+    },
+    /// A contact with an obstacle started.
+    Contact {
+        /// Time, s.
+        t: f64,
+    },
+}
+
+/// Everything recorded in a trial.
+#[derive(Clone, Debug, Default, PartialEq, serde::Serialize)]
+pub struct Trace {
+    /// Per servo step (empty unless [`TrialConfig::record_steps`]).
+    pub steps: Vec<StepRecord>,
+    /// Per recognition sample (100 Hz).
+    pub samples: Vec<SampleRecord>,
+    /// Task events in time order.
+    pub events: Vec<Event>,
+}
+
+impl Trace {
+    /// FNV-1a digest of the bit patterns of every sample's time, position,
+    /// velocity and label (and every step's position when recorded): equal
+    /// digests mean identical trajectories.
+    pub fn digest(&self) -> u64 {
+        let mut h: u64 = 0xcbf2_9ce4_8422_2325;
+        let mut eat = |x: u64| {
+            for b in x.to_le_bytes() {
+                h ^= u64::from(b);
+                h = h.wrapping_mul(0x0000_0100_0000_01b3);
+            }
+        };
+        for s in &self.samples {
+            for v in [s.t, s.position.x, s.position.y, s.velocity.x, s.velocity.y] {
+                eat(v.to_bits());
+            }
+            eat(s.label as u64);
+        }
+        for s in &self.steps {
+            eat(s.position.x.to_bits());
+            eat(s.position.y.to_bits());
+        }
+        h
+    }
+
+    /// Ground-truth labels of the 100 Hz samples.
+    pub fn sample_labels(&self) -> Vec<usize> {
+        self.samples.iter().map(|s| s.label).collect()
+    }
+
+    /// The 100 Hz velocity components against the reference direction
+    /// (paper eq. 9–10, via [`intent_core::decompose::decompose_planar`]):
+    /// (v_p, v_o) in m/s.
+    pub fn velocity_components(&self) -> (Vec<f64>, Vec<f64>) {
+        self.samples
+            .iter()
+            .map(|s| {
+                let c = intent_core::decompose::decompose_planar(s.velocity, s.reference);
+                (c.parallel, c.orthogonal)
+            })
+            .unzip()
+    }
+}
+
+/// Summary measures of a trial (module docs give the definitions).
+#[derive(Clone, Copy, Debug, Default, PartialEq, serde::Serialize)]
+pub struct TrialMetrics {
+    /// The operator returned home and stopped before the time cap.
+    pub completed: bool,
+    /// Leaving the origin to returning, s.
+    pub execution_time: f64,
+    /// Mean distance to the nominal path outside the obstacle fields, m.
+    pub path_error: f64,
+    /// Largest assistance force norm, N.
+    pub peak_assistance_force: f64,
+    /// RMS assistance force norm, N.
+    pub rms_assistance_force: f64,
+    /// Contact starts with obstacles.
+    pub contacts: usize,
+    /// Steps (ms) spent in contact with an obstacle.
+    pub contact_steps: usize,
+    /// Entries into goals (one per goal at best; more mean re-entries).
+    pub goal_entries: usize,
+    /// Steps whose assistance force was not finite (replaced by zero).
+    pub nonfinite_assistance_steps: usize,
+    /// Simulated time, s.
+    pub simulated_time: f64,
+}
+
+/// A finished trial.
+#[derive(Clone, Debug, PartialEq, serde::Serialize)]
+pub struct TrialResult {
+    /// The recorded trace.
+    pub trace: Trace,
+    /// Its summary measures.
+    pub metrics: TrialMetrics,
+    /// What the operator did.
+    pub operator: OperatorStats,
+}
+
+/// Follows task progress along the nominal path (module docs).
+#[derive(Clone, Debug)]
+pub struct ProgressTracker {
+    path: Vec<Vec2>,
+    segment: usize,
+    s: f64,
+}
+
+impl ProgressTracker {
+    /// A tracker at the start of the scene's nominal path.
+    pub fn new(scene: &Scene) -> Self {
+        ProgressTracker {
+            path: scene.nominal_path(),
+            segment: 0,
+            s: 0.0,
+        }
+    }
+
+    /// Updates with the end-effector `position` (m) and the number of goals
+    /// acquired so far; returns the unit reference direction (zero when the
+    /// end-effector is on the segment's end point).
+    pub fn update(&mut self, position: Vec2, goals_acquired: usize) -> Vec2 {
+        let last = self.path.len().saturating_sub(2);
+        let segment = goals_acquired.min(last);
+        if segment > self.segment {
+            self.segment = segment;
+            self.s = 0.0;
+        }
+        let (a, b) = (self.path[self.segment], self.path[self.segment + 1]);
+        let (_, s) = closest_point_on_segment(position, a, b);
+        self.s = self.s.max(s);
+        normalize(b - position).unwrap_or(Vec2::ZERO)
+    }
+
+    /// Current segment index (segment i ends at goal i).
+    pub fn segment(&self) -> usize {
+        self.segment
+    }
+
+    /// Progress along the path, segment + s.
+    pub fn progress(&self) -> f64 {
+        self.segment as f64 + self.s
+    }
+}
+
+/// The task's goal bookkeeping: entries, dwell clock, acquisitions.
+struct Task {
+    goals: Vec<Goal>,
+    acquired: usize,
+    inside_since: Option<f64>,
+    entries: usize,
+}
+
+impl Task {
+    /// Updates with the position at time `t`; returns events.
+    fn update(&mut self, t: f64, p: Vec2, events: &mut Vec<Event>) {
+        let Some(goal) = self.goals.get(self.acquired) else {
+            return;
+        };
+        let inside = (p - goal.center).norm() <= goal.radius;
+        match (inside, self.inside_since) {
+            (true, None) => {
+                self.inside_since = Some(t);
+                self.entries += 1;
+                events.push(Event::Entered {
+                    t,
+                    goal: self.acquired,
+                });
+            }
+            (false, Some(_)) => self.inside_since = None,
+            _ => {}
+        }
+        if let Some(t0) = self.inside_since {
+            if t - t0 >= goal.dwell {
+                events.push(Event::Acquired {
+                    t,
+                    goal: self.acquired,
+                });
+                self.acquired += 1;
+                self.inside_since = None;
+            }
+        }
+    }
+}
+
+/// Runs one closed-loop trial of `subject` in `scene` with `assistance`,
+/// seeded by `seed` (the operator's noise; the rest is deterministic).
+///
+/// # Errors
+/// [`TrialError::Scene`] for an invalid scene, [`TrialError::Config`] for
+/// a non-positive period, sampling interval or time cap.
+pub fn run_trial(
+    scene: &Scene,
+    subject: &Subject,
+    assistance: &mut dyn Assistance,
+    config: &TrialConfig,
+    seed: u64,
+) -> Result<TrialResult, TrialError> {
+    scene.validate()?;
+    let dt = config.device.dt;
+    if !(dt.is_finite() && dt > 0.0) {
+        return Err(TrialError::Config(format!(
+            "device.dt must be > 0 (got {dt})"
+        )));
+    }
+    if config.sample_every == 0 {
+        return Err(TrialError::Config("sample_every must be >= 1".into()));
+    }
+    if !(config.time_cap.is_finite() && config.time_cap > 0.0) {
+        return Err(TrialError::Config(format!(
+            "time_cap must be > 0 (got {})",
+            config.time_cap
+        )));
+    }
+    let max_steps = (config.time_cap / dt).ceil() as usize;
+    let mut device = Device::new(scene, &config.device, subject.hand_mass, scene.origin);
+    let mut operator = Operator::new(scene, subject, dt, seed);
+    let mut tracker = ProgressTracker::new(scene);
+    let mut task = Task {
+        goals: scene.goals(),
+        acquired: 0,
+        inside_since: None,
+        entries: 0,
+    };
+    assistance.reset();
+
+    let mut trace = Trace {
+        steps: Vec::with_capacity(if config.record_steps {
+            max_steps.min(30_000)
+        } else {
+            0
+        }),
+        samples: Vec::with_capacity(max_steps.min(30_000) / config.sample_every + 1),
+        events: Vec::new(),
+    };
+    let mut decided = config.initial_label;
+    let mut nonfinite = 0;
+    let num_goals = task.goals.len();
+    // Per-step scratch for the metrics.
+    let mut positions: Vec<(Vec2, f64)> = Vec::with_capacity(max_steps.min(30_000));
+    let mut left_home: Option<usize> = None;
+    let mut completed_at: Option<usize> = None;
+
+    for k in 0..max_steps {
+        let t = k as f64 * dt;
+        let position = device.position();
+        let velocity = device.velocity();
+        task.update(t, position, &mut trace.events);
+        if left_home.is_none() && (position - scene.origin).norm() > scene.home_radius {
+            left_home = Some(k);
+        }
+        if task.acquired >= num_goals {
+            completed_at = Some(k);
+            break;
+        }
+        let cmd = operator.step(
+            t,
+            Sensed {
+                position,
+                velocity,
+                goals_acquired: task.acquired,
+            },
+        );
+        if k % config.sample_every == 0 {
+            let reference = tracker.update(position, task.acquired);
+            let decision = assistance.observe(t, position, velocity, reference);
+            if let Some(d) = decision {
+                decided = d;
+            }
+            trace.samples.push(SampleRecord {
+                t,
+                position,
+                velocity,
+                reference,
+                segment: tracker.segment(),
+                progress: tracker.progress(),
+                label: cmd.label,
+                decision,
+            });
+        }
+        let assist_label = if config.oracle_labels {
+            cmd.label
+        } else {
+            decided
+        };
+        let mut f_assist = assistance.force(t, position, velocity, assist_label, dt);
+        if !f_assist.is_finite() {
+            f_assist = Vec2::ZERO;
+            nonfinite += 1;
+        }
+        let contacts = device.step(cmd.force + f_assist);
+        if contacts.started > 0 {
+            trace.events.push(Event::Contact { t: t + dt });
+        }
+        positions.push((position, f_assist.norm()));
+        if config.record_steps {
+            trace.steps.push(StepRecord {
+                t,
+                position,
+                velocity,
+                operator_force: cmd.force,
+                assistance_force: f_assist,
+                label: cmd.label as u8,
+                assist_label: assist_label as u8,
+                in_contact: contacts.in_contact,
+            });
+        }
+    }
+
+    let steps_run = positions.len();
+    let home = num_goals - 1;
+    let end = match completed_at {
+        // The stay that completed the trial began at the last entry home.
+        Some(k) => trace
+            .events
+            .iter()
+            .rev()
+            .find_map(|e| match *e {
+                Event::Entered { t, goal } if goal == home => Some((t / dt).round() as usize),
+                _ => None,
+            })
+            .unwrap_or(k),
+        None => steps_run,
+    };
+    let start = left_home.unwrap_or(end).min(end);
+    let mut error_sum = 0.0;
+    let mut error_n = 0usize;
+    let mut force_sq = 0.0;
+    let mut force_peak: f64 = 0.0;
+    let path = scene.nominal_path();
+    for &(p, f) in positions.get(start..end.min(steps_run)).unwrap_or(&[]) {
+        force_sq += f * f;
+        force_peak = force_peak.max(f);
+        let in_field = scene
+            .obstacles
+            .iter()
+            .any(|o| (p - o.center).norm() <= config.obstacle_field_radius);
+        if !in_field {
+            error_sum += crate::scene::distance_to_polyline(p, &path);
+            error_n += 1;
+        }
+    }
+    let interval = end.saturating_sub(start).max(1) as f64;
+    let metrics = TrialMetrics {
+        completed: completed_at.is_some(),
+        execution_time: end.saturating_sub(start) as f64 * dt,
+        path_error: if error_n > 0 {
+            error_sum / error_n as f64
+        } else {
+            0.0
+        },
+        peak_assistance_force: force_peak,
+        rms_assistance_force: (force_sq / interval).sqrt(),
+        contacts: device.contact_starts(),
+        contact_steps: device.steps_in_contact(),
+        goal_entries: task.entries,
+        nonfinite_assistance_steps: nonfinite,
+        simulated_time: steps_run as f64 * dt,
+    };
+    Ok(TrialResult {
+        trace,
+        metrics,
+        operator: operator.stats(),
+    })
+}

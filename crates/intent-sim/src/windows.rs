@@ -1,0 +1,151 @@
+//! Labelled windows of the 100 Hz velocity components, for training and
+//! testing the recogniser.
+//!
+//! A window spans the samples of `frames` PSD frames of `frame_len` samples
+//! with hop `frame_hop` (paper §3.1: 16 samples, 50 % overlap), i.e.
+//! `(frames − 1)·frame_hop + frame_len` samples. Windows start every
+//! `stride` samples. Each window's label is the ground-truth class covering
+//! most of its samples (ties go to the lower class index); a window holding
+//! more than one class is flagged `straddles`. Following SPEC §4, straddling
+//! windows belong in the online evaluation, not in the balanced training set.
+
+use crate::operator::NUM_CLASSES;
+
+/// Shape of the windows to cut.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+pub struct WindowSpec {
+    /// Samples per PSD frame (paper: 16).
+    pub frame_len: usize,
+    /// Samples between frame starts (paper: 8).
+    pub frame_hop: usize,
+    /// Frames per window (W).
+    pub frames: usize,
+    /// Samples between window starts.
+    pub stride: usize,
+}
+
+impl WindowSpec {
+    /// Windows of `frames` paper frames (16 samples, hop 8), one window
+    /// every frame hop.
+    pub fn paper(frames: usize) -> Self {
+        WindowSpec {
+            frame_len: 16,
+            frame_hop: 8,
+            frames,
+            stride: 8,
+        }
+    }
+
+    /// Samples covered by one window.
+    pub fn samples(&self) -> usize {
+        self.frames.saturating_sub(1) * self.frame_hop + self.frame_len
+    }
+}
+
+/// Why windows could not be cut.
+#[derive(Debug, thiserror::Error, PartialEq, Eq)]
+pub enum WindowError {
+    /// A size in the spec is zero.
+    #[error("window spec: {0} must be >= 1")]
+    ZeroSize(&'static str),
+    /// The input slices differ in length.
+    #[error("length mismatch: {what} has {actual} samples, labels have {expected}")]
+    LengthMismatch {
+        /// Which slice.
+        what: &'static str,
+        /// Its length.
+        actual: usize,
+        /// The labels' length.
+        expected: usize,
+    },
+    /// A label is not a class index.
+    #[error("labels[{index}] = {label} is not a class index (< {NUM_CLASSES})")]
+    BadLabel {
+        /// Position of the label.
+        index: usize,
+        /// Its value.
+        label: usize,
+    },
+}
+
+/// One labelled window.
+#[derive(Clone, Debug, PartialEq, serde::Serialize)]
+pub struct LabelledWindow {
+    /// Index of its first sample.
+    pub start: usize,
+    /// The majority class.
+    pub label: usize,
+    /// Fraction of its samples in the majority class.
+    pub majority: f64,
+    /// It holds samples of more than one class.
+    pub straddles: bool,
+    /// v_p over the window, m/s.
+    pub parallel: Vec<f64>,
+    /// v_o over the window, m/s.
+    pub orthogonal: Vec<f64>,
+}
+
+/// Cuts windows from the per-sample components `parallel`, `orthogonal`
+/// (m/s) and class `labels`, all of one length. A signal shorter than one
+/// window gives none.
+///
+/// # Errors
+/// [`WindowError`] for a zero size in `spec`, slices of different lengths or
+/// a label ≥ [`NUM_CLASSES`].
+pub fn cut_windows(
+    parallel: &[f64],
+    orthogonal: &[f64],
+    labels: &[usize],
+    spec: &WindowSpec,
+) -> Result<Vec<LabelledWindow>, WindowError> {
+    for (name, v) in [
+        ("frame_len", spec.frame_len),
+        ("frame_hop", spec.frame_hop),
+        ("frames", spec.frames),
+        ("stride", spec.stride),
+    ] {
+        if v == 0 {
+            return Err(WindowError::ZeroSize(name));
+        }
+    }
+    for (what, v) in [
+        ("parallel", parallel.len()),
+        ("orthogonal", orthogonal.len()),
+    ] {
+        if v != labels.len() {
+            return Err(WindowError::LengthMismatch {
+                what,
+                actual: v,
+                expected: labels.len(),
+            });
+        }
+    }
+    if let Some((index, &label)) = labels.iter().enumerate().find(|(_, &l)| l >= NUM_CLASSES) {
+        return Err(WindowError::BadLabel { index, label });
+    }
+    let len = spec.samples();
+    let mut out = Vec::new();
+    let mut start = 0;
+    while start + len <= labels.len() {
+        let mut counts = [0usize; NUM_CLASSES];
+        for &l in &labels[start..start + len] {
+            counts[l] += 1;
+        }
+        let (label, &count) = counts
+            .iter()
+            .enumerate()
+            .rev()
+            .max_by_key(|(_, &c)| c)
+            .unwrap_or((0, &0));
+        out.push(LabelledWindow {
+            start,
+            label,
+            majority: count as f64 / len as f64,
+            straddles: count < len,
+            parallel: parallel[start..start + len].to_vec(),
+            orthogonal: orthogonal[start..start + len].to_vec(),
+        });
+        start += spec.stride;
+    }
+    Ok(out)
+}

@@ -1,0 +1,641 @@
+//! The simulator: scene files, the device, the synthetic operator, the
+//! closed-loop trial and labelled windows.
+
+use intent::core::geometry::{closest_point_on_polyline, closest_point_on_segment, Vec2, Vector};
+use intent::sim::device::{Device, DeviceParams, CONTACT_TOLERANCE};
+use intent::sim::operator::{
+    fitts_time, min_jerk, min_jerk_rate, plan_segment, Operator, Sensed, Subject, ALIGNING,
+    AVOIDING, FOLLOWING, NUM_CLASSES, STOPPING,
+};
+use intent::sim::scene::{Scene, SceneError, Units};
+use intent::sim::trial::{
+    run_trial, Assistance, Event, NoAssistance, ProgressTracker, TrialConfig, TrialResult,
+};
+use intent::sim::windows::{cut_windows, WindowError, WindowSpec};
+
+/// Unit conversions and a few sums: relative rounding of f64.
+const ROUNDING: f64 = 1e-12;
+
+fn paper_json_mm() -> &'static str {
+    r#"{
+        "units": "mm",
+        "origin": [0, 0],
+        "home_radius": 8,
+        "home_dwell": 0.5,
+        "end_effector_radius": 5,
+        "targets": [
+            { "name": "object", "center": [-80, 50], "radius": 8, "dwell": 0.5 },
+            { "name": "destination", "center": [80, 50], "radius": 8, "dwell": 0.5 }
+        ],
+        "obstacles": [ { "name": "obstacle", "center": [0, 45], "radius": 15 } ]
+    }"#
+}
+
+fn trial(subject: &Subject, seed: u64, assistance: &mut dyn Assistance) -> TrialResult {
+    run_trial(
+        &Scene::paper_default(),
+        subject,
+        assistance,
+        &TrialConfig::default(),
+        seed,
+    )
+    .unwrap()
+}
+
+// ---------------------------------------------------------------- scene
+
+#[test]
+fn paper_scene_has_the_papers_geometry() {
+    let s = Scene::paper_default();
+    assert_eq!(s.origin, Vec2::new(0.0, 0.0));
+    assert_eq!(s.targets[0].center, Vec2::new(-0.080, 0.050));
+    assert_eq!(s.targets[1].center, Vec2::new(0.080, 0.050));
+    assert_eq!(s.obstacles[0].center, Vec2::new(0.0, 0.045));
+    assert_eq!(
+        (
+            s.targets[0].radius,
+            s.obstacles[0].radius,
+            s.end_effector_radius
+        ),
+        (0.008, 0.015, 0.005)
+    );
+    // The object→destination line passes 5 mm from the obstacle centre
+    // (SPEC §4): y = 50 mm against a centre at y = 45 mm.
+    let (q, _) = closest_point_on_segment(
+        s.obstacles[0].center,
+        s.targets[0].center,
+        s.targets[1].center,
+    );
+    assert!(((q - s.obstacles[0].center).norm() - 0.005).abs() < ROUNDING);
+    let path = s.nominal_path();
+    assert_eq!(path.len(), 4);
+    assert_eq!((path[0], path[3]), (s.origin, s.origin));
+}
+
+#[test]
+fn scene_file_in_mm_equals_the_built_in_scene() {
+    let parsed = Scene::from_json_str(paper_json_mm()).unwrap();
+    let builtin = Scene::paper_default();
+    let close = |a: Vec2, b: Vec2| (a - b).norm() < ROUNDING;
+    assert!(close(parsed.targets[0].center, builtin.targets[0].center));
+    assert!(close(
+        parsed.obstacles[0].center,
+        builtin.obstacles[0].center
+    ));
+    assert!((parsed.obstacles[0].radius - builtin.obstacles[0].radius).abs() < ROUNDING);
+    assert_eq!(parsed.targets[1].name, "destination");
+    for units in [Units::Metres, Units::Millimetres] {
+        let again = Scene::from_json_str(&builtin.to_json_string(units)).unwrap();
+        assert!(close(again.targets[1].center, builtin.targets[1].center));
+        assert!((again.end_effector_radius - builtin.end_effector_radius).abs() < ROUNDING);
+        assert_eq!(again.targets.len(), 2);
+    }
+}
+
+fn error_of(json: &str) -> String {
+    match Scene::from_json_str(json) {
+        Ok(_) => panic!("accepted a bad scene: {json}"),
+        Err(e) => e.to_string(),
+    }
+}
+
+#[test]
+fn scene_errors_name_the_field() {
+    let good = paper_json_mm();
+    let cases = [
+        (
+            r#""radius": 15"#,
+            r#""radius": -1"#,
+            "obstacles[0].radius must be > 0",
+        ),
+        (
+            r#""center": [80, 50]"#,
+            r#""center": [80, null]"#,
+            "targets[1].center[1]",
+        ),
+        (
+            r#""home_radius": 8"#,
+            r#""home_radius": 0"#,
+            "home_radius must be > 0",
+        ),
+        (
+            r#""dwell": 0.5 },
+            { "name": "destination""#,
+            r#""dwell": -2 },
+            { "name": "destination""#,
+            "targets[0].dwell must be >= 0",
+        ),
+        (r#""units": "mm""#, r#""units": "inch""#, "units"),
+        (
+            r#""home_dwell": 0.5,"#,
+            r#""home_dwell": 0.5, "colour": 1,"#,
+            "colour",
+        ),
+        (r#""end_effector_radius": 5,"#, "", "end_effector_radius"),
+        (
+            r#""center": [0, 45], "radius": 15"#,
+            r#""center": [-80, 50], "radius": 15"#,
+            "obstacles[0] covers the whole of targets[0]",
+        ),
+        (
+            r#""center": [0, 45], "radius": 15"#,
+            r#""center": [0, 5], "radius": 15"#,
+            "obstacles[0] overlaps the origin",
+        ),
+    ];
+    for (from, to, expected) in cases {
+        assert!(good.contains(from), "fixture lacks {from}");
+        let message = error_of(&good.replacen(from, to, 1));
+        assert!(
+            message.contains(expected),
+            "{message:?} does not contain {expected:?}"
+        );
+    }
+    let empty = good.replace(
+        r#"{ "name": "object", "center": [-80, 50], "radius": 8, "dwell": 0.5 },
+            { "name": "destination", "center": [80, 50], "radius": 8, "dwell": 0.5 }"#,
+        "",
+    );
+    assert!(error_of(&empty).contains("targets must hold at least one target"));
+    assert!(matches!(
+        Scene::from_json_file("/nonexistent/scene.json"),
+        Err(SceneError::Io { .. })
+    ));
+}
+
+// ---------------------------------------------------------------- device
+
+#[test]
+fn device_counts_one_contact_when_pushed_into_the_obstacle() {
+    let scene = Scene::paper_default();
+    let obstacle = scene.obstacles[0].center;
+    let mut device = Device::new(&scene, &DeviceParams::default(), 0.5, Vec2::new(0.0, 0.0));
+    let mut closest = f64::INFINITY;
+    // 2 N toward the obstacle centre for 2 s: the body must stop on the surface.
+    for _ in 0..2000 {
+        let push = (obstacle - device.position()) * (2.0 / (obstacle - device.position()).norm());
+        device.step(push);
+        closest = closest.min((device.position() - obstacle).norm());
+    }
+    let contact = scene.obstacles[0].radius + scene.end_effector_radius;
+    assert_eq!(device.contact_starts(), 1);
+    assert!(device.steps_in_contact() > 1000);
+    // Rapier keeps penetration within its tolerances (well under 0.5 mm).
+    assert!(closest > contact - 5e-4, "penetrated to {closest}");
+    assert!((device.position() - obstacle).norm() <= contact + CONTACT_TOLERANCE);
+}
+
+#[test]
+fn free_device_accelerates_as_newton_says() {
+    // No obstacle in reach, no damping: x = F t² / (2 m) after t.
+    let scene = Scene::paper_default();
+    let params = DeviceParams {
+        damping: 0.0,
+        ..DeviceParams::default()
+    };
+    let mut device = Device::new(&scene, &params, 0.0, Vec2::new(0.0, -0.05));
+    let force = 0.09; // N, 2 m/s² on 45 g
+    let steps = 100;
+    for _ in 0..steps {
+        device.step(Vec2::new(force, 0.0));
+    }
+    let t = steps as f64 * params.dt;
+    let exact = force * t * t / (2.0 * params.apparent_mass);
+    // Symplectic Euler overshoots the exact parabola by F·t·dt/(2m); f32 state.
+    let discretisation = force * t * params.dt / (2.0 * params.apparent_mass);
+    let x = device.position().x;
+    assert!(
+        (x - exact).abs() <= discretisation * 1.01 + 1e-6,
+        "{x} vs {exact}"
+    );
+    assert!((device.velocity().x - force * t / params.apparent_mass).abs() < 1e-4);
+}
+
+// ---------------------------------------------------------------- operator
+
+#[test]
+fn minimum_jerk_profile_and_fitts_time() {
+    assert_eq!(min_jerk(0.0), 0.0);
+    assert_eq!(min_jerk(1.0), 1.0);
+    assert!((min_jerk(0.5) - 0.5).abs() < ROUNDING);
+    // The rate against central differences.
+    let h = 1e-6;
+    for i in 1..20 {
+        let tau = i as f64 / 20.0;
+        let numeric = (min_jerk(tau + h) - min_jerk(tau - h)) / (2.0 * h);
+        assert!((numeric - min_jerk_rate(tau)).abs() < 1e-6);
+    }
+    // Peak speed of a minimum-jerk reach is 1.875 D/T (Flash & Hogan 1985).
+    assert!((min_jerk_rate(0.5) - 1.875).abs() < ROUNDING);
+    // a + b log2(1 + D/W): D = 3W gives exactly 2 bits.
+    assert!((fitts_time(0.1, 0.2, 0.03, 0.01) - 0.5).abs() < ROUNDING);
+}
+
+#[test]
+fn the_detour_keeps_clear_of_the_obstacle() {
+    let scene = Scene::paper_default();
+    let subject = Subject::base("s");
+    let goals = scene.goals();
+    let legs = plan_segment(&scene, &subject, scene.targets[0].center, &goals[1]);
+    let labels: Vec<usize> = legs.iter().map(|l| l.label).collect();
+    assert_eq!(
+        labels,
+        [FOLLOWING, AVOIDING, AVOIDING, AVOIDING, AVOIDING, FOLLOWING, ALIGNING]
+    );
+    // Every straight piece between via-points stays outside contact.
+    let o = &scene.obstacles[0];
+    let contact = o.radius + scene.end_effector_radius;
+    let mut from = scene.targets[0].center;
+    for leg in &legs {
+        let (q, _) = closest_point_on_segment(o.center, from, leg.to);
+        assert!(
+            (q - o.center).norm() > contact,
+            "leg to {:?} cuts the obstacle",
+            leg.to
+        );
+        from = leg.to;
+    }
+    // The first and last segments pass far from the obstacle: no detour.
+    let first = plan_segment(&scene, &subject, scene.origin, &goals[0]);
+    assert_eq!(
+        first.iter().map(|l| l.label).collect::<Vec<_>>(),
+        [FOLLOWING, ALIGNING]
+    );
+}
+
+#[test]
+fn tremor_has_the_requested_rms_and_frequency() {
+    use rustfft::{num_complex::Complex, FftPlanner};
+    let scene = Scene::paper_default();
+    let mut subject = Subject::base("tremor only");
+    subject.drift_noise = 0.0;
+    subject.start_delay = 1e3; // stays at rest: the equilibrium is origin + tremor
+    subject.tremor_frequency = 9.0;
+    let dt = 1e-3;
+    let n = 65_536;
+    let mut op = Operator::new(&scene, &subject, dt, 7);
+    let xs: Vec<f64> = (0..n)
+        .map(|k| op.step(k as f64 * dt, Sensed::default()).equilibrium.x - scene.origin.x)
+        .collect();
+    let rms = (xs.iter().map(|x| x * x).sum::<f64>() / n as f64).sqrt();
+    // 65 s of a band ≈ 2 Hz wide: ~130 independent cycles of the envelope,
+    // so the RMS estimate is within a few per cent; allow 15 % for that and
+    // for the Euler discretisation of the resonator.
+    assert!(
+        (rms / subject.tremor_amplitude - 1.0).abs() < 0.15,
+        "rms {rms} vs {}",
+        subject.tremor_amplitude
+    );
+    let mut buf: Vec<Complex<f64>> = xs.iter().map(|&x| Complex::new(x, 0.0)).collect();
+    FftPlanner::new().plan_fft_forward(n).process(&mut buf);
+    let df = 1.0 / (n as f64 * dt);
+    let peak = (1..n / 2)
+        .max_by(|&a, &b| buf[a].norm().total_cmp(&buf[b].norm()))
+        .unwrap();
+    let f_peak = peak as f64 * df;
+    assert!((f_peak - 9.0).abs() < 1.0, "tremor peak at {f_peak} Hz");
+}
+
+// ---------------------------------------------------------------- trial
+
+#[test]
+fn same_seed_same_trace_and_different_seed_different_trace() {
+    let subject = &Subject::paper_subjects()[1];
+    let a = trial(subject, 11, &mut NoAssistance);
+    let b = trial(subject, 11, &mut NoAssistance);
+    let c = trial(subject, 12, &mut NoAssistance);
+    assert_eq!(a.trace.digest(), b.trace.digest());
+    assert_eq!(a.metrics, b.metrics);
+    assert_ne!(a.trace.digest(), c.trace.digest());
+}
+
+#[test]
+fn every_subject_completes_unassisted_with_all_four_classes() {
+    let config = TrialConfig {
+        record_steps: false,
+        ..TrialConfig::default()
+    };
+    for subject in Subject::paper_subjects() {
+        for seed in 0..3 {
+            let r = run_trial(
+                &Scene::paper_default(),
+                &subject,
+                &mut NoAssistance,
+                &config,
+                seed,
+            )
+            .unwrap();
+            let m = r.metrics;
+            assert!(m.completed, "{} seed {seed} did not finish", subject.name);
+            assert!(m.execution_time > 1.0 && m.execution_time < m.simulated_time);
+            assert!(m.path_error > 0.0 && m.path_error < 0.03);
+            assert_eq!(m.peak_assistance_force, 0.0);
+            let mut seen = [false; NUM_CLASSES];
+            for s in &r.trace.samples {
+                seen[s.label] = true;
+            }
+            assert_eq!(seen, [true; NUM_CLASSES], "{} seed {seed}", subject.name);
+            // Goals acquired in order, the last one home, at the end.
+            let acquired: Vec<usize> = r
+                .trace
+                .events
+                .iter()
+                .filter_map(|e| match e {
+                    Event::Acquired { goal, .. } => Some(*goal),
+                    _ => None,
+                })
+                .collect();
+            assert_eq!(acquired, [0, 1, 2]);
+            assert!(m.goal_entries >= 3);
+        }
+    }
+}
+
+#[test]
+fn labels_follow_the_task_order() {
+    let r = trial(&Subject::paper_subjects()[0], 3, &mut NoAssistance);
+    let labels = r.trace.sample_labels();
+    // Starts still, ends still (the final dwell), and avoids only on the
+    // middle segment.
+    assert_eq!(labels.first(), Some(&STOPPING));
+    assert!(r
+        .trace
+        .samples
+        .iter()
+        .filter(|s| s.label == AVOIDING)
+        .all(|s| s.segment == 1));
+    let first_avoid = labels.iter().position(|&l| l == AVOIDING).unwrap();
+    assert!(labels[..first_avoid].contains(&ALIGNING));
+}
+
+/// A spring toward the nominal path, off near the obstacle: a stand-in for
+/// the paper's fixture, only to check that forces reach the hand.
+struct PathSpring {
+    path: Vec<Vec2>,
+    obstacle: Vec2,
+}
+
+impl Assistance for PathSpring {
+    fn reset(&mut self) {}
+    fn observe(&mut self, _: f64, _: Vec2, _: Vec2, _: Vec2) -> Option<usize> {
+        Some(FOLLOWING)
+    }
+    fn force(&mut self, _: f64, p: Vec2, _: Vec2, _: usize, _: f64) -> Vec2 {
+        if (p - self.obstacle).norm() < 0.03 {
+            return Vec2::ZERO;
+        }
+        let q = closest_point_on_polyline(p, &self.path).unwrap().point;
+        let f = (q - p) * 500.0;
+        let n = f.norm();
+        if n > 3.3 {
+            f * (3.3 / n)
+        } else {
+            f
+        }
+    }
+}
+
+#[test]
+fn a_path_spring_reduces_path_error_through_the_hand() {
+    let scene = Scene::paper_default();
+    let mut spring = PathSpring {
+        path: scene.nominal_path(),
+        obstacle: scene.obstacles[0].center,
+    };
+    let (mut free, mut held) = (0.0, 0.0);
+    for subject in Subject::paper_subjects() {
+        for seed in 0..2 {
+            let a = trial(&subject, seed, &mut NoAssistance).metrics;
+            let b = trial(&subject, seed, &mut spring).metrics;
+            assert!(b.completed);
+            assert!(b.peak_assistance_force > 0.0 && b.peak_assistance_force <= 3.3 + ROUNDING);
+            assert!(b.rms_assistance_force > 0.0);
+            free += a.path_error;
+            held += b.path_error;
+        }
+    }
+    assert!(held < free, "spring {held} vs free {free}");
+}
+
+/// Pushes toward the obstacle centre with 2 N whenever within 40 mm of it.
+struct IntoTheObstacle(Vec2);
+
+impl Assistance for IntoTheObstacle {
+    fn reset(&mut self) {}
+    fn observe(&mut self, _: f64, _: Vec2, _: Vec2, _: Vec2) -> Option<usize> {
+        None
+    }
+    fn force(&mut self, _: f64, p: Vec2, _: Vec2, _: usize, _: f64) -> Vec2 {
+        let d = self.0 - p;
+        if d.norm() < 0.04 {
+            d * (2.0 / d.norm())
+        } else {
+            Vec2::ZERO
+        }
+    }
+}
+
+#[test]
+fn contacts_are_counted_when_driven_into_the_obstacle() {
+    let scene = Scene::paper_default();
+    let subject = &Subject::paper_subjects()[0];
+    let r = trial(subject, 5, &mut IntoTheObstacle(scene.obstacles[0].center));
+    assert!(r.metrics.contacts >= 1);
+    assert!(r.metrics.contact_steps >= 100);
+    let in_contact = r.trace.steps.iter().filter(|s| s.in_contact).count();
+    assert_eq!(in_contact, r.metrics.contact_steps);
+    let events = r
+        .trace
+        .events
+        .iter()
+        .filter(|e| matches!(e, Event::Contact { .. }))
+        .count();
+    assert_eq!(events, r.metrics.contacts);
+}
+
+struct Broken;
+
+impl Assistance for Broken {
+    fn reset(&mut self) {}
+    fn observe(&mut self, _: f64, _: Vec2, _: Vec2, _: Vec2) -> Option<usize> {
+        Some(AVOIDING)
+    }
+    fn force(&mut self, _: f64, _: Vec2, _: Vec2, label: usize, _: f64) -> Vec2 {
+        assert_eq!(label, AVOIDING);
+        Vec2::new(f64::NAN, 0.0)
+    }
+}
+
+#[test]
+fn non_finite_assistance_is_replaced_by_zero_and_counted() {
+    let config = TrialConfig {
+        time_cap: 1.0,
+        initial_label: AVOIDING,
+        ..TrialConfig::default()
+    };
+    let r = run_trial(
+        &Scene::paper_default(),
+        &Subject::paper_subjects()[0],
+        &mut Broken,
+        &config,
+        0,
+    )
+    .unwrap();
+    assert!(!r.metrics.completed);
+    assert_eq!(r.metrics.nonfinite_assistance_steps, r.trace.steps.len());
+    assert!(r
+        .trace
+        .steps
+        .iter()
+        .all(|s| s.assistance_force == Vec2::ZERO));
+    assert!((r.metrics.simulated_time - 1.0).abs() < 1e-9);
+}
+
+#[test]
+fn metrics_match_a_recomputation_from_the_trace() {
+    let scene = Scene::paper_default();
+    let mut spring = PathSpring {
+        path: scene.nominal_path(),
+        obstacle: scene.obstacles[0].center,
+    };
+    let r = trial(&Subject::paper_subjects()[2], 9, &mut spring);
+    let steps = &r.trace.steps;
+    let start = steps
+        .iter()
+        .position(|s| s.position.norm() > scene.home_radius)
+        .unwrap();
+    let end = start + (r.metrics.execution_time / 1e-3).round() as usize;
+    let path = scene.nominal_path();
+    let (mut sum, mut n, mut sq, mut peak) = (0.0, 0, 0.0, 0.0f64);
+    for s in &steps[start..end] {
+        let f = s.assistance_force.norm();
+        sq += f * f;
+        peak = peak.max(f);
+        if (s.position - scene.obstacles[0].center).norm() > 0.030 {
+            sum += closest_point_on_polyline(s.position, &path)
+                .unwrap()
+                .distance;
+            n += 1;
+        }
+    }
+    assert!((r.metrics.path_error - sum / n as f64).abs() < 1e-12);
+    assert_eq!(r.metrics.peak_assistance_force, peak);
+    assert!((r.metrics.rms_assistance_force - (sq / (end - start) as f64).sqrt()).abs() < 1e-12);
+    // The end is the last entry home: inside from there on.
+    assert!(steps[end..]
+        .iter()
+        .all(|s| s.position.norm() <= scene.home_radius));
+    assert!(steps[end - 1].position.norm() > scene.home_radius);
+}
+
+#[test]
+fn progress_tracker_points_at_the_current_segment_end() {
+    let scene = Scene::paper_default();
+    let mut tracker = ProgressTracker::new(&scene);
+    let d = tracker.update(Vec2::new(0.0, 0.0), 0);
+    let expect = scene.targets[0].center * (1.0 / scene.targets[0].center.norm());
+    assert!((d - expect).norm() < ROUNDING);
+    // Near the destination but the object not yet acquired: still segment 0.
+    tracker.update(Vec2::new(0.07, 0.05), 0);
+    assert_eq!(tracker.segment(), 0);
+    let d = tracker.update(Vec2::new(-0.08, 0.05), 1);
+    assert_eq!(tracker.segment(), 1);
+    assert!((d - Vec2::new(1.0, 0.0)).norm() < ROUNDING);
+    // Never goes back, and on the end point the direction is zero.
+    tracker.update(Vec2::new(0.0, 0.0), 0);
+    assert_eq!(tracker.segment(), 1);
+    assert_eq!(tracker.update(scene.targets[1].center, 1), Vec2::ZERO);
+    assert!(tracker.progress() >= 1.999);
+}
+
+#[test]
+fn velocity_components_split_along_the_reference() {
+    let r = trial(&Subject::paper_subjects()[3], 1, &mut NoAssistance);
+    let (vp, vo) = r.trace.velocity_components();
+    for ((s, p), o) in r.trace.samples.iter().zip(&vp).zip(&vo) {
+        let recomposed = s.reference * *p + s.reference.perp() * *o;
+        if s.reference != Vec2::ZERO {
+            assert!((recomposed - s.velocity).norm() < 1e-12);
+        }
+    }
+    // Following is mostly along the path, avoiding mostly across it.
+    let mean_ratio = |class: usize| {
+        let (a, b): (Vec<f64>, Vec<f64>) = r
+            .trace
+            .samples
+            .iter()
+            .zip(vp.iter().zip(&vo))
+            .filter(|(s, _)| s.label == class)
+            .map(|(_, (p, o))| (p.abs(), o.abs()))
+            .unzip();
+        a.iter().sum::<f64>() / b.iter().sum::<f64>()
+    };
+
+    // Unassisted following still wanders sideways (paper §5.2: v_o "not
+    // small"), so the margin is moderate.
+    assert!(mean_ratio(FOLLOWING) > 1.5 * mean_ratio(AVOIDING));
+}
+
+// ---------------------------------------------------------------- windows
+
+#[test]
+fn windows_take_the_majority_label_and_flag_straddles() {
+    let spec = WindowSpec {
+        frame_len: 4,
+        frame_hop: 2,
+        frames: 2,
+        stride: 3,
+    };
+    assert_eq!(spec.samples(), 6);
+    let labels = [0, 0, 0, 0, 0, 0, 1, 1, 1, 1, 2, 2, 2, 2];
+    let vp: Vec<f64> = (0..labels.len()).map(|i| i as f64).collect();
+    let vo: Vec<f64> = vp.iter().map(|x| -x).collect();
+    let w = cut_windows(&vp, &vo, &labels, &spec).unwrap();
+    // Starts 0, 3, 6 (a start at 9 would run past 14 samples).
+    assert_eq!(w.iter().map(|w| w.start).collect::<Vec<_>>(), [0, 3, 6]);
+    assert_eq!((w[0].label, w[0].straddles, w[0].majority), (0, false, 1.0));
+    // Samples 3..9: three 0s and three 1s: a tie goes to the lower class.
+    assert_eq!((w[1].label, w[1].straddles), (0, true));
+    // Samples 6..12: four 1s, two 2s.
+    assert_eq!((w[2].label, w[2].straddles), (1, true));
+    assert!((w[2].majority - 4.0 / 6.0).abs() < ROUNDING);
+    assert_eq!(w[2].parallel, [6.0, 7.0, 8.0, 9.0, 10.0, 11.0]);
+    assert_eq!(w[2].orthogonal[0], -6.0);
+
+    assert_eq!(
+        cut_windows(&vp[..3], &vo, &labels, &spec),
+        Err(WindowError::LengthMismatch {
+            what: "parallel",
+            actual: 3,
+            expected: 14
+        })
+    );
+    let mut bad = labels;
+    bad[5] = 4;
+    assert_eq!(
+        cut_windows(&vp, &vo, &bad, &spec),
+        Err(WindowError::BadLabel { index: 5, label: 4 })
+    );
+    let zero = WindowSpec { stride: 0, ..spec };
+    assert_eq!(
+        cut_windows(&vp, &vo, &labels, &zero),
+        Err(WindowError::ZeroSize("stride"))
+    );
+    assert!(cut_windows(&vp[..5], &vo[..5], &labels[..5], &spec)
+        .unwrap()
+        .is_empty());
+}
+
+#[test]
+fn a_trial_yields_pure_windows_of_every_class() {
+    let r = trial(&Subject::paper_subjects()[0], 2, &mut NoAssistance);
+    let (vp, vo) = r.trace.velocity_components();
+    let spec = WindowSpec::paper(3);
+    let w = cut_windows(&vp, &vo, &r.trace.sample_labels(), &spec).unwrap();
+    for class in 0..NUM_CLASSES {
+        assert!(
+            w.iter().any(|w| w.label == class && !w.straddles),
+            "no pure window of class {class}"
+        );
+    }
+}
