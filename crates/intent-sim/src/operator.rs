@@ -87,6 +87,14 @@
 //!   [`Subject::tremor_frequency`] with RMS [`Subject::tremor_amplitude`] per
 //!   axis.
 //!
+//! - **What is felt.** Device forces (assistance, contact) reach the
+//!   operator mechanically, through the hand impedance: they move the hand
+//!   and so change what it then sees. The planner's cues are the perceived
+//!   end-effector position and the task events; it does not use the force as
+//!   a separate cue (the accuracy constraint of Fitts and Meyer et al. is on
+//!   the end-effector position). Not modelled: stiffening of the arm in
+//!   response to felt perturbations (Burdet et al. 2001, Nature 414).
+//!
 //! # Ground-truth labels
 //! Every servo step carries one class index ([`FOLLOWING`], [`ALIGNING`],
 //! [`AVOIDING`], [`STOPPING`], the order of the paper's Table 2):
@@ -193,22 +201,22 @@ impl Subject {
             hand_mass: 0.5,
             hand_stiffness: 300.0,
             hand_damping: 15.0,
-            fitts_a: 0.20,
+            fitts_a: 0.30,
             fitts_b: 0.45,
             overlap: 0.7,
             feedback_delay: 0.12,
             reaction_time: 0.25,
-            start_delay: 0.5,
+            start_delay: 1.0,
             endpoint_noise: 0.05,
             lateral_ratio: 0.5,
-            drift_noise: 0.20,
+            drift_noise: 0.30,
             drift_floor: 0.005,
             drift_time: 1.0,
             tremor_amplitude: 0.15e-3,
             tremor_frequency: 10.0,
             path_tolerance: 0.015,
             target_margin: 0.6,
-            obstacle_margin: 0.008,
+            obstacle_margin: 0.010,
             align_distance: 0.015,
             governor_gain: 2.0,
             governor_time: 2.0,
@@ -224,20 +232,20 @@ impl Subject {
         s.push(a);
         let mut b = Subject::base("subject 2");
         b.fitts_b = 0.42;
-        b.drift_noise = 0.17;
+        b.drift_noise = 0.26;
         b.endpoint_noise = 0.04;
         b.tremor_frequency = 10.5;
         s.push(b);
         let mut c = Subject::base("subject 3");
         c.fitts_b = 0.50;
-        c.drift_noise = 0.23;
+        c.drift_noise = 0.34;
         c.endpoint_noise = 0.06;
         c.tremor_amplitude = 0.2e-3;
         c.tremor_frequency = 8.5;
         s.push(c);
         let mut d = Subject::base("subject 4");
         d.fitts_b = 0.44;
-        d.drift_noise = 0.20;
+        d.drift_noise = 0.30;
         d.endpoint_noise = 0.05;
         d.tremor_frequency = 11.5;
         s.push(d);
