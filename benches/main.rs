@@ -6,6 +6,7 @@ mod assist;
 mod hmm;
 mod log;
 mod psd;
+mod sim;
 mod vq;
 
 criterion_group!(
@@ -14,6 +15,7 @@ criterion_group!(
     vq::benches,
     hmm::benches,
     assist::benches,
-    log::benches
+    log::benches,
+    sim::benches
 );
 criterion_main!(benches);

@@ -8,4 +8,5 @@ mod decompose;
 mod hmm;
 mod log;
 mod psd;
+mod sim;
 mod vq;
