@@ -6,7 +6,9 @@
 //! its time and distortion are printed next to ours.
 
 use criterion::{BenchmarkId, Criterion, Throughput};
-use intent::core::vq::{lbg, required_history_len, Codebook, LbgParams, LbgStep, LbgWorkspace};
+use intent::core::vq::{
+    lbg, required_history_len, Codebook, LbgParams, LbgStep, LbgWorkspace, PreparedCodebook,
+};
 use rand::rngs::StdRng;
 use rand::{Rng, SeedableRng};
 use std::hint::black_box;
@@ -37,6 +39,30 @@ fn mixture(seed: u64, n: usize) -> Vec<f32> {
             let u2: f32 = rng.random_range(0.0..1.0);
             let z = (-2.0 * u1.ln()).sqrt() * (2.0 * std::f32::consts::PI * u2).cos();
             out.push(centres[c * DIM + d] + sigmas[c] * z);
+        }
+    }
+    out
+}
+
+/// Standard normal deviate (Box–Muller).
+fn gauss(rng: &mut StdRng) -> f32 {
+    let u1: f32 = rng.random_range(f32::EPSILON..1.0);
+    let u2: f32 = rng.random_range(0.0..1.0);
+    (-2.0 * u1.ln()).sqrt() * (2.0 * std::f32::consts::PI * u2).cos()
+}
+
+/// PSD-like vectors: one of 6 spectral slopes, a shared per-vector power
+/// scale exp(N(0, 2.3²)) (about one decade standard deviation), and
+/// log-normal per-bin variation exp(N(0, 0.5²)).
+fn psd_like(seed: u64, n: usize) -> Vec<f32> {
+    let mut rng = StdRng::seed_from_u64(seed);
+    let slopes = [0.0f32, 0.2, 0.4, 0.6, 0.9, 1.3];
+    let mut out = Vec::with_capacity(n * DIM);
+    for _ in 0..n {
+        let slope = slopes[rng.random_range(0..slopes.len())];
+        let scale = (2.3 * gauss(&mut rng)).exp();
+        for d in 0..DIM {
+            out.push(scale * (0.5 * gauss(&mut rng) - slope * d as f32).exp());
         }
     }
     out
@@ -159,16 +185,38 @@ pub fn benches(c: &mut Criterion) {
     }
     sklearn_reference(&training, &sizes);
 
+    // Codebooks trained on PSD-like data, encoded on more of the same.
+    let psd_training = psd_like(45, TRAIN_VECTORS);
+    let psd_queries = psd_like(46, ENCODE_VECTORS);
+    let mut psd_trained = Vec::new();
+    for &size in &sizes {
+        let params = LbgParams {
+            size,
+            ..LbgParams::default()
+        };
+        let mut t = Trainer::new(TRAIN_VECTORS, &params);
+        t.train(&psd_training, &params);
+        psd_trained.push(t.codebook);
+    }
+
     let mut group = c.benchmark_group("vq_encode");
     group.throughput(Throughput::Elements(ENCODE_VECTORS as u64));
     for (&size, words) in sizes.iter().zip(&trained) {
         let cb = Codebook::new(words, DIM).unwrap();
+        let mut buf = vec![0.0f32; PreparedCodebook::required_len(size, DIM)];
+        let fast = PreparedCodebook::prepare(&cb, &mut buf).unwrap();
         let mut symbols = vec![0u16; ENCODE_VECTORS];
         group.bench_with_input(BenchmarkId::new("batch", size), &size, |b, _| {
             b.iter(|| cb.encode(black_box(&queries), &mut symbols).unwrap())
         });
+        group.bench_with_input(BenchmarkId::new("prepared", size), &size, |b, _| {
+            b.iter(|| fast.encode(black_box(&queries), &mut symbols).unwrap())
+        });
         group.bench_with_input(BenchmarkId::new("batch_uniform", size), &size, |b, _| {
             b.iter(|| cb.encode(black_box(&uniform), &mut symbols).unwrap())
+        });
+        group.bench_with_input(BenchmarkId::new("prepared_uniform", size), &size, |b, _| {
+            b.iter(|| fast.encode(black_box(&uniform), &mut symbols).unwrap())
         });
         group.bench_with_input(BenchmarkId::new("one_at_a_time", size), &size, |b, _| {
             b.iter(|| {
@@ -178,6 +226,18 @@ pub fn benches(c: &mut Criterion) {
                 }
                 acc
             })
+        });
+    }
+    for (&size, words) in sizes.iter().zip(&psd_trained) {
+        let cb = Codebook::new(words, DIM).unwrap();
+        let mut buf = vec![0.0f32; PreparedCodebook::required_len(size, DIM)];
+        let fast = PreparedCodebook::prepare(&cb, &mut buf).unwrap();
+        let mut symbols = vec![0u16; ENCODE_VECTORS];
+        group.bench_with_input(BenchmarkId::new("batch_psd", size), &size, |b, _| {
+            b.iter(|| cb.encode(black_box(&psd_queries), &mut symbols).unwrap())
+        });
+        group.bench_with_input(BenchmarkId::new("prepared_psd", size), &size, |b, _| {
+            b.iter(|| fast.encode(black_box(&psd_queries), &mut symbols).unwrap())
         });
     }
     group.finish();

@@ -4,7 +4,7 @@
 use crate::util;
 use intent::core::vq::{
     lbg, required_history_len, squared_distance, Codebook, LbgParams, LbgReport, LbgStep,
-    LbgWorkspace, SplitSchedule,
+    LbgWorkspace, PreparedCodebook, SplitSchedule,
 };
 use intent::core::Error;
 use proptest::prelude::*;
@@ -175,6 +175,109 @@ fn codebook_strategy() -> impl Strategy<Value = (usize, Vec<f32>, Vec<f32>)> {
         })
 }
 
+/// Checks every entry point of a [`PreparedCodebook`] of `words` against
+/// the brute-force argmin: same index (ties to the lowest original index)
+/// and the same distance bits.
+fn check_prepared(words: &[f32], dim: usize, vectors: &[f32]) -> Result<(), TestCaseError> {
+    let cb = Codebook::new(words, dim).unwrap();
+    let mut buf = vec![f32::NAN; PreparedCodebook::required_len(cb.size(), dim)];
+    let fast = PreparedCodebook::prepare(&cb, &mut buf).unwrap();
+    prop_assert_eq!((fast.size(), fast.dim()), (cb.size(), dim));
+    let n = vectors.len() / dim;
+    let mut symbols = vec![u16::MAX; n];
+    fast.encode(vectors, &mut symbols).unwrap();
+    let mut sum = 0.0f64;
+    for (i, x) in vectors.chunks_exact(dim).enumerate() {
+        let (index, distance) = brute_nearest(words, dim, x);
+        prop_assert_eq!(usize::from(symbols[i]), index, "vector {}", i);
+        let one = fast.nearest(x).unwrap();
+        prop_assert_eq!(one.index, index, "vector {}", i);
+        prop_assert_eq!(one.distance.to_bits(), distance.to_bits());
+        sum += f64::from(distance);
+    }
+    if n > 0 {
+        prop_assert_eq!(fast.distortion(vectors).unwrap(), sum / n as f64);
+    }
+    Ok(())
+}
+
+/// Vectors like PSD frames: log-normal components times a shared per-vector
+/// scale spanning many decades (down to subnormal products), with repeated
+/// codewords and inputs equal to codewords to force ties.
+fn wide_scale_strategy() -> impl Strategy<Value = (usize, Vec<f32>, Vec<f32>)> {
+    let vector = |dim: usize| {
+        (-30.0f32..30.0, proptest::collection::vec(-2.0f32..2.0, dim)).prop_map(
+            |(decades, logs)| {
+                let scale = 10f32.powf(decades);
+                logs.iter().map(|g| scale * g.exp()).collect::<Vec<f32>>()
+            },
+        )
+    };
+    (
+        prop_oneof![1usize..=6, Just(9usize), Just(17usize), 18usize..=20],
+        1usize..=40,
+        0usize..=40,
+    )
+        .prop_flat_map(move |(dim, size, n)| {
+            (
+                Just(dim),
+                proptest::collection::vec(vector(dim), size),
+                proptest::collection::vec((vector(dim), any::<Option<prop::sample::Index>>()), n),
+            )
+        })
+        .prop_map(|(dim, words, inputs)| {
+            // Duplicate every third codeword at a later index.
+            let mut flat: Vec<f32> = words.concat();
+            for w in words.iter().step_by(3) {
+                flat.extend_from_slice(w);
+            }
+            let size = flat.len() / dim;
+            let mut vectors = Vec::new();
+            for (v, copy) in inputs {
+                match copy {
+                    Some(ix) => {
+                        let i = ix.index(size);
+                        vectors.extend_from_slice(&flat[i * dim..(i + 1) * dim]);
+                    }
+                    None => vectors.extend_from_slice(&v),
+                }
+            }
+            (dim, flat, vectors)
+        })
+}
+
+/// Codewords and inputs a few small steps from one large common offset:
+/// norms differ by far less than the offset, so the norm bound is tested
+/// where f32 rounding of the distances matters, and small-integer steps make
+/// exact ties between codewords of different norm common.
+fn offset_strategy() -> impl Strategy<Value = (usize, Vec<f32>, Vec<f32>)> {
+    (
+        prop_oneof![1usize..=4, Just(5usize), Just(9usize), Just(17usize)],
+        1usize..=40,
+        0usize..=40,
+        prop_oneof![
+            Just(1.0e-3f32),
+            Just(1.0f32),
+            Just(1.0e-30f32),
+            Just(2.0f32)
+        ],
+        prop_oneof![
+            Just(0.0f32),
+            Just(1.0e3f32),
+            Just(-3.0e5f32),
+            Just(1.0e30f32)
+        ],
+    )
+        .prop_flat_map(|(dim, size, n, step, offset)| {
+            let value = (-2i8..=2).prop_map(move |k| offset + step * f32::from(k));
+            (
+                Just(dim),
+                proptest::collection::vec(value.clone(), size * dim),
+                proptest::collection::vec(value, n * dim),
+            )
+        })
+}
+
 proptest! {
     #[test]
     fn encoding_equals_brute_force_argmin((dim, words, vectors) in codebook_strategy()) {
@@ -195,6 +298,17 @@ proptest! {
             let d = cb.distortion(&vectors).unwrap();
             prop_assert_eq!(d, sum / n as f64);
         }
+        check_prepared(&words, dim, &vectors)?;
+    }
+
+    #[test]
+    fn prepared_equals_brute_force_on_wide_scales((dim, words, vectors) in wide_scale_strategy()) {
+        check_prepared(&words, dim, &vectors)?;
+    }
+
+    #[test]
+    fn prepared_equals_brute_force_near_a_large_offset((dim, words, vectors) in offset_strategy()) {
+        check_prepared(&words, dim, &vectors)?;
     }
 
     #[test]
@@ -263,6 +377,99 @@ fn encoding_rejects_non_finite_input_with_its_index() {
         cb.nearest(&[f32::NAN, 0.0]),
         Err(Error::NonFinite { .. })
     ));
+}
+
+#[test]
+fn prepared_handles_non_finite_and_overflowing_input() {
+    let words = [0.0f32, 0.0, 1.0, 1.0, -1.0, 2.0];
+    let cb = Codebook::new(&words, 2).unwrap();
+    let mut buf = vec![0.0; PreparedCodebook::required_len(3, 2)];
+    let fast = PreparedCodebook::prepare(&cb, &mut buf).unwrap();
+    for (at, bad) in [
+        (5usize, f32::NAN),
+        (35, f32::INFINITY),
+        (3, f32::NEG_INFINITY),
+    ] {
+        let mut vectors = vec![0.5f32; 2 * 18];
+        vectors[at] = bad;
+        let mut symbols = vec![0u16; 18];
+        let expected = Error::NonFinite {
+            what: "vectors",
+            index: at,
+        };
+        assert_eq!(fast.encode(&vectors, &mut symbols), Err(expected));
+        assert_eq!(cb.encode(&vectors, &mut symbols), Err(expected));
+        assert_eq!(fast.distortion(&vectors), Err(expected));
+    }
+    assert_eq!(
+        fast.nearest(&[1.0, f32::NAN]),
+        Err(Error::NonFinite {
+            what: "vector",
+            index: 1
+        })
+    );
+    // Every distance overflows to +∞: the lowest original index wins.
+    let huge = vec![3.0e38f32; 2 * 17];
+    let mut symbols = vec![7u16; 17];
+    fast.encode(&huge, &mut symbols).unwrap();
+    assert!(symbols.iter().all(|s| *s == 0));
+    assert_eq!(fast.distortion(&huge).unwrap(), f64::INFINITY);
+    let far = fast.nearest(&[-3.0e38, -3.0e38]).unwrap();
+    assert_eq!((far.index, far.distance), (0, f32::INFINITY));
+}
+
+#[test]
+fn prepared_large_codebook_equals_brute_force() {
+    // 600 codewords = 75 blocks: the binary-search start (> 64 blocks) and
+    // long pruned scans in both directions.
+    let mut rng = util::rng(77);
+    let dim = 9;
+    let mut psd = |n: usize| -> Vec<f32> {
+        (0..n)
+            .flat_map(|_| {
+                let scale = 10f32.powf(rng.random_range(-6.0..6.0));
+                (0..dim)
+                    .map(|_| scale * rng.random_range(-1.5f32..1.5).exp())
+                    .collect::<Vec<f32>>()
+            })
+            .collect()
+    };
+    let words = psd(600);
+    let vectors = psd(3000);
+    check_prepared(&words, dim, &vectors).unwrap();
+}
+
+#[test]
+fn prepared_size_errors() {
+    let cb = Codebook::new(&[0.0, 1.0, 2.0], 1).unwrap();
+    assert_eq!(PreparedCodebook::required_len(3, 1), 18);
+    assert_eq!(PreparedCodebook::required_len(9, 1), 36);
+    assert_eq!(PreparedCodebook::required_len(1, usize::MAX), usize::MAX);
+    let mut short = vec![0.0f32; 17];
+    assert_eq!(
+        PreparedCodebook::prepare(&cb, &mut short).unwrap_err(),
+        Error::BufferTooSmall {
+            what: "prepared codebook buffer",
+            required: 18,
+            actual: 17
+        }
+    );
+    let mut buf = vec![0.0f32; 40];
+    let fast = PreparedCodebook::prepare(&cb, &mut buf).unwrap();
+    let mut symbols = [0u16; 2];
+    assert_eq!(
+        fast.encode(&[0.0, 1.0, 2.0], &mut symbols),
+        Err(Error::LengthMismatch {
+            what: "symbols",
+            expected: 3,
+            actual: 2
+        })
+    );
+    assert!(matches!(
+        fast.nearest(&[0.0, 1.0]),
+        Err(Error::LengthMismatch { .. })
+    ));
+    assert_eq!(fast.distortion(&[]), Err(Error::Empty { what: "vectors" }));
 }
 
 #[test]

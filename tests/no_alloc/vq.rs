@@ -2,7 +2,9 @@
 //! buffer is the caller's.
 
 use super::count_allocations;
-use intent::core::vq::{lbg, required_history_len, Codebook, LbgParams, LbgStep, LbgWorkspace};
+use intent::core::vq::{
+    lbg, required_history_len, Codebook, LbgParams, LbgStep, LbgWorkspace, PreparedCodebook,
+};
 
 #[test]
 fn training_and_encoding_are_allocation_free() {
@@ -23,6 +25,8 @@ fn training_and_encoding_are_allocation_free() {
     let mut history = vec![LbgStep::default(); required_history_len(&params)];
     let mut codebook = vec![0.0f32; params.size * dim];
     let mut symbols = vec![0u16; n];
+    let mut fast_symbols = vec![0u16; n];
+    let mut prepared = vec![0.0f32; PreparedCodebook::required_len(params.size, dim)];
 
     let (result, allocations) = count_allocations(|| {
         let workspace = LbgWorkspace {
@@ -42,6 +46,10 @@ fn training_and_encoding_are_allocation_free() {
         cb.encode(&vectors, &mut symbols)?;
         let one = cb.nearest(&vectors[..dim])?;
         let d = cb.distortion(&vectors)?;
+        let fast = PreparedCodebook::prepare(&cb, &mut prepared)?;
+        fast.encode(&vectors, &mut fast_symbols)?;
+        fast.nearest(&vectors[..dim])?;
+        fast.distortion(&vectors)?;
         Ok::<_, intent::core::Error>((report, one, d))
     });
     let (report, one, d) = result.unwrap();
@@ -49,4 +57,5 @@ fn training_and_encoding_are_allocation_free() {
     assert!(report.iterations > 0);
     assert_eq!(usize::from(symbols[0]), one.index);
     assert_eq!(d, report.distortion);
+    assert_eq!(fast_symbols, symbols);
 }
