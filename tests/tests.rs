@@ -7,6 +7,7 @@ mod cli;
 mod decompose;
 mod hmm;
 mod log;
+mod pipeline;
 mod psd;
 mod sim;
 mod vq;

@@ -12,7 +12,9 @@
 #![forbid(unsafe_code)]
 #![deny(missing_docs)]
 
+pub mod assisted;
 pub mod device;
+pub mod model;
 pub mod operator;
 /// MCAP recording of trials (JSON channels, Foxglove scene and pose).
 pub mod record;

@@ -1,0 +1,152 @@
+//! Intent-aware assistance for the trial loop: the core's online recogniser
+//! decides the intent at 100 Hz, the core's arbiter turns it into a force at
+//! 1 kHz (paper §4).
+
+use intent_core::assist::{Arbiter, ArbiterConfig, EffectorState, Scene as AssistScene, Sphere};
+use intent_core::recognizer::{Recognizer, RecognizerModel};
+use intent_core::{Intent, Vec2};
+
+use crate::scene::Scene;
+use crate::trial::Assistance;
+
+/// What the recogniser said at one 100 Hz sample.
+#[derive(Clone, Debug, PartialEq, serde::Serialize)]
+pub struct RecognitionSample {
+    /// Time, s.
+    pub t: f64,
+    /// Decision after this sample (class index), if any.
+    pub decision: Option<usize>,
+    /// Class posteriors of the latest scored window.
+    pub posteriors: Vec<f64>,
+    /// Class log-likelihoods of the latest scored window (−∞ allowed).
+    pub log_likelihoods: Vec<f64>,
+    /// The recogniser rejected the sample (non-finite velocity) and kept its state.
+    pub rejected: bool,
+}
+
+/// The scene's geometry as the arbiter sees it.
+#[derive(Clone, Debug, PartialEq)]
+pub struct AssistGeometry {
+    /// Nominal path vertices, m.
+    pub path: Vec<Vec2>,
+    /// Target spheres (the goals, home included), m.
+    pub targets: Vec<Sphere>,
+    /// Obstacle spheres, m.
+    pub obstacles: Vec<Sphere>,
+}
+
+impl AssistGeometry {
+    /// The geometry of `scene`: its nominal path, every goal as a target and
+    /// every obstacle.
+    pub fn of(scene: &Scene) -> Self {
+        Self {
+            path: scene.nominal_path(),
+            targets: scene
+                .goals()
+                .iter()
+                .map(|g| Sphere::new(g.center, g.radius))
+                .collect(),
+            obstacles: scene
+                .obstacles
+                .iter()
+                .map(|o| Sphere::new(o.center, o.radius))
+                .collect(),
+        }
+    }
+
+    /// The borrowed view the arbiter takes.
+    pub fn view(&self) -> AssistScene<'_> {
+        AssistScene {
+            path: &self.path,
+            targets: &self.targets,
+            obstacles: &self.obstacles,
+        }
+    }
+}
+
+/// Recogniser + arbiter as a trial [`Assistance`].
+pub struct IntentAssistance<'r, 'm> {
+    model: &'r RecognizerModel<'m>,
+    recognizer: Recognizer,
+    arbiter: Arbiter,
+    arbiter_config: ArbiterConfig,
+    geometry: AssistGeometry,
+    /// Every recognition sample since the last reset.
+    pub log: Vec<RecognitionSample>,
+    /// Arbiter ticks that reported a fault (zero force was applied).
+    pub faults: usize,
+}
+
+impl<'r, 'm> IntentAssistance<'r, 'm> {
+    /// Assistance for `scene` with the recogniser `recognizer` (fresh, for
+    /// `model`) and the arbiter settings `arbiter`.
+    ///
+    /// # Errors
+    /// The arbiter's settings errors.
+    pub fn new(
+        model: &'r RecognizerModel<'m>,
+        recognizer: Recognizer,
+        arbiter: ArbiterConfig,
+        scene: &Scene,
+    ) -> Result<Self, intent_core::Error> {
+        Ok(Self {
+            model,
+            recognizer,
+            arbiter: Arbiter::new(arbiter)?,
+            arbiter_config: arbiter,
+            geometry: AssistGeometry::of(scene),
+            log: Vec::new(),
+            faults: 0,
+        })
+    }
+
+    /// The recogniser's state.
+    pub fn recognizer(&self) -> &Recognizer {
+        &self.recognizer
+    }
+}
+
+impl Assistance for IntentAssistance<'_, '_> {
+    fn reset(&mut self) {
+        self.recognizer.reset();
+        // Settings were validated in `new`, so this cannot fail; keep the old
+        // arbiter if it somehow does.
+        if let Ok(a) = Arbiter::new(self.arbiter_config) {
+            self.arbiter = a;
+        }
+        self.log.clear();
+        self.faults = 0;
+    }
+
+    fn observe(
+        &mut self,
+        t: f64,
+        _position: Vec2,
+        velocity: Vec2,
+        reference: Vec2,
+    ) -> Option<usize> {
+        let (decision, rejected) = match self.recognizer.push(self.model, velocity, reference) {
+            Ok(out) => (out.decision, false),
+            Err(_) => (self.recognizer.decision(), true),
+        };
+        self.log.push(RecognitionSample {
+            t,
+            decision,
+            posteriors: self.recognizer.posteriors().to_vec(),
+            log_likelihoods: self.recognizer.log_likelihoods().to_vec(),
+            rejected,
+        });
+        decision
+    }
+
+    fn force(&mut self, _t: f64, position: Vec2, velocity: Vec2, label: usize, dt: f64) -> Vec2 {
+        let state = EffectorState { position, velocity };
+        let out = self
+            .arbiter
+            .update(Intent::from_index(label), &state, &self.geometry.view(), dt);
+        if out.flags.fault.is_some() {
+            self.faults += 1;
+        }
+        out.force
+    }
+}

@@ -1,0 +1,654 @@
+//! The trained intent model (two codebooks, one HMM per class, the
+//! recogniser settings), its versioned JSON file, and training from labelled
+//! windows of velocity components.
+//!
+//! # Training (paper §3)
+//! 1. Each window's two velocity components (v_p, v_o, m/s) are framed into
+//!    PSD vectors (k = 16, hop 8, Hamming by default) and turned into
+//!    features ([`Features`]).
+//! 2. One LBG codebook per stream is trained on every frame of every window.
+//! 3. Each window becomes a sequence of W symbol pairs.
+//! 4. One multi-stream HMM per class is trained by Baum–Welch on that class's
+//!    sequences, from a seeded random start that respects the topology.
+//!
+//! # File format (JSON, `format = "intent-model"`, `version = 1`)
+//! ```text
+//! { "format": "intent-model", "version": 1,
+//!   "recognizer": { "framing": {"frame_len": 16, "hop": 8, "window": "Symmetric"},
+//!                   "features": "power" | {"log_power": {"floor": f}},
+//!                   "window": W, "min_frames": m, "sample_rate_hz": 100.0, "hysteresis_s": 0.16 },
+//!   "classes": ["following", "aligning", "avoiding", "stopping"],
+//!   "priors": [p_0, ...],                       // class priors, sum 1
+//!   "codebooks": [ {"dim": 9, "codewords": [f32; size·dim]},    // parallel stream
+//!                  {"dim": 9, "codewords": [...]} ],            // orthogonal stream
+//!   "hmms": [ {"n_states": 5, "n_symbols": [M_p, M_o], "topology": {"LeftRight": {"max_jump": 1}},
+//!              "start": [N], "transition": [N·N row-major],
+//!              "emission": [N·M_p row-major, then N·M_o]} , ... one per class ],
+//!   "training": { settings and counts, informational } }
+//! ```
+//! Reading checks the format tag and version first (a clear error for
+//! another version), then every field (errors name the JSON path), then the
+//! probabilities through the core's validating views.
+
+use std::path::Path;
+
+use intent_core::hmm::{
+    baum_welch, baum_welch_workspace_len, init_random, BaumWelchSettings, Classifier, HmmMut,
+    HmmView, Sequences, Shape, Topology, Window,
+};
+use intent_core::psd::{FrameConfig, PsdEstimator};
+use intent_core::recognizer::{Features, Recognizer, RecognizerConfig, RecognizerModel};
+use intent_core::vq::{lbg, Codebook, LbgParams, LbgWorkspace};
+use serde::{Deserialize, Serialize};
+
+/// Tag in every model file.
+pub const MODEL_FORMAT: &str = "intent-model";
+/// Version of the model file this build reads and writes.
+pub const MODEL_VERSION: u32 = 1;
+
+/// Why a model could not be trained, read or used.
+#[derive(Debug, thiserror::Error)]
+pub enum ModelError {
+    /// The file is not a model file or is of another version.
+    #[error("{0}")]
+    Format(String),
+    /// A field is missing or malformed (the message names its JSON path).
+    #[error("model file: {0}")]
+    Field(String),
+    /// The parameters are inconsistent (sizes, probabilities).
+    #[error("model: {0}")]
+    Invalid(String),
+    /// Training could not run on the data given.
+    #[error("training: {0}")]
+    Training(String),
+    /// Reading or writing the file failed.
+    #[error("{path}: {source}")]
+    Io {
+        /// The file.
+        path: String,
+        /// What went wrong.
+        source: std::io::Error,
+    },
+}
+
+fn core_err(context: &str) -> impl Fn(intent_core::Error) -> ModelError + '_ {
+    move |e| ModelError::Invalid(format!("{context}: {e}"))
+}
+
+/// One stream's codebook.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct CodebookData {
+    /// Dimension of a codeword (PSD bins).
+    pub dim: usize,
+    /// Codewords, row-major (size × dim), in feature units.
+    pub codewords: Vec<f32>,
+}
+
+impl CodebookData {
+    /// Number of codewords.
+    pub fn size(&self) -> usize {
+        self.codewords.len().checked_div(self.dim).unwrap_or(0)
+    }
+}
+
+/// One class model.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct HmmData {
+    /// N, hidden states.
+    pub n_states: usize,
+    /// Symbols per stream (the codebook sizes).
+    pub n_symbols: Vec<usize>,
+    /// Which transitions are allowed.
+    pub topology: Topology,
+    /// Initial state distribution π (N).
+    pub start: Vec<f64>,
+    /// Transitions A (N × N, row-major).
+    pub transition: Vec<f64>,
+    /// Emissions B, one N × M_s row-major matrix per stream, concatenated.
+    pub emission: Vec<f64>,
+}
+
+/// Settings of [`train`].
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct TrainSettings {
+    /// Recogniser settings stored in the model (framing, features, W, hysteresis).
+    pub recognizer: RecognizerConfig,
+    /// Codewords per codebook (paper: 32 and 256).
+    pub codebook_size: usize,
+    /// LBG settings other than the size (which comes from `codebook_size`).
+    pub lbg: LbgParams,
+    /// N, states per class model (paper: 5).
+    pub n_states: usize,
+    /// Topology of the class models (paper: left-right, jump 1).
+    pub topology: Topology,
+    /// Baum–Welch settings.
+    pub baum_welch: BaumWelchSettings,
+    /// Seed of the codebook refills and of every class model's initialisation
+    /// (class c uses seed + 1 + c).
+    pub seed: u64,
+}
+
+impl Default for TrainSettings {
+    fn default() -> Self {
+        Self {
+            recognizer: RecognizerConfig::default(),
+            codebook_size: 32,
+            lbg: LbgParams::default(),
+            n_states: 5,
+            topology: Topology::LeftRight { max_jump: 1 },
+            baum_welch: BaumWelchSettings {
+                max_iterations: 50,
+                tol: 1e-4,
+                emission_pseudo_count: 1e-2,
+                fixed_start: Some(0),
+            },
+            seed: 0,
+        }
+    }
+}
+
+/// What training saw and did (stored in the model, informational).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct TrainingInfo {
+    /// The settings used.
+    pub settings: TrainSettings,
+    /// Training windows per class.
+    pub windows_per_class: Vec<usize>,
+    /// Final mean distortion of each codebook (feature units²).
+    pub codebook_distortion: Vec<f64>,
+    /// Baum–Welch iterations per class.
+    pub iterations: Vec<usize>,
+    /// Whether each class's Baum–Welch converged.
+    pub converged: Vec<bool>,
+}
+
+/// A trained model: everything the recogniser needs.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct IntentModel {
+    /// Always [`MODEL_FORMAT`].
+    pub format: String,
+    /// Always [`MODEL_VERSION`] when written by this build.
+    pub version: u32,
+    /// Recogniser settings the model was trained for.
+    pub recognizer: RecognizerConfig,
+    /// Class names, in model order.
+    pub classes: Vec<String>,
+    /// Class priors (sum 1).
+    pub priors: Vec<f64>,
+    /// Codebooks: parallel stream, then orthogonal.
+    pub codebooks: Vec<CodebookData>,
+    /// One HMM per class.
+    pub hmms: Vec<HmmData>,
+    /// Training record, if the model was trained by this crate.
+    pub training: Option<TrainingInfo>,
+}
+
+/// One labelled training window: the two velocity components (m/s) over the
+/// same samples and its class index.
+#[derive(Clone, Copy, Debug)]
+pub struct TrainingWindow<'a> {
+    /// v_p per sample, m/s.
+    pub parallel: &'a [f64],
+    /// v_o per sample, m/s.
+    pub orthogonal: &'a [f64],
+    /// Class index.
+    pub label: usize,
+}
+
+/// Feature frames (n_frames × bins, row-major) of one component signal.
+pub fn feature_frames(
+    config: &RecognizerConfig,
+    signal: &[f64],
+) -> Result<Vec<f32>, intent_core::Error> {
+    let estimator = PsdEstimator::new(config.framing);
+    feature_frames_with(&estimator, config.features, signal)
+}
+
+fn feature_frames_with(
+    estimator: &PsdEstimator,
+    features: Features,
+    signal: &[f64],
+) -> Result<Vec<f32>, intent_core::Error> {
+    let framing: &FrameConfig = estimator.config();
+    let samples: Vec<f32> = signal
+        .iter()
+        .map(|&x| x.clamp(f64::from(f32::MIN), f64::from(f32::MAX)) as f32)
+        .collect();
+    let mut out = vec![0.0f32; framing.output_len(samples.len())];
+    estimator.batch(&samples, &mut out)?;
+    features.apply(&mut out);
+    Ok(out)
+}
+
+/// Trains a model with `class_names.len()` classes from labelled windows.
+///
+/// # Errors
+/// [`ModelError::Training`] when a class has no window, a window is shorter
+/// than one frame, there are fewer frames than codewords, or a core routine
+/// rejects the data (the message says which).
+pub fn train(
+    windows: &[TrainingWindow<'_>],
+    class_names: &[&str],
+    settings: &TrainSettings,
+) -> Result<IntentModel, ModelError> {
+    let config = settings.recognizer;
+    config
+        .validate()
+        .map_err(|e| ModelError::Training(format!("recogniser settings: {e}")))?;
+    let n_classes = class_names.len();
+    if n_classes == 0 {
+        return Err(ModelError::Training("no classes".into()));
+    }
+    let bins = config.framing.n_bins();
+    let estimator = PsdEstimator::new(config.framing);
+    let mut per_class = vec![0usize; n_classes];
+    let mut frames: [Vec<f32>; 2] = [Vec::new(), Vec::new()];
+    let mut frame_counts = Vec::with_capacity(windows.len());
+    for (i, w) in windows.iter().enumerate() {
+        if w.label >= n_classes {
+            return Err(ModelError::Training(format!(
+                "window {i} has label {} but there are {n_classes} classes",
+                w.label
+            )));
+        }
+        if w.parallel.len() != w.orthogonal.len() {
+            return Err(ModelError::Training(format!(
+                "window {i}: parallel has {} samples, orthogonal {}",
+                w.parallel.len(),
+                w.orthogonal.len()
+            )));
+        }
+        let p = feature_frames_with(&estimator, config.features, w.parallel)
+            .map_err(|e| ModelError::Training(format!("window {i}: {e}")))?;
+        let o = feature_frames_with(&estimator, config.features, w.orthogonal)
+            .map_err(|e| ModelError::Training(format!("window {i}: {e}")))?;
+        let n = p.len() / bins;
+        if n == 0 {
+            return Err(ModelError::Training(format!(
+                "window {i} has {} samples, shorter than one frame of {}",
+                w.parallel.len(),
+                config.framing.frame_len()
+            )));
+        }
+        frames[0].extend_from_slice(&p);
+        frames[1].extend_from_slice(&o);
+        frame_counts.push(n);
+        per_class[w.label] += 1;
+    }
+    if let Some(c) = per_class.iter().position(|&n| n == 0) {
+        return Err(ModelError::Training(format!(
+            "class {c} ({}) has no training window",
+            class_names[c]
+        )));
+    }
+
+    // Codebooks.
+    let mut codebooks = Vec::with_capacity(2);
+    let mut distortion = Vec::with_capacity(2);
+    let params = LbgParams {
+        size: settings.codebook_size,
+        seed: settings.seed,
+        ..settings.lbg
+    };
+    for (s, vectors) in frames.iter().enumerate() {
+        let n_vectors = vectors.len() / bins;
+        let len = LbgWorkspace::required_len(n_vectors, bins, params.size);
+        let (mut f64s, mut f32s, mut u16s) = (
+            vec![0.0; len.f64s],
+            vec![0.0f32; len.f32s],
+            vec![0u16; len.u16s],
+        );
+        let mut codebook = vec![0.0f32; params.size * bins];
+        let mut history = vec![lbg::LbgStep::default(); lbg::required_history_len(&params)];
+        let report = lbg::train(
+            vectors,
+            bins,
+            &params,
+            &mut codebook,
+            LbgWorkspace {
+                f64s: &mut f64s,
+                f32s: &mut f32s,
+                u16s: &mut u16s,
+            },
+            &mut history,
+        )
+        .map_err(|e| ModelError::Training(format!("codebook of stream {s}: {e}")))?;
+        distortion.push(report.distortion);
+        codebooks.push(CodebookData {
+            dim: bins,
+            codewords: codebook,
+        });
+    }
+
+    // Symbol sequences, interleaved per frame (parallel, orthogonal).
+    let books = [
+        Codebook::new(&codebooks[0].codewords, bins).map_err(core_err("codebook 0"))?,
+        Codebook::new(&codebooks[1].codewords, bins).map_err(core_err("codebook 1"))?,
+    ];
+    let mut symbols_p = vec![0u16; frames[0].len() / bins];
+    let mut symbols_o = vec![0u16; frames[1].len() / bins];
+    books[0]
+        .encode(&frames[0], &mut symbols_p)
+        .map_err(core_err("encoding"))?;
+    books[1]
+        .encode(&frames[1], &mut symbols_o)
+        .map_err(core_err("encoding"))?;
+    let mut class_symbols: Vec<Vec<u16>> = vec![Vec::new(); n_classes];
+    let mut class_lengths: Vec<Vec<usize>> = vec![Vec::new(); n_classes];
+    let mut offset = 0;
+    for (w, &n) in windows.iter().zip(&frame_counts) {
+        for t in offset..offset + n {
+            class_symbols[w.label].push(symbols_p[t]);
+            class_symbols[w.label].push(symbols_o[t]);
+        }
+        class_lengths[w.label].push(n);
+        offset += n;
+    }
+
+    // One HMM per class.
+    let n_symbols = vec![settings.codebook_size, settings.codebook_size];
+    let shape = Shape::new(settings.n_states, &n_symbols).map_err(core_err("model shape"))?;
+    let mut hmms = Vec::with_capacity(n_classes);
+    let mut iterations = Vec::with_capacity(n_classes);
+    let mut converged = Vec::with_capacity(n_classes);
+    for c in 0..n_classes {
+        let mut start = vec![0.0; shape.start_len()];
+        let mut transition = vec![0.0; shape.transition_len()];
+        let mut emission = vec![0.0; shape.emission_len()];
+        init_random(
+            &shape,
+            settings.topology,
+            settings.seed.wrapping_add(1 + c as u64),
+            &mut start,
+            &mut transition,
+            &mut emission,
+        )
+        .map_err(core_err("initialisation"))?;
+        let data = Sequences::new(&class_symbols[c], &class_lengths[c], 2)
+            .map_err(core_err("training sequences"))?;
+        let mut work = vec![0.0; baum_welch_workspace_len(&shape, data.max_len())];
+        let mut history = vec![0.0; settings.baum_welch.max_iterations + 1];
+        let report = {
+            let mut model = HmmMut::new(shape, &mut start, &mut transition, &mut emission)
+                .map_err(core_err("initial model"))?;
+            baum_welch(
+                &mut model,
+                &data,
+                &settings.baum_welch,
+                &mut work,
+                &mut history,
+            )
+            .map_err(|e| ModelError::Training(format!("class {}: {e}", class_names[c])))?
+        };
+        iterations.push(report.iterations);
+        converged.push(report.converged);
+        hmms.push(HmmData {
+            n_states: settings.n_states,
+            n_symbols: n_symbols.clone(),
+            topology: settings.topology,
+            start,
+            transition,
+            emission,
+        });
+    }
+
+    let model = IntentModel {
+        format: MODEL_FORMAT.into(),
+        version: MODEL_VERSION,
+        recognizer: config,
+        classes: class_names.iter().map(|s| s.to_string()).collect(),
+        priors: vec![1.0 / n_classes as f64; n_classes],
+        codebooks,
+        hmms,
+        training: Some(TrainingInfo {
+            settings: *settings,
+            windows_per_class: per_class,
+            codebook_distortion: distortion,
+            iterations,
+            converged,
+        }),
+    };
+    model.validate()?;
+    Ok(model)
+}
+
+/// Per-window classification result.
+#[derive(Clone, Debug, PartialEq)]
+pub struct WindowScore {
+    /// Most probable class, `None` if the window is impossible under every class.
+    pub class: Option<usize>,
+    /// Natural-log likelihood per class.
+    pub log_likelihoods: Vec<f64>,
+    /// Posterior per class.
+    pub posteriors: Vec<f64>,
+}
+
+impl IntentModel {
+    /// Number of classes.
+    pub fn n_classes(&self) -> usize {
+        self.hmms.len()
+    }
+
+    /// Checks sizes and probabilities through the core's validating views.
+    ///
+    /// # Errors
+    /// [`ModelError::Format`] for a wrong tag or version; [`ModelError::Invalid`]
+    /// naming the part that is wrong.
+    pub fn validate(&self) -> Result<(), ModelError> {
+        if self.format != MODEL_FORMAT {
+            return Err(ModelError::Format(format!(
+                "not an intent model (format is {:?}, expected {MODEL_FORMAT:?})",
+                self.format
+            )));
+        }
+        if self.version != MODEL_VERSION {
+            return Err(ModelError::Format(format!(
+                "model file version {} is not supported (this build reads version {MODEL_VERSION})",
+                self.version
+            )));
+        }
+        if self.classes.len() != self.hmms.len() {
+            return Err(ModelError::Invalid(format!(
+                "{} class names for {} class models",
+                self.classes.len(),
+                self.hmms.len()
+            )));
+        }
+        if self.priors.len() != self.hmms.len() {
+            return Err(ModelError::Invalid(format!(
+                "{} priors for {} class models",
+                self.priors.len(),
+                self.hmms.len()
+            )));
+        }
+        if let Some(i) = self
+            .priors
+            .iter()
+            .position(|p| !(p.is_finite() && *p >= 0.0))
+        {
+            return Err(ModelError::Invalid(format!(
+                "priors[{i}] = {} is not a probability",
+                self.priors[i]
+            )));
+        }
+        self.with_views(|_| ())
+    }
+
+    /// Builds the core views (codebooks, class HMMs, recogniser model) and
+    /// hands them to `f`.
+    ///
+    /// # Errors
+    /// [`ModelError::Invalid`] naming the part the core rejects.
+    pub fn with_views<R>(
+        &self,
+        f: impl FnOnce(&RecognizerModel<'_>) -> R,
+    ) -> Result<R, ModelError> {
+        if self.codebooks.len() != 2 {
+            return Err(ModelError::Invalid(format!(
+                "{} codebooks (the recogniser needs 2: parallel, orthogonal)",
+                self.codebooks.len()
+            )));
+        }
+        let book_p = Codebook::new(&self.codebooks[0].codewords, self.codebooks[0].dim)
+            .map_err(core_err("codebooks[0]"))?;
+        let book_o = Codebook::new(&self.codebooks[1].codewords, self.codebooks[1].dim)
+            .map_err(core_err("codebooks[1]"))?;
+        let mut views = Vec::with_capacity(self.hmms.len());
+        for (c, h) in self.hmms.iter().enumerate() {
+            let shape = Shape::new(h.n_states, &h.n_symbols)
+                .map_err(|e| ModelError::Invalid(format!("hmms[{c}]: {e}")))?;
+            let view = HmmView::new(shape, &h.start, &h.transition, &h.emission)
+                .map_err(|e| ModelError::Invalid(format!("hmms[{c}]: {e}")))?;
+            h.topology
+                .check(&view)
+                .map_err(|e| ModelError::Invalid(format!("hmms[{c}]: {e}")))?;
+            views.push(view);
+        }
+        let log_priors: Vec<f64> = self.priors.iter().map(|p| p.ln()).collect();
+        let model = RecognizerModel::new(book_p, book_o, &views, &log_priors)
+            .map_err(core_err("recogniser model"))?;
+        Recognizer::new(self.recognizer, &model).map_err(core_err("recogniser settings"))?;
+        Ok(f(&model))
+    }
+
+    /// A fresh recogniser for this model.
+    ///
+    /// # Errors
+    /// As [`IntentModel::with_views`].
+    pub fn recognizer(&self) -> Result<Recognizer, ModelError> {
+        self.with_views(|m| Recognizer::new(self.recognizer, m))?
+            .map_err(core_err("recogniser"))
+    }
+
+    /// Classifies whole windows of velocity components (each a pair of
+    /// equally long signals, m/s), as the offline evaluation does.
+    ///
+    /// # Errors
+    /// [`ModelError::Invalid`] for a window shorter than one frame or data the
+    /// core rejects (non-finite values).
+    pub fn classify_windows(
+        &self,
+        windows: &[(&[f64], &[f64])],
+    ) -> Result<Vec<WindowScore>, ModelError> {
+        let config = self.recognizer;
+        let estimator = PsdEstimator::new(config.framing);
+        self.with_views(|model| {
+            let classifier: &Classifier<'_, '_> = model.classifier();
+            let c = classifier.n_classes();
+            let mut work = vec![0.0; classifier.workspace_len()];
+            let mut out = Vec::with_capacity(windows.len());
+            for (i, (p, o)) in windows.iter().enumerate() {
+                let fp = feature_frames_with(&estimator, config.features, p)
+                    .map_err(|e| ModelError::Invalid(format!("window {i}: {e}")))?;
+                let fo = feature_frames_with(&estimator, config.features, o)
+                    .map_err(|e| ModelError::Invalid(format!("window {i}: {e}")))?;
+                let bins = config.framing.n_bins();
+                let n = fp.len().min(fo.len()) / bins;
+                if n == 0 {
+                    return Err(ModelError::Invalid(format!(
+                        "window {i} is shorter than one frame"
+                    )));
+                }
+                let mut symbols = Vec::with_capacity(2 * n);
+                for t in 0..n {
+                    let pair = model
+                        .encode(&fp[t * bins..(t + 1) * bins], &fo[t * bins..(t + 1) * bins])
+                        .map_err(core_err("encoding"))?;
+                    symbols.extend_from_slice(&pair);
+                }
+                let window = Window::new(&symbols, 2).map_err(core_err("window"))?;
+                let mut lls = vec![0.0; c];
+                let mut posts = vec![0.0; c];
+                let class = classifier
+                    .classify(&window, &mut work, &mut lls, &mut posts)
+                    .map_err(core_err("scoring"))?;
+                out.push(WindowScore {
+                    class,
+                    log_likelihoods: lls,
+                    posteriors: posts,
+                });
+            }
+            Ok(out)
+        })?
+    }
+
+    /// The model as pretty JSON.
+    pub fn to_json(&self) -> String {
+        // Plain data with finite numbers: serialisation cannot fail.
+        serde_json::to_string_pretty(self).unwrap_or_default()
+    }
+
+    /// Reads a model from JSON text: format and version first, then fields,
+    /// then probabilities.
+    ///
+    /// # Errors
+    /// [`ModelError::Format`], [`ModelError::Field`] or [`ModelError::Invalid`].
+    pub fn from_json(text: &str) -> Result<Self, ModelError> {
+        let value: serde_json::Value = serde_json::from_str(text)
+            .map_err(|e| ModelError::Format(format!("not a JSON model file: {e}")))?;
+        let format = value.get("format").and_then(|v| v.as_str());
+        if format != Some(MODEL_FORMAT) {
+            return Err(ModelError::Format(format!(
+                "not an intent model file (no \"format\": {MODEL_FORMAT:?})"
+            )));
+        }
+        match value.get("version").and_then(|v| v.as_u64()) {
+            Some(v) if v == u64::from(MODEL_VERSION) => {}
+            Some(v) => {
+                return Err(ModelError::Format(format!(
+                    "model file version {v} is not supported (this build reads version {MODEL_VERSION})"
+                )))
+            }
+            None => return Err(ModelError::Format("model file has no \"version\"".into())),
+        }
+        let model: IntentModel = serde_path_to_error::deserialize(value)
+            .map_err(|e| ModelError::Field(format!("{}: {}", e.path(), e.inner())))?;
+        model.validate()?;
+        Ok(model)
+    }
+
+    /// Writes the model atomically (a temporary file in the same folder, then a rename).
+    ///
+    /// # Errors
+    /// [`ModelError::Io`].
+    pub fn save(&self, path: &Path) -> Result<(), ModelError> {
+        let io = |source| ModelError::Io {
+            path: path.display().to_string(),
+            source,
+        };
+        let dir = path
+            .parent()
+            .filter(|p| !p.as_os_str().is_empty())
+            .unwrap_or(Path::new("."));
+        let tmp = dir.join(format!(
+            ".{}.tmp-{}",
+            path.file_name()
+                .map(|n| n.to_string_lossy().into_owned())
+                .unwrap_or_else(|| "model".into()),
+            std::process::id()
+        ));
+        std::fs::write(&tmp, self.to_json()).map_err(io)?;
+        std::fs::rename(&tmp, path).map_err(|e| {
+            let _ = std::fs::remove_file(&tmp);
+            io(e)
+        })
+    }
+
+    /// Reads a model file.
+    ///
+    /// # Errors
+    /// [`ModelError::Io`] when it cannot be read, else as [`IntentModel::from_json`]
+    /// (the message names the file).
+    pub fn load(path: &Path) -> Result<Self, ModelError> {
+        let text = std::fs::read_to_string(path).map_err(|source| ModelError::Io {
+            path: path.display().to_string(),
+            source,
+        })?;
+        Self::from_json(&text).map_err(|e| match e {
+            ModelError::Format(m) => ModelError::Format(format!("{}: {m}", path.display())),
+            ModelError::Field(m) => ModelError::Field(format!("{}: {m}", path.display())),
+            ModelError::Invalid(m) => ModelError::Invalid(format!("{}: {m}", path.display())),
+            other => other,
+        })
+    }
+}
