@@ -6,6 +6,7 @@ mod assist;
 mod hmm;
 mod log;
 mod psd;
+mod recognizer;
 mod sim;
 mod vq;
 
@@ -16,6 +17,7 @@ criterion_group!(
     hmm::benches,
     assist::benches,
     log::benches,
-    sim::benches
+    sim::benches,
+    recognizer::benches
 );
 criterion_main!(benches);

@@ -25,6 +25,8 @@ mod decompose;
 mod hmm;
 #[path = "no_alloc/psd.rs"]
 mod psd;
+#[path = "no_alloc/recognizer.rs"]
+mod recognizer;
 #[path = "no_alloc/vq.rs"]
 mod vq;
 

@@ -46,7 +46,7 @@ use crate::decompose::decompose_planar;
 use crate::geometry::{self, Vec2, Vector};
 use crate::hmm::{Classifier, HmmView, Window};
 use crate::psd::{FrameConfig, Framer, MAX_BINS};
-use crate::vq::Codebook;
+use crate::vq::{Codebook, Nearest, PreparedCodebook};
 use crate::Error;
 
 /// Number of observation streams: the velocity along and across the reference.
@@ -200,11 +200,40 @@ impl RecognizerConfig {
     }
 }
 
+/// A stream's quantiser: the plain codebook, or its norm-sorted prepared
+/// form (identical symbols, much faster for spectra spanning decades).
+#[derive(Clone, Copy, Debug)]
+enum Quantiser<'a> {
+    Plain(Codebook<'a>),
+    Prepared(PreparedCodebook<'a>),
+}
+
+impl Quantiser<'_> {
+    fn nearest(&self, v: &[f32]) -> Result<Nearest, Error> {
+        match self {
+            Quantiser::Plain(c) => c.nearest(v),
+            Quantiser::Prepared(c) => c.nearest(v),
+        }
+    }
+    fn size(&self) -> usize {
+        match self {
+            Quantiser::Plain(c) => c.size(),
+            Quantiser::Prepared(c) => c.size(),
+        }
+    }
+    fn dim(&self) -> usize {
+        match self {
+            Quantiser::Plain(c) => c.dim(),
+            Quantiser::Prepared(c) => c.dim(),
+        }
+    }
+}
+
 /// A trained recogniser model: one codebook per stream and one HMM per class,
 /// as views over the caller's slices.
 #[derive(Clone, Copy, Debug)]
 pub struct RecognizerModel<'a> {
-    codebooks: [Codebook<'a>; N_STREAMS],
+    codebooks: [Quantiser<'a>; N_STREAMS],
     classifier: Classifier<'a, 'a>,
 }
 
@@ -224,6 +253,41 @@ impl<'a> RecognizerModel<'a> {
         models: &'a [HmmView<'a>],
         log_priors: &'a [f64],
     ) -> Result<Self, Error> {
+        Self::build(
+            [Quantiser::Plain(parallel), Quantiser::Plain(orthogonal)],
+            models,
+            log_priors,
+        )
+    }
+
+    /// As [`RecognizerModel::new`] with prepared (norm-sorted) codebooks:
+    /// the same symbols, found several times faster for PSD features
+    /// (see [`PreparedCodebook`]).
+    ///
+    /// # Errors
+    /// As [`RecognizerModel::new`].
+    pub fn new_prepared(
+        parallel: PreparedCodebook<'a>,
+        orthogonal: PreparedCodebook<'a>,
+        models: &'a [HmmView<'a>],
+        log_priors: &'a [f64],
+    ) -> Result<Self, Error> {
+        Self::build(
+            [
+                Quantiser::Prepared(parallel),
+                Quantiser::Prepared(orthogonal),
+            ],
+            models,
+            log_priors,
+        )
+    }
+
+    fn build(
+        codebooks: [Quantiser<'a>; N_STREAMS],
+        models: &'a [HmmView<'a>],
+        log_priors: &'a [f64],
+    ) -> Result<Self, Error> {
+        let [parallel, orthogonal] = codebooks;
         if parallel.dim() != orthogonal.dim() {
             return Err(Error::Mismatch {
                 what: "dimension of the orthogonal codebook vs the parallel one",
@@ -267,7 +331,7 @@ impl<'a> RecognizerModel<'a> {
         }
         let classifier = Classifier::new(models, log_priors)?;
         Ok(Self {
-            codebooks: [parallel, orthogonal],
+            codebooks,
             classifier,
         })
     }
@@ -280,11 +344,6 @@ impl<'a> RecognizerModel<'a> {
     /// Dimension of the feature vectors (k/2 + 1 for the framing it was trained with).
     pub fn feature_dim(&self) -> usize {
         self.codebooks[0].dim()
-    }
-
-    /// The codebooks, parallel stream first.
-    pub fn codebooks(&self) -> &[Codebook<'a>; N_STREAMS] {
-        &self.codebooks
     }
 
     /// The classifier over the class models.

@@ -38,7 +38,7 @@ use intent_core::hmm::{
 };
 use intent_core::psd::{FrameConfig, PsdEstimator};
 use intent_core::recognizer::{Features, Recognizer, RecognizerConfig, RecognizerModel};
-use intent_core::vq::{lbg, Codebook, LbgParams, LbgWorkspace};
+use intent_core::vq::{lbg, Codebook, LbgParams, LbgWorkspace, PreparedCodebook};
 use serde::{Deserialize, Serialize};
 
 /// Tag in every model file.
@@ -505,7 +505,14 @@ impl IntentModel {
             views.push(view);
         }
         let log_priors: Vec<f64> = self.priors.iter().map(|p| p.ln()).collect();
-        let model = RecognizerModel::new(book_p, book_o, &views, &log_priors)
+        // The prepared (norm-sorted) layout gives the same symbols faster.
+        let mut buf_p = vec![0.0f32; PreparedCodebook::required_len(book_p.size(), book_p.dim())];
+        let mut buf_o = vec![0.0f32; PreparedCodebook::required_len(book_o.size(), book_o.dim())];
+        let prep_p =
+            PreparedCodebook::prepare(&book_p, &mut buf_p).map_err(core_err("codebooks[0]"))?;
+        let prep_o =
+            PreparedCodebook::prepare(&book_o, &mut buf_o).map_err(core_err("codebooks[1]"))?;
+        let model = RecognizerModel::new_prepared(prep_p, prep_o, &views, &log_priors)
             .map_err(core_err("recogniser model"))?;
         Recognizer::new(self.recognizer, &model).map_err(core_err("recogniser settings"))?;
         Ok(f(&model))

@@ -1,0 +1,157 @@
+//! The model file: training on synthetic signals, JSON round trip, and clear
+//! errors for a wrong version, a corrupt file and bad parameters.
+
+use intent::sim::model::{train, IntentModel, ModelError, TrainSettings, TrainingWindow};
+use rand::Rng;
+
+use crate::util::rng;
+
+/// Class c: a tone at PSD bin 2c+1 (6.25·(2c+1) Hz at 100 Hz sampling) along the path, with a
+/// little noise across it; distinct spectra, so even a small model separates them.
+fn synthetic_windows(
+    n_per_class: usize,
+    len: usize,
+    seed: u64,
+) -> Vec<(Vec<f64>, Vec<f64>, usize)> {
+    let mut r = rng(seed);
+    let mut out = Vec::new();
+    for c in 0..4 {
+        for _ in 0..n_per_class {
+            let phase: f64 = r.random_range(0.0..std::f64::consts::TAU);
+            let amp: f64 = r.random_range(0.05..0.15);
+            let p = (0..len)
+                .map(|i| {
+                    amp * (2.0 * std::f64::consts::PI * 6.25 * (2 * c + 1) as f64 * i as f64
+                        / 100.0
+                        + phase)
+                        .sin()
+                })
+                .collect();
+            let o = (0..len).map(|_| r.random_range(-0.01..0.01)).collect();
+            out.push((p, o, c));
+        }
+    }
+    out
+}
+
+fn small_settings() -> TrainSettings {
+    let mut s = TrainSettings {
+        codebook_size: 8,
+        n_states: 3,
+        ..TrainSettings::default()
+    };
+    s.baum_welch.max_iterations = 20;
+    s
+}
+
+fn trained() -> IntentModel {
+    let data = synthetic_windows(30, 72, 1);
+    let windows: Vec<TrainingWindow> = data
+        .iter()
+        .map(|(p, o, c)| TrainingWindow {
+            parallel: p,
+            orthogonal: o,
+            label: *c,
+        })
+        .collect();
+    train(
+        &windows,
+        &["following", "aligning", "avoiding", "stopping"],
+        &small_settings(),
+    )
+    .unwrap()
+}
+
+#[test]
+fn trained_model_separates_distinct_spectra_and_round_trips() {
+    let model = trained();
+    let test = synthetic_windows(10, 72, 99);
+    let pairs: Vec<(&[f64], &[f64])> = test.iter().map(|(p, o, _)| (&p[..], &o[..])).collect();
+    let scores = model.classify_windows(&pairs).unwrap();
+    let correct = scores
+        .iter()
+        .zip(&test)
+        .filter(|(s, t)| s.class == Some(t.2))
+        .count();
+    assert!(correct >= 36, "{correct}/40 held-out windows right");
+    let back = IntentModel::from_json(&model.to_json()).unwrap();
+    assert_eq!(back, model);
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("m.json");
+    model.save(&path).unwrap();
+    assert_eq!(IntentModel::load(&path).unwrap(), model);
+}
+
+#[test]
+fn wrong_version_and_format_are_named() {
+    let model = trained();
+    let mut value: serde_json::Value = serde_json::from_str(&model.to_json()).unwrap();
+    value["version"] = 2.into();
+    let e = IntentModel::from_json(&value.to_string()).unwrap_err();
+    assert!(matches!(e, ModelError::Format(_)));
+    assert!(e.to_string().contains("version 2 is not supported"), "{e}");
+    value["format"] = "something-else".into();
+    let e = IntentModel::from_json(&value.to_string()).unwrap_err();
+    assert!(e.to_string().contains("not an intent model"), "{e}");
+}
+
+#[test]
+fn corrupt_files_get_clear_errors() {
+    let model = trained();
+    let text = model.to_json();
+    let e = IntentModel::from_json(&text[..text.len() / 2]).unwrap_err();
+    assert!(matches!(e, ModelError::Format(_)), "{e}");
+    let mut value: serde_json::Value = serde_json::from_str(&text).unwrap();
+    value["hmms"][1]["transition"][0] = "x".into();
+    let e = IntentModel::from_json(&value.to_string()).unwrap_err();
+    assert!(e.to_string().contains("hmms[1].transition[0]"), "{e}");
+    let mut value: serde_json::Value = serde_json::from_str(&text).unwrap();
+    value["hmms"][2]["start"][0] = 0.3.into();
+    let e = IntentModel::from_json(&value.to_string()).unwrap_err();
+    assert!(
+        matches!(e, ModelError::Invalid(_)) && e.to_string().contains("hmms[2]"),
+        "{e}"
+    );
+    let mut value: serde_json::Value = serde_json::from_str(&text).unwrap();
+    value["codebooks"][0]["codewords"]
+        .as_array_mut()
+        .unwrap()
+        .pop();
+    assert!(IntentModel::from_json(&value.to_string()).is_err());
+    let missing = std::path::Path::new("/nonexistent/model.json");
+    let e = IntentModel::load(missing).unwrap_err();
+    assert!(e.to_string().contains("/nonexistent/model.json"), "{e}");
+}
+
+#[test]
+fn training_refuses_what_it_cannot_use() {
+    let data = synthetic_windows(3, 72, 5);
+    let some: Vec<TrainingWindow> = data
+        .iter()
+        .filter(|d| d.2 != 3)
+        .map(|(p, o, c)| TrainingWindow {
+            parallel: p,
+            orthogonal: o,
+            label: *c,
+        })
+        .collect();
+    let names = ["following", "aligning", "avoiding", "stopping"];
+    let e = train(&some, &names, &small_settings()).unwrap_err();
+    assert!(
+        e.to_string()
+            .contains("class 3 (stopping) has no training window"),
+        "{e}"
+    );
+    let short = [TrainingWindow {
+        parallel: &[0.0; 4],
+        orthogonal: &[0.0; 4],
+        label: 0,
+    }];
+    assert!(train(&short, &names[..1], &small_settings()).is_err());
+    let bad = [TrainingWindow {
+        parallel: &[f64::NAN; 72],
+        orthogonal: &[0.0; 72],
+        label: 0,
+    }];
+    assert!(train(&bad, &names[..1], &small_settings()).is_err());
+}
