@@ -124,7 +124,14 @@ impl Vector for Vec2 {
         self.x * o.x + self.y * o.y
     }
     fn norm(self) -> f64 {
-        math::hypot(self.x, self.y)
+        // sqrt of the squared norm is exact enough and several times faster
+        // than hypot; hypot only where the squares overflow or underflow.
+        let n2 = self.x * self.x + self.y * self.y;
+        if n2.is_finite() && n2 > 1e-300 {
+            math::sqrt(n2)
+        } else {
+            math::hypot(self.x, self.y)
+        }
     }
     fn is_finite(self) -> bool {
         self.x.is_finite() && self.y.is_finite()
