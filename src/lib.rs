@@ -6,3 +6,4 @@ pub use intent_core as core;
 pub use intent_sim as sim;
 
 pub mod log;
+pub mod replay;

@@ -30,7 +30,10 @@ pub use read::{
     ReadReport, SchemaInfo, SummaryInfo,
 };
 pub use source::{candidates, Candidate, SourceKind};
-pub use stream::{read_stream, Gap, Segment, StreamOptions, TimeBase, Units, VelocityStream};
+pub use stream::{
+    read_stream, read_stream_with_progress, Gap, Segment, StreamOptions, TimeBase, Units,
+    VelocityStream,
+};
 
 /// Errors of the log layer. Damage inside an MCAP file is not an error but
 /// a [`Fault`] in the [`ReadReport`]; these are the cases where nothing

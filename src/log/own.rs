@@ -133,7 +133,15 @@ impl LogVisitor for TrialCollector {
 
     fn channel(&mut self, channel: &super::ChannelInfo) -> Result<(), LogError> {
         if let Some(name) = self.schema_names.get(&channel.schema_id) {
-            if channel.message_encoding == record::MESSAGE_ENCODING {
+            // Only the recorder's own topics: an annotated copy adds channels
+            // with the same schemas on other topics (`/intent/replay/...`).
+            let topic = record::CHANNELS
+                .iter()
+                .find(|c| c.schema_name == *name)
+                .map(|c| c.topic);
+            if channel.message_encoding == record::MESSAGE_ENCODING
+                && topic == Some(channel.topic.as_str())
+            {
                 self.wanted.insert(channel.id, name);
                 self.topics.insert(name, channel.topic.clone());
             }
@@ -206,4 +214,103 @@ pub fn read_trial_log(path: &Path) -> Result<(TrialLog, ReadReport), LogError> {
         .collect();
     let scene = scene.into_iter().next().map(Into::into).unwrap_or_default();
     Ok((TrialLog { scene, samples }, report))
+}
+
+/// `intent.TaskProgress`.
+#[derive(Debug, Clone, Copy, Deserialize)]
+pub struct TaskMsg {
+    /// Time, s.
+    pub t: f64,
+    /// Nominal path segment (= goals acquired).
+    pub segment: usize,
+    /// Progress along the path.
+    pub progress: f64,
+    /// Reference direction handed to the recogniser.
+    pub reference: Xy,
+}
+
+/// The scene and task channels of one of the project's logs.
+#[derive(Debug, Clone, Default)]
+pub struct SceneChannels {
+    /// The first `intent.Scene` message, if any.
+    pub scene: Option<TrialScene>,
+    /// `intent.TaskProgress` messages with their log times (ns), in file order.
+    pub task: Vec<(u64, TaskMsg)>,
+}
+
+#[derive(Default)]
+struct SceneCollector {
+    scene_schemas: Vec<u16>,
+    task_schemas: Vec<u16>,
+    scene_channels: Vec<u16>,
+    task_channels: Vec<u16>,
+    scene: Option<Vec<u8>>,
+    task: Vec<(u64, Vec<u8>)>,
+}
+
+impl LogVisitor for SceneCollector {
+    fn schema(&mut self, schema: &super::SchemaInfo) -> Result<(), LogError> {
+        if schema.name == record::SCENE.schema_name {
+            self.scene_schemas.push(schema.id);
+        } else if schema.name == record::TASK.schema_name {
+            self.task_schemas.push(schema.id);
+        }
+        Ok(())
+    }
+
+    fn channel(&mut self, channel: &super::ChannelInfo) -> Result<(), LogError> {
+        if channel.message_encoding != record::MESSAGE_ENCODING {
+            return Ok(());
+        }
+        if self.scene_schemas.contains(&channel.schema_id) {
+            self.scene_channels.push(channel.id);
+        } else if self.task_schemas.contains(&channel.schema_id) {
+            self.task_channels.push(channel.id);
+        }
+        Ok(())
+    }
+
+    fn message(&mut self, m: MessageRef<'_>) -> Result<(), LogError> {
+        let id = m.header.channel_id;
+        if self.scene.is_none() && self.scene_channels.contains(&id) {
+            self.scene = Some(m.data.to_vec());
+        } else if self.task_channels.contains(&id) {
+            self.task.push((m.header.log_time, m.data.to_vec()));
+        }
+        Ok(())
+    }
+}
+
+/// Reads the `intent.Scene` and `intent.TaskProgress` channels of a log
+/// (either may be absent). A damaged log gives what was read before the fault.
+///
+/// # Errors
+/// As [`read_log`]; [`LogError::Decode`] if a message does not match its schema.
+pub fn read_scene_channels(path: &Path) -> Result<SceneChannels, LogError> {
+    let mut c = SceneCollector::default();
+    read_log(path, &mut c)?;
+    let decode = |topic: &str, index: usize, e: serde_json::Error| LogError::Decode {
+        path: path.to_path_buf(),
+        topic: topic.to_string(),
+        index: index as u64,
+        detail: e.to_string(),
+    };
+    let scene = match &c.scene {
+        Some(bytes) => Some(TrialScene::from(
+            serde_json::from_slice::<SceneMsg>(bytes)
+                .map_err(|e| decode(record::SCENE.topic, 0, e))?,
+        )),
+        None => None,
+    };
+    let task = c
+        .task
+        .iter()
+        .enumerate()
+        .map(|(i, (t, bytes))| {
+            serde_json::from_slice::<TaskMsg>(bytes)
+                .map(|m| (*t, m))
+                .map_err(|e| decode(record::TASK.topic, i, e))
+        })
+        .collect::<Result<_, _>>()?;
+    Ok(SceneChannels { scene, task })
 }

@@ -28,13 +28,18 @@ pub fn split_at_gaps(times_ns: &[i64], max_gap_ns: i64) -> Vec<Range<usize>> {
     out
 }
 
+/// Point `k` of the grid that starts at `start_ns` with rate `rate_hz`:
+/// `start + round(k · 1e9 / rate)` ns.
+pub fn grid_point(start_ns: i64, k: u64, rate_hz: f64) -> i64 {
+    start_ns + (k as f64 * (1e9 / rate_hz)).round() as i64
+}
+
 /// Grid times from `start_ns` to `end_ns` inclusive at `rate_hz` (> 0).
 pub fn grid(start_ns: i64, end_ns: i64, rate_hz: f64) -> Vec<i64> {
-    let step = 1e9 / rate_hz;
     let mut out = Vec::new();
     let mut k = 0u64;
     loop {
-        let t = start_ns + (k as f64 * step).round() as i64;
+        let t = grid_point(start_ns, k, rate_hz);
         if t > end_ns {
             break;
         }

@@ -185,6 +185,7 @@ struct Collected {
 }
 
 struct Collector<'o> {
+    progress: &'o mut dyn FnMut(u64, u64),
     topic: Option<&'o str>,
     schemas: HashMap<u16, (String, String)>,
     /// Channel id → index into `by_topic`.
@@ -275,6 +276,10 @@ impl LogVisitor for Collector<'_> {
         }
         Ok(())
     }
+
+    fn progress(&mut self, done: u64, total: u64) {
+        (self.progress)(done, total);
+    }
 }
 
 fn check_options(o: &StreamOptions) -> Result<(), LogError> {
@@ -299,8 +304,21 @@ fn check_options(o: &StreamOptions) -> Result<(), LogError> {
 /// was read before the fault, and the fault is in `report.faults` and
 /// `warnings`.
 pub fn read_stream(path: &Path, options: &StreamOptions) -> Result<VelocityStream, LogError> {
+    read_stream_with_progress(path, options, &mut |_, _| {})
+}
+
+/// [`read_stream`], calling `progress(done, total)` (bytes) as the file is read.
+///
+/// # Errors
+/// As [`read_stream`].
+pub fn read_stream_with_progress(
+    path: &Path,
+    options: &StreamOptions,
+    progress: &mut dyn FnMut(u64, u64),
+) -> Result<VelocityStream, LogError> {
     check_options(options)?;
     let mut collector = Collector {
+        progress,
         topic: options.topic.as_deref(),
         schemas: HashMap::new(),
         route: HashMap::new(),

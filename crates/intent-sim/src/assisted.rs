@@ -4,7 +4,7 @@
 
 use intent_core::assist::{Arbiter, ArbiterConfig, EffectorState, Scene as AssistScene, Sphere};
 use intent_core::recognizer::{Recognizer, RecognizerModel};
-use intent_core::{Intent, Vec2};
+use intent_core::{Intent, Vec2, Vector};
 
 use crate::scene::Scene;
 use crate::trial::Assistance;
@@ -148,5 +148,29 @@ impl Assistance for IntentAssistance<'_, '_> {
             self.faults += 1;
         }
         out.force
+    }
+}
+
+/// An assistance that lets `A` observe (so its recogniser runs and logs) but
+/// never pushes: the trial is the unassisted one, with recognition recorded.
+pub struct ObserveOnly<A>(pub A);
+
+impl<A: Assistance> Assistance for ObserveOnly<A> {
+    fn reset(&mut self) {
+        self.0.reset();
+    }
+
+    fn observe(
+        &mut self,
+        t: f64,
+        position: Vec2,
+        velocity: Vec2,
+        reference: Vec2,
+    ) -> Option<usize> {
+        self.0.observe(t, position, velocity, reference)
+    }
+
+    fn force(&mut self, _: f64, _: Vec2, _: Vec2, _: usize, _: f64) -> Vec2 {
+        Vec2::ZERO
     }
 }

@@ -9,15 +9,19 @@
 //! - [`trial`]: one closed loop operator → device ← assistance, its trace and
 //!   metrics, and the pluggable [`trial::Assistance`] hook.
 //! - [`windows`]: labelled windows of velocity components for recognition.
+//! - [`to_log`]: a trial's trace → the recorder's trial log and task channel.
+//! - [`builtin`]: training data from simulated trials, the built-in model.
 #![forbid(unsafe_code)]
 #![deny(missing_docs)]
 
 pub mod assisted;
+pub mod builtin;
 pub mod device;
 pub mod model;
 pub mod operator;
 /// MCAP recording of trials (JSON channels, Foxglove scene and pose).
 pub mod record;
 pub mod scene;
+pub mod to_log;
 pub mod trial;
 pub mod windows;

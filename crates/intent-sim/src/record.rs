@@ -192,6 +192,33 @@ pub const POSE: ChannelSpec = ChannelSpec {
     schema: include_str!("../schemas/foxglove.PoseInFrame.json"),
 };
 
+/// Task progress per sample: what the recogniser's reference direction was
+/// computed from in the live run (see `intent_sim::trial::ProgressTracker`).
+/// Written only by [`write_trial_with_task`], after the [`CHANNELS`].
+pub const TASK: ChannelSpec = ChannelSpec {
+    topic: "/intent/task",
+    schema_name: "intent.TaskProgress",
+    schema: r##"{
+  "$schema": "https://json-schema.org/draft/2020-12/schema",
+  "title": "intent.TaskProgress",
+  "description": "Progress of the task along the nominal path at one sample, and the reference direction the recogniser was given.",
+  "type": "object",
+  "properties": {
+    "t": {"type": "number", "description": "Sample time in seconds since the start of the trial"},
+    "segment": {"type": "integer", "minimum": 0, "description": "Current nominal path segment; segment i ends at goal i (targets in order, then home); equals the number of goals acquired"},
+    "progress": {"type": "number", "minimum": 0, "description": "Progress along the path: segment + projection parameter on it (monotone)"},
+    "reference": {
+      "type": "object",
+      "description": "Unit reference direction handed to the recogniser (zero when undefined)",
+      "properties": {"x": {"type": "number"}, "y": {"type": "number"}},
+      "required": ["x", "y"]
+    }
+  },
+  "required": ["t", "segment", "progress", "reference"]
+}
+"##,
+};
+
 /// Every channel of a trial log, in the order they are registered.
 pub const CHANNELS: [ChannelSpec; 7] = [
     SCENE,
@@ -247,6 +274,19 @@ pub struct TrialSample {
     /// Natural-log likelihood per class; `f64::NEG_INFINITY` is allowed
     /// (recorded as JSON `null`).
     pub log_likelihood: [f64; CLASSES],
+}
+
+/// Task progress at one sample (the [`TASK`] channel).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct TaskSample {
+    /// Sample time in seconds; equal to the matching [`TrialSample::t`].
+    pub t: f64,
+    /// Nominal path segment (= goals acquired so far).
+    pub segment: usize,
+    /// Progress along the path, segment + s.
+    pub progress: f64,
+    /// Unit reference direction given to the recogniser (zero when undefined).
+    pub reference: [f64; 2],
 }
 
 /// A whole trial: scene and samples.
@@ -392,6 +432,18 @@ pub fn scene_message(scene: &TrialScene) -> Vec<u8> {
         "targets": scene.targets.iter().map(circle_json).collect::<Vec<_>>(),
         "obstacles": scene.obstacles.iter().map(circle_json).collect::<Vec<_>>(),
         "end_effector_radius": scene.end_effector_radius,
+    })
+    .to_string()
+    .into_bytes()
+}
+
+/// The `intent.TaskProgress` message for one sample (JSON bytes).
+pub fn task_message(task: &TaskSample) -> Vec<u8> {
+    json!({
+        "t": task.t,
+        "segment": task.segment,
+        "progress": task.progress,
+        "reference": vec2(task.reference),
     })
     .to_string()
     .into_bytes()
@@ -544,6 +596,35 @@ pub fn validate(log: &TrialLog) -> Result<(), RecordError> {
     Ok(())
 }
 
+/// Checks that `task` is empty or holds one finite sample per log sample,
+/// at the same times.
+///
+/// # Errors
+/// [`RecordError::InvalidLog`] naming the first offending task sample.
+pub fn validate_task(log: &TrialLog, task: &[TaskSample]) -> Result<(), RecordError> {
+    if task.is_empty() {
+        return Ok(());
+    }
+    if task.len() != log.samples.len() {
+        return Err(RecordError::InvalidLog(format!(
+            "{} task samples for {} samples",
+            task.len(),
+            log.samples.len()
+        )));
+    }
+    for (i, (k, s)) in task.iter().zip(&log.samples).enumerate() {
+        if k.t.to_bits() != s.t.to_bits() {
+            return Err(RecordError::InvalidLog(format!(
+                "task sample {i}: time {} s differs from the sample's {} s",
+                k.t, s.t
+            )));
+        }
+        check_finite("task progress", i, &[k.progress])?;
+        check_finite("task reference", i, &k.reference)?;
+    }
+    Ok(())
+}
+
 /// Writer options used for every trial log: zstd, [`CHUNK_SIZE`] chunks,
 /// chunk CRCs on, single-threaded compression (deterministic bytes).
 pub fn write_options() -> mcap::WriteOptions {
@@ -574,14 +655,32 @@ pub fn add_channel<W: Write + Seek>(
 /// [`RecordError::InvalidLog`] before anything is written if the log is
 /// invalid; [`RecordError::Mcap`] if writing fails.
 pub fn write_trial<W: Write + Seek>(w: W, log: &TrialLog) -> Result<(), RecordError> {
+    write_trial_with_task(w, log, &[])
+}
+
+/// Writes a trial as [`write_trial`] does, plus the [`TASK`] channel (one
+/// message per sample, after the sample's other messages) when `task` is not
+/// empty. With an empty `task` the bytes are those of [`write_trial`].
+///
+/// # Errors
+/// As [`write_trial`]; [`RecordError::InvalidLog`] when [`validate_task`] fails.
+pub fn write_trial_with_task<W: Write + Seek>(
+    w: W,
+    log: &TrialLog,
+    task: &[TaskSample],
+) -> Result<(), RecordError> {
     validate(log)?;
+    validate_task(log, task)?;
     let mut out = write_options().create(w)?;
-    // One message per channel per sample, in the order of `CHANNELS`.
-    let mut ids = [0u16; CHANNELS.len()];
+    // One message per channel per sample, in the order of `CHANNELS`, then TASK.
+    let mut ids = [0u16; CHANNELS.len() + 1];
     for (id, spec) in ids.iter_mut().zip(CHANNELS.iter()) {
         *id = add_channel(&mut out, spec)?;
     }
-    let mut sequence = [0u32; CHANNELS.len()];
+    if !task.is_empty() {
+        ids[CHANNELS.len()] = add_channel(&mut out, &TASK)?;
+    }
+    let mut sequence = [0u32; CHANNELS.len() + 1];
     let mut put = |out: &mut mcap::Writer<W>, k: usize, t: f64, data: &[u8]| {
         let header = mcap::records::MessageHeader {
             channel_id: ids[k],
@@ -595,7 +694,7 @@ pub fn write_trial<W: Write + Seek>(w: W, log: &TrialLog) -> Result<(), RecordEr
     let t0 = log.samples.first().map_or(0.0, |s| s.t);
     put(&mut out, 0, t0, &scene_message(&log.scene))?;
     put(&mut out, 1, t0, &foxglove_scene_message(t0, &log.scene))?;
-    for s in &log.samples {
+    for (i, s) in log.samples.iter().enumerate() {
         let ll = &s.log_likelihood;
         put(
             &mut out,
@@ -612,6 +711,9 @@ pub fn write_trial<W: Write + Seek>(w: W, log: &TrialLog) -> Result<(), RecordEr
             s.t,
             &recogniser_message(s.t, s.decision, &s.posterior, ll),
         )?;
+        if let Some(k) = task.get(i) {
+            put(&mut out, CHANNELS.len(), s.t, &task_message(k))?;
+        }
     }
     out.finish()?;
     Ok(())
@@ -624,7 +726,21 @@ pub fn write_trial<W: Write + Seek>(w: W, log: &TrialLog) -> Result<(), RecordEr
 /// # Errors
 /// See [`write_trial`]; [`RecordError::Io`] for file-system errors.
 pub fn write_trial_file(path: &Path, log: &TrialLog) -> Result<(), RecordError> {
+    write_trial_file_with_task(path, log, &[])
+}
+
+/// Writes a trial with its task channel (see [`write_trial_with_task`]) to
+/// `path` atomically, as [`write_trial_file`] does.
+///
+/// # Errors
+/// As [`write_trial_with_task`]; [`RecordError::Io`] for file-system errors.
+pub fn write_trial_file_with_task(
+    path: &Path,
+    log: &TrialLog,
+    task: &[TaskSample],
+) -> Result<(), RecordError> {
     validate(log)?;
+    validate_task(log, task)?;
     let io = |source| RecordError::Io {
         path: path.to_path_buf(),
         source,
@@ -647,7 +763,7 @@ pub fn write_trial_file(path: &Path, log: &TrialLog) -> Result<(), RecordError> 
     let result = (|| {
         let file = File::create(&tmp).map_err(io)?;
         let mut buf = BufWriter::new(file);
-        write_trial(&mut buf, log)?;
+        write_trial_with_task(&mut buf, log, task)?;
         let file = buf.into_inner().map_err(|e| io(e.into_error()))?;
         file.sync_all().map_err(io)?;
         fs::rename(&tmp, path).map_err(io)

@@ -1,6 +1,10 @@
 //! One module per subcommand; each exposes `Args` (clap) and `run`.
 
+mod common;
 pub mod inspect;
+pub mod replay;
+pub mod sim;
+pub mod train;
 
 use crate::cli::{Cli, Command};
 
@@ -28,5 +32,8 @@ impl Outcome {
 pub fn run(cli: Cli) -> anyhow::Result<Outcome> {
     match cli.command {
         Command::Inspect(args) => inspect::run(&args),
+        Command::Sim(args) => sim::run(&args),
+        Command::Train(args) => train::run(&args),
+        Command::Replay(args) => replay::run(&args),
     }
 }

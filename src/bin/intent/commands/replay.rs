@@ -1,0 +1,420 @@
+//! `intent replay LOG.mcap`: the recogniser and the arbiter over the log's
+//! velocity stream; the decision timeline (time per class, switches) and,
+//! when the log has labels, accuracy, confusion matrix and latency; an
+//! annotated copy (`--out`) and a JSON summary (`--json`).
+//!
+//! Exit codes: 0 ok, 1 error (not an MCAP file, no replayable topic, ...),
+//! 2 usage, 3 finished with warnings (damaged log replayed up to the fault,
+//! gaps, skipped messages, a fallback of the reference).
+
+use std::io::Write;
+use std::path::{Path, PathBuf};
+
+use anyhow::{bail, Context, Result};
+use intent::log::{self, AnnotatedWriter, StreamOptions, Units};
+use intent::replay::{
+    self, ReferenceMode, ReplayOptions, ReplayReport, SceneSource, REPLAY_FORCE, REPLAY_RECOGNISER,
+};
+use intent::sim::record::{self, CLASSES};
+use intent::sim::scene::Scene;
+use serde_json::{json, Value};
+
+use super::common;
+use super::train::UnitArg;
+use super::Outcome;
+
+/// Reference direction of the recogniser.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum ReferenceArg {
+    /// Along the scene's nominal path (task progress), as in a live trial.
+    Scene,
+    /// Direction of recent motion (an approximation for logs without a scene).
+    Heading,
+}
+
+/// Arguments of `intent replay`.
+#[derive(Debug, clap::Args)]
+pub struct Args {
+    /// The MCAP log to replay (the project's own trial logs, or ROS 2 bags
+    /// with geometry_msgs PoseStamped, TwistStamped or Vector3Stamped).
+    #[arg(value_name = "LOG.mcap")]
+    pub log: PathBuf,
+    /// Model file from `intent train`; default: the built-in model, trained
+    /// on the default simulation (crates/intent-sim/data/builtin_model.json).
+    #[arg(long, value_name = "MODEL.json")]
+    pub model: Option<PathBuf>,
+    /// Scene file (JSON, as for `intent sim`); default: the log's own
+    /// intent.Scene channel, if it has one.
+    #[arg(long, value_name = "FILE")]
+    pub scene: Option<PathBuf>,
+    /// Topic to replay; default: the project's device state, else the one
+    /// supported ROS topic (an ambiguous choice lists the candidates).
+    #[arg(long, value_name = "T")]
+    pub topic: Option<String>,
+    /// Length unit of the log's positions and velocities.
+    #[arg(long, value_enum, default_value_t = UnitArg::M)]
+    pub units: UnitArg,
+    /// Reference direction: scene (task progress along the nominal path;
+    /// default when there is a scene) or heading (direction of recent motion,
+    /// an approximation; default without a scene).
+    #[arg(long, value_enum, value_name = "scene|heading")]
+    pub reference: Option<ReferenceArg>,
+    /// Averaging time of the heading reference, s.
+    #[arg(long, value_name = "S", default_value_t = replay::DEFAULT_HEADING_WINDOW_S)]
+    pub heading_window: f64,
+    /// Longest time between samples inside one segment, s; longer gaps reset
+    /// the recogniser and are reported as warnings.
+    #[arg(long, value_name = "S", default_value_t = 0.1)]
+    pub max_gap: f64,
+    /// Write an annotated copy: every original record unchanged plus the
+    /// /intent/replay/recogniser and /intent/replay/force channels (atomic;
+    /// must not be the input).
+    #[arg(long, value_name = "ANNOTATED.mcap")]
+    pub out: Option<PathBuf>,
+    /// Write the summary as JSON to this file (atomic; stable keys, see docs/mcap.md).
+    #[arg(long, value_name = "SUMMARY.json")]
+    pub json: Option<PathBuf>,
+}
+
+/// Writes `text` to `path` atomically (temporary file in the same folder, rename).
+fn write_atomic(path: &Path, text: &str) -> Result<()> {
+    let dir = match path.parent() {
+        Some(p) if !p.as_os_str().is_empty() => p.to_path_buf(),
+        _ => PathBuf::from("."),
+    };
+    let mut tmp = tempfile::Builder::new()
+        .prefix(".intent-summary-")
+        .tempfile_in(&dir)
+        .with_context(|| format!("{}: cannot create a temporary file", path.display()))?;
+    tmp.write_all(text.as_bytes())
+        .and_then(|()| tmp.as_file().sync_all())
+        .with_context(|| format!("{}: writing failed", path.display()))?;
+    tmp.persist(path)
+        .map_err(|e| e.error)
+        .with_context(|| format!("{}: cannot rename the temporary file", path.display()))?;
+    Ok(())
+}
+
+fn pct(part: f64, whole: f64) -> f64 {
+    if whole > 0.0 {
+        100.0 * part / whole
+    } else {
+        0.0
+    }
+}
+
+/// The summary object with exactly the documented keys.
+fn summary_json(
+    args: &Args,
+    stream: &log::VelocityStream,
+    report: &ReplayReport,
+    classes: &[String],
+    warnings: &[String],
+) -> Value {
+    let t = &report.timeline;
+    let mut per_class = serde_json::Map::new();
+    for (name, s) in classes.iter().zip(&t.time_per_class_s) {
+        per_class.insert(name.clone(), json!(s));
+    }
+    per_class.insert("undecided".into(), json!(t.undecided_s));
+    let (accuracy, confusion) = match &t.labels {
+        Some(l) => (
+            json!(l.accuracy),
+            json!({"classes": classes, "counts": l.confusion, "undecided": l.undecided}),
+        ),
+        None => (Value::Null, Value::Null),
+    };
+    json!({
+        "file": args.log.display().to_string(),
+        "topic": stream.source.topic,
+        "messages_read": stream.report.messages,
+        "samples": report.samples,
+        "duration_s": report.samples as f64 / stream.rate_hz,
+        "time_per_class_s": per_class,
+        "switches": t.switches,
+        "accuracy": accuracy,
+        "confusion": confusion,
+        "warnings": warnings,
+        "truncated": stream.report.truncated(),
+    })
+}
+
+fn print_text(
+    args: &Args,
+    stream: &log::VelocityStream,
+    report: &ReplayReport,
+    classes: &[String],
+    model_name: &str,
+    scene_note: &str,
+) {
+    let duration = report.samples as f64 / stream.rate_hz;
+    println!("file:       {}", args.log.display());
+    println!(
+        "topic:      {} ({}, {} messages used of {} read)",
+        stream.source.topic,
+        stream.source.kind.name(),
+        stream.messages_used,
+        stream.report.messages
+    );
+    println!(
+        "stream:     {} samples at {} Hz in {} segment{} ({duration:.2} s), time base {}",
+        report.samples,
+        stream.rate_hz,
+        report.segments,
+        if report.segments == 1 { "" } else { "s" },
+        match stream.time_base {
+            log::TimeBase::HeaderStamp => "header stamps",
+            log::TimeBase::LogTime => "log time",
+        }
+    );
+    println!("model:      {model_name}");
+    match report.reference {
+        ReferenceMode::Scene => println!(
+            "reference:  scene ({scene_note}; path segment from {})",
+            if report.task_channel_used {
+                "the recorded task channel"
+            } else {
+                "goal acquisitions detected in the positions"
+            }
+        ),
+        ReferenceMode::Heading => println!(
+            "reference:  heading (direction of motion over the last {} s; an approximation{})",
+            args.heading_window,
+            if scene_note.is_empty() {
+                String::new()
+            } else {
+                format!("; {scene_note}")
+            }
+        ),
+    }
+    let t = &report.timeline;
+    let mut parts: Vec<String> = classes
+        .iter()
+        .zip(&t.time_per_class_s)
+        .map(|(n, s)| format!("{n} {s:.2} s ({:.1} %)", pct(*s, duration)))
+        .collect();
+    parts.push(format!(
+        "undecided {:.2} s ({:.1} %)",
+        t.undecided_s,
+        pct(t.undecided_s, duration)
+    ));
+    println!("decisions:  {}", parts.join(", "));
+    println!("switches:   {}", t.switches);
+    match &t.labels {
+        None => println!("labels:     none in the log (no accuracy)"),
+        Some(l) => {
+            match l.accuracy {
+                Some(a) => println!(
+                    "accuracy:   {:.1} % of {} labelled samples with a decision ({} without)",
+                    100.0 * a,
+                    l.decided,
+                    l.labelled - l.decided
+                ),
+                None => println!("accuracy:   no decision on a labelled sample"),
+            }
+            let w = classes.iter().map(|c| c.len()).max().unwrap_or(8).max(9);
+            println!("confusion:  rows true class, columns decision (samples)");
+            print!("  {:<w$}", "");
+            for c in classes {
+                print!(" {c:>w$}");
+            }
+            println!(" {:>w$}", "undecided");
+            for (i, c) in classes.iter().enumerate() {
+                print!("  {c:<w$}");
+                for n in &l.confusion[i] {
+                    print!(" {n:>w$}");
+                }
+                println!(" {:>w$}", l.undecided[i]);
+            }
+            let lat = &l.latency;
+            match (lat.mean_s, lat.median_s, lat.max_s) {
+                (Some(mean), Some(median), Some(max)) => println!(
+                    "latency:    {} of {} intent changes recognised; mean {mean:.3} s, median {median:.3} s, max {max:.3} s",
+                    lat.recognised, lat.onsets
+                ),
+                _ => println!(
+                    "latency:    {} intent changes, none recognised before the next change",
+                    lat.onsets
+                ),
+            }
+        }
+    }
+    if report.rejected > 0 {
+        println!(
+            "rejected:   {} samples (non-finite velocity)",
+            report.rejected
+        );
+    }
+}
+
+/// When a log cannot be replayed (no usable topic), a damaged file's faults
+/// may be the reason (the channel was in a lost chunk): print them too.
+fn report_faults_of_unusable(path: &Path, e: &log::LogError) {
+    use log::LogError::{Ambiguous, NoSource, TopicNotFound, UnsupportedTopic};
+    if !matches!(
+        e,
+        NoSource { .. } | Ambiguous { .. } | TopicNotFound { .. } | UnsupportedTopic { .. }
+    ) {
+        return;
+    }
+    if let Ok(report) = log::read_log(path, &mut log::CountOnly) {
+        for f in &report.faults {
+            common::warn(path, &f.to_string());
+        }
+    }
+}
+
+/// Runs `intent replay`.
+pub fn run(args: &Args) -> Result<Outcome> {
+    let (model, model_name) = common::load_model(args.model.as_deref())?;
+    let file_scene = args.scene.as_ref().map(Scene::from_json_file).transpose()?;
+    if args.out.is_some() && model.classes.len() != CLASSES {
+        bail!(
+            "the model has {} classes; the annotated channels hold {CLASSES}",
+            model.classes.len()
+        );
+    }
+    // Created first so an output that is the input is refused at once; an
+    // error below drops it, which removes its temporary file.
+    let mut writer = match &args.out {
+        Some(out) => Some(AnnotatedWriter::create(&args.log, out)?),
+        None => None,
+    };
+    let options = StreamOptions {
+        topic: args.topic.clone(),
+        rate_hz: model.recognizer.sample_rate_hz,
+        max_gap_s: args.max_gap,
+        scale: Units::from(args.units).scale(),
+    };
+    let len = std::fs::metadata(&args.log).map(|m| m.len()).unwrap_or(0);
+    let bar = common::byte_bar(len, "reading");
+    let stream = log::read_stream_with_progress(&args.log, &options, &mut |done, total| {
+        bar.set_length(total);
+        bar.set_position(done);
+    });
+    bar.finish_and_clear();
+    let stream = match stream {
+        Ok(s) => s,
+        Err(e) => {
+            report_faults_of_unusable(&args.log, &e);
+            return Err(e.into());
+        }
+    };
+    let mut warnings = stream.warnings.clone();
+
+    let scene = replay::scene_for_log(&args.log, &stream.report, file_scene)?;
+    let has_positions = stream.segments.iter().all(|s| s.position.is_some());
+    let (mode, scene_note) = match (args.reference, &scene) {
+        (Some(ReferenceArg::Scene), None) => {
+            bail!(
+                "{}: --reference scene needs a scene: give --scene FILE (the log has no intent.Scene channel)",
+                args.log.display()
+            )
+        }
+        (Some(ReferenceArg::Heading), Some((_, src))) => (
+            ReferenceMode::Heading,
+            match src {
+                SceneSource::File => "scene from the file used for the forces only",
+                SceneSource::Log => "the log's scene used for the forces only",
+            },
+        ),
+        (_, Some((_, src))) => (
+            ReferenceMode::Scene,
+            match src {
+                SceneSource::File => "from the scene file",
+                SceneSource::Log => "from the log's intent.Scene channel",
+            },
+        ),
+        (_, None) => (ReferenceMode::Heading, "no scene"),
+    };
+    if mode == ReferenceMode::Scene && !has_positions {
+        warnings.push(format!(
+            "topic {} carries velocities only: the scene reference needs positions, the heading is used",
+            stream.source.topic
+        ));
+    }
+    let replay_options = ReplayOptions {
+        reference: mode,
+        heading_window_s: args.heading_window,
+        ..ReplayOptions::default()
+    };
+
+    let channels = match writer.as_mut() {
+        Some(w) => Some((
+            w.add_json_channel(&REPLAY_RECOGNISER)?,
+            w.add_json_channel(&REPLAY_FORCE)?,
+        )),
+        None => None,
+    };
+    let bar = common::bar(stream.samples() as u64, "replaying");
+    let report = model.with_views(|rm| {
+        replay::replay(
+            &stream,
+            rm,
+            model.recognizer,
+            scene.as_ref().map(|s| &s.0),
+            &replay_options,
+            |step| {
+                if let (Some(w), Some((rec, force))) = (writer.as_mut(), channels) {
+                    let mut posterior = [0.0; CLASSES];
+                    let mut ll = [f64::NEG_INFINITY; CLASSES];
+                    for (d, s) in posterior.iter_mut().zip(step.posteriors) {
+                        *d = *s;
+                    }
+                    for (d, s) in ll.iter_mut().zip(step.log_likelihoods) {
+                        *d = *s;
+                    }
+                    let t_log = u64::try_from(step.t_ns).unwrap_or(0);
+                    w.write(
+                        rec,
+                        t_log,
+                        &record::recogniser_message(step.t_s, step.decision, &posterior, &ll),
+                    )?;
+                    w.write(
+                        force,
+                        t_log,
+                        &record::force_message(step.t_s, [step.force.x, step.force.y]),
+                    )?;
+                }
+                bar.inc(1);
+                Ok(())
+            },
+        )
+    })??;
+    bar.finish_and_clear();
+    if report.rejected > 0 {
+        warnings.push(format!(
+            "{} samples had a non-finite velocity and were not recognised",
+            report.rejected
+        ));
+    }
+    if let Some(w) = writer {
+        w.commit()?;
+    }
+
+    print_text(
+        args,
+        &stream,
+        &report,
+        &model.classes,
+        &model_name,
+        scene_note,
+    );
+    if let Some(out) = &args.out {
+        println!(
+            "annotated:  {} (all original records, plus {} and {}: {} messages each)",
+            out.display(),
+            REPLAY_RECOGNISER.topic,
+            REPLAY_FORCE.topic,
+            report.samples
+        );
+    }
+    if let Some(path) = &args.json {
+        let value = summary_json(args, &stream, &report, &model.classes, &warnings);
+        write_atomic(path, &(serde_json::to_string_pretty(&value)? + "\n"))?;
+    }
+    for w in &warnings {
+        common::warn(&args.log, w);
+    }
+    Ok(Outcome::from_warnings(!warnings.is_empty()))
+}

@@ -1,0 +1,142 @@
+//! `intent sim`: one closed-loop trial of the simulator, recorded to MCAP
+//! (all channels of `intent_sim::record` plus the task channel), and its
+//! metrics on stdout.
+
+use std::path::PathBuf;
+
+use anyhow::{bail, Context, Result};
+use intent::core::assist::ArbiterConfig;
+use intent::sim::assisted::{IntentAssistance, ObserveOnly};
+use intent::sim::operator::Subject;
+use intent::sim::record;
+use intent::sim::scene::Scene;
+use intent::sim::to_log;
+use intent::sim::trial::{run_trial, TrialConfig};
+
+use super::common;
+use super::Outcome;
+
+/// How the trial is assisted.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum Assist {
+    /// No assistance force; the recogniser still runs and is recorded.
+    Off,
+    /// The recogniser's decision chooses the assistance law (the paper's system).
+    On,
+    /// The operator's ground-truth intent chooses the law (perfect recognition);
+    /// the recogniser still runs and is recorded.
+    Oracle,
+}
+
+/// Arguments of `intent sim`.
+#[derive(Debug, clap::Args)]
+pub struct Args {
+    /// Scene file (JSON, format in intent_sim::scene); default: the paper's scene.
+    #[arg(long, value_name = "FILE")]
+    pub scene: Option<PathBuf>,
+    /// Synthetic subject, 1 to 4 (the paper's four subjects).
+    #[arg(long, value_name = "N", default_value_t = 1,
+          value_parser = clap::value_parser!(u8).range(1..=4))]
+    pub subject: u8,
+    /// Assistance: off, on (recognised intent) or oracle (true intent).
+    #[arg(long, value_enum, default_value_t = Assist::On)]
+    pub assist: Assist,
+    /// Seed of the operator's noise (the rest of the trial is deterministic).
+    #[arg(long, value_name = "N", default_value_t = 0)]
+    pub seed: u64,
+    /// Model file from `intent train`; default: the built-in model (trained on
+    /// the default simulation, see docs/mcap.md).
+    #[arg(long, value_name = "MODEL.json")]
+    pub model: Option<PathBuf>,
+    /// Where to write the trial log (MCAP; written atomically).
+    #[arg(long, value_name = "TRIAL.mcap")]
+    pub out: PathBuf,
+}
+
+/// Runs `intent sim`.
+pub fn run(args: &Args) -> Result<Outcome> {
+    let scene = match &args.scene {
+        Some(p) => Scene::from_json_file(p)?,
+        None => Scene::paper_default(),
+    };
+    let (model, model_name) = common::load_model(args.model.as_deref())?;
+    let config = TrialConfig {
+        oracle_labels: args.assist == Assist::Oracle,
+        ..TrialConfig::default()
+    };
+    let trial_rate = 1.0 / (config.device.dt * config.sample_every as f64);
+    let model_rate = model.recognizer.sample_rate_hz;
+    if (trial_rate - model_rate).abs() > 1e-9 * trial_rate {
+        bail!("the model expects {model_rate} Hz samples, the simulator gives {trial_rate} Hz");
+    }
+    if model.classes.len() != record::CLASSES {
+        bail!(
+            "the model has {} classes; a trial log records {}",
+            model.classes.len(),
+            record::CLASSES
+        );
+    }
+    let subjects = Subject::paper_subjects();
+    let subject = &subjects[usize::from(args.subject - 1)];
+    let spinner = common::spinner("simulating");
+    let (result, recognition) = model.with_views(|rm| -> Result<_> {
+        let recognizer = model.recognizer()?;
+        let assistance = IntentAssistance::new(rm, recognizer, ArbiterConfig::default(), &scene)?;
+        Ok(if args.assist == Assist::Off {
+            let mut a = ObserveOnly(assistance);
+            let r = run_trial(&scene, subject, &mut a, &config, args.seed)?;
+            (r, a.0.log)
+        } else {
+            let mut a = assistance;
+            let r = run_trial(&scene, subject, &mut a, &config, args.seed)?;
+            (r, a.log)
+        })
+    })??;
+    spinner.finish_and_clear();
+    let log = to_log::trial_log(
+        &scene,
+        &result.trace,
+        Some(&recognition),
+        config.sample_every,
+    )?;
+    let task = to_log::task_samples(&result.trace);
+    record::write_trial_file_with_task(&args.out, &log, &task)
+        .with_context(|| format!("writing {}", args.out.display()))?;
+
+    let m = &result.metrics;
+    let labelled = log.samples.iter().filter(|s| s.decision.is_some()).count();
+    let correct = log
+        .samples
+        .iter()
+        .filter(|s| s.decision == Some(usize::from(s.label)))
+        .count();
+    println!(
+        "trial:            {}, seed {}, assistance {:?}",
+        subject.name, args.seed, args.assist
+    );
+    println!("model:            {model_name}");
+    println!("completed:        {}", m.completed);
+    println!("execution time:   {:.3} s", m.execution_time);
+    println!("path error:       {:.2} mm", m.path_error * 1e3);
+    println!(
+        "assistance force: peak {:.3} N, RMS {:.3} N",
+        m.peak_assistance_force, m.rms_assistance_force
+    );
+    println!(
+        "contacts:         {} ({} ms in contact)",
+        m.contacts, m.contact_steps
+    );
+    println!("goal entries:     {}", m.goal_entries);
+    if labelled > 0 {
+        println!(
+            "recognition:      {:.1} % of {labelled} decided samples match the true intent",
+            100.0 * correct as f64 / labelled as f64
+        );
+    }
+    println!(
+        "log:              {} ({} samples at {trial_rate} Hz)",
+        args.out.display(),
+        log.samples.len()
+    );
+    Ok(Outcome::Success)
+}
