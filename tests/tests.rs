@@ -9,5 +9,6 @@ mod hmm;
 mod log;
 mod pipeline;
 mod psd;
+mod replay;
 mod sim;
 mod vq;

@@ -66,7 +66,7 @@ pub struct Args {
     #[arg(long, value_name = "N", default_value_t = 0)]
     pub seed: u64,
     /// With --sim: number of simulated trials (subjects 1-4 in turn).
-    #[arg(long, value_name = "N", default_value_t = DEFAULT_SIM_TRIALS, requires = "sim")]
+    #[arg(long, value_name = "N", default_value_t = DEFAULT_SIM_TRIALS, conflicts_with = "logs")]
     pub trials: usize,
     /// Keep at most N training windows per class (spread evenly); default all.
     #[arg(long, value_name = "N")]
@@ -266,4 +266,27 @@ pub fn run(args: &Args) -> Result<Outcome> {
         model.version
     );
     Ok(Outcome::from_warnings(warned))
+}
+
+#[cfg(test)]
+mod tests {
+    use clap::Parser;
+
+    use super::*;
+    use crate::cli::{Cli, Command};
+
+    /// The built-in model is made by `intent train --sim` with the defaults
+    /// (tests/replay.rs regenerates it with `TrainSettings::default()`).
+    #[test]
+    fn default_arguments_are_the_default_training_settings() {
+        let cli = Cli::try_parse_from(["intent", "train", "--sim", "--out", "m.json"]).unwrap();
+        let Command::Train(args) = cli.command else {
+            panic!("not train");
+        };
+        assert_eq!(settings(&args), TrainSettings::default());
+        assert_eq!(args.trials, DEFAULT_SIM_TRIALS);
+        assert_eq!(args.seed, 0);
+        assert_eq!(args.windows_per_class, None);
+        assert!(args.scene.is_none());
+    }
 }

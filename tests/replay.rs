@@ -1,0 +1,311 @@
+//! Replay (`intent::replay`): a recorded trial replays with exactly the live
+//! recogniser input and decisions; the reference modes; the timeline
+//! arithmetic against hand-counted cases; the built-in model regenerates.
+
+use intent::core::assist::ArbiterConfig;
+use intent::core::Vec2;
+use intent::log::{self, StreamOptions};
+use intent::replay::{
+    self, ReferenceMode, References, ReplayOptions, ReplayScene, SceneSource, Timeline,
+};
+use intent::sim::assisted::IntentAssistance;
+use intent::sim::builtin::{self, BUILTIN_MODEL_JSON, DEFAULT_SIM_TRIALS};
+use intent::sim::model::TrainSettings;
+use intent::sim::operator::Subject;
+use intent::sim::record;
+use intent::sim::scene::Scene;
+use intent::sim::to_log;
+use intent::sim::trial::{run_trial, TrialConfig, TrialResult};
+
+/// One assisted trial with the built-in model, and its recognition log.
+fn live_trial(
+    subject: usize,
+    seed: u64,
+) -> (TrialResult, Vec<intent::sim::assisted::RecognitionSample>) {
+    let scene = Scene::paper_default();
+    let model = builtin::builtin_model().unwrap();
+    let config = TrialConfig::default();
+    model
+        .with_views(|rm| {
+            let mut a = IntentAssistance::new(
+                rm,
+                model.recognizer().unwrap(),
+                ArbiterConfig::default(),
+                &scene,
+            )
+            .unwrap();
+            let r = run_trial(
+                &scene,
+                &Subject::paper_subjects()[subject],
+                &mut a,
+                &config,
+                seed,
+            )
+            .unwrap();
+            (r, a.log)
+        })
+        .unwrap()
+}
+
+fn bits(v: &[f64]) -> Vec<u64> {
+    v.iter().map(|x| x.to_bits()).collect()
+}
+
+#[test]
+fn recorded_trial_replays_with_the_live_input_and_decisions() {
+    let (live, recognition) = live_trial(1, 11);
+    let scene = Scene::paper_default();
+    let log = to_log::trial_log(&scene, &live.trace, Some(&recognition), 10).unwrap();
+    let task = to_log::task_samples(&live.trace);
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("trial.mcap");
+    record::write_trial_file_with_task(&path, &log, &task).unwrap();
+
+    let model = builtin::builtin_model().unwrap();
+    let stream = log::read_stream(&path, &StreamOptions::default()).unwrap();
+    assert!(stream.warnings.is_empty(), "{:?}", stream.warnings);
+    assert_eq!(stream.segments.len(), 1);
+    let (rs, source) = replay::scene_for_log(&path, &stream.report, None)
+        .unwrap()
+        .unwrap();
+    assert_eq!(source, SceneSource::Log);
+    assert_eq!(rs.scene.nominal_path(), scene.nominal_path());
+    let options = ReplayOptions {
+        reference: ReferenceMode::Scene,
+        ..ReplayOptions::default()
+    };
+    let mut steps = Vec::new();
+    let report = model
+        .with_views(|rm| {
+            replay::replay(&stream, rm, model.recognizer, Some(&rs), &options, |s| {
+                steps.push((
+                    s.velocity,
+                    s.position,
+                    s.reference,
+                    s.decision,
+                    s.posteriors.to_vec(),
+                    s.log_likelihoods.to_vec(),
+                ));
+                Ok(())
+            })
+        })
+        .unwrap()
+        .unwrap();
+    assert!(report.task_channel_used);
+    assert_eq!(report.reference, ReferenceMode::Scene);
+    assert_eq!(steps.len(), live.trace.samples.len());
+    let mut decided = 0;
+    for (i, ((v, p, r, d, post, ll), (s, rec))) in steps
+        .iter()
+        .zip(live.trace.samples.iter().zip(&recognition))
+        .enumerate()
+    {
+        // The recogniser input, bit for bit.
+        assert_eq!(
+            (v.x.to_bits(), v.y.to_bits()),
+            (s.velocity.x.to_bits(), s.velocity.y.to_bits()),
+            "velocity at sample {i}"
+        );
+        let p = p.unwrap();
+        assert_eq!((p.x, p.y), (s.position.x, s.position.y), "position {i}");
+        assert_eq!(
+            (r.x.to_bits(), r.y.to_bits()),
+            (s.reference.x.to_bits(), s.reference.y.to_bits()),
+            "reference at sample {i}"
+        );
+        // And its output.
+        assert_eq!(*d, rec.decision, "decision at sample {i}");
+        assert_eq!(bits(post), bits(&rec.posteriors), "posteriors {i}");
+        assert_eq!(bits(ll), bits(&rec.log_likelihoods), "log-likelihoods {i}");
+        decided += usize::from(d.is_some());
+    }
+    assert!(
+        decided > steps.len() / 2,
+        "the model decided on {decided} samples"
+    );
+    // The summary's accuracy is the live one.
+    let labels = report.timeline.labels.unwrap();
+    let live_correct = live
+        .trace
+        .samples
+        .iter()
+        .zip(&recognition)
+        .filter(|(s, r)| r.decision == Some(s.label))
+        .count();
+    let live_decided = recognition.iter().filter(|r| r.decision.is_some()).count();
+    assert_eq!(labels.decided as usize, live_decided);
+    assert_eq!(
+        labels.accuracy.unwrap(),
+        live_correct as f64 / live_decided as f64
+    );
+}
+
+#[test]
+fn without_the_task_channel_acquisitions_come_from_the_positions() {
+    let (live, recognition) = live_trial(2, 4);
+    let scene = Scene::paper_default();
+    let log = to_log::trial_log(&scene, &live.trace, Some(&recognition), 10).unwrap();
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("trial.mcap");
+    record::write_trial_file(&path, &log).unwrap();
+    let stream = log::read_stream(&path, &StreamOptions::default()).unwrap();
+    let (rs, _) = replay::scene_for_log(&path, &stream.report, None)
+        .unwrap()
+        .unwrap();
+    assert!(rs.task.is_none());
+    let seg = &stream.segments[0];
+    let mut refs = References::new(ReferenceMode::Scene, Some(&rs), true, 100.0, 0.25).unwrap();
+    assert!(!refs.task_used());
+    let mut differ = 0;
+    for (k, s) in live.trace.samples.iter().enumerate() {
+        let t_ns = log::resample::grid_point(seg.start_ns, k as u64, 100.0);
+        let p = seg.position.as_ref().unwrap()[k];
+        let r = refs.next(
+            t_ns,
+            t_ns as f64 * 1e-9,
+            Some(Vec2::new(p[0], p[1])),
+            s.velocity,
+        );
+        differ += usize::from(r != s.reference);
+    }
+    // The live task sees every 1 kHz step; at 100 Hz an acquisition can be
+    // detected one sample late (dwell clock starts at the first sample
+    // inside), so at most one sample per goal differs (3 goals here).
+    let goals = scene.goals().len();
+    assert!(
+        differ <= goals,
+        "{differ} samples with another reference (goals: {goals})"
+    );
+}
+
+#[test]
+fn heading_reference_is_the_mean_recent_velocity() {
+    // 0.25 s at 100 Hz = 25 samples.
+    let mut refs = References::new(ReferenceMode::Heading, None, false, 100.0, 0.25).unwrap();
+    assert_eq!(refs.mode(), ReferenceMode::Heading);
+    let r = refs.next(0, 0.0, None, Vec2::new(0.0, 0.0));
+    assert_eq!(r, Vec2::new(0.0, 0.0), "no motion: no direction");
+    let r = refs.next(1, 0.01, None, Vec2::new(3.0, 4.0));
+    assert!((r.x - 0.6).abs() < 1e-15 && (r.y - 0.8).abs() < 1e-15);
+    // 24 more samples along -x.
+    for k in 0..23 {
+        refs.next(2 + k, 0.0, None, Vec2::new(-1.0, 0.0));
+    }
+    let r = refs.next(30, 0.0, None, Vec2::new(-1.0, 0.0));
+    // 26 pushes: the zero sample left the window of 25, so the sum is
+    // (3,4) + 24·(-1,0) = (-21, 4).
+    let n = (21.0f64 * 21.0 + 16.0).sqrt();
+    assert!((r.x + 21.0 / n).abs() < 1e-12 && (r.y - 4.0 / n).abs() < 1e-12);
+    // A gap resets it.
+    refs.segment_start();
+    let r = refs.next(40, 0.0, None, Vec2::new(0.0, 2.0));
+    assert_eq!(r, Vec2::new(0.0, 1.0));
+}
+
+#[test]
+fn scene_reference_needs_a_scene_and_positions() {
+    assert!(matches!(
+        References::new(ReferenceMode::Scene, None, true, 100.0, 0.25),
+        Err(replay::ReplayError::NoScene)
+    ));
+    let rs = ReplayScene {
+        scene: Scene::paper_default(),
+        task: None,
+    };
+    let refs = References::new(ReferenceMode::Scene, Some(&rs), false, 100.0, 0.25).unwrap();
+    assert_eq!(refs.mode(), ReferenceMode::Heading);
+    assert!(References::new(ReferenceMode::Heading, None, true, 100.0, 0.0).is_err());
+}
+
+#[test]
+fn timeline_counts_match_a_hand_worked_sequence() {
+    // 10 Hz, two classes. Samples (decision, label):
+    let seq: [(Option<usize>, Option<u8>); 8] = [
+        (None, Some(0)),    // undecided, label 0
+        (Some(0), Some(0)), // correct
+        (Some(0), Some(1)), // onset of 1 at t=2, wrong
+        (Some(1), Some(1)), // recognised at t=3: latency 0.1 s; switch 0->1
+        (Some(0), Some(1)), // switch 1->0, wrong
+        (None, Some(0)),    // onset of 0 at t=5, undecided
+        (Some(0), Some(0)), // recognised at t=6: latency 0.1 s
+        (Some(0), None),    // unlabelled
+    ];
+    let mut t = Timeline::new(2, 10.0, true);
+    for (k, (d, l)) in seq.iter().enumerate() {
+        t.push(k as i64 * 100_000_000, *d, *l);
+    }
+    let s = t.summary();
+    assert_eq!(s.time_per_class_s, vec![0.5, 0.1]); // 5 and 1 samples of 0.1 s
+    assert!((s.undecided_s - 0.2).abs() < 1e-15);
+    assert_eq!(s.switches, 2);
+    let l = s.labels.unwrap();
+    assert_eq!(l.labelled, 7);
+    assert_eq!(l.decided, 5);
+    assert_eq!(l.confusion, vec![vec![2, 0], vec![2, 1]]);
+    assert_eq!(l.undecided, vec![2, 0]);
+    assert_eq!(l.accuracy, Some(3.0 / 5.0));
+    assert_eq!(l.latency.onsets, 2);
+    assert_eq!(l.latency.recognised, 2);
+    assert!((l.latency.mean_s.unwrap() - 0.1).abs() < 1e-12);
+    assert!((l.latency.max_s.unwrap() - 0.1).abs() < 1e-12);
+    // A gap forgets the previous label: no onset across it.
+    let mut t = Timeline::new(2, 10.0, true);
+    t.push(0, Some(0), Some(0));
+    t.segment_start();
+    t.push(1, Some(1), Some(1));
+    assert_eq!(t.summary().labels.unwrap().latency.onsets, 0);
+    // Without labels there are no scores.
+    let mut t = Timeline::new(2, 10.0, false);
+    t.push(0, Some(1), None);
+    assert!(t.summary().labels.is_none());
+}
+
+#[test]
+fn recorded_scene_converts_back_to_the_scene() {
+    let scene = Scene::paper_default();
+    let back = to_log::scene_from_trial_scene(&to_log::trial_scene(&scene), 0.5).unwrap();
+    assert_eq!(back.nominal_path(), scene.nominal_path());
+    assert_eq!(back.obstacles, scene.obstacles);
+    assert_eq!(back.targets, scene.targets);
+    assert_eq!(back.home_radius, scene.targets[0].radius);
+    assert!(to_log::scene_from_trial_scene(&record::TrialScene::default(), 0.5).is_err());
+}
+
+/// The built-in model file is what `intent train --sim` with its defaults
+/// produces today (the CLI's default settings are `TrainSettings::default()`,
+/// checked by a unit test in src/bin/intent/commands/train.rs).
+#[test]
+fn builtin_model_regenerates_identically() {
+    let model = builtin::train_on_simulation(
+        &Scene::paper_default(),
+        DEFAULT_SIM_TRIALS,
+        0,
+        &TrainSettings::default(),
+        &mut |_| {},
+    )
+    .unwrap();
+    let text = model.to_json();
+    assert!(
+        text == BUILTIN_MODEL_JSON,
+        "crates/intent-sim/data/builtin_model.json is stale: regenerate it with `{}`",
+        builtin::BUILTIN_MODEL_COMMAND
+    );
+    assert_eq!(builtin::builtin_model().unwrap(), model);
+}
+
+#[test]
+fn cap_per_class_spreads_evenly() {
+    let w = |label, start| intent::sim::windows::LabelledWindow {
+        start,
+        label,
+        majority: 1.0,
+        straddles: false,
+        parallel: vec![],
+        orthogonal: vec![],
+    };
+    let all: Vec<_> = (0..10).map(|i| w(0, i)).chain([w(1, 100)]).collect();
+    let kept = builtin::cap_per_class(all.clone(), Some(4));
+    let starts: Vec<usize> = kept.iter().map(|w| w.start).collect();
+    assert_eq!(starts, vec![0, 2, 5, 7, 100]); // floor(j·10/4) = 0, 2, 5, 7
+    assert_eq!(builtin::cap_per_class(all.clone(), None).len(), 11);
+}
