@@ -2,7 +2,9 @@
 //! zstd chunks of 1 MiB as rosbag2 writes them), generated into a temporary
 //! folder. Measures the whole path of `intent::log::read_stream`: linear
 //! read with chunk-CRC checks, CDR decoding, resampling to 100 Hz and
-//! differentiation; and, for comparison, the linear read alone.
+//! differentiation; the same plus the replay (recogniser with the built-in
+//! model, heading reference, arbiter at 100 Hz), as `intent replay` runs it
+//! without output files; and, for comparison, the linear read alone.
 
 use std::collections::BTreeMap;
 use std::io::BufWriter;
@@ -96,6 +98,32 @@ pub fn benches(c: &mut Criterion) {
             log::read_stream(&path, &StreamOptions::default())
                 .unwrap()
                 .samples()
+        })
+    });
+    g.bench_function("replay_pose_1h_1khz", |b| {
+        let path = fixture(&mut slot);
+        let model = intent::sim::builtin::builtin_model().unwrap();
+        let options = intent::replay::ReplayOptions::default();
+        b.iter(|| {
+            let stream = log::read_stream(&path, &StreamOptions::default()).unwrap();
+            model
+                .with_views(|rm| {
+                    let mut decided = 0u64;
+                    let report = intent::replay::replay(
+                        &stream,
+                        rm,
+                        model.recognizer,
+                        None,
+                        &options,
+                        |s| {
+                            decided += u64::from(s.decision.is_some());
+                            Ok(())
+                        },
+                    )
+                    .unwrap();
+                    (report.samples, decided)
+                })
+                .unwrap()
         })
     });
     g.bench_function("read_log_only_pose_1h_1khz", |b| {

@@ -5,7 +5,7 @@ use std::io::IsTerminal;
 use std::path::Path;
 use std::time::Duration;
 
-use anyhow::{Context, Result};
+use anyhow::{anyhow, Context, Result};
 use indicatif::{ProgressBar, ProgressStyle};
 use intent::sim::builtin;
 use intent::sim::model::IntentModel;
@@ -13,7 +13,11 @@ use intent::sim::model::IntentModel;
 /// The model from `path`, or the built-in one; with a short description.
 pub fn load_model(path: Option<&Path>) -> Result<(IntentModel, String)> {
     match path {
-        Some(p) => Ok((IntentModel::load(p)?, p.display().to_string())),
+        // The errors' messages already include their sources: keep one copy.
+        Some(p) => Ok((
+            IntentModel::load(p).map_err(|e| anyhow!("{e}"))?,
+            p.display().to_string(),
+        )),
         None => Ok((
             builtin::builtin_model().context("the built-in model")?,
             "built-in (trained on the default simulation)".to_string(),
@@ -68,3 +72,27 @@ pub fn spinner(message: &str) -> ProgressBar {
 pub fn warn(file: &Path, message: &str) {
     eprintln!("intent: warning: {}: {message}", file.display());
 }
+
+/// The scene file at `path` (its error message names the file once).
+pub fn load_scene(path: &Path) -> Result<intent::sim::scene::Scene> {
+    intent::sim::scene::Scene::from_json_file(path).map_err(|e| anyhow!("{e}"))
+}
+
+/// Writes `text` to stdout; a closed pipe (`intent ... | head`) is not an error.
+pub fn emit(text: &str) -> Result<()> {
+    use std::io::Write;
+    let mut out = std::io::stdout().lock();
+    match out.write_all(text.as_bytes()).and_then(|()| out.flush()) {
+        Err(e) if e.kind() != std::io::ErrorKind::BrokenPipe => Err(e.into()),
+        _ => Ok(()),
+    }
+}
+
+/// `writeln!` into a `String` (cannot fail).
+macro_rules! say {
+    ($out:expr, $($arg:tt)*) => {{
+        use std::fmt::Write as _;
+        let _ = writeln!($out, $($arg)*);
+    }};
+}
+pub(crate) use say;

@@ -7,6 +7,7 @@
 //! 2 usage, 3 finished with warnings (damaged log replayed up to the fault,
 //! gaps, skipped messages, a fallback of the reference).
 
+use std::fmt::Write as _;
 use std::io::Write;
 use std::path::{Path, PathBuf};
 
@@ -16,10 +17,9 @@ use intent::replay::{
     self, ReferenceMode, ReplayOptions, ReplayReport, SceneSource, REPLAY_FORCE, REPLAY_RECOGNISER,
 };
 use intent::sim::record::{self, CLASSES};
-use intent::sim::scene::Scene;
 use serde_json::{json, Value};
 
-use super::common;
+use super::common::{self, say};
 use super::train::UnitArg;
 use super::Outcome;
 
@@ -146,17 +146,20 @@ fn print_text(
     classes: &[String],
     model_name: &str,
     scene_note: &str,
-) {
+) -> String {
+    let mut o = String::new();
     let duration = report.samples as f64 / stream.rate_hz;
-    println!("file:       {}", args.log.display());
-    println!(
+    say!(o, "file:       {}", args.log.display());
+    say!(
+        o,
         "topic:      {} ({}, {} messages used of {} read)",
         stream.source.topic,
         stream.source.kind.name(),
         stream.messages_used,
         stream.report.messages
     );
-    println!(
+    say!(
+        o,
         "stream:     {} samples at {} Hz in {} segment{} ({duration:.2} s), time base {}",
         report.samples,
         stream.rate_hz,
@@ -167,9 +170,10 @@ fn print_text(
             log::TimeBase::LogTime => "log time",
         }
     );
-    println!("model:      {model_name}");
+    say!(o, "model:      {model_name}");
     match report.reference {
-        ReferenceMode::Scene => println!(
+        ReferenceMode::Scene => say!(
+            o,
             "reference:  scene ({scene_note}; path segment from {})",
             if report.task_channel_used {
                 "the recorded task channel"
@@ -177,7 +181,8 @@ fn print_text(
                 "goal acquisitions detected in the positions"
             }
         ),
-        ReferenceMode::Heading => println!(
+        ReferenceMode::Heading => say!(
+            o,
             "reference:  heading (direction of motion over the last {} s; an approximation{})",
             args.heading_window,
             if scene_note.is_empty() {
@@ -198,41 +203,42 @@ fn print_text(
         t.undecided_s,
         pct(t.undecided_s, duration)
     ));
-    println!("decisions:  {}", parts.join(", "));
-    println!("switches:   {}", t.switches);
+    say!(o, "decisions:  {}", parts.join(", "));
+    say!(o, "switches:   {}", t.switches);
     match &t.labels {
-        None => println!("labels:     none in the log (no accuracy)"),
+        None => say!(o, "labels:     none in the log (no accuracy)"),
         Some(l) => {
             match l.accuracy {
-                Some(a) => println!(
+                Some(a) => say!(
+                    o,
                     "accuracy:   {:.1} % of {} labelled samples with a decision ({} without)",
                     100.0 * a,
                     l.decided,
                     l.labelled - l.decided
                 ),
-                None => println!("accuracy:   no decision on a labelled sample"),
+                None => say!(o, "accuracy:   no decision on a labelled sample"),
             }
             let w = classes.iter().map(|c| c.len()).max().unwrap_or(8).max(9);
-            println!("confusion:  rows true class, columns decision (samples)");
-            print!("  {:<w$}", "");
+            say!(o, "confusion:  rows true class, columns decision (samples)");
+            let _ = write!(o, "  {:<w$}", "");
             for c in classes {
-                print!(" {c:>w$}");
+                let _ = write!(o, " {c:>w$}");
             }
-            println!(" {:>w$}", "undecided");
+            say!(o, " {:>w$}", "undecided");
             for (i, c) in classes.iter().enumerate() {
-                print!("  {c:<w$}");
+                let _ = write!(o, "  {c:<w$}");
                 for n in &l.confusion[i] {
-                    print!(" {n:>w$}");
+                    let _ = write!(o, " {n:>w$}");
                 }
-                println!(" {:>w$}", l.undecided[i]);
+                say!(o, " {:>w$}", l.undecided[i]);
             }
             let lat = &l.latency;
             match (lat.mean_s, lat.median_s, lat.max_s) {
-                (Some(mean), Some(median), Some(max)) => println!(
+                (Some(mean), Some(median), Some(max)) => say!(o,
                     "latency:    {} of {} intent changes recognised; mean {mean:.3} s, median {median:.3} s, max {max:.3} s",
                     lat.recognised, lat.onsets
                 ),
-                _ => println!(
+                _ => say!(o,
                     "latency:    {} intent changes, none recognised before the next change",
                     lat.onsets
                 ),
@@ -240,11 +246,13 @@ fn print_text(
         }
     }
     if report.rejected > 0 {
-        println!(
+        say!(
+            o,
             "rejected:   {} samples (non-finite velocity)",
             report.rejected
         );
     }
+    o
 }
 
 /// When a log cannot be replayed (no usable topic), a damaged file's faults
@@ -267,7 +275,11 @@ fn report_faults_of_unusable(path: &Path, e: &log::LogError) {
 /// Runs `intent replay`.
 pub fn run(args: &Args) -> Result<Outcome> {
     let (model, model_name) = common::load_model(args.model.as_deref())?;
-    let file_scene = args.scene.as_ref().map(Scene::from_json_file).transpose()?;
+    let file_scene = args
+        .scene
+        .as_ref()
+        .map(|p| common::load_scene(p))
+        .transpose()?;
     if args.out.is_some() && model.classes.len() != CLASSES {
         bail!(
             "the model has {} classes; the annotated channels hold {CLASSES}",
@@ -392,7 +404,7 @@ pub fn run(args: &Args) -> Result<Outcome> {
         w.commit()?;
     }
 
-    print_text(
+    let mut o = print_text(
         args,
         &stream,
         &report,
@@ -401,7 +413,8 @@ pub fn run(args: &Args) -> Result<Outcome> {
         scene_note,
     );
     if let Some(out) = &args.out {
-        println!(
+        say!(
+            o,
             "annotated:  {} (all original records, plus {} and {}: {} messages each)",
             out.display(),
             REPLAY_RECOGNISER.topic,
@@ -409,6 +422,7 @@ pub fn run(args: &Args) -> Result<Outcome> {
             report.samples
         );
     }
+    common::emit(&o)?;
     if let Some(path) = &args.json {
         let value = summary_json(args, &stream, &report, &model.classes, &warnings);
         write_atomic(path, &(serde_json::to_string_pretty(&value)? + "\n"))?;

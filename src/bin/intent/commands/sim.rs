@@ -13,7 +13,7 @@ use intent::sim::scene::Scene;
 use intent::sim::to_log;
 use intent::sim::trial::{run_trial, TrialConfig};
 
-use super::common;
+use super::common::{self, say};
 use super::Outcome;
 
 /// How the trial is assisted.
@@ -56,7 +56,7 @@ pub struct Args {
 /// Runs `intent sim`.
 pub fn run(args: &Args) -> Result<Outcome> {
     let scene = match &args.scene {
-        Some(p) => Scene::from_json_file(p)?,
+        Some(p) => common::load_scene(p)?,
         None => Scene::paper_default(),
     };
     let (model, model_name) = common::load_model(args.model.as_deref())?;
@@ -110,33 +110,44 @@ pub fn run(args: &Args) -> Result<Outcome> {
         .iter()
         .filter(|s| s.decision == Some(usize::from(s.label)))
         .count();
-    println!(
+    let mut o = String::new();
+    say!(
+        o,
         "trial:            {}, seed {}, assistance {:?}",
-        subject.name, args.seed, args.assist
+        subject.name,
+        args.seed,
+        args.assist
     );
-    println!("model:            {model_name}");
-    println!("completed:        {}", m.completed);
-    println!("execution time:   {:.3} s", m.execution_time);
-    println!("path error:       {:.2} mm", m.path_error * 1e3);
-    println!(
+    say!(o, "model:            {model_name}");
+    say!(o, "completed:        {}", m.completed);
+    say!(o, "execution time:   {:.3} s", m.execution_time);
+    say!(o, "path error:       {:.2} mm", m.path_error * 1e3);
+    say!(
+        o,
         "assistance force: peak {:.3} N, RMS {:.3} N",
-        m.peak_assistance_force, m.rms_assistance_force
+        m.peak_assistance_force,
+        m.rms_assistance_force
     );
-    println!(
+    say!(
+        o,
         "contacts:         {} ({} ms in contact)",
-        m.contacts, m.contact_steps
+        m.contacts,
+        m.contact_steps
     );
-    println!("goal entries:     {}", m.goal_entries);
+    say!(o, "goal entries:     {}", m.goal_entries);
     if labelled > 0 {
-        println!(
+        say!(
+            o,
             "recognition:      {:.1} % of {labelled} decided samples match the true intent",
             100.0 * correct as f64 / labelled as f64
         );
     }
-    println!(
+    say!(
+        o,
         "log:              {} ({} samples at {trial_rate} Hz)",
         args.out.display(),
         log.samples.len()
     );
+    common::emit(&o)?;
     Ok(Outcome::Success)
 }

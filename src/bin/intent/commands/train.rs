@@ -15,7 +15,7 @@ use intent::sim::model::TrainSettings;
 use intent::sim::scene::Scene;
 use intent::sim::windows::{cut_windows, LabelledWindow};
 
-use super::common;
+use super::common::{self, say};
 use super::Outcome;
 
 /// Length unit of the logs.
@@ -192,7 +192,11 @@ fn log_windows(
 /// Runs `intent train`.
 pub fn run(args: &Args) -> Result<Outcome> {
     let settings = settings(args);
-    let file_scene = args.scene.as_ref().map(Scene::from_json_file).transpose()?;
+    let file_scene = args
+        .scene
+        .as_ref()
+        .map(|p| common::load_scene(p))
+        .transpose()?;
     let mut warned = false;
     let windows = if args.sim {
         let scene = file_scene.unwrap_or_else(Scene::paper_default);
@@ -228,7 +232,9 @@ pub fn run(args: &Args) -> Result<Outcome> {
     spinner.finish_and_clear();
     model.save(&args.out)?;
     let info = model.training.as_ref();
-    println!(
+    let mut o = String::new();
+    say!(
+        o,
         "trained on {} windows of {} samples ({} frames) from {}",
         windows.len(),
         settings.recognizer.window_samples(),
@@ -241,7 +247,8 @@ pub fn run(args: &Args) -> Result<Outcome> {
     );
     if let Some(info) = info {
         for (c, name) in model.classes.iter().enumerate() {
-            println!(
+            say!(
+                o,
                 "  {name:<10} {:>5} windows, Baum-Welch {} iterations{}",
                 info.windows_per_class.get(c).copied().unwrap_or(0),
                 info.iterations.get(c).copied().unwrap_or(0),
@@ -252,19 +259,22 @@ pub fn run(args: &Args) -> Result<Outcome> {
                 }
             );
         }
-        println!(
+        say!(
+            o,
             "  codebooks: {} codewords of {} bins, distortion {:?}",
             settings.codebook_size,
             settings.recognizer.framing.n_bins(),
             info.codebook_distortion
         );
     }
-    println!(
+    say!(
+        o,
         "model:  {} (format {} version {})",
         args.out.display(),
         model.format,
         model.version
     );
+    common::emit(&o)?;
     Ok(Outcome::from_warnings(warned))
 }
 
