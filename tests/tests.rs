@@ -11,5 +11,6 @@ mod model;
 mod pipeline;
 mod psd;
 mod recognizer;
+mod replay;
 mod sim;
 mod vq;
