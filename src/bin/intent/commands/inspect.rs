@@ -153,13 +153,24 @@ fn warnings(report: &ReadReport, summary: Option<&log::SummaryInfo>) -> Vec<Stri
     out
 }
 
-fn print_text(report: &ReadReport, value: &Value) {
-    println!(
+/// `writeln!` into a `String` (cannot fail).
+macro_rules! say {
+    ($out:expr, $($arg:tt)*) => {{
+        use std::fmt::Write as _;
+        let _ = writeln!($out, $($arg)*);
+    }};
+}
+
+fn print_text(report: &ReadReport, value: &Value) -> String {
+    let mut out = String::new();
+    say!(
+        out,
         "file:      {} ({} bytes)",
         report.path.display(),
         report.file_len
     );
-    println!(
+    say!(
+        out,
         "profile:   {}   library: {}",
         if report.profile.is_empty() {
             "(none)"
@@ -173,7 +184,8 @@ fn print_text(report: &ReadReport, value: &Value) {
         .iter()
         .map(|c| if c.is_empty() { "none" } else { c.as_str() })
         .collect();
-    println!(
+    say!(
+        out,
         "chunks:    {} (compression: {})   attachments: {}   metadata: {}",
         report.chunks,
         if compressions.is_empty() {
@@ -185,16 +197,17 @@ fn print_text(report: &ReadReport, value: &Value) {
         report.metadata
     );
     match report.log_time_range {
-        Some((a, b)) => println!(
+        Some((a, b)) => say!(
+            out,
             "messages:  {}   log time {:.9} .. {:.9} s ({:.3} s)",
             report.messages,
             seconds(a),
             seconds(b),
             seconds(b - a)
         ),
-        None => println!("messages:  0"),
+        None => say!(out, "messages:  0"),
     }
-    println!("channels:");
+    say!(out, "channels:");
     let topic_w = report
         .channels
         .values()
@@ -202,18 +215,26 @@ fn print_text(report: &ReadReport, value: &Value) {
         .max()
         .unwrap_or(5)
         .max(5);
-    println!(
+    say!(
+        out,
         "  {:>5}  {:<topic_w$}  {:>8}  {:<10}  schema",
-        "id", "topic", "messages", "encoding"
+        "id",
+        "topic",
+        "messages",
+        "encoding"
     );
     for c in report.channels.values() {
         let schema = report.schema_of(c).map_or_else(
             || "(none)".to_string(),
             |s| format!("{} ({})", s.name, s.encoding),
         );
-        println!(
+        say!(
+            out,
             "  {:>5}  {:<topic_w$}  {:>8}  {:<10}  {schema}",
-            c.id, c.topic, c.messages, c.message_encoding
+            c.id,
+            c.topic,
+            c.messages,
+            c.message_encoding
         );
     }
     let replay = &value["replay"];
@@ -233,25 +254,34 @@ fn print_text(report: &ReadReport, value: &Value) {
         })
         .unwrap_or_default();
     match replay["status"].as_str() {
-        Some("ok") => println!(
+        Some("ok") => say!(
+            out,
             "replay:    would use {} ({}, {} messages)",
             replay["topic"].as_str().unwrap_or(""),
             replay["kind"].as_str().unwrap_or(""),
             replay["messages"]
         ),
         Some("ambiguous") => {
-            println!("replay:    ambiguous, choose one with --topic: {candidates}")
+            say!(
+                out,
+                "replay:    ambiguous, choose one with --topic: {candidates}"
+            )
         }
-        _ => println!(
+        _ => say!(
+            out,
             "replay:    no supported topic ({})",
             log::SourceKind::SUPPORTED
         ),
     }
     match &value["summary"] {
         Value::Null => {
-            println!("summary:   absent or unreadable (not needed: the file was read linearly)")
+            say!(
+                out,
+                "summary:   absent or unreadable (not needed: the file was read linearly)"
+            )
         }
-        s => println!(
+        s => say!(
+            out,
             "summary:   {} messages{}",
             s["messages"],
             if s["agrees"] == Value::Bool(true) {
@@ -261,6 +291,7 @@ fn print_text(report: &ReadReport, value: &Value) {
             }
         ),
     }
+    out
 }
 
 /// Runs `intent inspect`.
@@ -272,10 +303,11 @@ pub fn run(args: &Args) -> Result<Outcome> {
         bar.finish_and_clear();
     }
     let value = to_json(&report);
+    // A closed stdout (`| head`) is not an error.
     if args.json {
-        println!("{}", serde_json::to_string_pretty(&value)?);
+        super::common::emit(&format!("{}\n", serde_json::to_string_pretty(&value)?))?;
     } else {
-        print_text(&report, &value);
+        super::common::emit(&print_text(&report, &value))?;
     }
     let warnings = value["warnings"].as_array().cloned().unwrap_or_default();
     for w in &warnings {
