@@ -1,1 +1,53 @@
-//! Python bindings for `intent` (not built yet: see the README's status table).
+//! `intent_assist._intent`: the Python extension module of `intent`
+//! (pyo3 + the `numpy` crate, abi3 for CPython ≥ 3.9).
+//!
+//! Thin wrappers over `intent-core`: arguments are read as numpy arrays
+//! (borrowed when their memory can be, see [`convert`]), checked with
+//! messages that name the argument, and every loop over data runs with the
+//! GIL released (`Python::detach`). Failures become the exception tree of
+//! [`errors`]. The Python package `intent_assist` re-exports everything;
+//! its `_intent.pyi` stubs document the API.
+
+mod assist;
+mod convert;
+mod errors;
+mod hmm;
+mod psd;
+mod vq;
+
+use pyo3::prelude::*;
+
+/// Native part of intent_assist; import intent_assist instead.
+#[pymodule]
+mod _intent {
+    use super::*;
+
+    #[pymodule_export]
+    use crate::psd::{psd_frames, PsdFramer};
+
+    #[pymodule_export]
+    use crate::vq::Codebook;
+
+    #[pymodule_export]
+    use crate::hmm::MultiStreamHmm;
+
+    #[pymodule_export]
+    use crate::assist::{
+        attractive_field, damping_force, path_fixture_force, repulsive_field, Arbiter,
+    };
+
+    #[pymodule_init]
+    fn init(m: &Bound<'_, PyModule>) -> PyResult<()> {
+        errors::register(m)?;
+        m.add("__version__", env!("CARGO_PKG_VERSION"))?;
+        m.add("ACTIVE_LAWS", assist::ACTIVE_LAWS.to_vec())?;
+        m.add(
+            "INTENTS",
+            intent_core::Intent::ALL
+                .iter()
+                .map(|i| i.name())
+                .collect::<Vec<_>>(),
+        )?;
+        Ok(())
+    }
+}

@@ -1,0 +1,52 @@
+"""intent_assist: motion-intention recognition with multi-stream discrete HMMs
+and haptic assistance for teleoperation (Yu, Dubey & Pernalete, ICRA 2005).
+
+numpy in, numpy out, over the Rust core ``intent-core``:
+
+- PSD framing of a velocity component: :func:`psd_frames`, :class:`PsdFramer`;
+- vector quantisation (LBG): :class:`Codebook`;
+- multi-stream discrete HMMs (Baum-Welch, scoring, Viterbi): :class:`MultiStreamHmm`;
+- assistance laws and the arbiter: :func:`path_fixture_force`,
+  :func:`attractive_field`, :func:`repulsive_field`, :func:`damping_force`,
+  :class:`Arbiter`;
+- errors: :class:`IntentError` (base), :class:`InputError` (also a
+  ``ValueError``), :class:`IntentFileError` (also an ``OSError``).
+
+Units are SI throughout (m, m/s, N, N/m, s). Heavy calls release the GIL.
+"""
+
+from ._intent import (
+    ACTIVE_LAWS,
+    INTENTS,
+    Arbiter,
+    Codebook,
+    InputError,
+    IntentError,
+    IntentFileError,
+    MultiStreamHmm,
+    PsdFramer,
+    __version__,
+    attractive_field,
+    damping_force,
+    path_fixture_force,
+    psd_frames,
+    repulsive_field,
+)
+
+__all__ = [
+    "ACTIVE_LAWS",
+    "INTENTS",
+    "Arbiter",
+    "Codebook",
+    "InputError",
+    "IntentError",
+    "IntentFileError",
+    "MultiStreamHmm",
+    "PsdFramer",
+    "__version__",
+    "attractive_field",
+    "damping_force",
+    "path_fixture_force",
+    "psd_frames",
+    "repulsive_field",
+]
