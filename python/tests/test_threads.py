@@ -3,12 +3,13 @@
 Method: a worker thread runs the call a few times and records when each call
 started and ended; meanwhile the main thread records timestamps as fast as
 it can. A call that holds the GIL shuts the main thread out for its whole
-duration, so no main-thread timestamp can fall well inside it; a call that
-releases the GIL lets the main thread run. The margin covers the switch
-interval (set small here) in which the main thread may still hold the GIL
-right after the worker took its start time. Inputs are sized (by doubling)
-until one call lasts long enough for the margin to be a small part of it;
-nothing here asserts a duration.
+duration; a call that releases the GIL lets the main thread run. The main
+thread may still hold the GIL for a moment after the worker took its start
+time (up to the switch interval, set small here, plus any time the OS
+pre-empts it), so a call counts as releasing the GIL only if the main thread
+ran in both the second and the third quarter of it: a single late burst at
+the start cannot straddle the middle. Inputs are sized (by doubling) until
+one call lasts at least MIN_CALL; nothing here asserts a duration.
 """
 
 from __future__ import annotations
@@ -22,9 +23,8 @@ import pytest
 
 import intent_assist as ia
 
-SWITCH_INTERVAL = 0.0005  # s; the margin below is many of these
-MARGIN = 0.004  # s
-MIN_CALL = 0.03  # s; inputs grow until one call lasts this long
+SWITCH_INTERVAL = 0.0005  # s
+MIN_CALL = 0.04  # s; inputs grow until one call lasts this long
 MAX_SCALE = 1 << 14
 
 
@@ -61,7 +61,12 @@ def main_thread_ran_inside(call) -> bool:
     finally:
         sys.setswitchinterval(old)
     s = np.array(stamps)
-    return any(((s > a + MARGIN) & (s < b - MARGIN)).any() for a, b in intervals)
+
+    def ran_through_the_middle(a, b):
+        q1, mid, q3 = a + 0.25 * (b - a), a + 0.5 * (b - a), a + 0.75 * (b - a)
+        return ((s > q1) & (s < mid)).any() and ((s > mid) & (s < q3)).any()
+
+    return any(ran_through_the_middle(a, b) for a, b in intervals)
 
 
 def _rng():

@@ -13,6 +13,18 @@ use pyo3::types::{PyDict, PyString};
 use crate::convert::{array1, array2, floats, i64_array, small_f64, FloatView};
 use crate::errors::{input_error, Failure, Outcome};
 
+// The Python signatures spell the core's defaults as literals (so that
+// `inspect.signature` and the stubs show numbers); these keep them equal.
+const _: () = {
+    assert!(assist::DEFAULT_FIXTURE_STIFFNESS == 500.0);
+    assert!(assist::DEFAULT_FIELD_STIFFNESS == 20.0);
+    assert!(assist::DEFAULT_TARGET_FIELD_MARGIN == 0.012);
+    assert!(assist::DEFAULT_OBSTACLE_FIELD_MARGIN == 0.015);
+    assert!(assist::DEFAULT_CORE_RADIUS == 0.002);
+    assert!(assist::DEFAULT_BLEND_TIME == 0.05);
+    assert!(assist::DEFAULT_FORCE_LIMIT == 3.3);
+};
+
 /// Names of [`ActiveLaw`] codes, in code order.
 pub const ACTIVE_LAWS: [&str; 7] = [
     "none",
@@ -130,7 +142,7 @@ fn single_point<V: Row>(values: &[f64], name: &str, dim: usize) -> PyResult<V> {
 
 /// The path fixture force k_o·(c − p) toward the closest path point (eq. 11).
 #[pyfunction]
-#[pyo3(signature = (positions, path, stiffness = assist::DEFAULT_FIXTURE_STIFFNESS))]
+#[pyo3(signature = (positions, path, stiffness = 500.0))]
 pub fn path_fixture_force<'py>(
     py: Python<'py>,
     positions: &Bound<'py, PyAny>,
@@ -207,7 +219,7 @@ fn field<'py>(
 
 /// The attractive field of eq. 12 (toward `centre` within `radius`).
 #[pyfunction]
-#[pyo3(signature = (positions, centre, radius, stiffness = assist::DEFAULT_FIELD_STIFFNESS, core_radius = assist::DEFAULT_CORE_RADIUS))]
+#[pyo3(signature = (positions, centre, radius, stiffness = 20.0, core_radius = 0.002))]
 pub fn attractive_field<'py>(
     py: Python<'py>,
     positions: &Bound<'py, PyAny>,
@@ -221,7 +233,7 @@ pub fn attractive_field<'py>(
 
 /// The repulsive field of eq. 13 (away from `centre` within `radius`).
 #[pyfunction]
-#[pyo3(signature = (positions, centre, radius, stiffness = assist::DEFAULT_FIELD_STIFFNESS, core_radius = assist::DEFAULT_CORE_RADIUS))]
+#[pyo3(signature = (positions, centre, radius, stiffness = 20.0, core_radius = 0.002))]
 pub fn repulsive_field<'py>(
     py: Python<'py>,
     positions: &Bound<'py, PyAny>,
@@ -347,15 +359,15 @@ fn config_dict<'py>(py: Python<'py>, c: &ArbiterConfig) -> PyResult<Bound<'py, P
 impl Arbiter {
     /// An arbiter with the given settings (SI units), starting from zero force.
     #[new]
-    #[pyo3(signature = (*, fixture_stiffness = assist::DEFAULT_FIXTURE_STIFFNESS,
-        target_stiffness = assist::DEFAULT_FIELD_STIFFNESS,
-        target_margin = assist::DEFAULT_TARGET_FIELD_MARGIN,
-        obstacle_stiffness = assist::DEFAULT_FIELD_STIFFNESS,
-        obstacle_margin = assist::DEFAULT_OBSTACLE_FIELD_MARGIN,
-        core_radius = assist::DEFAULT_CORE_RADIUS,
+    #[pyo3(signature = (*, fixture_stiffness = 500.0,
+        target_stiffness = 20.0,
+        target_margin = 0.012,
+        obstacle_stiffness = 20.0,
+        obstacle_margin = 0.015,
+        core_radius = 0.002,
         stopping_damping = 0.0, damping = 0.0,
-        blend_time = assist::DEFAULT_BLEND_TIME,
-        force_limit = assist::DEFAULT_FORCE_LIMIT,
+        blend_time = 0.05,
+        force_limit = 3.3,
         rate_limit = None))]
     #[allow(clippy::too_many_arguments)]
     fn new(

@@ -1,0 +1,584 @@
+"""Native part of intent_assist (pyo3 over the Rust core ``intent-core``).
+
+Import :mod:`intent_assist` instead; it re-exports everything here.
+
+Array arguments
+---------------
+Real-valued arguments accept anything ``numpy.asarray`` turns into a real
+array (bool, integer or float dtypes). A C-contiguous ``float32`` or
+``float64`` array is borrowed without a copy; anything else (other dtypes,
+lists, non-contiguous or byte-swapped arrays) is first converted with
+``numpy.ascontiguousarray(x, dtype=numpy.float64)``. The PSD and VQ kernels
+compute in ``float32``: ``float64`` data is narrowed inside the call (with
+the GIL released), and a value beyond ``float32``'s range (about ±3.4e38)
+is rejected like an infinity. Complex, string and object data are refused.
+
+Symbol arguments (HMM observations) accept any integer dtype, borrowed when
+C-contiguous, with values in ``0 .. n_symbols - 1`` of their stream; floats
+are refused so a symbol is never silently truncated.
+
+Every problem with an argument (dtype, shape, NaN or infinity, sizes that do
+not match, values out of range) raises :class:`InputError`, which is also a
+``ValueError``; the message names the argument and, for arrays, the index.
+Every call that loops over data releases the GIL while it computes.
+
+Units are SI throughout: m, m/s, N, N/m, N·s/m, s.
+"""
+
+from typing import Final, Iterable, Literal, Optional, Sequence, TypedDict, Union, final
+
+import numpy as np
+import numpy.typing as npt
+
+__all__ = [
+    "psd_frames",
+    "PsdFramer",
+    "Codebook",
+    "MultiStreamHmm",
+    "attractive_field",
+    "damping_force",
+    "path_fixture_force",
+    "repulsive_field",
+    "Arbiter",
+    "IntentError",
+    "InputError",
+    "IntentFileError",
+    "__version__",
+    "ACTIVE_LAWS",
+    "INTENTS",
+]
+
+__version__: Final[str]
+
+INTENTS: Final[list[str]]
+"""The intent classes in index order (paper Table 2):
+``["following", "aligning", "avoiding", "stopping"]``."""
+
+ACTIVE_LAWS: Final[list[str]]
+"""Names of the arbiter's active-law codes, in code order: ``"none"``,
+``"path_fixture"``, ``"fixture_suspended"``, ``"target_field"``,
+``"obstacle_field"``, ``"damping"``, ``"custom"``."""
+
+_ArrayLike = npt.ArrayLike
+_Float32Array = npt.NDArray[np.float32]
+_Float64Array = npt.NDArray[np.float64]
+_IntentLike = Union[None, int, str]
+
+class IntentError(Exception):
+    """Base class of every error raised by intent_assist."""
+
+class InputError(IntentError, ValueError):
+    """An argument is invalid: wrong dtype or shape, a NaN or infinite value,
+    sizes that do not match, a value out of range, or data a model cannot
+    explain. Also a ValueError."""
+
+class IntentFileError(IntentError, OSError):
+    """A file cannot be read or written as asked: missing, unreadable,
+    corrupt, truncated or of a foreign format. Also an OSError."""
+
+# --- PSD framing (paper §3.1, eq. 3) ------------------------------------------
+
+def psd_frames(
+    x: _ArrayLike, k: int = 16, hop: int = 8, window: Literal["hamming", "hamming_periodic"] = "hamming"
+) -> _Float32Array:
+    """One-sided power spectral density of every whole frame of ``x``.
+
+    Frames of ``k`` samples start every ``hop`` samples (the paper: k = 16,
+    hop 8 on velocity sampled at 100 Hz); a frame exists only if all its
+    samples do. Each frame is multiplied by a Hamming window h and
+    transformed (z = FFT(h·x)); bin i of its PSD is ``|z_0|²/H`` for i = 0,
+    ``2|z_i|²/H`` for 0 < i < k/2 and ``|z_{k/2}|²/H`` for i = k/2, with
+    ``H = k·Σh²`` (paper eq. 3). This equals ``scipy.signal.spectrogram(x,
+    fs=k, window=h, nperseg=k, noverlap=k-hop, detrend=False,
+    scaling="density", mode="psd")[2].T``; multiply by ``k / fs`` for a
+    density per hertz at a real sample rate ``fs``.
+
+    Args:
+        x: the signal, shape (n_samples,), any unit u (velocity: m/s).
+        k: frame length in samples: 8, 16, 32, 64, 128 or 256.
+        hop: samples between frame starts, 1 ≤ hop ≤ k.
+        window: ``"hamming"``, the symmetric window of ``numpy.hamming(k)``
+            (the default, as MATLAB's ``hamming``), or ``"hamming_periodic"``,
+            the window of ``scipy.signal.get_window("hamming", k)``.
+
+    Returns:
+        float32 array of shape (n_frames, k // 2 + 1), in u² per bin, with
+        ``n_frames = (n_samples - k) // hop + 1`` (0 if n_samples < k).
+
+    Raises:
+        InputError: bad ``k``, ``hop`` or ``window``; ``x`` not 1-D, not real,
+            or holding a NaN or infinity (the message gives its index).
+    """
+
+@final
+class PsdFramer:
+    """Streaming form of :func:`psd_frames`: push samples, get the PSD of each
+    frame as it completes, with values bit-identical to the batch function.
+
+    A rejected (non-finite) sample is not consumed: the framer stays exactly
+    as before the call.
+    """
+
+    def __new__(cls, k: int = 16, hop: int = 8, window: Literal["hamming", "hamming_periodic"] = "hamming") -> "PsdFramer":
+        """A framer with an empty buffer; arguments as :func:`psd_frames`."""
+    @property
+    def k(self) -> int:
+        """Frame length in samples."""
+    @property
+    def hop(self) -> int:
+        """Samples between frame starts."""
+    @property
+    def window(self) -> str:
+        """``"hamming"`` or ``"hamming_periodic"``."""
+    @property
+    def n_bins(self) -> int:
+        """Bins per PSD: k // 2 + 1."""
+    @property
+    def buffered(self) -> int:
+        """Samples held toward the next frame (0 .. k - 1)."""
+    def reset(self) -> None:
+        """Forgets the buffered samples; the next frame starts with the next sample."""
+    def push(self, sample: float) -> Optional[_Float32Array]:
+        """Pushes one sample; returns the PSD (shape (n_bins,)) of the frame it
+        completes, or None.
+
+        Raises:
+            InputError: ``sample`` is NaN, infinite or beyond float32's range.
+        """
+    def push_many(self, x: _ArrayLike) -> _Float32Array:
+        """Pushes many samples; returns the PSDs of the frames they complete,
+        shape (n_frames, n_bins), oldest first.
+
+        Raises:
+            InputError: ``x`` is not 1-D or holds a NaN or infinity (nothing
+                is consumed then).
+        """
+
+# --- vector quantisation (LBG) ----------------------------------------------
+
+@final
+class Codebook:
+    """A vector-quantisation codebook: ``size`` codewords of ``dim`` float32
+    components, nearest-codeword encoding (Euclidean; ties go to the lowest
+    index).
+
+    Train one with :meth:`train` (Linde, Buzo & Gray 1980, splitting form) or
+    wrap given codewords with ``Codebook(codewords)``. Picklable.
+    """
+
+    def __new__(cls, codewords: _ArrayLike) -> "Codebook":
+        """A codebook holding ``codewords``, shape (size, dim), finite."""
+    @staticmethod
+    def train(
+        vectors: _ArrayLike,
+        size: int,
+        *,
+        seed: int = 0,
+        tol: float = 1e-3,
+        max_iter: int = 100,
+        split: Literal["worst-half", "double"] = "worst-half",
+        split_epsilon: float = 0.01,
+    ) -> "Codebook":
+        """Trains a codebook of ``size`` codewords on ``vectors`` by LBG.
+
+        Starts from the global mean; each round splits codewords c into
+        c ± ε·max(|c|, s) (s: the data's RMS spread, so zero components split
+        too) and runs Lloyd iterations until the relative improvement
+        (D_prev − D)/D ≤ ``tol`` or ``max_iter`` iterations. Empty cells are
+        refilled from the most populated cell, never left dead. ``split``:
+        ``"worst-half"`` splits the ⌈K/2⌉ cells of largest distortion per
+        round (default), ``"double"`` splits every cell (HTK, SPTK). Any size
+        ≥ 1 is reached exactly. Deterministic for a ``seed``.
+
+        Args:
+            vectors: training vectors, shape (n_vectors, dim), n_vectors ≥ size.
+            size: number of codewords, 1 .. 65536.
+            seed: seed of the generator that picks refill vectors.
+            tol: relative-improvement threshold (≥ 0).
+            max_iter: Lloyd iterations allowed per codebook size (≥ 1).
+            split: the splitting schedule.
+            split_epsilon: relative split perturbation ε, in (0, 1).
+
+        Raises:
+            InputError: bad shapes or settings, fewer vectors than codewords,
+                a NaN or infinity.
+        """
+    @property
+    def size(self) -> int:
+        """Number of codewords."""
+    @property
+    def dim(self) -> int:
+        """Components per codeword."""
+    @property
+    def codewords(self) -> _Float32Array:
+        """The codewords, shape (size, dim), float32 (a copy)."""
+    @property
+    def distortion_history_(self) -> _Float64Array:
+        """Mean squared distance (per vector) after every assignment of
+        training: one entry for the mean, then per split round one entry per
+        Lloyd iteration. Non-increasing within each codebook size. Empty for
+        a codebook made from given codewords."""
+    @property
+    def history_sizes_(self) -> npt.NDArray[np.int64]:
+        """Codebook size at every entry of :attr:`distortion_history_`."""
+    @property
+    def converged_(self) -> bool:
+        """Whether every size reached ``tol`` within ``max_iter`` iterations."""
+    @property
+    def n_iter_(self) -> int:
+        """Lloyd iterations run over all sizes."""
+    @property
+    def dead_codewords_(self) -> int:
+        """Codewords no training vector was nearest to (0 unless the training
+        set has fewer distinct vectors than ``size``)."""
+    def encode(self, vectors: _ArrayLike) -> npt.NDArray[np.uint16]:
+        """Index of the nearest codeword of every vector, shape (n_vectors,),
+        uint16. ``vectors`` has shape (n_vectors, dim).
+
+        Raises:
+            InputError: wrong shape, a NaN or infinity.
+        """
+    def distortion(self, vectors: _ArrayLike) -> float:
+        """Mean over ``vectors`` (shape (n_vectors, dim), at least one) of the
+        squared Euclidean distance to the nearest codeword.
+
+        Raises:
+            InputError: wrong shape, no vectors, a NaN or infinity.
+        """
+    def __len__(self) -> int:
+        """Number of codewords."""
+
+# --- multi-stream discrete HMM (paper §3.2) ----------------------------------
+
+@final
+class MultiStreamHmm:
+    """A discrete HMM with N states and S independent observation streams,
+    stream s with an alphabet of M_s symbols: b_j(O_t) = Π_s b_j^s(O_t^s)
+    (paper eq. 7). Probabilities and log-likelihoods are float64; logs are
+    natural.
+
+    An observation sequence is an integer array of shape (T, S), or (T,)
+    for a single stream. A set of sequences is any iterable of such arrays
+    (a numpy array is iterated along its first axis: an (n, T) array is n
+    one-stream sequences). Picklable.
+    """
+
+    def __new__(
+        cls,
+        n_states: int,
+        n_symbols: Union[int, Sequence[int]],
+        *,
+        topology: Literal["left-right", "ergodic"] = "left-right",
+        max_jump: int = 1,
+        seed: int = 0,
+    ) -> "MultiStreamHmm":
+        """A model with deterministic random parameters drawn from ``seed``.
+
+        ``n_symbols`` is one alphabet size per stream (an int for one
+        stream). ``"left-right"`` (the paper's Bakis model) allows i → j only
+        for i ≤ j ≤ i + ``max_jump`` and starts in state 0; ``"ergodic"``
+        allows every transition. Every free entry starts at a uniform draw in
+        [0.5, 1.5) normalised per row, so no free parameter starts near zero.
+
+        Raises:
+            InputError: zero states or symbols, an unknown topology.
+        """
+    @staticmethod
+    def from_params(startprob: _ArrayLike, transmat: _ArrayLike, emissionprob: Union[_ArrayLike, Sequence[_ArrayLike]]) -> "MultiStreamHmm":
+        """A model with the given parameters.
+
+        Args:
+            startprob: π, shape (N,).
+            transmat: A, shape (N, N), ``transmat[i, j] = P(q_{t+1}=j | q_t=i)``.
+            emissionprob: one (N, M_s) matrix per stream (a list), or one
+                (N, M) array for a single stream.
+
+        The topology is read from ``transmat``: left-right (with the largest
+        forward jump) if no transition goes backward, else ergodic. Zeros in
+        π and A are structural: training keeps them zero.
+
+        Raises:
+            InputError: a shape mismatch, a NaN or infinity, a negative entry
+                or a row whose sum differs from 1 by more than 1e-6.
+        """
+    @property
+    def n_states(self) -> int:
+        """Number of hidden states N."""
+    @property
+    def n_symbols(self) -> list[int]:
+        """Alphabet size M_s of every stream."""
+    @property
+    def n_streams(self) -> int:
+        """Number of streams S."""
+    @property
+    def topology(self) -> str:
+        """``"left-right"`` or ``"ergodic"``."""
+    @property
+    def max_jump(self) -> Optional[int]:
+        """Largest forward jump of a left-right model; None if ergodic."""
+    @property
+    def startprob_(self) -> _Float64Array:
+        """Initial state distribution π, shape (N,) (a copy)."""
+    @property
+    def transmat_(self) -> _Float64Array:
+        """Transition matrix A, shape (N, N) (a copy)."""
+    @property
+    def emissionprob_(self) -> list[_Float64Array]:
+        """One emission matrix per stream, shape (N, M_s) each (copies)."""
+    @property
+    def history_(self) -> _Float64Array:
+        """Total log-likelihood of the training set at every E-step of the
+        last :meth:`fit` (each entry scores the parameters before that
+        iteration's update). Non-decreasing."""
+    @property
+    def converged_(self) -> bool:
+        """Whether the last :meth:`fit` reached its tolerance before ``n_iter``."""
+    @property
+    def n_iter_(self) -> int:
+        """Iterations run by the last :meth:`fit`."""
+    def fit(
+        self, sequences: Iterable[_ArrayLike], *, n_iter: int = 100, tol: float = 1e-4, emission_floor: float = 1e-6
+    ) -> "MultiStreamHmm":
+        """Baum–Welch (scaled forward-backward; Rabiner 1989 eq. 109-110 for
+        several sequences) starting from the current parameters; returns self.
+
+        Stops after iteration k ≥ 2 when ``L_k − L_{k−1} ≤ tol·|L_{k−1}|``
+        (a relative gain; hmmlearn's ``tol`` is absolute), or after
+        ``n_iter`` iterations; stopping at ``n_iter`` is not an error (see
+        :attr:`converged_`). Structural zeros of π and A stay exactly zero.
+
+        ``emission_floor`` is an additive pseudo-count ε ≥ 0 (expected
+        observations per symbol and state) in the emission update:
+        ``b_j^s(k) = (n_jk + ε) / (Σ_k' n_jk' + M_s·ε)``, where n_jk is the
+        expected number of times state j emitted symbol k in stream s. Every
+        emission probability after fitting is then ≥ ε / (n_j + M_s·ε) > 0,
+        so a symbol unseen in training does not score −∞ later. For one
+        stream this is hmmlearn's ``CategoricalHMM(emissionprob_prior=1 + ε)``;
+        ε = 0 is pure maximum likelihood (hmmlearn's default).
+
+        Raises:
+            InputError: an empty set, a sequence of the wrong shape, a symbol
+                outside its alphabet, bad settings, or a sequence with
+                probability zero under the current model (the model is then
+                left unchanged).
+        """
+    def score(self, seq: _ArrayLike) -> float:
+        """Natural-log likelihood ln P(seq | model) by the scaled forward
+        algorithm (paper eq. 5-6), exact for long sequences; ``-inf`` for a
+        sequence the model cannot produce (hmmlearn raises instead).
+
+        Raises:
+            InputError: wrong shape, an empty sequence, a symbol out of range.
+        """
+    def score_samples(self, sequences: Iterable[_ArrayLike]) -> _Float64Array:
+        """ln P(seq | model) of every sequence, shape (n_sequences,).
+
+        Note: hmmlearn's ``score_samples`` returns posteriors instead; here
+        it is the per-sequence form of :meth:`score`.
+        """
+    def viterbi(self, seq: _ArrayLike) -> tuple[float, npt.NDArray[np.int64]]:
+        """The most likely state path and its log-probability: returns
+        ``(ln P(seq, path | model), path)``, path of shape (T,), ties to the
+        lowest state (Viterbi 1967; Rabiner 1989 eq. 32-35). For an
+        impossible sequence: ``(-inf, zeros)``."""
+    def posteriors(self, seq: _ArrayLike) -> _Float64Array:
+        """State posteriors γ_t(i) = P(q_t = i | seq, model), shape (T, N),
+        rows summing to one.
+
+        Raises:
+            InputError: as :meth:`score`, and for a sequence of probability zero.
+        """
+
+# --- assistance laws (paper §4) ----------------------------------------------
+
+def path_fixture_force(positions: _ArrayLike, path: _ArrayLike, stiffness: float = 500.0) -> _Float64Array:
+    """The virtual-fixture force of paper eq. 11 at every position:
+    ``stiffness · (c − p)`` with c the closest point of the polyline ``path``
+    (first segment extended backwards, last one forwards, so there is no
+    tangential force past the ends), i.e. a spring orthogonal to the path.
+
+    Args:
+        positions: shape (2,) or (n, 2) (planar) or (3,) / (n, 3), m.
+        path: waypoints, shape (n_vertices, d), at least two, m.
+        stiffness: k_o, N/m (the paper: 0.5 N/mm = 500 N/m), ≥ 0.
+
+    Returns:
+        Forces in N, shaped like ``positions``. The obstacle switch-off of
+        eq. 11 is applied by :class:`Arbiter`, not here.
+    """
+
+def attractive_field(
+    positions: _ArrayLike, centre: _ArrayLike, radius: float, stiffness: float = 20.0, core_radius: float = 0.002
+) -> _Float64Array:
+    """The attractive field of paper eq. 12: toward ``centre`` with magnitude
+    ``stiffness · (radius − d)`` for d = ‖centre − p‖ ≤ ``radius``, zero
+    outside. Inside ``core_radius`` the force falls linearly to zero at the
+    centre (eq. 12 has no direction there).
+
+    Args:
+        positions: shape (d,) or (n, d), d = 2 or 3, m.
+        centre: shape (d,), m.
+        radius: field radius (not the object's), m, ≥ 0.
+        stiffness: N/m (the paper: 0.02 N/mm = 20 N/m), ≥ 0.
+        core_radius: m, > 0.
+
+    Returns:
+        Forces in N, shaped like ``positions``.
+    """
+
+def repulsive_field(
+    positions: _ArrayLike, centre: _ArrayLike, radius: float, stiffness: float = 20.0, core_radius: float = 0.002
+) -> _Float64Array:
+    """The repulsive field of paper eq. 13: the negative of
+    :func:`attractive_field` (away from ``centre`` within ``radius``)."""
+
+def damping_force(velocities: _ArrayLike, coefficient: float) -> _Float64Array:
+    """Viscous damping ``−coefficient · v`` (coefficient in N·s/m, ≥ 0) for
+    velocities of shape (d,) or (n, d) in m/s; forces in N."""
+
+class _ArbiterTick(TypedDict):
+    """What :meth:`Arbiter.update` returns."""
+
+    force: _Float64Array
+    active: str
+    active_index: int
+    blend: float
+    saturated: bool
+    rate_limited: bool
+    blending: bool
+    fault: Optional[str]
+
+class _ArbiterTrace(TypedDict):
+    """What :meth:`Arbiter.update_many` returns: one row per tick."""
+
+    force: _Float64Array
+    active: npt.NDArray[np.int8]
+    active_index: npt.NDArray[np.int64]
+    blend: _Float64Array
+    saturated: npt.NDArray[np.bool_]
+    rate_limited: npt.NDArray[np.bool_]
+    blending: npt.NDArray[np.bool_]
+    fault: npt.NDArray[np.bool_]
+
+@final
+class Arbiter:
+    """Maps the decided intent to the active law and gives one safe planar
+    force per servo tick (paper §4): following → path fixture (off within
+    an obstacle's field radius, eq. 11), aligning → the nearest target's
+    attractive field, avoiding → the nearest obstacle's repulsive field,
+    stopping → ``stopping_damping`` (default none), None → no force.
+
+    Every switch of law is blended linearly over ``blend_time`` (also the
+    start-up ramp), ``damping`` adds viscous damping, the total is clamped
+    to ``force_limit`` (keeping its direction) and, if set, its change is
+    limited to ``rate_limit·dt`` per tick. The output is always finite with
+    norm ≤ ``force_limit``: a NaN or infinite state, scene value or dt gives
+    zero force and a fault flag, never an exception.
+
+    The scene is passed with each call: ``path`` (n_vertices, 2) waypoints,
+    ``targets`` and ``obstacles`` (n, 3) rows ``[x, y, radius]`` of the
+    objects themselves (fields reach ``target_margin`` / ``obstacle_margin``
+    beyond them); all in m.
+    """
+
+    def __new__(
+        cls,
+        *,
+        fixture_stiffness: float = 500.0,
+        target_stiffness: float = 20.0,
+        target_margin: float = 0.012,
+        obstacle_stiffness: float = 20.0,
+        obstacle_margin: float = 0.015,
+        core_radius: float = 0.002,
+        stopping_damping: float = 0.0,
+        damping: float = 0.0,
+        blend_time: float = 0.05,
+        force_limit: float = 3.3,
+        rate_limit: Optional[float] = None,
+    ) -> "Arbiter":
+        """An arbiter starting from zero force.
+
+        Args:
+            fixture_stiffness: path fixture k_o, N/m (paper: 500).
+            target_stiffness: target field k, N/m (paper: 20).
+            target_margin: target field radius minus the target's, m.
+            obstacle_stiffness: obstacle field k, N/m (paper: 20).
+            obstacle_margin: obstacle field radius minus the obstacle's, m;
+                also where the fixture switches off.
+            core_radius: central ramp of both fields, m.
+            stopping_damping: damping while stopping, N·s/m.
+            damping: viscous damping added to every law, N·s/m.
+            blend_time: blend duration on every switch, s (0: instant).
+            force_limit: limit on the force norm, N (a Geomagic Touch: 3.3).
+            rate_limit: limit on the change of force, N/s, or None.
+
+        Raises:
+            InputError: a NaN, infinite or out-of-range setting.
+        """
+    @staticmethod
+    def paper() -> "Arbiter":
+        """The paper's assistance: default laws switched instantly (no
+        blending), no damping, no rate limit; the force clamp stays."""
+    @property
+    def config(self) -> dict[str, Optional[float]]:
+        """The settings, keyed as the constructor's arguments."""
+    @property
+    def force(self) -> _Float64Array:
+        """The force of the last tick, N, shape (2,)."""
+    def reset(self) -> None:
+        """Back to zero force and no law; the next force ramps in."""
+    def update(
+        self,
+        intent: _IntentLike,
+        position: _ArrayLike,
+        velocity: _ArrayLike,
+        dt: float,
+        *,
+        path: Optional[_ArrayLike] = None,
+        targets: Optional[_ArrayLike] = None,
+        obstacles: Optional[_ArrayLike] = None,
+    ) -> _ArbiterTick:
+        """One servo tick.
+
+        Args:
+            intent: None (no decision), a name from :data:`INTENTS`, or its
+                index (-1 = None).
+            position: end-effector position, shape (2,), m.
+            velocity: end-effector velocity, shape (2,), m/s.
+            dt: time since the previous tick, s (> 0; 0.001 at 1 kHz).
+
+        Returns:
+            ``force`` (N, shape (2,)), ``active`` (a name from
+            :data:`ACTIVE_LAWS`), ``active_index`` (target / obstacle index,
+            -1 if none), ``blend`` progress (0-1), the ``saturated``,
+            ``rate_limited`` and ``blending`` flags, and ``fault`` (None, or
+            why the force is zero).
+
+        Raises:
+            InputError: an unknown intent, arrays of the wrong shape, a scene
+                object with a negative radius.
+        """
+    def update_many(
+        self,
+        intents: Union[_ArrayLike, Sequence[_IntentLike]],
+        positions: _ArrayLike,
+        velocities: _ArrayLike,
+        dt: float,
+        *,
+        path: Optional[_ArrayLike] = None,
+        targets: Optional[_ArrayLike] = None,
+        obstacles: Optional[_ArrayLike] = None,
+    ) -> _ArbiterTrace:
+        """:meth:`update` for n ticks in order, one per row (the state carries
+        over from tick to tick, as n calls would).
+
+        Args:
+            intents: n intents: an integer array (-1 = None) or a sequence of
+                names / None / indices.
+            positions, velocities: shape (n, 2), m and m/s.
+
+        Returns:
+            Arrays of n rows: ``force`` (n, 2), ``active`` (int8 codes into
+            :data:`ACTIVE_LAWS`), ``active_index``, ``blend``, and the bool
+            flags ``saturated``, ``rate_limited``, ``blending``, ``fault``.
+        """
