@@ -4,7 +4,9 @@ use criterion::{criterion_group, criterion_main};
 
 mod assist;
 mod hmm;
+mod log;
 mod psd;
+mod sim;
 mod vq;
 
 criterion_group!(
@@ -12,6 +14,8 @@ criterion_group!(
     psd::benches,
     vq::benches,
     hmm::benches,
-    assist::benches
+    assist::benches,
+    log::benches,
+    sim::benches
 );
 criterion_main!(benches);

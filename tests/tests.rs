@@ -3,7 +3,11 @@
 mod util;
 
 mod assist;
+mod cli;
 mod decompose;
 mod hmm;
+mod log;
+mod pipeline;
 mod psd;
+mod sim;
 mod vq;
