@@ -6,6 +6,10 @@ numpy in, numpy out, over the Rust core ``intent-core``:
 - PSD framing of a velocity component: :func:`psd_frames`, :class:`PsdFramer`;
 - vector quantisation (LBG): :class:`Codebook`;
 - multi-stream discrete HMMs (Baum-Welch, scoring, Viterbi): :class:`MultiStreamHmm`;
+- the intent classifier (PSD → codebooks → one HMM per class, scikit-learn
+  conventions, JSON model file): :class:`IntentClassifier` over
+  :class:`IntentModel`, and the online :class:`Recognizer`;
+  :func:`velocity_components` splits velocities against reference directions;
 - assistance laws and the arbiter: :func:`path_fixture_force`,
   :func:`attractive_field`, :func:`repulsive_field`, :func:`damping_force`,
   :class:`Arbiter`;
@@ -23,15 +27,19 @@ from ._intent import (
     InputError,
     IntentError,
     IntentFileError,
+    IntentModel,
     MultiStreamHmm,
     PsdFramer,
+    Recognizer,
     __version__,
     attractive_field,
     damping_force,
     path_fixture_force,
     psd_frames,
     repulsive_field,
+    velocity_components,
 )
+from .classifier import IntentClassifier
 
 __all__ = [
     "ACTIVE_LAWS",
@@ -40,13 +48,17 @@ __all__ = [
     "Codebook",
     "InputError",
     "IntentError",
+    "IntentClassifier",
     "IntentFileError",
+    "IntentModel",
     "MultiStreamHmm",
     "PsdFramer",
+    "Recognizer",
     "__version__",
     "attractive_field",
     "damping_force",
     "path_fixture_force",
     "psd_frames",
     "repulsive_field",
+    "velocity_components",
 ]

@@ -43,6 +43,9 @@ __all__ = [
     "IntentError",
     "InputError",
     "IntentFileError",
+    "velocity_components",
+    "IntentModel",
+    "Recognizer",
     "__version__",
     "ACTIVE_LAWS",
     "INTENTS",
@@ -581,4 +584,174 @@ class Arbiter:
             Arrays of n rows: ``force`` (n, 2), ``active`` (int8 codes into
             :data:`ACTIVE_LAWS`), ``active_index``, ``blend``, and the bool
             flags ``saturated``, ``rate_limited``, ``blending``, ``fault``.
+        """
+
+# --- trained model, window classification, online recogniser (paper §3) -------
+
+def velocity_components(velocities: _ArrayLike, references: _ArrayLike) -> _Float64Array:
+    """Splits planar velocities against reference directions (paper eq.
+    8-10): returns rows ``[v_p, v_o]`` with v_p = v·d and v_o the part across
+    d, signed along d's left normal (d normalised here). A zero-length or
+    non-finite reference gives ``[0, |v|]``.
+
+    Args:
+        velocities: shape (n, 2), m/s, finite.
+        references: shape (n, 2), any length (toward the target, or the path
+            tangent).
+
+    Returns:
+        shape (n, 2), m/s.
+    """
+
+@final
+class IntentModel:
+    """A trained intent model: two codebooks (velocity along and across the
+    reference), one multi-stream HMM per class and the recogniser settings;
+    the content of the versioned JSON model file (``format =
+    "intent-model"``, ``version = 1``, documented in intent-sim's ``model``
+    module). Immutable and picklable. :class:`IntentClassifier` is the
+    scikit-learn-style front end.
+    """
+
+    def __new__(cls, text: str) -> "IntentModel":
+        """A model from the JSON text of a model file.
+
+        Raises:
+            InputError: not a model file, another version, a bad field (the
+                message names its JSON path) or invalid probabilities.
+        """
+    @staticmethod
+    def train(
+        windows: Iterable[_ArrayLike],
+        labels: _ArrayLike,
+        classes: Sequence[str],
+        *,
+        codebook_size: int = 32,
+        n_states: int = 5,
+        topology: str = "left-right",
+        max_jump: int = 1,
+        n_iter: int = 50,
+        tol: float = 1e-4,
+        emission_floor: float = 1e-2,
+        window: int = 8,
+        features: str = "power",
+        log_floor: float = 1e-6,
+        k: int = 16,
+        hop: int = 8,
+        sample_rate: float = 100.0,
+        hysteresis: float = 0.16,
+        lbg_tol: float = 1e-4,
+        lbg_max_iter: int = 100,
+        seed: int = 0,
+    ) -> "IntentModel":
+        """Trains a model (paper §3): every window's two components are
+        framed into PSD vectors (``k``, ``hop``, symmetric Hamming) and
+        turned into features; one LBG codebook per stream is trained on all
+        frames; each window becomes a sequence of symbol pairs; one HMM per
+        class is trained by Baum–Welch (left-right models held to start in
+        state 0) from a seeded random start (class c uses seed + 1 + c).
+        Priors are uniform.
+
+        Args:
+            windows: (T, 2) arrays of (v_p, v_o), m/s, at least one frame each.
+            labels: one class index per window, into ``classes``.
+            classes: class names, in model order.
+            window: W, frames of the online recogniser's window (≤ 64).
+            hysteresis: time a new class must lead before the online
+                decision switches, s.
+            Other arguments as :class:`IntentClassifier` and
+            :meth:`Codebook.train` (``lbg_tol``, ``lbg_max_iter``).
+
+        Raises:
+            InputError: a class without windows, a window shorter than one
+                frame, fewer frames than codewords, bad settings, a NaN.
+        """
+    @staticmethod
+    def load(path: str) -> "IntentModel":
+        """Reads a model file.
+
+        Raises:
+            IntentFileError: missing or unreadable, not a model file, another
+                version, a bad field or invalid probabilities (the message
+                names the file).
+        """
+    def save(self, path: str) -> None:
+        """Writes the model file (pretty JSON) atomically: a temporary file in
+        the same folder, then a rename.
+
+        Raises:
+            IntentFileError: the file cannot be written.
+        """
+    def to_json(self) -> str:
+        """The JSON text of the model file."""
+    @property
+    def classes(self) -> list[str]:
+        """Class names, in model order."""
+    @property
+    def priors(self) -> _Float64Array:
+        """Class priors, in model order (sum 1)."""
+    @property
+    def settings(self) -> dict[str, Union[int, float, str]]:
+        """The recogniser settings: k, hop, features (and log_floor), window,
+        min_frames, sample_rate (Hz), hysteresis (s), window_samples."""
+    @property
+    def codebooks(self) -> list[Codebook]:
+        """The two codebooks (parallel stream, then orthogonal), as copies."""
+    @property
+    def hmms(self) -> list[MultiStreamHmm]:
+        """The class models, in class order, as copies."""
+    def classify(
+        self, windows: Iterable[_ArrayLike]
+    ) -> tuple[_Float64Array, _Float64Array, npt.NDArray[np.int64]]:
+        """Scores whole windows ((T, 2) arrays of v_p, v_o) under every class:
+        returns ``(log_likelihoods, posteriors, predicted)``, the first two of
+        shape (n_windows, n_classes), ``predicted`` the argmax class index
+        (-1 when the window is impossible under every class)."""
+
+@final
+class Recognizer:
+    """The online recogniser (SPEC §3.5): push one velocity sample with its
+    reference direction at the model's sample rate (100 Hz); every hop a
+    frame completes, the last W frames are scored under every class, and the
+    decision switches only when a new class has led for the model's
+    hysteresis time.
+    """
+
+    def __new__(cls, model: IntentModel) -> "Recognizer":
+        """A fresh recogniser for ``model``."""
+    @property
+    def classes(self) -> list[str]:
+        """Class names, in model order."""
+    @property
+    def decision(self) -> Optional[str]:
+        """The current decision, or None before the window first fills."""
+    @property
+    def posteriors_(self) -> _Float64Array:
+        """Class posteriors of the latest scored window."""
+    @property
+    def log_likelihoods_(self) -> _Float64Array:
+        """Class log-likelihoods of the latest scored window."""
+    @property
+    def samples(self) -> int:
+        """Samples pushed since construction or the last reset."""
+    def reset(self) -> None:
+        """Forgets everything heard so far (call it across a gap in the data)."""
+    def push(self, velocity: _ArrayLike, reference: _ArrayLike) -> tuple[Optional[str], float]:
+        """Pushes one sample: velocity (2,) in m/s, reference direction (2,)
+        (any length; zero or non-finite holds the last valid direction).
+        Returns ``(decision, posterior of the decision)`` (None, 0.0 before
+        the first decision).
+
+        Raises:
+            InputError: a non-finite velocity (nothing is consumed).
+        """
+    def push_many(
+        self, velocities: _ArrayLike, references: _ArrayLike
+    ) -> tuple[npt.NDArray[np.int64], _Float64Array]:
+        """:meth:`push` for n samples (rows of (n, 2) arrays), exactly as n
+        calls would: returns the decision index after each sample (-1 for
+        none; names in :attr:`classes`) and its posterior.
+
+        Raises:
+            InputError: a non-finite velocity (checked before anything is consumed).
         """

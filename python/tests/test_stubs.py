@@ -32,7 +32,7 @@ def test_stubtest_passes(tmp_path):
 
 
 def test_package_exports_and_typing_marker():
-    assert set(ia.__all__) == set(_intent.__all__)
+    assert set(ia.__all__) == set(_intent.__all__) | {"IntentClassifier"}
     assert ia.__version__ == _intent.__version__ and ia.__version__.count(".") == 2
     assert STUB.is_file() and STUB.with_name("py.typed").is_file()
 

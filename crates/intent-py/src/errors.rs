@@ -20,7 +20,6 @@ pub enum Kind {
     /// An argument is wrong ([`InputError`](exceptions)).
     Input,
     /// A file cannot be read or written as asked.
-    #[allow(dead_code)] // raised by the model-file and MCAP bindings
     File,
 }
 
@@ -37,6 +36,14 @@ impl Failure {
     pub fn input(message: impl Into<String>) -> Self {
         Self {
             kind: Kind::Input,
+            message: message.into(),
+        }
+    }
+
+    /// A file failure with `message`.
+    pub fn file(message: impl Into<String>) -> Self {
+        Self {
+            kind: Kind::File,
             message: message.into(),
         }
     }

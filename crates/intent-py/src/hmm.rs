@@ -245,6 +245,28 @@ impl SeqView<'_> {
 }
 
 impl MultiStreamHmm {
+    /// A model of checked parameters without a training record.
+    pub(crate) fn from_parts(
+        n_states: usize,
+        n_symbols: Vec<usize>,
+        topology: Topology,
+        start: Vec<f64>,
+        transition: Vec<f64>,
+        emission: Vec<f64>,
+    ) -> Self {
+        Self {
+            n_states,
+            n_symbols,
+            topology,
+            start,
+            transition,
+            emission,
+            history: Vec::new(),
+            converged: false,
+            n_iter: 0,
+        }
+    }
+
     fn params(&self) -> Params {
         Params {
             n_states: self.n_states,

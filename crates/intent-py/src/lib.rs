@@ -12,6 +12,7 @@ mod assist;
 mod convert;
 mod errors;
 mod hmm;
+mod model;
 mod psd;
 mod vq;
 
@@ -35,6 +36,9 @@ mod _intent {
     use crate::assist::{
         attractive_field, damping_force, path_fixture_force, repulsive_field, Arbiter,
     };
+
+    #[pymodule_export]
+    use crate::model::{velocity_components, PyIntentModel, Recognizer};
 
     #[pymodule_init]
     fn init(m: &Bound<'_, PyModule>) -> PyResult<()> {

@@ -45,6 +45,19 @@ fn vectors<'py>(obj: &Bound<'py, PyAny>, dim: Option<usize>) -> PyResult<Floats<
 }
 
 impl Codebook {
+    /// A codebook of checked codewords without a training record.
+    pub(crate) fn from_parts(codewords: Vec<f32>, dim: usize) -> Self {
+        Self {
+            codewords,
+            dim,
+            history_sizes: Vec::new(),
+            history: Vec::new(),
+            converged: true,
+            n_iter: 0,
+            dead_codewords: 0,
+        }
+    }
+
     fn view(&self) -> Result<CoreCodebook<'_>, Failure> {
         CoreCodebook::new(&self.codewords, self.dim).map_err(|e| Failure::core("codewords", e))
     }

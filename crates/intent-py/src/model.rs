@@ -1,0 +1,530 @@
+//! The trained intent model (intent-sim's `IntentModel`: two codebooks, one
+//! HMM per class, the recogniser settings, the versioned JSON file), its
+//! training pipeline, window classification, and the online `Recognizer`.
+//! The scikit-learn-style `IntentClassifier` is Python (`classifier.py`)
+//! over these.
+
+use std::path::PathBuf;
+use std::sync::Arc;
+
+use intent_core::decompose::decompose_planar;
+use intent_core::hmm::{BaumWelchSettings, Topology};
+use intent_core::psd::{FrameConfig, WindowKind};
+use intent_core::recognizer::{Features, Recognizer as CoreRecognizer, RecognizerConfig};
+use intent_core::vq::LbgParams;
+use intent_core::Vec2;
+use intent_sim::model::{self, IntentModel as SimModel, ModelError, TrainSettings, TrainingWindow};
+use numpy::{PyArray1, PyArray2};
+use pyo3::prelude::*;
+use pyo3::types::{PyDict, PyList};
+
+use crate::convert::{array1, array2, floats, i64_array, show_shape, FloatView};
+use crate::errors::{input_error, Failure, Outcome};
+use crate::psd::size_arg;
+
+fn model_error(error: ModelError, reading_file: bool) -> Failure {
+    match error {
+        ModelError::Io { .. } => Failure::file(error.to_string()),
+        ModelError::Format(_) | ModelError::Field(_) | ModelError::Invalid(_) if reading_file => {
+            Failure::file(error.to_string())
+        }
+        other => Failure::input(other.to_string()),
+    }
+}
+
+/// Reads a list of (T, 2) windows of (v_p, v_o) components.
+struct Windows<'py> {
+    arrays: Vec<crate::convert::Floats<'py>>,
+}
+
+fn read_windows<'py>(obj: &Bound<'py, PyAny>, name: &str) -> PyResult<Windows<'py>> {
+    let iter = obj
+        .try_iter()
+        .map_err(|_| input_error(format!("`{name}` must be a list of (T, 2) arrays")))?;
+    let mut arrays = Vec::new();
+    for (i, item) in iter.enumerate() {
+        let a = floats(&item?, &format!("{name}[{i}]"))?;
+        a.require(&[None, Some(2)], "(T, 2) as [v_parallel, v_orthogonal]")?;
+        arrays.push(a);
+    }
+    Ok(Windows { arrays })
+}
+
+/// The views of every window, for work without the GIL.
+fn window_views<'a>(
+    w: &'a Windows<'_>,
+    name: &str,
+) -> PyResult<Vec<(String, FloatView<'a>, Vec<usize>)>> {
+    w.arrays
+        .iter()
+        .enumerate()
+        .map(|(i, a)| Ok((format!("{name}[{i}]"), a.view()?, a.shape().to_vec())))
+        .collect()
+}
+
+/// Splits checked (T, 2) rows into the two component signals.
+fn split_columns(
+    name: &str,
+    view: FloatView<'_>,
+    shape: &[usize],
+) -> Outcome<(Vec<f64>, Vec<f64>)> {
+    let values = view.to_f64(name, shape)?;
+    Ok(values.chunks_exact(2).map(|r| (r[0], r[1])).unzip())
+}
+
+fn features(name: &str, log_floor: f32) -> PyResult<Features> {
+    match name {
+        "power" => Ok(Features::Power),
+        "log_power" => Ok(Features::LogPower { floor: log_floor }),
+        other => Err(input_error(format!(
+            "`features` must be \"power\" or \"log_power\", got {other:?}"
+        ))),
+    }
+}
+
+/// A trained intent model: two codebooks, one HMM per class and the
+/// recogniser settings, as in the JSON model file.
+#[pyclass(module = "intent_assist", name = "IntentModel", frozen)]
+pub struct PyIntentModel {
+    pub(crate) model: Arc<SimModel>,
+}
+
+#[pymethods]
+impl PyIntentModel {
+    /// A model from the text of a model file (JSON).
+    #[new]
+    fn new(text: &str) -> PyResult<Self> {
+        let model = SimModel::from_json(text).map_err(|e| model_error(e, false))?;
+        Ok(Self {
+            model: Arc::new(model),
+        })
+    }
+
+    /// Trains a model from labelled windows of velocity components.
+    #[staticmethod]
+    #[pyo3(signature = (windows, labels, classes, *, codebook_size = 32, n_states = 5,
+        topology = "left-right", max_jump = 1, n_iter = 50, tol = 1e-4, emission_floor = 1e-2,
+        window = 8, features = "power", log_floor = 1e-6, k = 16, hop = 8,
+        sample_rate = 100.0, hysteresis = 0.16, lbg_tol = 1e-4, lbg_max_iter = 100, seed = 0))]
+    #[allow(clippy::too_many_arguments)]
+    fn train(
+        py: Python<'_>,
+        windows: &Bound<'_, PyAny>,
+        labels: &Bound<'_, PyAny>,
+        classes: Vec<String>,
+        codebook_size: i64,
+        n_states: i64,
+        topology: &str,
+        max_jump: i64,
+        n_iter: i64,
+        tol: f64,
+        emission_floor: f64,
+        window: i64,
+        features: &str,
+        log_floor: f64,
+        k: i64,
+        hop: i64,
+        sample_rate: f64,
+        hysteresis: f64,
+        lbg_tol: f64,
+        lbg_max_iter: i64,
+        seed: u64,
+    ) -> PyResult<Self> {
+        let framing = FrameConfig::new(
+            size_arg("k", k)?,
+            size_arg("hop", hop)?,
+            WindowKind::Symmetric,
+        )
+        .map_err(|e| Failure::core("framing", e))?;
+        let window = size_arg("window", window)?;
+        let recognizer = RecognizerConfig {
+            framing,
+            features: self::features(features, log_floor as f32)?,
+            window,
+            min_frames: window,
+            sample_rate_hz: sample_rate,
+            hysteresis_s: hysteresis,
+        };
+        recognizer
+            .validate()
+            .map_err(|e| Failure::core("recogniser settings", e))?;
+        let topology = match topology {
+            "left-right" => Topology::LeftRight {
+                max_jump: size_arg("max_jump", max_jump)?,
+            },
+            "ergodic" => Topology::Ergodic,
+            other => {
+                return Err(input_error(format!(
+                    "`topology` must be \"left-right\" or \"ergodic\", got {other:?}"
+                )))
+            }
+        };
+        let codebook_size = size_arg("codebook_size", codebook_size)?;
+        let settings = TrainSettings {
+            recognizer,
+            codebook_size,
+            lbg: LbgParams {
+                size: codebook_size,
+                max_iter: size_arg("lbg_max_iter", lbg_max_iter)?,
+                tol: lbg_tol,
+                seed,
+                ..LbgParams::default()
+            },
+            n_states: size_arg("n_states", n_states)?,
+            topology,
+            baum_welch: BaumWelchSettings {
+                max_iterations: size_arg("n_iter", n_iter)?,
+                tol,
+                emission_pseudo_count: emission_floor,
+                fixed_start: matches!(topology, Topology::LeftRight { .. }).then_some(0),
+            },
+            seed,
+        };
+        if classes.is_empty() {
+            return Err(input_error("`classes` is empty"));
+        }
+        let w = read_windows(windows, "windows")?;
+        let labels = i64_array(labels, "labels")?;
+        let label_values = labels
+            .as_slice()
+            .map_err(|_| input_error("`labels` is not contiguous"))?;
+        if label_values.len() != w.arrays.len() {
+            return Err(input_error(format!(
+                "`labels` has {} entries for {} windows",
+                label_values.len(),
+                w.arrays.len()
+            )));
+        }
+        if let Some(i) = label_values
+            .iter()
+            .position(|&l| l < 0 || l as usize >= classes.len())
+        {
+            return Err(input_error(format!(
+                "`labels[{i}]` = {} is not a class index (0..{})",
+                label_values[i],
+                classes.len()
+            )));
+        }
+        let views = window_views(&w, "windows")?;
+        let model = py.detach(|| -> Outcome<SimModel> {
+            let columns = views
+                .iter()
+                .map(|(name, view, shape)| split_columns(name, *view, shape))
+                .collect::<Outcome<Vec<_>>>()?;
+            let training: Vec<TrainingWindow<'_>> = columns
+                .iter()
+                .zip(label_values)
+                .map(|((p, o), &label)| TrainingWindow {
+                    parallel: p,
+                    orthogonal: o,
+                    label: label as usize,
+                })
+                .collect();
+            let names: Vec<&str> = classes.iter().map(String::as_str).collect();
+            model::train(&training, &names, &settings).map_err(|e| model_error(e, false))
+        })?;
+        Ok(Self {
+            model: Arc::new(model),
+        })
+    }
+
+    /// Reads a model file (JSON).
+    #[staticmethod]
+    fn load(path: PathBuf) -> PyResult<Self> {
+        let model = SimModel::load(&path).map_err(|e| model_error(e, true))?;
+        Ok(Self {
+            model: Arc::new(model),
+        })
+    }
+
+    /// Writes the model file (JSON) atomically.
+    fn save(&self, path: PathBuf) -> PyResult<()> {
+        self.model
+            .save(&path)
+            .map_err(|e| model_error(e, true).into())
+    }
+
+    /// The model as the JSON text of a model file.
+    fn to_json(&self) -> String {
+        self.model.to_json()
+    }
+
+    /// Class names, in model order.
+    #[getter]
+    fn classes(&self) -> Vec<String> {
+        self.model.classes.clone()
+    }
+
+    /// Class priors, in model order.
+    #[getter]
+    fn priors<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
+        array1(py, self.model.priors.clone())
+    }
+
+    /// The recogniser settings stored in the model.
+    #[getter]
+    fn settings<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
+        let c = &self.model.recognizer;
+        let d = PyDict::new(py);
+        d.set_item("k", c.framing.frame_len())?;
+        d.set_item("hop", c.framing.hop())?;
+        d.set_item(
+            "features",
+            match c.features {
+                Features::Power => "power",
+                Features::LogPower { .. } => "log_power",
+            },
+        )?;
+        if let Features::LogPower { floor } = c.features {
+            d.set_item("log_floor", f64::from(floor))?;
+        }
+        d.set_item("window", c.window)?;
+        d.set_item("min_frames", c.min_frames)?;
+        d.set_item("sample_rate", c.sample_rate_hz)?;
+        d.set_item("hysteresis", c.hysteresis_s)?;
+        d.set_item("window_samples", c.window_samples())?;
+        Ok(d)
+    }
+
+    /// The two codebooks (parallel stream, then orthogonal), as Codebooks.
+    #[getter]
+    fn codebooks<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyList>> {
+        let list = PyList::empty(py);
+        for c in &self.model.codebooks {
+            list.append(crate::vq::Codebook::from_parts(c.codewords.clone(), c.dim))?;
+        }
+        Ok(list)
+    }
+
+    /// The class models, as MultiStreamHmms.
+    #[getter]
+    fn hmms<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyList>> {
+        let list = PyList::empty(py);
+        for h in &self.model.hmms {
+            list.append(crate::hmm::MultiStreamHmm::from_parts(
+                h.n_states,
+                h.n_symbols.clone(),
+                h.topology,
+                h.start.clone(),
+                h.transition.clone(),
+                h.emission.clone(),
+            ))?;
+        }
+        Ok(list)
+    }
+
+    /// Scores whole windows: (log_likelihoods, posteriors, predicted index).
+    #[allow(clippy::type_complexity)]
+    fn classify<'py>(
+        &self,
+        py: Python<'py>,
+        windows: &Bound<'py, PyAny>,
+    ) -> PyResult<(
+        Bound<'py, PyArray2<f64>>,
+        Bound<'py, PyArray2<f64>>,
+        Bound<'py, PyArray1<i64>>,
+    )> {
+        let w = read_windows(windows, "windows")?;
+        let views = window_views(&w, "windows")?;
+        let model = Arc::clone(&self.model);
+        let scores = py.detach(move || -> Outcome<_> {
+            let columns = views
+                .iter()
+                .map(|(name, view, shape)| split_columns(name, *view, shape))
+                .collect::<Outcome<Vec<_>>>()?;
+            let pairs: Vec<(&[f64], &[f64])> = columns
+                .iter()
+                .map(|(p, o)| (p.as_slice(), o.as_slice()))
+                .collect();
+            model
+                .classify_windows(&pairs)
+                .map_err(|e| model_error(e, false))
+        })?;
+        let c = self.model.n_classes();
+        let n = scores.len();
+        let mut lls = Vec::with_capacity(n * c);
+        let mut posts = Vec::with_capacity(n * c);
+        let mut predicted = Vec::with_capacity(n);
+        for s in &scores {
+            lls.extend_from_slice(&s.log_likelihoods);
+            posts.extend_from_slice(&s.posteriors);
+            predicted.push(s.class.map_or(-1, |k| k as i64));
+        }
+        Ok((
+            array2(py, lls, n, c)?,
+            array2(py, posts, n, c)?,
+            array1(py, predicted),
+        ))
+    }
+
+    fn __repr__(&self) -> String {
+        format!(
+            "IntentModel(classes={:?}, codebook_sizes={:?})",
+            self.model.classes,
+            self.model
+                .codebooks
+                .iter()
+                .map(|c| c.size())
+                .collect::<Vec<_>>()
+        )
+    }
+
+    /// Pickling: rebuilt from the JSON text.
+    fn __reduce__<'py>(slf: &Bound<'py, Self>) -> (Bound<'py, PyAny>, (String,)) {
+        (slf.get_type().into_any(), (slf.get().model.to_json(),))
+    }
+}
+
+/// Splits velocities against reference directions (paper eq. 8-10).
+#[pyfunction]
+pub fn velocity_components<'py>(
+    py: Python<'py>,
+    velocities: &Bound<'py, PyAny>,
+    references: &Bound<'py, PyAny>,
+) -> PyResult<Bound<'py, PyArray2<f64>>> {
+    let v = floats(velocities, "velocities")?;
+    v.require(&[None, Some(2)], "(n, 2)")?;
+    let n = v.shape()[0];
+    let d = floats(references, "references")?;
+    d.require(&[Some(n), Some(2)], &format!("({n}, 2) like velocities"))?;
+    let (vv, dv) = (v.view()?, d.view()?);
+    let shape = v.shape().to_vec();
+    let out = py.detach(move || -> Outcome<Vec<f64>> {
+        let velocities = vv.to_f64("velocities", &shape)?;
+        let references = dv.to_f64_lenient();
+        let mut out = Vec::with_capacity(2 * n);
+        for (u, r) in velocities.chunks_exact(2).zip(references.chunks_exact(2)) {
+            let c = decompose_planar(Vec2::new(u[0], u[1]), Vec2::new(r[0], r[1]));
+            out.push(c.parallel);
+            out.push(c.orthogonal);
+        }
+        Ok(out)
+    })?;
+    array2(py, out, n, 2)
+}
+
+/// The online recogniser over a trained model.
+#[pyclass(module = "intent_assist")]
+pub struct Recognizer {
+    model: Arc<SimModel>,
+    state: CoreRecognizer,
+}
+
+impl Recognizer {
+    fn class_name(&self, decision: Option<usize>) -> Option<String> {
+        decision.and_then(|c| self.model.classes.get(c).cloned())
+    }
+}
+
+#[pymethods]
+impl Recognizer {
+    /// A fresh recogniser for `model`.
+    #[new]
+    fn new(model: &Bound<'_, PyIntentModel>) -> PyResult<Self> {
+        let model = Arc::clone(&model.get().model);
+        let state = model.recognizer().map_err(|e| model_error(e, false))?;
+        Ok(Self { model, state })
+    }
+
+    /// Class names, in model order.
+    #[getter]
+    fn classes(&self) -> Vec<String> {
+        self.model.classes.clone()
+    }
+
+    /// The current decision (class name), or None.
+    #[getter]
+    fn decision(&self) -> Option<String> {
+        self.class_name(self.state.decision())
+    }
+
+    /// Class posteriors of the latest scored window.
+    #[getter]
+    fn posteriors_<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
+        array1(py, self.state.posteriors().to_vec())
+    }
+
+    /// Class log-likelihoods of the latest scored window.
+    #[getter]
+    fn log_likelihoods_<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
+        array1(py, self.state.log_likelihoods().to_vec())
+    }
+
+    /// Samples pushed since construction or the last reset.
+    #[getter]
+    fn samples(&self) -> u64 {
+        self.state.samples()
+    }
+
+    /// Forgets everything heard so far (call it across a gap in the data).
+    fn reset(&mut self) {
+        self.state.reset();
+    }
+
+    /// Pushes one velocity sample with its reference direction; returns
+    /// (decided class name or None, its posterior).
+    fn push(
+        &mut self,
+        velocity: &Bound<'_, PyAny>,
+        reference: &Bound<'_, PyAny>,
+    ) -> PyResult<(Option<String>, f64)> {
+        let v = crate::convert::small_f64(velocity, "velocity", &[Some(2)], "(2,)")?.0;
+        let d = floats(reference, "reference")?;
+        d.require(&[Some(2)], "(2,)")?;
+        let d = d.view()?.to_f64_lenient();
+        let state = &mut self.state;
+        let out = self
+            .model
+            .with_views(|m| state.push(m, Vec2::new(v[0], v[1]), Vec2::new(d[0], d[1])))
+            .map_err(|e| model_error(e, false))?
+            .map_err(|e| Failure::core("push", e))?;
+        Ok((self.class_name(out.decision), out.posterior))
+    }
+
+    /// Pushes many samples (rows); returns (decision index per sample, -1 for
+    /// none; posterior of the decision per sample).
+    fn push_many<'py>(
+        &mut self,
+        py: Python<'py>,
+        velocities: &Bound<'py, PyAny>,
+        references: &Bound<'py, PyAny>,
+    ) -> PyResult<(Bound<'py, PyArray1<i64>>, Bound<'py, PyArray1<f64>>)> {
+        let v = floats(velocities, "velocities")?;
+        v.require(&[None, Some(2)], "(n, 2)")?;
+        let n = v.shape()[0];
+        let d = floats(references, "references")?;
+        if d.shape() != [n, 2] {
+            return Err(input_error(format!(
+                "`references` must have shape ({n}, 2) like velocities, got {}",
+                show_shape(d.shape())
+            )));
+        }
+        let (vv, dv) = (v.view()?, d.view()?);
+        let shape = v.shape().to_vec();
+        let model = Arc::clone(&self.model);
+        let state = &mut self.state;
+        let (decisions, posteriors) = py.detach(move || -> Outcome<_> {
+            let velocities = vv.to_f64("velocities", &shape)?;
+            let references = dv.to_f64_lenient();
+            model
+                .with_views(|m| -> Outcome<_> {
+                    let mut decisions = Vec::with_capacity(n);
+                    let mut posteriors = Vec::with_capacity(n);
+                    for (u, r) in velocities.chunks_exact(2).zip(references.chunks_exact(2)) {
+                        let out = state
+                            .push(m, Vec2::new(u[0], u[1]), Vec2::new(r[0], r[1]))
+                            .map_err(|e| Failure::core("push_many", e))?;
+                        decisions.push(out.decision.map_or(-1, |c| c as i64));
+                        posteriors.push(out.posterior);
+                    }
+                    Ok((decisions, posteriors))
+                })
+                .map_err(|e| model_error(e, false))?
+        })?;
+        Ok((array1(py, decisions), array1(py, posteriors)))
+    }
+
+    fn __repr__(&self) -> String {
+        format!("Recognizer(classes={:?})", self.model.classes)
+    }
+}
