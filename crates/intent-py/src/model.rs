@@ -483,6 +483,7 @@ impl Recognizer {
 
     /// Pushes many samples (rows); returns (decision index per sample, -1 for
     /// none; posterior of the decision per sample).
+    #[allow(clippy::type_complexity)]
     fn push_many<'py>(
         &mut self,
         py: Python<'py>,
