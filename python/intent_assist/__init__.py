@@ -10,6 +10,8 @@ numpy in, numpy out, over the Rust core ``intent-core``:
   conventions, JSON model file): :class:`IntentClassifier` over
   :class:`IntentModel`, and the online :class:`Recognizer`;
   :func:`velocity_components` splits velocities against reference directions;
+- the simulator: :func:`run_trial` of the synthetic operator in a
+  :class:`Scene` (:func:`default_scene` is the paper's), :func:`subjects`;
 - assistance laws and the arbiter: :func:`path_fixture_force`,
   :func:`attractive_field`, :func:`repulsive_field`, :func:`damping_force`,
   :class:`Arbiter`;
@@ -31,12 +33,16 @@ from ._intent import (
     MultiStreamHmm,
     PsdFramer,
     Recognizer,
+    Scene,
     __version__,
     attractive_field,
     damping_force,
+    default_scene,
     path_fixture_force,
     psd_frames,
     repulsive_field,
+    run_trial,
+    subjects,
     velocity_components,
 )
 from .classifier import IntentClassifier
@@ -54,11 +60,15 @@ __all__ = [
     "MultiStreamHmm",
     "PsdFramer",
     "Recognizer",
+    "Scene",
     "__version__",
     "attractive_field",
     "damping_force",
+    "default_scene",
     "path_fixture_force",
     "psd_frames",
     "repulsive_field",
+    "run_trial",
+    "subjects",
     "velocity_components",
 ]

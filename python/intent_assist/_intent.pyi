@@ -46,6 +46,10 @@ __all__ = [
     "velocity_components",
     "IntentModel",
     "Recognizer",
+    "default_scene",
+    "run_trial",
+    "subjects",
+    "Scene",
     "__version__",
     "ACTIVE_LAWS",
     "INTENTS",
@@ -755,3 +759,106 @@ class Recognizer:
         Raises:
             InputError: a non-finite velocity (checked before anything is consumed).
         """
+
+# --- the simulator (paper §5; SPEC §4) -------------------------------------------
+
+@final
+class Scene:
+    """A validated planar task scene, SI units: the origin (start and end),
+    targets visited in order (each acquired after a dwell inside it),
+    obstacles, and the nominal path origin → targets → origin. The JSON file
+    format is documented in intent-sim's ``scene`` module (``"units"``:
+    ``"m"`` or ``"mm"``). Immutable and picklable.
+    """
+
+    @staticmethod
+    def default() -> "Scene":
+        """The paper's scene (§5.1): object at (−80, 50) mm, destination at
+        (80, 50) mm (8 mm radius), obstacle at (0, 45) mm (15 mm radius),
+        end-effector 5 mm."""
+    @staticmethod
+    def from_file(path: str) -> "Scene":
+        """Reads a scene file (JSON).
+
+        Raises:
+            IntentFileError: unreadable, not JSON, a missing or unknown field,
+                or an invalid value (the message names the file and field).
+        """
+    @staticmethod
+    def from_json(text: str) -> "Scene":
+        """A scene from JSON text.
+
+        Raises:
+            InputError: as :meth:`from_file`, for text.
+        """
+    def to_json(self, units: Literal["m", "mm"] = "m") -> str:
+        """The scene as JSON text with lengths in ``units``."""
+    @property
+    def origin(self) -> _Float64Array:
+        """Start and end point, m, shape (2,)."""
+    @property
+    def targets(self) -> _Float64Array:
+        """Targets in visiting order, rows ``[x, y, radius]``, m."""
+    @property
+    def obstacles(self) -> _Float64Array:
+        """Obstacles, rows ``[x, y, radius]``, m."""
+    @property
+    def path(self) -> _Float64Array:
+        """The nominal path origin → targets → origin, m, shape (k, 2)."""
+    @property
+    def end_effector_radius(self) -> float:
+        """Radius of the end-effector sphere, m."""
+
+def default_scene() -> Scene:
+    """The paper's scene; the same as :meth:`Scene.default`."""
+
+def subjects() -> list[str]:
+    """Names of the four simulated subjects (different speed, noise and
+    tremor), in index order."""
+
+def run_trial(
+    scene: Optional[Scene] = None,
+    subject: Union[None, int, str] = None,
+    assist: Literal["off", "on", "oracle"] = "off",
+    seed: int = 0,
+    *,
+    model: Optional[IntentModel] = None,
+    arbiter: Optional[Arbiter] = None,
+    time_cap: float = 60.0,
+    record_steps: bool = True,
+) -> dict:
+    """Runs one closed-loop trial: the synthetic operator moves the simulated
+    device (rapier2d, 1 kHz) through the scene's task; recognition samples
+    are taken at 100 Hz. Deterministic for a seed.
+
+    Args:
+        scene: the task (default: the paper's).
+        subject: index into :func:`subjects` or a name (default: subject 1).
+        assist: ``"off"`` (no force), ``"on"`` (``model``'s online
+            recogniser decides the intent, the arbiter applies the law) or
+            ``"oracle"`` (the arbiter applies the law of the ground-truth
+            intent: perfect recognition, the laws alone).
+        seed: seed of the operator's noise.
+        model: the trained :class:`IntentModel` for ``assist="on"``.
+        arbiter: the arbiter settings (default ``Arbiter()``; its state is
+            not used).
+        time_cap: longest simulated time, s.
+        record_steps: also return the 1 kHz steps.
+
+    Returns:
+        A dict of numpy arrays at 100 Hz: ``time`` (s), ``position`` (m,
+        (n, 2)), ``velocity`` (m/s), ``reference`` (unit direction),
+        ``label`` (ground-truth intent index), ``decision`` (recogniser's
+        decision, -1 for none), ``progress`` along the path, ``posteriors``
+        ((n, C), only with ``assist="on"``); ``steps``: a dict of 1 kHz
+        arrays ``time``, ``position``, ``velocity``, ``force`` (assistance,
+        N), ``operator_force``, ``label``, ``assist_label``, ``in_contact``
+        (empty without ``record_steps``); ``metrics``: ``completed``,
+        ``execution_time`` (s), ``path_error`` (m), peak and RMS assistance
+        force (N), contacts, goal entries, sub-movement counts; ``digest``: a
+        hash of the trace (equal for equal trials).
+
+    Raises:
+        InputError: an unknown subject or mode, ``assist="on"`` without a
+            model, bad settings.
+    """

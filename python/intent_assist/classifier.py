@@ -16,7 +16,7 @@ from typing import Any, Dict, Iterable, Optional, Sequence
 import numpy as np
 import numpy.typing as npt
 
-from ._intent import IntentModel, Recognizer, velocity_components
+from ._intent import INTENTS, IntentModel, Recognizer, velocity_components
 
 __all__ = ["IntentClassifier"]
 
@@ -72,8 +72,12 @@ class IntentClassifier:
         log_floor: floor of the log features, (m/s)².
         seed: seed of the codebook refills and the class models' initialisation.
 
-    Fitted attributes: ``classes_`` (the sorted unique labels, as
-    ``numpy.unique`` gives them), ``model_`` (the :class:`IntentModel`).
+    Fitted attributes: ``classes_`` and ``model_`` (the
+    :class:`IntentModel`). ``classes_`` holds the labels seen in ``fit``:
+    intent names (from :data:`INTENTS`) keep the paper's order (following,
+    aligning, avoiding, stopping), so class k is intent k for the
+    :class:`Recognizer` and for ``run_trial(assist="on")``; any other labels
+    are sorted as ``numpy.unique`` sorts them (the scikit-learn convention).
     """
 
     def __init__(
@@ -137,7 +141,15 @@ class IntentClassifier:
             from ._intent import InputError
 
             raise InputError(f"`labels` must have one entry per window ({len(x)}), got shape {y.shape}")
-        classes, index = np.unique(y, return_inverse=True)
+        present = set(y.tolist())
+        if y.dtype.kind in "US" and present <= set(INTENTS):
+            # Intent names keep the paper's class order (Table 2), so that
+            # class index k is intent k for the recogniser and the arbiter.
+            classes = np.array([c for c in INTENTS if c in present])
+            order = {c: i for i, c in enumerate(classes.tolist())}
+            index = np.array([order[v] for v in y.tolist()], dtype=np.int64)
+        else:
+            classes, index = np.unique(y, return_inverse=True)
         self.model_ = IntentModel.train(
             x,
             index.astype(np.int64),

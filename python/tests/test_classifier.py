@@ -27,7 +27,7 @@ def fitted():
 
 def test_fit_predict_score(fitted):
     clf, x, y = fitted
-    assert list(clf.classes_) == sorted(ia.INTENTS)
+    assert list(clf.classes_) == ia.INTENTS  # intent names keep the paper's order
     proba = clf.predict_proba(x)
     assert proba.shape == (len(x), 4)
     np.testing.assert_allclose(proba.sum(axis=1), 1.0)
@@ -56,6 +56,16 @@ def test_references_split_raw_velocities(fitted, rng):
     raw = x[0][:, :1] * d + x[0][:, 1:] * n  # v = v_p·d + v_o·n
     np.testing.assert_allclose(ia.velocity_components(raw, 3.0 * d), x[0], rtol=1e-12, atol=1e-15)
     np.testing.assert_allclose(clf.predict_proba([raw], references=[d]), clf.predict_proba([x[0]]), rtol=1e-6)
+
+
+def test_other_labels_are_sorted_as_numpy_unique(rng):
+    windows, labels = simulated_set(rng, 8)
+    numbers = np.array([ia.INTENTS.index(c) * 10 for c in labels])
+    clf = ia.IntentClassifier(codebook_size=8, n_iter=5).fit(windows, numbers)
+    np.testing.assert_array_equal(clf.classes_, [0, 10, 20, 30])
+    assert set(clf.predict(windows[:5])) <= {0, 10, 20, 30}
+    mixed = ia.IntentClassifier(codebook_size=8, n_iter=5).fit(windows, np.where(labels == "stopping", "rest", labels))
+    assert list(mixed.classes_) == sorted({"rest", "following", "aligning", "avoiding"})
 
 
 def test_sklearn_conventions(fitted):

@@ -355,6 +355,13 @@ fn config_dict<'py>(py: Python<'py>, c: &ArbiterConfig) -> PyResult<Bound<'py, P
     Ok(d)
 }
 
+impl Arbiter {
+    /// The core settings.
+    pub(crate) fn core_config(&self) -> &ArbiterConfig {
+        self.arbiter.config()
+    }
+}
+
 #[pymethods]
 impl Arbiter {
     /// An arbiter with the given settings (SI units), starting from zero force.

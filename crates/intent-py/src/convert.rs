@@ -346,6 +346,11 @@ macro_rules! int_arrays {
         }
 
         impl<'a> IntView<'a> {
+            /// Values `start..end`.
+            pub fn slice(&self, start: usize, end: usize) -> IntView<'a> {
+                match self { $(IntView::$variant(s) => IntView::$variant(&s[start..end]),)* }
+            }
+
             /// Appends the values to `out` as symbols (`0..=65535`).
             ///
             /// # Errors

@@ -195,6 +195,56 @@ struct SeqView<'a> {
     shape: Vec<usize>,
 }
 
+/// A whole batch of equally long sequences given as one integer array,
+/// (n, T) for one stream or (n, T, S): read with one borrow instead of one
+/// per sequence.
+fn read_batch<'py>(obj: &Bound<'py, PyAny>, n_streams: usize) -> PyResult<Option<Ints<'py>>> {
+    let Ok(array) = obj.cast::<PyUntypedArray>() else {
+        return Ok(None);
+    };
+    let fits = match array.shape() {
+        [_, _] => n_streams == 1,
+        [_, _, s] => *s == n_streams,
+        _ => false,
+    };
+    if !fits
+        || !matches!(
+            numpy::PyArrayDescrMethods::kind(&array.dtype()),
+            b'i' | b'u'
+        )
+    {
+        return Ok(None);
+    }
+    let batch = ints(obj, "sequences")?;
+    match batch.shape() {
+        [0, ..] => Err(input_error("`sequences` is empty")),
+        [_, 0, ..] => Err(input_error(
+            "`sequences[0]` is empty (a sequence needs at least one step)",
+        )),
+        _ => Ok(Some(batch)),
+    }
+}
+
+/// One view per row of a batch from [`read_batch`].
+fn batch_views<'a>(batch: &'a Ints<'_>, n_streams: usize) -> PyResult<Vec<SeqView<'a>>> {
+    let shape = batch.shape();
+    let (n, t) = (shape[0], shape[1]);
+    let all = batch.view("sequences")?;
+    let row = t * n_streams;
+    let row_shape = if shape.len() == 2 {
+        vec![t]
+    } else {
+        vec![t, n_streams]
+    };
+    Ok((0..n)
+        .map(|i| SeqView {
+            name: format!("sequences[{i}]"),
+            view: all.slice(i * row, (i + 1) * row),
+            shape: row_shape.clone(),
+        })
+        .collect())
+}
+
 fn seq_views<'a>(
     seqs: &'a [Ints<'_>],
     names: impl Fn(usize) -> String,
@@ -486,8 +536,16 @@ impl MultiStreamHmm {
             )));
         }
         let mut params = slf.borrow().params();
-        let seqs = read_sequences(sequences, params.n_symbols.len())?;
-        let views = seq_views(&seqs, |i| format!("sequences[{i}]"))?;
+        let n_streams = params.n_symbols.len();
+        let batch = read_batch(sequences, n_streams)?;
+        let seqs = match batch {
+            Some(_) => Vec::new(),
+            None => read_sequences(sequences, n_streams)?,
+        };
+        let views = match &batch {
+            Some(b) => batch_views(b, n_streams)?,
+            None => seq_views(&seqs, |i| format!("sequences[{i}]"))?,
+        };
         let settings = BaumWelchSettings {
             max_iterations,
             tol,
@@ -565,8 +623,15 @@ impl MultiStreamHmm {
         py: Python<'py>,
         sequences: &Bound<'py, PyAny>,
     ) -> PyResult<Bound<'py, PyArray1<f64>>> {
-        let seqs = read_sequences(sequences, self.n_streams())?;
-        let views = seq_views(&seqs, |i| format!("sequences[{i}]"))?;
+        let batch = read_batch(sequences, self.n_streams())?;
+        let seqs = match batch {
+            Some(_) => Vec::new(),
+            None => read_sequences(sequences, self.n_streams())?,
+        };
+        let views = match &batch {
+            Some(b) => batch_views(b, self.n_streams())?,
+            None => seq_views(&seqs, |i| format!("sequences[{i}]"))?,
+        };
         let out = py.detach(|| -> Outcome<Vec<f64>> {
             let model = self.view()?;
             let mut scratch = Vec::new();

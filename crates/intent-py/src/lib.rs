@@ -14,6 +14,7 @@ mod errors;
 mod hmm;
 mod model;
 mod psd;
+mod sim;
 mod vq;
 
 use pyo3::prelude::*;
@@ -39,6 +40,9 @@ mod _intent {
 
     #[pymodule_export]
     use crate::model::{velocity_components, PyIntentModel, Recognizer};
+
+    #[pymodule_export]
+    use crate::sim::{default_scene, run_trial, subjects, PyScene};
 
     #[pymodule_init]
     fn init(m: &Bound<'_, PyModule>) -> PyResult<()> {

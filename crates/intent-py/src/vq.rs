@@ -2,7 +2,8 @@
 //! nearest-codeword encoding, over `intent_core::vq`.
 
 use intent_core::vq::{
-    self, Codebook as CoreCodebook, LbgParams, LbgStep, LbgWorkspace, SplitSchedule,
+    self, Codebook as CoreCodebook, LbgParams, LbgStep, LbgWorkspace, PreparedCodebook,
+    SplitSchedule,
 };
 use numpy::{PyArray1, PyArray2};
 use pyo3::prelude::*;
@@ -11,6 +12,13 @@ use pyo3::types::PyDict;
 use crate::convert::{array1, array2, floats, Floats, Reduced};
 use crate::errors::{input_error, Failure};
 use crate::psd::size_arg;
+
+/// From this many codewords on, large batches are encoded with the core's
+/// norm-sorted `PreparedCodebook` (same results bit for bit; its pruning
+/// pays off on large codebooks, while the tiled scan is faster on small ones).
+const PREPARED_MIN_SIZE: usize = 64;
+/// Batches at least this large amortise preparing (sorting) the codebook.
+const PREPARED_MIN_VECTORS: usize = 1024;
 
 /// A trained (or given) codebook of `size` codewords of `dim` components.
 #[pyclass(module = "intent_assist")]
@@ -217,9 +225,16 @@ impl Codebook {
         let symbols = py.detach(|| -> Result<_, Failure> {
             let data = view.to_f32("vectors", &shape)?;
             let mut symbols = vec![0u16; shape[0]];
-            self.view()?
-                .encode(&data, &mut symbols)
-                .map_err(|e| Failure::core("vectors", e))?;
+            let view = self.view()?;
+            let result = if self.size() >= PREPARED_MIN_SIZE && shape[0] >= PREPARED_MIN_VECTORS {
+                let mut buffer =
+                    vec![0.0f32; PreparedCodebook::required_len(self.size(), self.dim)];
+                PreparedCodebook::prepare(&view, &mut buffer)
+                    .and_then(|prepared| prepared.encode(&data, &mut symbols))
+            } else {
+                view.encode(&data, &mut symbols)
+            };
+            result.map_err(|e| Failure::core("vectors", e))?;
             Ok(symbols)
         })?;
         Ok(array1(py, symbols))

@@ -1,0 +1,400 @@
+//! The simulator (intent-sim): the task scene and one closed-loop trial of
+//! the synthetic operator on the simulated device, returned as numpy arrays.
+
+use std::path::PathBuf;
+use std::sync::Arc;
+
+use intent_core::assist::{Arbiter as CoreArbiter, ArbiterConfig, EffectorState};
+use intent_core::{Intent, Vec2};
+use intent_sim::assisted::{AssistGeometry, IntentAssistance};
+use intent_sim::model::IntentModel as SimModel;
+use intent_sim::operator::Subject;
+use intent_sim::scene::{Scene as SimScene, SceneError, Units};
+use intent_sim::trial::{
+    run_trial as sim_run_trial, Assistance, NoAssistance, TrialConfig, TrialError, TrialResult,
+};
+use numpy::PyArray2;
+use pyo3::prelude::*;
+use pyo3::types::{PyDict, PyString};
+
+use crate::convert::{array1, array2};
+use crate::errors::{input_error, Failure, Outcome};
+
+fn scene_error(error: SceneError) -> Failure {
+    match error {
+        SceneError::Io { .. } | SceneError::Parse { .. } => Failure::file(error.to_string()),
+        SceneError::Invalid { .. } => Failure::file(error.to_string()),
+    }
+}
+
+/// A validated planar task scene (SI units).
+#[pyclass(module = "intent_assist", name = "Scene", frozen)]
+pub struct PyScene {
+    scene: Arc<SimScene>,
+}
+
+fn rows2(py: Python<'_>, points: impl Iterator<Item = Vec2>) -> PyResult<Bound<'_, PyArray2<f64>>> {
+    let mut values = Vec::new();
+    for p in points {
+        values.push(p.x);
+        values.push(p.y);
+    }
+    let n = values.len() / 2;
+    array2(py, values, n, 2)
+}
+
+#[pymethods]
+impl PyScene {
+    /// The paper's scene (§5.1).
+    #[staticmethod]
+    fn default() -> Self {
+        Self {
+            scene: Arc::new(SimScene::paper_default()),
+        }
+    }
+
+    /// Reads a scene file (JSON).
+    #[staticmethod]
+    fn from_file(path: PathBuf) -> PyResult<Self> {
+        let scene = SimScene::from_json_file(&path).map_err(|e| match e {
+            SceneError::Io { .. } => scene_error(e),
+            other => Failure::file(format!("{}: {other}", path.display())),
+        })?;
+        Ok(Self {
+            scene: Arc::new(scene),
+        })
+    }
+
+    /// A scene from JSON text.
+    #[staticmethod]
+    fn from_json(text: &str) -> PyResult<Self> {
+        let scene = SimScene::from_json_str(text).map_err(|e| Failure::input(e.to_string()))?;
+        Ok(Self {
+            scene: Arc::new(scene),
+        })
+    }
+
+    /// The scene as JSON text, lengths in "m" or "mm".
+    #[pyo3(signature = (units = "m"))]
+    fn to_json(&self, units: &str) -> PyResult<String> {
+        let units = match units {
+            "m" => Units::Metres,
+            "mm" => Units::Millimetres,
+            other => {
+                return Err(input_error(format!(
+                    "`units` must be \"m\" or \"mm\", got {other:?}"
+                )))
+            }
+        };
+        Ok(self.scene.to_json_string(units))
+    }
+
+    /// Start and end point, m, shape (2,).
+    #[getter]
+    fn origin<'py>(&self, py: Python<'py>) -> Bound<'py, numpy::PyArray1<f64>> {
+        array1(py, vec![self.scene.origin.x, self.scene.origin.y])
+    }
+
+    /// Targets in visiting order, rows [x, y, radius], m.
+    #[getter]
+    fn targets<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray2<f64>>> {
+        let v: Vec<f64> = self
+            .scene
+            .targets
+            .iter()
+            .flat_map(|t| [t.center.x, t.center.y, t.radius])
+            .collect();
+        array2(py, v, self.scene.targets.len(), 3)
+    }
+
+    /// Obstacles, rows [x, y, radius], m.
+    #[getter]
+    fn obstacles<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray2<f64>>> {
+        let v: Vec<f64> = self
+            .scene
+            .obstacles
+            .iter()
+            .flat_map(|o| [o.center.x, o.center.y, o.radius])
+            .collect();
+        array2(py, v, self.scene.obstacles.len(), 3)
+    }
+
+    /// The nominal path: origin → targets → origin, m, shape (k, 2).
+    #[getter]
+    fn path<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray2<f64>>> {
+        rows2(py, self.scene.nominal_path().into_iter())
+    }
+
+    /// Radius of the end-effector, m.
+    #[getter]
+    fn end_effector_radius(&self) -> f64 {
+        self.scene.end_effector_radius
+    }
+
+    fn __repr__(&self) -> String {
+        format!(
+            "Scene(targets={}, obstacles={})",
+            self.scene.targets.len(),
+            self.scene.obstacles.len()
+        )
+    }
+
+    fn __reduce__<'py>(slf: &Bound<'py, Self>) -> PyResult<(Bound<'py, PyAny>, (String,))> {
+        let from_json = slf.get_type().getattr("from_json")?;
+        Ok((from_json, (slf.get().scene.to_json_string(Units::Metres),)))
+    }
+}
+
+/// The paper's scene (§5.1).
+#[pyfunction]
+pub fn default_scene() -> PyScene {
+    PyScene::default()
+}
+
+/// Names of the four simulated subjects, in index order.
+#[pyfunction]
+pub fn subjects() -> Vec<String> {
+    Subject::paper_subjects()
+        .into_iter()
+        .map(|s| s.name)
+        .collect()
+}
+
+fn subject_arg(obj: &Bound<'_, PyAny>) -> PyResult<Subject> {
+    let all = Subject::paper_subjects();
+    if let Ok(name) = obj.cast::<PyString>() {
+        let name: String = name.extract()?;
+        return all
+            .into_iter()
+            .find(|s| s.name == name)
+            .ok_or_else(|| input_error(format!("unknown subject {name:?}; see subjects()")));
+    }
+    let index: i64 = obj
+        .extract()
+        .map_err(|_| input_error("`subject` must be an index 0..3 or a name from subjects()"))?;
+    usize::try_from(index)
+        .ok()
+        .and_then(|i| all.get(i).cloned())
+        .ok_or_else(|| {
+            input_error(format!(
+                "`subject` {index} is not an index 0..{}",
+                all.len() - 1
+            ))
+        })
+}
+
+/// Assistance from the ground-truth label: the arbiter alone (perfect recognition).
+struct Oracle {
+    arbiter: CoreArbiter,
+    config: ArbiterConfig,
+    geometry: AssistGeometry,
+}
+
+impl Assistance for Oracle {
+    fn reset(&mut self) {
+        if let Ok(a) = CoreArbiter::new(self.config) {
+            self.arbiter = a;
+        }
+    }
+    fn observe(&mut self, _: f64, _: Vec2, _: Vec2, _: Vec2) -> Option<usize> {
+        None
+    }
+    fn force(&mut self, _t: f64, position: Vec2, velocity: Vec2, label: usize, dt: f64) -> Vec2 {
+        let state = EffectorState { position, velocity };
+        self.arbiter
+            .update(Intent::from_index(label), &state, &self.geometry.view(), dt)
+            .force
+    }
+}
+
+fn trial_error(e: TrialError) -> Failure {
+    Failure::input(e.to_string())
+}
+
+/// Runs one closed-loop trial; returns arrays and metrics.
+#[pyfunction]
+#[pyo3(signature = (scene = None, subject = None, assist = "off", seed = 0, *, model = None, arbiter = None, time_cap = 60.0, record_steps = true))]
+#[allow(clippy::too_many_arguments)]
+pub fn run_trial<'py>(
+    py: Python<'py>,
+    scene: Option<&Bound<'py, PyScene>>,
+    subject: Option<&Bound<'py, PyAny>>,
+    assist: &str,
+    seed: u64,
+    model: Option<&Bound<'py, crate::model::PyIntentModel>>,
+    arbiter: Option<&Bound<'py, crate::assist::Arbiter>>,
+    time_cap: f64,
+    record_steps: bool,
+) -> PyResult<Bound<'py, PyDict>> {
+    let scene = scene.map_or_else(
+        || Arc::new(SimScene::paper_default()),
+        |s| Arc::clone(&s.get().scene),
+    );
+    let subject = match subject {
+        Some(s) if !s.is_none() => subject_arg(s)?,
+        _ => Subject::paper_subjects().swap_remove(0),
+    };
+    let arbiter_config = arbiter.map_or_else(ArbiterConfig::default, |a| *a.borrow().core_config());
+    let model: Option<Arc<SimModel>> = model.map(|m| Arc::clone(&m.get().model));
+    let config = TrialConfig {
+        time_cap,
+        record_steps,
+        oracle_labels: assist == "oracle",
+        ..TrialConfig::default()
+    };
+    let mode = match assist {
+        "off" | "on" | "oracle" => assist.to_owned(),
+        other => {
+            return Err(input_error(format!(
+                "`assist` must be \"off\", \"on\" or \"oracle\", got {other:?}"
+            )))
+        }
+    };
+    if let (true, Some(m)) = (mode == "on", &model) {
+        let in_order = m.classes.len() <= Intent::COUNT
+            && m.classes.iter().enumerate().all(|(i, name)| {
+                Intent::from_index(i).is_some_and(|intent| intent.name() == name)
+                    || *name == i.to_string()
+            });
+        if !in_order {
+            return Err(input_error(format!(
+                "assist=\"on\": the model's classes {:?} must be the intents in the paper's order \
+                 (following, aligning, avoiding, stopping), since class k drives the law of intent k",
+                m.classes
+            )));
+        }
+    }
+    if mode == "on" && model.is_none() {
+        return Err(input_error(
+            "assist=\"on\" needs a trained `model` (an IntentModel, e.g. IntentClassifier.fit(...).model_)",
+        ));
+    }
+    let (result, posteriors, n_classes) =
+        py.detach(move || -> Outcome<(TrialResult, Vec<f64>, usize)> {
+            match mode.as_str() {
+                "off" => Ok((
+                    sim_run_trial(&scene, &subject, &mut NoAssistance, &config, seed)
+                        .map_err(trial_error)?,
+                    Vec::new(),
+                    0,
+                )),
+                "oracle" => {
+                    let mut oracle = Oracle {
+                        arbiter: CoreArbiter::new(arbiter_config)
+                            .map_err(|e| Failure::core("arbiter", e))?,
+                        config: arbiter_config,
+                        geometry: AssistGeometry::of(&scene),
+                    };
+                    Ok((
+                        sim_run_trial(&scene, &subject, &mut oracle, &config, seed)
+                            .map_err(trial_error)?,
+                        Vec::new(),
+                        0,
+                    ))
+                }
+                _ => {
+                    let model =
+                        model.ok_or_else(|| Failure::input("assist=\"on\" needs a model"))?;
+                    let c = model.n_classes();
+                    let recognizer = model
+                        .recognizer()
+                        .map_err(|e| Failure::input(e.to_string()))?;
+                    model
+                        .with_views(|rm| -> Outcome<_> {
+                            let mut a =
+                                IntentAssistance::new(rm, recognizer, arbiter_config, &scene)
+                                    .map_err(|e| Failure::core("arbiter", e))?;
+                            let result = sim_run_trial(&scene, &subject, &mut a, &config, seed)
+                                .map_err(trial_error)?;
+                            let posteriors: Vec<f64> = a
+                                .log
+                                .iter()
+                                .flat_map(|s| {
+                                    let mut row = s.posteriors.clone();
+                                    row.resize(c, 0.0);
+                                    row
+                                })
+                                .collect();
+                            Ok((result, posteriors, c))
+                        })
+                        .map_err(|e| Failure::input(e.to_string()))?
+                }
+            }
+        })?;
+    trial_dict(py, &result, posteriors, n_classes)
+}
+
+fn trial_dict<'py>(
+    py: Python<'py>,
+    result: &TrialResult,
+    posteriors: Vec<f64>,
+    n_classes: usize,
+) -> PyResult<Bound<'py, PyDict>> {
+    let s = &result.trace.samples;
+    let d = PyDict::new(py);
+    d.set_item("time", array1(py, s.iter().map(|r| r.t).collect()))?;
+    d.set_item("position", rows2(py, s.iter().map(|r| r.position))?)?;
+    d.set_item("velocity", rows2(py, s.iter().map(|r| r.velocity))?)?;
+    d.set_item("reference", rows2(py, s.iter().map(|r| r.reference))?)?;
+    d.set_item(
+        "label",
+        array1(py, s.iter().map(|r| r.label as i64).collect()),
+    )?;
+    d.set_item(
+        "decision",
+        array1(
+            py,
+            s.iter()
+                .map(|r| r.decision.map_or(-1, |c| c as i64))
+                .collect(),
+        ),
+    )?;
+    d.set_item(
+        "progress",
+        array1(py, s.iter().map(|r| r.progress).collect()),
+    )?;
+    if n_classes > 0 {
+        let rows = posteriors.len() / n_classes;
+        d.set_item("posteriors", array2(py, posteriors, rows, n_classes)?)?;
+    }
+    let st = &result.trace.steps;
+    let steps = PyDict::new(py);
+    steps.set_item("time", array1(py, st.iter().map(|r| r.t).collect()))?;
+    steps.set_item("position", rows2(py, st.iter().map(|r| r.position))?)?;
+    steps.set_item("velocity", rows2(py, st.iter().map(|r| r.velocity))?)?;
+    steps.set_item("force", rows2(py, st.iter().map(|r| r.assistance_force))?)?;
+    steps.set_item(
+        "operator_force",
+        rows2(py, st.iter().map(|r| r.operator_force))?,
+    )?;
+    steps.set_item(
+        "label",
+        array1(py, st.iter().map(|r| i64::from(r.label)).collect()),
+    )?;
+    steps.set_item(
+        "assist_label",
+        array1(py, st.iter().map(|r| i64::from(r.assist_label)).collect()),
+    )?;
+    steps.set_item(
+        "in_contact",
+        array1(py, st.iter().map(|r| r.in_contact).collect()),
+    )?;
+    d.set_item("steps", steps)?;
+    let m = &result.metrics;
+    let metrics = PyDict::new(py);
+    metrics.set_item("completed", m.completed)?;
+    metrics.set_item("execution_time", m.execution_time)?;
+    metrics.set_item("path_error", m.path_error)?;
+    metrics.set_item("peak_assistance_force", m.peak_assistance_force)?;
+    metrics.set_item("rms_assistance_force", m.rms_assistance_force)?;
+    metrics.set_item("contacts", m.contacts)?;
+    metrics.set_item("contact_steps", m.contact_steps)?;
+    metrics.set_item("goal_entries", m.goal_entries)?;
+    metrics.set_item("nonfinite_assistance_steps", m.nonfinite_assistance_steps)?;
+    metrics.set_item("simulated_time", m.simulated_time)?;
+    metrics.set_item("planned_submovements", result.operator.planned)?;
+    metrics.set_item("corrective_submovements", result.operator.corrections)?;
+    d.set_item("metrics", metrics)?;
+    d.set_item("digest", result.trace.digest())?;
+    Ok(d)
+}
