@@ -353,8 +353,7 @@ fn trial_dict<'py>(
         "progress",
         array1(py, s.iter().map(|r| r.progress).collect()),
     )?;
-    if n_classes > 0 {
-        let rows = posteriors.len() / n_classes;
+    if let Some(rows) = posteriors.len().checked_div(n_classes) {
         d.set_item("posteriors", array2(py, posteriors, rows, n_classes)?)?;
     }
     let st = &result.trace.steps;
