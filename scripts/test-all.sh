@@ -16,7 +16,10 @@ if [ -d python/tests ] && ls python/tests/test_*.py >/dev/null 2>&1; then
     fi
     "$VENV/bin/python" -m pip install --quiet --upgrade pip
     "$VENV/bin/python" -m pip install --quiet -r python/requirements-test.txt
-    # Build into the shared target/ so the Rust build above is reused.
+    # Without build isolation the maturin build backend runs the `maturin`
+    # executable from PATH: put the venv's (from requirements-test.txt) first.
+    PATH="$(cd "$VENV/bin" && pwd):$PATH"
+    export PATH
     "$VENV/bin/python" -m pip install --quiet --no-build-isolation --force-reinstall --no-deps .
     "$VENV/bin/python" -m pytest -q python/tests
 else

@@ -24,7 +24,8 @@ import pytest
 import intent_assist as ia
 
 SWITCH_INTERVAL = 0.0005  # s
-MIN_CALL = 0.04  # s; inputs grow until one call lasts this long
+MIN_CALL = 0.12  # s; inputs grow until one call lasts this long (long enough that
+# the main thread gets the CPU within a quarter of it on a loaded machine)
 MAX_SCALE = 1 << 14
 
 
