@@ -12,6 +12,7 @@ numpy in, numpy out, over the Rust core ``intent-core``:
   :func:`velocity_components` splits velocities against reference directions;
 - the simulator: :func:`run_trial` of the synthetic operator in a
   :class:`Scene` (:func:`default_scene` is the paper's), :func:`subjects`;
+- MCAP logs: :mod:`intent_assist.mcap` (``inspect``, ``replay``);
 - assistance laws and the arbiter: :func:`path_fixture_force`,
   :func:`attractive_field`, :func:`repulsive_field`, :func:`damping_force`,
   :class:`Arbiter`;
@@ -45,6 +46,7 @@ from ._intent import (
     subjects,
     velocity_components,
 )
+from . import mcap, sim
 from .classifier import IntentClassifier
 
 __all__ = [
@@ -63,6 +65,8 @@ __all__ = [
     "Scene",
     "__version__",
     "attractive_field",
+    "mcap",
+    "sim",
     "damping_force",
     "default_scene",
     "path_fixture_force",

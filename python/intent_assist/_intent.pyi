@@ -47,6 +47,8 @@ __all__ = [
     "IntentModel",
     "Recognizer",
     "default_scene",
+    "mcap_inspect",
+    "mcap_replay",
     "run_trial",
     "subjects",
     "Scene",
@@ -826,6 +828,7 @@ def run_trial(
     arbiter: Optional[Arbiter] = None,
     time_cap: float = 60.0,
     record_steps: bool = True,
+    record: Optional[str] = None,
 ) -> dict:
     """Runs one closed-loop trial: the synthetic operator moves the simulated
     device (rapier2d, 1 kHz) through the scene's task; recognition samples
@@ -844,6 +847,9 @@ def run_trial(
             not used).
         time_cap: longest simulated time, s.
         record_steps: also return the 1 kHz steps.
+        record: write the trial to this MCAP file (as ``intent sim`` does:
+            the project's JSON channels, Foxglove scene and pose, the task
+            channel; atomically).
 
     Returns:
         A dict of numpy arrays at 100 Hz: ``time`` (s), ``position`` (m,
@@ -860,5 +866,64 @@ def run_trial(
 
     Raises:
         InputError: an unknown subject or mode, ``assist="on"`` without a
-            model, bad settings.
+            model or with a model whose classes are not the intents in the
+            paper's order, bad settings.
+        IntentFileError: ``record`` cannot be written.
+    """
+
+# --- MCAP logs (exposed as intent_assist.mcap.inspect / .replay) ----------------
+
+def mcap_inspect(path: str) -> dict:
+    """Reads an MCAP file linearly (chunk CRCs checked) and describes it:
+    ``file``, ``file_len``, ``profile``, ``library``, ``messages``,
+    ``chunks``, ``compressions``, ``attachments``, ``metadata``,
+    ``duration_s``, ``channels`` (per channel: ``id``, ``topic``,
+    ``schema``, ``schema_encoding``, ``message_encoding``, ``messages``,
+    first and last log time in ns), ``faults`` (one message each, with the
+    byte offset), ``damaged``, ``truncated``. A damaged file is described up
+    to its fault, not refused.
+
+    Raises:
+        IntentFileError: missing, unreadable or not an MCAP file.
+    """
+
+def mcap_replay(
+    path: str,
+    model: Optional[IntentModel] = None,
+    scene: Optional[Scene] = None,
+    topic: Optional[str] = None,
+    *,
+    reference: Optional[Literal["scene", "heading"]] = None,
+    heading_window: float = 0.25,
+    max_gap: float = 0.1,
+    units: Literal["m", "mm"] = "m",
+    arbiter: Optional[Arbiter] = None,
+) -> dict:
+    """Replays a log through the online recogniser and the arbiter, as
+    ``intent replay`` does: the velocity stream of ``topic`` (found by schema
+    when None: the project's device state, or ROS 2 PoseStamped /
+    TwistStamped / Vector3Stamped) resampled to the model rate, split at gaps
+    longer than ``max_gap`` s; the reference is the scene's task direction
+    (``scene``, or the log's scene channel) or the recent heading.
+
+    Args:
+        model: the trained model (default: the built-in model, trained on
+            simulated trials).
+        units: length unit of the log's positions/velocities.
+
+    Returns:
+        The summary of ``intent replay --json`` (``file``, ``topic``,
+        ``messages_read``, ``samples``, ``duration_s``, ``time_per_class_s``,
+        ``switches``, ``accuracy``, ``confusion``, ``warnings``,
+        ``truncated``) plus ``latency`` (where the log has labels),
+        ``reference``, ``scene_source``, ``segments``, ``classes``, the
+        per-sample arrays ``time`` (s), ``segment``, ``velocity`` (m/s),
+        ``position`` (m, NaN without positions), ``reference_direction``,
+        ``decision`` (-1 for none), ``posteriors``, ``force`` (N), ``label``
+        (-1 for none), and ``log`` (what :func:`mcap_inspect` reports).
+
+    Raises:
+        IntentFileError: unreadable, not MCAP, or no replayable channel.
+        InputError: an unknown or ambiguous topic, bad options, a scene
+            reference without a scene.
     """

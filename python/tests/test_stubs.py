@@ -32,7 +32,9 @@ def test_stubtest_passes(tmp_path):
 
 
 def test_package_exports_and_typing_marker():
-    assert set(ia.__all__) == set(_intent.__all__) | {"IntentClassifier"}
+    native = set(_intent.__all__) - {"mcap_inspect", "mcap_replay"}  # as intent_assist.mcap.*
+    assert set(ia.__all__) == native | {"IntentClassifier", "mcap", "sim"}
+    assert ia.mcap.replay is _intent.mcap_replay and ia.sim.run_trial is _intent.run_trial
     assert ia.__version__ == _intent.__version__ and ia.__version__.count(".") == 2
     assert STUB.is_file() and STUB.with_name("py.typed").is_file()
 

@@ -12,6 +12,7 @@ mod assist;
 mod convert;
 mod errors;
 mod hmm;
+mod mcap;
 mod model;
 mod psd;
 mod sim;
@@ -43,6 +44,9 @@ mod _intent {
 
     #[pymodule_export]
     use crate::sim::{default_scene, run_trial, subjects, PyScene};
+
+    #[pymodule_export]
+    use crate::mcap::{mcap_inspect, mcap_replay};
 
     #[pymodule_init]
     fn init(m: &Bound<'_, PyModule>) -> PyResult<()> {

@@ -6,10 +6,11 @@ use std::sync::Arc;
 
 use intent_core::assist::{Arbiter as CoreArbiter, ArbiterConfig, EffectorState};
 use intent_core::{Intent, Vec2};
-use intent_sim::assisted::{AssistGeometry, IntentAssistance};
+use intent_sim::assisted::{AssistGeometry, IntentAssistance, RecognitionSample};
 use intent_sim::model::IntentModel as SimModel;
 use intent_sim::operator::Subject;
 use intent_sim::scene::{Scene as SimScene, SceneError, Units};
+use intent_sim::to_log;
 use intent_sim::trial::{
     run_trial as sim_run_trial, Assistance, NoAssistance, TrialConfig, TrialError, TrialResult,
 };
@@ -41,6 +42,13 @@ fn rows2(py: Python<'_>, points: impl Iterator<Item = Vec2>) -> PyResult<Bound<'
     }
     let n = values.len() / 2;
     array2(py, values, n, 2)
+}
+
+impl PyScene {
+    /// A copy of the scene.
+    pub(crate) fn scene_value(&self) -> SimScene {
+        (*self.scene).clone()
+    }
 }
 
 #[pymethods]
@@ -213,7 +221,7 @@ fn trial_error(e: TrialError) -> Failure {
 
 /// Runs one closed-loop trial; returns arrays and metrics.
 #[pyfunction]
-#[pyo3(signature = (scene = None, subject = None, assist = "off", seed = 0, *, model = None, arbiter = None, time_cap = 60.0, record_steps = true))]
+#[pyo3(signature = (scene = None, subject = None, assist = "off", seed = 0, *, model = None, arbiter = None, time_cap = 60.0, record_steps = true, record = None))]
 #[allow(clippy::too_many_arguments)]
 pub fn run_trial<'py>(
     py: Python<'py>,
@@ -225,6 +233,7 @@ pub fn run_trial<'py>(
     arbiter: Option<&Bound<'py, crate::assist::Arbiter>>,
     time_cap: f64,
     record_steps: bool,
+    record: Option<PathBuf>,
 ) -> PyResult<Bound<'py, PyDict>> {
     let scene = scene.map_or_else(
         || Arc::new(SimScene::paper_default()),
@@ -269,57 +278,72 @@ pub fn run_trial<'py>(
             "assist=\"on\" needs a trained `model` (an IntentModel, e.g. IntentClassifier.fit(...).model_)",
         ));
     }
+    type Run = (TrialResult, Vec<f64>, usize, Option<Vec<RecognitionSample>>);
     let (result, posteriors, n_classes) =
         py.detach(move || -> Outcome<(TrialResult, Vec<f64>, usize)> {
-            match mode.as_str() {
-                "off" => Ok((
-                    sim_run_trial(&scene, &subject, &mut NoAssistance, &config, seed)
-                        .map_err(trial_error)?,
-                    Vec::new(),
-                    0,
-                )),
-                "oracle" => {
-                    let mut oracle = Oracle {
-                        arbiter: CoreArbiter::new(arbiter_config)
-                            .map_err(|e| Failure::core("arbiter", e))?,
-                        config: arbiter_config,
-                        geometry: AssistGeometry::of(&scene),
-                    };
-                    Ok((
-                        sim_run_trial(&scene, &subject, &mut oracle, &config, seed)
-                            .map_err(trial_error)?,
-                        Vec::new(),
-                        0,
-                    ))
-                }
-                _ => {
-                    let model =
-                        model.ok_or_else(|| Failure::input("assist=\"on\" needs a model"))?;
-                    let c = model.n_classes();
-                    let recognizer = model
-                        .recognizer()
-                        .map_err(|e| Failure::input(e.to_string()))?;
-                    model
-                        .with_views(|rm| -> Outcome<_> {
-                            let mut a =
-                                IntentAssistance::new(rm, recognizer, arbiter_config, &scene)
-                                    .map_err(|e| Failure::core("arbiter", e))?;
-                            let result = sim_run_trial(&scene, &subject, &mut a, &config, seed)
+            let run = || -> Outcome<Run> {
+                match mode.as_str() {
+                    "off" => {
+                        let result =
+                            sim_run_trial(&scene, &subject, &mut NoAssistance, &config, seed)
                                 .map_err(trial_error)?;
-                            let posteriors: Vec<f64> = a
-                                .log
-                                .iter()
-                                .flat_map(|s| {
-                                    let mut row = s.posteriors.clone();
-                                    row.resize(c, 0.0);
-                                    row
-                                })
-                                .collect();
-                            Ok((result, posteriors, c))
-                        })
-                        .map_err(|e| Failure::input(e.to_string()))?
+                        Ok((result, Vec::new(), 0, None))
+                    }
+                    "oracle" => {
+                        let mut oracle = Oracle {
+                            arbiter: CoreArbiter::new(arbiter_config)
+                                .map_err(|e| Failure::core("arbiter", e))?,
+                            config: arbiter_config,
+                            geometry: AssistGeometry::of(&scene),
+                        };
+                        let result = sim_run_trial(&scene, &subject, &mut oracle, &config, seed)
+                            .map_err(trial_error)?;
+                        Ok((result, Vec::new(), 0, None))
+                    }
+                    _ => {
+                        let model = model
+                            .as_ref()
+                            .ok_or_else(|| Failure::input("assist=\"on\" needs a model"))?;
+                        let c = model.n_classes();
+                        let recognizer = model
+                            .recognizer()
+                            .map_err(|e| Failure::input(e.to_string()))?;
+                        model
+                            .with_views(|rm| -> Outcome<Run> {
+                                let mut a =
+                                    IntentAssistance::new(rm, recognizer, arbiter_config, &scene)
+                                        .map_err(|e| Failure::core("arbiter", e))?;
+                                let result = sim_run_trial(&scene, &subject, &mut a, &config, seed)
+                                    .map_err(trial_error)?;
+                                let posteriors: Vec<f64> = a
+                                    .log
+                                    .iter()
+                                    .flat_map(|s| {
+                                        let mut row = s.posteriors.clone();
+                                        row.resize(c, 0.0);
+                                        row
+                                    })
+                                    .collect();
+                                Ok((result, posteriors, c, Some(a.log)))
+                            })
+                            .map_err(|e| Failure::input(e.to_string()))?
+                    }
                 }
+            };
+            let (result, posteriors, c, recognition) = run()?;
+            if let Some(path) = &record {
+                let log = to_log::trial_log(
+                    &scene,
+                    &result.trace,
+                    recognition.as_deref(),
+                    config.sample_every,
+                )
+                .map_err(|e| Failure::input(format!("recording the trial: {e}")))?;
+                let task = to_log::task_samples(&result.trace);
+                intent_sim::record::write_trial_file_with_task(path, &log, &task)
+                    .map_err(|e| Failure::file(format!("{}: {e}", path.display())))?;
             }
+            Ok((result, posteriors, c))
         })?;
     trial_dict(py, &result, posteriors, n_classes)
 }
