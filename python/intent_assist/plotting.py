@@ -20,6 +20,7 @@ if TYPE_CHECKING:  # pragma: no cover
     from matplotlib.axes import Axes
 
 __all__ = [
+    "plot_trial",
     "plot_confusion_matrix",
     "plot_distortion_history",
     "plot_psd_frames",
@@ -156,3 +157,27 @@ def plot_confusion_matrix(
     ax.set_xlabel("predicted")
     ax.set_ylabel("true")
     return ax
+
+
+def plot_trial(result: dict, scene: Any = None, axes: Optional[Sequence["Axes"]] = None) -> Sequence["Axes"]:
+    """The paper's two views of one trial (:func:`intent_assist.run_trial`'s
+    result): the velocity components over time with the ground-truth intent
+    shaded (Figs. 8-9), and the trajectory over the scene (Figs. 10-11).
+
+    Args:
+        result: the dict returned by ``run_trial``.
+        scene: the trial's :class:`intent_assist.Scene` (default: the paper's).
+        axes: two axes to draw on (default: a new figure with two).
+    """
+    from ._intent import default_scene, velocity_components
+
+    if axes is None:
+        import matplotlib.pyplot as plt
+
+        _, new = plt.subplots(1, 2, figsize=(11, 4))
+        axes = list(new)
+    scene = default_scene() if scene is None else scene
+    comp = velocity_components(result["velocity"], result["reference"])
+    plot_velocity_components(result["time"], comp[:, 0], comp[:, 1], result["label"], ax=axes[0])
+    plot_trajectory(result["position"], scene.path, scene.targets, scene.obstacles, label="trajectory", ax=axes[1])
+    return axes

@@ -42,3 +42,7 @@ def test_plotting_helpers_draw_on_given_axes():
     assert len(axes[1].patches) == 2
     plotting.plot_psd_frames(ia.psd_frames(np.sin(np.arange(200))), ax=axes[2])
     plt.close(fig)
+    trial = ia.run_trial(seed=1, record_steps=False)
+    drawn = plotting.plot_trial(trial)
+    assert len(drawn) == 2 and drawn[1].lines
+    plt.close("all")
