@@ -30,7 +30,7 @@ import intent_assist as ia
 RNG = np.random.default_rng(2005)
 
 
-def best(fn, repeats=5):
+def best(fn, repeats=7):
     times = []
     for _ in range(repeats):
         t0 = time.perf_counter()
