@@ -1,0 +1,78 @@
+"""intent_assist: motion-intention recognition with multi-stream discrete HMMs
+and haptic assistance for teleoperation (Yu, Dubey & Pernalete, ICRA 2005).
+
+numpy in, numpy out, over the Rust core ``intent-core``:
+
+- PSD framing of a velocity component: :func:`psd_frames`, :class:`PsdFramer`;
+- vector quantisation (LBG): :class:`Codebook`;
+- multi-stream discrete HMMs (Baum-Welch, scoring, Viterbi): :class:`MultiStreamHmm`;
+- the intent classifier (PSD → codebooks → one HMM per class, scikit-learn
+  conventions, JSON model file): :class:`IntentClassifier` over
+  :class:`IntentModel`, and the online :class:`Recognizer`;
+  :func:`velocity_components` splits velocities against reference directions;
+- the simulator: :func:`run_trial` of the synthetic operator in a
+  :class:`Scene` (:func:`default_scene` is the paper's), :func:`subjects`;
+- MCAP logs: :mod:`intent_assist.mcap` (``inspect``, ``replay``);
+- assistance laws and the arbiter: :func:`path_fixture_force`,
+  :func:`attractive_field`, :func:`repulsive_field`, :func:`damping_force`,
+  :class:`Arbiter`;
+- errors: :class:`IntentError` (base), :class:`InputError` (also a
+  ``ValueError``), :class:`IntentFileError` (also an ``OSError``).
+
+Units are SI throughout (m, m/s, N, N/m, s). Heavy calls release the GIL.
+"""
+
+from ._intent import (
+    ACTIVE_LAWS,
+    INTENTS,
+    Arbiter,
+    Codebook,
+    InputError,
+    IntentError,
+    IntentFileError,
+    IntentModel,
+    MultiStreamHmm,
+    PsdFramer,
+    Recognizer,
+    Scene,
+    __version__,
+    attractive_field,
+    damping_force,
+    default_scene,
+    path_fixture_force,
+    psd_frames,
+    repulsive_field,
+    run_trial,
+    subjects,
+    velocity_components,
+)
+from . import mcap, sim
+from .classifier import IntentClassifier
+
+__all__ = [
+    "ACTIVE_LAWS",
+    "INTENTS",
+    "Arbiter",
+    "Codebook",
+    "InputError",
+    "IntentError",
+    "IntentClassifier",
+    "IntentFileError",
+    "IntentModel",
+    "MultiStreamHmm",
+    "PsdFramer",
+    "Recognizer",
+    "Scene",
+    "__version__",
+    "attractive_field",
+    "mcap",
+    "sim",
+    "damping_force",
+    "default_scene",
+    "path_fixture_force",
+    "psd_frames",
+    "repulsive_field",
+    "run_trial",
+    "subjects",
+    "velocity_components",
+]

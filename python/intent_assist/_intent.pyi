@@ -1,0 +1,929 @@
+"""Native part of intent_assist (pyo3 over the Rust core ``intent-core``).
+
+Import :mod:`intent_assist` instead; it re-exports everything here.
+
+Array arguments
+---------------
+Real-valued arguments accept anything ``numpy.asarray`` turns into a real
+array (bool, integer or float dtypes). A C-contiguous ``float32`` or
+``float64`` array is borrowed without a copy; anything else (other dtypes,
+lists, non-contiguous or byte-swapped arrays) is first converted with
+``numpy.ascontiguousarray(x, dtype=numpy.float64)``. The PSD and VQ kernels
+compute in ``float32``: ``float64`` data is narrowed inside the call (with
+the GIL released), and a value beyond ``float32``'s range (about ±3.4e38)
+is rejected like an infinity. Complex, string and object data are refused.
+
+Symbol arguments (HMM observations) accept any integer dtype, borrowed when
+C-contiguous, with values in ``0 .. n_symbols - 1`` of their stream; floats
+are refused so a symbol is never silently truncated.
+
+Every problem with an argument (dtype, shape, NaN or infinity, sizes that do
+not match, values out of range) raises :class:`InputError`, which is also a
+``ValueError``; the message names the argument and, for arrays, the index.
+Every call that loops over data releases the GIL while it computes.
+
+Units are SI throughout: m, m/s, N, N/m, N·s/m, s.
+"""
+
+from typing import Final, Iterable, Literal, Optional, Sequence, TypedDict, Union, final
+
+import numpy as np
+import numpy.typing as npt
+
+__all__ = [
+    "psd_frames",
+    "PsdFramer",
+    "Codebook",
+    "MultiStreamHmm",
+    "attractive_field",
+    "damping_force",
+    "path_fixture_force",
+    "repulsive_field",
+    "Arbiter",
+    "IntentError",
+    "InputError",
+    "IntentFileError",
+    "velocity_components",
+    "IntentModel",
+    "Recognizer",
+    "default_scene",
+    "mcap_inspect",
+    "mcap_replay",
+    "run_trial",
+    "subjects",
+    "Scene",
+    "__version__",
+    "ACTIVE_LAWS",
+    "INTENTS",
+]
+
+__version__: Final[str]
+
+INTENTS: Final[list[str]]
+"""The intent classes in index order (paper Table 2):
+``["following", "aligning", "avoiding", "stopping"]``."""
+
+ACTIVE_LAWS: Final[list[str]]
+"""Names of the arbiter's active-law codes, in code order: ``"none"``,
+``"path_fixture"``, ``"fixture_suspended"``, ``"target_field"``,
+``"obstacle_field"``, ``"damping"``, ``"custom"``."""
+
+_ArrayLike = npt.ArrayLike
+_Float32Array = npt.NDArray[np.float32]
+_Float64Array = npt.NDArray[np.float64]
+_IntentLike = Union[None, int, str]
+
+class IntentError(Exception):
+    """Base class of every error raised by intent_assist."""
+
+class InputError(IntentError, ValueError):
+    """An argument is invalid: wrong dtype or shape, a NaN or infinite value,
+    sizes that do not match, a value out of range, or data a model cannot
+    explain. Also a ValueError."""
+
+class IntentFileError(IntentError, OSError):
+    """A file cannot be read or written as asked: missing, unreadable,
+    corrupt, truncated or of a foreign format. Also an OSError."""
+
+# --- PSD framing (paper §3.1, eq. 3) ------------------------------------------
+
+def psd_frames(
+    x: _ArrayLike, k: int = 16, hop: int = 8, window: Literal["hamming", "hamming_periodic"] = "hamming"
+) -> _Float32Array:
+    """One-sided power spectral density of every whole frame of ``x``.
+
+    Frames of ``k`` samples start every ``hop`` samples (the paper: k = 16,
+    hop 8 on velocity sampled at 100 Hz); a frame exists only if all its
+    samples do. Each frame is multiplied by a Hamming window h and
+    transformed (z = FFT(h·x)); bin i of its PSD is ``|z_0|²/H`` for i = 0,
+    ``2|z_i|²/H`` for 0 < i < k/2 and ``|z_{k/2}|²/H`` for i = k/2, with
+    ``H = k·Σh²`` (paper eq. 3). This equals ``scipy.signal.spectrogram(x,
+    fs=k, window=h, nperseg=k, noverlap=k-hop, detrend=False,
+    scaling="density", mode="psd")[2].T``; multiply by ``k / fs`` for a
+    density per hertz at a real sample rate ``fs``.
+
+    Args:
+        x: the signal, shape (n_samples,), any unit u (velocity: m/s).
+        k: frame length in samples: 8, 16, 32, 64, 128 or 256.
+        hop: samples between frame starts, 1 ≤ hop ≤ k.
+        window: ``"hamming"``, the symmetric window of ``numpy.hamming(k)``
+            (the default, as MATLAB's ``hamming``), or ``"hamming_periodic"``,
+            the window of ``scipy.signal.get_window("hamming", k)``.
+
+    Returns:
+        float32 array of shape (n_frames, k // 2 + 1), in u² per bin, with
+        ``n_frames = (n_samples - k) // hop + 1`` (0 if n_samples < k).
+
+    Raises:
+        InputError: bad ``k``, ``hop`` or ``window``; ``x`` not 1-D, not real,
+            or holding a NaN or infinity (the message gives its index).
+    """
+
+@final
+class PsdFramer:
+    """Streaming form of :func:`psd_frames`: push samples, get the PSD of each
+    frame as it completes, with values bit-identical to the batch function.
+
+    A rejected (non-finite) sample is not consumed: the framer stays exactly
+    as before the call.
+    """
+
+    def __new__(cls, k: int = 16, hop: int = 8, window: Literal["hamming", "hamming_periodic"] = "hamming") -> "PsdFramer":
+        """A framer with an empty buffer; arguments as :func:`psd_frames`."""
+    @property
+    def k(self) -> int:
+        """Frame length in samples."""
+    @property
+    def hop(self) -> int:
+        """Samples between frame starts."""
+    @property
+    def window(self) -> str:
+        """``"hamming"`` or ``"hamming_periodic"``."""
+    @property
+    def n_bins(self) -> int:
+        """Bins per PSD: k // 2 + 1."""
+    @property
+    def buffered(self) -> int:
+        """Samples held toward the next frame (0 .. k - 1)."""
+    def reset(self) -> None:
+        """Forgets the buffered samples; the next frame starts with the next sample."""
+    def push(self, sample: float) -> Optional[_Float32Array]:
+        """Pushes one sample; returns the PSD (shape (n_bins,)) of the frame it
+        completes, or None.
+
+        Raises:
+            InputError: ``sample`` is NaN, infinite or beyond float32's range.
+        """
+    def push_many(self, x: _ArrayLike) -> _Float32Array:
+        """Pushes many samples; returns the PSDs of the frames they complete,
+        shape (n_frames, n_bins), oldest first.
+
+        Raises:
+            InputError: ``x`` is not 1-D or holds a NaN or infinity (nothing
+                is consumed then).
+        """
+
+# --- vector quantisation (LBG) ----------------------------------------------
+
+@final
+class Codebook:
+    """A vector-quantisation codebook: ``size`` codewords of ``dim`` float32
+    components, nearest-codeword encoding (Euclidean; ties go to the lowest
+    index).
+
+    Train one with :meth:`train` (Linde, Buzo & Gray 1980, splitting form) or
+    wrap given codewords with ``Codebook(codewords)``. Picklable.
+    """
+
+    def __new__(cls, codewords: _ArrayLike) -> "Codebook":
+        """A codebook holding ``codewords``, shape (size, dim), finite."""
+    @staticmethod
+    def train(
+        vectors: _ArrayLike,
+        size: int,
+        *,
+        seed: int = 0,
+        tol: float = 1e-3,
+        max_iter: int = 100,
+        split: Literal["worst-half", "double"] = "worst-half",
+        split_epsilon: float = 0.01,
+    ) -> "Codebook":
+        """Trains a codebook of ``size`` codewords on ``vectors`` by LBG.
+
+        Starts from the global mean; each round splits codewords c into
+        c ± ε·max(|c|, s) (s: the data's RMS spread, so zero components split
+        too) and runs Lloyd iterations until the relative improvement
+        (D_prev − D)/D ≤ ``tol`` or ``max_iter`` iterations. Empty cells are
+        refilled from the most populated cell, never left dead. ``split``:
+        ``"worst-half"`` splits the ⌈K/2⌉ cells of largest distortion per
+        round (default), ``"double"`` splits every cell (HTK, SPTK). Any size
+        ≥ 1 is reached exactly. Deterministic for a ``seed``.
+
+        Args:
+            vectors: training vectors, shape (n_vectors, dim), n_vectors ≥ size.
+            size: number of codewords, 1 .. 65536.
+            seed: seed of the generator that picks refill vectors.
+            tol: relative-improvement threshold (≥ 0).
+            max_iter: Lloyd iterations allowed per codebook size (≥ 1).
+            split: the splitting schedule.
+            split_epsilon: relative split perturbation ε, in (0, 1).
+
+        Raises:
+            InputError: bad shapes or settings, fewer vectors than codewords,
+                a NaN or infinity.
+        """
+    @property
+    def size(self) -> int:
+        """Number of codewords."""
+    @property
+    def dim(self) -> int:
+        """Components per codeword."""
+    @property
+    def codewords(self) -> _Float32Array:
+        """The codewords, shape (size, dim), float32 (a copy)."""
+    @property
+    def distortion_history_(self) -> _Float64Array:
+        """Mean squared distance (per vector) after every assignment of
+        training: one entry for the mean, then per split round one entry per
+        Lloyd iteration. Non-increasing within each codebook size. Empty for
+        a codebook made from given codewords."""
+    @property
+    def history_sizes_(self) -> npt.NDArray[np.int64]:
+        """Codebook size at every entry of :attr:`distortion_history_`."""
+    @property
+    def converged_(self) -> bool:
+        """Whether every size reached ``tol`` within ``max_iter`` iterations."""
+    @property
+    def n_iter_(self) -> int:
+        """Lloyd iterations run over all sizes."""
+    @property
+    def dead_codewords_(self) -> int:
+        """Codewords no training vector was nearest to (0 unless the training
+        set has fewer distinct vectors than ``size``)."""
+    def encode(self, vectors: _ArrayLike) -> npt.NDArray[np.uint16]:
+        """Index of the nearest codeword of every vector, shape (n_vectors,),
+        uint16. ``vectors`` has shape (n_vectors, dim).
+
+        Raises:
+            InputError: wrong shape, a NaN or infinity.
+        """
+    def distortion(self, vectors: _ArrayLike) -> float:
+        """Mean over ``vectors`` (shape (n_vectors, dim), at least one) of the
+        squared Euclidean distance to the nearest codeword.
+
+        Raises:
+            InputError: wrong shape, no vectors, a NaN or infinity.
+        """
+    def __len__(self) -> int:
+        """Number of codewords."""
+
+# --- multi-stream discrete HMM (paper §3.2) ----------------------------------
+
+@final
+class MultiStreamHmm:
+    """A discrete HMM with N states and S independent observation streams,
+    stream s with an alphabet of M_s symbols: b_j(O_t) = Π_s b_j^s(O_t^s)
+    (paper eq. 7). Probabilities and log-likelihoods are float64; logs are
+    natural.
+
+    An observation sequence is an integer array of shape (T, S), or (T,)
+    for a single stream. A set of sequences is any iterable of such arrays
+    (a numpy array is iterated along its first axis: an (n, T) array is n
+    one-stream sequences). Picklable.
+    """
+
+    def __new__(
+        cls,
+        n_states: int,
+        n_symbols: Union[int, Sequence[int]],
+        *,
+        topology: Literal["left-right", "ergodic"] = "left-right",
+        max_jump: int = 1,
+        seed: int = 0,
+    ) -> "MultiStreamHmm":
+        """A model with deterministic random parameters drawn from ``seed``.
+
+        ``n_symbols`` is one alphabet size per stream (an int for one
+        stream). ``"left-right"`` (the paper's Bakis model) allows i → j only
+        for i ≤ j ≤ i + ``max_jump`` and starts in state 0; ``"ergodic"``
+        allows every transition. Every free entry starts at a uniform draw in
+        [0.5, 1.5) normalised per row, so no free parameter starts near zero.
+
+        Raises:
+            InputError: zero states or symbols, an unknown topology.
+        """
+    @staticmethod
+    def from_params(startprob: _ArrayLike, transmat: _ArrayLike, emissionprob: Union[_ArrayLike, Sequence[_ArrayLike]]) -> "MultiStreamHmm":
+        """A model with the given parameters.
+
+        Args:
+            startprob: π, shape (N,).
+            transmat: A, shape (N, N), ``transmat[i, j] = P(q_{t+1}=j | q_t=i)``.
+            emissionprob: one (N, M_s) matrix per stream (a list), or one
+                (N, M) array for a single stream.
+
+        The topology is read from ``transmat``: left-right (with the largest
+        forward jump) if no transition goes backward, else ergodic. Zeros in
+        π and A are structural: training keeps them zero.
+
+        Raises:
+            InputError: a shape mismatch, a NaN or infinity, a negative entry
+                or a row whose sum differs from 1 by more than 1e-6.
+        """
+    @property
+    def n_states(self) -> int:
+        """Number of hidden states N."""
+    @property
+    def n_symbols(self) -> list[int]:
+        """Alphabet size M_s of every stream."""
+    @property
+    def n_streams(self) -> int:
+        """Number of streams S."""
+    @property
+    def topology(self) -> str:
+        """``"left-right"`` or ``"ergodic"``."""
+    @property
+    def max_jump(self) -> Optional[int]:
+        """Largest forward jump of a left-right model; None if ergodic."""
+    @property
+    def startprob_(self) -> _Float64Array:
+        """Initial state distribution π, shape (N,) (a copy)."""
+    @property
+    def transmat_(self) -> _Float64Array:
+        """Transition matrix A, shape (N, N) (a copy)."""
+    @property
+    def emissionprob_(self) -> list[_Float64Array]:
+        """One emission matrix per stream, shape (N, M_s) each (copies)."""
+    @property
+    def history_(self) -> _Float64Array:
+        """Total log-likelihood of the training set at every E-step of the
+        last :meth:`fit` (each entry scores the parameters before that
+        iteration's update). Non-decreasing."""
+    @property
+    def converged_(self) -> bool:
+        """Whether the last :meth:`fit` reached its tolerance before ``n_iter``."""
+    @property
+    def n_iter_(self) -> int:
+        """Iterations run by the last :meth:`fit`."""
+    def fit(
+        self, sequences: Iterable[_ArrayLike], *, n_iter: int = 100, tol: float = 1e-4, emission_floor: float = 1e-6
+    ) -> "MultiStreamHmm":
+        """Baum–Welch (scaled forward-backward; Rabiner 1989 eq. 109-110 for
+        several sequences) starting from the current parameters; returns self.
+
+        Stops after iteration k ≥ 2 when ``L_k − L_{k−1} ≤ tol·|L_{k−1}|``
+        (a relative gain; hmmlearn's ``tol`` is absolute), or after
+        ``n_iter`` iterations; stopping at ``n_iter`` is not an error (see
+        :attr:`converged_`). Structural zeros of π and A stay exactly zero.
+
+        ``emission_floor`` is an additive pseudo-count ε ≥ 0 (expected
+        observations per symbol and state) in the emission update:
+        ``b_j^s(k) = (n_jk + ε) / (Σ_k' n_jk' + M_s·ε)``, where n_jk is the
+        expected number of times state j emitted symbol k in stream s. Every
+        emission probability after fitting is then ≥ ε / (n_j + M_s·ε) > 0,
+        so a symbol unseen in training does not score −∞ later. For one
+        stream this is hmmlearn's ``CategoricalHMM(emissionprob_prior=1 + ε)``;
+        ε = 0 is pure maximum likelihood (hmmlearn's default).
+
+        Raises:
+            InputError: an empty set, a sequence of the wrong shape, a symbol
+                outside its alphabet, bad settings, or a sequence with
+                probability zero under the current model (the model is then
+                left unchanged).
+        """
+    def score(self, seq: _ArrayLike) -> float:
+        """Natural-log likelihood ln P(seq | model) by the scaled forward
+        algorithm (paper eq. 5-6), exact for long sequences; ``-inf`` for a
+        sequence the model cannot produce (hmmlearn raises instead).
+
+        Raises:
+            InputError: wrong shape, an empty sequence, a symbol out of range.
+        """
+    def score_samples(self, sequences: Iterable[_ArrayLike]) -> _Float64Array:
+        """ln P(seq | model) of every sequence, shape (n_sequences,).
+
+        Note: hmmlearn's ``score_samples`` returns posteriors instead; here
+        it is the per-sequence form of :meth:`score`.
+        """
+    def viterbi(self, seq: _ArrayLike) -> tuple[float, npt.NDArray[np.int64]]:
+        """The most likely state path and its log-probability: returns
+        ``(ln P(seq, path | model), path)``, path of shape (T,), ties to the
+        lowest state (Viterbi 1967; Rabiner 1989 eq. 32-35). For an
+        impossible sequence: ``(-inf, zeros)``."""
+    def posteriors(self, seq: _ArrayLike) -> _Float64Array:
+        """State posteriors γ_t(i) = P(q_t = i | seq, model), shape (T, N),
+        rows summing to one.
+
+        Raises:
+            InputError: as :meth:`score`, and for a sequence of probability zero.
+        """
+
+# --- assistance laws (paper §4) ----------------------------------------------
+
+def path_fixture_force(positions: _ArrayLike, path: _ArrayLike, stiffness: float = 500.0) -> _Float64Array:
+    """The virtual-fixture force of paper eq. 11 at every position:
+    ``stiffness · (c − p)`` with c the closest point of the polyline ``path``
+    (first segment extended backwards, last one forwards, so there is no
+    tangential force past the ends), i.e. a spring orthogonal to the path.
+
+    Args:
+        positions: shape (2,) or (n, 2) (planar) or (3,) / (n, 3), m.
+        path: waypoints, shape (n_vertices, d), at least two, m.
+        stiffness: k_o, N/m (the paper: 0.5 N/mm = 500 N/m), ≥ 0.
+
+    Returns:
+        Forces in N, shaped like ``positions``. The obstacle switch-off of
+        eq. 11 is applied by :class:`Arbiter`, not here.
+    """
+
+def attractive_field(
+    positions: _ArrayLike, centre: _ArrayLike, radius: float, stiffness: float = 20.0, core_radius: float = 0.002
+) -> _Float64Array:
+    """The attractive field of paper eq. 12: toward ``centre`` with magnitude
+    ``stiffness · (radius − d)`` for d = ‖centre − p‖ ≤ ``radius``, zero
+    outside. Inside ``core_radius`` the force falls linearly to zero at the
+    centre (eq. 12 has no direction there).
+
+    Args:
+        positions: shape (d,) or (n, d), d = 2 or 3, m.
+        centre: shape (d,), m.
+        radius: field radius (not the object's), m, ≥ 0.
+        stiffness: N/m (the paper: 0.02 N/mm = 20 N/m), ≥ 0.
+        core_radius: m, > 0.
+
+    Returns:
+        Forces in N, shaped like ``positions``.
+    """
+
+def repulsive_field(
+    positions: _ArrayLike, centre: _ArrayLike, radius: float, stiffness: float = 20.0, core_radius: float = 0.002
+) -> _Float64Array:
+    """The repulsive field of paper eq. 13: the negative of
+    :func:`attractive_field` (away from ``centre`` within ``radius``)."""
+
+def damping_force(velocities: _ArrayLike, coefficient: float) -> _Float64Array:
+    """Viscous damping ``−coefficient · v`` (coefficient in N·s/m, ≥ 0) for
+    velocities of shape (d,) or (n, d) in m/s; forces in N."""
+
+class _ArbiterTick(TypedDict):
+    """What :meth:`Arbiter.update` returns."""
+
+    force: _Float64Array
+    active: str
+    active_index: int
+    blend: float
+    saturated: bool
+    rate_limited: bool
+    blending: bool
+    fault: Optional[str]
+
+class _ArbiterTrace(TypedDict):
+    """What :meth:`Arbiter.update_many` returns: one row per tick."""
+
+    force: _Float64Array
+    active: npt.NDArray[np.int8]
+    active_index: npt.NDArray[np.int64]
+    blend: _Float64Array
+    saturated: npt.NDArray[np.bool_]
+    rate_limited: npt.NDArray[np.bool_]
+    blending: npt.NDArray[np.bool_]
+    fault: npt.NDArray[np.bool_]
+
+@final
+class Arbiter:
+    """Maps the decided intent to the active law and gives one safe planar
+    force per servo tick (paper §4): following → path fixture (off within
+    an obstacle's field radius, eq. 11), aligning → the nearest target's
+    attractive field, avoiding → the nearest obstacle's repulsive field,
+    stopping → ``stopping_damping`` (default none), None → no force.
+
+    Every switch of law is blended linearly over ``blend_time`` (also the
+    start-up ramp), ``damping`` adds viscous damping, the total is clamped
+    to ``force_limit`` (keeping its direction) and, if set, its change is
+    limited to ``rate_limit·dt`` per tick. The output is always finite with
+    norm ≤ ``force_limit``: a NaN or infinite state, scene value or dt gives
+    zero force and a fault flag, never an exception.
+
+    The scene is passed with each call: ``path`` (n_vertices, 2) waypoints,
+    ``targets`` and ``obstacles`` (n, 3) rows ``[x, y, radius]`` of the
+    objects themselves (fields reach ``target_margin`` / ``obstacle_margin``
+    beyond them); all in m.
+    """
+
+    def __new__(
+        cls,
+        *,
+        fixture_stiffness: float = 500.0,
+        target_stiffness: float = 20.0,
+        target_margin: float = 0.012,
+        obstacle_stiffness: float = 20.0,
+        obstacle_margin: float = 0.015,
+        core_radius: float = 0.002,
+        stopping_damping: float = 0.0,
+        damping: float = 0.0,
+        blend_time: float = 0.05,
+        force_limit: float = 3.3,
+        rate_limit: Optional[float] = None,
+    ) -> "Arbiter":
+        """An arbiter starting from zero force.
+
+        Args:
+            fixture_stiffness: path fixture k_o, N/m (paper: 500).
+            target_stiffness: target field k, N/m (paper: 20).
+            target_margin: target field radius minus the target's, m.
+            obstacle_stiffness: obstacle field k, N/m (paper: 20).
+            obstacle_margin: obstacle field radius minus the obstacle's, m;
+                also where the fixture switches off.
+            core_radius: central ramp of both fields, m.
+            stopping_damping: damping while stopping, N·s/m.
+            damping: viscous damping added to every law, N·s/m.
+            blend_time: blend duration on every switch, s (0: instant).
+            force_limit: limit on the force norm, N (a Geomagic Touch: 3.3).
+            rate_limit: limit on the change of force, N/s, or None.
+
+        Raises:
+            InputError: a NaN, infinite or out-of-range setting.
+        """
+    @staticmethod
+    def paper() -> "Arbiter":
+        """The paper's assistance: default laws switched instantly (no
+        blending), no damping, no rate limit; the force clamp stays."""
+    @property
+    def config(self) -> dict[str, Optional[float]]:
+        """The settings, keyed as the constructor's arguments."""
+    @property
+    def force(self) -> _Float64Array:
+        """The force of the last tick, N, shape (2,)."""
+    def reset(self) -> None:
+        """Back to zero force and no law; the next force ramps in."""
+    def update(
+        self,
+        intent: _IntentLike,
+        position: _ArrayLike,
+        velocity: _ArrayLike,
+        dt: float,
+        *,
+        path: Optional[_ArrayLike] = None,
+        targets: Optional[_ArrayLike] = None,
+        obstacles: Optional[_ArrayLike] = None,
+    ) -> _ArbiterTick:
+        """One servo tick.
+
+        Args:
+            intent: None (no decision), a name from :data:`INTENTS`, or its
+                index (-1 = None).
+            position: end-effector position, shape (2,), m.
+            velocity: end-effector velocity, shape (2,), m/s.
+            dt: time since the previous tick, s (> 0; 0.001 at 1 kHz).
+
+        Returns:
+            ``force`` (N, shape (2,)), ``active`` (a name from
+            :data:`ACTIVE_LAWS`), ``active_index`` (target / obstacle index,
+            -1 if none), ``blend`` progress (0-1), the ``saturated``,
+            ``rate_limited`` and ``blending`` flags, and ``fault`` (None, or
+            why the force is zero).
+
+        Raises:
+            InputError: an unknown intent, arrays of the wrong shape, a scene
+                object with a negative radius.
+        """
+    def update_many(
+        self,
+        intents: Union[_ArrayLike, Sequence[_IntentLike]],
+        positions: _ArrayLike,
+        velocities: _ArrayLike,
+        dt: float,
+        *,
+        path: Optional[_ArrayLike] = None,
+        targets: Optional[_ArrayLike] = None,
+        obstacles: Optional[_ArrayLike] = None,
+    ) -> _ArbiterTrace:
+        """:meth:`update` for n ticks in order, one per row (the state carries
+        over from tick to tick, as n calls would).
+
+        Args:
+            intents: n intents: an integer array (-1 = None) or a sequence of
+                names / None / indices.
+            positions, velocities: shape (n, 2), m and m/s.
+
+        Returns:
+            Arrays of n rows: ``force`` (n, 2), ``active`` (int8 codes into
+            :data:`ACTIVE_LAWS`), ``active_index``, ``blend``, and the bool
+            flags ``saturated``, ``rate_limited``, ``blending``, ``fault``.
+        """
+
+# --- trained model, window classification, online recogniser (paper §3) -------
+
+def velocity_components(velocities: _ArrayLike, references: _ArrayLike) -> _Float64Array:
+    """Splits planar velocities against reference directions (paper eq.
+    8-10): returns rows ``[v_p, v_o]`` with v_p = v·d and v_o the part across
+    d, signed along d's left normal (d normalised here). A zero-length or
+    non-finite reference gives ``[0, |v|]``.
+
+    Args:
+        velocities: shape (n, 2), m/s, finite.
+        references: shape (n, 2), any length (toward the target, or the path
+            tangent).
+
+    Returns:
+        shape (n, 2), m/s.
+    """
+
+@final
+class IntentModel:
+    """A trained intent model: two codebooks (velocity along and across the
+    reference), one multi-stream HMM per class and the recogniser settings;
+    the content of the versioned JSON model file (``format =
+    "intent-model"``, ``version = 1``, documented in intent-sim's ``model``
+    module). Immutable and picklable. :class:`IntentClassifier` is the
+    scikit-learn-style front end.
+    """
+
+    def __new__(cls, text: str) -> "IntentModel":
+        """A model from the JSON text of a model file.
+
+        Raises:
+            InputError: not a model file, another version, a bad field (the
+                message names its JSON path) or invalid probabilities.
+        """
+    @staticmethod
+    def train(
+        windows: Iterable[_ArrayLike],
+        labels: _ArrayLike,
+        classes: Sequence[str],
+        *,
+        codebook_size: int = 32,
+        n_states: int = 5,
+        topology: str = "left-right",
+        max_jump: int = 1,
+        n_iter: int = 50,
+        tol: float = 1e-4,
+        emission_floor: float = 1e-2,
+        window: int = 8,
+        features: str = "power",
+        log_floor: float = 1e-6,
+        k: int = 16,
+        hop: int = 8,
+        sample_rate: float = 100.0,
+        hysteresis: float = 0.16,
+        lbg_tol: float = 1e-4,
+        lbg_max_iter: int = 100,
+        seed: int = 0,
+    ) -> "IntentModel":
+        """Trains a model (paper §3): every window's two components are
+        framed into PSD vectors (``k``, ``hop``, symmetric Hamming) and
+        turned into features; one LBG codebook per stream is trained on all
+        frames; each window becomes a sequence of symbol pairs; one HMM per
+        class is trained by Baum–Welch (left-right models held to start in
+        state 0) from a seeded random start (class c uses seed + 1 + c).
+        Priors are uniform.
+
+        Args:
+            windows: (T, 2) arrays of (v_p, v_o), m/s, at least one frame each.
+            labels: one class index per window, into ``classes``.
+            classes: class names, in model order.
+            window: W, frames of the online recogniser's window (≤ 64).
+            hysteresis: time a new class must lead before the online
+                decision switches, s.
+            Other arguments as :class:`IntentClassifier` and
+            :meth:`Codebook.train` (``lbg_tol``, ``lbg_max_iter``).
+
+        Raises:
+            InputError: a class without windows, a window shorter than one
+                frame, fewer frames than codewords, bad settings, a NaN.
+        """
+    @staticmethod
+    def load(path: str) -> "IntentModel":
+        """Reads a model file.
+
+        Raises:
+            IntentFileError: missing or unreadable, not a model file, another
+                version, a bad field or invalid probabilities (the message
+                names the file).
+        """
+    def save(self, path: str) -> None:
+        """Writes the model file (pretty JSON) atomically: a temporary file in
+        the same folder, then a rename.
+
+        Raises:
+            IntentFileError: the file cannot be written.
+        """
+    def to_json(self) -> str:
+        """The JSON text of the model file."""
+    @property
+    def classes(self) -> list[str]:
+        """Class names, in model order."""
+    @property
+    def priors(self) -> _Float64Array:
+        """Class priors, in model order (sum 1)."""
+    @property
+    def settings(self) -> dict[str, Union[int, float, str]]:
+        """The recogniser settings: k, hop, features (and log_floor), window,
+        min_frames, sample_rate (Hz), hysteresis (s), window_samples."""
+    @property
+    def codebooks(self) -> list[Codebook]:
+        """The two codebooks (parallel stream, then orthogonal), as copies."""
+    @property
+    def hmms(self) -> list[MultiStreamHmm]:
+        """The class models, in class order, as copies."""
+    def classify(
+        self, windows: Iterable[_ArrayLike]
+    ) -> tuple[_Float64Array, _Float64Array, npt.NDArray[np.int64]]:
+        """Scores whole windows ((T, 2) arrays of v_p, v_o) under every class:
+        returns ``(log_likelihoods, posteriors, predicted)``, the first two of
+        shape (n_windows, n_classes), ``predicted`` the argmax class index
+        (-1 when the window is impossible under every class)."""
+
+@final
+class Recognizer:
+    """The online recogniser (SPEC §3.5): push one velocity sample with its
+    reference direction at the model's sample rate (100 Hz); every hop a
+    frame completes, the last W frames are scored under every class, and the
+    decision switches only when a new class has led for the model's
+    hysteresis time.
+    """
+
+    def __new__(cls, model: IntentModel) -> "Recognizer":
+        """A fresh recogniser for ``model``."""
+    @property
+    def classes(self) -> list[str]:
+        """Class names, in model order."""
+    @property
+    def decision(self) -> Optional[str]:
+        """The current decision, or None before the window first fills."""
+    @property
+    def posteriors_(self) -> _Float64Array:
+        """Class posteriors of the latest scored window."""
+    @property
+    def log_likelihoods_(self) -> _Float64Array:
+        """Class log-likelihoods of the latest scored window."""
+    @property
+    def samples(self) -> int:
+        """Samples pushed since construction or the last reset."""
+    def reset(self) -> None:
+        """Forgets everything heard so far (call it across a gap in the data)."""
+    def push(self, velocity: _ArrayLike, reference: _ArrayLike) -> tuple[Optional[str], float]:
+        """Pushes one sample: velocity (2,) in m/s, reference direction (2,)
+        (any length; zero or non-finite holds the last valid direction).
+        Returns ``(decision, posterior of the decision)`` (None, 0.0 before
+        the first decision).
+
+        Raises:
+            InputError: a non-finite velocity (nothing is consumed).
+        """
+    def push_many(
+        self, velocities: _ArrayLike, references: _ArrayLike
+    ) -> tuple[npt.NDArray[np.int64], _Float64Array]:
+        """:meth:`push` for n samples (rows of (n, 2) arrays), exactly as n
+        calls would: returns the decision index after each sample (-1 for
+        none; names in :attr:`classes`) and its posterior.
+
+        Raises:
+            InputError: a non-finite velocity (checked before anything is consumed).
+        """
+
+# --- the simulator (paper §5; SPEC §4) -------------------------------------------
+
+@final
+class Scene:
+    """A validated planar task scene, SI units: the origin (start and end),
+    targets visited in order (each acquired after a dwell inside it),
+    obstacles, and the nominal path origin → targets → origin. The JSON file
+    format is documented in intent-sim's ``scene`` module (``"units"``:
+    ``"m"`` or ``"mm"``). Immutable and picklable.
+    """
+
+    @staticmethod
+    def default() -> "Scene":
+        """The paper's scene (§5.1): object at (−80, 50) mm, destination at
+        (80, 50) mm (8 mm radius), obstacle at (0, 45) mm (15 mm radius),
+        end-effector 5 mm."""
+    @staticmethod
+    def from_file(path: str) -> "Scene":
+        """Reads a scene file (JSON).
+
+        Raises:
+            IntentFileError: unreadable, not JSON, a missing or unknown field,
+                or an invalid value (the message names the file and field).
+        """
+    @staticmethod
+    def from_json(text: str) -> "Scene":
+        """A scene from JSON text.
+
+        Raises:
+            InputError: as :meth:`from_file`, for text.
+        """
+    def to_json(self, units: Literal["m", "mm"] = "m") -> str:
+        """The scene as JSON text with lengths in ``units``."""
+    @property
+    def origin(self) -> _Float64Array:
+        """Start and end point, m, shape (2,)."""
+    @property
+    def targets(self) -> _Float64Array:
+        """Targets in visiting order, rows ``[x, y, radius]``, m."""
+    @property
+    def obstacles(self) -> _Float64Array:
+        """Obstacles, rows ``[x, y, radius]``, m."""
+    @property
+    def path(self) -> _Float64Array:
+        """The nominal path origin → targets → origin, m, shape (k, 2)."""
+    @property
+    def end_effector_radius(self) -> float:
+        """Radius of the end-effector sphere, m."""
+
+def default_scene() -> Scene:
+    """The paper's scene; the same as :meth:`Scene.default`."""
+
+def subjects() -> list[str]:
+    """Names of the four simulated subjects (different speed, noise and
+    tremor), in index order."""
+
+def run_trial(
+    scene: Optional[Scene] = None,
+    subject: Union[None, int, str] = None,
+    assist: Literal["off", "on", "oracle"] = "off",
+    seed: int = 0,
+    *,
+    model: Optional[IntentModel] = None,
+    arbiter: Optional[Arbiter] = None,
+    time_cap: float = 60.0,
+    record_steps: bool = True,
+    record: Optional[str] = None,
+) -> dict:
+    """Runs one closed-loop trial: the synthetic operator moves the simulated
+    device (rapier2d, 1 kHz) through the scene's task; recognition samples
+    are taken at 100 Hz. Deterministic for a seed.
+
+    Args:
+        scene: the task (default: the paper's).
+        subject: index into :func:`subjects` or a name (default: subject 1).
+        assist: ``"off"`` (no force), ``"on"`` (``model``'s online
+            recogniser decides the intent, the arbiter applies the law) or
+            ``"oracle"`` (the arbiter applies the law of the ground-truth
+            intent: perfect recognition, the laws alone).
+        seed: seed of the operator's noise.
+        model: the trained :class:`IntentModel` for ``assist="on"``.
+        arbiter: the arbiter settings (default ``Arbiter()``; its state is
+            not used).
+        time_cap: longest simulated time, s.
+        record_steps: also return the 1 kHz steps.
+        record: write the trial to this MCAP file (as ``intent sim`` does:
+            the project's JSON channels, Foxglove scene and pose, the task
+            channel; atomically).
+
+    Returns:
+        A dict of numpy arrays at 100 Hz: ``time`` (s), ``position`` (m,
+        (n, 2)), ``velocity`` (m/s), ``reference`` (unit direction),
+        ``label`` (ground-truth intent index), ``decision`` (recogniser's
+        decision, -1 for none), ``progress`` along the path, ``posteriors``
+        ((n, C), only with ``assist="on"``); ``steps``: a dict of 1 kHz
+        arrays ``time``, ``position``, ``velocity``, ``force`` (assistance,
+        N), ``operator_force``, ``label``, ``assist_label``, ``in_contact``
+        (empty without ``record_steps``); ``metrics``: ``completed``,
+        ``execution_time`` (s), ``path_error`` (m), peak and RMS assistance
+        force (N), contacts, goal entries, sub-movement counts; ``digest``: a
+        hash of the trace (equal for equal trials).
+
+    Raises:
+        InputError: an unknown subject or mode, ``assist="on"`` without a
+            model or with a model whose classes are not the intents in the
+            paper's order, bad settings.
+        IntentFileError: ``record`` cannot be written.
+    """
+
+# --- MCAP logs (exposed as intent_assist.mcap.inspect / .replay) ----------------
+
+def mcap_inspect(path: str) -> dict:
+    """Reads an MCAP file linearly (chunk CRCs checked) and describes it:
+    ``file``, ``file_len``, ``profile``, ``library``, ``messages``,
+    ``chunks``, ``compressions``, ``attachments``, ``metadata``,
+    ``duration_s``, ``channels`` (per channel: ``id``, ``topic``,
+    ``schema``, ``schema_encoding``, ``message_encoding``, ``messages``,
+    first and last log time in ns), ``faults`` (one message each, with the
+    byte offset), ``damaged``, ``truncated``. A damaged file is described up
+    to its fault, not refused.
+
+    Raises:
+        IntentFileError: missing, unreadable or not an MCAP file.
+    """
+
+def mcap_replay(
+    path: str,
+    model: Optional[IntentModel] = None,
+    scene: Optional[Scene] = None,
+    topic: Optional[str] = None,
+    *,
+    reference: Optional[Literal["scene", "heading"]] = None,
+    heading_window: float = 0.25,
+    max_gap: float = 0.1,
+    units: Literal["m", "mm"] = "m",
+    arbiter: Optional[Arbiter] = None,
+) -> dict:
+    """Replays a log through the online recogniser and the arbiter, as
+    ``intent replay`` does: the velocity stream of ``topic`` (found by schema
+    when None: the project's device state, or ROS 2 PoseStamped /
+    TwistStamped / Vector3Stamped) resampled to the model rate, split at gaps
+    longer than ``max_gap`` s; the reference is the scene's task direction
+    (``scene``, or the log's scene channel) or the recent heading.
+
+    Args:
+        model: the trained model (default: the built-in model, trained on
+            simulated trials).
+        units: length unit of the log's positions/velocities.
+
+    Returns:
+        The summary of ``intent replay --json`` (``file``, ``topic``,
+        ``messages_read``, ``samples``, ``duration_s``, ``time_per_class_s``,
+        ``switches``, ``accuracy``, ``confusion``, ``warnings``,
+        ``truncated``) plus ``latency`` (where the log has labels),
+        ``reference``, ``scene_source``, ``segments``, ``classes``, the
+        per-sample arrays ``time`` (s), ``segment``, ``velocity`` (m/s),
+        ``position`` (m, NaN without positions), ``reference_direction``,
+        ``decision`` (-1 for none), ``posteriors``, ``force`` (N), ``label``
+        (-1 for none), and ``log`` (what :func:`mcap_inspect` reports).
+
+    Raises:
+        IntentFileError: unreadable, not MCAP, or no replayable channel.
+        InputError: an unknown or ambiguous topic, bad options, a scene
+            reference without a scene.
+    """
