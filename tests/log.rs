@@ -16,15 +16,25 @@ use intent::log::{
 use intent::sim::record::{self, Circle, TrialLog, TrialSample, TrialScene};
 use proptest::prelude::*;
 
-/// The shared sample data; the tests fail loudly if it is missing.
+/// The shared sample data (public MCAP files no one here wrote): the folder
+/// named by `INTENT_SHARED_DATA`, else `shared/data/mcap` beside the
+/// repository or one level further up, else `/work/shared/data/mcap`. The
+/// tests fail loudly if none exists.
 pub fn data_dir() -> PathBuf {
-    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("../shared/data/mcap");
-    assert!(
-        dir.join("SOURCES.md").is_file(),
-        "shared MCAP sample data not found at {} (expected ../shared/data/mcap next to the repository)",
-        dir.display()
-    );
-    dir
+    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+    let mut candidates: Vec<PathBuf> = Vec::new();
+    if let Some(dir) = std::env::var_os("INTENT_SHARED_DATA") {
+        candidates.push(PathBuf::from(dir));
+    }
+    candidates.push(root.join("../shared/data/mcap"));
+    candidates.push(root.join("../../shared/data/mcap"));
+    candidates.push(PathBuf::from("/work/shared/data/mcap"));
+    match candidates.iter().find(|d| d.join("SOURCES.md").is_file()) {
+        Some(dir) => dir.clone(),
+        None => panic!(
+            "shared MCAP sample data not found (looked in {candidates:?}); set INTENT_SHARED_DATA to the folder holding SOURCES.md"
+        ),
+    }
 }
 
 /// Files with the given extension in a folder (recursively), sorted.
