@@ -53,7 +53,7 @@ pub fn decompose_planar(v: Vec2, d: Vec2) -> Components {
     if !v.is_finite() {
         return Components::default();
     }
-    match geometry::normalize(d) {
+    let c = match geometry::normalize(d) {
         Some(d) => Components {
             parallel: v.dot(d),
             orthogonal: v.dot(d.perp()),
@@ -62,6 +62,16 @@ pub fn decompose_planar(v: Vec2, d: Vec2) -> Components {
             parallel: 0.0,
             orthogonal: v.norm(),
         },
+    };
+    saturated(c)
+}
+
+/// Clamps both components to ±`f64::MAX`: a finite `v` near the largest
+/// float can have a projection or norm that overflows to ±∞.
+fn saturated(c: Components) -> Components {
+    Components {
+        parallel: c.parallel.clamp(-f64::MAX, f64::MAX),
+        orthogonal: c.orthogonal.clamp(-f64::MAX, f64::MAX),
     }
 }
 
@@ -74,16 +84,20 @@ pub fn decompose_spatial(v: Vec3, d: Vec3) -> Components {
     }
     match geometry::normalize(d) {
         Some(d) => {
-            let parallel = v.dot(d);
-            let across = v - d * parallel;
-            Components {
-                parallel,
-                orthogonal: across.norm(),
-            }
+            // Near the largest float the projection overflows and
+            // `v − d·∞` would be NaN: split a quarter of v, scale back up.
+            let scale = if v.dot(d).is_finite() { 1.0 } else { 4.0 };
+            let u = v * (1.0 / scale);
+            let parallel = u.dot(d);
+            let across = u - d * parallel;
+            saturated(Components {
+                parallel: parallel * scale,
+                orthogonal: across.norm() * scale,
+            })
         }
-        None => Components {
+        None => saturated(Components {
             parallel: 0.0,
             orthogonal: v.norm(),
-        },
+        }),
     }
 }

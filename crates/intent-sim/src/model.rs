@@ -14,7 +14,7 @@
 //! # File format (JSON, `format = "intent-model"`, `version = 1`)
 //! ```text
 //! { "format": "intent-model", "version": 1,
-//!   "recognizer": { "framing": {"frame_len": 16, "hop": 8, "window": "Symmetric"},
+//!   "recognizer": { "framing": {"frame_len": 16, "hop": 8, "window": "symmetric"},
 //!                   "features": "power" | {"log_power": {"floor": f}},
 //!                   "window": W, "min_frames": m, "sample_rate_hz": 100.0, "hysteresis_s": 0.16 },
 //!   "classes": ["following", "aligning", "avoiding", "stopping"],

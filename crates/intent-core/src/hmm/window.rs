@@ -66,7 +66,16 @@ impl<'a> Window<'a> {
                 what: "ring length (larger than the buffer's capacity)",
             });
         }
-        if capacity > 0 && oldest >= capacity {
+        if capacity == 0 {
+            // An empty buffer holds the empty window wherever `oldest`
+            // points (slicing from `oldest` would panic).
+            return Ok(Self {
+                head: &[],
+                tail: &[],
+                n_streams,
+            });
+        }
+        if oldest >= capacity {
             return Err(Error::OutOfRange {
                 what: "ring oldest index (not below the capacity)",
             });
