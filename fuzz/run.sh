@@ -43,8 +43,12 @@ run_one() {
     seed "$t"
     mkdir -p "artifacts/$t"
     local log="artifacts/$t/last-run.log"
+    # MCAP inputs up to 64 KiB (bigger seeds are cut, which is a test in
+    # itself); every execution of that target reads the file five times.
+    local max_len=4096
+    [ "$t" = mcap_read ] && max_len=65536
     if cargo +nightly fuzz run "$t" "corpus/$t" -- \
-        -max_total_time="$SECONDS_PER_TARGET" -rss_limit_mb=2048 -max_len=262144 \
+        -max_total_time="$SECONDS_PER_TARGET" -rss_limit_mb=2048 -max_len="$max_len" \
         -print_final_stats=1 >"$log" 2>&1; then
         local execs
         execs=$(grep -E '^stat::number_of_executed_units' "$log" | awk '{print $2}')

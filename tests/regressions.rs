@@ -23,3 +23,63 @@ fn window_ring_over_an_empty_buffer_with_nonzero_oldest() {
     assert!(Window::ring(&[0, 0], 1, 2, 0).is_err());
     assert!(Window::ring(&[0, 0], 1, 0, 3).is_err());
 }
+
+/// The annotated copy (`replay --out`) of a small log could not be read
+/// back: "chunk (de)compressed length exceeds limit".
+///
+/// Cause: `read_log` bounded each chunk's decompression by
+/// max(stated uncompressed size, compressed size). zstd makes a chunk of one
+/// short message *larger* than its content, and the sans-io reader's
+/// decompression input request for such a chunk exceeded that bound, so a
+/// valid file written by our own writer read back as a bad chunk. Found by
+/// the `mcap_read` fuzz target (input in
+/// tests/data/regressions/annotated_copy_small_zstd_chunk.mcap). Fix: bound
+/// it by the whole chunk record instead (still never more than the file).
+#[test]
+fn annotated_copy_of_a_small_log_reads_back_intact() {
+    use intent::log::{read_log, AnnotatedWriter, CountOnly};
+    let input = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("tests/data/regressions/annotated_copy_small_zstd_chunk.mcap");
+    let dir = tempfile::tempdir().unwrap();
+    let output = dir.path().join("copy.mcap");
+    let copied = AnnotatedWriter::create(&input, &output)
+        .and_then(AnnotatedWriter::commit)
+        .unwrap();
+    let back = read_log(&output, &mut CountOnly).unwrap();
+    assert!(back.faults.is_empty(), "{:?}", back.faults);
+    assert_eq!(back.messages, copied.messages);
+}
+
+/// A huge but finite velocity made `Recognizer::push` fail half way.
+///
+/// Cause: the velocity components are clamped to the f32 range, but the
+/// PSD of a frame of such samples overflows f32 to +∞, and the codebook
+/// then refused the spectrum as non-finite: `push` returned `NonFinite`
+/// for a finite velocity *after* the framers had consumed the sample (the
+/// documented contract is an error only for a non-finite velocity, with
+/// nothing consumed). Found by the `recognizer` fuzz target. Fix: the
+/// feature vector is saturated to the largest f32 before quantisation.
+#[test]
+fn recognizer_accepts_huge_finite_velocities() {
+    use intent::core::Vec2;
+    use intent::sim::model::IntentModel;
+    let text = std::fs::read_to_string(
+        std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("fuzz/seeds/model/tiny_power.json"),
+    )
+    .unwrap();
+    for features in ["\"power\"", "{\"log_power\": {\"floor\": 1e-6}}"] {
+        let text = text.replacen("\"power\"", features, 1);
+        let model = IntentModel::from_json(&text).unwrap();
+        let mut r = model.recognizer().unwrap();
+        model
+            .with_views(|rm| {
+                for k in 0..100 {
+                    let v = if k % 2 == 0 { 1e30 } else { -f64::MAX };
+                    let out = r.push(rm, Vec2::new(v, 1e25), Vec2::new(1.0, 0.5)).unwrap();
+                    assert!(out.posterior.is_finite());
+                }
+                assert!(r.frames() > 0 && r.decision().is_some());
+            })
+            .unwrap();
+    }
+}

@@ -503,8 +503,12 @@ impl<V: LogVisitor> Walk<'_, V> {
             return Ok(());
         }
         // Bounded by the (plausible) stated size: a corrupt record length
-        // inside the chunk is an error, not a huge allocation.
-        let limit = usize::try_from(header.uncompressed_size.max(compressed)).unwrap_or(usize::MAX);
+        // inside the chunk is an error, not a huge allocation. The whole
+        // chunk record (not only its compressed data) must fit: the reader
+        // buffers it, and zstd makes a chunk of a few short records larger
+        // than its content (tests/regressions.rs).
+        let limit =
+            usize::try_from(header.uncompressed_size.max(body.len() as u64)).unwrap_or(usize::MAX);
         let records = match unpack_chunk(body, limit, true) {
             Ok(records) => records,
             Err(e) => {

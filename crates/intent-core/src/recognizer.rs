@@ -91,12 +91,21 @@ impl Features {
         }
     }
 
-    /// Turns PSD bins into features in place.
+    /// Turns PSD bins into features in place. Every feature is finite: a
+    /// bin that overflowed f32 (the spectrum of absurdly fast motion) is
+    /// saturated to `f32::MAX` so that quantisation never sees an infinity.
     pub fn apply(&self, bins: &mut [f32]) {
         if let Features::LogPower { floor } = *self {
             for b in bins.iter_mut() {
                 *b = crate::math::lnf(*b + floor);
             }
+        }
+        for b in bins.iter_mut() {
+            *b = if b.is_nan() {
+                f32::MAX
+            } else {
+                b.clamp(-f32::MAX, f32::MAX)
+            };
         }
     }
 }
@@ -475,7 +484,8 @@ impl Recognizer {
             self.reference = Some(d);
         }
         let parts = decompose_planar(velocity, self.reference.unwrap_or(Vec2::ZERO));
-        // f32 saturates for absurd speeds; the framer would reject an infinity.
+        // Absurd speeds saturate (see MAX_COMPONENT); the framer would
+        // reject an infinity and an overflowing spectrum.
         let along = clamp_f32(parts.parallel);
         let across = clamp_f32(parts.orthogonal);
 
@@ -623,8 +633,13 @@ impl Recognizer {
     }
 }
 
+/// Largest velocity component the framers see, m/s. Far above any real
+/// hand (≈ 1 m/s) and low enough that no PSD bin of the supported frame
+/// lengths overflows f32: |z|² ≤ (k·1e15)² ≈ 7·10³⁴ for k = 256.
+const MAX_COMPONENT: f64 = 1e15;
+
 fn clamp_f32(x: f64) -> f32 {
-    x.clamp(f64::from(f32::MIN), f64::from(f32::MAX)) as f32
+    x.clamp(-MAX_COMPONENT, MAX_COMPONENT) as f32
 }
 
 fn copy_frame(frame: Option<&[f32]>, dst: &mut [f32; MAX_BINS]) -> bool {
