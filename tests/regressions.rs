@@ -83,3 +83,28 @@ fn recognizer_accepts_huge_finite_velocities() {
             .unwrap();
     }
 }
+
+/// A 655-byte file made the reader ask the allocator for 2.9 GB.
+///
+/// Cause: `mcap::parse_record` (through binrw) reserves a string's declared
+/// u32 length before reading it; a corrupt compression-name length in a
+/// chunk header declared 2.9 GB. Under a memory limit (libFuzzer's 2 GB
+/// here, a small machine or `ulimit -v` elsewhere) the process aborts.
+/// Found by the `mcap_read` fuzz target (input in
+/// tests/data/regressions/huge_string_length_in_chunk_header.mcap). Fix:
+/// every string, map and byte array a record declares is checked against
+/// the record's length before it is parsed; the record is then a fault.
+#[test]
+fn huge_declared_string_length_is_a_fault_not_an_allocation() {
+    use intent::log::{read_log, CountOnly};
+    let input = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("tests/data/regressions/huge_string_length_in_chunk_header.mcap");
+    let r = read_log(&input, &mut CountOnly).unwrap();
+    assert!(
+        r.faults
+            .iter()
+            .any(|f| f.to_string().contains("runs past the record")),
+        "{:?}",
+        r.faults
+    );
+}

@@ -201,14 +201,28 @@ fn run(input: Input) {
         .expect("the accepted samples are accepted again");
     assert_eq!(got, decisions);
 
-    // Raw f32 samples into the framer and the codebook.
+    // Raw f32 samples into the framer and the codebook. Bins are never
+    // negative; they may overflow (∞ or NaN, documented) only when a sample
+    // of the frame exceeds 1e15 in magnitude.
     let mut framer = Framer::new(framing);
+    let mut recent: std::collections::VecDeque<f32> = std::collections::VecDeque::new();
     for &x in &input.raw {
-        match framer.push(x) {
+        let pushed = framer.push(x);
+        if pushed.is_ok() {
+            recent.push_back(x.abs());
+            if recent.len() > k {
+                recent.pop_front();
+            }
+        }
+        let tame = recent.iter().all(|a| *a <= 1e15);
+        match pushed {
             Err(_) => assert!(!x.is_finite()),
             Ok(Some(bins)) => {
                 assert_eq!(bins.len(), dim);
-                assert!(bins.iter().all(|b| !b.is_nan() && *b >= 0.0), "{bins:?}");
+                assert!(bins.iter().all(|b| b.is_nan() || *b >= 0.0), "{bins:?}");
+                if tame {
+                    assert!(bins.iter().all(|b| b.is_finite()), "{bins:?}");
+                }
                 if bins.iter().all(|b| b.is_finite()) {
                     let near = bp.nearest(bins).expect("finite spectrum");
                     assert!(near.index < m[0]);

@@ -467,8 +467,7 @@ impl<V: LogVisitor> Walk<'_, V> {
         if self.past_data_end {
             return Ok(());
         }
-        let record =
-            mcap::parse_record(opcode, body).map_err(|e| Self::malformed(e.to_string()))?;
+        let record = parse_record(opcode, body).map_err(Self::malformed)?;
         let Record::Chunk { header, data } = record else {
             return self.record(record);
         };
@@ -513,12 +512,13 @@ impl<V: LogVisitor> Walk<'_, V> {
             Ok(records) => records,
             Err(e) => {
                 let kind = match e {
-                    McapError::BadChunkCrc { saved, calculated } => {
+                    ChunkError::Mcap(McapError::BadChunkCrc { saved, calculated }) => {
                         FaultKind::BadChunkCrc { saved, calculated }
                     }
-                    e => FaultKind::BadChunk {
+                    ChunkError::Mcap(e) => FaultKind::BadChunk {
                         detail: e.to_string(),
                     },
+                    ChunkError::Record(detail) => FaultKind::BadChunk { detail },
                 };
                 // How many messages are lost, from an unchecked second look.
                 let dropped = unpack_chunk(body, limit, false).ok().map(|r| {
@@ -537,6 +537,14 @@ impl<V: LogVisitor> Walk<'_, V> {
     }
 }
 
+/// Why a chunk could not be unpacked.
+enum ChunkError {
+    /// The reader failed (CRC, decompression, framing).
+    Mcap(McapError),
+    /// A record inside declares a length it does not have.
+    Record(String),
+}
+
 /// Unpacks one chunk record `body`: decompresses it (zstd, lz4 or none),
 /// checks its CRC before anything is returned when `validate` (unless the
 /// writer stored 0), and returns its records. Every inner record and the
@@ -545,7 +553,7 @@ fn unpack_chunk(
     body: &[u8],
     limit: usize,
     validate: bool,
-) -> Result<Vec<Record<'static>>, McapError> {
+) -> Result<Vec<Record<'static>>, ChunkError> {
     let options = LinearReaderOptions::default()
         .with_skip_start_magic(true)
         .with_skip_end_magic(true)
@@ -560,17 +568,115 @@ fn unpack_chunk(
     let mut source = (&prefix[..]).chain(body);
     let mut out = Vec::new();
     while let Some(event) = reader.next_event() {
-        match event? {
+        match event.map_err(ChunkError::Mcap)? {
             LinearReadEvent::ReadRequest(need) => {
-                let n = source.read(reader.insert(need))?;
+                let n = source
+                    .read(reader.insert(need))
+                    .map_err(|e| ChunkError::Mcap(e.into()))?;
                 reader.notify_read(n);
             }
             LinearReadEvent::Record { opcode, data } => {
-                out.push(mcap::parse_record(opcode, data)?.into_owned());
+                let record = parse_record(opcode, data).map_err(ChunkError::Record)?;
+                out.push(record.into_owned());
             }
         }
     }
     Ok(out)
+}
+
+/// [`mcap::parse_record`] after checking that every length-prefixed string,
+/// byte array and map the record declares fits in its body. The `mcap`
+/// crate (through binrw) reserves a declared length before reading it, so a
+/// corrupt u32 length in a 600-byte file asked for 2.9 GB (found by the
+/// `mcap_read` fuzz target; tests/regressions.rs).
+fn parse_record(opcode: u8, body: &[u8]) -> Result<Record<'_>, String> {
+    check_lengths(opcode, body)?;
+    mcap::parse_record(opcode, body).map_err(|e| e.to_string())
+}
+
+/// Walks the fixed layout of the records that hold strings, maps or byte
+/// arrays (MCAP spec), checking each declared length against what is left.
+fn check_lengths(opcode: u8, body: &[u8]) -> Result<(), String> {
+    struct Cur<'a>(&'a [u8], usize);
+    impl Cur<'_> {
+        fn skip(&mut self, n: usize) -> Result<(), String> {
+            match self.1.checked_add(n) {
+                Some(end) if end <= self.0.len() => {
+                    self.1 = end;
+                    Ok(())
+                }
+                _ => Err(format!(
+                    "a field of {n} bytes at record byte {} runs past the record's {} bytes",
+                    self.1,
+                    self.0.len()
+                )),
+            }
+        }
+        fn len<const N: usize>(&mut self) -> Result<usize, String> {
+            let at = self.1;
+            self.skip(N)?;
+            let mut b = [0u8; 8];
+            b[..N].copy_from_slice(&self.0[at..at + N]);
+            usize::try_from(u64::from_le_bytes(b)).map_err(|e| e.to_string())
+        }
+        /// A u32-length-prefixed string or byte array.
+        fn string(&mut self) -> Result<(), String> {
+            let n = self.len::<4>()?;
+            self.skip(n)
+        }
+        /// A u32 byte-length-prefixed map of string pairs.
+        fn map(&mut self) -> Result<(), String> {
+            let n = self.len::<4>()?;
+            let end = self.1.checked_add(n).filter(|e| *e <= self.0.len());
+            let Some(end) = end else {
+                return Err(format!("a map of {n} bytes runs past the record"));
+            };
+            let mut inner = Cur(&self.0[..end], self.1);
+            while inner.1 < end {
+                inner.string()?;
+                inner.string()?;
+            }
+            self.1 = end;
+            Ok(())
+        }
+    }
+    let mut c = Cur(body, 0);
+    match opcode {
+        op::HEADER => {
+            c.string()?;
+            c.string()
+        }
+        op::SCHEMA => {
+            c.skip(2)?;
+            c.string()?;
+            c.string()?;
+            c.string()
+        }
+        op::CHANNEL => {
+            c.skip(4)?;
+            c.string()?;
+            c.string()?;
+            c.map()
+        }
+        op::CHUNK => {
+            c.skip(8 + 8 + 8 + 4)?;
+            c.string()?;
+            let n = c.len::<8>()?;
+            c.skip(n)
+        }
+        op::ATTACHMENT => {
+            c.skip(8 + 8)?;
+            c.string()?;
+            c.string()?;
+            let n = c.len::<8>()?;
+            c.skip(n)
+        }
+        op::METADATA => {
+            c.string()?;
+            c.map()
+        }
+        _ => Ok(()),
+    }
 }
 
 /// Reads `buf.len()` bytes or up to end of file; retries on `Interrupted`.
@@ -793,8 +899,24 @@ fn recover_unfinished_chunk<V: LogVisitor>(
         return Ok(());
     }
     let before = walk.report.messages;
-    for record in mcap::read::LinearReader::sans_magic(&tail[records_start..]) {
-        let Ok(record) = record else { break };
+    // Walk the complete records by hand so that each is length-checked
+    // before the `mcap` crate parses it (see `parse_record`).
+    let mut rest = tail.get(records_start..).unwrap_or_default();
+    while let Some((&opcode, after)) = rest.split_first() {
+        let Some(len) = after
+            .get(..8)
+            .and_then(|b| <[u8; 8]>::try_from(b).ok())
+            .and_then(|b| usize::try_from(u64::from_le_bytes(b)).ok())
+        else {
+            break;
+        };
+        let Some(body) = len.checked_add(8).and_then(|end| after.get(8..end)) else {
+            break;
+        };
+        rest = after.get(8 + len..).unwrap_or_default();
+        let Ok(record) = parse_record(opcode, body) else {
+            break;
+        };
         match walk.record(record) {
             Ok(()) => {}
             Err(Stop::Visitor(e)) => return Err(e),

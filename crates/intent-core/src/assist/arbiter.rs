@@ -38,16 +38,28 @@ pub fn saturate<V: Vector>(force: V, limit: f64) -> (V, bool) {
 /// finite. The common case (inside the limit) costs one dot product.
 fn saturate_finite<V: Vector>(force: V, limit: f64) -> Option<(V, bool)> {
     let cap = limit * SATURATION_SHRINK;
+    let cap2 = cap * cap;
     let n2 = force.norm_squared();
-    if n2 <= cap * cap {
+    // The squares decide only where cap² is a normal number: for a limit
+    // below about 1e-154 N both squares underflow and would compare 0 ≤ 0.
+    if n2 <= cap2 && cap2 >= f64::MIN_POSITIVE {
         return Some((force, false));
     }
-    // Outside (or NaN, or the square overflowed): the overflow-safe norm.
+    // Outside (or NaN, or a square over- or underflowed): the safe norm.
     let n = force.norm();
     if !n.is_finite() {
         return None;
     }
-    Some((force * (cap / n), true))
+    if n <= cap {
+        return Some((force, false));
+    }
+    let scaled = force * (cap / n);
+    // With a subnormal limit the scaling can round above it: then zero.
+    if scaled.norm() <= limit {
+        Some((scaled, true))
+    } else {
+        Some((V::ZERO, true))
+    }
 }
 
 /// Settings of the [`Arbiter`]; every field is SI and documented with its
@@ -497,8 +509,18 @@ impl<V: Vector> Arbiter<V> {
             let delta = total - self.output;
             // Both ends lie within the limit, so the square cannot overflow.
             let n2 = delta.norm_squared();
-            if n2 > max_step * max_step {
-                let n = crate::math::sqrt(n2);
+            // As in `saturate_finite`: the squares only for a normal bound.
+            let max2 = max_step * max_step;
+            let n = if max2 >= f64::MIN_POSITIVE {
+                if n2 > max2 {
+                    crate::math::sqrt(n2)
+                } else {
+                    0.0
+                }
+            } else {
+                delta.norm()
+            };
+            if n > max_step {
                 total = self.output + delta * (max_step / n);
                 rate_limited = true;
             }

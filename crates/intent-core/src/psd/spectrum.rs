@@ -29,8 +29,10 @@ use crate::Error;
 /// stored f32 window, and the scale factors 1/H and 2/H are rounded once to f32.
 /// The transform and the powers are f32. The value holds about 1 KiB of window.
 ///
-/// A finite input whose power overflows f32 (|x| above about 10¹⁸) gives
-/// infinite bins; no input makes it panic.
+/// A finite input whose power overflows f32 (|x| above about 10¹⁷) gives
+/// infinite *or NaN* bins (∞ − ∞ inside the transform; found by fuzzing);
+/// no input makes it panic. The recogniser saturates its inputs at 10¹⁵ so
+/// its spectra stay finite.
 ///
 /// # Examples
 /// ```
