@@ -108,3 +108,50 @@ fn huge_declared_string_length_is_a_fault_not_an_allocation() {
         r.faults
     );
 }
+
+/// A force limit of 1e-307 N was exceeded.
+///
+/// Cause: the norm clamp compared squared norms, and for a limit below
+/// about 1e-154 N both squares underflow to zero, so "0 ≤ 0" let any small
+/// force through (|F| = 4e-304 N against the limit). The rate limit had the
+/// same blind spot. Found by the `arbiter` fuzz target. Fix: norms are
+/// compared directly when the squared bound is not a normal number, and a
+/// scaled force that still rounds above a subnormal limit becomes zero.
+#[test]
+fn arbiter_respects_a_subnormal_force_limit_and_rate() {
+    use intent::core::assist::{saturate, Arbiter, ArbiterConfig, EffectorState, Scene};
+    use intent::core::geometry::Vector;
+    use intent::core::{Intent, Vec2};
+    for limit in [1e-307, 5e-324, 1e-160, 1e-150] {
+        for f in [
+            Vec2::new(4e-304, 0.0),
+            Vec2::new(3e-160, -2e-160),
+            Vec2::new(1.0, 1.0),
+        ] {
+            let (s, _) = saturate(f, limit);
+            assert!(s.norm() <= limit, "{f:?} at {limit}: {s:?}");
+        }
+    }
+    let path = [Vec2::new(0.0, 0.0), Vec2::new(0.1, 0.0)];
+    let scene = Scene::new(&path, &[], &[]);
+    let config = ArbiterConfig {
+        force_limit: 1e-307,
+        rate_limit: Some(1e-200),
+        blend_time: 0.0,
+        ..ArbiterConfig::default()
+    };
+    let mut a = Arbiter::new(config).unwrap();
+    let mut previous = Vec2::ZERO;
+    for k in 0..50 {
+        let y = if k % 2 == 0 { 0.004 } else { -0.004 };
+        let out = a.update(
+            Some(Intent::Following),
+            &EffectorState::new(Vec2::new(0.05, y), Vec2::ZERO),
+            &scene,
+            1e-3,
+        );
+        assert!(out.force.norm() <= 1e-307);
+        assert!((out.force - previous).norm() <= 1e-203 * (1.0 + 1e-9));
+        previous = out.force;
+    }
+}
