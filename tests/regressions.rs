@@ -109,14 +109,18 @@ fn huge_declared_string_length_is_a_fault_not_an_allocation() {
     );
 }
 
-/// A force limit of 1e-307 N was exceeded.
+/// A force limit of 1e-307 N was exceeded, and a limit of 1e188 N let an
+/// infinite force out.
 ///
-/// Cause: the norm clamp compared squared norms, and for a limit below
-/// about 1e-154 N both squares underflow to zero, so "0 ≤ 0" let any small
-/// force through (|F| = 4e-304 N against the limit). The rate limit had the
-/// same blind spot. Found by the `arbiter` fuzz target. Fix: norms are
-/// compared directly when the squared bound is not a normal number, and a
-/// scaled force that still rounds above a subnormal limit becomes zero.
+/// Cause: the norm clamp compared squared norms. For a limit below about
+/// 1e-154 N both squares underflow to zero, so "0 ≤ 0" let any small force
+/// through (|F| = 4e-304 N against the limit); above about 1e154 N the
+/// bound's square is +∞, so an infinite force (huge damping × velocity)
+/// passed "∞ ≤ ∞". The rate limit had the same blind spots. Found by the
+/// `arbiter` fuzz target (two runs). Fix: the squares decide only when the
+/// squared bound is a normal number; otherwise norms are compared (the rate
+/// limit on half the change, which cannot overflow), and a scaled force
+/// that still rounds above a subnormal limit becomes zero.
 #[test]
 fn arbiter_respects_a_subnormal_force_limit_and_rate() {
     use intent::core::assist::{saturate, Arbiter, ArbiterConfig, EffectorState, Scene};
@@ -153,5 +157,27 @@ fn arbiter_respects_a_subnormal_force_limit_and_rate() {
         assert!(out.force.norm() <= 1e-307);
         assert!((out.force - previous).norm() <= 1e-203 * (1.0 + 1e-9));
         previous = out.force;
+    }
+    // A huge limit: damping × velocity overflows; never a non-finite force.
+    for rate_limit in [None, Some(1e300)] {
+        let huge = ArbiterConfig {
+            force_limit: 1.39e188,
+            damping: 5.5e126,
+            rate_limit,
+            ..ArbiterConfig::default()
+        };
+        let mut a = Arbiter::new(huge).unwrap();
+        for v in [9.6e191, 1.0, -1e300] {
+            let out = a.update(
+                Some(Intent::Following),
+                &EffectorState::new(Vec2::new(0.05, 0.004), Vec2::new(v, 0.0)),
+                &scene,
+                1e-3,
+            );
+            assert!(
+                out.force.is_finite() && out.force.norm() <= 1.39e188,
+                "{out:?}"
+            );
+        }
     }
 }

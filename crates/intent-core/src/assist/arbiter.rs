@@ -41,8 +41,9 @@ fn saturate_finite<V: Vector>(force: V, limit: f64) -> Option<(V, bool)> {
     let cap2 = cap * cap;
     let n2 = force.norm_squared();
     // The squares decide only where cap² is a normal number: for a limit
-    // below about 1e-154 N both squares underflow and would compare 0 ≤ 0.
-    if n2 <= cap2 && cap2 >= f64::MIN_POSITIVE {
+    // below about 1e-154 N both squares underflow and would compare 0 ≤ 0,
+    // above about 1e154 N they overflow and an infinite force passed ∞ ≤ ∞.
+    if n2 <= cap2 && cap2.is_normal() {
         return Some((force, false));
     }
     // Outside (or NaN, or a square over- or underflowed): the safe norm.
@@ -507,22 +508,18 @@ impl<V: Vector> Arbiter<V> {
         if let Some(rate) = self.config.rate_limit {
             let max_step = rate * dt;
             let delta = total - self.output;
-            // Both ends lie within the limit, so the square cannot overflow.
             let n2 = delta.norm_squared();
-            // As in `saturate_finite`: the squares only for a normal bound.
+            // As in `saturate_finite`: the squares decide only for a normal
+            // bound. Otherwise (and when limiting) work on half the change,
+            // which cannot overflow however large the limit.
             let max2 = max_step * max_step;
-            let n = if max2 >= f64::MIN_POSITIVE {
-                if n2 > max2 {
-                    crate::math::sqrt(n2)
-                } else {
-                    0.0
+            if !(n2 <= max2 && max2.is_normal()) {
+                let half = total * 0.5 - self.output * 0.5;
+                let n_half = half.norm();
+                if n_half > max_step * 0.5 {
+                    total = self.output + half * (max_step / n_half);
+                    rate_limited = true;
                 }
-            } else {
-                delta.norm()
-            };
-            if n > max_step {
-                total = self.output + delta * (max_step / n);
-                rate_limited = true;
             }
         }
         self.output = total;
