@@ -4,13 +4,17 @@ mod util;
 
 mod assist;
 mod cli;
+mod damaged;
 mod decompose;
+mod errors;
 mod hmm;
 mod log;
 mod model;
 mod pipeline;
 mod psd;
 mod recognizer;
+mod regressions;
 mod replay;
+mod safety;
 mod sim;
 mod vq;

@@ -38,16 +38,29 @@ pub fn saturate<V: Vector>(force: V, limit: f64) -> (V, bool) {
 /// finite. The common case (inside the limit) costs one dot product.
 fn saturate_finite<V: Vector>(force: V, limit: f64) -> Option<(V, bool)> {
     let cap = limit * SATURATION_SHRINK;
+    let cap2 = cap * cap;
     let n2 = force.norm_squared();
-    if n2 <= cap * cap {
+    // The squares decide only where cap² is a normal number: for a limit
+    // below about 1e-154 N both squares underflow and would compare 0 ≤ 0,
+    // above about 1e154 N they overflow and an infinite force passed ∞ ≤ ∞.
+    if n2 <= cap2 && cap2.is_normal() {
         return Some((force, false));
     }
-    // Outside (or NaN, or the square overflowed): the overflow-safe norm.
+    // Outside (or NaN, or a square over- or underflowed): the safe norm.
     let n = force.norm();
     if !n.is_finite() {
         return None;
     }
-    Some((force * (cap / n), true))
+    if n <= cap {
+        return Some((force, false));
+    }
+    let scaled = force * (cap / n);
+    // With a subnormal limit the scaling can round above it: then zero.
+    if scaled.norm() <= limit {
+        Some((scaled, true))
+    } else {
+        Some((V::ZERO, true))
+    }
 }
 
 /// Settings of the [`Arbiter`]; every field is SI and documented with its
@@ -495,12 +508,18 @@ impl<V: Vector> Arbiter<V> {
         if let Some(rate) = self.config.rate_limit {
             let max_step = rate * dt;
             let delta = total - self.output;
-            // Both ends lie within the limit, so the square cannot overflow.
             let n2 = delta.norm_squared();
-            if n2 > max_step * max_step {
-                let n = crate::math::sqrt(n2);
-                total = self.output + delta * (max_step / n);
-                rate_limited = true;
+            // As in `saturate_finite`: the squares decide only for a normal
+            // bound. Otherwise (and when limiting) work on half the change,
+            // which cannot overflow however large the limit.
+            let max2 = max_step * max_step;
+            if !(n2 <= max2 && max2.is_normal()) {
+                let half = total * 0.5 - self.output * 0.5;
+                let n_half = half.norm();
+                if n_half > max_step * 0.5 {
+                    total = self.output + half * (max_step / n_half);
+                    rate_limited = true;
+                }
             }
         }
         self.output = total;

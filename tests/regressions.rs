@@ -1,0 +1,183 @@
+//! Regression tests, one per bug found by fuzzing, sweeps or review, each
+//! named after what broke, with a header giving the cause and the fix.
+
+use intent::core::hmm::Window;
+
+/// `Window::ring` over an empty buffer with a non-zero `oldest`.
+///
+/// Cause: the capacity check `oldest < capacity` was skipped for an empty
+/// buffer ("non-empty ring" only), and the head was then sliced as
+/// `buffer[oldest * S..0]`, which panics for `oldest > 0`. Found by review of
+/// the core's slicing sites while writing docs/errors.md (the panic-freedom
+/// argument). Fix: an empty buffer gives the empty window whatever `oldest`.
+#[test]
+fn window_ring_over_an_empty_buffer_with_nonzero_oldest() {
+    for n_streams in [1, 2, 3] {
+        for oldest in [1, 7, usize::MAX] {
+            let w = Window::ring(&[], n_streams, oldest, 0).unwrap();
+            assert!(w.is_empty());
+            assert_eq!(w.iter().count(), 0);
+        }
+    }
+    // A non-empty buffer still refuses an `oldest` past its capacity.
+    assert!(Window::ring(&[0, 0], 1, 2, 0).is_err());
+    assert!(Window::ring(&[0, 0], 1, 0, 3).is_err());
+}
+
+/// The annotated copy (`replay --out`) of a small log could not be read
+/// back: "chunk (de)compressed length exceeds limit".
+///
+/// Cause: `read_log` bounded each chunk's decompression by
+/// max(stated uncompressed size, compressed size). zstd makes a chunk of one
+/// short message *larger* than its content, and the sans-io reader's
+/// decompression input request for such a chunk exceeded that bound, so a
+/// valid file written by our own writer read back as a bad chunk. Found by
+/// the `mcap_read` fuzz target (input in
+/// tests/data/regressions/annotated_copy_small_zstd_chunk.mcap). Fix: bound
+/// it by the whole chunk record instead (still never more than the file).
+#[test]
+fn annotated_copy_of_a_small_log_reads_back_intact() {
+    use intent::log::{read_log, AnnotatedWriter, CountOnly};
+    let input = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("tests/data/regressions/annotated_copy_small_zstd_chunk.mcap");
+    let dir = tempfile::tempdir().unwrap();
+    let output = dir.path().join("copy.mcap");
+    let copied = AnnotatedWriter::create(&input, &output)
+        .and_then(AnnotatedWriter::commit)
+        .unwrap();
+    let back = read_log(&output, &mut CountOnly).unwrap();
+    assert!(back.faults.is_empty(), "{:?}", back.faults);
+    assert_eq!(back.messages, copied.messages);
+}
+
+/// A huge but finite velocity made `Recognizer::push` fail half way.
+///
+/// Cause: the velocity components are clamped to the f32 range, but the
+/// PSD of a frame of such samples overflows f32 to +∞, and the codebook
+/// then refused the spectrum as non-finite: `push` returned `NonFinite`
+/// for a finite velocity *after* the framers had consumed the sample (the
+/// documented contract is an error only for a non-finite velocity, with
+/// nothing consumed). Found by the `recognizer` fuzz target. Fix: the
+/// feature vector is saturated to the largest f32 before quantisation.
+#[test]
+fn recognizer_accepts_huge_finite_velocities() {
+    use intent::core::Vec2;
+    use intent::sim::model::IntentModel;
+    let text = std::fs::read_to_string(
+        std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("fuzz/seeds/model/tiny_power.json"),
+    )
+    .unwrap();
+    for features in ["\"power\"", "{\"log_power\": {\"floor\": 1e-6}}"] {
+        let text = text.replacen("\"power\"", features, 1);
+        let model = IntentModel::from_json(&text).unwrap();
+        let mut r = model.recognizer().unwrap();
+        model
+            .with_views(|rm| {
+                for k in 0..100 {
+                    let v = if k % 2 == 0 { 1e30 } else { -f64::MAX };
+                    let out = r.push(rm, Vec2::new(v, 1e25), Vec2::new(1.0, 0.5)).unwrap();
+                    assert!(out.posterior.is_finite());
+                }
+                assert!(r.frames() > 0 && r.decision().is_some());
+            })
+            .unwrap();
+    }
+}
+
+/// A 655-byte file made the reader ask the allocator for 2.9 GB.
+///
+/// Cause: `mcap::parse_record` (through binrw) reserves a string's declared
+/// u32 length before reading it; a corrupt compression-name length in a
+/// chunk header declared 2.9 GB. Under a memory limit (libFuzzer's 2 GB
+/// here, a small machine or `ulimit -v` elsewhere) the process aborts.
+/// Found by the `mcap_read` fuzz target (input in
+/// tests/data/regressions/huge_string_length_in_chunk_header.mcap). Fix:
+/// every string, map and byte array a record declares is checked against
+/// the record's length before it is parsed; the record is then a fault.
+#[test]
+fn huge_declared_string_length_is_a_fault_not_an_allocation() {
+    use intent::log::{read_log, CountOnly};
+    let input = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("tests/data/regressions/huge_string_length_in_chunk_header.mcap");
+    let r = read_log(&input, &mut CountOnly).unwrap();
+    assert!(
+        r.faults
+            .iter()
+            .any(|f| f.to_string().contains("runs past the record")),
+        "{:?}",
+        r.faults
+    );
+}
+
+/// A force limit of 1e-307 N was exceeded, and a limit of 1e188 N let an
+/// infinite force out.
+///
+/// Cause: the norm clamp compared squared norms. For a limit below about
+/// 1e-154 N both squares underflow to zero, so "0 ≤ 0" let any small force
+/// through (|F| = 4e-304 N against the limit); above about 1e154 N the
+/// bound's square is +∞, so an infinite force (huge damping × velocity)
+/// passed "∞ ≤ ∞". The rate limit had the same blind spots. Found by the
+/// `arbiter` fuzz target (two runs). Fix: the squares decide only when the
+/// squared bound is a normal number; otherwise norms are compared (the rate
+/// limit on half the change, which cannot overflow), and a scaled force
+/// that still rounds above a subnormal limit becomes zero.
+#[test]
+fn arbiter_respects_a_subnormal_force_limit_and_rate() {
+    use intent::core::assist::{saturate, Arbiter, ArbiterConfig, EffectorState, Scene};
+    use intent::core::geometry::Vector;
+    use intent::core::{Intent, Vec2};
+    for limit in [1e-307, 5e-324, 1e-160, 1e-150] {
+        for f in [
+            Vec2::new(4e-304, 0.0),
+            Vec2::new(3e-160, -2e-160),
+            Vec2::new(1.0, 1.0),
+        ] {
+            let (s, _) = saturate(f, limit);
+            assert!(s.norm() <= limit, "{f:?} at {limit}: {s:?}");
+        }
+    }
+    let path = [Vec2::new(0.0, 0.0), Vec2::new(0.1, 0.0)];
+    let scene = Scene::new(&path, &[], &[]);
+    let config = ArbiterConfig {
+        force_limit: 1e-307,
+        rate_limit: Some(1e-200),
+        blend_time: 0.0,
+        ..ArbiterConfig::default()
+    };
+    let mut a = Arbiter::new(config).unwrap();
+    let mut previous = Vec2::ZERO;
+    for k in 0..50 {
+        let y = if k % 2 == 0 { 0.004 } else { -0.004 };
+        let out = a.update(
+            Some(Intent::Following),
+            &EffectorState::new(Vec2::new(0.05, y), Vec2::ZERO),
+            &scene,
+            1e-3,
+        );
+        assert!(out.force.norm() <= 1e-307);
+        assert!((out.force - previous).norm() <= 1e-203 * (1.0 + 1e-9));
+        previous = out.force;
+    }
+    // A huge limit: damping × velocity overflows; never a non-finite force.
+    for rate_limit in [None, Some(1e300)] {
+        let huge = ArbiterConfig {
+            force_limit: 1.39e188,
+            damping: 5.5e126,
+            rate_limit,
+            ..ArbiterConfig::default()
+        };
+        let mut a = Arbiter::new(huge).unwrap();
+        for v in [9.6e191, 1.0, -1e300] {
+            let out = a.update(
+                Some(Intent::Following),
+                &EffectorState::new(Vec2::new(0.05, 0.004), Vec2::new(v, 0.0)),
+                &scene,
+                1e-3,
+            );
+            assert!(
+                out.force.is_finite() && out.force.norm() <= 1.39e188,
+                "{out:?}"
+            );
+        }
+    }
+}
