@@ -5,6 +5,7 @@ mod util;
 mod assist;
 mod cli;
 mod decompose;
+mod experiment;
 mod hmm;
 mod log;
 mod pipeline;

@@ -9,13 +9,18 @@
 //! - [`trial`]: one closed loop operator → device ← assistance, its trace and
 //!   metrics, and the pluggable [`trial::Assistance`] hook.
 //! - [`windows`]: labelled windows of velocity components for recognition.
+//! - [`experiment`]: the paper's experiment (recognition tables, online
+//!   accuracy and latency, assistance trials, window-length curve).
+//! - [`plots`]: the figures (PNG and SVG).
 #![forbid(unsafe_code)]
 #![deny(missing_docs)]
 
 pub mod assisted;
 pub mod device;
+pub mod experiment;
 pub mod model;
 pub mod operator;
+pub mod plots;
 /// MCAP recording of trials (JSON channels, Foxglove scene and pose).
 pub mod record;
 pub mod scene;

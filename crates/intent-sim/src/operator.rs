@@ -98,12 +98,19 @@
 //! # Ground-truth labels
 //! Every servo step carries one class index ([`FOLLOWING`], [`ALIGNING`],
 //! [`AVOIDING`], [`STOPPING`], the order of the paper's Table 2):
-//! - while at least one sub-movement is running, the label of the most
-//!   recently started one: transport reaches along a path segment and their
-//!   corrections are *following*; reaches to and from the via-point beside
+//! - while at least one sub-movement is running, the label of the one that
+//!   contributes the largest planned speed |D|·ṡ(τ)/T at that instant (the
+//!   later one on a tie): transport reaches along a path segment and their
+//!   corrections are *following*; reaches to and from the via-points beside
 //!   an obstacle and their corrections are *avoiding*; the homing reach into
 //!   a goal (object, destination, or the home zone) and the corrective
-//!   sub-movements into it are *aligning*;
+//!   sub-movements into it are *aligning*. Overlapping sub-movements
+//!   superpose (Flash & Henis 1991), so during an overlap the motion one
+//!   sees is mostly the dominant one's. (An earlier rule took the most
+//!   recently *started* sub-movement; it switched to *aligning* while the
+//!   transport reach was still at about 70 % of its peak speed, 30–45 mm
+//!   from the goal, so the first part of every "aligning" stretch was the
+//!   transport's deceleration, indistinguishable from following.)
 //! - while homing with nothing running but the operator not yet content
 //!   (waiting to see the result of a correction, or about to correct):
 //!   *aligning*;
@@ -199,8 +206,8 @@ impl Subject {
         Subject {
             name: name.to_string(),
             hand_mass: 0.5,
-            hand_stiffness: 300.0,
-            hand_damping: 15.0,
+            hand_stiffness: 150.0,
+            hand_damping: 10.0,
             fitts_a: 0.30,
             fitts_b: 0.45,
             overlap: 0.7,
@@ -597,14 +604,18 @@ impl Operator {
         // Equilibrium point: base + superposed sub-movements.
         let mut x_eq = self.base;
         let mut v_eq = Vec2::ZERO;
-        let mut latest: Option<(f64, usize)> = None;
+        // The running sub-movement that contributes the largest planned
+        // speed labels the step (ties go to the later one).
+        let mut dominant: Option<(f64, usize)> = None;
         let mut finished = false;
         for m in &self.active {
             let tau = m.phase(t);
+            let rate = min_jerk_rate(tau) / m.duration;
             x_eq += m.displacement * min_jerk(tau);
-            v_eq += m.displacement * (min_jerk_rate(tau) / m.duration);
-            if tau < 1.0 && latest.is_none_or(|(t0, _)| m.t0 >= t0) {
-                latest = Some((m.t0, m.label));
+            v_eq += m.displacement * rate;
+            let speed = m.displacement.norm() * rate;
+            if tau < 1.0 && dominant.is_none_or(|(v, _)| speed >= v) {
+                dominant = Some((speed, m.label));
             }
             finished |= tau >= 1.0;
         }
@@ -624,7 +635,7 @@ impl Operator {
             self.last_end_time = end;
         }
 
-        let label = match (latest, self.mode) {
+        let label = match (dominant, self.mode) {
             (Some((_, l)), _) => l,
             (None, Mode::Homing { content: false }) => ALIGNING,
             _ => STOPPING,

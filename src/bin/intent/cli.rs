@@ -18,6 +18,9 @@ pub struct Cli {
 /// The subcommands.
 #[derive(Debug, Subcommand)]
 pub enum Command {
+    /// Run the paper's experiment in simulation and print the measured tables
+    /// beside the paper's; write summary.json, figures and MCAP logs.
+    Demo(commands::demo::Args),
     /// Show the channels, schemas, encodings, message counts and time range
     /// of an MCAP log, and which topic `replay` would use.
     Inspect(commands::inspect::Args),

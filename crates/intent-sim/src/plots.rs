@@ -1,0 +1,510 @@
+//! Figures of the experiment (plotters), each written as PNG and SVG: the
+//! velocity components over time and the x–y trajectory with the scene, as
+//! the paper's Figs. 8–11, and the window-length trade-off curve.
+//!
+//! Text is drawn with plotters' `ab_glyph` renderer and the DejaVu Sans font
+//! embedded by the `dejavu` crate (registered once as `sans-serif`), so no
+//! system font is needed.
+
+use std::path::{Path, PathBuf};
+use std::sync::Once;
+
+use intent_core::Vec2;
+use plotters::coord::Shift;
+use plotters::prelude::*;
+use plotters::style::FontStyle;
+
+use crate::experiment::CurvePoint;
+use crate::operator::{CLASS_NAMES, NUM_CLASSES};
+use crate::scene::Scene;
+
+/// Why a figure could not be written.
+#[derive(Debug, thiserror::Error)]
+#[error("figure {path}: {message}")]
+pub struct PlotError {
+    /// The file being written.
+    pub path: String,
+    /// What plotters reported.
+    pub message: String,
+}
+
+/// Font family every figure uses.
+const FONT: &str = "sans-serif";
+
+static FONT_ONCE: Once = Once::new();
+
+fn register_font() {
+    FONT_ONCE.call_once(|| {
+        // The embedded TTF is valid; a failure would show up as
+        // FontUnavailable when drawing text, which is reported there.
+        let _ = plotters::style::register_font(FONT, FontStyle::Normal, dejavu::sans::regular());
+    });
+}
+
+/// Colour of each class in the label strips (following, aligning,
+/// avoiding, stopping).
+pub const CLASS_COLORS: [RGBColor; NUM_CLASSES] = [
+    RGBColor(31, 119, 180),
+    RGBColor(44, 160, 44),
+    RGBColor(255, 127, 14),
+    RGBColor(127, 127, 127),
+];
+
+/// A figure that can be drawn on any plotters backend.
+pub trait Figure {
+    /// Pixel size (width, height).
+    fn size(&self) -> (u32, u32);
+    /// Draws the figure.
+    ///
+    /// # Errors
+    /// The backend's message.
+    fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> Result<(), String>;
+}
+
+/// Writes `figure` as `<dir>/<stem>.png` and `<dir>/<stem>.svg`; returns
+/// both paths.
+///
+/// # Errors
+/// [`PlotError`] naming the file.
+pub fn save<F: Figure>(figure: &F, dir: &Path, stem: &str) -> Result<[PathBuf; 2], PlotError> {
+    register_font();
+    let png = dir.join(format!("{stem}.png"));
+    let svg = dir.join(format!("{stem}.svg"));
+    let err = |p: &Path| {
+        let path = p.display().to_string();
+        move |message: String| PlotError { path, message }
+    };
+    {
+        let root = BitMapBackend::new(&png, figure.size()).into_drawing_area();
+        figure.draw(&root).map_err(err(&png))?;
+        root.present().map_err(|e| err(&png)(e.to_string()))?;
+    }
+    {
+        let root = SVGBackend::new(&svg, figure.size()).into_drawing_area();
+        figure.draw(&root).map_err(err(&svg))?;
+        root.present().map_err(|e| err(&svg)(e.to_string()))?;
+    }
+    Ok([png, svg])
+}
+
+fn s<E: std::fmt::Display>(e: E) -> String {
+    e.to_string()
+}
+
+/// Velocity components over time (paper Figs. 8 and 10), with the
+/// ground-truth label (and optionally the recogniser's decision) as colour
+/// strips under the curves.
+#[derive(Clone, Debug)]
+pub struct VelocityFigure {
+    /// Title.
+    pub title: String,
+    /// Sample times, s.
+    pub t: Vec<f64>,
+    /// v_p per sample, m/s.
+    pub parallel: Vec<f64>,
+    /// v_o per sample, m/s.
+    pub orthogonal: Vec<f64>,
+    /// Ground-truth class per sample.
+    pub labels: Vec<usize>,
+    /// Recogniser decision per sample, if shown.
+    pub decisions: Option<Vec<Option<usize>>>,
+}
+
+/// Contiguous runs of one class: (start time, end time, class).
+fn runs(t: &[f64], classes: &[Option<usize>]) -> Vec<(f64, f64, usize)> {
+    let mut out = Vec::new();
+    let mut i = 0;
+    while i < classes.len().min(t.len()) {
+        let c = classes[i];
+        let mut j = i + 1;
+        while j < classes.len().min(t.len()) && classes[j] == c {
+            j += 1;
+        }
+        let end = t.get(j).copied().unwrap_or(t[j - 1]);
+        if let Some(c) = c {
+            out.push((t[i], end, c));
+        }
+        i = j;
+    }
+    out
+}
+
+impl Figure for VelocityFigure {
+    fn size(&self) -> (u32, u32) {
+        (1000, 520)
+    }
+
+    fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> Result<(), String> {
+        root.fill(&WHITE).map_err(s)?;
+        let t_max = self.t.last().copied().unwrap_or(1.0).max(1e-3);
+        let mm = |v: &[f64]| v.iter().map(|x| x * 1e3).collect::<Vec<f64>>();
+        let (p, o) = (mm(&self.parallel), mm(&self.orthogonal));
+        let lo = p.iter().chain(&o).copied().fold(0.0, f64::min);
+        let hi = p.iter().chain(&o).copied().fold(0.0, f64::max);
+        let pad = 0.05 * (hi - lo).max(1.0);
+        let strips = if self.decisions.is_some() { 2.0 } else { 1.0 };
+        let strip_h = 0.06 * (hi - lo + 2.0 * pad);
+        let bottom = lo - pad - strips * strip_h * 1.2;
+        let mut chart = ChartBuilder::on(root)
+            .caption(&self.title, (FONT, 22))
+            .margin(12)
+            .x_label_area_size(40)
+            .y_label_area_size(60)
+            .build_cartesian_2d(0.0..t_max, bottom..hi + pad)
+            .map_err(s)?;
+        chart
+            .configure_mesh()
+            .x_desc("time (s)")
+            .y_desc("velocity (mm/s)")
+            .label_style((FONT, 14))
+            .axis_desc_style((FONT, 16))
+            .draw()
+            .map_err(s)?;
+        let strip = |row: f64| {
+            let top = lo - pad - row * strip_h * 1.2;
+            (top - strip_h, top)
+        };
+        let labels: Vec<Option<usize>> = self.labels.iter().map(|&l| Some(l)).collect();
+        let mut rows = vec![("label", labels)];
+        if let Some(d) = &self.decisions {
+            rows.push(("decision", d.clone()));
+        }
+        for (row, (_, classes)) in rows.iter().enumerate() {
+            let (y0, y1) = strip(row as f64);
+            chart
+                .draw_series(
+                    runs(&self.t, classes).into_iter().map(|(a, b, c)| {
+                        Rectangle::new([(a, y0), (b, y1)], CLASS_COLORS[c].filled())
+                    }),
+                )
+                .map_err(s)?;
+        }
+        for (name, data, color) in [("v_p (along)", &p, BLUE), ("v_o (across)", &o, RED)] {
+            chart
+                .draw_series(LineSeries::new(
+                    self.t.iter().copied().zip(data.iter().copied()),
+                    color.stroke_width(1),
+                ))
+                .map_err(s)?
+                .label(name)
+                .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], color));
+        }
+        for (c, name) in CLASS_NAMES.iter().enumerate() {
+            let color = CLASS_COLORS[c];
+            chart
+                .draw_series(std::iter::empty::<Rectangle<(f64, f64)>>())
+                .map_err(s)?
+                .label(*name)
+                .legend(move |(x, y)| {
+                    Rectangle::new([(x, y - 5), (x + 20, y + 5)], color.filled())
+                });
+        }
+        chart
+            .configure_series_labels()
+            .label_font((FONT, 14))
+            .background_style(WHITE.mix(0.85))
+            .border_style(BLACK)
+            .position(SeriesLabelPosition::UpperRight)
+            .draw()
+            .map_err(s)?;
+        let note = if self.decisions.is_some() {
+            "strips: ground-truth label (upper), recogniser decision (lower)"
+        } else {
+            "strip: ground-truth label"
+        };
+        root.draw(&Text::new(note, (80, 500), (FONT, 13).into_font()))
+            .map_err(s)?;
+        Ok(())
+    }
+}
+
+/// The x–y trajectory with the scene (paper Figs. 9 and 11).
+#[derive(Clone, Debug)]
+pub struct TrajectoryFigure {
+    /// Title.
+    pub title: String,
+    /// The scene.
+    pub scene: Scene,
+    /// End-effector positions, m.
+    pub positions: Vec<Vec2>,
+    /// Radius around obstacles left out of the path error (drawn dashed), m.
+    pub obstacle_field_radius: f64,
+}
+
+fn circle(c: Vec2, r: f64) -> Vec<(f64, f64)> {
+    (0..=72)
+        .map(|i| {
+            let a = i as f64 / 72.0 * std::f64::consts::TAU;
+            ((c.x + r * a.cos()) * 1e3, (c.y + r * a.sin()) * 1e3)
+        })
+        .collect()
+}
+
+impl Figure for TrajectoryFigure {
+    fn size(&self) -> (u32, u32) {
+        (1000, 560)
+    }
+
+    fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> Result<(), String> {
+        root.fill(&WHITE).map_err(s)?;
+        let mut chart = ChartBuilder::on(root)
+            .caption(&self.title, (FONT, 22))
+            .margin(12)
+            .x_label_area_size(40)
+            .y_label_area_size(50)
+            .build_cartesian_2d(-110.0..110.0, -25.0..85.0)
+            .map_err(s)?;
+        chart
+            .configure_mesh()
+            .x_desc("x (mm)")
+            .y_desc("y (mm)")
+            .label_style((FONT, 14))
+            .axis_desc_style((FONT, 16))
+            .draw()
+            .map_err(s)?;
+        let path: Vec<(f64, f64)> = self
+            .scene
+            .nominal_path()
+            .iter()
+            .map(|p| (p.x * 1e3, p.y * 1e3))
+            .collect();
+        chart
+            .draw_series(std::iter::once(PathElement::new(
+                path,
+                RGBColor(150, 150, 150).stroke_width(2),
+            )))
+            .map_err(s)?
+            .label("nominal path")
+            .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], RGBColor(150, 150, 150)));
+        let green = RGBColor(44, 160, 44);
+        chart
+            .draw_series(
+                self.scene
+                    .targets
+                    .iter()
+                    .map(|t| Polygon::new(circle(t.center, t.radius), green.mix(0.35).filled())),
+            )
+            .map_err(s)?
+            .label("object / destination")
+            .legend(move |(x, y)| {
+                Rectangle::new([(x, y - 5), (x + 20, y + 5)], green.mix(0.35).filled())
+            });
+        chart
+            .draw_series(std::iter::once(Polygon::new(
+                circle(self.scene.origin, self.scene.home_radius),
+                BLACK.mix(0.12).filled(),
+            )))
+            .map_err(s)?;
+        for o in &self.scene.obstacles {
+            chart
+                .draw_series(std::iter::once(Polygon::new(
+                    circle(o.center, o.radius),
+                    RED.mix(0.35).filled(),
+                )))
+                .map_err(s)?;
+            chart
+                .draw_series(DashedLineSeries::new(
+                    circle(o.center, self.obstacle_field_radius),
+                    4,
+                    4,
+                    RED.mix(0.6).stroke_width(1),
+                ))
+                .map_err(s)?;
+        }
+        chart
+            .draw_series(std::iter::empty::<Rectangle<(f64, f64)>>())
+            .map_err(s)?
+            .label("obstacle (dashed: field radius)")
+            .legend(|(x, y)| Rectangle::new([(x, y - 5), (x + 20, y + 5)], RED.mix(0.35).filled()));
+        chart
+            .draw_series(LineSeries::new(
+                self.positions.iter().map(|p| (p.x * 1e3, p.y * 1e3)),
+                BLUE.stroke_width(1),
+            ))
+            .map_err(s)?
+            .label("end-effector")
+            .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], BLUE));
+        chart
+            .configure_series_labels()
+            .label_font((FONT, 14))
+            .background_style(WHITE.mix(0.85))
+            .border_style(BLACK)
+            .position(SeriesLabelPosition::LowerRight)
+            .draw()
+            .map_err(s)?;
+        Ok(())
+    }
+}
+
+/// Recognition accuracy and decision latency over the window length W.
+#[derive(Clone, Debug)]
+pub struct CurveFigure {
+    /// Title.
+    pub title: String,
+    /// The curve's points, in W order.
+    pub points: Vec<CurvePoint>,
+}
+
+impl Figure for CurveFigure {
+    fn size(&self) -> (u32, u32) {
+        (1100, 480)
+    }
+
+    fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> Result<(), String> {
+        root.fill(&WHITE).map_err(s)?;
+        let root = root.titled(&self.title, (FONT, 22)).map_err(s)?;
+        let (left, right) = root.split_horizontally(550);
+        let w_max = self
+            .points
+            .iter()
+            .map(|p| p.frames as f64)
+            .fold(1.0, f64::max)
+            + 1.0;
+        let mut acc = ChartBuilder::on(&left)
+            .margin(12)
+            .x_label_area_size(40)
+            .y_label_area_size(50)
+            .build_cartesian_2d(0.0..w_max, 0.0..100.0)
+            .map_err(s)?;
+        acc.configure_mesh()
+            .x_desc("window W (frames of 80 ms hop)")
+            .y_desc("accuracy (%)")
+            .label_style((FONT, 14))
+            .axis_desc_style((FONT, 16))
+            .draw()
+            .map_err(s)?;
+        type Get = fn(&CurvePoint) -> f64;
+        let acc_series: [(&str, Get, RGBColor); 2] = [
+            ("held-out windows", |p| 100.0 * p.window_accuracy, BLUE),
+            ("online, whole trials", |p| 100.0 * p.online_accuracy, RED),
+        ];
+        for (name, get, color) in acc_series {
+            let pts: Vec<(f64, f64)> = self
+                .points
+                .iter()
+                .map(|p| (p.frames as f64, get(p)))
+                .collect();
+            acc.draw_series(LineSeries::new(pts.clone(), color.stroke_width(2)))
+                .map_err(s)?
+                .label(name)
+                .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], color));
+            acc.draw_series(pts.into_iter().map(|q| Circle::new(q, 4, color.filled())))
+                .map_err(s)?;
+        }
+        acc.configure_series_labels()
+            .label_font((FONT, 14))
+            .background_style(WHITE.mix(0.85))
+            .border_style(BLACK)
+            .position(SeriesLabelPosition::LowerRight)
+            .draw()
+            .map_err(s)?;
+        let l_max = self
+            .points
+            .iter()
+            .map(|p| p.latency_ms.p90)
+            .fold(100.0, f64::max)
+            * 1.1;
+        let mut lat = ChartBuilder::on(&right)
+            .margin(12)
+            .x_label_area_size(40)
+            .y_label_area_size(60)
+            .build_cartesian_2d(0.0..w_max, 0.0..l_max)
+            .map_err(s)?;
+        lat.configure_mesh()
+            .x_desc("window W (frames)")
+            .y_desc("decision latency (ms)")
+            .label_style((FONT, 14))
+            .axis_desc_style((FONT, 16))
+            .draw()
+            .map_err(s)?;
+        let lat_series: [(&str, Get, RGBColor); 2] = [
+            ("median", |p| p.latency_ms.median, BLUE),
+            ("90th percentile", |p| p.latency_ms.p90, RED),
+        ];
+        for (name, get, color) in lat_series {
+            let pts: Vec<(f64, f64)> = self
+                .points
+                .iter()
+                .map(|p| (p.frames as f64, get(p)))
+                .collect();
+            lat.draw_series(LineSeries::new(pts.clone(), color.stroke_width(2)))
+                .map_err(s)?
+                .label(name)
+                .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], color));
+            lat.draw_series(pts.into_iter().map(|q| Circle::new(q, 4, color.filled())))
+                .map_err(s)?;
+        }
+        lat.configure_series_labels()
+            .label_font((FONT, 14))
+            .background_style(WHITE.mix(0.85))
+            .border_style(BLACK)
+            .position(SeriesLabelPosition::UpperLeft)
+            .draw()
+            .map_err(s)?;
+        Ok(())
+    }
+}
+
+/// Writes the figures of an experiment into `dir`: `fig8_velocity_unassisted`,
+/// `fig9_trajectory_unassisted`, `fig10_velocity_assisted`,
+/// `fig11_trajectory_assisted` and `latency_accuracy`, each `.png` and
+/// `.svg`. Returns the paths written.
+///
+/// # Errors
+/// [`PlotError`] for the first figure that fails.
+pub fn write_experiment_figures(
+    output: &crate::experiment::ExperimentOutput,
+    scene: &Scene,
+    obstacle_field_radius: f64,
+    dir: &Path,
+) -> Result<Vec<PathBuf>, PlotError> {
+    let ex = &output.examples;
+    let subject = ex.subject + 1;
+    let mut written = Vec::new();
+    for (trial, log, assisted) in [
+        (&ex.unassisted, &ex.unassisted_log, false),
+        (&ex.assisted, &ex.assisted_log, true),
+    ] {
+        let (parallel, orthogonal) = trial.trace.velocity_components();
+        let (which, fig_v, fig_t) = if assisted {
+            (
+                "with assistance",
+                "fig10_velocity_assisted",
+                "fig11_trajectory_assisted",
+            )
+        } else {
+            (
+                "without assistance",
+                "fig8_velocity_unassisted",
+                "fig9_trajectory_unassisted",
+            )
+        };
+        let velocity = VelocityFigure {
+            title: format!("Velocity components {which} (synthetic subject {subject})"),
+            t: trial.trace.samples.iter().map(|s| s.t).collect(),
+            parallel,
+            orthogonal,
+            labels: trial.trace.sample_labels(),
+            decisions: Some(log.iter().map(|r| r.decision).collect()),
+        };
+        written.extend(save(&velocity, dir, fig_v)?);
+        let positions = if trial.trace.steps.is_empty() {
+            trial.trace.samples.iter().map(|s| s.position).collect()
+        } else {
+            trial.trace.steps.iter().map(|s| s.position).collect()
+        };
+        let trajectory = TrajectoryFigure {
+            title: format!("Trajectory {which} (synthetic subject {subject})"),
+            scene: scene.clone(),
+            positions,
+            obstacle_field_radius,
+        };
+        written.extend(save(&trajectory, dir, fig_t)?);
+    }
+    let curve = CurveFigure {
+        title: "Window length W: recognition accuracy vs decision latency".into(),
+        points: output.summary.window_curve.clone(),
+    };
+    written.extend(save(&curve, dir, "latency_accuracy")?);
+    Ok(written)
+}

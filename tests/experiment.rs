@@ -1,0 +1,180 @@
+//! The paper's experiment and `intent demo`: determinism, the summary.json
+//! schema, a `--quick` demo run as a process, label coverage.
+
+use std::path::Path;
+use std::process::Command;
+
+use intent::sim::experiment::{run_experiment, ExperimentConfig, Summary};
+use serde_json::Value;
+
+/// The summary of a `--quick` run with `seed`, in process.
+fn quick_summary(seed: u64) -> Summary {
+    let config = ExperimentConfig {
+        seed,
+        ..ExperimentConfig::quick()
+    };
+    run_experiment(&config, &|_| {}).unwrap().summary
+}
+
+/// Runs `intent demo --quick --seed <seed> --out <dir>`; returns stdout.
+fn run_demo(dir: &Path, seed: u64) -> String {
+    let out = Command::new(env!("CARGO_BIN_EXE_intent"))
+        .args(["demo", "--quick", "--seed", &seed.to_string(), "--out"])
+        .arg(dir)
+        .output()
+        .unwrap();
+    let stdout = String::from_utf8_lossy(&out.stdout).into_owned();
+    assert!(
+        out.status.success(),
+        "demo failed ({:?}):\n{stdout}\n{}",
+        out.status,
+        String::from_utf8_lossy(&out.stderr)
+    );
+    stdout
+}
+
+fn is_number(v: &Value) -> bool {
+    v.as_f64().is_some_and(f64::is_finite)
+}
+
+fn check_mean_std(v: &Value, what: &str) {
+    for k in ["mean", "std"] {
+        assert!(is_number(&v[k]), "{what}.{k} is not a finite number: {v}");
+    }
+}
+
+/// The stable part of the schema (issue 5): keys and types.
+fn check_schema(json: &Value, config: &ExperimentConfig) {
+    assert!(json["seed"].is_u64(), "seed");
+    let classes: Vec<&str> = json["classes"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|c| c.as_str().unwrap())
+        .collect();
+    assert_eq!(classes, ["following", "aligning", "avoiding", "stopping"]);
+    let recognition = json["recognition"].as_object().unwrap();
+    let mut books: Vec<String> = config
+        .codebook_sizes
+        .iter()
+        .map(|k| k.to_string())
+        .collect();
+    books.sort();
+    assert_eq!(recognition.keys().cloned().collect::<Vec<_>>(), books);
+    for (k, by_n) in recognition {
+        let by_n = by_n.as_object().unwrap();
+        for n in &config.train_sizes {
+            let r = &by_n[&format!("train_{n}")];
+            let acc = r["accuracy"].as_f64().unwrap();
+            assert!((0.0..=1.0).contains(&acc), "{k}/train_{n} accuracy {acc}");
+            let confusion = r["confusion"].as_array().unwrap();
+            assert_eq!(confusion.len(), 4);
+            let mut total = 0;
+            for row in confusion {
+                let row = row.as_array().unwrap();
+                assert_eq!(row.len(), 4);
+                for x in row {
+                    total += x.as_u64().expect("confusion counts are integers");
+                }
+            }
+            assert_eq!(total, 4 * config.test_per_class as u64, "{k}/train_{n}");
+        }
+    }
+    let subjects = json["assistance"]["subjects"].as_array().unwrap();
+    assert_eq!(subjects.len(), config.subjects.len());
+    for (i, s) in subjects.iter().enumerate() {
+        assert_eq!(s["id"].as_u64(), Some(i as u64 + 1));
+        for cond in ["unassisted", "assisted", "oracle"] {
+            let c = &s[cond];
+            check_mean_std(&c["path_error_mm"], cond);
+            check_mean_std(&c["time_s"], cond);
+            assert!(is_number(&c["contacts"]), "{cond}.contacts");
+        }
+    }
+    assert!(is_number(&json["latency_ms"]["median"]));
+    assert!(is_number(&json["latency_ms"]["p90"]));
+}
+
+#[test]
+fn quick_demo_writes_every_file_and_matches_the_library_run() {
+    let dir = tempfile::tempdir().unwrap();
+    let seed = 5;
+    let stdout = run_demo(dir.path(), seed);
+    assert!(
+        stdout.contains("SYNTHETIC operator"),
+        "the demo must say its numbers come from a synthetic operator"
+    );
+    assert!(stdout.contains("Table"), "paper tables are printed");
+    for stem in [
+        "fig8_velocity_unassisted",
+        "fig9_trajectory_unassisted",
+        "fig10_velocity_assisted",
+        "fig11_trajectory_assisted",
+        "latency_accuracy",
+    ] {
+        let png = std::fs::read(dir.path().join(format!("{stem}.png"))).unwrap();
+        assert!(
+            png.len() > 1000 && png.starts_with(b"\x89PNG\r\n\x1a\n"),
+            "{stem}.png"
+        );
+        let svg = std::fs::read_to_string(dir.path().join(format!("{stem}.svg"))).unwrap();
+        assert!(svg.contains("<svg") && svg.contains("<text"), "{stem}.svg");
+    }
+    for name in ["trial_unassisted.mcap", "trial_assisted.mcap"] {
+        let bytes = std::fs::read(dir.path().join(name)).unwrap();
+        assert!(bytes.starts_with(b"\x89MCAP0\r\n"), "{name}");
+    }
+    let text = std::fs::read_to_string(dir.path().join("summary.json")).unwrap();
+    let json: Value = serde_json::from_str(&text).unwrap();
+    let config = ExperimentConfig::quick();
+    check_schema(&json, &config);
+    let parsed: Summary = serde_json::from_value(json).unwrap();
+    assert_eq!(parsed.seed, seed);
+    assert!(parsed.quick);
+    // Determinism: the same seed in another process gives the same summary.
+    assert_eq!(parsed, quick_summary(seed));
+}
+
+#[test]
+fn the_default_experiment_has_the_papers_sets() {
+    // The full run's keys are exactly the issue's schema: "32"/"256",
+    // "train_200"/"train_500"; at least 50 test windows per class.
+    let config = ExperimentConfig::default();
+    assert_eq!(config.codebook_sizes, [32, 256]);
+    assert_eq!(config.train_sizes, [200, 500]);
+    assert!(config.test_per_class >= 50);
+    assert_eq!(config.subjects.len(), 4);
+    assert!(config.assist_trials >= 10);
+    config.validate().unwrap();
+}
+
+#[test]
+fn labels_cover_all_four_classes_and_seeds_differ() {
+    let a = quick_summary(11);
+    for (c, &share) in a.data.label_share.iter().enumerate() {
+        assert!(share > 0.0, "class {c} never labelled");
+    }
+    for (c, &n) in a.data.test_pool_per_class.iter().enumerate() {
+        assert!(n >= a.data.test_per_class, "class {c}: {n} test windows");
+    }
+    // Every condition of every subject completed its trials.
+    for s in &a.assistance.subjects {
+        for c in [&s.unassisted, &s.assisted, &s.oracle] {
+            assert_eq!(c.completed, c.trials, "subject {}", s.id);
+        }
+    }
+    let b = quick_summary(12);
+    assert_ne!(a, b, "another seed must give other trials");
+}
+
+#[test]
+fn bad_settings_are_refused_with_the_field_named() {
+    let mut config = ExperimentConfig::quick();
+    config.train_sizes = vec![50, 20];
+    let e = run_experiment(&config, &|_| {}).unwrap_err().to_string();
+    assert!(e.contains("train_sizes"), "{e}");
+    let mut config = ExperimentConfig::quick();
+    config.deployed_codebook = 64;
+    let e = run_experiment(&config, &|_| {}).unwrap_err().to_string();
+    assert!(e.contains("deployed_codebook"), "{e}");
+}
