@@ -43,6 +43,19 @@
 //! (the arbiter fed the ground-truth label). Path error and execution time
 //! as defined in [`crate::trial`]; mean and sample standard deviation.
 //!
+//! # Assistance settings
+//! The fixture is the paper's (500 N/m, §4.1). The paper's fields (0.02 N/mm
+//! = 20 N/m) push a hand of 150 N/m stiffness by a millimetre or two, so in
+//! simulation they change neither error nor time; the target field here is
+//! 100 N/m and reaches 30 mm beyond the target (it must catch the hand at
+//! the start of the homing reach, 15–25 mm out, or the drift the fixture had
+//! been holding is released there), with an 8 mm central ramp so its centre
+//! stiffness stays below the device's ~500 N/m. The obstacle field keeps the
+//! paper's 20 N/m but reaches 25 mm beyond the obstacle (40 mm radius), so
+//! the fixture is off over the whole detour (the operator's detour runs at
+//! 30 mm from the centre; a fixture switched back on there pulls the hand
+//! toward the obstacle). The path error leaves out that same 40 mm radius.
+//!
 //! Everything is deterministic for a seed: each trial has its own seed, rayon
 //! collects results in input order, and training is sequential per model.
 
@@ -152,12 +165,12 @@ impl Default for ExperimentConfig {
             train: default_train_settings(),
             codebook_sizes: vec![32, 256],
             train_sizes: vec![200, 500],
-            test_per_class: 100,
+            test_per_class: 200,
             deployed_codebook: 32,
             pool_batch: 16,
             max_pool_trials: 400,
             min_test_trials: 16,
-            assist_trials: 10,
+            assist_trials: 20,
             arbiter,
             window_lengths: vec![3, 4, 6, 8, 10],
             curve_train_per_class: 200,

@@ -32,7 +32,11 @@
 //! - **Movement time.** Fitts' law in its Shannon form, T = a + b·log2(1 +
 //!   D/W) (Fitts 1954; MacKenzie 1992), with W the accuracy the sub-movement
 //!   needs (path tolerance, target size, obstacle margin), times the
-//!   governor factor below.
+//!   governor factor below. The legs of a detour form one via-point
+//!   movement (Flash & Hogan 1985): Fitts' time is taken for the whole
+//!   chain of legs and each leg gets its share by length ([`Leg::chain`]);
+//!   timing each short leg on its own would make the detour a crawl of
+//!   separately aimed 20 mm reaches, each paying the intercept a.
 //! - **Speed–accuracy governor.** The operator keeps a leaky average ē (time
 //!   constant [`Subject::governor_time`]) of the deviation it perceives
 //!   between the end-effector and the line of the sub-movement it is making
@@ -202,6 +206,14 @@ pub struct Subject {
 impl Subject {
     /// The base subject the four paper subjects vary (values are ours,
     /// chosen to give the paper's order of time and error unassisted).
+    ///
+    /// Hand stiffness 150 N/m: a light precision grip on a stylus, below the
+    /// few hundred N/m of a braced arm holding a handle (Mussa-Ivaldi, Hogan
+    /// & Bizzi 1985), which are an upper bound. The wander (drift_noise
+    /// 0.15 √s, drift_time 4 s, smoothed over 0.15 s) and the Fitts slope
+    /// (0.675 s/bit) were set in the experiment's tuning (README): a rougher,
+    /// faster-leaking wander made following windows look like detours and
+    /// held recognition near 80 %.
     pub fn base(name: &str) -> Self {
         Subject {
             name: name.to_string(),
@@ -209,16 +221,16 @@ impl Subject {
             hand_stiffness: 150.0,
             hand_damping: 10.0,
             fitts_a: 0.30,
-            fitts_b: 0.45,
+            fitts_b: 0.675,
             overlap: 0.7,
             feedback_delay: 0.12,
             reaction_time: 0.25,
             start_delay: 1.0,
             endpoint_noise: 0.05,
             lateral_ratio: 0.5,
-            drift_noise: 0.30,
+            drift_noise: 0.15,
             drift_floor: 0.005,
-            drift_time: 1.0,
+            drift_time: 4.0,
             tremor_amplitude: 0.15e-3,
             tremor_frequency: 10.0,
             path_tolerance: 0.015,
@@ -238,21 +250,21 @@ impl Subject {
         a.tremor_frequency = 9.0;
         s.push(a);
         let mut b = Subject::base("subject 2");
-        b.fitts_b = 0.42;
-        b.drift_noise = 0.26;
+        b.fitts_b = 0.63;
+        b.drift_noise = 0.13;
         b.endpoint_noise = 0.04;
         b.tremor_frequency = 10.5;
         s.push(b);
         let mut c = Subject::base("subject 3");
-        c.fitts_b = 0.50;
-        c.drift_noise = 0.34;
+        c.fitts_b = 0.75;
+        c.drift_noise = 0.17;
         c.endpoint_noise = 0.06;
         c.tremor_amplitude = 0.2e-3;
         c.tremor_frequency = 8.5;
         s.push(c);
         let mut d = Subject::base("subject 4");
-        d.fitts_b = 0.44;
-        d.drift_noise = 0.30;
+        d.fitts_b = 0.66;
+        d.drift_noise = 0.15;
         d.endpoint_noise = 0.05;
         d.tremor_frequency = 11.5;
         s.push(d);
@@ -335,6 +347,12 @@ pub struct Leg {
     pub label: usize,
     /// Fitts width for its duration, m.
     pub width: f64,
+    /// Length of the via-point chain the leg belongs to, m, or 0 for a leg
+    /// timed on its own. A chained leg of length D gets the share D/L of
+    /// Fitts' time for the whole chain of length L: a movement through
+    /// via-points is planned as one movement (Flash & Hogan 1985, via-point
+    /// movements), not as a string of separately aimed reaches.
+    pub chain: f64,
 }
 
 /// (cos, sin) of the detour via-points' angles from the segment direction
@@ -361,6 +379,7 @@ pub fn plan_segment(scene: &Scene, subject: &Subject, from: Vec2, goal: &Goal) -
             to: goal.center,
             label: ALIGNING,
             width: 2.0 * subject.target_margin * goal.radius,
+            chain: 0.0,
         });
         return legs;
     };
@@ -393,21 +412,34 @@ pub fn plan_segment(scene: &Scene, subject: &Subject, from: Vec2, goal: &Goal) -
                 to: from + u * entry,
                 label: FOLLOWING,
                 width: follow_w,
+                chain: 0.0,
             });
         }
+        let first = legs.len();
+        let mut prev = from + u * entry;
+        let mut chain = 0.0;
         for (c, s) in DETOUR_ARC {
+            let to = center + (u * c + side * s) * clearance;
+            chain += (to - prev).norm();
+            prev = to;
             legs.push(Leg {
-                to: center + (u * c + side * s) * clearance,
+                to,
                 label: AVOIDING,
                 width: avoid_w,
+                chain: 0.0,
             });
         }
         let exit = (along + clearance).min(length);
+        chain += (from + u * exit - prev).norm();
         legs.push(Leg {
             to: from + u * exit,
             label: AVOIDING,
             width: avoid_w,
+            chain: 0.0,
         });
+        for leg in &mut legs[first..] {
+            leg.chain = chain;
+        }
         cursor = exit;
     }
     let approach = (length - subject.align_distance).max(cursor);
@@ -416,12 +448,14 @@ pub fn plan_segment(scene: &Scene, subject: &Subject, from: Vec2, goal: &Goal) -
             to: from + u * approach,
             label: FOLLOWING,
             width: follow_w,
+            chain: 0.0,
         });
     }
     legs.push(Leg {
         to: goal.center,
         label: ALIGNING,
         width: 2.0 * subject.target_margin * goal.radius,
+        chain: 0.0,
     });
     legs
 }
@@ -445,9 +479,13 @@ struct Resonator {
     v: f64,
 }
 
-/// Time constant of the stage that smooths the wander, s (removes the
-/// white-noise roughness above a few Hz without changing its slow course).
-const DRIFT_SMOOTHING: f64 = 0.05;
+/// Time constant of the stage that smooths the wander, s. It removes the
+/// white-noise roughness of the walk above about 1 Hz without changing its
+/// slow course: reaching deviations are smooth, low-frequency departures
+/// from the straight line, not a jitter of lateral velocity. (At 50 ms the
+/// wander's lateral velocity was about the forward speed itself, so
+/// following looked like the sideways motion of a detour.)
+const DRIFT_SMOOTHING: f64 = 0.15;
 
 /// Damping ratio of the tremor resonator: Q = 1/(2ζ) = 5, a peak about 2 Hz
 /// wide, like the 8–12 Hz band of physiological tremor.
@@ -541,7 +579,15 @@ impl Operator {
         StandardNormal.sample(&mut self.rng)
     }
 
-    fn start(&mut self, t: f64, displacement: Vec2, width: f64, label: usize, corrective: bool) {
+    fn start(
+        &mut self,
+        t: f64,
+        displacement: Vec2,
+        width: f64,
+        label: usize,
+        corrective: bool,
+        chain: f64,
+    ) {
         let d = displacement.norm();
         // The governor paces path movements (following, avoiding); homing
         // into a goal is paced by the goal's size alone.
@@ -550,7 +596,12 @@ impl Operator {
         } else {
             self.governor_factor()
         };
-        let duration = fitts_time(self.subject.fitts_a, self.subject.fitts_b, d, width) * pace;
+        let fitts = if chain > d {
+            fitts_time(self.subject.fitts_a, self.subject.fitts_b, chain, width) * (d / chain)
+        } else {
+            fitts_time(self.subject.fitts_a, self.subject.fitts_b, d, width)
+        };
+        let duration = fitts * pace;
         // Signal-dependent endpoint noise, SD ∝ mean speed D/T (Meyer et al. 1988).
         let sd = self.subject.endpoint_noise * d / duration;
         let (along, across) = (
@@ -711,7 +762,7 @@ impl Operator {
         if t >= self.next_leg_time {
             if let Some(leg) = self.legs.get(self.next_leg).copied() {
                 let displacement = leg.to - self.last_via;
-                self.start(t, displacement, leg.width, leg.label, false);
+                self.start(t, displacement, leg.width, leg.label, false, leg.chain);
                 let duration = self.active.last().map_or(0.0, |m| m.duration);
                 self.current_line = (self.last_via, leg.to);
                 self.current_label = leg.label;
@@ -741,7 +792,7 @@ impl Operator {
         {
             let label = self.current_label;
             let width = 2.0 * self.current_tolerance;
-            self.start(t, -error, width, label, true);
+            self.start(t, -error, width, label, true, 0.0);
         }
     }
 
@@ -755,7 +806,7 @@ impl Operator {
         let error = goal.center - perceived;
         let margin = self.subject.target_margin * goal.radius;
         if error.norm() > margin {
-            self.start(t, error, 2.0 * margin, ALIGNING, true);
+            self.start(t, error, 2.0 * margin, ALIGNING, true, 0.0);
             self.mode = Mode::Homing { content: false };
         } else {
             self.mode = Mode::Homing { content: true };
