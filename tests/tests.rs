@@ -7,6 +7,7 @@ mod cli;
 mod damaged;
 mod decompose;
 mod errors;
+mod experiment;
 mod hmm;
 mod log;
 mod model;

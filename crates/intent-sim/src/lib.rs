@@ -11,14 +11,19 @@
 //! - [`windows`]: labelled windows of velocity components for recognition.
 //! - [`to_log`]: a trial's trace → the recorder's trial log and task channel.
 //! - [`builtin`]: training data from simulated trials, the built-in model.
+//! - [`experiment`]: the paper's experiment (recognition tables, online
+//!   accuracy and latency, assistance trials, window-length curve).
+//! - [`plots`]: the figures (PNG and SVG).
 #![forbid(unsafe_code)]
 #![deny(missing_docs)]
 
 pub mod assisted;
 pub mod builtin;
 pub mod device;
+pub mod experiment;
 pub mod model;
 pub mod operator;
+pub mod plots;
 /// MCAP recording of trials (JSON channels, Foxglove scene and pose).
 pub mod record;
 pub mod scene;

@@ -1,6 +1,7 @@
 //! One module per subcommand; each exposes `Args` (clap) and `run`.
 
 mod common;
+pub mod demo;
 pub mod inspect;
 pub mod replay;
 pub mod sim;
@@ -31,6 +32,7 @@ impl Outcome {
 /// Runs the chosen subcommand.
 pub fn run(cli: Cli) -> anyhow::Result<Outcome> {
     match cli.command {
+        Command::Demo(args) => demo::run(&args),
         Command::Inspect(args) => inspect::run(&args),
         Command::Sim(args) => sim::run(&args),
         Command::Train(args) => train::run(&args),
