@@ -94,6 +94,13 @@ fn recognizer_accepts_huge_finite_velocities() {
 /// tests/data/regressions/huge_string_length_in_chunk_header.mcap). Fix:
 /// every string, map and byte array a record declares is checked against
 /// the record's length before it is parsed; the record is then a fault.
+///
+/// The same through the summary: `read_summary` (used by `inspect`) let the
+/// `mcap` crate's summary reader parse a chunk index whose compression-name
+/// length declared 3.1 GB (1,164-byte file, found by the same target after
+/// the first fix: tests/data/regressions/huge_string_length_in_summary.mcap).
+/// Fix: the summary records are length-checked the same way first; a
+/// summary that fails is treated as absent (it is only an accelerator).
 #[test]
 fn huge_declared_string_length_is_a_fault_not_an_allocation() {
     use intent::log::{read_log, CountOnly};
@@ -107,6 +114,9 @@ fn huge_declared_string_length_is_a_fault_not_an_allocation() {
         "{:?}",
         r.faults
     );
+    let input = input.with_file_name("huge_string_length_in_summary.mcap");
+    assert!(read_log(&input, &mut CountOnly).is_ok());
+    assert_eq!(intent::log::read_summary(&input), None);
 }
 
 /// A force limit of 1e-307 N was exceeded, and a limit of 1e188 N let an
@@ -157,6 +167,20 @@ fn arbiter_respects_a_subnormal_force_limit_and_rate() {
         assert!(out.force.norm() <= 1e-307);
         assert!((out.force - previous).norm() <= 1e-203 * (1.0 + 1e-9));
         previous = out.force;
+    }
+    // A rate bound that underflows to zero (rate·dt < 5e-324): no change at all.
+    let frozen = ArbiterConfig {
+        force_limit: 1e-320,
+        rate_limit: Some(3.4e-322),
+        blend_time: 0.0,
+        ..ArbiterConfig::default()
+    };
+    let mut a = Arbiter::new(frozen).unwrap();
+    for k in 0..10 {
+        let y = if k % 2 == 0 { 0.004 } else { -0.004 };
+        let state = EffectorState::new(Vec2::new(0.05, y), Vec2::ZERO);
+        let out = a.update(Some(Intent::Following), &state, &scene, 1.25e-216);
+        assert_eq!(out.force, Vec2::ZERO, "{out:?}");
     }
     // A huge limit: damping × velocity overflows; never a non-finite force.
     for rate_limit in [None, Some(1e300)] {

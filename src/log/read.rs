@@ -675,8 +675,83 @@ fn check_lengths(opcode: u8, body: &[u8]) -> Result<(), String> {
             c.string()?;
             c.map()
         }
+        op::CHUNK_INDEX => {
+            c.skip(8 * 4)?;
+            let n = c.len::<4>()?;
+            c.skip(n)?;
+            c.skip(8)?;
+            c.string()
+        }
+        op::STATISTICS => {
+            c.skip(8 + 2 + 4 + 4 + 4 + 4 + 8 + 8)?;
+            let n = c.len::<4>()?;
+            c.skip(n)
+        }
+        op::METADATA_INDEX => {
+            c.skip(8 + 8)?;
+            c.string()
+        }
+        op::ATTACHMENT_INDEX => {
+            c.skip(8 * 5)?;
+            c.string()?;
+            c.string()
+        }
         _ => Ok(()),
     }
+}
+
+/// Whether every record of the summary section declares only lengths that
+/// fit in it (footer → summary start → records up to the footer). False for
+/// a file without a readable footer too (then there is no summary to read).
+fn summary_lengths_fit(file: &mut File, len: u64) -> bool {
+    // Footer: opcode, u64 length, u64 summary start, u64 summary offset
+    // start, u32 CRC; then the end magic.
+    const FOOTER: u64 = 1 + 8 + 8 + 8 + 4;
+    let Some(footer_at) = len.checked_sub(FOOTER + MAGIC_LEN) else {
+        return false;
+    };
+    let mut footer = [0u8; FOOTER as usize];
+    if file.seek(SeekFrom::Start(footer_at)).is_err()
+        || read_full(file, &mut footer).ok() != Some(footer.len())
+    {
+        return false;
+    }
+    let mut start = [0u8; 8];
+    start.copy_from_slice(&footer[9..17]);
+    let start = u64::from_le_bytes(start);
+    if footer[0] != op::FOOTER || start == 0 {
+        // No footer (the reader will say so) or no summary: nothing to parse.
+        return true;
+    }
+    if start > footer_at || file.seek(SeekFrom::Start(start)).is_err() {
+        return false;
+    }
+    let mut summary = Vec::new();
+    if file
+        .take(footer_at - start)
+        .read_to_end(&mut summary)
+        .is_err()
+    {
+        return false;
+    }
+    let mut rest = &summary[..];
+    while let Some((&opcode, after)) = rest.split_first() {
+        let Some(n) = after
+            .get(..8)
+            .and_then(|b| <[u8; 8]>::try_from(b).ok())
+            .and_then(|b| usize::try_from(u64::from_le_bytes(b)).ok())
+        else {
+            return false;
+        };
+        let Some(body) = n.checked_add(8).and_then(|end| after.get(8..end)) else {
+            return false;
+        };
+        if check_lengths(opcode, body).is_err() {
+            return false;
+        }
+        rest = &after[8 + n..];
+    }
+    true
 }
 
 /// Reads `buf.len()` bytes or up to end of file; retries on `Interrupted`.
@@ -943,11 +1018,18 @@ pub struct SummaryInfo {
 }
 
 /// Reads the summary section (footer → summary) if the file has an intact
-/// one; `None` for files without a summary or whose end is damaged.
+/// one; `None` for files without a summary, whose end is damaged, or whose
+/// summary records declare lengths they do not have.
 pub fn read_summary(path: &Path) -> Option<SummaryInfo> {
     use mcap::sans_io::{SummaryReadEvent, SummaryReader, SummaryReaderOptions};
     let mut file = File::open(path).ok()?;
     let len = file.metadata().ok()?.len();
+    // The summary reader parses inside the `mcap` crate, which reserves
+    // declared lengths up front (see `parse_record`): check them first.
+    if !summary_lengths_fit(&mut file, len) {
+        return None;
+    }
+    file.seek(SeekFrom::Start(0)).ok()?;
     let mut reader = SummaryReader::new_with_options(
         SummaryReaderOptions::default()
             .with_file_size(len)

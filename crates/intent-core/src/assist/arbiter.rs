@@ -510,14 +510,19 @@ impl<V: Vector> Arbiter<V> {
             let delta = total - self.output;
             let n2 = delta.norm_squared();
             // As in `saturate_finite`: the squares decide only for a normal
-            // bound. Otherwise (and when limiting) work on half the change,
-            // which cannot overflow however large the limit.
+            // bound; otherwise (and when limiting) the overflow-safe norm.
             let max2 = max_step * max_step;
             if !(n2 <= max2 && max2.is_normal()) {
-                let half = total * 0.5 - self.output * 0.5;
-                let n_half = half.norm();
-                if n_half > max_step * 0.5 {
-                    total = self.output + half * (max_step / n_half);
+                let n = delta.norm();
+                if n.is_finite() {
+                    if n > max_step {
+                        total = self.output + delta * (max_step / n);
+                        rate_limited = true;
+                    }
+                } else {
+                    // The change overflowed (a limit near f64::MAX): halve it.
+                    let half = total * 0.5 - self.output * 0.5;
+                    total = self.output + half * (max_step / half.norm());
                     rate_limited = true;
                 }
             }
