@@ -101,6 +101,7 @@ fn recognizer_accepts_huge_finite_velocities() {
 /// the first fix: tests/data/regressions/huge_string_length_in_summary.mcap).
 /// Fix: the summary records are length-checked the same way first; a
 /// summary that fails is treated as absent (it is only an accelerator).
+/// The annotated copy's own header read had the same hole (third run).
 #[test]
 fn huge_declared_string_length_is_a_fault_not_an_allocation() {
     use intent::log::{read_log, CountOnly};
@@ -117,6 +118,22 @@ fn huge_declared_string_length_is_a_fault_not_an_allocation() {
     let input = input.with_file_name("huge_string_length_in_summary.mcap");
     assert!(read_log(&input, &mut CountOnly).is_ok());
     assert_eq!(intent::log::read_summary(&input), None);
+    // And through the annotated copy, which reads the input's header profile
+    // itself (348-byte file, header string length 4 GB; third run). The
+    // allocation cannot be observed here (overcommit lets it pass); the
+    // fuzz target's malloc limit is the check. Here: a clean outcome.
+    let input = input.with_file_name("huge_string_length_in_header.mcap");
+    let r = read_log(&input, &mut CountOnly).unwrap();
+    assert!(r
+        .faults
+        .iter()
+        .any(|f| f.to_string().contains("runs past the record")));
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("copy.mcap");
+    let copied = intent::log::AnnotatedWriter::create(&input, &out)
+        .and_then(intent::log::AnnotatedWriter::commit)
+        .unwrap();
+    assert_eq!(copied.messages, 0);
 }
 
 /// A force limit of 1e-307 N was exceeded, and a limit of 1e188 N let an

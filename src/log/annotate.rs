@@ -109,7 +109,8 @@ fn input_profile(path: &Path) -> Option<String> {
     }
     let mut body = vec![0u8; len];
     file.read_exact(&mut body).ok()?;
-    match mcap::parse_record(mcap::records::op::HEADER, &body).ok()? {
+    // Length-checked first: the mcap crate reserves declared string lengths.
+    match super::read::parse_record(mcap::records::op::HEADER, &body).ok()? {
         Record::Header(h) => Some(h.profile),
         _ => None,
     }

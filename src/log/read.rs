@@ -589,7 +589,7 @@ fn unpack_chunk(
 /// crate (through binrw) reserves a declared length before reading it, so a
 /// corrupt u32 length in a 600-byte file asked for 2.9 GB (found by the
 /// `mcap_read` fuzz target; tests/regressions.rs).
-fn parse_record(opcode: u8, body: &[u8]) -> Result<Record<'_>, String> {
+pub(super) fn parse_record(opcode: u8, body: &[u8]) -> Result<Record<'_>, String> {
     check_lengths(opcode, body)?;
     mcap::parse_record(opcode, body).map_err(|e| e.to_string())
 }

@@ -518,6 +518,12 @@ impl<V: Vector> Arbiter<V> {
                     if n > max_step {
                         total = self.output + delta * (max_step / n);
                         rate_limited = true;
+                        // Steps below ~1e-154 N round coarsely (subnormal
+                        // products): if the rounded step still exceeds the
+                        // bound there, hold the force.
+                        if !max2.is_normal() && (total - self.output).norm() > max_step {
+                            total = self.output;
+                        }
                     }
                 } else {
                     // The change overflowed (a limit near f64::MAX): halve it.
