@@ -177,23 +177,46 @@ impl<V: Vector> Law<V> for TargetField {
         state: &EffectorState<V>,
         scene: &Scene<'_, V>,
     ) -> Result<LawOutput<V>, Error> {
-        self.params.validate()?;
-        let Some(index) = nearest_sphere(state.position, scene.targets) else {
+        let Some((index, force)) = nearest_field(
+            &self.params,
+            state.position,
+            scene.targets,
+            attractive_field,
+        )?
+        else {
             return Ok(LawOutput::NONE);
         };
-        let s = scene.targets[index];
-        let force = attractive_field(
-            state.position,
-            s.centre,
-            self.params.field_radius(s.radius),
-            self.params.stiffness,
-            self.params.core_radius,
-        )?;
         Ok(LawOutput {
             force,
             active: ActiveLaw::TargetField { index },
         })
     }
+}
+
+/// A field law (position, centre, radius m, stiffness N/m, core radius m) → force N.
+type FieldLaw<V> = fn(V, V, f64, f64, f64) -> Result<V, Error>;
+
+/// The field `law` (attractive or repulsive) of the sphere nearest to
+/// `position`, with its index; `None` without spheres.
+fn nearest_field<V: Vector>(
+    params: &FieldParams,
+    position: V,
+    spheres: &[Sphere<V>],
+    law: FieldLaw<V>,
+) -> Result<Option<(usize, V)>, Error> {
+    params.validate()?;
+    let Some(index) = nearest_sphere(position, spheres) else {
+        return Ok(None);
+    };
+    let s = spheres[index];
+    let force = law(
+        position,
+        s.centre,
+        params.field_radius(s.radius),
+        params.stiffness,
+        params.core_radius,
+    )?;
+    Ok(Some((index, force)))
 }
 
 /// The repulsive field of the obstacle nearest to the hand, as a [`Law`]
@@ -219,18 +242,15 @@ impl<V: Vector> Law<V> for ObstacleField {
         state: &EffectorState<V>,
         scene: &Scene<'_, V>,
     ) -> Result<LawOutput<V>, Error> {
-        self.params.validate()?;
-        let Some(index) = nearest_sphere(state.position, scene.obstacles) else {
+        let Some((index, force)) = nearest_field(
+            &self.params,
+            state.position,
+            scene.obstacles,
+            repulsive_field,
+        )?
+        else {
             return Ok(LawOutput::NONE);
         };
-        let s = scene.obstacles[index];
-        let force = repulsive_field(
-            state.position,
-            s.centre,
-            self.params.field_radius(s.radius),
-            self.params.stiffness,
-            self.params.core_radius,
-        )?;
         Ok(LawOutput {
             force,
             active: ActiveLaw::ObstacleField { index },
