@@ -24,9 +24,26 @@
 //!   first [`ExperimentConfig::test_per_class`] of each class's shuffled
 //!   test-trial windows; the same test set scores every model.
 //!
+//! # The deployed model
+//! The recogniser used online and in the assisted condition is trained
+//! apart from the table's models, for two reasons measured in the closed
+//! loop: (1) a window of W = 8 frames (0.72 s) made decisions 0.8 s late,
+//! longer than many motion phases, so the window curve's shorter
+//! [`ExperimentConfig::deployed_window`] (4 frames, 0.40 s) with a shorter
+//! hysteresis is deployed; (2) assisted motion differs from unassisted
+//! motion (the fixture takes out most of the orthogonal velocity), and a
+//! model trained only on unassisted windows decided "aligning" or
+//! "avoiding" for most of the assisted following (in-loop accuracy about
+//! 31 %). Its training windows are therefore the unassisted training
+//! trials' windows together with those of
+//! [`ExperimentConfig::deployed_assisted_trials`] oracle-assisted trials
+//! (the arbiter fed the ground-truth label, so the labels are true and the
+//! motion is assisted), shuffled per class and cut to the largest training
+//! size (500). Codebook [`ExperimentConfig::deployed_codebook`]. The
+//! recognition table itself stays on unassisted windows only (paper §5.3).
+//!
 //! # Online evaluation
-//! The deployed model (the 500-window set, codebook
-//! [`ExperimentConfig::deployed_codebook`]) runs sample by sample over every
+//! The deployed model runs sample by sample over every
 //! test trial exactly as in the closed loop (velocity and the trial's
 //! reference direction). *Accuracy*: the fraction of samples, from the first
 //! decision on, whose decision equals the ground-truth label. *Latency*: for
@@ -51,10 +68,12 @@
 //! the start of the homing reach, 15–25 mm out, or the drift the fixture had
 //! been holding is released there), with an 8 mm central ramp so its centre
 //! stiffness stays below the device's ~500 N/m. The obstacle field keeps the
-//! paper's 20 N/m but reaches 25 mm beyond the obstacle (40 mm radius), so
+//! paper's 20 N/m but reaches 20 mm beyond the obstacle (35 mm radius), so
 //! the fixture is off over the whole detour (the operator's detour runs at
 //! 30 mm from the centre; a fixture switched back on there pulls the hand
-//! toward the obstacle). The path error leaves out that same 40 mm radius.
+//! toward the obstacle) but stays on along the first and last segments,
+//! which pass 38 mm from the obstacle's centre (at 40 mm the fixture was off
+//! over a third of them). The path error leaves out that same 35 mm radius.
 //!
 //! Everything is deterministic for a seed: each trial has its own seed, rayon
 //! collects results in input order, and training is sequential per model.
@@ -123,8 +142,8 @@ pub struct ExperimentConfig {
     pub subjects: Vec<Subject>,
     /// Trial settings (per-step recording is switched off for bulk trials).
     pub trial: TrialConfig,
-    /// Training settings of the recogniser (its W is the deployed window;
-    /// the codebook size is overridden per model).
+    /// Training settings of the recogniser for the recognition table (its W
+    /// is the table's window; the codebook size is overridden per model).
     pub train: TrainSettings,
     /// Codebook sizes to compare (paper: 32 and 256).
     pub codebook_sizes: Vec<usize>,
@@ -134,6 +153,15 @@ pub struct ExperimentConfig {
     pub test_per_class: usize,
     /// Codebook size of the model used online and for assistance.
     pub deployed_codebook: usize,
+    /// Window W (frames) of the deployed recogniser: shorter than the
+    /// table's, for a shorter decision latency (see the window curve).
+    pub deployed_window: usize,
+    /// Hysteresis of the deployed recogniser, s.
+    pub deployed_hysteresis_s: f64,
+    /// Oracle-assisted trials whose windows join the unassisted ones in the
+    /// deployed model's training set (assisted motion looks different: the
+    /// fixture takes out most of the orthogonal velocity).
+    pub deployed_assisted_trials: usize,
     /// Trials simulated per batch while collecting windows.
     pub pool_batch: usize,
     /// Most training (and, separately, test) trials to simulate.
@@ -167,6 +195,9 @@ impl Default for ExperimentConfig {
             train_sizes: vec![200, 500],
             test_per_class: 200,
             deployed_codebook: 32,
+            deployed_window: 4,
+            deployed_hysteresis_s: 0.08,
+            deployed_assisted_trials: 32,
             pool_batch: 16,
             max_pool_trials: 400,
             min_test_trials: 16,
@@ -191,6 +222,7 @@ impl ExperimentConfig {
             max_pool_trials: 80,
             min_test_trials: 4,
             assist_trials: 2,
+            deployed_assisted_trials: 4,
             window_lengths: vec![4, 8],
             curve_train_per_class: 30,
             quick: true,
@@ -228,6 +260,12 @@ impl ExperimentConfig {
         if self.assist_trials == 0 {
             return bad("assist_trials must be > 0");
         }
+        if self.deployed_window == 0
+            || self.deployed_hysteresis_s.is_nan()
+            || self.deployed_hysteresis_s < 0.0
+        {
+            return bad("deployed_window must be > 0 and deployed_hysteresis_s >= 0");
+        }
         if self.window_lengths.contains(&0) || self.curve_train_per_class == 0 {
             return bad("window_lengths must be > 0 and curve_train_per_class > 0");
         }
@@ -253,7 +291,7 @@ pub fn default_train_settings() -> TrainSettings {
 /// paper's fixture (500 N/m, §4.1), a target field of 100 N/m reaching 30 mm
 /// beyond the target (38 mm radius) with an 8 mm central ramp (centre
 /// stiffness k·r/ε = 475 N/m, below the Touch's ~500 N/m), and the paper's
-/// 20 N/m obstacle field reaching 25 mm beyond the obstacle (40 mm radius,
+/// 20 N/m obstacle field reaching 20 mm beyond the obstacle (35 mm radius,
 /// also where the fixture is off). Why not the paper's fields: see the
 /// module docs ("Assistance settings").
 pub fn default_arbiter() -> ArbiterConfig {
@@ -261,7 +299,7 @@ pub fn default_arbiter() -> ArbiterConfig {
     a.target_field.stiffness = 100.0;
     a.target_field.margin = 0.030;
     a.target_field.core_radius = 0.008;
-    a.obstacle_field.margin = 0.025;
+    a.obstacle_field.margin = 0.020;
     a
 }
 
@@ -284,6 +322,8 @@ pub enum Stage {
     Pool,
     /// Training the models of the recognition table.
     Training,
+    /// Oracle-assisted trials and the deployed model's training.
+    Deploy,
     /// Running the recogniser over held-out trials.
     Online,
     /// Assistance trials (three conditions per seed).
@@ -298,6 +338,7 @@ impl Stage {
         match self {
             Stage::Pool => "unassisted trials for training and test",
             Stage::Training => "training models",
+            Stage::Deploy => "deployed model (unassisted + oracle-assisted windows)",
             Stage::Online => "online recognition",
             Stage::Assistance => "assistance trials",
             Stage::Curve => "window-length curve",
@@ -486,12 +527,19 @@ pub struct DataSummary {
 /// The settings that shaped the numbers, for the record.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct SettingsSummary {
+    /// Window of the recognition table, frames.
+    pub table_window_frames: usize,
     /// Deployed window, frames.
     pub window_frames: usize,
     /// Feature transform.
     pub features: Features,
-    /// Hysteresis, s.
+    /// Hysteresis of the deployed recogniser, s.
     pub hysteresis_s: f64,
+    /// Training windows per class of the deployed model (unassisted and
+    /// oracle-assisted together).
+    pub deployed_train_per_class: Vec<usize>,
+    /// Oracle-assisted trials in the deployed model's training data.
+    pub deployed_assisted_trials: usize,
     /// HMM states.
     pub n_states: usize,
     /// Emission pseudo-count.
@@ -615,6 +663,7 @@ const PURPOSE_TRAIN: u64 = 1;
 const PURPOSE_TEST: u64 = 2;
 const PURPOSE_ASSIST: u64 = 3;
 const PURPOSE_SPLIT: u64 = 4;
+const PURPOSE_DEPLOY: u64 = 6;
 
 /// One unassisted trial kept for windows and the online evaluation.
 #[derive(Clone, Debug)]
@@ -627,7 +676,21 @@ struct PoolTrial {
     labels: Vec<usize>,
 }
 
-/// A growing set of unassisted trials (training or test).
+impl PoolTrial {
+    fn of(subject: usize, r: &TrialResult) -> Self {
+        let (parallel, orthogonal) = r.trace.velocity_components();
+        PoolTrial {
+            subject,
+            velocity: r.trace.samples.iter().map(|s| s.velocity).collect(),
+            reference: r.trace.samples.iter().map(|s| s.reference).collect(),
+            parallel,
+            orthogonal,
+            labels: r.trace.sample_labels(),
+        }
+    }
+}
+
+/// A growing set of trials (training, test, or oracle-assisted training).
 struct Pool {
     purpose: u64,
     trials: Vec<PoolTrial>,
@@ -665,18 +728,50 @@ impl Pool {
                     seed,
                 )?;
                 progress(Progress::Advance(1));
-                let (parallel, orthogonal) = r.trace.velocity_components();
-                Ok(PoolTrial {
-                    subject,
-                    velocity: r.trace.samples.iter().map(|s| s.velocity).collect(),
-                    reference: r.trace.samples.iter().map(|s| s.reference).collect(),
-                    parallel,
-                    orthogonal,
-                    labels: r.trace.sample_labels(),
-                })
+                Ok(PoolTrial::of(subject, &r))
             })
             .collect();
         self.trials.extend(new?);
+        Ok(())
+    }
+
+    /// Adds `count` trials assisted by the arbiter fed the ground-truth
+    /// label (oracle); `model`'s recogniser only observes.
+    fn simulate_oracle(
+        &mut self,
+        config: &ExperimentConfig,
+        model: &IntentModel,
+        count: usize,
+    ) -> Result<(), ExperimentError> {
+        let first = self.trials.len();
+        let n_subjects = config.subjects.len();
+        let recognizer = model.recognizer()?;
+        let mut trial = config.trial.clone();
+        trial.oracle_labels = true;
+        let new = model.with_views(|rm| {
+            (first..first + count)
+                .into_par_iter()
+                .map(|k| {
+                    let subject = k % n_subjects;
+                    let seed = mix(&[config.seed, self.purpose, k as u64]);
+                    let mut a = IntentAssistance::new(
+                        rm,
+                        recognizer.clone(),
+                        config.arbiter,
+                        &config.scene,
+                    )?;
+                    let r = run_trial(
+                        &config.scene,
+                        &config.subjects[subject],
+                        &mut a,
+                        &trial,
+                        seed,
+                    )?;
+                    Ok(PoolTrial::of(subject, &r))
+                })
+                .collect::<Result<Vec<PoolTrial>, ExperimentError>>()
+        })??;
+        self.trials.extend(new);
         Ok(())
     }
 
@@ -1117,17 +1212,68 @@ pub fn run_experiment(
             .collect();
     progress(Progress::End);
     let mut recognition: BTreeMap<String, BTreeMap<String, RecognitionResult>> = BTreeMap::new();
-    let mut deployed = None;
+    let mut table_model = None;
     for (k, n, model, result) in trained? {
         if k == config.deployed_codebook && n == max_train {
-            deployed = Some(model);
+            table_model = Some(model);
         }
         recognition
             .entry(k.to_string())
             .or_default()
             .insert(format!("train_{n}"), result);
     }
-    let model = deployed.ok_or_else(|| ExperimentError::Config("no deployed model".into()))?;
+    let table_model =
+        table_model.ok_or_else(|| ExperimentError::Config("no deployed model".into()))?;
+
+    // The deployed model: W = deployed_window, trained on unassisted and
+    // oracle-assisted windows (module docs).
+    progress(Progress::Begin {
+        stage: Stage::Deploy,
+        total: 0,
+    });
+    let dspec = WindowSpec {
+        frames: config.deployed_window,
+        ..spec
+    };
+    let dlen = dspec.samples();
+    let d_unassisted = train_pool.ensure(config, &dspec, max_train, 0, progress)?;
+    let mut oracle_pool = Pool::new(PURPOSE_DEPLOY);
+    oracle_pool.simulate_oracle(config, &table_model, config.deployed_assisted_trials)?;
+    let d_assisted = oracle_pool.index(&dspec)?;
+    let mut merged: Vec<Vec<(usize, usize, usize)>> = vec![Vec::new(); NUM_CLASSES];
+    for (c, list) in merged.iter_mut().enumerate() {
+        list.extend(d_unassisted[c].iter().map(|&(t, s)| (0, t, s)));
+        list.extend(d_assisted[c].iter().map(|&(t, s)| (1, t, s)));
+        let mut rng = ChaCha8Rng::seed_from_u64(mix(&[config.seed, PURPOSE_SPLIT, 5, c as u64]));
+        list.shuffle(&mut rng);
+        list.truncate(max_train);
+    }
+    let deployed_per_class: Vec<usize> = merged.iter().map(Vec::len).collect();
+    let deployed_windows: Vec<TrainingWindow<'_>> = merged
+        .iter()
+        .enumerate()
+        .flat_map(|(c, list)| {
+            let (train_pool, oracle_pool) = (&train_pool, &oracle_pool);
+            list.iter().map(move |&(p, t, s)| {
+                let trial = if p == 0 {
+                    &train_pool.trials[t]
+                } else {
+                    &oracle_pool.trials[t]
+                };
+                TrainingWindow {
+                    parallel: &trial.parallel[s..s + dlen],
+                    orthogonal: &trial.orthogonal[s..s + dlen],
+                    label: c,
+                }
+            })
+        })
+        .collect();
+    let mut deployed_settings =
+        settings_for(config, config.deployed_window, config.deployed_codebook);
+    deployed_settings.recognizer.hysteresis_s = config.deployed_hysteresis_s;
+    let model = train(&deployed_windows, &CLASS_NAMES, &deployed_settings)?;
+    drop(deployed_windows);
+    progress(Progress::End);
 
     // (b) Online evaluation.
     progress(Progress::Begin {
@@ -1316,9 +1462,12 @@ pub fn run_experiment(
                 .collect(),
         },
         settings: SettingsSummary {
-            window_frames: w,
+            table_window_frames: w,
+            window_frames: config.deployed_window,
             features: config.train.recognizer.features,
-            hysteresis_s: config.train.recognizer.hysteresis_s,
+            hysteresis_s: config.deployed_hysteresis_s,
+            deployed_train_per_class: deployed_per_class,
+            deployed_assisted_trials: config.deployed_assisted_trials,
             n_states: config.train.n_states,
             emission_pseudo_count: config.train.baum_welch.emission_pseudo_count,
             deployed_codebook: config.deployed_codebook,

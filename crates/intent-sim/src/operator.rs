@@ -31,22 +31,31 @@
 //!   clearance after it.
 //! - **Movement time.** Fitts' law in its Shannon form, T = a + b·log2(1 +
 //!   D/W) (Fitts 1954; MacKenzie 1992), with W the accuracy the sub-movement
-//!   needs (path tolerance, target size, obstacle margin), times the
-//!   governor factor below. The legs of a detour form one via-point
+//!   needs (path tolerance, target size, obstacle margin), paced by the
+//!   governor below. The legs of a detour form one via-point
 //!   movement (Flash & Hogan 1985): Fitts' time is taken for the whole
 //!   chain of legs and each leg gets its share by length ([`Leg::chain`]);
 //!   timing each short leg on its own would make the detour a crawl of
 //!   separately aimed 20 mm reaches, each paying the intercept a.
 //! - **Speed–accuracy governor.** The operator keeps a leaky average ē (time
-//!   constant [`Subject::governor_time`]) of the deviation it perceives
-//!   between the end-effector and the line of the sub-movement it is making
-//!   (following and avoiding only), and stretches every new sub-movement by
-//!   g = 1 + [`Subject::governor_gain`]·ē / [`Subject::path_tolerance`]. With
-//!   signal-dependent noise this is the optimised-submovement trade-off of
-//!   Meyer, Abrams, Kornblum, Wright & Smith 1988 ("Optimality in human motor
-//!   performance", Psychol. Rev. 95): the more error the operator sees, the
-//!   slower it moves. A fixture that keeps the error small therefore lets it
-//!   move faster, without the operator knowing about the fixture.
+//!   constant [`Subject::governor_time`]) of the distance it perceives
+//!   between the end-effector and its planned route through the segment
+//!   (the polyline of the segment's start and every leg's end; following and
+//!   avoiding only), and paces every running path sub-movement by
+//!   g = 1 + [`Subject::governor_gain`]·ē / [`Subject::path_tolerance`]: the
+//!   minimum-jerk phase advances at dτ/dt = 1/(T·g) at every step, so the
+//!   operator slows down *during* a movement when it sees itself drift off
+//!   and speeds up again when the error goes (the steering law's speed ∝
+//!   tunnel width, Accot & Zhai 1997, "Beyond Fitts' law: models for
+//!   trajectory-based HCI tasks", CHI; with signal-dependent noise the
+//!   optimised-submovement trade-off of Meyer, Abrams, Kornblum, Wright &
+//!   Smith 1988, "Optimality in human motor performance", Psychol. Rev. 95).
+//!   A fixture that keeps the error small therefore lets it move faster,
+//!   without the operator knowing about the fixture. (Earlier versions
+//!   stretched only each *new* sub-movement, by the error of the previous
+//!   ones, and measured it against the current leg's line alone; with one
+//!   transport reach per segment the fixture's effect then came one segment
+//!   late, and the overlap of legs plus the feedback delay counted as error.)
 //! - **Corrective sub-movements.** While following or avoiding, a perceived
 //!   deviation beyond the current leg's tolerance (half its Fitts width:
 //!   [`Subject::path_tolerance`] following, [`Subject::obstacle_margin`]
@@ -213,7 +222,11 @@ impl Subject {
     /// 0.15 √s, drift_time 4 s, smoothed over 0.15 s) and the Fitts slope
     /// (0.675 s/bit) were set in the experiment's tuning (README): a rougher,
     /// faster-leaking wander made following windows look like detours and
-    /// held recognition near 80 %.
+    /// held recognition near 80 %. With the governor pacing movements
+    /// continuously (session 2), its time constant is 1 s (0.5 s gave
+    /// 2 points lower window accuracy; a gain of 3 lowered it by 6 points),
+    /// and the operator wants to be within 45 % of a goal's radius (3.6 mm of
+    /// 8 mm) before it holds still.
     pub fn base(name: &str) -> Self {
         Subject {
             name: name.to_string(),
@@ -234,11 +247,11 @@ impl Subject {
             tremor_amplitude: 0.15e-3,
             tremor_frequency: 10.0,
             path_tolerance: 0.015,
-            target_margin: 0.6,
+            target_margin: 0.45,
             obstacle_margin: 0.010,
             align_distance: 0.015,
             governor_gain: 2.0,
-            governor_time: 2.0,
+            governor_time: 1.0,
         }
     }
 
@@ -306,17 +319,17 @@ pub struct OperatorStats {
 
 #[derive(Clone, Copy, Debug)]
 struct SubMovement {
-    t0: f64,
+    /// Serial number, to find the leg whose progress schedules the next.
+    id: u64,
+    /// Normalised time τ ∈ [0, 1] of the minimum-jerk profile.
+    tau: f64,
+    /// Fitts' duration at the governor's factor 1, s.
     duration: f64,
     displacement: Vec2,
     label: usize,
     corrective: bool,
-}
-
-impl SubMovement {
-    fn phase(&self, t: f64) -> f64 {
-        ((t - self.t0) / self.duration).clamp(0.0, 1.0)
-    }
+    /// Paced by the speed–accuracy governor (path movements) or not (homing).
+    governed: bool,
 }
 
 /// Minimum-jerk position profile s(τ) = 10τ³ − 15τ⁴ + 6τ⁵ (Flash & Hogan 1985).
@@ -504,8 +517,12 @@ pub struct Operator {
     mode: Mode,
     goal_index: usize,
     legs: Vec<Leg>,
+    /// The segment's planned route: its start and every leg's end point.
+    route: Vec<Vec2>,
     next_leg: usize,
-    next_leg_time: f64,
+    /// Serial of the last planned leg started, if any.
+    leg_id: Option<u64>,
+    next_id: u64,
     last_via: Vec2,
     current_line: (Vec2, Vec2),
     current_label: usize,
@@ -542,8 +559,10 @@ impl Operator {
             },
             goal_index: 0,
             legs: Vec::new(),
+            route: Vec::new(),
             next_leg: 0,
-            next_leg_time: 0.0,
+            leg_id: None,
+            next_id: 0,
             last_via: scene.origin,
             current_line: (scene.origin, scene.origin),
             current_label: STOPPING,
@@ -552,7 +571,7 @@ impl Operator {
             active: Vec::with_capacity(8),
             last_end_time: 0.0,
             correction_ready_time: 0.0,
-            deviation_avg: 0.5 * subject.path_tolerance,
+            deviation_avg: 0.0,
             drift: Vec2::ZERO,
             drift_source: Vec2::ZERO,
             tremor: [Resonator::default(); 2],
@@ -581,7 +600,6 @@ impl Operator {
 
     fn start(
         &mut self,
-        t: f64,
         displacement: Vec2,
         width: f64,
         label: usize,
@@ -591,19 +609,20 @@ impl Operator {
         let d = displacement.norm();
         // The governor paces path movements (following, avoiding); homing
         // into a goal is paced by the goal's size alone.
-        let pace = if label == ALIGNING {
-            1.0
-        } else {
+        let governed = label != ALIGNING;
+        let pace = if governed {
             self.governor_factor()
+        } else {
+            1.0
         };
-        let fitts = if chain > d {
+        let duration = if chain > d {
             fitts_time(self.subject.fitts_a, self.subject.fitts_b, chain, width) * (d / chain)
         } else {
             fitts_time(self.subject.fitts_a, self.subject.fitts_b, d, width)
         };
-        let duration = fitts * pace;
-        // Signal-dependent endpoint noise, SD ∝ mean speed D/T (Meyer et al. 1988).
-        let sd = self.subject.endpoint_noise * d / duration;
+        // Signal-dependent endpoint noise, SD ∝ mean speed D/T (Meyer et al.
+        // 1988), at the pace the movement starts with.
+        let sd = self.subject.endpoint_noise * d / (duration * pace);
         let (along, across) = (
             self.gauss() * sd,
             self.gauss() * sd * self.subject.lateral_ratio,
@@ -612,33 +631,40 @@ impl Operator {
             Some(u) => displacement + u * along + u.perp() * across,
             None => displacement,
         };
+        let id = self.next_id;
+        self.next_id += 1;
         self.active.push(SubMovement {
-            t0: t,
+            id,
+            tau: 0.0,
             duration,
             displacement: executed,
             label,
             corrective,
+            governed,
         });
         if corrective {
             self.stats.corrections += 1;
+            // Set again when it ends: its result is seen a feedback delay later.
+            self.correction_ready_time = f64::INFINITY;
         } else {
             self.stats.planned += 1;
-        }
-        if corrective {
-            self.correction_ready_time = t + duration + self.subject.feedback_delay;
+            self.leg_id = Some(id);
         }
     }
 
-    fn begin_segment(&mut self, t: f64, perceived: Vec2) {
+    fn begin_segment(&mut self, perceived: Vec2) {
         let Some(goal) = self.goals.get(self.goal_index).copied() else {
             self.mode = Mode::Done;
             return;
         };
         let from = self.path.get(self.goal_index).copied().unwrap_or(perceived);
         self.legs = plan_segment(&self.scene, &self.subject, from, &goal);
+        self.route.clear();
+        self.route.push(perceived);
+        self.route.extend(self.legs.iter().map(|l| l.to));
         self.next_leg = 0;
         self.last_via = perceived;
-        self.next_leg_time = t;
+        self.leg_id = None;
         self.mode = Mode::Transport;
     }
 
@@ -650,6 +676,34 @@ impl Operator {
         self.history[slot] = (sensed.position, sensed.goals_acquired);
         self.step += 1;
 
+        // Advance the running sub-movements; the governed ones at the
+        // governor's current pace (module docs), then retire finished ones.
+        let pace = self.governor_factor();
+        let mut finished = false;
+        for m in &mut self.active {
+            let factor = if m.governed { pace } else { 1.0 };
+            m.tau = (m.tau + self.dt / (m.duration * factor)).min(1.0);
+            finished |= m.tau >= 1.0;
+        }
+        if finished {
+            let mut base = self.base;
+            let mut corrective_done = false;
+            self.active.retain(|m| {
+                if m.tau >= 1.0 {
+                    base += m.displacement;
+                    corrective_done |= m.corrective;
+                    false
+                } else {
+                    true
+                }
+            });
+            self.base = base;
+            self.last_end_time = t;
+            if corrective_done {
+                self.correction_ready_time = t + self.subject.feedback_delay;
+            }
+        }
+
         self.plan(t, perceived, perceived_acquired);
 
         // Equilibrium point: base + superposed sub-movements.
@@ -658,32 +712,15 @@ impl Operator {
         // The running sub-movement that contributes the largest planned
         // speed labels the step (ties go to the later one).
         let mut dominant: Option<(f64, usize)> = None;
-        let mut finished = false;
         for m in &self.active {
-            let tau = m.phase(t);
-            let rate = min_jerk_rate(tau) / m.duration;
-            x_eq += m.displacement * min_jerk(tau);
+            let factor = if m.governed { pace } else { 1.0 };
+            let rate = min_jerk_rate(m.tau) / (m.duration * factor);
+            x_eq += m.displacement * min_jerk(m.tau);
             v_eq += m.displacement * rate;
             let speed = m.displacement.norm() * rate;
-            if tau < 1.0 && dominant.is_none_or(|(v, _)| speed >= v) {
+            if dominant.is_none_or(|(v, _)| speed >= v) {
                 dominant = Some((speed, m.label));
             }
-            finished |= tau >= 1.0;
-        }
-        if finished {
-            let mut base = self.base;
-            let mut end = self.last_end_time;
-            self.active.retain(|m| {
-                if m.phase(t) >= 1.0 {
-                    base += m.displacement;
-                    end = end.max(m.t0 + m.duration);
-                    false
-                } else {
-                    true
-                }
-            });
-            self.base = base;
-            self.last_end_time = end;
         }
 
         let label = match (dominant, self.mode) {
@@ -733,7 +770,7 @@ impl Operator {
             Mode::Done => {}
             Mode::Waiting { until_step } => {
                 if self.step >= until_step {
-                    self.begin_segment(t, perceived);
+                    self.begin_segment(perceived);
                 }
             }
             Mode::Transport | Mode::Homing { .. } => {
@@ -759,17 +796,23 @@ impl Operator {
     }
 
     fn transport(&mut self, t: f64, perceived: Vec2) {
-        if t >= self.next_leg_time {
+        // The next leg starts once the previous one has run `overlap` of its
+        // (paced) course.
+        let ready = self.leg_id.is_none_or(|id| {
+            self.active
+                .iter()
+                .find(|m| m.id == id)
+                .is_none_or(|m| m.tau >= self.subject.overlap)
+        });
+        if ready {
             if let Some(leg) = self.legs.get(self.next_leg).copied() {
                 let displacement = leg.to - self.last_via;
-                self.start(t, displacement, leg.width, leg.label, false, leg.chain);
-                let duration = self.active.last().map_or(0.0, |m| m.duration);
+                self.start(displacement, leg.width, leg.label, false, leg.chain);
                 self.current_line = (self.last_via, leg.to);
                 self.current_label = leg.label;
                 self.current_tolerance = 0.5 * leg.width;
                 self.last_via = leg.to;
                 self.next_leg += 1;
-                self.next_leg_time = t + self.subject.overlap * duration;
                 if leg.label == ALIGNING {
                     self.mode = Mode::Homing { content: false };
                     return;
@@ -781,8 +824,22 @@ impl Operator {
         let (q, s) = closest_point_on_segment(perceived, a, b);
         let error = perceived - q;
         let deviation = error.norm();
+        // The governor watches the distance to the planned route as a whole:
+        // the current leg's line alone would count the overlap of legs and
+        // the feedback delay (the hand still finishing the previous leg) as
+        // error.
+        let off_route = self
+            .route
+            .windows(2)
+            .map(|w| (perceived - closest_point_on_segment(perceived, w[0], w[1]).0).norm())
+            .fold(f64::INFINITY, f64::min);
+        let off_route = if off_route.is_finite() {
+            off_route
+        } else {
+            deviation
+        };
         let k = self.dt / self.subject.governor_time;
-        self.deviation_avg += (deviation - self.deviation_avg) * k;
+        self.deviation_avg += (off_route - self.deviation_avg) * k;
         let interior = s > 0.0 && s < 1.0;
         let busy = self.active.iter().any(|m| m.corrective);
         if interior
@@ -792,7 +849,7 @@ impl Operator {
         {
             let label = self.current_label;
             let width = 2.0 * self.current_tolerance;
-            self.start(t, -error, width, label, true, 0.0);
+            self.start(-error, width, label, true, 0.0);
         }
     }
 
@@ -806,7 +863,7 @@ impl Operator {
         let error = goal.center - perceived;
         let margin = self.subject.target_margin * goal.radius;
         if error.norm() > margin {
-            self.start(t, error, 2.0 * margin, ALIGNING, true, 0.0);
+            self.start(error, 2.0 * margin, ALIGNING, true, 0.0);
             self.mode = Mode::Homing { content: false };
         } else {
             self.mode = Mode::Homing { content: true };
