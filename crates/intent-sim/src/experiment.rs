@@ -690,6 +690,20 @@ impl PoolTrial {
     }
 }
 
+/// Share of samples per class over `trials` (a floor keeps every prior > 0).
+fn label_share<'a>(trials: impl Iterator<Item = &'a PoolTrial>) -> Vec<f64> {
+    let mut count = [1usize; NUM_CLASSES];
+    for t in trials {
+        for &l in &t.labels {
+            if let Some(c) = count.get_mut(l) {
+                *c += 1;
+            }
+        }
+    }
+    let total = count.iter().sum::<usize>() as f64;
+    count.iter().map(|&c| c as f64 / total).collect()
+}
+
 /// A growing set of trials (training, test, or oracle-assisted training).
 struct Pool {
     purpose: u64,
@@ -1271,8 +1285,9 @@ pub fn run_experiment(
     let mut deployed_settings =
         settings_for(config, config.deployed_window, config.deployed_codebook);
     deployed_settings.recognizer.hysteresis_s = config.deployed_hysteresis_s;
-    let model = train(&deployed_windows, &CLASS_NAMES, &deployed_settings)?;
+    let mut model = train(&deployed_windows, &CLASS_NAMES, &deployed_settings)?;
     drop(deployed_windows);
+    model.priors = label_share(train_pool.trials.iter().chain(&oracle_pool.trials));
     progress(Progress::End);
 
     // (b) Online evaluation.
