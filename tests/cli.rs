@@ -6,22 +6,22 @@ use std::process::{Command, Output};
 
 use super::log::{data_dir, expected_counts, files};
 
-fn intent(args: &[&str]) -> Output {
+pub(super) fn intent(args: &[&str]) -> Output {
     Command::new(env!("CARGO_BIN_EXE_intent"))
         .args(args)
         .output()
         .expect("the intent binary runs")
 }
 
-fn code(o: &Output) -> i32 {
+pub(super) fn code(o: &Output) -> i32 {
     o.status.code().expect("exited normally")
 }
 
-fn stdout(o: &Output) -> String {
+pub(super) fn stdout(o: &Output) -> String {
     String::from_utf8_lossy(&o.stdout).into_owned()
 }
 
-fn stderr(o: &Output) -> String {
+pub(super) fn stderr(o: &Output) -> String {
     String::from_utf8_lossy(&o.stderr).into_owned()
 }
 
@@ -263,7 +263,7 @@ const REPLAY_KEYS: [&str; 11] = [
     "truncated",
 ];
 
-fn read_summary(path: &Path) -> serde_json::Value {
+pub(super) fn read_summary(path: &Path) -> serde_json::Value {
     let v: serde_json::Value = serde_json::from_slice(&std::fs::read(path).unwrap()).unwrap();
     let mut keys: Vec<&str> = v.as_object().unwrap().keys().map(String::as_str).collect();
     keys.sort();
@@ -274,7 +274,7 @@ fn read_summary(path: &Path) -> serde_json::Value {
 }
 
 /// Files in a folder whose name starts with a dot (temporary files).
-fn hidden_files(dir: &Path) -> Vec<String> {
+pub(super) fn hidden_files(dir: &Path) -> Vec<String> {
     std::fs::read_dir(dir)
         .unwrap()
         .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())

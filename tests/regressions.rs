@@ -222,3 +222,174 @@ fn arbiter_respects_a_subnormal_force_limit_and_rate() {
         }
     }
 }
+
+/// `intent replay LOG --json LOG` replaced the log with its own summary
+/// (exit 0), and `--out F --json F` replaced the annotated copy.
+///
+/// Cause: only `--out` was compared with the input (inside
+/// `AnnotatedWriter::create`); the JSON summary was written atomically over
+/// whatever path it was given. Found while writing the cli-6 row of
+/// docs/errors.md. Fix: `replay` checks every output against every input
+/// (log, `--model`, `--scene`) and against the other output before it reads
+/// anything (`common::refuse_overwriting`).
+#[test]
+fn replay_json_equal_to_the_input_log_is_refused() {
+    use super::cli::{code, intent, stderr};
+    let dir = tempfile::tempdir().unwrap();
+    let log = dir.path().join("t.mcap");
+    let o = intent(&["sim", "--assist", "off", "--out", log.to_str().unwrap()]);
+    assert_eq!(code(&o), 0, "{}", stderr(&o));
+    let before = std::fs::read(&log).unwrap();
+    let o = intent(&[
+        "replay",
+        log.to_str().unwrap(),
+        "--json",
+        log.to_str().unwrap(),
+    ]);
+    assert_eq!(code(&o), 1);
+    assert!(
+        stderr(&o).contains("the output is the input file (--json names the log)"),
+        "{}",
+        stderr(&o)
+    );
+    assert_eq!(std::fs::read(&log).unwrap(), before);
+    let both = dir.path().join("a.mcap");
+    let o = intent(&[
+        "replay",
+        log.to_str().unwrap(),
+        "--out",
+        both.to_str().unwrap(),
+        "--json",
+        both.to_str().unwrap(),
+    ]);
+    assert_eq!(code(&o), 1);
+    assert!(stderr(&o).contains("--out and --json name the same file"));
+    assert!(!both.exists());
+}
+
+/// `intent sim --scene S --out S` replaced the scene file with the trial's
+/// MCAP log (exit 0); `--model M --out M` the model file.
+///
+/// Cause: `sim` never compared its output with its inputs. Found while
+/// writing the cli-4 row of docs/errors.md. Fix: refused before any work,
+/// naming the input (`common::refuse_overwriting`).
+#[test]
+fn sim_out_equal_to_the_scene_file_is_refused() {
+    use super::cli::{code, intent, stderr};
+    let dir = tempfile::tempdir().unwrap();
+    let scene = dir.path().join("scene.json");
+    let text = intent::sim::scene::Scene::paper_default()
+        .to_json_string(intent::sim::scene::Units::Millimetres);
+    std::fs::write(&scene, &text).unwrap();
+    let o = intent(&[
+        "sim",
+        "--scene",
+        scene.to_str().unwrap(),
+        "--out",
+        scene.to_str().unwrap(),
+    ]);
+    assert_eq!(code(&o), 1);
+    assert!(
+        stderr(&o).contains("the output is the input file (--out names the --scene file)"),
+        "{}",
+        stderr(&o)
+    );
+    assert_eq!(std::fs::read_to_string(&scene).unwrap(), text);
+}
+
+/// `intent train LOG --out LOG` replaced the training log with the model
+/// (exit 0).
+///
+/// Cause: `train` never compared its output with its inputs. Found while
+/// writing the cli-5 row of docs/errors.md. Fix: refused before any log is
+/// read (`common::refuse_overwriting`).
+#[test]
+fn train_out_equal_to_a_training_log_is_refused() {
+    use super::cli::{code, intent, stderr};
+    let dir = tempfile::tempdir().unwrap();
+    let log = dir.path().join("t.mcap");
+    let o = intent(&["sim", "--assist", "off", "--out", log.to_str().unwrap()]);
+    assert_eq!(code(&o), 0, "{}", stderr(&o));
+    let before = std::fs::read(&log).unwrap();
+    let o = intent(&[
+        "train",
+        log.to_str().unwrap(),
+        "--out",
+        log.to_str().unwrap(),
+    ]);
+    assert_eq!(code(&o), 1);
+    assert!(
+        stderr(&o).contains("the output is the input file (--out names a training log)"),
+        "{}",
+        stderr(&o)
+    );
+    assert_eq!(std::fs::read(&log).unwrap(), before);
+}
+
+/// A scene file that was not JSON or held a bad value gave
+/// `intent: error: scene: .: expected ident …` /
+/// `obstacles[0].radius must be > 0 …`, without the file's name.
+///
+/// Cause: the CLI printed `SceneError` as is; only its read error names the
+/// file (the parse and validation errors name the field). Found while
+/// writing the cli-4 row of docs/errors.md. Fix: `common::load_scene` puts
+/// the path in front of those (sim, train and replay all load scenes there).
+#[test]
+fn scene_file_errors_name_the_file() {
+    use super::cli::{code, intent, stderr};
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("t.mcap");
+    let bad = dir.path().join("bad-scene.json");
+    for text in ["not json", "{\"units\": \"mm\", \"targets\": []}"] {
+        std::fs::write(&bad, text).unwrap();
+        for cmd in [
+            &[
+                "sim",
+                "--scene",
+                bad.to_str().unwrap(),
+                "--out",
+                out.to_str().unwrap(),
+            ][..],
+            &[
+                "train",
+                "--sim",
+                "--scene",
+                bad.to_str().unwrap(),
+                "--out",
+                out.to_str().unwrap(),
+            ],
+        ] {
+            let o = intent(cmd);
+            assert_eq!(code(&o), 1);
+            assert!(
+                stderr(&o).starts_with(&format!("intent: error: {}: ", bad.display())),
+                "{}",
+                stderr(&o)
+            );
+        }
+    }
+    assert!(!out.exists());
+}
+
+/// `intent sim --out /missing/t.mcap` said
+/// `writing /missing/t.mcap: /missing/t.mcap: No such file or directory (os
+/// error 2): No such file or directory (os error 2)`; `train` and `replay`
+/// repeated their causes the same way.
+///
+/// Cause: the file errors print their source in their own message and also
+/// return it as `source()`, and `main` printed the whole chain (`{:#}`).
+/// Found while writing docs/errors.md. Fix: `main` leaves out a cause whose
+/// text the message already holds; `sim` no longer adds the path again.
+#[test]
+fn cli_error_messages_do_not_repeat_their_cause() {
+    use super::cli::{code, intent, stderr};
+    let dir = tempfile::tempdir().unwrap();
+    let file = dir.path().join("file");
+    std::fs::write(&file, "x").unwrap();
+    let out = file.join("t.mcap");
+    let o = intent(&["sim", "--assist", "off", "--out", out.to_str().unwrap()]);
+    assert_eq!(code(&o), 1);
+    let err = stderr(&o);
+    assert_eq!(err.matches("Not a directory").count(), 1, "{err}");
+    assert_eq!(err.matches(out.to_str().unwrap()).count(), 1, "{err}");
+}

@@ -116,8 +116,14 @@ fn input_profile(path: &Path) -> Option<String> {
     }
 }
 
-/// Whether two paths name the same file (the output may not exist yet).
-fn same_file(input: &Path, output: &Path) -> io::Result<bool> {
+/// Whether `output` names the existing file `input`: the same path after
+/// resolving links and `.`/`..`, or (on Unix) the same device and inode, as
+/// for a hard link. `output` need not exist yet (then only its folder is
+/// resolved).
+///
+/// # Errors
+/// The I/O error of resolving `input` (for example, it does not exist).
+pub fn same_file(input: &Path, output: &Path) -> io::Result<bool> {
     let input_c = fs::canonicalize(input)?;
     let output_c = match fs::canonicalize(output) {
         Ok(p) => p,

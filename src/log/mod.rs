@@ -24,7 +24,7 @@ pub mod stream;
 
 use std::path::PathBuf;
 
-pub use annotate::AnnotatedWriter;
+pub use annotate::{same_file, AnnotatedWriter};
 pub use read::{
     read_log, read_summary, ChannelInfo, CountOnly, Fault, FaultKind, LogVisitor, MessageRef,
     ReadReport, SchemaInfo, SummaryInfo,

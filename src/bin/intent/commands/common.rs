@@ -5,7 +5,7 @@ use std::io::IsTerminal;
 use std::path::Path;
 use std::time::Duration;
 
-use anyhow::{anyhow, Context, Result};
+use anyhow::{anyhow, bail, Context, Result};
 use indicatif::{ProgressBar, ProgressStyle};
 use intent::sim::builtin;
 use intent::sim::model::IntentModel;
@@ -73,9 +73,59 @@ pub fn warn(file: &Path, message: &str) {
     eprintln!("intent: warning: {}: {message}", file.display());
 }
 
-/// The scene file at `path` (its error message names the file once).
+/// The scene file at `path`; every error names the file once (the scene's
+/// own read error already does; its parse and validation errors name only
+/// the field).
 pub fn load_scene(path: &Path) -> Result<intent::sim::scene::Scene> {
-    intent::sim::scene::Scene::from_json_file(path).map_err(|e| anyhow!("{e}"))
+    use intent::sim::scene::{Scene, SceneError};
+    Scene::from_json_file(path).map_err(|e| match e {
+        SceneError::Io { .. } => anyhow!("{e}"),
+        other => anyhow!("{}: {other}", path.display()),
+    })
+}
+
+/// `path` with links and `.`/`..` resolved as far as it exists (its folder
+/// when the file does not exist yet).
+fn resolved(path: &Path) -> std::path::PathBuf {
+    if let Ok(p) = std::fs::canonicalize(path) {
+        return p;
+    }
+    let parent = match path.parent() {
+        Some(p) if !p.as_os_str().is_empty() => p,
+        _ => Path::new("."),
+    };
+    match (std::fs::canonicalize(parent), path.file_name()) {
+        (Ok(dir), Some(name)) => dir.join(name),
+        _ => path.to_path_buf(),
+    }
+}
+
+/// Refuses outputs that would overwrite a file the command reads, or each
+/// other. `outputs` and `inputs` are (what, path) pairs, `what` naming the
+/// flag or argument for the message. Checked before any work, so nothing is
+/// read, computed or written; an input that cannot be resolved (missing) is
+/// left for its reader to report.
+pub fn refuse_overwriting(outputs: &[(&str, &Path)], inputs: &[(&str, &Path)]) -> Result<()> {
+    use intent::log::same_file;
+    for (i, (flag, out)) in outputs.iter().enumerate() {
+        for (what, input) in inputs {
+            if matches!(same_file(input, out), Ok(true)) {
+                bail!(
+                    "{}: the output is the input file ({flag} names {what}); choose another output path",
+                    out.display()
+                );
+            }
+        }
+        for (other_flag, other) in &outputs[..i] {
+            if resolved(out) == resolved(other) || matches!(same_file(other, out), Ok(true)) {
+                bail!(
+                    "{}: {other_flag} and {flag} name the same file; choose two output paths",
+                    out.display()
+                );
+            }
+        }
+    }
+    Ok(())
 }
 
 /// Writes `text` to stdout; a closed pipe (`intent ... | head`) is not an error.

@@ -274,6 +274,18 @@ fn report_faults_of_unusable(path: &Path, e: &log::LogError) {
 
 /// Runs `intent replay`.
 pub fn run(args: &Args) -> Result<Outcome> {
+    let mut inputs = vec![("the log", args.log.as_path())];
+    if let Some(p) = &args.scene {
+        inputs.push(("the --scene file", p.as_path()));
+    }
+    if let Some(p) = &args.model {
+        inputs.push(("the --model file", p.as_path()));
+    }
+    let outputs: Vec<(&str, &Path)> = [("--out", &args.out), ("--json", &args.json)]
+        .into_iter()
+        .filter_map(|(flag, p)| p.as_deref().map(|p| (flag, p)))
+        .collect();
+    common::refuse_overwriting(&outputs, &inputs)?;
     let (model, model_name) = common::load_model(args.model.as_deref())?;
     let file_scene = args
         .scene

@@ -55,6 +55,14 @@ pub struct Args {
 
 /// Runs `intent sim`.
 pub fn run(args: &Args) -> Result<Outcome> {
+    let mut inputs = Vec::new();
+    if let Some(p) = &args.scene {
+        inputs.push(("the --scene file", p.as_path()));
+    }
+    if let Some(p) = &args.model {
+        inputs.push(("the --model file", p.as_path()));
+    }
+    common::refuse_overwriting(&[("--out", &args.out)], &inputs)?;
     let scene = match &args.scene {
         Some(p) => common::load_scene(p)?,
         None => Scene::paper_default(),
@@ -100,8 +108,9 @@ pub fn run(args: &Args) -> Result<Outcome> {
         config.sample_every,
     )?;
     let task = to_log::task_samples(&result.trace);
+    // The error names the file (atomic write: nothing is left behind).
     record::write_trial_file_with_task(&args.out, &log, &task)
-        .with_context(|| format!("writing {}", args.out.display()))?;
+        .context("cannot write the trial log")?;
 
     let m = &result.metrics;
     let labelled = log.samples.iter().filter(|s| s.decision.is_some()).count();

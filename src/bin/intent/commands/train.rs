@@ -4,7 +4,7 @@
 
 use std::path::PathBuf;
 
-use anyhow::{bail, Result};
+use anyhow::{bail, Context, Result};
 use intent::core::decompose::decompose_planar;
 use intent::core::recognizer::RecognizerConfig;
 use intent::core::Vec2;
@@ -191,6 +191,15 @@ fn log_windows(
 
 /// Runs `intent train`.
 pub fn run(args: &Args) -> Result<Outcome> {
+    let mut inputs: Vec<(&str, &std::path::Path)> = args
+        .logs
+        .iter()
+        .map(|p| ("a training log", p.as_path()))
+        .collect();
+    if let Some(p) = &args.scene {
+        inputs.push(("the --scene file", p.as_path()));
+    }
+    common::refuse_overwriting(&[("--out", &args.out)], &inputs)?;
     let settings = settings(args);
     let file_scene = args
         .scene
@@ -230,7 +239,8 @@ pub fn run(args: &Args) -> Result<Outcome> {
     let spinner = common::spinner("training");
     let model = builtin::train_on_windows(&windows, &settings)?;
     spinner.finish_and_clear();
-    model.save(&args.out)?;
+    // The error names the file (atomic write: nothing is left behind).
+    model.save(&args.out).context("cannot write the model")?;
     let info = model.training.as_ref();
     let mut o = String::new();
     say!(
