@@ -769,3 +769,427 @@ fn train_sim_writes_a_loadable_versioned_model() {
     assert_eq!(code(&o), 1);
     assert!(stderr(&o).contains("no labels"), "{}", stderr(&o));
 }
+
+// --- docs/errors.md rows cli-4 .. cli-7: every bad input of the row ---------
+
+/// The paper's scene as a scene file (millimetres), the fuzzing seed.
+fn scene_file(dir: &Path) -> std::path::PathBuf {
+    let path = dir.join("scene.json");
+    std::fs::copy(
+        Path::new(env!("CARGO_MANIFEST_DIR")).join("fuzz/seeds/scene/paper_mm.json"),
+        &path,
+    )
+    .unwrap();
+    path
+}
+
+/// The built-in model as a model file.
+fn model_file(dir: &Path) -> std::path::PathBuf {
+    let path = dir.join("model.json");
+    std::fs::copy(
+        Path::new(env!("CARGO_MANIFEST_DIR")).join("crates/intent-sim/data/builtin_model.json"),
+        &path,
+    )
+    .unwrap();
+    path
+}
+
+/// An unassisted trial log of `intent sim` (labelled, with a scene channel).
+fn trial_file(dir: &Path, name: &str, seed: u64) -> std::path::PathBuf {
+    let path = dir.join(name);
+    let seed = seed.to_string();
+    let o = intent(&[
+        "sim",
+        "--assist",
+        "off",
+        "--seed",
+        &seed,
+        "--out",
+        path.to_str().unwrap(),
+    ]);
+    assert_eq!(code(&o), 0, "{}", stderr(&o));
+    path
+}
+
+/// The names in `dir`, sorted.
+fn names(dir: &Path) -> Vec<String> {
+    let mut v: Vec<String> = std::fs::read_dir(dir)
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .collect();
+    v.sort();
+    v
+}
+
+/// Exit 1 with `intent: error: ` and every one of `parts` on stderr,
+/// nothing on stdout.
+fn assert_error(o: &Output, parts: &[&str]) {
+    let err = stderr(o);
+    assert_eq!(code(o), 1, "{err}");
+    assert!(
+        err.lines().any(|l| l.starts_with("intent: error: ")),
+        "{err}"
+    );
+    for p in parts {
+        assert!(err.contains(p), "`{p}` missing from: {err}");
+    }
+}
+
+#[test]
+fn cli_4_sim_bad_scene_subject_or_output_exits_with_the_reason_and_leaves_nothing() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    let scene = scene_file(d);
+    let model = model_file(d);
+    let out = d.join("trial.mcap");
+    let out_s = out.to_str().unwrap();
+    let bad = |name: &str, text: &str| {
+        let p = d.join(name);
+        std::fs::write(&p, text).unwrap();
+        p
+    };
+    let good = std::fs::read_to_string(&scene).unwrap();
+    let cases = [
+        (
+            bad("notjson.json", "not json"),
+            vec!["notjson.json", "expected"],
+        ),
+        (
+            bad(
+                "nodwell.json",
+                &good.replace("\"dwell\": 0.5\n", "\"x\": 1\n"),
+            ),
+            vec!["nodwell.json", "targets[0]", "unknown field `x`"],
+        ),
+        (
+            bad(
+                "negative.json",
+                &good.replace("\"radius\": 15", "\"radius\": -15"),
+            ),
+            vec!["negative.json", "obstacles[0].radius must be > 0 (got -15)"],
+        ),
+        (
+            bad("units.json", &good.replace("\"mm\"", "\"inch\"")),
+            vec!["units.json", "units"],
+        ),
+        (
+            d.join("absent.json"),
+            vec!["cannot read scene file", "absent.json"],
+        ),
+    ];
+    for (path, parts) in &cases {
+        let o = intent(&["sim", "--scene", path.to_str().unwrap(), "--out", out_s]);
+        assert_error(&o, parts);
+    }
+    // Unknown subject: a usage error (clap checks the range 1..=4).
+    for s in ["0", "5"] {
+        let o = intent(&["sim", "--subject", s, "--out", out_s]);
+        assert_eq!(code(&o), 2);
+        assert!(stderr(&o).contains("not in 1..=4"), "{}", stderr(&o));
+    }
+    // Unwritable --out: its folder is a file; the path is an existing folder.
+    let o = intent(&[
+        "sim",
+        "--out",
+        d.join("scene.json/t.mcap").to_str().unwrap(),
+    ]);
+    assert_error(&o, &["cannot write the trial log", "scene.json/t.mcap"]);
+    std::fs::create_dir(d.join("folder")).unwrap();
+    let o = intent(&["sim", "--out", d.join("folder").to_str().unwrap()]);
+    assert_error(
+        &o,
+        &["cannot write the trial log", "folder", "Is a directory"],
+    );
+    // --out equal to an input, also by another path: refused before any work.
+    for (flag, input, what) in [
+        ("--scene", &scene, "the --scene file"),
+        ("--model", &model, "the --model file"),
+    ] {
+        let before = std::fs::read(input).unwrap();
+        for alias in [input.clone(), d.join(".").join(input.file_name().unwrap())] {
+            let o = intent(&[
+                "sim",
+                flag,
+                input.to_str().unwrap(),
+                "--out",
+                alias.to_str().unwrap(),
+            ]);
+            assert_error(&o, &["the output is the input file", what]);
+            assert!(stdout(&o).is_empty());
+        }
+        assert_eq!(std::fs::read(input).unwrap(), before);
+    }
+    // Nothing partial anywhere: no output, no temporary file.
+    let mut want: Vec<String> = ["absent.json", "folder", "model.json", "scene.json"]
+        .iter()
+        .map(|s| s.to_string())
+        .chain(
+            cases
+                .iter()
+                .map(|(p, _)| p.file_name().unwrap().to_string_lossy().into_owned()),
+        )
+        .filter(|n| n != "absent.json")
+        .collect();
+    want.sort();
+    assert_eq!(names(d), want);
+    assert!(names(&d.join("folder")).is_empty());
+}
+
+#[test]
+fn cli_5_train_bad_logs_or_output_exits_with_the_reason_and_leaves_nothing() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    let trial = trial_file(d, "t0.mcap", 0);
+    let trial1 = trial_file(d, "t1.mcap", 1);
+    let scene = scene_file(d);
+    let model = d.join("m.json");
+    let model_s = model.to_str().unwrap();
+    let train = |logs: &[&Path], extra: &[&str]| {
+        let mut args = vec!["train".to_string()];
+        args.extend(logs.iter().map(|p| p.to_str().unwrap().to_string()));
+        args.extend(["--codebook", "8"].iter().map(|s| s.to_string()));
+        args.extend(extra.iter().map(|s| s.to_string()));
+        let args: Vec<&str> = args.iter().map(String::as_str).collect();
+        intent(&args)
+    };
+    // A log without the label channel (a ROS 2 bag).
+    let bag = data_dir().join("replay_testing/cmd_vel_only.mcap");
+    let o = train(&[&bag], &["--out", model_s]);
+    assert_error(&o, &["cmd_vel_only.mcap", "no labels", "intent.Label"]);
+    // Not an MCAP file.
+    let text = d.join("notes.mcap");
+    std::fs::write(&text, "hello").unwrap();
+    assert_error(
+        &train(&[&text], &["--out", model_s]),
+        &["notes.mcap", "not an MCAP file"],
+    );
+    // Too few windows: a class with none is an error (one window is enough).
+    let bytes = std::fs::read(&trial).unwrap();
+    let start = d.join("start.mcap");
+    std::fs::write(&start, &bytes[..bytes.len() / 12]).unwrap();
+    let o = train(&[&start], &["--out", model_s]);
+    assert_error(&o, &["training: class", "has no training window"]);
+    assert!(stderr(&o).contains("intent: warning: ") && stderr(&o).contains("truncated after"));
+    assert!(!model.exists());
+    // A truncated log is used up to its fault: exit 3, warning, model written.
+    let cut = d.join("cut.mcap");
+    std::fs::write(&cut, &bytes[..bytes.len() * 2 / 3]).unwrap();
+    let o = train(&[&trial1, &cut], &["--out", model_s]);
+    assert_eq!(code(&o), 3, "{}", stderr(&o));
+    assert!(
+        stderr(&o).contains("intent: warning: ")
+            && stderr(&o).contains("cut.mcap")
+            && stderr(&o).contains("truncated after"),
+        "{}",
+        stderr(&o)
+    );
+    intent::sim::model::IntentModel::load(&model).unwrap();
+    std::fs::remove_file(&model).unwrap();
+    // Unwritable --out (its folder is a file, or it is a folder).
+    let o = train(
+        &[&trial],
+        &["--out", d.join("t0.mcap/m.json").to_str().unwrap()],
+    );
+    assert_error(&o, &["cannot write the model", "t0.mcap/m.json"]);
+    std::fs::create_dir(d.join("folder")).unwrap();
+    let o = train(&[&trial], &["--out", d.join("folder").to_str().unwrap()]);
+    assert_error(&o, &["cannot write the model", "folder"]);
+    // --out equal to a training log or to the scene file: refused at once.
+    let before = std::fs::read(&trial1).unwrap();
+    let o = train(
+        &[&trial, &trial1],
+        &["--out", d.join("./t1.mcap").to_str().unwrap()],
+    );
+    assert_error(&o, &["the output is the input file", "a training log"]);
+    assert_eq!(std::fs::read(&trial1).unwrap(), before);
+    let o = train(
+        &[&trial],
+        &[
+            "--scene",
+            scene.to_str().unwrap(),
+            "--out",
+            scene.to_str().unwrap(),
+        ],
+    );
+    assert_error(&o, &["the output is the input file", "the --scene file"]);
+    // Nothing partial: only the inputs remain, no temporary file.
+    assert_eq!(
+        names(d),
+        [
+            "cut.mcap",
+            "folder",
+            "notes.mcap",
+            "scene.json",
+            "start.mcap",
+            "t0.mcap",
+            "t1.mcap"
+        ]
+    );
+    assert!(names(&d.join("folder")).is_empty());
+}
+
+#[test]
+fn cli_6_replay_bad_log_model_topic_or_output_exits_with_the_reason_and_leaves_nothing() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    let trial = trial_file(d, "t.mcap", 2);
+    let trial_s = trial.to_str().unwrap();
+    let before = std::fs::read(&trial).unwrap();
+    let out = d.join("a.mcap");
+    let json = d.join("s.json");
+    let (out_s, json_s) = (out.to_str().unwrap(), json.to_str().unwrap());
+    // Not an MCAP file.
+    let text = d.join("notes.mcap");
+    std::fs::write(&text, "hello").unwrap();
+    let o = intent(&[
+        "replay",
+        text.to_str().unwrap(),
+        "--out",
+        out_s,
+        "--json",
+        json_s,
+    ]);
+    assert_error(&o, &["notes.mcap", "not an MCAP file"]);
+    // A damaged file: replayed up to the fault, exit 3, `truncated` in the summary.
+    let cut = d.join("cut.mcap");
+    std::fs::write(&cut, &before[..before.len() / 2]).unwrap();
+    let o = intent(&["replay", cut.to_str().unwrap(), "--json", json_s]);
+    assert_eq!(code(&o), 3, "{}", stderr(&o));
+    assert!(stderr(&o).contains("truncated after"), "{}", stderr(&o));
+    let s = read_summary(&json);
+    assert_eq!(s["truncated"], true);
+    assert!(s["messages_read"].as_u64().unwrap() > 0);
+    std::fs::remove_file(&json).unwrap();
+    // Unknown topic: the topics are listed; ambiguous: the candidates.
+    let o = intent(&[
+        "replay", trial_s, "--topic", "/nope", "--out", out_s, "--json", json_s,
+    ]);
+    assert_error(
+        &o,
+        &[
+            "t.mcap",
+            "no topic `/nope`",
+            "the log has:",
+            "/intent/device",
+        ],
+    );
+    let ros = data_dir().join("synthetic/synthetic_device_ros2_lz4.mcap");
+    let o = intent(&["replay", ros.to_str().unwrap()]);
+    assert_error(&o, &["several topics", "/device/pose", "--topic"]);
+    // Wrong model version; not a model at all.
+    let model = model_file(d);
+    let mut m: serde_json::Value = serde_json::from_slice(&std::fs::read(&model).unwrap()).unwrap();
+    m["version"] = serde_json::json!(intent::sim::model::MODEL_VERSION + 1);
+    let v2 = d.join("v2.json");
+    std::fs::write(&v2, m.to_string()).unwrap();
+    let o = intent(&[
+        "replay",
+        trial_s,
+        "--model",
+        v2.to_str().unwrap(),
+        "--out",
+        out_s,
+    ]);
+    let version = format!(
+        "model file version {} is not supported",
+        intent::sim::model::MODEL_VERSION + 1
+    );
+    assert_error(&o, &["v2.json", &version]);
+    let o = intent(&["replay", trial_s, "--model", text.to_str().unwrap()]);
+    assert_error(&o, &["notes.mcap", "not a JSON model file"]);
+    // Wrong units are not detectable: a metre log read as millimetres replays.
+    let o = intent(&["replay", trial_s, "--units", "mm"]);
+    assert_eq!(code(&o), 0, "{}", stderr(&o));
+    // --out or --json equal to the input (also by another path), to the
+    // model file, or to each other: refused before anything is read.
+    let alias = d.join(".").join("t.mcap");
+    for args in [
+        vec!["--out", trial_s],
+        vec!["--out", alias.to_str().unwrap()],
+        vec!["--json", trial_s],
+        vec!["--json", alias.to_str().unwrap()],
+        vec![
+            "--model",
+            model.to_str().unwrap(),
+            "--json",
+            model.to_str().unwrap(),
+        ],
+    ] {
+        let mut all = vec!["replay", trial_s];
+        all.extend(&args);
+        let o = intent(&all);
+        assert_error(&o, &["the output is the input file"]);
+        assert!(stdout(&o).is_empty());
+    }
+    let o = intent(&["replay", trial_s, "--out", out_s, "--json", out_s]);
+    assert_error(&o, &["a.mcap", "--out and --json name the same file"]);
+    assert_eq!(std::fs::read(&trial).unwrap(), before);
+    // Unwritable --out or --json: the path is named, nothing is left.
+    let o = intent(&[
+        "replay",
+        trial_s,
+        "--out",
+        d.join("t.mcap/a.mcap").to_str().unwrap(),
+    ]);
+    assert_error(&o, &["t.mcap/a.mcap", "Not a directory"]);
+    let o = intent(&[
+        "replay",
+        trial_s,
+        "--json",
+        d.join("t.mcap/s.json").to_str().unwrap(),
+    ]);
+    assert_error(&o, &["t.mcap/s.json", "cannot create a temporary file"]);
+    std::fs::create_dir(d.join("folder")).unwrap();
+    let o = intent(&[
+        "replay",
+        trial_s,
+        "--json",
+        d.join("folder").to_str().unwrap(),
+    ]);
+    assert_error(&o, &["folder", "cannot rename the temporary file"]);
+    let o = intent(&[
+        "replay",
+        trial_s,
+        "--out",
+        d.join("folder").to_str().unwrap(),
+    ]);
+    assert_error(&o, &["folder"]);
+    assert_eq!(
+        names(d),
+        [
+            "cut.mcap",
+            "folder",
+            "model.json",
+            "notes.mcap",
+            "t.mcap",
+            "v2.json"
+        ]
+    );
+    assert!(names(&d.join("folder")).is_empty());
+}
+
+#[test]
+fn cli_7_demo_unwritable_output_folder_exits_1_naming_it() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    let file = d.join("file.txt");
+    std::fs::write(&file, "x").unwrap();
+    // The folder cannot be created (an existing file; below a file): the
+    // experiment does not run, nothing is written.
+    for out in [file.clone(), file.join("demo")] {
+        let o = intent(&["demo", "--quick", "--out", out.to_str().unwrap()]);
+        assert_error(
+            &o,
+            &["cannot create output folder", &out.display().to_string()],
+        );
+        assert!(stdout(&o).is_empty());
+    }
+    assert_eq!(names(d), ["file.txt"]);
+    // A file inside the folder cannot be written (summary.json is a folder):
+    // exit 1 naming it, after the experiment.
+    let out = d.join("demo");
+    std::fs::create_dir_all(out.join("summary.json")).unwrap();
+    let o = intent(&["demo", "--quick", "--out", out.to_str().unwrap()]);
+    assert_error(&o, &["cannot write", "summary.json"]);
+    assert_eq!(names(&out), ["summary.json"]);
+}
