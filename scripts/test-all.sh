@@ -21,6 +21,13 @@ if [ -d python/tests ] && ls python/tests/test_*.py >/dev/null 2>&1; then
     PATH="$(cd "$VENV/bin" && pwd):$PATH"
     export PATH
     "$VENV/bin/python" -m pip install --quiet --no-build-isolation --force-reinstall --no-deps .
+    # test_sim.py compares sim.run_experiment with the summary.json of
+    # `intent demo`: the binary `cargo test` built above.
+    TARGET_DIR="$(cargo metadata --format-version 1 --no-deps |
+        "$VENV/bin/python" -c 'import json, sys; print(json.load(sys.stdin)["target_directory"])')"
+    if [ -x "$TARGET_DIR/debug/intent" ]; then
+        export INTENT_BIN="$TARGET_DIR/debug/intent"
+    fi
     "$VENV/bin/python" -m pytest -q python/tests
 else
     echo "== Python: no tests yet (python/tests/test_*.py), skipped =="

@@ -11,7 +11,9 @@ numpy in, numpy out, over the Rust core ``intent-core``:
   :class:`IntentModel`, and the online :class:`Recognizer`;
   :func:`velocity_components` splits velocities against reference directions;
 - the simulator: :func:`run_trial` of the synthetic operator in a
-  :class:`Scene` (:func:`default_scene` is the paper's), :func:`subjects`;
+  :class:`Scene` (:func:`default_scene` is the paper's), :func:`subjects`,
+  and the paper's whole experiment, :func:`run_experiment` (the
+  ``summary.json`` of ``intent demo`` as a dict);
 - MCAP logs: :mod:`intent_assist.mcap` (``inspect``, ``replay``);
 - assistance laws and the arbiter: :func:`path_fixture_force`,
   :func:`attractive_field`, :func:`repulsive_field`, :func:`damping_force`,
@@ -42,6 +44,7 @@ from ._intent import (
     path_fixture_force,
     psd_frames,
     repulsive_field,
+    run_experiment,
     run_trial,
     subjects,
     velocity_components,
@@ -72,6 +75,7 @@ __all__ = [
     "path_fixture_force",
     "psd_frames",
     "repulsive_field",
+    "run_experiment",
     "run_trial",
     "subjects",
     "velocity_components",

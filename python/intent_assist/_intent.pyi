@@ -49,6 +49,7 @@ __all__ = [
     "default_scene",
     "mcap_inspect",
     "mcap_replay",
+    "run_experiment",
     "run_trial",
     "subjects",
     "Scene",
@@ -869,6 +870,51 @@ def run_trial(
             model or with a model whose classes are not the intents in the
             paper's order, bad settings.
         IntentFileError: ``record`` cannot be written.
+    """
+
+def run_experiment(
+    *,
+    seed: int = 0,
+    quick: bool = False,
+    scene: Optional[Scene] = None,
+    subjects: Optional[Sequence[Union[int, str]]] = None,
+) -> dict:
+    """Runs the paper's whole experiment in simulation, as ``intent demo``
+    does: unassisted trials for training and test, the recognition table
+    (codebook sizes 32 and 256 × two training-set sizes), online recognition
+    and latency of the deployed model, assistance trials of every subject
+    without, with and with perfect (oracle) assistance, and the window-length
+    curve. Deterministic for a seed; the GIL is released while it runs.
+
+    Args:
+        seed: the experiment seed (every trial seed, the split and the
+            training derive from it).
+        quick: the small run of ``intent demo --quick`` (20/50 training
+            windows per class, 2 assistance trials per subject and
+            condition; about a second in a release build) instead of the
+            full one (minutes).
+        scene: the task (default: the paper's, as ``intent demo``).
+        subjects: the subjects to simulate, as indices into
+            :func:`subjects` or names, each once (default: all four). In the
+            result ``assistance["subjects"][i]["id"]`` numbers the chosen
+            subjects 1..n in the order given; ``name`` says which one it is.
+
+    Returns:
+        The dict of the ``summary.json`` that ``intent demo --seed N``
+        (``--quick``) writes, equal to it for the same arguments:
+        ``seed``; ``classes`` (the four intents); ``recognition``
+        (``{"<codebook size>": {"train_<n>": {"accuracy", "confusion",
+        "train_windows_per_class"}}}``); ``assistance`` (``{"subjects":
+        [{"id", "name", "unassisted", "assisted", "oracle", ...}]}``, each
+        condition with ``path_error_mm`` and ``time_s`` as ``{"mean",
+        "std"}``, ``contacts`` and more); ``latency_ms`` (``median``,
+        ``p90``, ``mean``, ...); ``online``, ``window_curve``, ``data``,
+        ``settings``, ``quick``. Numbers that are undefined are ``None``.
+
+    Raises:
+        InputError: ``subjects`` empty, not a list, naming an unknown
+            subject or one twice; an experiment that cannot run in the
+            given scene (for example a class that gets no training window).
     """
 
 # --- MCAP logs (exposed as intent_assist.mcap.inspect / .replay) ----------------

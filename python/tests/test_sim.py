@@ -1,9 +1,13 @@
 """The simulator bindings: scenes, trials without, with and with perfect
-assistance, determinism, and trials as training data for the classifier."""
+assistance, determinism, trials as training data for the classifier, and the
+paper's whole experiment (the summary.json of `intent demo`)."""
 
 from __future__ import annotations
 
+import json
+import os
 import pickle
+import subprocess
 
 import numpy as np
 import pytest
@@ -93,3 +97,58 @@ def test_assisted_trial_with_a_model_trained_on_simulated_windows(free_trial):
         ia.run_trial(None, 0, "sometimes")
     with pytest.raises(ia.InputError, match="subject"):
         ia.run_trial(None, 9)
+
+
+# --- the paper's whole experiment (what `intent demo` runs) -------------------
+
+QUICK_SEED = 5
+
+
+@pytest.fixture(scope="module")
+def quick_summary():
+    return ia.sim.run_experiment(seed=QUICK_SEED, quick=True)
+
+
+def test_run_experiment_returns_the_summary_json_schema(quick_summary):
+    s = quick_summary
+    assert s["seed"] == QUICK_SEED and s["quick"] is True
+    assert s["classes"] == ia.INTENTS
+    # Codebook sizes 32 and 256 x the quick run's 20 and 50 training windows per class.
+    assert set(s["recognition"]) == {"32", "256"}
+    for by_size in s["recognition"].values():
+        assert set(by_size) == {"train_20", "train_50"}
+        for r in by_size.values():
+            assert 0.0 <= r["accuracy"] <= 1.0
+            confusion = np.array(r["confusion"])
+            assert confusion.shape == (4, 4) and confusion.sum() > 0
+    subjects = s["assistance"]["subjects"]
+    assert [x["id"] for x in subjects] == [1, 2, 3, 4]
+    assert [x["name"] for x in subjects] == ia.subjects()
+    for x in subjects:
+        for condition in ("unassisted", "assisted", "oracle"):
+            c = x[condition]
+            for key in ("path_error_mm", "time_s"):
+                assert set(c[key]) == {"mean", "std"} and c[key]["mean"] > 0, (condition, key)
+            assert c["contacts"] >= 0
+    latency = s["latency_ms"]
+    assert 0 < latency["median"] <= latency["p90"]
+
+
+def test_run_experiment_equals_the_summary_json_of_intent_demo(quick_summary, tmp_path):
+    binary = os.environ.get("INTENT_BIN")
+    if not binary:
+        pytest.skip("INTENT_BIN is not set to the built `intent` binary (scripts/test-all.sh sets it)")
+    subprocess.run(
+        [binary, "demo", "--quick", "--seed", str(QUICK_SEED), "--out", str(tmp_path)],
+        check=True,
+        capture_output=True,
+    )
+    assert json.loads((tmp_path / "summary.json").read_text()) == quick_summary
+
+
+def test_run_experiment_is_deterministic_and_takes_a_scene_and_subjects(quick_summary):
+    assert ia.sim.run_experiment(seed=QUICK_SEED, quick=True, scene=ia.default_scene()) == quick_summary
+    two = ia.sim.run_experiment(seed=QUICK_SEED, quick=True, subjects=[2, "subject 4"])
+    assert [(x["id"], x["name"]) for x in two["assistance"]["subjects"]] == [(1, "subject 3"), (2, "subject 4")]
+    assert ia.sim.run_experiment(seed=QUICK_SEED, quick=True, subjects=[2, "subject 4"]) == two
+    assert ia.sim.run_experiment(seed=QUICK_SEED + 1, quick=True, subjects=[0]) != two

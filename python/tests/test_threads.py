@@ -165,9 +165,14 @@ def arbiter(scale):
     return lambda: a.update_many(intents, p, v, 0.001, path=path)
 
 
+def experiment(scale):
+    # One quick run with one subject already lasts longer than MIN_CALL.
+    return lambda: ia.sim.run_experiment(quick=True, subjects=[0])
+
+
 @pytest.mark.parametrize(
     "factory",
-    [psd, framer, train, encode, distortion, fit, score_samples, score, viterbi, posteriors, fixture, field, arbiter],
+    [psd, framer, train, encode, distortion, fit, score_samples, score, viterbi, posteriors, fixture, field, arbiter, experiment],
 )
 def test_call_releases_the_gil(factory):
     assert main_thread_ran_inside(sized(factory))

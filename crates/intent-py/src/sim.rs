@@ -1,5 +1,6 @@
 //! The simulator (intent-sim): the task scene and one closed-loop trial of
-//! the synthetic operator on the simulated device, returned as numpy arrays.
+//! the synthetic operator on the simulated device, returned as numpy arrays;
+//! the paper's whole experiment, returned as the dict of `summary.json`.
 
 use std::path::PathBuf;
 use std::sync::Arc;
@@ -7,6 +8,7 @@ use std::sync::Arc;
 use intent_core::assist::{Arbiter as CoreArbiter, ArbiterConfig, EffectorState};
 use intent_core::{Intent, Vec2};
 use intent_sim::assisted::{AssistGeometry, IntentAssistance, RecognitionSample};
+use intent_sim::experiment::{self, default_trial, ExperimentConfig};
 use intent_sim::model::IntentModel as SimModel;
 use intent_sim::operator::Subject;
 use intent_sim::scene::{Scene as SimScene, SceneError, Units};
@@ -346,6 +348,69 @@ pub fn run_trial<'py>(
             Ok((result, posteriors, c))
         })?;
     trial_dict(py, &result, posteriors, n_classes)
+}
+
+/// The subjects of `run_experiment`: a sequence of indices or names.
+fn subjects_arg(obj: &Bound<'_, PyAny>) -> PyResult<Vec<Subject>> {
+    if obj.is_instance_of::<PyString>() {
+        return Err(input_error(
+            "`subjects` must be a list of subject indices 0..3 or names from subjects(), not a string",
+        ));
+    }
+    let items = obj.try_iter().map_err(|_| {
+        input_error("`subjects` must be a list of subject indices 0..3 or names from subjects()")
+    })?;
+    let mut chosen: Vec<Subject> = Vec::new();
+    for item in items {
+        let subject = subject_arg(&item?)?;
+        if chosen.iter().any(|s| s.name == subject.name) {
+            return Err(input_error(format!(
+                "`subjects` names {:?} twice",
+                subject.name
+            )));
+        }
+        chosen.push(subject);
+    }
+    if chosen.is_empty() {
+        return Err(input_error("`subjects` must name at least one subject"));
+    }
+    Ok(chosen)
+}
+
+/// Runs the paper's experiment in simulation, as `intent demo` does, and
+/// returns the dict of its `summary.json`.
+#[pyfunction]
+#[pyo3(signature = (*, seed = 0, quick = false, scene = None, subjects = None))]
+pub fn run_experiment<'py>(
+    py: Python<'py>,
+    seed: u64,
+    quick: bool,
+    scene: Option<&Bound<'py, PyScene>>,
+    subjects: Option<&Bound<'py, PyAny>>,
+) -> PyResult<Bound<'py, PyAny>> {
+    // The same configuration as `intent demo [--quick] --seed N`.
+    let mut config = if quick {
+        ExperimentConfig::quick()
+    } else {
+        ExperimentConfig::default()
+    };
+    config.seed = seed;
+    if let Some(scene) = scene {
+        config.scene = scene.get().scene_value();
+        // The path error leaves out the obstacle field, whose radius
+        // follows the scene's obstacles.
+        config.trial = default_trial(&config.scene, &config.arbiter);
+    }
+    if let Some(list) = subjects.filter(|s| !s.is_none()) {
+        config.subjects = subjects_arg(list)?;
+    }
+    let json = py.detach(move || -> Outcome<String> {
+        experiment::run_experiment(&config, &|_| {})
+            .map(|output| output.summary.to_json())
+            .map_err(|e| Failure::input(format!("experiment: {e}")))
+    })?;
+    // The very text `intent demo` writes to summary.json, parsed by Python.
+    py.import("json")?.call_method1("loads", (json,))
 }
 
 fn trial_dict<'py>(
