@@ -11,6 +11,7 @@ use intent_sim::assisted::{AssistGeometry, IntentAssistance, RecognitionSample};
 use intent_sim::experiment::{self, default_trial, ExperimentConfig};
 use intent_sim::model::IntentModel as SimModel;
 use intent_sim::operator::Subject;
+use intent_sim::record::RecordError;
 use intent_sim::scene::{Scene as SimScene, SceneError, Units};
 use intent_sim::to_log;
 use intent_sim::trial::{
@@ -342,8 +343,13 @@ pub fn run_trial<'py>(
                 )
                 .map_err(|e| Failure::input(format!("recording the trial: {e}")))?;
                 let task = to_log::task_samples(&result.trace);
-                intent_sim::record::write_trial_file_with_task(path, &log, &task)
-                    .map_err(|e| Failure::file(format!("{}: {e}", path.display())))?;
+                intent_sim::record::write_trial_file_with_task(path, &log, &task).map_err(|e| {
+                    match e {
+                        // Its message already names the file.
+                        RecordError::Io { .. } => Failure::file(e.to_string()),
+                        other => Failure::file(format!("{}: {other}", path.display())),
+                    }
+                })?;
             }
             Ok((result, posteriors, c))
         })?;
