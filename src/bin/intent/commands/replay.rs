@@ -71,7 +71,8 @@ pub struct Args {
     /// must not be the input).
     #[arg(long, value_name = "ANNOTATED.mcap")]
     pub out: Option<PathBuf>,
-    /// Write the summary as JSON to this file (atomic; stable keys, see docs/mcap.md).
+    /// Write the summary as JSON to this file (atomic; stable keys, see
+    /// docs/mcap.md; must not be the input or the --out file).
     #[arg(long, value_name = "SUMMARY.json")]
     pub json: Option<PathBuf>,
 }

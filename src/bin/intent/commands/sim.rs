@@ -48,7 +48,8 @@ pub struct Args {
     /// the default simulation, see docs/mcap.md).
     #[arg(long, value_name = "MODEL.json")]
     pub model: Option<PathBuf>,
-    /// Where to write the trial log (MCAP; written atomically).
+    /// Where to write the trial log (MCAP; written atomically; not the
+    /// --scene or --model file).
     #[arg(long, value_name = "TRIAL.mcap")]
     pub out: PathBuf,
 }

@@ -81,7 +81,8 @@ pub struct Args {
     /// Length unit of the logs.
     #[arg(long, value_enum, default_value_t = UnitArg::M, conflicts_with = "sim")]
     pub units: UnitArg,
-    /// Where to write the model (JSON; written atomically).
+    /// Where to write the model (JSON; written atomically; not one of the
+    /// logs or the --scene file).
     #[arg(long, value_name = "MODEL.json")]
     pub out: PathBuf,
 }
