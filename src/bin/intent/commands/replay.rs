@@ -71,7 +71,8 @@ pub struct Args {
     /// must not be the input).
     #[arg(long, value_name = "ANNOTATED.mcap")]
     pub out: Option<PathBuf>,
-    /// Write the summary as JSON to this file (atomic; stable keys, see docs/mcap.md).
+    /// Write the summary as JSON to this file (atomic; stable keys, see
+    /// docs/mcap.md; must not be the input or the --out file).
     #[arg(long, value_name = "SUMMARY.json")]
     pub json: Option<PathBuf>,
 }
@@ -274,6 +275,18 @@ fn report_faults_of_unusable(path: &Path, e: &log::LogError) {
 
 /// Runs `intent replay`.
 pub fn run(args: &Args) -> Result<Outcome> {
+    let mut inputs = vec![("the log", args.log.as_path())];
+    if let Some(p) = &args.scene {
+        inputs.push(("the --scene file", p.as_path()));
+    }
+    if let Some(p) = &args.model {
+        inputs.push(("the --model file", p.as_path()));
+    }
+    let outputs: Vec<(&str, &Path)> = [("--out", &args.out), ("--json", &args.json)]
+        .into_iter()
+        .filter_map(|(flag, p)| p.as_deref().map(|p| (flag, p)))
+        .collect();
+    common::refuse_overwriting(&outputs, &inputs)?;
     let (model, model_name) = common::load_model(args.model.as_deref())?;
     let file_scene = args
         .scene

@@ -48,13 +48,22 @@ pub struct Args {
     /// the default simulation, see docs/mcap.md).
     #[arg(long, value_name = "MODEL.json")]
     pub model: Option<PathBuf>,
-    /// Where to write the trial log (MCAP; written atomically).
+    /// Where to write the trial log (MCAP; written atomically; not the
+    /// --scene or --model file).
     #[arg(long, value_name = "TRIAL.mcap")]
     pub out: PathBuf,
 }
 
 /// Runs `intent sim`.
 pub fn run(args: &Args) -> Result<Outcome> {
+    let mut inputs = Vec::new();
+    if let Some(p) = &args.scene {
+        inputs.push(("the --scene file", p.as_path()));
+    }
+    if let Some(p) = &args.model {
+        inputs.push(("the --model file", p.as_path()));
+    }
+    common::refuse_overwriting(&[("--out", &args.out)], &inputs)?;
     let scene = match &args.scene {
         Some(p) => common::load_scene(p)?,
         None => Scene::paper_default(),
@@ -100,8 +109,9 @@ pub fn run(args: &Args) -> Result<Outcome> {
         config.sample_every,
     )?;
     let task = to_log::task_samples(&result.trace);
+    // The error names the file (atomic write: nothing is left behind).
     record::write_trial_file_with_task(&args.out, &log, &task)
-        .with_context(|| format!("writing {}", args.out.display()))?;
+        .context("cannot write the trial log")?;
 
     let m = &result.metrics;
     let labelled = log.samples.iter().filter(|s| s.decision.is_some()).count();
