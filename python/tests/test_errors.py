@@ -19,7 +19,22 @@ from intent_assist import mcap
 ROOT = Path(__file__).resolve().parents[2]
 BUILTIN_MODEL = ROOT / "crates/intent-sim/data/builtin_model.json"
 SCENE_MM = ROOT / "fuzz/seeds/scene/paper_mm.json"
-SHARED_MCAP = ROOT.parent / "shared/data/mcap"
+
+
+def _shared_mcap() -> Path:
+    """The shared MCAP samples, looked up as tests/log.rs does."""
+    candidates = []
+    if os.environ.get("INTENT_SHARED_DATA"):
+        candidates.append(Path(os.environ["INTENT_SHARED_DATA"]))
+    candidates += [
+        ROOT.parent / "shared/data/mcap",
+        ROOT.parent.parent / "shared/data/mcap",
+        Path("/work/shared/data/mcap"),
+    ]
+    return next((d for d in candidates if (d / "SOURCES.md").is_file()), candidates[0])
+
+
+SHARED_MCAP = _shared_mcap()
 WINDOW = np.zeros((72, 2))  # 8 PSD frames of 16 samples, hop 8
 
 
