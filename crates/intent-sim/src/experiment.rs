@@ -690,9 +690,10 @@ impl PoolTrial {
     }
 }
 
-/// Share of samples per class over `trials` (a floor keeps every prior > 0).
-fn label_share<'a>(trials: impl Iterator<Item = &'a PoolTrial>) -> Vec<f64> {
-    let mut count = [1usize; NUM_CLASSES];
+/// Share of samples per class over `trials`, each count starting at `floor`
+/// (1 keeps every share > 0, as a prior must be).
+fn label_share<'a>(trials: impl Iterator<Item = &'a PoolTrial>, floor: usize) -> Vec<f64> {
+    let mut count = [floor; NUM_CLASSES];
     for t in trials {
         for &l in &t.labels {
             if let Some(c) = count.get_mut(l) {
@@ -700,7 +701,7 @@ fn label_share<'a>(trials: impl Iterator<Item = &'a PoolTrial>) -> Vec<f64> {
             }
         }
     }
-    let total = count.iter().sum::<usize>() as f64;
+    let total = count.iter().sum::<usize>().max(1) as f64;
     count.iter().map(|&c| c as f64 / total).collect()
 }
 
@@ -1287,7 +1288,7 @@ pub fn run_experiment(
     deployed_settings.recognizer.hysteresis_s = config.deployed_hysteresis_s;
     let mut model = train(&deployed_windows, &CLASS_NAMES, &deployed_settings)?;
     drop(deployed_windows);
-    model.priors = label_share(train_pool.trials.iter().chain(&oracle_pool.trials));
+    model.priors = label_share(train_pool.trials.iter().chain(&oracle_pool.trials), 1);
     progress(Progress::End);
 
     // (b) Online evaluation.
@@ -1440,15 +1441,6 @@ pub fn run_experiment(
     }
     progress(Progress::End);
 
-    // Labels over the test trials.
-    let mut share = [0usize; NUM_CLASSES];
-    for t in &test_pool.trials {
-        for &l in &t.labels {
-            share[l] += 1;
-        }
-    }
-    let total: usize = share.iter().sum();
-
     let (assisted_ex, assisted_log) = examples
         .pop()
         .ok_or_else(|| ExperimentError::Config("example trials missing".into()))?;
@@ -1471,10 +1463,7 @@ pub fn run_experiment(
             train_pool_per_class: train_index.iter().map(Vec::len).collect(),
             test_pool_per_class: test_index.iter().map(Vec::len).collect(),
             test_per_class: config.test_per_class,
-            label_share: share
-                .iter()
-                .map(|&n| n as f64 / total.max(1) as f64)
-                .collect(),
+            label_share: label_share(test_pool.trials.iter(), 0),
         },
         settings: SettingsSummary {
             table_window_frames: w,
