@@ -37,12 +37,16 @@
 //!   chain of legs and each leg gets its share by length ([`Leg::chain`]);
 //!   timing each short leg on its own would make the detour a crawl of
 //!   separately aimed 20 mm reaches, each paying the intercept a.
-//! - **Speed–accuracy governor.** The operator keeps a leaky average ē (time
+//! - **Speed–accuracy governor.** The operator keeps leaky averages ē (time
 //!   constant [`Subject::governor_time`]) of the distance it perceives
 //!   between the end-effector and its planned route through the segment
-//!   (the polyline of the segment's start and every leg's end; following and
-//!   avoiding only), and paces every running path sub-movement by
-//!   g = 1 + [`Subject::governor_gain`]·ē / [`Subject::path_tolerance`]: the
+//!   (the polyline of the segment's nominal start, the previous goal's
+//!   centre, and every leg's end): one while its current leg is a following
+//!   leg, one while it is a detour leg. It paces every running path
+//!   sub-movement by g = 1 + [`Subject::governor_gain`]·ē / [`Subject::path_tolerance`],
+//!   with the ē of the sub-movement's own kind (the tunnel of the path and
+//!   the way round the obstacle are different steering tasks: Accot & Zhai
+//!   1997 find the speed set by each part's own width): the
 //!   minimum-jerk phase advances at dτ/dt = 1/(T·g) at every step, so the
 //!   operator slows down *during* a movement when it sees itself drift off
 //!   and speeds up again when the error goes (the steering law's speed ∝
@@ -55,7 +59,10 @@
 //!   stretched only each *new* sub-movement, by the error of the previous
 //!   ones, and measured it against the current leg's line alone; with one
 //!   transport reach per segment the fixture's effect then came one segment
-//!   late, and the overlap of legs plus the feedback delay counted as error.)
+//!   late, and the overlap of legs plus the feedback delay counted as error.
+//!   A single ē shared by both kinds let the detour's error slow the following
+//!   after it, and a route starting at the perceived start point instead of
+//!   the drawn path's vertex hid the start offset from the operator.)
 //! - **Corrective sub-movements.** While following or avoiding, a perceived
 //!   deviation beyond the current leg's tolerance (half its Fitts width:
 //!   [`Subject::path_tolerance`] following, [`Subject::obstacle_margin`]
@@ -531,7 +538,9 @@ pub struct Operator {
     active: Vec<SubMovement>,
     last_end_time: f64,
     correction_ready_time: f64,
-    deviation_avg: f64,
+    /// Leaky averages of the perceived off-route distance while following
+    /// and while avoiding, m.
+    deviation_avg: [f64; 2],
     drift: Vec2,
     drift_source: Vec2,
     tremor: [Resonator; 2],
@@ -571,7 +580,7 @@ impl Operator {
             active: Vec::with_capacity(8),
             last_end_time: 0.0,
             correction_ready_time: 0.0,
-            deviation_avg: 0.0,
+            deviation_avg: [0.0; 2],
             drift: Vec2::ZERO,
             drift_source: Vec2::ZERO,
             tremor: [Resonator::default(); 2],
@@ -589,9 +598,15 @@ impl Operator {
         &self.subject
     }
 
-    /// The governor's current duration factor g ≥ 1.
-    pub fn governor_factor(&self) -> f64 {
-        1.0 + self.subject.governor_gain * self.deviation_avg / self.subject.path_tolerance
+    /// The governor's current duration factor g ≥ 1 for a sub-movement of
+    /// class `label` (avoiding: the detour's ē; any other class: the path's).
+    pub fn governor_factor(&self, label: usize) -> f64 {
+        let e = if label == AVOIDING {
+            self.deviation_avg[1]
+        } else {
+            self.deviation_avg[0]
+        };
+        1.0 + self.subject.governor_gain * e / self.subject.path_tolerance
     }
 
     fn gauss(&mut self) -> f64 {
@@ -611,7 +626,7 @@ impl Operator {
         // into a goal is paced by the goal's size alone.
         let governed = label != ALIGNING;
         let pace = if governed {
-            self.governor_factor()
+            self.governor_factor(label)
         } else {
             1.0
         };
@@ -660,7 +675,7 @@ impl Operator {
         let from = self.path.get(self.goal_index).copied().unwrap_or(perceived);
         self.legs = plan_segment(&self.scene, &self.subject, from, &goal);
         self.route.clear();
-        self.route.push(perceived);
+        self.route.push(from);
         self.route.extend(self.legs.iter().map(|l| l.to));
         self.next_leg = 0;
         self.last_via = perceived;
@@ -678,10 +693,18 @@ impl Operator {
 
         // Advance the running sub-movements; the governed ones at the
         // governor's current pace (module docs), then retire finished ones.
-        let pace = self.governor_factor();
+        let pace = [
+            self.governor_factor(FOLLOWING),
+            self.governor_factor(AVOIDING),
+        ];
+        let factor_of = |m: &SubMovement| match (m.governed, m.label) {
+            (false, _) => 1.0,
+            (true, AVOIDING) => pace[1],
+            (true, _) => pace[0],
+        };
         let mut finished = false;
         for m in &mut self.active {
-            let factor = if m.governed { pace } else { 1.0 };
+            let factor = factor_of(m);
             m.tau = (m.tau + self.dt / (m.duration * factor)).min(1.0);
             finished |= m.tau >= 1.0;
         }
@@ -713,7 +736,7 @@ impl Operator {
         // speed labels the step (ties go to the later one).
         let mut dominant: Option<(f64, usize)> = None;
         for m in &self.active {
-            let factor = if m.governed { pace } else { 1.0 };
+            let factor = factor_of(m);
             let rate = min_jerk_rate(m.tau) / (m.duration * factor);
             x_eq += m.displacement * min_jerk(m.tau);
             v_eq += m.displacement * rate;
@@ -839,7 +862,8 @@ impl Operator {
             deviation
         };
         let k = self.dt / self.subject.governor_time;
-        self.deviation_avg += (off_route - self.deviation_avg) * k;
+        let slot = usize::from(self.current_label == AVOIDING);
+        self.deviation_avg[slot] += (off_route - self.deviation_avg[slot]) * k;
         let interior = s > 0.0 && s < 1.0;
         let busy = self.active.iter().any(|m| m.corrective);
         if interior
