@@ -278,3 +278,73 @@ proptest! {
         prop_assert_eq!(one.posteriors(), chunked_rec.posteriors());
     }
 }
+
+/// Posteriors with scene context must be the softmax of log-likelihood +
+/// log-prior + offset, computed here independently from the recogniser's
+/// own log-likelihoods.
+#[test]
+fn context_offsets_shift_the_posteriors_like_a_prior() {
+    with_model(|model| {
+        let samples = still_then_moving(0, 200);
+        let refs = vec![Vec2::new(1.0, 0.0); samples.len()];
+        let offsets = [1.5, -0.7];
+        let mut r = Recognizer::new(config(0.0), model).unwrap();
+        r.set_context(&offsets).unwrap();
+        assert_eq!(r.context(), &offsets);
+        for (&v, &d) in samples.iter().zip(&refs) {
+            r.push(model, v, d).unwrap();
+        }
+        let lls = r.log_likelihoods().to_vec();
+        let scores: Vec<f64> = lls
+            .iter()
+            .zip(&offsets)
+            .map(|(l, o)| l + 0.5f64.ln() + o)
+            .collect();
+        let max = scores.iter().cloned().fold(f64::NEG_INFINITY, f64::max);
+        let sum: f64 = scores.iter().map(|s| (s - max).exp()).sum();
+        for (p, s) in r.posteriors().iter().zip(&scores) {
+            assert!((p - (s - max).exp() / sum).abs() < 1e-12);
+        }
+        // Clearing the context gives the velocity-only posteriors back.
+        let mut plain = Recognizer::new(config(0.0), model).unwrap();
+        r.set_context(&[]).unwrap();
+        assert_eq!(r.context(), &[0.0, 0.0]);
+        for (&v, &d) in samples.iter().zip(&refs) {
+            r.push(model, v, d).unwrap();
+            plain.push(model, v, d).unwrap();
+        }
+        assert_eq!(r.posteriors(), plain.posteriors());
+    });
+}
+
+#[test]
+fn a_ruled_out_class_is_never_decided_and_bad_offsets_are_refused() {
+    with_model(|model| {
+        let samples = still_then_moving(200, 200);
+        let refs = vec![Vec2::new(1.0, 0.0); samples.len()];
+        let mut r = Recognizer::new(config(0.0), model).unwrap();
+        r.set_context(&[0.0, f64::NEG_INFINITY]).unwrap();
+        let mut decisions = vec![None; samples.len()];
+        r.push_slice(model, &samples, &refs, &mut decisions)
+            .unwrap();
+        assert!(decisions.contains(&Some(0)));
+        assert!(!decisions.contains(&Some(1)), "class 1 was ruled out");
+        assert_eq!(r.posteriors()[1], 0.0);
+        // Wrong length, NaN and +∞ are errors and leave the offsets as they were.
+        assert!(matches!(
+            r.set_context(&[0.0, 0.0, 0.0]),
+            Err(Error::LengthMismatch { .. })
+        ));
+        assert!(matches!(
+            r.set_context(&[f64::NAN, 0.0]),
+            Err(Error::NonFinite { .. })
+        ));
+        assert!(matches!(
+            r.set_context(&[0.0, f64::INFINITY]),
+            Err(Error::NonFinite { .. })
+        ));
+        assert_eq!(r.context()[1], f64::NEG_INFINITY);
+        r.reset();
+        assert_eq!(r.context(), &[0.0, 0.0]);
+    });
+}

@@ -4,6 +4,7 @@ mod util;
 
 mod assist;
 mod cli;
+mod context;
 mod damaged;
 mod decompose;
 mod errors;

@@ -32,7 +32,8 @@ fn recogniser_push_is_allocation_free() {
     let mut out = vec![None; v.len()];
     let (frames, allocations) = count_allocations(|| {
         let mut frames = 0;
-        for (&a, &b) in v.iter().zip(&d) {
+        for (i, (&a, &b)) in v.iter().zip(&d).enumerate() {
+            let _ = r.set_context(&[-(i as f64 % 3.0), 0.0]);
             frames += usize::from(
                 r.push(&model, a, b)
                     .map(|o| o.frame_completed)

@@ -44,7 +44,7 @@
 
 use crate::decompose::decompose_planar;
 use crate::geometry::{self, Vec2, Vector};
-use crate::hmm::{Classifier, HmmView, Window};
+use crate::hmm::{posteriors_from_log_likelihoods, Classifier, HmmView, Window};
 use crate::psd::{FrameConfig, Framer, MAX_BINS};
 use crate::vq::{Codebook, Nearest, PreparedCodebook};
 use crate::Error;
@@ -400,6 +400,8 @@ pub struct Recognizer {
     n_classes: usize,
     log_likelihoods: [f64; MAX_CLASSES],
     posteriors: [f64; MAX_CLASSES],
+    /// Per-class log-prior offsets from the scene ([`Recognizer::set_context`]).
+    context: [f64; MAX_CLASSES],
     work: [f64; 2 * MAX_STATES],
     reference: Option<Vec2>,
     leader: Option<usize>,
@@ -436,6 +438,7 @@ impl Recognizer {
             n_classes: model.n_classes(),
             log_likelihoods: [0.0; MAX_CLASSES],
             posteriors: [0.0; MAX_CLASSES],
+            context: [0.0; MAX_CLASSES],
             work: [0.0; 2 * MAX_STATES],
             reference: None,
             leader: None,
@@ -463,6 +466,7 @@ impl Recognizer {
         self.len = 0;
         self.log_likelihoods = [0.0; MAX_CLASSES];
         self.posteriors = [0.0; MAX_CLASSES];
+        self.context = [0.0; MAX_CLASSES];
         self.reference = None;
         self.leader = None;
         self.challenger = None;
@@ -500,6 +504,49 @@ impl Recognizer {
     /// Frames held in the window ring (≤ W).
     pub fn frames_in_window(&self) -> usize {
         self.len
+    }
+
+    /// Sets per-class log-prior offsets that scene context adds to the
+    /// model's priors at every scoring from now on (one per class, natural
+    /// log; −∞ rules a class out; an empty slice clears them). The
+    /// posteriors and the decision then read P(class | window, context) ∝
+    /// P(window | class)·P(class)·e^offset. See
+    /// [`crate::assist::ContextPrior`] for offsets from the assistance scene.
+    ///
+    /// # Errors
+    /// [`Error::LengthMismatch`] unless there is one offset per class (or
+    /// none); [`Error::NonFinite`] for NaN or +∞ (`context`). On error the
+    /// offsets are unchanged.
+    pub fn set_context(&mut self, log_offsets: &[f64]) -> Result<(), Error> {
+        if log_offsets.is_empty() {
+            self.context = [0.0; MAX_CLASSES];
+            return Ok(());
+        }
+        if log_offsets.len() != self.n_classes {
+            return Err(Error::LengthMismatch {
+                what: "context",
+                expected: self.n_classes,
+                actual: log_offsets.len(),
+            });
+        }
+        if let Some(index) = log_offsets
+            .iter()
+            .position(|&x| x.is_nan() || x == f64::INFINITY)
+        {
+            return Err(Error::NonFinite {
+                what: "context",
+                index,
+            });
+        }
+        for (dst, &x) in self.context.iter_mut().zip(log_offsets) {
+            *dst = x;
+        }
+        Ok(())
+    }
+
+    /// The per-class log-prior offsets in use (C entries, 0 without context).
+    pub fn context(&self) -> &[f64] {
+        self.context.get(..self.n_classes).unwrap_or(&[])
     }
 
     /// Pushes one velocity sample `velocity` (m/s) with the current reference
@@ -660,7 +707,23 @@ impl Recognizer {
                 actual: 2 * MAX_STATES,
             });
         };
-        let leader = model.classifier().classify(&window, work, lls, posts)?;
+        let mut leader = model.classifier().classify(&window, work, lls, posts)?;
+        if let Some(offsets) = self
+            .context
+            .get(..c)
+            .filter(|o| o.iter().any(|&x| x != 0.0))
+        {
+            let mut priors = [0.0; MAX_CLASSES];
+            let priors = priors.get_mut(..c).unwrap_or(&mut []);
+            for ((p, &m), &o) in priors
+                .iter_mut()
+                .zip(model.classifier().log_priors())
+                .zip(offsets)
+            {
+                *p = m + o;
+            }
+            leader = posteriors_from_log_likelihoods(lls, priors, posts)?;
+        }
         self.leader = leader;
         let Some(leader) = leader else {
             return Ok(false);

@@ -2,9 +2,12 @@
 //! decides the intent at 100 Hz, the core's arbiter turns it into a force at
 //! 1 kHz (paper §4).
 
-use intent_core::assist::{Arbiter, ArbiterConfig, EffectorState, Scene as AssistScene, Sphere};
+use intent_core::assist::{
+    Arbiter, ArbiterConfig, ContextPrior, EffectorState, Scene as AssistScene, Sphere,
+};
 use intent_core::recognizer::{Recognizer, RecognizerModel};
 use intent_core::{Intent, Vec2, Vector};
+use std::sync::Arc;
 
 use crate::scene::Scene;
 use crate::trial::Assistance;
@@ -54,6 +57,26 @@ impl AssistGeometry {
         }
     }
 
+    /// Per-class log-prior offsets of `prior` for an end-effector at
+    /// `position` (m), with the field radii of `arbiter`
+    /// ([`ContextPrior::log_offsets`]); all zero (no context) if the core
+    /// rejects the input, e.g. a non-finite position.
+    pub fn context_offsets(
+        &self,
+        prior: &ContextPrior,
+        arbiter: &ArbiterConfig,
+        position: Vec2,
+    ) -> [f64; Intent::COUNT] {
+        let mut offsets = [0.0; Intent::COUNT];
+        if prior
+            .log_offsets(position, &self.view(), arbiter, &mut offsets)
+            .is_err()
+        {
+            offsets = [0.0; Intent::COUNT];
+        }
+        offsets
+    }
+
     /// The borrowed view the arbiter takes.
     pub fn view(&self) -> AssistScene<'_> {
         AssistScene {
@@ -64,6 +87,33 @@ impl AssistGeometry {
     }
 }
 
+/// Where in the scene each intent is plausible: per-class log-prior
+/// offsets for an end-effector position, added to the recogniser's priors
+/// ([`Recognizer::set_context`]).
+pub trait SceneContext: Send + Sync {
+    /// Offsets (natural log, class index order) at `position` (m).
+    fn log_offsets(&self, position: Vec2) -> [f64; Intent::COUNT];
+}
+
+/// The core's geometric gate ([`ContextPrior`]) over a scene's geometry,
+/// with the field radii of an arbiter.
+#[derive(Clone, Debug, PartialEq)]
+pub struct FieldGate {
+    /// The gate's settings.
+    pub prior: ContextPrior,
+    /// Whose field radii bound the gate.
+    pub arbiter: ArbiterConfig,
+    /// The scene.
+    pub geometry: AssistGeometry,
+}
+
+impl SceneContext for FieldGate {
+    fn log_offsets(&self, position: Vec2) -> [f64; Intent::COUNT] {
+        self.geometry
+            .context_offsets(&self.prior, &self.arbiter, position)
+    }
+}
+
 /// Recogniser + arbiter as a trial [`Assistance`].
 pub struct IntentAssistance<'r, 'm> {
     model: &'r RecognizerModel<'m>,
@@ -71,6 +121,7 @@ pub struct IntentAssistance<'r, 'm> {
     arbiter: Arbiter,
     arbiter_config: ArbiterConfig,
     geometry: AssistGeometry,
+    context: Option<Arc<dyn SceneContext>>,
     /// Every recognition sample since the last reset.
     pub log: Vec<RecognitionSample>,
     /// Arbiter ticks that reported a fault (zero force was applied).
@@ -95,9 +146,18 @@ impl<'r, 'm> IntentAssistance<'r, 'm> {
             arbiter: Arbiter::new(arbiter)?,
             arbiter_config: arbiter,
             geometry: AssistGeometry::of(scene),
+            context: None,
             log: Vec::new(),
             faults: 0,
         })
+    }
+
+    /// Lets the scene shape the decision: before every sample the
+    /// recogniser gets `context`'s log-prior offsets for the end-effector's
+    /// position (`None`: velocity alone decides, as in the paper's HMMs).
+    pub fn with_context(mut self, context: Option<Arc<dyn SceneContext>>) -> Self {
+        self.context = context;
+        self
     }
 
     /// The recogniser's state.
@@ -121,10 +181,18 @@ impl Assistance for IntentAssistance<'_, '_> {
     fn observe(
         &mut self,
         t: f64,
-        _position: Vec2,
+        position: Vec2,
         velocity: Vec2,
         reference: Vec2,
     ) -> Option<usize> {
+        if let Some(context) = &self.context {
+            let offsets = context.log_offsets(position);
+            // The model has the four intent classes; with any other count
+            // the offsets do not apply and velocity alone decides.
+            if self.recognizer.set_context(&offsets).is_err() {
+                let _ = self.recognizer.set_context(&[]);
+            }
+        }
         let (decision, rejected) = match self.recognizer.push(self.model, velocity, reference) {
             Ok(out) => (out.decision, false),
             Err(_) => (self.recognizer.decision(), true),

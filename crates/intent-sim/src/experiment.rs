@@ -42,6 +42,22 @@
 //! size (500). Codebook [`ExperimentConfig::deployed_codebook`]. The
 //! recognition table itself stays on unassisted windows only (paper §5.3).
 //!
+//! Its decision also reads where the hand is
+//! ([`ExperimentConfig::deployed_context`]; the paper combines the
+//! intention "with real-time environment information", abstract). By
+//! default two terms are added to the class priors at every scoring: a
+//! [`LearnedContext`] table of the class shares at each distance from the
+//! nearest target and the nearest obstacle, counted from the same training
+//! trials, and the core's field gate ([`ContextPrior`]: aligning only
+//! within the target field, avoiding only within the obstacle field, where
+//! those laws act at all). Velocity alone could not tell the end of a
+//! transport reach from the homing reach into a goal, or the top of the
+//! detour arc from straight following (W = 4 windows see 0.4 s of motion).
+//! Measured on seed 0 (online accuracy; in-loop accuracy; assisted path
+//! error change over the four subjects): velocity alone 64.5 %, 45–48 %,
+//! −31…−43 %; the gate alone 67.6 %, 52–57 %, −36…−59 %; the table alone
+//! 73.1 %, 57–58 %, −34…−47 %; both 73.3 %, 58–61 %, −41…−51 %.
+//!
 //! # Online evaluation
 //! The deployed model runs sample by sample over every
 //! test trial exactly as in the closed loop (velocity and the trial's
@@ -79,8 +95,9 @@
 //! collects results in input order, and training is sequential per model.
 
 use std::collections::BTreeMap;
+use std::sync::Arc;
 
-use intent_core::assist::ArbiterConfig;
+use intent_core::assist::{ArbiterConfig, ContextPrior};
 use intent_core::recognizer::{Features, RecognizerConfig};
 use intent_core::Vec2;
 use rand::seq::SliceRandom;
@@ -89,7 +106,10 @@ use rand_chacha::ChaCha8Rng;
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
-use crate::assisted::{IntentAssistance, RecognitionSample};
+use crate::assisted::{
+    AssistGeometry, FieldGate, IntentAssistance, RecognitionSample, SceneContext,
+};
+use crate::context::LearnedContext;
 use crate::model::{train, IntentModel, ModelError, TrainSettings, TrainingWindow};
 use crate::operator::{Subject, CLASS_NAMES, NUM_CLASSES};
 use crate::scene::Scene;
@@ -158,6 +178,12 @@ pub struct ExperimentConfig {
     pub deployed_window: usize,
     /// Hysteresis of the deployed recogniser, s.
     pub deployed_hysteresis_s: f64,
+    /// Scene context of the deployed recogniser's decision (online
+    /// evaluation and the assisted condition): aligning only near a target,
+    /// avoiding only near an obstacle ([`ContextPrior`]); `None` lets
+    /// velocity alone decide. The recognition table and the window curve
+    /// always use velocity alone (paper §5.3).
+    pub deployed_context: DeployedContext,
     /// Oracle-assisted trials whose windows join the unassisted ones in the
     /// deployed model's training set (assisted motion looks different: the
     /// fixture takes out most of the orthogonal velocity).
@@ -197,6 +223,7 @@ impl Default for ExperimentConfig {
             deployed_codebook: 32,
             deployed_window: 4,
             deployed_hysteresis_s: 0.08,
+            deployed_context: DeployedContext::LearnedAndGate(ContextPrior::default()),
             deployed_assisted_trials: 32,
             pool_batch: 16,
             max_pool_trials: 400,
@@ -271,7 +298,39 @@ impl ExperimentConfig {
         }
         self.train.recognizer.validate()?;
         self.arbiter.validate()?;
+        if let DeployedContext::FieldGate(c) | DeployedContext::LearnedAndGate(c) =
+            &self.deployed_context
+        {
+            c.validate()?;
+        }
         Ok(())
+    }
+}
+
+/// What scene context the deployed recogniser's decision uses
+/// ([`ExperimentConfig::deployed_context`]).
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum DeployedContext {
+    /// Velocity alone decides (the paper's HMMs).
+    None,
+    /// The core's geometric gate: aligning only within the target field,
+    /// avoiding only within the obstacle field ([`ContextPrior`]).
+    FieldGate(ContextPrior),
+    /// A distance-to-target × distance-to-obstacle class table counted from
+    /// the deployed model's training trials ([`LearnedContext`]).
+    Learned,
+    /// Both: the learned table's offsets plus the field gate's.
+    LearnedAndGate(ContextPrior),
+}
+
+/// Two contexts at once: their offsets add.
+struct Combined(Box<dyn SceneContext>, Box<dyn SceneContext>);
+
+impl SceneContext for Combined {
+    fn log_offsets(&self, position: Vec2) -> [f64; NUM_CLASSES] {
+        let (a, b) = (self.0.log_offsets(position), self.1.log_offsets(position));
+        std::array::from_fn(|k| a[k] + b[k])
     }
 }
 
@@ -540,6 +599,8 @@ pub struct SettingsSummary {
     pub deployed_train_per_class: Vec<usize>,
     /// Oracle-assisted trials in the deployed model's training data.
     pub deployed_assisted_trials: usize,
+    /// Scene context of the deployed recogniser's decision.
+    pub deployed_context: DeployedContext,
     /// HMM states.
     pub n_states: usize,
     /// Emission pseudo-count.
@@ -669,6 +730,7 @@ const PURPOSE_DEPLOY: u64 = 6;
 #[derive(Clone, Debug)]
 struct PoolTrial {
     subject: usize,
+    position: Vec<Vec2>,
     velocity: Vec<Vec2>,
     reference: Vec<Vec2>,
     parallel: Vec<f64>,
@@ -681,6 +743,7 @@ impl PoolTrial {
         let (parallel, orthogonal) = r.trace.velocity_components();
         PoolTrial {
             subject,
+            position: r.trace.samples.iter().map(|s| s.position).collect(),
             velocity: r.trace.samples.iter().map(|s| s.velocity).collect(),
             reference: r.trace.samples.iter().map(|s| s.reference).collect(),
             parallel,
@@ -912,17 +975,32 @@ fn evaluate_windows(
     Ok((correct as f64 / test.len().max(1) as f64, confusion))
 }
 
-/// Decisions of `model`'s online recogniser over one trial's samples.
+/// Decisions of `model`'s online recogniser over one trial's samples, with
+/// the scene context at each sample's position when `context` is given.
 fn online_decisions(
     model: &IntentModel,
     trial: &PoolTrial,
+    context: Option<&dyn SceneContext>,
 ) -> Result<Vec<Option<usize>>, ExperimentError> {
     let mut recognizer = model.recognizer()?;
     let out = model.with_views(|rm| {
         let mut decisions = vec![None; trial.velocity.len()];
-        recognizer
-            .push_slice(rm, &trial.velocity, &trial.reference, &mut decisions)
-            .map(|_| decisions)
+        let Some(ctx) = context else {
+            return recognizer
+                .push_slice(rm, &trial.velocity, &trial.reference, &mut decisions)
+                .map(|_| decisions);
+        };
+        for (((&p, &v), &r), out) in trial
+            .position
+            .iter()
+            .zip(&trial.velocity)
+            .zip(&trial.reference)
+            .zip(decisions.iter_mut())
+        {
+            recognizer.set_context(&ctx.log_offsets(p))?;
+            *out = recognizer.push(rm, v, r)?.decision;
+        }
+        Ok(decisions)
     })??;
     Ok(out)
 }
@@ -999,6 +1077,7 @@ fn percentile(sorted: &[f64], q: f64) -> f64 {
 /// Online accuracy, confusion and latency of `model` over the trials.
 fn online_eval(
     model: &IntentModel,
+    context: Option<&dyn SceneContext>,
     trials: &[PoolTrial],
     n_subjects: usize,
     dt: f64,
@@ -1007,7 +1086,7 @@ fn online_eval(
     let decisions: Result<Vec<Vec<Option<usize>>>, ExperimentError> = trials
         .par_iter()
         .map(|t| {
-            let d = online_decisions(model, t);
+            let d = online_decisions(model, t, context);
             progress(Progress::Advance(1));
             d
         })
@@ -1058,10 +1137,17 @@ struct AssistRun {
     decided: usize,
 }
 
+/// The deployed recogniser as the assisted trials use it.
+#[derive(Clone, Copy)]
+struct Deployed<'a, 'm> {
+    model: &'a intent_core::recognizer::RecognizerModel<'m>,
+    recognizer: &'a intent_core::recognizer::Recognizer,
+    context: Option<&'a Arc<dyn SceneContext>>,
+}
+
 fn assist_trial(
     config: &ExperimentConfig,
-    rm: &intent_core::recognizer::RecognizerModel<'_>,
-    recognizer: &intent_core::recognizer::Recognizer,
+    deployed: Deployed<'_, '_>,
     subject: usize,
     condition: Condition,
     seed: u64,
@@ -1082,7 +1168,13 @@ fn assist_trial(
         ));
     }
     trial.oracle_labels = condition == Condition::Oracle;
-    let mut a = IntentAssistance::new(rm, recognizer.clone(), config.arbiter, &config.scene)?;
+    let mut a = IntentAssistance::new(
+        deployed.model,
+        deployed.recognizer.clone(),
+        config.arbiter,
+        &config.scene,
+    )?
+    .with_context(deployed.context.cloned());
     let result = run_trial(&config.scene, subj, &mut a, &trial, seed)?;
     let mut correct = 0;
     let mut decided = 0;
@@ -1296,8 +1388,46 @@ pub fn run_experiment(
         stage: Stage::Online,
         total: test_pool.trials.len() as u64,
     });
-    let (online, latency) =
-        online_eval(&model, &test_pool.trials, n_subjects, sample_dt, progress)?;
+    let geometry = AssistGeometry::of(&config.scene);
+    let context: Option<Arc<dyn SceneContext>> = match config.deployed_context {
+        DeployedContext::None => None,
+        DeployedContext::FieldGate(prior) => Some(Arc::new(FieldGate {
+            prior,
+            arbiter: config.arbiter,
+            geometry,
+        })),
+        DeployedContext::Learned | DeployedContext::LearnedAndGate(_) => {
+            let learned = LearnedContext::fit(
+                train_pool
+                    .trials
+                    .iter()
+                    .chain(&oracle_pool.trials)
+                    .flat_map(|t| t.position.iter().copied().zip(t.labels.iter().copied())),
+                &geometry,
+                deployed_settings.recognizer.framing.frame_len() as f64
+                    / deployed_settings.recognizer.framing.hop() as f64,
+            );
+            match config.deployed_context {
+                DeployedContext::LearnedAndGate(prior) => Some(Arc::new(Combined(
+                    Box::new(learned),
+                    Box::new(FieldGate {
+                        prior,
+                        arbiter: config.arbiter,
+                        geometry,
+                    }),
+                ))),
+                _ => Some(Arc::new(learned)),
+            }
+        }
+    };
+    let (online, latency) = online_eval(
+        &model,
+        context.as_deref(),
+        &test_pool.trials,
+        n_subjects,
+        sample_dt,
+        progress,
+    )?;
     progress(Progress::End);
 
     // (c) Assistance trials.
@@ -1322,11 +1452,16 @@ pub fn run_experiment(
     let example_subject = 0;
     let example_seed = mix(&[config.seed, PURPOSE_ASSIST, 0, 0]);
     let (runs, examples) = model.with_views(|rm| {
+        let deployed = Deployed {
+            model: rm,
+            recognizer: &recognizer,
+            context: context.as_ref(),
+        };
         let runs: Result<Vec<AssistRun>, ExperimentError> = tasks
             .par_iter()
             .map(|&(s, i, c)| {
                 let seed = mix(&[config.seed, PURPOSE_ASSIST, s as u64, i as u64]);
-                let r = assist_trial(config, rm, &recognizer, s, c, seed, false).map(|(r, _)| r);
+                let r = assist_trial(config, deployed, s, c, seed, false).map(|(r, _)| r);
                 progress(Progress::Advance(1));
                 r
             })
@@ -1334,15 +1469,7 @@ pub fn run_experiment(
         let ex = [Condition::Unassisted, Condition::Assisted]
             .par_iter()
             .map(|&c| {
-                let r = assist_trial(
-                    config,
-                    rm,
-                    &recognizer,
-                    example_subject,
-                    c,
-                    example_seed,
-                    true,
-                );
+                let r = assist_trial(config, deployed, example_subject, c, example_seed, true);
                 progress(Progress::Advance(1));
                 r
             })
@@ -1428,7 +1555,14 @@ pub fn run_experiment(
             clen,
         );
         let (window_accuracy, _) = evaluate_windows(&cmodel, &test_w)?;
-        let (on, lat) = online_eval(&cmodel, &test_pool.trials, n_subjects, sample_dt, &|_| {})?;
+        let (on, lat) = online_eval(
+            &cmodel,
+            None,
+            &test_pool.trials,
+            n_subjects,
+            sample_dt,
+            &|_| {},
+        )?;
         window_curve.push(CurvePoint {
             frames,
             window_s: clen as f64 * sample_dt,
@@ -1447,7 +1581,7 @@ pub fn run_experiment(
     let (unassisted_ex, _) = examples
         .pop()
         .ok_or_else(|| ExperimentError::Config("example trials missing".into()))?;
-    let unassisted_log = replay_log(&model, &unassisted_ex.result)?;
+    let unassisted_log = replay_log(&model, &unassisted_ex.result, context.as_deref())?;
 
     let summary = Summary {
         seed: config.seed,
@@ -1472,6 +1606,7 @@ pub fn run_experiment(
             hysteresis_s: config.deployed_hysteresis_s,
             deployed_train_per_class: deployed_per_class,
             deployed_assisted_trials: config.deployed_assisted_trials,
+            deployed_context: config.deployed_context,
             n_states: config.train.n_states,
             emission_pseudo_count: config.train.baum_welch.emission_pseudo_count,
             deployed_codebook: config.deployed_codebook,
@@ -1494,13 +1629,15 @@ pub fn run_experiment(
 }
 
 /// Runs `model`'s recogniser over a recorded trial's samples and returns
-/// its log (what it would have decided; the trial itself is unchanged).
+/// its log (what it would have decided; the trial itself is unchanged),
+/// with `context`'s offsets at each sample's position when given.
 ///
 /// # Errors
 /// [`ExperimentError::Model`] if the model's views cannot be built.
 pub fn replay_log(
     model: &IntentModel,
     result: &TrialResult,
+    context: Option<&dyn SceneContext>,
 ) -> Result<Vec<RecognitionSample>, ExperimentError> {
     let mut recognizer = model.recognizer()?;
     let log = model.with_views(|rm| {
@@ -1509,6 +1646,13 @@ pub fn replay_log(
             .samples
             .iter()
             .map(|s| {
+                if let Some(c) = context {
+                    // Four classes, finite offsets: cannot fail; without
+                    // them velocity alone decides.
+                    if recognizer.set_context(&c.log_offsets(s.position)).is_err() {
+                        let _ = recognizer.set_context(&[]);
+                    }
+                }
                 let (decision, rejected) = match recognizer.push(rm, s.velocity, s.reference) {
                     Ok(o) => (o.decision, false),
                     Err(_) => (recognizer.decision(), true),
@@ -1607,9 +1751,15 @@ pub fn report(summary: &Summary) -> String {
         }
     }
     let on = &summary.online;
+    let context = match summary.settings.deployed_context {
+        DeployedContext::None => "velocity only",
+        DeployedContext::FieldGate(_) => "velocity + field gate",
+        DeployedContext::Learned => "velocity + learned position table",
+        DeployedContext::LearnedAndGate(_) => "velocity + learned position table + field gate",
+    };
     let _ = writeln!(
         o,
-        "\nOnline recognition over {} whole held-out trials: accuracy {} (per sample, from the first decision on)",
+        "\nOnline recognition ({context}) over {} whole held-out trials: accuracy {} (per sample, from the first decision on)",
         on.trials,
         pct(on.accuracy)
     );

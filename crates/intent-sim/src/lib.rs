@@ -6,6 +6,7 @@
 //! - [`device`]: the end-effector as a rapier2d body at 1 kHz, contacts.
 //! - [`operator`]: the synthetic operator (sub-movements, hand impedance,
 //!   noise, tremor, speed–accuracy governor) and its subjects.
+//! - [`context`]: a scene-context class prior learned from labelled trials.
 //! - [`trial`]: one closed loop operator → device ← assistance, its trace and
 //!   metrics, and the pluggable [`trial::Assistance`] hook.
 //! - [`windows`]: labelled windows of velocity components for recognition.
@@ -19,6 +20,7 @@
 
 pub mod assisted;
 pub mod builtin;
+pub mod context;
 pub mod device;
 pub mod experiment;
 pub mod model;

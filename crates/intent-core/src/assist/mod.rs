@@ -41,12 +41,14 @@
 //! | arbiter | force-rate limit | off | N/s | ours |
 
 mod arbiter;
+mod context;
 mod damping;
 mod field;
 mod fixture;
 mod intent;
 
 pub use arbiter::{saturate, Arbiter, ArbiterConfig, ArbiterOutput, Flags, LawSet};
+pub use context::ContextPrior;
 pub use damping::{damping_force, Damping};
 pub use field::{
     attractive_field, nearest_sphere, repulsive_field, FieldParams, ObstacleField, TargetField,

@@ -1,0 +1,150 @@
+//! A scene-context prior learned from labelled trials: how likely each
+//! intent is at a given distance from the nearest target and the nearest
+//! obstacle.
+//!
+//! The paper combines the recognised motion intention "with real-time
+//! environment information" (Yu, Dubey & Pernalete 2005, abstract). The
+//! HMMs read the velocity only; this table adds where the hand is. It is a
+//! histogram over (distance to the nearest target centre, distance to the
+//! nearest obstacle centre) in cells of [`LearnedContext::cell`] metres,
+//! counted from the same labelled samples the deployed HMMs are trained on,
+//! each cell's class shares shrunk toward the overall shares by
+//! [`LearnedContext::shrinkage`] pseudo-samples (a cell with few samples
+//! says little). The offset of class c in a cell is
+//! ln P(c | cell) − ln P(c): the HMM posterior already carries the class
+//! prior P(c), so only the cell's departure from it is added, times
+//! [`LearnedContext::weight`].
+//!
+//! The weight is the frame length over the hop (16/8 = 2 for the paper's
+//! framing): frames overlap, so every velocity sample is in k/hop frames and
+//! the W-frame log-likelihood counts its evidence k/hop times. Scaling the
+//! log-likelihood down by that factor, or the context up by it (the same
+//! decision), weighs the two at the rate of independent evidence.
+
+use intent_core::Vec2;
+use intent_core::Vector;
+
+use crate::assisted::{AssistGeometry, SceneContext};
+use crate::operator::NUM_CLASSES;
+
+/// The learned table (see the module docs). SI units.
+#[derive(Clone, Debug, PartialEq)]
+pub struct LearnedContext {
+    /// Cell size along both distances, m.
+    pub cell: f64,
+    /// Cells per distance; the last one is open-ended.
+    pub cells: usize,
+    /// Pseudo-samples of the overall shares added to every cell.
+    pub shrinkage: f64,
+    /// Factor on every offset (see the module docs).
+    pub weight: f64,
+    /// Offsets, `cells × cells` rows (target-distance cell major) of one
+    /// natural-log offset per class.
+    pub offsets: Vec<[f64; NUM_CLASSES]>,
+    /// Target and obstacle centres the distances are measured to.
+    pub geometry: AssistGeometry,
+}
+
+/// Distance from `p` to the nearest of `centres`, m (+∞ without any).
+fn nearest(p: Vec2, centres: impl Iterator<Item = Vec2>) -> f64 {
+    centres
+        .map(|c| (p - c).norm())
+        .fold(f64::INFINITY, f64::min)
+}
+
+impl LearnedContext {
+    /// Default cell size, m.
+    pub const DEFAULT_CELL: f64 = 0.005;
+    /// Default cells per distance (0–75 mm, then open-ended).
+    pub const DEFAULT_CELLS: usize = 16;
+    /// Default shrinkage, pseudo-samples.
+    pub const DEFAULT_SHRINKAGE: f64 = 50.0;
+
+    fn cell_of(&self, position: Vec2) -> Option<usize> {
+        if !position.is_finite() {
+            return None;
+        }
+        let bin = |d: f64| -> usize {
+            if d.is_finite() {
+                ((d / self.cell).floor().max(0.0) as usize).min(self.cells - 1)
+            } else {
+                self.cells - 1
+            }
+        };
+        let t = bin(nearest(
+            position,
+            self.geometry.targets.iter().map(|s| s.centre),
+        ));
+        let o = bin(nearest(
+            position,
+            self.geometry.obstacles.iter().map(|s| s.centre),
+        ));
+        Some(t * self.cells + o)
+    }
+
+    /// Counts `samples` (end-effector position, m, and ground-truth class)
+    /// over `geometry` with the default cell size, cell count and shrinkage,
+    /// offsets scaled by `weight` (non-finite or negative: 1). Samples with a
+    /// class ≥ [`NUM_CLASSES`] or a non-finite position are skipped; without
+    /// any sample every offset is 0.
+    pub fn fit(
+        samples: impl Iterator<Item = (Vec2, usize)>,
+        geometry: &AssistGeometry,
+        weight: f64,
+    ) -> Self {
+        let mut table = LearnedContext {
+            cell: Self::DEFAULT_CELL,
+            cells: Self::DEFAULT_CELLS,
+            shrinkage: Self::DEFAULT_SHRINKAGE,
+            weight: if weight.is_finite() && weight >= 0.0 {
+                weight
+            } else {
+                1.0
+            },
+            offsets: Vec::new(),
+            geometry: geometry.clone(),
+        };
+        let n_cells = table.cells * table.cells;
+        let mut counts = vec![[0.0f64; NUM_CLASSES]; n_cells];
+        let mut total = [0.0f64; NUM_CLASSES];
+        for (p, label) in samples {
+            let (Some(cell), true) = (table.cell_of(p), label < NUM_CLASSES) else {
+                continue;
+            };
+            counts[cell][label] += 1.0;
+            total[label] += 1.0;
+        }
+        let all: f64 = total.iter().sum();
+        table.offsets = if all == 0.0 {
+            vec![[0.0; NUM_CLASSES]; n_cells]
+        } else {
+            // Every class gets at least one pseudo-sample overall, so no
+            // share (and no offset) is zero or −∞.
+            let share: Vec<f64> = total
+                .iter()
+                .map(|&n| (n + 1.0) / (all + NUM_CLASSES as f64))
+                .collect();
+            counts
+                .iter()
+                .map(|c| {
+                    let n: f64 = c.iter().sum();
+                    let mut row = [0.0; NUM_CLASSES];
+                    for (k, o) in row.iter_mut().enumerate() {
+                        let p = (c[k] + table.shrinkage * share[k]) / (n + table.shrinkage);
+                        *o = table.weight * (p.ln() - share[k].ln());
+                    }
+                    row
+                })
+                .collect()
+        };
+        table
+    }
+}
+
+impl SceneContext for LearnedContext {
+    fn log_offsets(&self, position: Vec2) -> [f64; NUM_CLASSES] {
+        self.cell_of(position)
+            .and_then(|c| self.offsets.get(c).copied())
+            .unwrap_or([0.0; NUM_CLASSES])
+    }
+}

@@ -1,0 +1,261 @@
+//! Scene context of the intent decision: the core's field gate
+//! (`ContextPrior`) by hand and as properties, and the learned table of
+//! `intent-sim` (`LearnedContext`) on samples whose class the position
+//! decides.
+
+use intent::core::assist::{ArbiterConfig, ContextPrior, Scene, Sphere};
+use intent::core::{Error, Intent, Vec2, Vector};
+use intent::sim::assisted::{AssistGeometry, SceneContext};
+use intent::sim::context::LearnedContext;
+use proptest::prelude::*;
+
+const FOLLOWING: usize = 0;
+const ALIGNING: usize = 1;
+const AVOIDING: usize = 2;
+const STOPPING: usize = 3;
+
+fn targets() -> [Sphere; 2] {
+    [
+        Sphere::new(Vec2::new(-0.08, 0.05), 0.008),
+        Sphere::new(Vec2::new(0.08, 0.05), 0.008),
+    ]
+}
+
+fn obstacles() -> [Sphere; 1] {
+    [Sphere::new(Vec2::new(0.0, 0.045), 0.015)]
+}
+
+fn offsets_at(prior: &ContextPrior, p: Vec2) -> [f64; 4] {
+    let (t, o) = (targets(), obstacles());
+    let scene = Scene::new(&[], &t, &o);
+    let mut out = [f64::NAN; 4];
+    prior
+        .log_offsets(p, &scene, &ArbiterConfig::default(), &mut out)
+        .unwrap();
+    out
+}
+
+/// The gate's weight by its definition: outside + (1 − outside)·σ(−(beyond − lead)/edge).
+fn weight_by_hand(prior: &ContextPrior, beyond: f64) -> f64 {
+    let z = (beyond - prior.lead) / prior.edge;
+    prior.outside + (1.0 - prior.outside) / (1.0 + z.exp())
+}
+
+#[test]
+fn gate_by_hand_near_and_far() {
+    let prior = ContextPrior::default();
+    let arbiter = ArbiterConfig::default();
+    let target_r = arbiter.target_field.field_radius(0.008);
+    let obstacle_r = arbiter.obstacle_field.field_radius(0.015);
+    // At the object's centre: aligning fully plausible, avoiding ruled down
+    // by the obstacle's distance (80.16 mm from its centre).
+    let o = offsets_at(&prior, Vec2::new(-0.08, 0.05));
+    assert_eq!(o[FOLLOWING], 0.0);
+    assert_eq!(o[STOPPING], 0.0);
+    assert!((o[ALIGNING] - weight_by_hand(&prior, -target_r).ln()).abs() < 1e-12);
+    let d_obstacle = (0.08f64.powi(2) + 0.005f64.powi(2)).sqrt();
+    assert!((o[AVOIDING] - weight_by_hand(&prior, d_obstacle - obstacle_r).ln()).abs() < 1e-12);
+    assert!(o[ALIGNING] > -0.01 && o[AVOIDING] < prior.outside.ln() + 0.05);
+    // Exactly one lead beyond the target field: half way between 1 and outside.
+    let p = Vec2::new(0.08 + target_r + prior.lead, 0.05);
+    let o = offsets_at(&prior, p);
+    assert!((o[ALIGNING] - (0.5 * (1.0 + prior.outside)).ln()).abs() < 1e-12);
+    // Far from everything: both field intents at the outside weight.
+    let o = offsets_at(&prior, Vec2::new(0.0, -0.5));
+    assert!((o[ALIGNING] - prior.outside.ln()).abs() < 1e-9);
+    assert!((o[AVOIDING] - prior.outside.ln()).abs() < 1e-9);
+    // The class order is the Intent order.
+    assert_eq!(Intent::Aligning.index(), ALIGNING);
+    assert_eq!(Intent::Avoiding.index(), AVOIDING);
+}
+
+#[test]
+fn gate_without_targets_or_obstacles_rules_their_intents_down() {
+    let prior = ContextPrior::default();
+    let scene: Scene<'_> = Scene::new(&[], &[], &[]);
+    let mut out = [0.0; 5];
+    prior
+        .log_offsets(Vec2::ZERO, &scene, &ArbiterConfig::default(), &mut out)
+        .unwrap();
+    let expected = [0.0, prior.outside.ln(), prior.outside.ln(), 0.0, 0.0];
+    for (a, b) in out.iter().zip(expected) {
+        assert!((a - b).abs() < 1e-12, "{out:?} (a fifth class gets 0)");
+    }
+    // outside = 1 turns the gate off.
+    let off = ContextPrior {
+        outside: 1.0,
+        ..prior
+    };
+    prior.validate().unwrap();
+    let o = offsets_at(&off, Vec2::new(0.3, 0.3));
+    assert_eq!(o, [0.0; 4]);
+}
+
+#[test]
+fn gate_errors_name_the_setting() {
+    let good = ContextPrior::default();
+    let cases = [
+        (
+            ContextPrior {
+                lead: -1e-3,
+                ..good
+            },
+            "context lead",
+        ),
+        (
+            ContextPrior {
+                lead: f64::NAN,
+                ..good
+            },
+            "context lead",
+        ),
+        (ContextPrior { edge: 0.0, ..good }, "context edge"),
+        (
+            ContextPrior {
+                outside: 0.0,
+                ..good
+            },
+            "context outside",
+        ),
+        (
+            ContextPrior {
+                outside: 1.5,
+                ..good
+            },
+            "context outside",
+        ),
+        (
+            ContextPrior {
+                outside: f64::INFINITY,
+                ..good
+            },
+            "context outside",
+        ),
+    ];
+    for (prior, name) in cases {
+        let what = match prior.validate() {
+            Err(Error::OutOfRange { what }) | Err(Error::NonFinite { what, .. }) => what,
+            other => panic!("{prior:?}: {other:?}"),
+        };
+        assert_eq!(what, name);
+    }
+    let (t, o) = (targets(), obstacles());
+    let scene = Scene::new(&[], &t, &o);
+    let mut out = [0.0; 4];
+    assert!(matches!(
+        good.log_offsets(
+            Vec2::new(f64::NAN, 0.0),
+            &scene,
+            &ArbiterConfig::default(),
+            &mut out
+        ),
+        Err(Error::NonFinite {
+            what: "context position",
+            ..
+        })
+    ));
+    assert!(matches!(
+        good.log_offsets(Vec2::ZERO, &scene, &ArbiterConfig::default(), &mut out[..3]),
+        Err(Error::LengthMismatch { .. })
+    ));
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(256))]
+    /// Offsets are finite, within [ln outside, 0], and fall (weakly) with the
+    /// distance from a target along any ray.
+    #[test]
+    fn gate_offsets_are_bounded_and_fall_with_distance(
+        x in -0.3f64..0.3, y in -0.3f64..0.3, angle in 0.0f64..6.3, outside in 1e-9f64..1.0,
+    ) {
+        let prior = ContextPrior { outside, ..ContextPrior::default() };
+        let o = offsets_at(&prior, Vec2::new(x, y));
+        for v in o {
+            prop_assert!(v.is_finite());
+            prop_assert!(v <= 0.0 && v >= outside.ln() - 1e-12);
+        }
+        let centre = targets()[1].centre;
+        let dir = Vec2::new(angle.cos(), angle.sin());
+        let mut last = 0.0;
+        for k in 0..40 {
+            let p = centre + dir * (k as f64 * 0.004);
+            // Only while this target stays the nearest one.
+            if (p - targets()[0].centre).norm() < (p - centre).norm() { break; }
+            let a = offsets_at(&prior, p)[ALIGNING];
+            prop_assert!(a <= last + 1e-12);
+            last = a;
+        }
+    }
+}
+
+fn geometry() -> AssistGeometry {
+    AssistGeometry {
+        path: vec![],
+        targets: targets().to_vec(),
+        obstacles: obstacles().to_vec(),
+    }
+}
+
+/// Samples on a grid, labelled aligning within 20 mm of a target, avoiding
+/// within 40 mm of the obstacle, following elsewhere.
+fn grid_samples() -> Vec<(Vec2, usize)> {
+    let mut out = Vec::new();
+    for i in -60..=60 {
+        for j in -20..=40 {
+            let p = Vec2::new(i as f64 * 0.002, j as f64 * 0.002);
+            let label = if targets().iter().any(|t| (p - t.centre).norm() < 0.020) {
+                ALIGNING
+            } else if (p - obstacles()[0].centre).norm() < 0.040 {
+                AVOIDING
+            } else {
+                FOLLOWING
+            };
+            out.push((p, label));
+        }
+    }
+    out
+}
+
+#[test]
+fn learned_table_favours_the_class_its_samples_had_there() {
+    let table = LearnedContext::fit(grid_samples().into_iter(), &geometry(), 1.0);
+    assert_eq!(table.offsets.len(), table.cells * table.cells);
+    let at_target = table.log_offsets(Vec2::new(0.08, 0.05));
+    assert!(at_target[ALIGNING] > 0.0 && at_target[FOLLOWING] < 0.0);
+    let at_obstacle = table.log_offsets(Vec2::new(0.0, 0.07));
+    assert!(at_obstacle[AVOIDING] > 0.0 && at_obstacle[ALIGNING] < 0.0);
+    let between = table.log_offsets(Vec2::new(0.04, -0.02));
+    assert!(between[FOLLOWING] > 0.0 && between[AVOIDING] < 0.0);
+    // No stopping sample anywhere: stopping is less likely everywhere than its
+    // (pseudo-count) share, and every offset is finite.
+    for row in &table.offsets {
+        assert!(row.iter().all(|v| v.is_finite()));
+        assert!(row[STOPPING] <= 1e-12);
+    }
+    // A non-finite position gives no context.
+    assert_eq!(table.log_offsets(Vec2::new(f64::NAN, 0.0)), [0.0; 4]);
+}
+
+#[test]
+fn learned_table_weight_scales_and_empty_data_gives_zeros() {
+    let one = LearnedContext::fit(grid_samples().into_iter(), &geometry(), 1.0);
+    let two = LearnedContext::fit(grid_samples().into_iter(), &geometry(), 2.0);
+    for (a, b) in one.offsets.iter().zip(&two.offsets) {
+        for (x, y) in a.iter().zip(b) {
+            assert!((2.0 * x - y).abs() < 1e-12);
+        }
+    }
+    let bad = LearnedContext::fit(grid_samples().into_iter(), &geometry(), f64::NAN);
+    assert_eq!(bad.weight, 1.0);
+    assert_eq!(bad.offsets, one.offsets);
+    let noisy = grid_samples()
+        .into_iter()
+        .chain([(Vec2::new(f64::NAN, 0.0), FOLLOWING), (Vec2::ZERO, 7)]);
+    assert_eq!(
+        LearnedContext::fit(noisy, &geometry(), 1.0).offsets,
+        one.offsets,
+        "non-finite positions and unknown classes are skipped"
+    );
+    let empty = LearnedContext::fit(std::iter::empty(), &geometry(), 1.0);
+    assert!(empty.offsets.iter().all(|r| *r == [0.0; 4]));
+}
