@@ -741,6 +741,19 @@ class Recognizer:
     @property
     def samples(self) -> int:
         """Samples pushed since construction or the last reset."""
+    @property
+    def context_(self) -> _Float64Array:
+        """Per-class log-prior offsets in use (zeros without scene context)."""
+    def set_context(self, offsets: _ArrayLike) -> None:
+        """Sets per-class log-prior offsets (natural log, one per class in
+        :attr:`classes` order; ``-inf`` rules a class out; an empty array
+        clears them). From the next scoring on, the posteriors read
+        P(class | window, context) ∝ P(window | class)·P(class)·e^offset.
+        :meth:`reset` clears them too.
+
+        Raises:
+            InputError: a wrong count, NaN or +inf (the offsets in use are kept).
+        """
     def reset(self) -> None:
         """Forgets everything heard so far (call it across a gap in the data)."""
     def push(self, velocity: _ArrayLike, reference: _ArrayLike) -> tuple[Optional[str], float]:

@@ -169,3 +169,35 @@ def test_recognizer_rejects_nan_and_keeps_its_state(fitted):
     rec.push([0.01, 0.0], [np.nan, np.nan])  # no direction: the last one is held
     rec.reset()
     assert rec.samples == 0 and rec.decision is None
+
+
+def test_recognizer_context_acts_as_a_prior(fitted, rng):
+    """Scene-context offsets: posteriors = softmax(log-likelihood + log-prior
+    + offset), checked against the velocity-only recogniser's numbers; a
+    class at -inf is never decided; bad offsets are refused."""
+    clf, _, _ = fitted
+    stream = simulated_window("following", rng, 200)
+    refs = np.tile([1.0, 0.0], (len(stream), 1))
+    plain, shaped = clf.recognizer(), clf.recognizer()
+    offsets = np.array([0.5, -1.0, 0.0, 2.0])
+    shaped.set_context(offsets)
+    np.testing.assert_array_equal(shaped.context_, offsets)
+    plain.push_many(stream, refs)
+    shaped.push_many(stream, refs)
+    with np.errstate(divide="ignore"):
+        scores = np.log(plain.posteriors_) + offsets
+    expected = np.exp(scores - scores.max())
+    np.testing.assert_allclose(shaped.posteriors_, expected / expected.sum(), rtol=1e-9, atol=1e-15)
+    following = list(clf.classes_).index("following")
+    ruled_out = np.zeros(4)
+    ruled_out[following] = -np.inf
+    rec = clf.recognizer()
+    rec.set_context(ruled_out)
+    decisions, _ = rec.push_many(stream, refs)
+    assert following not in set(decisions.tolist())
+    for bad, message in (([0.0, 0.0], "context"), ([np.nan, 0.0, 0.0, 0.0], "context"), ([np.inf, 0, 0, 0], "context")):
+        with pytest.raises(ia.InputError, match=message):
+            rec.set_context(bad)
+    assert np.isneginf(rec.context_[following])
+    rec.set_context([])
+    np.testing.assert_array_equal(rec.context_, np.zeros(4))

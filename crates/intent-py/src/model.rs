@@ -456,6 +456,25 @@ impl Recognizer {
         self.state.samples()
     }
 
+    /// Per-class log-prior offsets in use (scene context; zeros without).
+    #[getter]
+    fn context_<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
+        array1(py, self.state.context().to_vec())
+    }
+
+    /// Sets per-class log-prior offsets (natural log, one per class, -inf
+    /// rules a class out; an empty array clears them) that scene context
+    /// adds to the model's priors at every scoring from now on.
+    fn set_context(&mut self, offsets: &Bound<'_, PyAny>) -> PyResult<()> {
+        let o = floats(offsets, "offsets")?;
+        o.require(&[None], "(n_classes,)")?;
+        let o = o.view()?.to_f64_lenient();
+        self.state
+            .set_context(&o)
+            .map_err(|e| Failure::core("set_context", e))?;
+        Ok(())
+    }
+
     /// Forgets everything heard so far (call it across a gap in the data).
     fn reset(&mut self) {
         self.state.reset();

@@ -1825,7 +1825,10 @@ pub fn report(summary: &Summary) -> String {
         );
     }
     if !summary.window_curve.is_empty() {
-        let _ = writeln!(o, "\nWindow length trade-off (codebook {deployed})");
+        let _ = writeln!(
+            o,
+            "\nWindow length trade-off (codebook {deployed}, velocity only, unassisted training windows)"
+        );
         let _ = writeln!(
             o,
             "  {:>3} {:>8} {:>9} {:>10} {:>8} {:>12} {:>9}",
