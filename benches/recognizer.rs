@@ -92,6 +92,24 @@ pub fn benches(c: &mut Criterion) {
             }
         })
     });
+    // The same stream with scene-context offsets set before every push (as
+    // the experiment's assisted loop does): the extra cost per sample.
+    let offsets: Vec<[f64; CLASSES]> = (0..n)
+        .map(|i| {
+            let mut o = [0.0; CLASSES];
+            o[i % CLASSES] = -((i % 7) as f64);
+            o
+        })
+        .collect();
+    group.bench_function("push_stream_with_context_m256_c4", |b| {
+        let mut r = Recognizer::new(config, &model).unwrap();
+        b.iter(|| {
+            for (&x, o) in v.iter().zip(&offsets) {
+                r.set_context(o).unwrap();
+                black_box(r.push(&model, x, d).unwrap());
+            }
+        })
+    });
     group.throughput(Throughput::Elements(1));
     // One timed push per iteration, chosen by its position in the frame hop.
     let mut timed = |name: &str, completes: bool| {
