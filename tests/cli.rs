@@ -677,6 +677,7 @@ fn sim_train_replay_usage_errors_exit_2_and_help_lists_every_flag() {
         &["sim"][..],
         &["sim", "--out", "x.mcap", "--subject", "5"],
         &["sim", "--out", "x.mcap", "--assist", "maybe"],
+        &["sim", "--out", "x.mcap", "--context", "everything"],
         &["train", "--out", "m.json"],
         &["train", "a.mcap", "--sim", "--out", "m.json"],
         &["train", "--sim"],
@@ -695,6 +696,7 @@ fn sim_train_replay_usage_errors_exit_2_and_help_lists_every_flag() {
                 "--scene",
                 "--subject",
                 "--assist",
+                "--context",
                 "--seed",
                 "--model",
                 "--out",
@@ -1192,4 +1194,37 @@ fn cli_7_demo_unwritable_output_folder_exits_1_naming_it() {
     let o = intent(&["demo", "--quick", "--out", out.to_str().unwrap()]);
     assert_error(&o, &["cannot write", "summary.json"]);
     assert_eq!(names(&out), ["summary.json"]);
+}
+
+/// `sim --context gate` runs the same trial with the scene gate on the
+/// decision: the summary names the context and the decisions (hence the
+/// force and the trial) differ from velocity alone.
+#[test]
+fn sim_context_gate_changes_the_decisions_and_says_so() {
+    let dir = tempfile::tempdir().unwrap();
+    let mut texts = Vec::new();
+    for context in ["none", "gate"] {
+        let out = dir.path().join(format!("{context}.mcap"));
+        let o = intent(&[
+            "sim",
+            "--seed",
+            "3",
+            "--context",
+            context,
+            "--out",
+            out.to_str().unwrap(),
+        ]);
+        assert_eq!(code(&o), 0, "{}", stderr(&o));
+        let text = stdout(&o);
+        let name = if context == "none" { "None" } else { "Gate" };
+        assert!(text.contains(&format!("context {name}")), "{text}");
+        texts.push(
+            text.lines()
+                .filter(|l| l.starts_with("recognition:") || l.starts_with("path error:"))
+                .map(str::to_owned)
+                .collect::<Vec<_>>(),
+        );
+    }
+    assert_eq!(texts[0].len(), 2);
+    assert_ne!(texts[0], texts[1]);
 }

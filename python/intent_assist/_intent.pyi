@@ -840,6 +840,7 @@ def run_trial(
     *,
     model: Optional[IntentModel] = None,
     arbiter: Optional[Arbiter] = None,
+    context: Literal["none", "gate"] = "none",
     time_cap: float = 60.0,
     record_steps: bool = True,
     record: Optional[str] = None,
@@ -859,6 +860,11 @@ def run_trial(
         model: the trained :class:`IntentModel` for ``assist="on"``.
         arbiter: the arbiter settings (default ``Arbiter()``; its state is
             not used).
+        context: what the recogniser's decision reads besides the velocity
+            (``assist="on"``): ``"none"`` (velocity alone, the paper's HMMs)
+            or ``"gate"`` (aligning only within the arbiter's target field,
+            avoiding only within its obstacle field; see
+            :meth:`Recognizer.set_context`).
         time_cap: longest simulated time, s.
         record_steps: also return the 1 kHz steps.
         record: write the trial to this MCAP file (as ``intent sim`` does:

@@ -91,6 +91,19 @@ def test_assisted_trial_with_a_model_trained_on_simulated_windows(free_trial):
     r = ia.run_trial(None, 0, "on", seed=5, model=model, record_steps=True)
     assert (r["decision"] >= 0).any() and r["posteriors"].shape == (len(r["time"]), 4)
     assert np.linalg.norm(r["steps"]["force"], axis=1).max() <= 3.3
+    # The scene gate: far from the obstacle (beyond its 30 mm field and the
+    # 2 mm edge) "avoiding" is vetoed, so it is decided there less often.
+    gated = ia.run_trial(None, 0, "on", seed=5, model=model, context="gate", record_steps=False)
+    obstacle = np.array([0.0, 0.045])
+
+    def far_avoiding(result):
+        far = np.linalg.norm(result["position"] - obstacle, axis=1) > 0.040
+        return int(((result["decision"] == ia.INTENTS.index("avoiding")) & far).sum())
+
+    assert far_avoiding(gated) <= far_avoiding(r)
+    assert gated["digest"] != r["digest"] or far_avoiding(r) == 0
+    with pytest.raises(ia.InputError, match="context"):
+        ia.run_trial(None, 0, "on", seed=5, model=model, context="everywhere")
     with pytest.raises(ia.InputError, match="model"):
         ia.run_trial(None, 0, "on")
     with pytest.raises(ia.InputError, match="assist"):

@@ -5,9 +5,11 @@
 use std::path::PathBuf;
 use std::sync::Arc;
 
-use intent_core::assist::{Arbiter as CoreArbiter, ArbiterConfig, EffectorState};
+use intent_core::assist::{Arbiter as CoreArbiter, ArbiterConfig, ContextPrior, EffectorState};
 use intent_core::{Intent, Vec2};
-use intent_sim::assisted::{AssistGeometry, IntentAssistance, RecognitionSample};
+use intent_sim::assisted::{
+    AssistGeometry, FieldGate, IntentAssistance, RecognitionSample, SceneContext,
+};
 use intent_sim::experiment::{self, default_trial, ExperimentConfig};
 use intent_sim::model::IntentModel as SimModel;
 use intent_sim::operator::Subject;
@@ -224,7 +226,7 @@ fn trial_error(e: TrialError) -> Failure {
 
 /// Runs one closed-loop trial; returns arrays and metrics.
 #[pyfunction]
-#[pyo3(signature = (scene = None, subject = None, assist = "off", seed = 0, *, model = None, arbiter = None, time_cap = 60.0, record_steps = true, record = None))]
+#[pyo3(signature = (scene = None, subject = None, assist = "off", seed = 0, *, model = None, arbiter = None, context = "none", time_cap = 60.0, record_steps = true, record = None))]
 #[allow(clippy::too_many_arguments)]
 pub fn run_trial<'py>(
     py: Python<'py>,
@@ -234,6 +236,7 @@ pub fn run_trial<'py>(
     seed: u64,
     model: Option<&Bound<'py, crate::model::PyIntentModel>>,
     arbiter: Option<&Bound<'py, crate::assist::Arbiter>>,
+    context: &str,
     time_cap: f64,
     record_steps: bool,
     record: Option<PathBuf>,
@@ -259,6 +262,15 @@ pub fn run_trial<'py>(
         other => {
             return Err(input_error(format!(
                 "`assist` must be \"off\", \"on\" or \"oracle\", got {other:?}"
+            )))
+        }
+    };
+    let gate = match context {
+        "none" => false,
+        "gate" => true,
+        other => {
+            return Err(input_error(format!(
+                "`context` must be \"none\" or \"gate\", got {other:?}"
             )))
         }
     };
@@ -313,9 +325,17 @@ pub fn run_trial<'py>(
                             .map_err(|e| Failure::input(e.to_string()))?;
                         model
                             .with_views(|rm| -> Outcome<Run> {
+                                let context = gate.then(|| {
+                                    Arc::new(FieldGate {
+                                        prior: ContextPrior::default(),
+                                        arbiter: arbiter_config,
+                                        geometry: AssistGeometry::of(&scene),
+                                    }) as Arc<dyn SceneContext>
+                                });
                                 let mut a =
                                     IntentAssistance::new(rm, recognizer, arbiter_config, &scene)
-                                        .map_err(|e| Failure::core("arbiter", e))?;
+                                        .map_err(|e| Failure::core("arbiter", e))?
+                                        .with_context(context);
                                 let result = sim_run_trial(&scene, &subject, &mut a, &config, seed)
                                     .map_err(trial_error)?;
                                 let posteriors: Vec<f64> = a

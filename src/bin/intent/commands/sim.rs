@@ -3,10 +3,13 @@
 //! metrics on stdout.
 
 use std::path::PathBuf;
+use std::sync::Arc;
 
 use anyhow::{bail, Context, Result};
-use intent::core::assist::ArbiterConfig;
-use intent::sim::assisted::{IntentAssistance, ObserveOnly};
+use intent::core::assist::{ArbiterConfig, ContextPrior};
+use intent::sim::assisted::{
+    AssistGeometry, FieldGate, IntentAssistance, ObserveOnly, SceneContext,
+};
 use intent::sim::operator::Subject;
 use intent::sim::record;
 use intent::sim::scene::Scene;
@@ -28,6 +31,16 @@ pub enum Assist {
     Oracle,
 }
 
+/// What the recogniser's decision reads besides the velocity.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum DecisionContext {
+    /// Velocity alone (the paper's HMMs).
+    None,
+    /// Velocity, and aligning / avoiding only where the target / obstacle
+    /// field acts (`intent_core::assist::ContextPrior` defaults).
+    Gate,
+}
+
 /// Arguments of `intent sim`.
 #[derive(Debug, clap::Args)]
 pub struct Args {
@@ -41,6 +54,9 @@ pub struct Args {
     /// Assistance: off, on (recognised intent) or oracle (true intent).
     #[arg(long, value_enum, default_value_t = Assist::On)]
     pub assist: Assist,
+    /// Scene context of the recogniser's decision.
+    #[arg(long, value_enum, default_value_t = DecisionContext::None)]
+    pub context: DecisionContext,
     /// Seed of the operator's noise (the rest of the trial is deterministic).
     #[arg(long, value_name = "N", default_value_t = 0)]
     pub seed: u64,
@@ -90,7 +106,16 @@ pub fn run(args: &Args) -> Result<Outcome> {
     let spinner = common::spinner("simulating");
     let (result, recognition) = model.with_views(|rm| -> Result<_> {
         let recognizer = model.recognizer()?;
-        let assistance = IntentAssistance::new(rm, recognizer, ArbiterConfig::default(), &scene)?;
+        let arbiter = ArbiterConfig::default();
+        let context = (args.context == DecisionContext::Gate).then(|| {
+            Arc::new(FieldGate {
+                prior: ContextPrior::default(),
+                arbiter,
+                geometry: AssistGeometry::of(&scene),
+            }) as Arc<dyn SceneContext>
+        });
+        let assistance =
+            IntentAssistance::new(rm, recognizer, arbiter, &scene)?.with_context(context);
         Ok(if args.assist == Assist::Off {
             let mut a = ObserveOnly(assistance);
             let r = run_trial(&scene, subject, &mut a, &config, args.seed)?;
@@ -123,10 +148,11 @@ pub fn run(args: &Args) -> Result<Outcome> {
     let mut o = String::new();
     say!(
         o,
-        "trial:            {}, seed {}, assistance {:?}",
+        "trial:            {}, seed {}, assistance {:?}, context {:?}",
         subject.name,
         args.seed,
-        args.assist
+        args.assist,
+        args.context
     );
     say!(o, "model:            {model_name}");
     say!(o, "completed:        {}", m.completed);
