@@ -198,7 +198,7 @@ fn geometry() -> AssistGeometry {
 
 /// Samples on a grid, labelled aligning within 20 mm of a target, avoiding
 /// within 40 mm of the obstacle, following elsewhere.
-fn grid_samples() -> Vec<(Vec2, usize)> {
+fn grid_samples() -> Vec<(Vec2, usize, Option<usize>)> {
     let mut out = Vec::new();
     for i in -60..=60 {
         for j in -20..=40 {
@@ -210,7 +210,7 @@ fn grid_samples() -> Vec<(Vec2, usize)> {
             } else {
                 FOLLOWING
             };
-            out.push((p, label));
+            out.push((p, label, None));
         }
     }
     out
@@ -220,11 +220,11 @@ fn grid_samples() -> Vec<(Vec2, usize)> {
 fn learned_table_favours_the_class_its_samples_had_there() {
     let table = LearnedContext::fit(grid_samples().into_iter(), &geometry(), 1.0);
     assert_eq!(table.offsets.len(), table.cells * table.cells);
-    let at_target = table.log_offsets(Vec2::new(0.08, 0.05));
+    let at_target = table.log_offsets(Vec2::new(0.08, 0.05), None);
     assert!(at_target[ALIGNING] > 0.0 && at_target[FOLLOWING] < 0.0);
-    let at_obstacle = table.log_offsets(Vec2::new(0.0, 0.07));
+    let at_obstacle = table.log_offsets(Vec2::new(0.0, 0.07), None);
     assert!(at_obstacle[AVOIDING] > 0.0 && at_obstacle[ALIGNING] < 0.0);
-    let between = table.log_offsets(Vec2::new(0.04, -0.02));
+    let between = table.log_offsets(Vec2::new(0.04, -0.02), None);
     assert!(between[FOLLOWING] > 0.0 && between[AVOIDING] < 0.0);
     // No stopping sample anywhere: stopping is less likely everywhere than its
     // (pseudo-count) share, and every offset is finite.
@@ -233,7 +233,7 @@ fn learned_table_favours_the_class_its_samples_had_there() {
         assert!(row[STOPPING] <= 1e-12);
     }
     // A non-finite position gives no context.
-    assert_eq!(table.log_offsets(Vec2::new(f64::NAN, 0.0)), [0.0; 4]);
+    assert_eq!(table.log_offsets(Vec2::new(f64::NAN, 0.0), None), [0.0; 4]);
 }
 
 #[test]
@@ -248,9 +248,10 @@ fn learned_table_weight_scales_and_empty_data_gives_zeros() {
     let bad = LearnedContext::fit(grid_samples().into_iter(), &geometry(), f64::NAN);
     assert_eq!(bad.weight, 1.0);
     assert_eq!(bad.offsets, one.offsets);
-    let noisy = grid_samples()
-        .into_iter()
-        .chain([(Vec2::new(f64::NAN, 0.0), FOLLOWING), (Vec2::ZERO, 7)]);
+    let noisy = grid_samples().into_iter().chain([
+        (Vec2::new(f64::NAN, 0.0), FOLLOWING, None),
+        (Vec2::ZERO, 7, None),
+    ]);
     assert_eq!(
         LearnedContext::fit(noisy, &geometry(), 1.0).offsets,
         one.offsets,
@@ -258,4 +259,48 @@ fn learned_table_weight_scales_and_empty_data_gives_zeros() {
     );
     let empty = LearnedContext::fit(std::iter::empty(), &geometry(), 1.0);
     assert!(empty.offsets.iter().all(|r| *r == [0.0; 4]));
+}
+
+/// With the pending goal known, distances are to that goal only: a hand at
+/// the goal just acquired is far from the pending one.
+#[test]
+fn learned_table_measures_to_the_pending_goal() {
+    // Aligning only ever happens at goal 1 while goal 1 is pending;
+    // following everywhere else, goal 0 included.
+    let mut samples = Vec::new();
+    for i in -20..=20 {
+        for j in -20..=20 {
+            let d = Vec2::new(i as f64 * 0.001, j as f64 * 0.001);
+            samples.push((targets()[1].centre + d, ALIGNING, Some(1)));
+            samples.push((targets()[0].centre + d, FOLLOWING, Some(1)));
+        }
+    }
+    let table = LearnedContext::fit(samples.into_iter(), &geometry(), 1.0);
+    let at_goal_1 = table.log_offsets(targets()[1].centre, Some(1));
+    let at_goal_0 = table.log_offsets(targets()[0].centre, Some(1));
+    assert!(at_goal_1[ALIGNING] > 0.0 && at_goal_1[FOLLOWING] < 0.0);
+    assert!(at_goal_0[ALIGNING] < 0.0 && at_goal_0[FOLLOWING] > 0.0);
+    // Without the pending goal, goal 0 is the nearest target: both places
+    // fall in the same cell, a mix.
+    assert_eq!(
+        table.log_offsets(targets()[0].centre, None),
+        table.log_offsets(targets()[1].centre, None)
+    );
+}
+
+/// The field gate measures to the pending goal only, through the sim's
+/// geometry view; an index past the last goal keeps every target.
+#[test]
+fn field_gate_sees_only_the_pending_goal() {
+    let g = geometry();
+    let prior = ContextPrior::default();
+    let arbiter = ArbiterConfig::default();
+    let at_0 = targets()[0].centre;
+    let pending_1 = g.context_offsets(&prior, &arbiter, at_0, Some(1));
+    let all = g.context_offsets(&prior, &arbiter, at_0, None);
+    let past = g.context_offsets(&prior, &arbiter, at_0, Some(9));
+    assert!((pending_1[ALIGNING] - prior.outside.ln()).abs() < 1e-6);
+    assert!(all[ALIGNING] > -1e-3);
+    assert_eq!(all, past);
+    assert_eq!(g.pending_view(Some(1)).targets, &targets()[1..2]);
 }

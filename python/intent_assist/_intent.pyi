@@ -924,7 +924,9 @@ def run_experiment(
         ``seed``; ``classes`` (the four intents); ``recognition``
         (``{"<codebook size>": {"train_<n>": {"accuracy", "confusion",
         "train_windows_per_class"}}}``); ``assistance`` (``{"subjects":
-        [{"id", "name", "unassisted", "assisted", "oracle", ...}]}``, each
+        [{"id", "name", "unassisted", "assisted", "oracle", ...}],
+        "in_loop_confusion": [[int]]}``, the latter the assisted loop's
+        samples by true label and decision, all subjects pooled; each
         condition with ``path_error_mm`` and ``time_s`` as ``{"mean",
         "std"}``, ``contacts`` and more); ``latency_ms`` (``median``,
         ``p90``, ``mean``, ...); ``online``, ``window_curve``, ``data``,

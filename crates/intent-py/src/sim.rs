@@ -197,10 +197,12 @@ fn subject_arg(obj: &Bound<'_, PyAny>) -> PyResult<Subject> {
 }
 
 /// Assistance from the ground-truth label: the arbiter alone (perfect recognition).
+/// Like the recogniser's assistance, its target is the pending goal.
 struct Oracle {
     arbiter: CoreArbiter,
     config: ArbiterConfig,
     geometry: AssistGeometry,
+    pending: Option<usize>,
 }
 
 impl Assistance for Oracle {
@@ -208,6 +210,10 @@ impl Assistance for Oracle {
         if let Ok(a) = CoreArbiter::new(self.config) {
             self.arbiter = a;
         }
+        self.pending = None;
+    }
+    fn task_progress(&mut self, goals_acquired: usize) {
+        self.pending = Some(goals_acquired);
     }
     fn observe(&mut self, _: f64, _: Vec2, _: Vec2, _: Vec2) -> Option<usize> {
         None
@@ -215,7 +221,12 @@ impl Assistance for Oracle {
     fn force(&mut self, _t: f64, position: Vec2, velocity: Vec2, label: usize, dt: f64) -> Vec2 {
         let state = EffectorState { position, velocity };
         self.arbiter
-            .update(Intent::from_index(label), &state, &self.geometry.view(), dt)
+            .update(
+                Intent::from_index(label),
+                &state,
+                &self.geometry.pending_view(self.pending),
+                dt,
+            )
             .force
     }
 }
@@ -310,6 +321,7 @@ pub fn run_trial<'py>(
                                 .map_err(|e| Failure::core("arbiter", e))?,
                             config: arbiter_config,
                             geometry: AssistGeometry::of(&scene),
+                            pending: None,
                         };
                         let result = sim_run_trial(&scene, &subject, &mut oracle, &config, seed)
                             .map_err(trial_error)?;

@@ -59,22 +59,39 @@ impl AssistGeometry {
 
     /// Per-class log-prior offsets of `prior` for an end-effector at
     /// `position` (m), with the field radii of `arbiter`
-    /// ([`ContextPrior::log_offsets`]); all zero (no context) if the core
-    /// rejects the input, e.g. a non-finite position.
+    /// ([`ContextPrior::log_offsets`]) and the targets of
+    /// [`pending_view`](Self::pending_view); all zero (no context) if the
+    /// core rejects the input, e.g. a non-finite position.
     pub fn context_offsets(
         &self,
         prior: &ContextPrior,
         arbiter: &ArbiterConfig,
         position: Vec2,
+        pending: Option<usize>,
     ) -> [f64; Intent::COUNT] {
         let mut offsets = [0.0; Intent::COUNT];
         if prior
-            .log_offsets(position, &self.view(), arbiter, &mut offsets)
+            .log_offsets(position, &self.pending_view(pending), arbiter, &mut offsets)
             .is_err()
         {
             offsets = [0.0; Intent::COUNT];
         }
         offsets
+    }
+
+    /// The view with only goal `pending` as a target (the goal the task
+    /// waits for: a goal already acquired is no longer a target, and its
+    /// field would pull the hand back as it leaves). `None`, or an index
+    /// past the last goal, keeps every target.
+    pub fn pending_view(&self, pending: Option<usize>) -> AssistScene<'_> {
+        let targets = pending
+            .and_then(|k| self.targets.get(k..=k))
+            .unwrap_or(&self.targets);
+        AssistScene {
+            path: &self.path,
+            targets,
+            obstacles: &self.obstacles,
+        }
     }
 
     /// The borrowed view the arbiter takes.
@@ -91,8 +108,9 @@ impl AssistGeometry {
 /// offsets for an end-effector position, added to the recogniser's priors
 /// ([`Recognizer::set_context`]).
 pub trait SceneContext: Send + Sync {
-    /// Offsets (natural log, class index order) at `position` (m).
-    fn log_offsets(&self, position: Vec2) -> [f64; Intent::COUNT];
+    /// Offsets (natural log, class index order) at `position` (m) while
+    /// goal `pending` of the task is the one to reach (`None`: unknown).
+    fn log_offsets(&self, position: Vec2, pending: Option<usize>) -> [f64; Intent::COUNT];
 }
 
 /// The core's geometric gate ([`ContextPrior`]) over a scene's geometry,
@@ -108,13 +126,17 @@ pub struct FieldGate {
 }
 
 impl SceneContext for FieldGate {
-    fn log_offsets(&self, position: Vec2) -> [f64; Intent::COUNT] {
+    fn log_offsets(&self, position: Vec2, pending: Option<usize>) -> [f64; Intent::COUNT] {
         self.geometry
-            .context_offsets(&self.prior, &self.arbiter, position)
+            .context_offsets(&self.prior, &self.arbiter, position, pending)
     }
 }
 
 /// Recogniser + arbiter as a trial [`Assistance`].
+///
+/// Once the trial reports the task's progress
+/// ([`Assistance::task_progress`]), the arbiter and the scene context see
+/// only the pending goal as a target ([`AssistGeometry::pending_view`]).
 pub struct IntentAssistance<'r, 'm> {
     model: &'r RecognizerModel<'m>,
     recognizer: Recognizer,
@@ -122,6 +144,9 @@ pub struct IntentAssistance<'r, 'm> {
     arbiter_config: ArbiterConfig,
     geometry: AssistGeometry,
     context: Option<Arc<dyn SceneContext>>,
+    /// The goal the task waits for, once the trial has said
+    /// ([`Assistance::task_progress`]).
+    pending: Option<usize>,
     /// Every recognition sample since the last reset.
     pub log: Vec<RecognitionSample>,
     /// Arbiter ticks that reported a fault (zero force was applied).
@@ -147,6 +172,7 @@ impl<'r, 'm> IntentAssistance<'r, 'm> {
             arbiter_config: arbiter,
             geometry: AssistGeometry::of(scene),
             context: None,
+            pending: None,
             log: Vec::new(),
             faults: 0,
         })
@@ -176,6 +202,11 @@ impl Assistance for IntentAssistance<'_, '_> {
         }
         self.log.clear();
         self.faults = 0;
+        self.pending = None;
+    }
+
+    fn task_progress(&mut self, goals_acquired: usize) {
+        self.pending = Some(goals_acquired);
     }
 
     fn observe(
@@ -186,7 +217,7 @@ impl Assistance for IntentAssistance<'_, '_> {
         reference: Vec2,
     ) -> Option<usize> {
         if let Some(context) = &self.context {
-            let offsets = context.log_offsets(position);
+            let offsets = context.log_offsets(position, self.pending);
             // The model has the four intent classes; with any other count
             // the offsets do not apply and velocity alone decides.
             if self.recognizer.set_context(&offsets).is_err() {
@@ -209,9 +240,12 @@ impl Assistance for IntentAssistance<'_, '_> {
 
     fn force(&mut self, _t: f64, position: Vec2, velocity: Vec2, label: usize, dt: f64) -> Vec2 {
         let state = EffectorState { position, velocity };
-        let out = self
-            .arbiter
-            .update(Intent::from_index(label), &state, &self.geometry.view(), dt);
+        let out = self.arbiter.update(
+            Intent::from_index(label),
+            &state,
+            &self.geometry.pending_view(self.pending),
+            dt,
+        );
         if out.flags.fault.is_some() {
             self.faults += 1;
         }
@@ -226,6 +260,10 @@ pub struct ObserveOnly<A>(pub A);
 impl<A: Assistance> Assistance for ObserveOnly<A> {
     fn reset(&mut self) {
         self.0.reset();
+    }
+
+    fn task_progress(&mut self, goals_acquired: usize) {
+        self.0.task_progress(goals_acquired);
     }
 
     fn observe(

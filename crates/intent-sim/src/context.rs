@@ -5,8 +5,9 @@
 //! The paper combines the recognised motion intention "with real-time
 //! environment information" (Yu, Dubey & Pernalete 2005, abstract). The
 //! HMMs read the velocity only; this table adds where the hand is. It is a
-//! histogram over (distance to the nearest target centre, distance to the
-//! nearest obstacle centre) in cells of [`LearnedContext::cell`] metres,
+//! histogram over (distance to the pending target's centre — the goal the
+//! task waits for, or the nearest target when that is unknown —, distance
+//! to the nearest obstacle centre) in cells of [`LearnedContext::cell`] metres,
 //! counted from the same labelled samples the deployed HMMs are trained on,
 //! each cell's class shares shrunk toward the overall shares by
 //! [`LearnedContext::shrinkage`] pseudo-samples (a cell with few samples
@@ -60,10 +61,13 @@ impl LearnedContext {
     /// Default shrinkage, pseudo-samples.
     pub const DEFAULT_SHRINKAGE: f64 = 50.0;
 
-    fn cell_of(&self, position: Vec2) -> Option<usize> {
+    fn cell_of(&self, position: Vec2, pending: Option<usize>) -> Option<usize> {
         if !position.is_finite() {
             return None;
         }
+        let targets = pending
+            .and_then(|k| self.geometry.targets.get(k..=k))
+            .unwrap_or(&self.geometry.targets);
         let bin = |d: f64| -> usize {
             if d.is_finite() {
                 ((d / self.cell).floor().max(0.0) as usize).min(self.cells - 1)
@@ -71,10 +75,7 @@ impl LearnedContext {
                 self.cells - 1
             }
         };
-        let t = bin(nearest(
-            position,
-            self.geometry.targets.iter().map(|s| s.centre),
-        ));
+        let t = bin(nearest(position, targets.iter().map(|s| s.centre)));
         let o = bin(nearest(
             position,
             self.geometry.obstacles.iter().map(|s| s.centre),
@@ -82,13 +83,13 @@ impl LearnedContext {
         Some(t * self.cells + o)
     }
 
-    /// Counts `samples` (end-effector position, m, and ground-truth class)
-    /// over `geometry` with the default cell size, cell count and shrinkage,
+    /// Counts `samples` (end-effector position, m, ground-truth class, and
+    /// the pending goal's index if known) over `geometry` with the default cell size, cell count and shrinkage,
     /// offsets scaled by `weight` (non-finite or negative: 1). Samples with a
     /// class ≥ [`NUM_CLASSES`] or a non-finite position are skipped; without
     /// any sample every offset is 0.
     pub fn fit(
-        samples: impl Iterator<Item = (Vec2, usize)>,
+        samples: impl Iterator<Item = (Vec2, usize, Option<usize>)>,
         geometry: &AssistGeometry,
         weight: f64,
     ) -> Self {
@@ -107,8 +108,8 @@ impl LearnedContext {
         let n_cells = table.cells * table.cells;
         let mut counts = vec![[0.0f64; NUM_CLASSES]; n_cells];
         let mut total = [0.0f64; NUM_CLASSES];
-        for (p, label) in samples {
-            let (Some(cell), true) = (table.cell_of(p), label < NUM_CLASSES) else {
+        for (p, label, pending) in samples {
+            let (Some(cell), true) = (table.cell_of(p, pending), label < NUM_CLASSES) else {
                 continue;
             };
             counts[cell][label] += 1.0;
@@ -142,8 +143,8 @@ impl LearnedContext {
 }
 
 impl SceneContext for LearnedContext {
-    fn log_offsets(&self, position: Vec2) -> [f64; NUM_CLASSES] {
-        self.cell_of(position)
+    fn log_offsets(&self, position: Vec2, pending: Option<usize>) -> [f64; NUM_CLASSES] {
+        self.cell_of(position, pending)
             .and_then(|c| self.offsets.get(c).copied())
             .unwrap_or([0.0; NUM_CLASSES])
     }

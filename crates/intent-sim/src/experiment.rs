@@ -47,16 +47,20 @@
 //! intention "with real-time environment information", abstract). By
 //! default two terms are added to the class priors at every scoring: a
 //! [`LearnedContext`] table of the class shares at each distance from the
-//! nearest target and the nearest obstacle, counted from the same training
-//! trials, and the core's field gate ([`ContextPrior`]: aligning only
-//! within the target field, avoiding only within the obstacle field, where
-//! those laws act at all). Velocity alone could not tell the end of a
-//! transport reach from the homing reach into a goal, or the top of the
-//! detour arc from straight following (W = 4 windows see 0.4 s of motion).
+//! pending goal (the one the task waits for) and the nearest obstacle,
+//! counted from the same training trials, and the core's field gate
+//! ([`ContextPrior`]: aligning only within the pending goal's field,
+//! avoiding only within the obstacle field, where those laws act at all).
+//! Velocity alone could not tell the end of a transport reach from the
+//! homing reach into a goal, or the top of the detour arc from straight
+//! following (W = 4 windows see 0.4 s of motion). The arbiter, too, sees
+//! only the pending goal as a target ([`AssistGeometry::pending_view`]): a
+//! goal already acquired would pull the hand back as it leaves.
 //! Measured on seed 0 (online accuracy; in-loop accuracy; assisted path
-//! error change over the four subjects): velocity alone 64.5 %, 45–48 %,
-//! −31…−43 %; the gate alone 67.6 %, 52–57 %, −36…−59 %; the table alone
-//! 73.1 %, 57–58 %, −34…−47 %; both 73.3 %, 58–61 %, −41…−51 %.
+//! error and time change over the four subjects): velocity alone 64.4 %,
+//! 53–56 %, −36…−54 %, −9…−16 %; the gate alone 72.2 %, 59–63 %, −45…−57 %,
+//! −10…−18 %; the table alone 74.8 %, 68–70 %, −35…−47 %, −20…−22 %; both
+//! 79.2 %, 65–73 %, −45…−54 %, −14…−23 %.
 //!
 //! # Online evaluation
 //! The deployed model runs sample by sample over every
@@ -328,8 +332,11 @@ pub enum DeployedContext {
 struct Combined(Box<dyn SceneContext>, Box<dyn SceneContext>);
 
 impl SceneContext for Combined {
-    fn log_offsets(&self, position: Vec2) -> [f64; NUM_CLASSES] {
-        let (a, b) = (self.0.log_offsets(position), self.1.log_offsets(position));
+    fn log_offsets(&self, position: Vec2, pending: Option<usize>) -> [f64; NUM_CLASSES] {
+        let (a, b) = (
+            self.0.log_offsets(position, pending),
+            self.1.log_offsets(position, pending),
+        );
         std::array::from_fn(|k| a[k] + b[k])
     }
 }
@@ -517,6 +524,10 @@ pub struct SubjectSummary {
 pub struct AssistanceSummary {
     /// Per subject.
     pub subjects: Vec<SubjectSummary>,
+    /// The deployed recogniser in the assisted loop, all subjects pooled:
+    /// samples by true label (row) and the decision in force (column), from
+    /// the first decision on.
+    pub in_loop_confusion: Vec<Vec<usize>>,
 }
 
 /// Decision latency after motion changes.
@@ -601,6 +612,10 @@ pub struct SettingsSummary {
     pub deployed_assisted_trials: usize,
     /// Scene context of the deployed recogniser's decision.
     pub deployed_context: DeployedContext,
+    /// Assistance trials per subject and condition.
+    pub assist_trials: usize,
+    /// Recognition sample period, s.
+    pub sample_period_s: f64,
     /// HMM states.
     pub n_states: usize,
     /// Emission pseudo-count.
@@ -731,6 +746,8 @@ const PURPOSE_DEPLOY: u64 = 6;
 struct PoolTrial {
     subject: usize,
     position: Vec<Vec2>,
+    /// The goal the task waits for at each sample (goals acquired so far).
+    pending: Vec<usize>,
     velocity: Vec<Vec2>,
     reference: Vec<Vec2>,
     parallel: Vec<f64>,
@@ -744,6 +761,7 @@ impl PoolTrial {
         PoolTrial {
             subject,
             position: r.trace.samples.iter().map(|s| s.position).collect(),
+            pending: r.trace.samples.iter().map(|s| s.segment).collect(),
             velocity: r.trace.samples.iter().map(|s| s.velocity).collect(),
             reference: r.trace.samples.iter().map(|s| s.reference).collect(),
             parallel,
@@ -990,14 +1008,15 @@ fn online_decisions(
                 .push_slice(rm, &trial.velocity, &trial.reference, &mut decisions)
                 .map(|_| decisions);
         };
-        for (((&p, &v), &r), out) in trial
+        for ((((&p, &k), &v), &r), out) in trial
             .position
             .iter()
+            .zip(&trial.pending)
             .zip(&trial.velocity)
             .zip(&trial.reference)
             .zip(decisions.iter_mut())
         {
-            recognizer.set_context(&ctx.log_offsets(p))?;
+            recognizer.set_context(&ctx.log_offsets(p, Some(k)))?;
             *out = recognizer.push(rm, v, r)?.decision;
         }
         Ok(decisions)
@@ -1133,8 +1152,17 @@ enum Condition {
 /// One assistance trial's numbers.
 struct AssistRun {
     result: TrialResult,
-    correct: usize,
-    decided: usize,
+    /// Samples by (true label, decision in force), from the first decision on.
+    confusion: [[usize; NUM_CLASSES]; NUM_CLASSES],
+}
+
+impl AssistRun {
+    fn correct(&self) -> usize {
+        (0..NUM_CLASSES).map(|c| self.confusion[c][c]).sum()
+    }
+    fn decided(&self) -> usize {
+        self.confusion.iter().flatten().sum()
+    }
 }
 
 /// The deployed recogniser as the assisted trials use it.
@@ -1161,8 +1189,7 @@ fn assist_trial(
         return Ok((
             AssistRun {
                 result,
-                correct: 0,
-                decided: 0,
+                confusion: [[0; NUM_CLASSES]; NUM_CLASSES],
             },
             Vec::new(),
         ));
@@ -1176,23 +1203,16 @@ fn assist_trial(
     )?
     .with_context(deployed.context.cloned());
     let result = run_trial(&config.scene, subj, &mut a, &trial, seed)?;
-    let mut correct = 0;
-    let mut decided = 0;
+    let mut confusion = [[0; NUM_CLASSES]; NUM_CLASSES];
     for (s, r) in result.trace.samples.iter().zip(&a.log) {
-        if let Some(d) = r.decision {
-            decided += 1;
-            correct += usize::from(d == s.label);
+        if let (Some(d), true) = (r.decision, s.label < NUM_CLASSES) {
+            if let Some(cell) = confusion[s.label].get_mut(d) {
+                *cell += 1;
+            }
         }
     }
     let log = std::mem::take(&mut a.log);
-    Ok((
-        AssistRun {
-            result,
-            correct,
-            decided,
-        },
-        log,
-    ))
+    Ok((AssistRun { result, confusion }, log))
 }
 
 fn condition_summary(runs: &[&AssistRun], with_accuracy: bool, dt: f64) -> ConditionSummary {
@@ -1208,7 +1228,7 @@ fn condition_summary(runs: &[&AssistRun], with_accuracy: bool, dt: f64) -> Condi
     let m = |f: &dyn Fn(&AssistRun) -> f64| runs.iter().map(|r| f(r)).sum::<f64>() / n;
     let (c, d) = runs
         .iter()
-        .fold((0, 0), |(c, d), r| (c + r.correct, d + r.decided));
+        .fold((0, 0), |(c, d), r| (c + r.correct(), d + r.decided()));
     ConditionSummary {
         path_error_mm: MeanStd::of(&pe),
         time_s: MeanStd::of(&ts),
@@ -1402,7 +1422,13 @@ pub fn run_experiment(
                     .trials
                     .iter()
                     .chain(&oracle_pool.trials)
-                    .flat_map(|t| t.position.iter().copied().zip(t.labels.iter().copied())),
+                    .flat_map(|t| {
+                        t.position
+                            .iter()
+                            .zip(&t.labels)
+                            .zip(&t.pending)
+                            .map(|((&p, &l), &k)| (p, l, Some(k)))
+                    }),
                 &geometry,
                 deployed_settings.recognizer.framing.frame_len() as f64
                     / deployed_settings.recognizer.framing.hop() as f64,
@@ -1506,6 +1532,17 @@ pub fn run_experiment(
         });
     }
 
+    let mut in_loop_confusion = vec![vec![0usize; NUM_CLASSES]; NUM_CLASSES];
+    for ((_, _, c), r) in tasks.iter().zip(&runs) {
+        if *c == Condition::Assisted {
+            for (row, counts) in in_loop_confusion.iter_mut().zip(&r.confusion) {
+                for (cell, n) in row.iter_mut().zip(counts) {
+                    *cell += n;
+                }
+            }
+        }
+    }
+
     // (d) Window-length curve.
     progress(Progress::Begin {
         stage: Stage::Curve,
@@ -1587,7 +1624,10 @@ pub fn run_experiment(
         seed: config.seed,
         classes: CLASS_NAMES.iter().map(|s| s.to_string()).collect(),
         recognition,
-        assistance: AssistanceSummary { subjects },
+        assistance: AssistanceSummary {
+            subjects,
+            in_loop_confusion,
+        },
         latency_ms: latency,
         online,
         window_curve,
@@ -1607,6 +1647,8 @@ pub fn run_experiment(
             deployed_train_per_class: deployed_per_class,
             deployed_assisted_trials: config.deployed_assisted_trials,
             deployed_context: config.deployed_context,
+            assist_trials: config.assist_trials,
+            sample_period_s: sample_dt,
             n_states: config.train.n_states,
             emission_pseudo_count: config.train.baum_welch.emission_pseudo_count,
             deployed_codebook: config.deployed_codebook,
@@ -1649,7 +1691,10 @@ pub fn replay_log(
                 if let Some(c) = context {
                     // Four classes, finite offsets: cannot fail; without
                     // them velocity alone decides.
-                    if recognizer.set_context(&c.log_offsets(s.position)).is_err() {
+                    if recognizer
+                        .set_context(&c.log_offsets(s.position, Some(s.segment)))
+                        .is_err()
+                    {
                         let _ = recognizer.set_context(&[]);
                     }
                 }
@@ -1823,6 +1868,36 @@ pub fn report(summary: &Summary) -> String {
             p1.zip(p3).map_or(0.0, |(a, b)| 100.0 * (a.3 - b.3) / a.3),
             s.assisted.recognition_accuracy.map_or("-".into(), pct)
         );
+    }
+    let loop_confusion = &summary.assistance.in_loop_confusion;
+    if loop_confusion.iter().flatten().any(|&n| n > 0) {
+        let _ = writeln!(
+            o,
+            "\nDecisions in the assisted loop, all subjects (rows: true, % of row; seconds of true motion per trial)"
+        );
+        let _ = writeln!(
+            o,
+            "  {:<11} {:>10} {:>10} {:>10} {:>10} {:>9}",
+            "", "following", "aligning", "avoiding", "stopping", "s/trial"
+        );
+        let trials = (summary.assistance.subjects.len() * summary.settings.assist_trials).max(1);
+        for (c, row) in loop_confusion.iter().enumerate() {
+            let n: usize = row.iter().sum();
+            let cells: Vec<String> = row
+                .iter()
+                .map(|&x| format!("{:5.1}", 100.0 * x as f64 / n.max(1) as f64))
+                .collect();
+            let _ = writeln!(
+                o,
+                "  {:<11} {:>10} {:>10} {:>10} {:>10} {:>9.2}",
+                CLASS_NAMES.get(c).copied().unwrap_or("?"),
+                cells.first().map_or("", String::as_str),
+                cells.get(1).map_or("", String::as_str),
+                cells.get(2).map_or("", String::as_str),
+                cells.get(3).map_or("", String::as_str),
+                n as f64 * summary.settings.sample_period_s / trials as f64
+            );
+        }
     }
     if !summary.window_curve.is_empty() {
         let _ = writeln!(

@@ -51,6 +51,13 @@ pub trait Assistance {
     /// made (or re-confirmed) at this sample, else `None`.
     fn observe(&mut self, t: f64, position: Vec2, velocity: Vec2, reference: Vec2)
         -> Option<usize>;
+    /// The task's progress before the servo step: how many goals have been
+    /// acquired (so goal `goals_acquired` of [`Scene::goals`] is the one
+    /// pending). Called at every step, before [`observe`](Assistance::observe)
+    /// and [`force`](Assistance::force); the default ignores it.
+    fn task_progress(&mut self, goals_acquired: usize) {
+        let _ = goals_acquired;
+    }
     /// The assistance force (N) for the servo step at time `t` (s) of length
     /// `dt` (s), given the current intent class `label` (the last decision,
     /// or the ground truth when [`TrialConfig::oracle_labels`] is set).
@@ -438,6 +445,7 @@ pub fn run_trial(
                 goals_acquired: task.acquired,
             },
         );
+        assistance.task_progress(task.acquired);
         if k % config.sample_every == 0 {
             let reference = tracker.update(position, task.acquired);
             let decision = assistance.observe(t, position, velocity, reference);
