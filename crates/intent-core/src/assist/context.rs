@@ -16,6 +16,10 @@
 //!   by a large likelihood margin.
 //! - *following* and *stopping* are plausible everywhere (offset 0).
 //!
+//! The targets are those of the [`Scene`] given: pass only the goal the task
+//! waits for (as `intent-sim` does) so that the goal just reached does not
+//! count while the hand leaves it.
+//!
 //! Outside the fields an *aligning* or *avoiding* decision gives no force at
 //! all (the field is zero there) and switches the fixture off, so the gate
 //! only removes decisions that would have cost the operator the fixture.
@@ -79,8 +83,8 @@ impl ContextPrior {
         Ok(())
     }
 
-    /// The weight in (outside, 1] of an intent whose nearest object is `d` m
-    /// beyond its field's radius (negative inside).
+    /// The weight in (outside, 1] of an intent whose nearest object is
+    /// `beyond` m outside its field's radius (negative inside).
     fn weight(&self, beyond: f64) -> f64 {
         let z = (beyond - self.lead) / self.edge;
         // Logistic 1/(1 + e^z), computed without overflow for large |z|.
