@@ -304,3 +304,20 @@ fn field_gate_sees_only_the_pending_goal() {
     assert_eq!(all, past);
     assert_eq!(g.pending_view(Some(1)).targets, &targets()[1..2]);
 }
+
+/// The table's fields are public: odd values give no offsets, never a panic.
+#[test]
+fn learned_table_with_odd_fields_gives_zeros_not_a_panic() {
+    let mut table = LearnedContext::fit(grid_samples().into_iter(), &geometry(), 1.0);
+    for cells in [0usize, 1, usize::MAX] {
+        table.cells = cells;
+        let o = table.log_offsets(Vec2::new(0.01, 0.02), Some(0));
+        assert!(o.iter().all(|v| v.is_finite()), "{cells}: {o:?}");
+    }
+    table.cells = LearnedContext::DEFAULT_CELLS;
+    for cell in [0.0, f64::NAN, -1.0] {
+        table.cell = cell;
+        let o = table.log_offsets(Vec2::new(0.01, 0.02), Some(5));
+        assert!(o.iter().all(|v| v.is_finite()), "{cell}: {o:?}");
+    }
+}

@@ -1,5 +1,5 @@
 //! A scene-context prior learned from labelled trials: how likely each
-//! intent is at a given distance from the nearest target and the nearest
+//! intent is at a given distance from the pending goal and the nearest
 //! obstacle.
 //!
 //! The paper combines the recognised motion intention "with real-time
@@ -68,11 +68,14 @@ impl LearnedContext {
         let targets = pending
             .and_then(|k| self.geometry.targets.get(k..=k))
             .unwrap_or(&self.geometry.targets);
+        // Public fields may hold anything: a zero cell count gives no cell
+        // (no offsets), a zero or NaN cell size puts everything in one.
+        let last = self.cells.checked_sub(1)?;
         let bin = |d: f64| -> usize {
             if d.is_finite() {
-                ((d / self.cell).floor().max(0.0) as usize).min(self.cells - 1)
+                ((d / self.cell).floor().max(0.0) as usize).min(last)
             } else {
-                self.cells - 1
+                last
             }
         };
         let t = bin(nearest(position, targets.iter().map(|s| s.centre)));
@@ -80,7 +83,7 @@ impl LearnedContext {
             position,
             self.geometry.obstacles.iter().map(|s| s.centre),
         ));
-        Some(t * self.cells + o)
+        t.checked_mul(self.cells)?.checked_add(o)
     }
 
     /// Counts `samples` (end-effector position, m, ground-truth class, and
