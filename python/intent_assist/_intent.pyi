@@ -537,6 +537,29 @@ class Arbiter:
         """The force of the last tick, N, shape (2,)."""
     def reset(self) -> None:
         """Back to zero force and no law; the next force ramps in."""
+    def context_offsets(
+        self,
+        position: _ArrayLike,
+        targets: Optional[_ArrayLike] = None,
+        obstacles: Optional[_ArrayLike] = None,
+        *,
+        lead: float = 0.0,
+        edge: float = 0.002,
+        outside: float = 1e-6,
+    ) -> _Float64Array:
+        """Scene-context log-prior offsets for :meth:`Recognizer.set_context`,
+        one per intent in index order (following, aligning, avoiding,
+        stopping): aligning is plausible only within this arbiter's target
+        field of a target in ``targets`` ((n, 3) rows ``[x, y, radius]``, m),
+        avoiding only within its obstacle field of an obstacle; beyond the
+        field radius plus ``lead`` (m) their prior falls over a logistic
+        ``edge`` (m) to ``outside`` (0 < outside <= 1). Following and
+        stopping get 0. Pass only the goal the task waits for as the target.
+
+        Raises:
+            InputError: a non-finite position, a negative radius, or a bad
+                ``lead`` / ``edge`` / ``outside``.
+        """
     def update(
         self,
         intent: _IntentLike,

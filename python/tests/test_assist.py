@@ -159,3 +159,30 @@ def test_arbiter_input_errors():
     assert arbiter.config["force_limit"] == 3.3 and arbiter.config["rate_limit"] is None
     names = arbiter.update_many(["stopping", "aligning", None], np.zeros((3, 2)), np.zeros((3, 2)), 0.001, **SCENE)
     assert list(names["active"]) == [0, 3, 0]
+
+
+def test_context_offsets_by_the_formula(rng):
+    """The field gate against its definition in numpy: log of
+    outside + (1 - outside) * logistic(-(d - r - lead) / edge) for the
+    nearest target (aligning) and obstacle (avoiding); 0 for the others."""
+    arbiter = ia.Arbiter(target_margin=0.03, obstacle_margin=0.02)
+    targets = np.array([[-0.08, 0.05, 0.008], [0.08, 0.05, 0.008]])
+    obstacles = np.array([[0.0, 0.045, 0.015]])
+    lead, edge, outside = 0.004, 0.003, 1e-3
+
+    def expected(p, spheres, margin):
+        beyond = np.min(np.linalg.norm(spheres[:, :2] - p, axis=1) - spheres[:, 2] - margin)
+        return np.log(outside + (1 - outside) / (1 + np.exp((beyond - lead) / edge)))
+
+    for p in rng.uniform([-0.15, -0.05], [0.15, 0.12], size=(200, 2)):
+        o = arbiter.context_offsets(p, targets, obstacles, lead=lead, edge=edge, outside=outside)
+        assert o.shape == (4,) and o[0] == 0.0 and o[3] == 0.0
+        np.testing.assert_allclose(o[1], expected(p, targets, 0.03), rtol=1e-9, atol=1e-12)
+        np.testing.assert_allclose(o[2], expected(p, obstacles, 0.02), rtol=1e-9, atol=1e-12)
+    # No targets or obstacles: both field intents at the outside weight.
+    np.testing.assert_allclose(arbiter.context_offsets([0.0, 0.0]), [0.0, np.log(1e-6), np.log(1e-6), 0.0])
+    for kwargs, match in (({"edge": 0.0}, "edge"), ({"outside": 2.0}, "outside"), ({"lead": np.nan}, "lead")):
+        with pytest.raises(ia.InputError, match=match):
+            arbiter.context_offsets([0.0, 0.0], targets, obstacles, **kwargs)
+    with pytest.raises(ia.InputError, match="position"):
+        arbiter.context_offsets([np.nan, 0.0], targets, obstacles)

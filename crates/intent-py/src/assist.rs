@@ -2,8 +2,8 @@
 //! states, and the stateful `Arbiter` over sequences of servo ticks.
 
 use intent_core::assist::{
-    self, ActiveLaw, Arbiter as CoreArbiter, ArbiterConfig, ArbiterOutput, EffectorState,
-    FieldParams, Intent, Scene, Sphere,
+    self, ActiveLaw, Arbiter as CoreArbiter, ArbiterConfig, ArbiterOutput, ContextPrior,
+    EffectorState, FieldParams, Intent, Scene, Sphere,
 };
 use intent_core::{Vec2, Vec3, Vector};
 use numpy::PyUntypedArrayMethods;
@@ -433,6 +433,45 @@ impl Arbiter {
     fn force<'py>(&self, py: Python<'py>) -> Bound<'py, numpy::PyArray1<f64>> {
         let f = self.arbiter.force();
         array1(py, vec![f.x, f.y])
+    }
+
+    /// Scene-context log-prior offsets for the recogniser
+    /// (`Recognizer.set_context`), one per intent in index order: aligning
+    /// only within this arbiter's target field of `targets`, avoiding only
+    /// within its obstacle field of `obstacles` (intent_core's ContextPrior).
+    #[pyo3(signature = (position, targets = None, obstacles = None, *, lead = 0.0, edge = 0.002, outside = 1e-6))]
+    #[allow(clippy::too_many_arguments)]
+    fn context_offsets<'py>(
+        &self,
+        py: Python<'py>,
+        position: &Bound<'py, PyAny>,
+        targets: Option<&Bound<'py, PyAny>>,
+        obstacles: Option<&Bound<'py, PyAny>>,
+        lead: f64,
+        edge: f64,
+        outside: f64,
+    ) -> PyResult<Bound<'py, numpy::PyArray1<f64>>> {
+        let (p, _) = small_f64(position, "position", &[Some(2)], "(2,)")?;
+        let (targets, obstacles) = (
+            spheres(targets, "targets")?,
+            spheres(obstacles, "obstacles")?,
+        );
+        let scene = Scene::new(&[], &targets, &obstacles);
+        let prior = ContextPrior {
+            lead,
+            edge,
+            outside,
+        };
+        let mut offsets = [0.0; Intent::COUNT];
+        prior
+            .log_offsets(
+                Vec2::from_row(&p),
+                &scene,
+                self.arbiter.config(),
+                &mut offsets,
+            )
+            .map_err(|e| Failure::core("context_offsets", e))?;
+        Ok(array1(py, offsets.to_vec()))
     }
 
     /// Back to zero force; the next force ramps in.
