@@ -29,8 +29,9 @@
 //! apart from the table's models, for two reasons measured in the closed
 //! loop: (1) a window of W = 8 frames (0.72 s) made decisions 0.8 s late,
 //! longer than many motion phases, so the window curve's shorter
-//! [`ExperimentConfig::deployed_window`] (4 frames, 0.40 s) with a shorter
-//! hysteresis is deployed; (2) assisted motion differs from unassisted
+//! [`ExperimentConfig::deployed_window`] (3 frames, 0.32 s; with the scene
+//! context below, 3 frames gave 1–7 points more in-loop accuracy than 4 on
+//! seeds 0–3) with a shorter hysteresis is deployed; (2) assisted motion differs from unassisted
 //! motion (the fixture takes out most of the orthogonal velocity), and a
 //! model trained only on unassisted windows decided "aligning" or
 //! "avoiding" for most of the assisted following (in-loop accuracy about
@@ -53,14 +54,14 @@
 //! avoiding only within the obstacle field, where those laws act at all).
 //! Velocity alone could not tell the end of a transport reach from the
 //! homing reach into a goal, or the top of the detour arc from straight
-//! following (W = 4 windows see 0.4 s of motion). The arbiter, too, sees
+//! following (W = 3 windows see 0.32 s of motion). The arbiter, too, sees
 //! only the pending goal as a target ([`AssistGeometry::pending_view`]): a
 //! goal already acquired would pull the hand back as it leaves.
 //! Measured on seed 0 (online accuracy; in-loop accuracy; assisted path
-//! error and time change over the four subjects): velocity alone 64.4 %,
-//! 53–56 %, −36…−54 %, −9…−16 %; the gate alone 72.2 %, 59–63 %, −45…−57 %,
-//! −10…−18 %; the table alone 74.8 %, 68–70 %, −35…−47 %, −20…−22 %; both
-//! 79.2 %, 65–73 %, −45…−54 %, −14…−23 %.
+//! error and time change over the four subjects): velocity alone 64.6 %,
+//! 52–54 %, −20…−37 %, −12…−15 %; the gate alone 71.5 %, 65–69 %,
+//! −41…−47 %, −13…−20 %; the table alone 76.9 %, 70–72 %, −21…−41 %,
+//! −20…−22 %; both 79.9 %, 72–77 %, −43…−56 %, −22…−24 %.
 //!
 //! # Online evaluation
 //! The deployed model runs sample by sample over every
@@ -225,7 +226,7 @@ impl Default for ExperimentConfig {
             train_sizes: vec![200, 500],
             test_per_class: 200,
             deployed_codebook: 32,
-            deployed_window: 4,
+            deployed_window: 3,
             deployed_hysteresis_s: 0.08,
             deployed_context: DeployedContext::LearnedAndGate(ContextPrior::default()),
             deployed_assisted_trials: 32,
