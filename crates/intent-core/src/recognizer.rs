@@ -44,7 +44,7 @@
 
 use crate::decompose::decompose_planar;
 use crate::geometry::{self, Vec2, Vector};
-use crate::hmm::{posteriors_from_log_likelihoods, Classifier, HmmView, Window};
+use crate::hmm::{check_log_weights, posteriors_from_log_likelihoods, Classifier, HmmView, Window};
 use crate::psd::{FrameConfig, Framer, MAX_BINS};
 use crate::vq::{Codebook, Nearest, PreparedCodebook};
 use crate::Error;
@@ -529,15 +529,7 @@ impl Recognizer {
                 actual: log_offsets.len(),
             });
         }
-        if let Some(index) = log_offsets
-            .iter()
-            .position(|&x| x.is_nan() || x == f64::INFINITY)
-        {
-            return Err(Error::NonFinite {
-                what: "context",
-                index,
-            });
-        }
+        check_log_weights("context", log_offsets)?;
         for (dst, &x) in self.context.iter_mut().zip(log_offsets) {
             *dst = x;
         }
@@ -707,23 +699,19 @@ impl Recognizer {
                 actual: 2 * MAX_STATES,
             });
         };
-        let mut leader = model.classifier().classify(&window, work, lls, posts)?;
-        if let Some(offsets) = self
-            .context
-            .get(..c)
-            .filter(|o| o.iter().any(|&x| x != 0.0))
+        let classifier = model.classifier();
+        classifier.score(&window, work, lls)?;
+        // The model's priors plus the scene's offsets (zero without context,
+        // which leaves the priors bit-for-bit as they are).
+        let mut priors = [0.0; MAX_CLASSES];
+        for ((p, &m), &o) in priors
+            .iter_mut()
+            .zip(classifier.log_priors())
+            .zip(&self.context)
         {
-            let mut priors = [0.0; MAX_CLASSES];
-            let priors = priors.get_mut(..c).unwrap_or(&mut []);
-            for ((p, &m), &o) in priors
-                .iter_mut()
-                .zip(model.classifier().log_priors())
-                .zip(offsets)
-            {
-                *p = m + o;
-            }
-            leader = posteriors_from_log_likelihoods(lls, priors, posts)?;
+            *p = m + o;
         }
+        let leader = posteriors_from_log_likelihoods(lls, priors.get(..c).unwrap_or(&[]), posts)?;
         self.leader = leader;
         let Some(leader) = leader else {
             return Ok(false);

@@ -338,11 +338,11 @@ pub fn run_trial<'py>(
                         model
                             .with_views(|rm| -> Outcome<Run> {
                                 let context = gate.then(|| {
-                                    Arc::new(FieldGate {
-                                        prior: ContextPrior::default(),
-                                        arbiter: arbiter_config,
-                                        geometry: AssistGeometry::of(&scene),
-                                    }) as Arc<dyn SceneContext>
+                                    Arc::new(FieldGate::new(
+                                        ContextPrior::default(),
+                                        arbiter_config,
+                                        &scene,
+                                    )) as Arc<dyn SceneContext>
                                 });
                                 let mut a =
                                     IntentAssistance::new(rm, recognizer, arbiter_config, &scene)

@@ -96,11 +96,7 @@ impl AssistGeometry {
 
     /// The borrowed view the arbiter takes.
     pub fn view(&self) -> AssistScene<'_> {
-        AssistScene {
-            path: &self.path,
-            targets: &self.targets,
-            obstacles: &self.obstacles,
-        }
+        self.pending_view(None)
     }
 }
 
@@ -123,6 +119,36 @@ pub struct FieldGate {
     pub arbiter: ArbiterConfig,
     /// The scene.
     pub geometry: AssistGeometry,
+}
+
+impl FieldGate {
+    /// The gate `prior` over `scene`'s geometry with `arbiter`'s field radii.
+    pub fn new(prior: ContextPrior, arbiter: ArbiterConfig, scene: &Scene) -> Self {
+        Self {
+            prior,
+            arbiter,
+            geometry: AssistGeometry::of(scene),
+        }
+    }
+}
+
+/// Gives `recognizer` the offsets of `context` for an end-effector at
+/// `position` (m) while goal `pending` is to be reached; when they do not
+/// apply (a model without the four intent classes) it clears them, so
+/// velocity alone decides.
+pub fn apply_context(
+    recognizer: &mut Recognizer,
+    context: &dyn SceneContext,
+    position: Vec2,
+    pending: Option<usize>,
+) {
+    if recognizer
+        .set_context(&context.log_offsets(position, pending))
+        .is_err()
+    {
+        // An empty slice always succeeds.
+        let _ = recognizer.set_context(&[]);
+    }
 }
 
 impl SceneContext for FieldGate {
@@ -217,12 +243,12 @@ impl Assistance for IntentAssistance<'_, '_> {
         reference: Vec2,
     ) -> Option<usize> {
         if let Some(context) = &self.context {
-            let offsets = context.log_offsets(position, self.pending);
-            // The model has the four intent classes; with any other count
-            // the offsets do not apply and velocity alone decides.
-            if self.recognizer.set_context(&offsets).is_err() {
-                let _ = self.recognizer.set_context(&[]);
-            }
+            apply_context(
+                &mut self.recognizer,
+                context.as_ref(),
+                position,
+                self.pending,
+            );
         }
         let (decision, rejected) = match self.recognizer.push(self.model, velocity, reference) {
             Ok(out) => (out.decision, false),

@@ -112,7 +112,7 @@ use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
 use crate::assisted::{
-    AssistGeometry, FieldGate, IntentAssistance, RecognitionSample, SceneContext,
+    apply_context, AssistGeometry, FieldGate, IntentAssistance, RecognitionSample, SceneContext,
 };
 use crate::context::LearnedContext;
 use crate::model::{train, IntentModel, ModelError, TrainSettings, TrainingWindow};
@@ -1017,7 +1017,7 @@ fn online_decisions(
             .zip(&trial.reference)
             .zip(decisions.iter_mut())
         {
-            recognizer.set_context(&ctx.log_offsets(p, Some(k)))?;
+            apply_context(&mut recognizer, ctx, p, Some(k));
             *out = recognizer.push(rm, v, r)?.decision;
         }
         Ok(decisions)
@@ -1412,11 +1412,11 @@ pub fn run_experiment(
     let geometry = AssistGeometry::of(&config.scene);
     let context: Option<Arc<dyn SceneContext>> = match config.deployed_context {
         DeployedContext::None => None,
-        DeployedContext::FieldGate(prior) => Some(Arc::new(FieldGate {
+        DeployedContext::FieldGate(prior) => Some(Arc::new(FieldGate::new(
             prior,
-            arbiter: config.arbiter,
-            geometry,
-        })),
+            config.arbiter,
+            &config.scene,
+        ))),
         DeployedContext::Learned | DeployedContext::LearnedAndGate(_) => {
             let learned = LearnedContext::fit(
                 train_pool
@@ -1437,11 +1437,7 @@ pub fn run_experiment(
             match config.deployed_context {
                 DeployedContext::LearnedAndGate(prior) => Some(Arc::new(Combined(
                     Box::new(learned),
-                    Box::new(FieldGate {
-                        prior,
-                        arbiter: config.arbiter,
-                        geometry,
-                    }),
+                    Box::new(FieldGate::new(prior, config.arbiter, &config.scene)),
                 ))),
                 _ => Some(Arc::new(learned)),
             }
@@ -1690,14 +1686,7 @@ pub fn replay_log(
             .iter()
             .map(|s| {
                 if let Some(c) = context {
-                    // Four classes, finite offsets: cannot fail; without
-                    // them velocity alone decides.
-                    if recognizer
-                        .set_context(&c.log_offsets(s.position, Some(s.segment)))
-                        .is_err()
-                    {
-                        let _ = recognizer.set_context(&[]);
-                    }
+                    apply_context(&mut recognizer, c, s.position, Some(s.segment));
                 }
                 let (decision, rejected) = match recognizer.push(rm, s.velocity, s.reference) {
                     Ok(o) => (o.decision, false),

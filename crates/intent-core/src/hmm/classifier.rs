@@ -23,18 +23,25 @@ pub fn uniform_log_priors(log_priors: &mut [f64]) {
     log_priors.fill(value);
 }
 
-/// Checks log-priors: no NaN or +∞, at least one finite entry (−∞ = a class
-/// that is never chosen).
-fn check_log_priors(log_priors: &[f64]) -> Result<(), Error> {
-    if let Some(index) = log_priors
+/// Checks natural-log weights (log-priors, log-likelihoods, prior offsets):
+/// no NaN or +∞; −∞ is allowed (a class that is never chosen).
+///
+/// # Errors
+/// [`Error::NonFinite`] naming `what` and the index of the first bad entry.
+pub fn check_log_weights(what: &'static str, values: &[f64]) -> Result<(), Error> {
+    match values
         .iter()
         .position(|&p| p.is_nan() || p == f64::INFINITY)
     {
-        return Err(Error::NonFinite {
-            what: "log_priors",
-            index,
-        });
+        Some(index) => Err(Error::NonFinite { what, index }),
+        None => Ok(()),
     }
+}
+
+/// Checks log-priors: no NaN or +∞, at least one finite entry (−∞ = a class
+/// that is never chosen).
+fn check_log_priors(log_priors: &[f64]) -> Result<(), Error> {
+    check_log_weights("log_priors", log_priors)?;
     if !log_priors.iter().any(|p| p.is_finite()) {
         return Err(Error::OutOfRange {
             what: "log_priors (every class has prior zero)",
@@ -77,17 +84,8 @@ pub fn posteriors_from_log_likelihoods(
             });
         }
     }
-    for (what, values) in [
-        ("log_likelihoods", log_likelihoods),
-        ("log_priors", log_priors),
-    ] {
-        if let Some(index) = values
-            .iter()
-            .position(|&p| p.is_nan() || p == f64::INFINITY)
-        {
-            return Err(Error::NonFinite { what, index });
-        }
-    }
+    check_log_weights("log_likelihoods", log_likelihoods)?;
+    check_log_weights("log_priors", log_priors)?;
     Ok(softmax(log_likelihoods, log_priors, posteriors))
 }
 

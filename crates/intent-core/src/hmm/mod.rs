@@ -59,8 +59,8 @@ pub use baum_welch::{
     DEFAULT_MAX_ITERATIONS, DEFAULT_TOL,
 };
 pub use classifier::{
-    accuracy, confusion_matrix, posteriors_from_log_likelihoods, uniform_log_priors, Classifier,
-    DEFAULT_CLASS_COUNT, DEFAULT_CLASS_NAMES,
+    accuracy, check_log_weights, confusion_matrix, posteriors_from_log_likelihoods,
+    uniform_log_priors, Classifier, DEFAULT_CLASS_COUNT, DEFAULT_CLASS_NAMES,
 };
 pub use forward::{log_likelihood, log_likelihood_log_space};
 pub use model::{init_random, HmmMut, HmmView, Shape, Topology, MAX_SYMBOLS, STOCHASTIC_TOLERANCE};

@@ -7,9 +7,7 @@ use std::sync::Arc;
 
 use anyhow::{bail, Context, Result};
 use intent::core::assist::{ArbiterConfig, ContextPrior};
-use intent::sim::assisted::{
-    AssistGeometry, FieldGate, IntentAssistance, ObserveOnly, SceneContext,
-};
+use intent::sim::assisted::{FieldGate, IntentAssistance, ObserveOnly, SceneContext};
 use intent::sim::operator::Subject;
 use intent::sim::record;
 use intent::sim::scene::Scene;
@@ -108,11 +106,8 @@ pub fn run(args: &Args) -> Result<Outcome> {
         let recognizer = model.recognizer()?;
         let arbiter = ArbiterConfig::default();
         let context = (args.context == DecisionContext::Gate).then(|| {
-            Arc::new(FieldGate {
-                prior: ContextPrior::default(),
-                arbiter,
-                geometry: AssistGeometry::of(&scene),
-            }) as Arc<dyn SceneContext>
+            Arc::new(FieldGate::new(ContextPrior::default(), arbiter, &scene))
+                as Arc<dyn SceneContext>
         });
         let assistance =
             IntentAssistance::new(rm, recognizer, arbiter, &scene)?.with_context(context);
