@@ -639,3 +639,43 @@ fn a_trial_yields_pure_windows_of_every_class() {
         );
     }
 }
+
+/// The fixture of the intent-aware assistance follows the segment of the
+/// pending goal. Leaving the destination (pending: home, segment 2), a hand
+/// 4 mm off segment 2 on the side of segment 1 is nearer segment 1 (the two
+/// meet at 32°): the whole polyline's fixture pulls it onto segment 1, the
+/// pending segment's fixture back onto segment 2.
+#[test]
+fn fixture_follows_the_pending_segment() {
+    use intent::core::assist::path_fixture_force;
+    use intent::sim::assisted::AssistGeometry;
+
+    let scene = Scene::paper_default();
+    let g = AssistGeometry::of(&scene);
+    assert_eq!(g.path.len(), 4);
+    for k in 0..3 {
+        assert_eq!(g.pending_view(Some(k)).path, &g.path[k..k + 2]);
+        assert_eq!(g.pending_view(Some(k)).targets, &g.targets[k..=k]);
+    }
+    assert_eq!(g.pending_view(Some(3)).path, &g.path[..]);
+    assert_eq!(g.pending_view(None).path, &g.path[..]);
+
+    let (destination, home) = (g.path[2], g.path[3]);
+    let u = (home - destination) * (1.0 / (home - destination).norm());
+    let left = Vec2::new(-u.y, u.x);
+    // The side of segment 1 (y = 50 mm), 10 mm along segment 2.
+    let side = if left.y > 0.0 { left } else { left * -1.0 };
+    let p = destination + u * 0.010 + side * 0.004;
+    let seg1_distance = (0.05 - p.y).abs();
+    assert!(seg1_distance < 0.004, "{seg1_distance}");
+    let whole = path_fixture_force(p, &g.path, 500.0).unwrap();
+    let pending = path_fixture_force(p, g.pending_view(Some(2)).path, 500.0).unwrap();
+    // Whole path: straight up onto segment 1, |f| = 500 N/m · distance.
+    assert!(
+        (whole.norm() - 500.0 * seg1_distance).abs() < 1e-9,
+        "{whole:?}"
+    );
+    // Pending segment: 2 N back across segment 2, orthogonal to it.
+    assert!((pending.norm() - 2.0).abs() < 1e-9, "{pending:?}");
+    assert!(pending.dot(u).abs() < 1e-9 && pending.dot(side) < 0.0);
+}

@@ -197,7 +197,8 @@ fn subject_arg(obj: &Bound<'_, PyAny>) -> PyResult<Subject> {
 }
 
 /// Assistance from the ground-truth label: the arbiter alone (perfect recognition).
-/// Like the recogniser's assistance, its target is the pending goal.
+/// Like the recogniser's assistance, its target is the pending goal and its
+/// fixture follows the path segment into it.
 struct Oracle {
     arbiter: CoreArbiter,
     config: ArbiterConfig,

@@ -79,16 +79,25 @@ impl AssistGeometry {
         offsets
     }
 
-    /// The view with only goal `pending` as a target (the goal the task
-    /// waits for: a goal already acquired is no longer a target, and its
-    /// field would pull the hand back as it leaves). `None`, or an index
-    /// past the last goal, keeps every target.
+    /// The view of the task while goal `pending` is the one to reach: that
+    /// goal as the only target (a goal already acquired is no longer a
+    /// target, and its field would pull the hand back as it leaves), and
+    /// path segment `pending` (from vertex `pending` to vertex `pending + 1`:
+    /// the nominal path runs origin → goals in order, so segment k ends at
+    /// goal k) as the fixture's path. With the whole polyline the fixture
+    /// projects onto the nearest segment, and where two segments meet at an
+    /// acute angle (the destination: 32°) a hand a few millimetres off the
+    /// segment it is on was pulled onto the other one. `None`, or an index
+    /// past the last goal or segment, keeps every target or the whole path.
     pub fn pending_view(&self, pending: Option<usize>) -> AssistScene<'_> {
         let targets = pending
             .and_then(|k| self.targets.get(k..=k))
             .unwrap_or(&self.targets);
+        let path = pending
+            .and_then(|k| self.path.get(k..=k.checked_add(1)?))
+            .unwrap_or(&self.path);
         AssistScene {
-            path: &self.path,
+            path,
             targets,
             obstacles: &self.obstacles,
         }
@@ -162,7 +171,8 @@ impl SceneContext for FieldGate {
 ///
 /// Once the trial reports the task's progress
 /// ([`Assistance::task_progress`]), the arbiter and the scene context see
-/// only the pending goal as a target ([`AssistGeometry::pending_view`]).
+/// only the pending goal as a target, and the fixture only the path segment
+/// into it ([`AssistGeometry::pending_view`]).
 pub struct IntentAssistance<'r, 'm> {
     model: &'r RecognizerModel<'m>,
     recognizer: Recognizer,

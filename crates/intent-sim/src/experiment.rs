@@ -55,8 +55,11 @@
 //! Velocity alone could not tell the end of a transport reach from the
 //! homing reach into a goal, or the top of the detour arc from straight
 //! following (W = 3 windows see 0.32 s of motion). The arbiter, too, sees
-//! only the pending goal as a target ([`AssistGeometry::pending_view`]): a
-//! goal already acquired would pull the hand back as it leaves.
+//! only the pending goal as a target and the path segment into it as the
+//! fixture's path ([`AssistGeometry::pending_view`]): a goal already
+//! acquired would pull the hand back as it leaves, and the whole polyline's
+//! fixture pulled a hand leaving the destination onto the segment it had
+//! just finished (they meet at 32°).
 //! Measured on seed 0 (online accuracy; in-loop accuracy; assisted path
 //! error and time change over the four subjects): velocity alone 64.6 %,
 //! 52–54 %, −20…−37 %, −12…−15 %; the gate alone 71.5 %, 65–69 %,
