@@ -5,7 +5,7 @@ use intent::core::geometry::{closest_point_on_polyline, closest_point_on_segment
 use intent::sim::device::{Device, DeviceParams, CONTACT_TOLERANCE};
 use intent::sim::operator::{
     fitts_time, min_jerk, min_jerk_rate, plan_segment, Operator, Sensed, Subject, ALIGNING,
-    AVOIDING, FOLLOWING, NUM_CLASSES, STOPPING,
+    AVOIDING, FELT_SMOOTHING, FOLLOWING, NUM_CLASSES, STOPPING,
 };
 use intent::sim::scene::{Scene, SceneError, Units};
 use intent::sim::trial::{
@@ -260,6 +260,92 @@ fn the_detour_keeps_clear_of_the_obstacle() {
     assert_eq!(
         first.iter().map(|l| l.label).collect::<Vec<_>>(),
         [FOLLOWING, ALIGNING]
+    );
+}
+
+/// Effort: held still 5 mm away from its equilibrium (as by a field), the
+/// operator lets go of the push with about its slack time (plus the felt
+/// smoothing); with slacking off it keeps pushing.
+#[test]
+fn operator_lets_go_of_a_push_that_does_not_move_the_hand() {
+    let scene = Scene::paper_default();
+    let mut subject = Subject::base("quiet");
+    subject.drift_noise = 0.0;
+    subject.tremor_amplitude = 0.0;
+    subject.start_delay = 1e3;
+    let held = Sensed {
+        position: scene.origin + Vec2::new(0.005, 0.0),
+        ..Sensed::default()
+    };
+    let dt = 1e-3;
+    let force_after = |slack_time: f64, seconds: f64| {
+        let mut s = subject.clone();
+        s.slack_time = slack_time;
+        let mut op = Operator::new(&scene, &s, dt, 3);
+        let steps = (seconds / dt) as usize;
+        (0..steps)
+            .map(|k| op.step(k as f64 * dt, held).force)
+            .last()
+            .unwrap()
+    };
+    let initial = subject.hand_stiffness * 0.005;
+    let kept = force_after(0.0, 3.0);
+    assert!((kept.norm() - initial).abs() < 1e-9, "{kept:?}");
+    assert!(kept.x < 0.0, "pulls back toward its equilibrium: {kept:?}");
+    // The stretch e and its smoothed feel f: f' = (e − f)/a, e' = −f/τ, with
+    // f(0) = 0. Underdamped for a = 0.2 s, τ = 0.5 s (4τ > a): e/e0 =
+    // e^(−αt)·(cos ωt + (α/ω) sin ωt), α = 1/(2a), ω = √(1/(aτ) − α²).
+    let (a, tau) = (FELT_SMOOTHING, subject.slack_time);
+    let alpha = 1.0 / (2.0 * a);
+    let omega = (1.0 / (a * tau) - alpha * alpha).sqrt();
+    let by_hand =
+        |t: f64| (-alpha * t).exp() * ((omega * t).cos() + alpha / omega * (omega * t).sin());
+    for t in [0.25, 0.5, 1.0, 2.0] {
+        let left = force_after(tau, t).norm() / initial;
+        assert!(
+            (left - by_hand(t).abs()).abs() < 0.01,
+            "after {t} s: {left} vs {}",
+            by_hand(t)
+        );
+    }
+    assert!(force_after(tau, 3.0).norm() / initial < 0.002);
+}
+
+/// Moving freely (the stylus follows the equilibrium), there is nothing
+/// across the movement to let go of: slacking leaves the movement as it is.
+#[test]
+fn slacking_leaves_a_free_movement_alone() {
+    let scene = Scene::paper_default();
+    let mut subject = Subject::base("quiet");
+    subject.drift_noise = 0.0;
+    subject.tremor_amplitude = 0.0;
+    subject.endpoint_noise = 0.0;
+    let dt = 1e-3;
+    let run = |slack_time: f64| {
+        let mut s = subject.clone();
+        s.slack_time = slack_time;
+        let mut op = Operator::new(&scene, &s, dt, 5);
+        let mut sensed = Sensed::default();
+        let mut path = Vec::new();
+        for k in 0..4000 {
+            let c = op.step(k as f64 * dt, sensed);
+            sensed.velocity = (c.equilibrium - sensed.position) * (1.0 / dt);
+            sensed.position = c.equilibrium;
+            path.push(c.equilibrium);
+        }
+        path
+    };
+    let (with, without) = (run(subject.slack_time), run(0.0));
+    let moved = (with[3999] - with[0]).norm();
+    assert!(moved > 0.05, "it moved {moved} m");
+    let worst = with
+        .iter()
+        .zip(&without)
+        .map(|(a, b)| (*a - *b).norm())
+        .fold(0.0, f64::max);
+    assert!(
+        worst < 1e-4,
+        "slacking changed a free movement by {worst} m"
     );
 }
 

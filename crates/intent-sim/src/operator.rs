@@ -110,10 +110,34 @@
 //! - **What is felt.** Device forces (assistance, contact) reach the
 //!   operator mechanically, through the hand impedance: they move the hand
 //!   and so change what it then sees. The planner's cues are the perceived
-//!   end-effector position and the task events; it does not use the force as
-//!   a separate cue (the accuracy constraint of Fitts and Meyer et al. is on
-//!   the end-effector position). Not modelled: stiffening of the arm in
-//!   response to felt perturbations (Burdet et al. 2001, Nature 414).
+//!   end-effector position and the task events (the accuracy constraint of
+//!   Fitts and Meyer et al. is on the end-effector position); the force it
+//!   feels itself exert is used for effort alone (next item). Not modelled:
+//!   stiffening of the arm in response to felt perturbations (Burdet et al.
+//!   2001, Nature 414).
+//! - **Effort: letting go of a push that does nothing for the task.** The
+//!   operator feels the stretch of its hand spring (equilibrium point minus
+//!   stylus position, i.e. the force it exerts, smoothed over
+//!   [`FELT_SMOOTHING`] so tremor and the transients of a movement are not
+//!   felt), and lets go of the part across its current movement (all of
+//!   it while it holds still) by moving its equilibrium toward the stylus
+//!   with time constant [`Subject::slack_time`]. Along the movement the
+//!   stretch is what drives the hand forward, and it keeps that. A
+//!   controller that pays for effort does not keep pushing where the push
+//!   neither moves the hand nor is needed by the task (Todorov & Jordan 2002,
+//!   "Optimal feedback control as a theory of motor coordination", Nat.
+//!   Neurosci. 5), and people let a robot that helps them take over part of
+//!   the work (Emken, Benitez, Sideris, Bobrow & Reinkensmeyer 2007, "Motor
+//!   adaptation as a greedy optimization of error and effort", J.
+//!   Neurophysiol. 97, who measure it from one movement to the next; the
+//!   within-movement time constant is ours). Moving freely, the hand follows
+//!   its equilibrium and there is almost nothing across the movement to let
+//!   go of. Held by a fixture or a field against the slow wander of its
+//!   equilibrium, the operator would otherwise keep a hidden push of several
+//!   millimetres of spring stretch, and the hand sprang off the path as soon
+//!   as the field let go (at the detour, at the homing reach, at an
+//!   acquisition). It reads the force, not whether assistance is on: a
+//!   contact with the obstacle is let go of in the same way.
 //!
 //! # Ground-truth labels
 //! Every servo step carries one class index ([`FOLLOWING`], [`ALIGNING`],
@@ -217,6 +241,17 @@ pub struct Subject {
     pub governor_gain: f64,
     /// Time constant of the governor's perceived-deviation average, s.
     pub governor_time: f64,
+    /// Time constant, s, with which the operator lets go of the force it
+    /// feels itself exert across its current movement (module docs,
+    /// "Effort"); 0, negative or not finite: never.
+    #[serde(default = "default_slack_time")]
+    pub slack_time: f64,
+}
+
+/// [`Subject::slack_time`] of [`Subject::base`], s (for subjects written
+/// before the field existed).
+fn default_slack_time() -> f64 {
+    0.5
 }
 
 impl Subject {
@@ -259,6 +294,7 @@ impl Subject {
             align_distance: 0.015,
             governor_gain: 2.0,
             governor_time: 1.0,
+            slack_time: default_slack_time(),
         }
     }
 
@@ -507,6 +543,11 @@ struct Resonator {
 /// following looked like the sideways motion of a detour.)
 const DRIFT_SMOOTHING: f64 = 0.15;
 
+/// Time constant, s, of the smoothing of the felt hand-spring stretch
+/// ([`Subject::slack_time`]): slower than tremor (8–12 Hz) and the rise of a
+/// sub-movement, faster than the wander.
+pub const FELT_SMOOTHING: f64 = 0.2;
+
 /// Damping ratio of the tremor resonator: Q = 1/(2ζ) = 5, a peak about 2 Hz
 /// wide, like the 8–12 Hz band of physiological tremor.
 const TREMOR_DAMPING_RATIO: f64 = 0.1;
@@ -543,6 +584,8 @@ pub struct Operator {
     deviation_avg: [f64; 2],
     drift: Vec2,
     drift_source: Vec2,
+    /// The felt hand-spring stretch, smoothed over [`FELT_SMOOTHING`], m.
+    felt: Vec2,
     tremor: [Resonator; 2],
     stats: OperatorStats,
 }
@@ -583,6 +626,7 @@ impl Operator {
             deviation_avg: [0.0; 2],
             drift: Vec2::ZERO,
             drift_source: Vec2::ZERO,
+            felt: Vec2::ZERO,
             tremor: [Resonator::default(); 2],
             stats: OperatorStats::default(),
         }
@@ -735,6 +779,7 @@ impl Operator {
         // The running sub-movement that contributes the largest planned
         // speed labels the step (ties go to the later one).
         let mut dominant: Option<(f64, usize)> = None;
+        let mut heading = Vec2::ZERO;
         for m in &self.active {
             let factor = factor_of(m);
             let rate = min_jerk_rate(m.tau) / (m.duration * factor);
@@ -743,6 +788,7 @@ impl Operator {
             let speed = m.displacement.norm() * rate;
             if dominant.is_none_or(|(v, _)| speed >= v) {
                 dominant = Some((speed, m.label));
+                heading = normalize(m.displacement).unwrap_or(Vec2::ZERO);
             }
         }
 
@@ -779,12 +825,27 @@ impl Operator {
             *axis = res.x;
         }
         let equilibrium = x_eq + self.drift + Vec2::new(tremor[0], tremor[1]);
+        self.let_go(equilibrium - sensed.position, heading);
         let force = (equilibrium - sensed.position) * self.subject.hand_stiffness
             + (v_eq - sensed.velocity) * self.subject.hand_damping;
         Command {
             force,
             label,
             equilibrium,
+        }
+    }
+
+    /// Effort (module docs): smooths the felt hand-spring `stretch` (m) and
+    /// lets go of its part across `heading` (the unit direction of the
+    /// dominant sub-movement; zero while holding still: all of it), by
+    /// moving the equilibrium's base toward the stylus.
+    fn let_go(&mut self, stretch: Vec2, heading: Vec2) {
+        let smooth = 1.0 - (-self.dt / FELT_SMOOTHING).exp();
+        self.felt += (stretch - self.felt) * smooth;
+        let tau = self.subject.slack_time;
+        if tau > 0.0 && tau.is_finite() {
+            let across = self.felt - heading * self.felt.dot(heading);
+            self.base -= across * (1.0 - (-self.dt / tau).exp());
         }
     }
 
