@@ -24,6 +24,16 @@
 //!   first [`ExperimentConfig::test_per_class`] of each class's shuffled
 //!   test-trial windows; the same test set scores every model.
 //!
+//! # The table's window
+//! The paper does not give the length of its "samples". The table uses W =
+//! 10 frames (16 + 9·8 = 88 samples, 0.88 s): the longest window that the
+//! stops hold (a dwell of 0.5 s, the feedback delay and the reaction time
+//! come to about 0.9 s; at W = 11 only the start at the origin is long
+//! enough, one stopping window per trial). Longer windows see more of a
+//! motion: over seeds 0–2, W = 8 gave 85.5–91.0 % at 500 windows per class
+//! and W = 10 gave 90.5–92.8 %. The curve ([`ExperimentConfig::window_lengths`])
+//! shows the price in decision latency.
+//!
 //! # The deployed model
 //! The recogniser used online and in the assisted condition is trained
 //! apart from the table's models, for two reasons measured in the closed
@@ -345,12 +355,18 @@ impl SceneContext for Combined {
     }
 }
 
+/// W of the recognition table, frames (module docs, "The table's window").
+pub const TABLE_WINDOW: usize = 10;
+
 /// The recogniser and training settings of the experiment (see the module
-/// docs and the README for how they were chosen).
+/// docs and the README for how they were chosen): log-power features and
+/// the table's window [`TABLE_WINDOW`].
 pub fn default_train_settings() -> TrainSettings {
     TrainSettings {
         recognizer: RecognizerConfig {
             features: Features::LogPower { floor: 1e-8 },
+            window: TABLE_WINDOW,
+            min_frames: TABLE_WINDOW,
             ..RecognizerConfig::default()
         },
         ..TrainSettings::default()
@@ -1725,7 +1741,11 @@ pub fn report(summary: &Summary) -> String {
             ""
         }
     );
-    let _ = writeln!(o, "\nRecognition accuracy on held-out windows (paper §5.3)");
+    let _ = writeln!(
+        o,
+        "\nRecognition accuracy on held-out windows of W = {} frames, velocity only (paper §5.3)",
+        summary.settings.table_window_frames
+    );
     let _ = writeln!(
         o,
         "  {:<10} {:<14} {:>9} {:>9}",
