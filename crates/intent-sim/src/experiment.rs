@@ -71,10 +71,10 @@
 //! fixture pulled a hand leaving the destination onto the segment it had
 //! just finished (they meet at 32°).
 //! Measured on seed 0 (online accuracy; in-loop accuracy; assisted path
-//! error and time change over the four subjects): velocity alone 64.6 %,
-//! 52–54 %, −20…−37 %, −12…−15 %; the gate alone 71.5 %, 65–69 %,
-//! −41…−47 %, −13…−20 %; the table alone 76.9 %, 70–72 %, −21…−41 %,
-//! −20…−22 %; both 79.9 %, 72–77 %, −43…−56 %, −22…−24 %.
+//! error and time change over the four subjects): velocity alone 65.5 %,
+//! 49–53 %, −33…−45 %, −15…−18 %; the gate alone 72.1 %, 70–72 %,
+//! −54…−60 %, −20…−27 %; the table alone 76.7 %, 70–71 %, −46…−52 %,
+//! −20…−26 %; both 79.6 %, 77–78 %, −56…−60 %, −23…−30 %.
 //!
 //! # Online evaluation
 //! The deployed model runs sample by sample over every
