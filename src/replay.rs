@@ -26,10 +26,14 @@
 //! Run once per stream sample (dt = 1 / rate) with the current decision (the
 //! class [`ReplayOptions::initial_label`] before the first decision, as in a
 //! live trial), the sample's position and velocity and the scene's
-//! geometry. A live trial runs it at 1 kHz, so replayed forces approximate
-//! the recorded ones; decisions do not depend on them. Without a scene (or
-//! without positions) the geometry is empty and only the stopping law's
-//! damping acts.
+//! geometry as the simulator's assistance sees it: with the scene reference,
+//! the pending goal (goals acquired so far, from the task channel or the
+//! detected acquisitions) is the only target and the path segment into it
+//! the fixture's path ([`AssistGeometry::pending_view`]); with the heading
+//! reference no task progress is known and the whole scene is used. A live
+//! trial runs it at 1 kHz, so replayed forces approximate the recorded ones;
+//! decisions do not depend on them. Without a scene (or without positions)
+//! the geometry is empty and only the stopping law's damping acts.
 //!
 //! # Gaps
 //! At every segment start the recogniser, the arbiter and the heading are
@@ -424,6 +428,8 @@ pub struct References<'s> {
     task_next: usize,
     acquisition: Option<Acquisition>,
     heading: Heading,
+    /// Goals acquired at the last sample, while the scene reference runs.
+    acquired: Option<usize>,
 }
 
 impl<'s> References<'s> {
@@ -468,7 +474,15 @@ impl<'s> References<'s> {
                 inside_since: None,
             }),
             heading: Heading::new(heading_n),
+            acquired: None,
         })
+    }
+
+    /// The goal the task waits for at the last sample (the number of goals
+    /// acquired), or `None` when no task progress is known (heading
+    /// reference, or a sample without a position).
+    pub fn pending(&self) -> Option<usize> {
+        self.acquired
     }
 
     /// The reference actually used.
@@ -505,9 +519,13 @@ impl<'s> References<'s> {
                     }
                     None => self.acquisition.as_mut().map_or(0, |a| a.update(t_s, p)),
                 };
+                self.acquired = Some(acquired);
                 tracker.update(p, acquired)
             }
-            _ => self.heading.push(velocity),
+            _ => {
+                self.acquired = None;
+                self.heading.push(velocity)
+            }
         }
     }
 }
@@ -582,7 +600,8 @@ pub fn replay(
                 velocity,
             };
             let class = decision.unwrap_or(options.initial_label);
-            let out = arbiter.update(Intent::from_index(class), &state, &geometry.view(), dt);
+            let view = geometry.pending_view(references.pending());
+            let out = arbiter.update(Intent::from_index(class), &state, &view, dt);
             if out.flags.fault.is_some() {
                 faults += 1;
             }

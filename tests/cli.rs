@@ -1,6 +1,7 @@
 //! Process tests of the `intent` binary: exit codes (0 ok, 1 error, 2 usage,
 //! 3 finished with warnings), stdout and the `--json` keys.
 
+use intent::core::{Vec2, Vector};
 use std::path::Path;
 use std::process::{Command, Output};
 
@@ -357,6 +358,42 @@ fn sim_inspect_replay_round_trip_gives_the_live_decisions() {
         .filter(|m| m.0 == "/intent/replay/force")
         .count();
     assert_eq!(forces, live.len());
+    // The replayed arbiter sees the scene as the live one did (the pending
+    // goal, the segment into it), so its forces follow the recorded ones;
+    // they differ where the live arbiter's 1 kHz blend and the 10 ms between
+    // samples do.
+    let force_of = |topic: &str, m: &[Msg]| -> Vec<Vec2> {
+        m.iter()
+            .filter(|x| x.0 == topic)
+            .map(|x| {
+                let v: serde_json::Value = serde_json::from_slice(&x.5).unwrap();
+                Vec2::new(
+                    v["force"]["x"].as_f64().unwrap(),
+                    v["force"]["y"].as_f64().unwrap(),
+                )
+            })
+            .collect()
+    };
+    let (live_f, replay_f) = (
+        force_of("/intent/force", &original),
+        force_of("/intent/replay/force", &copy),
+    );
+    assert_eq!(live_f.len(), replay_f.len());
+    let mut diff: Vec<f64> = live_f
+        .iter()
+        .zip(&replay_f)
+        .map(|(a, b)| (*a - *b).norm())
+        .collect();
+    diff.sort_by(f64::total_cmp);
+    let (median, p90) = (diff[diff.len() / 2], diff[diff.len() * 9 / 10]);
+    let mean_live = live_f.iter().map(|f| f.norm()).sum::<f64>() / live_f.len() as f64;
+    // Same position, same decision, no blend running: the same force to the
+    // bit. (With the whole polyline and every target, p90 was 0.34 N.)
+    assert!(mean_live > 0.1, "{mean_live}");
+    assert!(
+        median < 1e-12 && p90 < 0.05,
+        "median {median} N, p90 {p90} N"
+    );
 
     let s = read_summary(&summary);
     assert_eq!(s["samples"], live.len());
