@@ -42,7 +42,7 @@
 use intent_core::assist::{Arbiter, ArbiterConfig, EffectorState};
 use intent_core::recognizer::{Recognizer, RecognizerConfig, RecognizerModel};
 use intent_core::{Intent, Vec2, Vector};
-use intent_sim::assisted::AssistGeometry;
+use intent_sim::assisted::{advance_pending, AssistGeometry};
 use intent_sim::scene::{Goal, Scene};
 use intent_sim::trial::ProgressTracker;
 use serde::Serialize;
@@ -573,6 +573,7 @@ pub fn replay(
     let dt = 1.0 / rate;
     let (mut samples, mut rejected, mut faults) = (0usize, 0usize, 0usize);
 
+    let mut pending = None;
     for (si, seg) in stream.segments.iter().enumerate() {
         recognizer.reset();
         arbiter.reset();
@@ -600,7 +601,8 @@ pub fn replay(
                 velocity,
             };
             let class = decision.unwrap_or(options.initial_label);
-            let view = geometry.pending_view(references.pending());
+            advance_pending(&mut pending, references.pending(), &mut arbiter);
+            let view = geometry.pending_view(pending);
             let out = arbiter.update(Intent::from_index(class), &state, &view, dt);
             if out.flags.fault.is_some() {
                 faults += 1;

@@ -574,6 +574,51 @@ fn crossing_the_fixture_switch_radius_is_blended() {
     );
 }
 
+/// The fixture's path changes under the arbiter (the next segment of a
+/// task): stepped unless the caller says so, blended after `restart_blend`.
+#[test]
+fn restart_blend_spreads_a_change_of_scene_over_the_blend_time() {
+    let first = [v(0.0, 0.0), v(0.1, 0.0)];
+    let second = [v(0.0, 0.004), v(0.1, 0.004)];
+    let p = v(0.05, 0.002);
+    let ticks = (DEFAULT_BLEND_TIME / DT).round() as usize;
+    let run = |restart: bool| {
+        let mut arbiter = Arbiter::default();
+        for _ in 0..2 * ticks {
+            arbiter.update(
+                Some(Intent::Following),
+                &at_rest(p),
+                &Scene::new(&first, &[], &[]),
+                DT,
+            );
+        }
+        // 2 mm below the second line: from 1 N down to 1 N up.
+        assert_close(arbiter.force(), v(0.0, -1.0), 1e-12);
+        if restart {
+            arbiter.restart_blend();
+        }
+        let mut forces = vec![arbiter.force()];
+        for _ in 0..2 * ticks {
+            let out = arbiter.update(
+                Some(Intent::Following),
+                &at_rest(p),
+                &Scene::new(&second, &[], &[]),
+                DT,
+            );
+            assert_eq!(out.active, ActiveLaw::PathFixture);
+            forces.push(out.force);
+        }
+        forces
+    };
+    let stepped = run(false);
+    assert_close(stepped[1], v(0.0, 1.0), 1e-12);
+    let blended = run(true);
+    for (i, f) in blended.iter().enumerate() {
+        let alpha = (i as f64 / ticks as f64).min(1.0);
+        assert_close(*f, v(0.0, -1.0 + 2.0 * alpha), 1e-9);
+    }
+}
+
 #[test]
 fn damping_and_the_stopping_law() {
     let scene = Scene::<Vec2>::new(&[], &[], &[]);

@@ -537,6 +537,10 @@ class Arbiter:
         """The force of the last tick, N, shape (2,)."""
     def reset(self) -> None:
         """Back to zero force and no law; the next force ramps in."""
+    def restart_blend(self) -> None:
+        """Says the scene passed to ``update`` changed (a new path segment or
+        target): the next ticks blend from the present force to the law's
+        over ``blend_time``, as on a switch of law, instead of stepping."""
     def context_offsets(
         self,
         position: _ArrayLike,

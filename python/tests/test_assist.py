@@ -144,6 +144,23 @@ def test_paper_arbiter_applies_the_law_at_once_and_default_blends():
     assert blended["blending"]
 
 
+def test_restart_blend_spreads_a_change_of_path():
+    first, second = [[0.0, 0.0], [0.1, 0.0]], [[0.0, 0.004], [0.1, 0.004]]
+    p, v = [0.05, 0.002], [0.0, 0.0]
+    for restart in (False, True):
+        arbiter = ia.Arbiter(blend_time=0.01)
+        for _ in range(20):
+            arbiter.update("following", p, v, 0.001, path=first)
+        np.testing.assert_allclose(arbiter.force, [0.0, -1.0], atol=1e-12)
+        if restart:
+            arbiter.restart_blend()
+        out = arbiter.update("following", p, v, 0.001, path=second)
+        # 1 N down to 1 N up: at once, or a tenth of the way after one tick.
+        expected = [0.0, 1.0] if not restart else [0.0, -0.8]
+        np.testing.assert_allclose(out["force"], expected, atol=1e-9)
+        assert out["blending"] == restart
+
+
 def test_arbiter_input_errors():
     with pytest.raises(ia.InputError, match="force limit"):
         ia.Arbiter(force_limit=0.0)

@@ -479,6 +479,12 @@ impl Arbiter {
         self.arbiter.reset();
     }
 
+    /// The scene passed to `update` changed (a new path segment or target):
+    /// blend from the present force over `blend_time`, as on a switch of law.
+    fn restart_blend(&mut self) {
+        self.arbiter.restart_blend();
+    }
+
     /// One servo tick; returns the force and what produced it.
     #[pyo3(signature = (intent, position, velocity, dt, *, path = None, targets = None, obstacles = None))]
     #[allow(clippy::too_many_arguments)]

@@ -8,7 +8,7 @@ use std::sync::Arc;
 use intent_core::assist::{Arbiter as CoreArbiter, ArbiterConfig, ContextPrior, EffectorState};
 use intent_core::{Intent, Vec2};
 use intent_sim::assisted::{
-    AssistGeometry, FieldGate, IntentAssistance, RecognitionSample, SceneContext,
+    advance_pending, AssistGeometry, FieldGate, IntentAssistance, RecognitionSample, SceneContext,
 };
 use intent_sim::experiment::{self, default_trial, ExperimentConfig};
 use intent_sim::model::IntentModel as SimModel;
@@ -214,7 +214,7 @@ impl Assistance for Oracle {
         self.pending = None;
     }
     fn task_progress(&mut self, goals_acquired: usize) {
-        self.pending = Some(goals_acquired);
+        advance_pending(&mut self.pending, Some(goals_acquired), &mut self.arbiter);
     }
     fn observe(&mut self, _: f64, _: Vec2, _: Vec2, _: Vec2) -> Option<usize> {
         None

@@ -141,6 +141,20 @@ impl FieldGate {
     }
 }
 
+/// Moves the pending goal to `now` (`None`: unknown) for an `arbiter` that
+/// acts in [`AssistGeometry::pending_view`]: when a known pending goal
+/// changes, its target and fixture segment change under the arbiter, which
+/// then blends to the new geometry's force ([`Arbiter::restart_blend`])
+/// instead of stepping.
+pub fn advance_pending(pending: &mut Option<usize>, now: Option<usize>, arbiter: &mut Arbiter) {
+    if *pending != now {
+        if pending.is_some() {
+            arbiter.restart_blend();
+        }
+        *pending = now;
+    }
+}
+
 /// Gives `recognizer` the offsets of `context` for an end-effector at
 /// `position` (m) while goal `pending` is to be reached; when they do not
 /// apply (a model without the four intent classes) it clears them, so
@@ -242,7 +256,7 @@ impl Assistance for IntentAssistance<'_, '_> {
     }
 
     fn task_progress(&mut self, goals_acquired: usize) {
-        self.pending = Some(goals_acquired);
+        advance_pending(&mut self.pending, Some(goals_acquired), &mut self.arbiter);
     }
 
     fn observe(

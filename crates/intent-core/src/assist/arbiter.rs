@@ -364,6 +364,17 @@ impl<V: Vector> Arbiter<V> {
         *self = Self::with_valid_config(self.config);
     }
 
+    /// The scene the laws act in has changed (a new path segment for the
+    /// fixture, a new target): the next ticks blend from the present force
+    /// to the law's over [`ArbiterConfig::blend_time`], as on a switch of
+    /// law. The arbiter cannot tell a changed scene from a moved hand, so
+    /// the caller says so; without it, a law whose geometry jumps (the
+    /// fixture moving from one segment to the next at a corner) steps.
+    pub fn restart_blend(&mut self) {
+        self.from = self.blended;
+        self.progress = 0.0;
+    }
+
     /// The force output by the last tick, N.
     pub fn force(&self) -> V {
         self.output
