@@ -293,14 +293,14 @@ fn operator_lets_go_of_a_push_that_does_not_move_the_hand() {
     assert!((kept.norm() - initial).abs() < 1e-9, "{kept:?}");
     assert!(kept.x < 0.0, "pulls back toward its equilibrium: {kept:?}");
     // The stretch e and its smoothed feel f: f' = (e − f)/a, e' = −f/τ, with
-    // f(0) = 0. Underdamped for a = 0.2 s, τ = 0.5 s (4τ > a): e/e0 =
+    // f(0) = 0. Underdamped for a = 0.2 s, τ = 0.5 s (τ < 4a): e/e0 =
     // e^(−αt)·(cos ωt + (α/ω) sin ωt), α = 1/(2a), ω = √(1/(aτ) − α²).
     let (a, tau) = (FELT_SMOOTHING, subject.slack_time);
     let alpha = 1.0 / (2.0 * a);
     let omega = (1.0 / (a * tau) - alpha * alpha).sqrt();
     let by_hand =
         |t: f64| (-alpha * t).exp() * ((omega * t).cos() + alpha / omega * (omega * t).sin());
-    for t in [0.25, 0.5, 1.0, 2.0] {
+    for t in [0.25, 0.5, 0.75, 1.0] {
         let left = force_after(tau, t).norm() / initial;
         assert!(
             (left - by_hand(t).abs()).abs() < 0.01,
@@ -311,41 +311,109 @@ fn operator_lets_go_of_a_push_that_does_not_move_the_hand() {
     assert!(force_after(tau, 3.0).norm() / initial < 0.002);
 }
 
-/// Moving freely (the stylus follows the equilibrium), there is nothing
-/// across the movement to let go of: slacking leaves the movement as it is.
+/// A stylus of mass `m` (kg) and damping `c` (N·s/m) driven by the
+/// operator's hand, optionally held by a test fixture of `k_fix` (N/m)
+/// across the line through `line_point` with unit normal `normal`; returns
+/// (equilibrium, stylus position) per 1 ms step.
+fn drive_stylus(
+    subject: &Subject,
+    steps: usize,
+    k_fix: f64,
+    line_point: Vec2,
+    normal: Vec2,
+) -> Vec<(Vec2, Vec2)> {
+    let scene = Scene::paper_default();
+    let (m, c, dt) = (0.6, 2.0, 1e-3);
+    let mut op = Operator::new(&scene, subject, dt, 5);
+    let mut sensed = Sensed::default();
+    let mut out = Vec::with_capacity(steps);
+    for k in 0..steps {
+        let cmd = op.step(k as f64 * dt, sensed);
+        let across = (sensed.position - line_point).dot(normal);
+        let fixture = normal * (-k_fix * across);
+        let a = (cmd.force + fixture - sensed.velocity * c) * (1.0 / m);
+        sensed.velocity += a * dt;
+        sensed.position += sensed.velocity * dt;
+        out.push((cmd.equilibrium, sensed.position));
+    }
+    out
+}
+
+/// A quiet subject (no wander, tremor, endpoint noise or governor) that
+/// starts at once.
+fn quiet_subject() -> Subject {
+    let mut s = Subject::base("quiet");
+    s.drift_noise = 0.0;
+    s.tremor_amplitude = 0.0;
+    s.endpoint_noise = 0.0;
+    s.governor_gain = 0.0;
+    s.start_delay = 0.0;
+    s
+}
+
+/// Moving freely along the straight first segment, the hand's lag is along
+/// the motion: slacking changes the movement by well under a millimetre.
 #[test]
 fn slacking_leaves_a_free_movement_alone() {
-    let scene = Scene::paper_default();
-    let mut subject = Subject::base("quiet");
-    subject.drift_noise = 0.0;
-    subject.tremor_amplitude = 0.0;
-    subject.endpoint_noise = 0.0;
-    let dt = 1e-3;
+    let subject = quiet_subject();
     let run = |slack_time: f64| {
         let mut s = subject.clone();
         s.slack_time = slack_time;
-        let mut op = Operator::new(&scene, &s, dt, 5);
-        let mut sensed = Sensed::default();
-        let mut path = Vec::new();
-        for k in 0..4000 {
-            let c = op.step(k as f64 * dt, sensed);
-            sensed.velocity = (c.equilibrium - sensed.position) * (1.0 / dt);
-            sensed.position = c.equilibrium;
-            path.push(c.equilibrium);
-        }
-        path
+        drive_stylus(&s, 2500, 0.0, Vec2::ZERO, Vec2::new(0.0, 1.0))
     };
     let (with, without) = (run(subject.slack_time), run(0.0));
-    let moved = (with[3999] - with[0]).norm();
+    let moved = (with[2499].1 - with[0].1).norm();
     assert!(moved > 0.05, "it moved {moved} m");
     let worst = with
         .iter()
         .zip(&without)
-        .map(|(a, b)| (*a - *b).norm())
+        .map(|(a, b)| (a.1 - b.1).norm())
         .fold(0.0, f64::max);
     assert!(
-        worst < 1e-4,
+        worst < 2e-4,
         "slacking changed a free movement by {worst} m"
+    );
+}
+
+/// Held 5 mm to the side of its planned line by a stiff fixture while it
+/// moves along it, the operator lets go of the sideways push (its
+/// equilibrium comes to the stylus) and keeps the drive along the line (the
+/// progress is the same as without slacking).
+#[test]
+fn operator_lets_go_across_its_motion_and_keeps_driving_along_it() {
+    let subject = quiet_subject();
+    let scene = Scene::paper_default();
+    let object = scene.targets[0].center;
+    let along = object * (1.0 / object.norm());
+    let normal = Vec2::new(-along.y, along.x);
+    let line_point = normal * 0.005;
+    let run = |slack_time: f64| {
+        let mut s = subject.clone();
+        s.slack_time = slack_time;
+        drive_stylus(&s, 1500, 500.0, line_point, normal)
+    };
+    let (with, without) = (run(subject.slack_time), run(0.0));
+    // Without slacking the stylus sits where the hand spring and the
+    // fixture balance, 500/(150 + 500) of the way to the fixture's line.
+    let (eq, x) = without[1499];
+    let held = 0.005 * 500.0 / (subject.hand_stiffness + 500.0);
+    assert!(
+        ((eq - x).dot(normal) + held).abs() < 2e-4,
+        "{}",
+        (eq - x).dot(normal)
+    );
+    // With it, most of the sideways stretch is let go of.
+    let (eq, x) = with[1499];
+    let left = (eq - x).dot(normal).abs();
+    assert!(left < 0.2 * held, "{left} of {held}");
+    // Along the line, the same progress (1.5 s into a 90 mm reach).
+    let progress = |r: &[(Vec2, Vec2)]| r[1499].1.dot(along);
+    assert!(progress(&with) > 0.04, "{}", progress(&with));
+    assert!(
+        (progress(&with) - progress(&without)).abs() < 0.01 * progress(&without),
+        "{} vs {}",
+        progress(&with),
+        progress(&without)
     );
 }
 
@@ -764,4 +832,60 @@ fn fixture_follows_the_pending_segment() {
     // Pending segment: 2 N back across segment 2, orthogonal to it.
     assert!((pending.norm() - 2.0).abs() < 1e-9, "{pending:?}");
     assert!(pending.dot(u).abs() < 1e-9 && pending.dot(side) < 0.0);
+}
+
+/// Through the assistance itself: after the task reports goal 2 pending,
+/// the fixture force is the pending segment's, reached by a blend from the
+/// previous segment's force, with no step at the acquisition.
+#[test]
+fn intent_assistance_blends_to_the_next_segment_at_an_acquisition() {
+    use intent::core::assist::{path_fixture_force, ArbiterConfig, DEFAULT_BLEND_TIME};
+    use intent::sim::assisted::{AssistGeometry, IntentAssistance};
+    use intent::sim::builtin::builtin_model;
+
+    let scene = Scene::paper_default();
+    let g = AssistGeometry::of(&scene);
+    let (destination, home) = (g.path[2], g.path[3]);
+    let u = (home - destination) * (1.0 / (home - destination).norm());
+    // 6 mm from the destination along segment 2, 2 mm toward segment 1.
+    let p = destination + u * 0.006 + Vec2::new(0.0, 0.002);
+    let on_1 = path_fixture_force(p, &g.path[1..3], 500.0).unwrap();
+    let on_2 = path_fixture_force(p, &g.path[2..4], 500.0).unwrap();
+    assert!((on_1 - on_2).norm() > 0.5, "{on_1:?} {on_2:?}");
+    let dt = 1e-3;
+    let ticks = (DEFAULT_BLEND_TIME / dt).round() as usize;
+    let model = builtin_model().unwrap();
+    model
+        .with_views(|rm| {
+            let mut a = IntentAssistance::new(
+                rm,
+                model.recognizer().unwrap(),
+                ArbiterConfig::default(),
+                &scene,
+            )
+            .unwrap();
+            a.reset();
+            let mut f = Vec2::ZERO;
+            for _ in 0..3 * ticks {
+                a.task_progress(1);
+                f = a.force(0.0, p, Vec2::ZERO, FOLLOWING, dt);
+            }
+            assert!((f - on_1).norm() < 1e-9, "{f:?} {on_1:?}");
+            let largest_step = (0..3 * ticks)
+                .map(|_| {
+                    a.task_progress(2);
+                    let next = a.force(0.0, p, Vec2::ZERO, FOLLOWING, dt);
+                    let step = (next - f).norm();
+                    f = next;
+                    step
+                })
+                .fold(0.0, f64::max);
+            assert!((f - on_2).norm() < 1e-9, "{f:?} {on_2:?}");
+            let per_tick = (on_2 - on_1).norm() * dt / DEFAULT_BLEND_TIME;
+            assert!(
+                largest_step <= per_tick + 1e-12,
+                "{largest_step} > {per_tick}"
+            );
+        })
+        .unwrap();
 }

@@ -4,7 +4,8 @@
 //!
 //! Everything it does comes from what it perceives (the end-effector
 //! position, delayed by a visual feedback latency, and the task's
-//! "target acquired" events) and from its own plan. It never knows whether
+//! "target acquired" events; and, for effort only, the force it feels
+//! itself exert through the hand) and from its own plan. It never knows whether
 //! any assistance is on: assistance forces change the end-effector motion
 //! through the hand's impedance, the operator sees the result, and its
 //! speed, corrections and dwell success follow from that closed loop.
@@ -119,9 +120,12 @@
 //!   operator feels the stretch of its hand spring (equilibrium point minus
 //!   stylus position, i.e. the force it exerts, smoothed over
 //!   [`FELT_SMOOTHING`] so tremor and the transients of a movement are not
-//!   felt), and lets go of the part across its current movement (all of
-//!   it while it holds still) by moving its equilibrium toward the stylus
-//!   with time constant [`Subject::slack_time`]. Along the movement the
+//!   felt), and lets go of the part across its planned motion (the
+//!   direction of the superposed sub-movements' velocity; all of it while it
+//!   holds still) by moving its equilibrium toward the stylus with time
+//!   constant [`Subject::slack_time`]. The stylus position it feels is the
+//!   present one (proprioception, through the hand), not the delayed
+//!   position the planner sees. Along the movement the
 //!   stretch is what drives the hand forward, and it keeps that. A
 //!   controller that pays for effort does not keep pushing where the push
 //!   neither moves the hand nor is needed by the task (Todorov & Jordan 2002,
@@ -242,8 +246,11 @@ pub struct Subject {
     /// Time constant of the governor's perceived-deviation average, s.
     pub governor_time: f64,
     /// Time constant, s, with which the operator lets go of the force it
-    /// feels itself exert across its current movement (module docs,
-    /// "Effort"); 0, negative or not finite: never.
+    /// feels itself exert across its planned motion (module docs,
+    /// "Effort"); 0, negative or not finite: never. With the felt smoothing
+    /// [`FELT_SMOOTHING`] it makes a second-order loop with damping ratio
+    /// ½·√(slack_time / FELT_SMOOTHING): 0.79 at the default 0.5 s; values
+    /// well below [`FELT_SMOOTHING`] make the equilibrium ring.
     #[serde(default = "default_slack_time")]
     pub slack_time: f64,
 }
@@ -347,7 +354,8 @@ pub struct Command {
     pub force: Vec2,
     /// Ground-truth intent class of this step.
     pub label: usize,
-    /// The hand's equilibrium point (plan + noise + tremor), m.
+    /// The hand's equilibrium point (plan, moved by what the operator let go
+    /// of, + noise + tremor), m.
     pub equilibrium: Vec2,
 }
 
@@ -779,7 +787,6 @@ impl Operator {
         // The running sub-movement that contributes the largest planned
         // speed labels the step (ties go to the later one).
         let mut dominant: Option<(f64, usize)> = None;
-        let mut heading = Vec2::ZERO;
         for m in &self.active {
             let factor = factor_of(m);
             let rate = min_jerk_rate(m.tau) / (m.duration * factor);
@@ -788,7 +795,6 @@ impl Operator {
             let speed = m.displacement.norm() * rate;
             if dominant.is_none_or(|(v, _)| speed >= v) {
                 dominant = Some((speed, m.label));
-                heading = normalize(m.displacement).unwrap_or(Vec2::ZERO);
             }
         }
 
@@ -825,6 +831,9 @@ impl Operator {
             *axis = res.x;
         }
         let equilibrium = x_eq + self.drift + Vec2::new(tremor[0], tremor[1]);
+        // Across the planned motion (the superposed sub-movements' velocity):
+        // along it the stretch drives the hand; at rest, all of it.
+        let heading = normalize(v_eq).unwrap_or(Vec2::ZERO);
         self.let_go(equilibrium - sensed.position, heading);
         let force = (equilibrium - sensed.position) * self.subject.hand_stiffness
             + (v_eq - sensed.velocity) * self.subject.hand_damping;
@@ -837,9 +846,13 @@ impl Operator {
 
     /// Effort (module docs): smooths the felt hand-spring `stretch` (m) and
     /// lets go of its part across `heading` (the unit direction of the
-    /// dominant sub-movement; zero while holding still: all of it), by
-    /// moving the equilibrium's base toward the stylus.
+    /// planned motion; zero while holding still: all of it), by moving the
+    /// equilibrium's base toward the stylus. A non-finite stretch (a
+    /// non-finite stylus position) is not felt.
     fn let_go(&mut self, stretch: Vec2, heading: Vec2) {
+        if !stretch.is_finite() {
+            return;
+        }
         let smooth = 1.0 - (-self.dt / FELT_SMOOTHING).exp();
         self.felt += (stretch - self.felt) * smooth;
         let tau = self.subject.slack_time;
