@@ -26,18 +26,25 @@
 //!
 //! # The table's window
 //! The paper does not give the length of its "samples". The table uses W =
-//! 10 frames (16 + 9·8 = 88 samples, 0.88 s): the longest window that the
-//! stops hold (a dwell of 0.5 s, the feedback delay and the reaction time
-//! come to about 0.9 s; at W = 11 only the start at the origin is long
-//! enough, one stopping window per trial). Longer windows see more of a
-//! motion: over seeds 0–2, W = 8 gave 85.5–91.0 % at 500 windows per class
-//! and W = 10 gave 90.5–92.8 %. The curve ([`ExperimentConfig::window_lengths`])
-//! shows the price in decision latency.
+//! 10 frames (16 + 9·8 = 88 samples, 0.88 s). Stopping decides how long a
+//! window can be: the stops in the goals (dwell, feedback delay, reaction)
+//! hold no pure stopping window even at W = 8, so the stopping windows all
+//! come from the 1 s rest before the start ([`Subject::start_delay`]). At W
+//! = 10 that rest holds two windows per trial and 500 training windows take
+//! 250 trials, within [`ExperimentConfig::max_pool_trials`] (400); at W = 11
+//! it holds one, and 500 would take 500 trials. (A subject whose
+//! `start_delay` is below 0.88 s gives no stopping window at all:
+//! [`ExperimentError::NotEnoughWindows`].) Longer windows see more of a
+//! motion: over seeds 0–4, at 500 windows per class, W = 8 gave
+//! 87.2–91.9 % and W = 10 89.8–92.3 %. The curve
+//! ([`ExperimentConfig::window_lengths`]) shows the price in decision
+//! latency.
 //!
 //! # The deployed model
 //! The recogniser used online and in the assisted condition is trained
 //! apart from the table's models, for two reasons measured in the closed
-//! loop: (1) a window of W = 8 frames (0.72 s) made decisions 0.8 s late,
+//! loop: (1) windows of W = 8 or 10 frames (0.72 or 0.88 s) made decisions
+//! 0.67–0.75 s late (median, the curve on seed 0),
 //! longer than many motion phases, so the window curve's shorter
 //! [`ExperimentConfig::deployed_window`] (3 frames, 0.32 s; with the scene
 //! context below, 3 frames gave 1–7 points more in-loop accuracy than 4 on
@@ -487,7 +494,7 @@ impl MeanStd {
 pub struct RecognitionResult {
     /// Fraction of test windows classified correctly.
     pub accuracy: f64,
-    /// confusion[true][decided] counts (a window impossible under every class
+    /// confusion\[true\]\[decided\] counts (a window impossible under every class
     /// counts as stopping, the arbiter's no-force class).
     pub confusion: Vec<Vec<usize>>,
     /// Training windows per class actually used.
@@ -572,7 +579,7 @@ pub struct LatencySummary {
 pub struct OnlineSummary {
     /// Fraction of samples (from the first decision on) decided correctly.
     pub accuracy: f64,
-    /// confusion[label][decision] in samples.
+    /// confusion\[label\]\[decision\] in samples.
     pub confusion: Vec<Vec<usize>>,
     /// Trials evaluated.
     pub trials: usize,
@@ -604,9 +611,9 @@ pub struct DataSummary {
     pub train_trials: usize,
     /// Unassisted test trials simulated.
     pub test_trials: usize,
-    /// Non-straddling windows per class in the training trials (deployed W).
+    /// Non-straddling windows per class in the training trials (the table's W).
     pub train_pool_per_class: Vec<usize>,
-    /// Non-straddling windows per class in the test trials (deployed W).
+    /// Non-straddling windows per class in the test trials (the table's W).
     pub test_pool_per_class: Vec<usize>,
     /// Test windows per class used.
     pub test_per_class: usize,
@@ -654,7 +661,7 @@ pub struct Summary {
     pub seed: u64,
     /// Class names in index order.
     pub classes: Vec<String>,
-    /// recognition[codebook size][`train_<n>`].
+    /// recognition\[codebook size\]\[`train_<n>`\].
     pub recognition: BTreeMap<String, BTreeMap<String, RecognitionResult>>,
     /// Assistance trials.
     pub assistance: AssistanceSummary,
