@@ -1,13 +1,12 @@
 //! End to end: simulate unassisted trials, cut labelled windows, train the
 //! model, classify held-out windows, then run an assisted trial with it.
 
-use intent::sim::assisted::IntentAssistance;
+use super::util::with_assistance;
 use intent::sim::model::{train, IntentModel, TrainSettings, TrainingWindow};
 use intent::sim::operator::Subject;
 use intent::sim::scene::Scene;
 use intent::sim::trial::{run_trial, NoAssistance, TrialConfig};
 use intent::sim::windows::{cut_windows, WindowSpec};
-use intent_core::assist::ArbiterConfig;
 use intent_core::hmm::DEFAULT_CLASS_NAMES;
 
 fn windows_of(
@@ -78,18 +77,9 @@ fn trained_model_beats_chance_and_assists_a_trial() {
         ..TrialConfig::default()
     };
     let free = run_trial(&scene, subject, &mut NoAssistance, &config, 7).unwrap();
-    let assisted = model
-        .with_views(|rm| {
-            let mut a = IntentAssistance::new(
-                rm,
-                model.recognizer().unwrap(),
-                ArbiterConfig::default(),
-                &scene,
-            )
-            .unwrap();
-            run_trial(&scene, subject, &mut a, &config, 7).unwrap()
-        })
-        .unwrap();
+    let assisted = with_assistance(&model, &scene, |a| {
+        run_trial(&scene, subject, a, &config, 7).unwrap()
+    });
     eprintln!("free: {:?}\nassisted: {:?}", free.metrics, assisted.metrics);
     assert!(assisted.metrics.completed);
     assert!(assisted.metrics.peak_assistance_force <= 3.3);

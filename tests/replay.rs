@@ -2,13 +2,12 @@
 //! recogniser input and decisions; the reference modes; the timeline
 //! arithmetic against hand-counted cases; the built-in model regenerates.
 
-use intent::core::assist::ArbiterConfig;
+use super::util::with_assistance;
 use intent::core::Vec2;
 use intent::log::{self, StreamOptions};
 use intent::replay::{
     self, ReferenceMode, References, ReplayOptions, ReplayScene, SceneSource, Timeline,
 };
-use intent::sim::assisted::IntentAssistance;
 use intent::sim::builtin::{self, BUILTIN_MODEL_JSON, DEFAULT_SIM_TRIALS};
 use intent::sim::model::TrainSettings;
 use intent::sim::operator::Subject;
@@ -25,26 +24,17 @@ fn live_trial(
     let scene = Scene::paper_default();
     let model = builtin::builtin_model().unwrap();
     let config = TrialConfig::default();
-    model
-        .with_views(|rm| {
-            let mut a = IntentAssistance::new(
-                rm,
-                model.recognizer().unwrap(),
-                ArbiterConfig::default(),
-                &scene,
-            )
-            .unwrap();
-            let r = run_trial(
-                &scene,
-                &Subject::paper_subjects()[subject],
-                &mut a,
-                &config,
-                seed,
-            )
-            .unwrap();
-            (r, a.log)
-        })
-        .unwrap()
+    with_assistance(&model, &scene, |a| {
+        let r = run_trial(
+            &scene,
+            &Subject::paper_subjects()[subject],
+            a,
+            &config,
+            seed,
+        )
+        .unwrap();
+        (r, std::mem::take(&mut a.log))
+    })
 }
 
 fn bits(v: &[f64]) -> Vec<u64> {

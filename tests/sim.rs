@@ -839,8 +839,9 @@ fn fixture_follows_the_pending_segment() {
 /// previous segment's force, with no step at the acquisition.
 #[test]
 fn intent_assistance_blends_to_the_next_segment_at_an_acquisition() {
-    use intent::core::assist::{path_fixture_force, ArbiterConfig, DEFAULT_BLEND_TIME};
-    use intent::sim::assisted::{AssistGeometry, IntentAssistance};
+    use super::util::with_assistance;
+    use intent::core::assist::{path_fixture_force, DEFAULT_BLEND_TIME};
+    use intent::sim::assisted::AssistGeometry;
     use intent::sim::builtin::builtin_model;
 
     let scene = Scene::paper_default();
@@ -855,37 +856,28 @@ fn intent_assistance_blends_to_the_next_segment_at_an_acquisition() {
     let dt = 1e-3;
     let ticks = (DEFAULT_BLEND_TIME / dt).round() as usize;
     let model = builtin_model().unwrap();
-    model
-        .with_views(|rm| {
-            let mut a = IntentAssistance::new(
-                rm,
-                model.recognizer().unwrap(),
-                ArbiterConfig::default(),
-                &scene,
-            )
-            .unwrap();
-            a.reset();
-            let mut f = Vec2::ZERO;
-            for _ in 0..3 * ticks {
-                a.task_progress(1);
-                f = a.force(0.0, p, Vec2::ZERO, FOLLOWING, dt);
-            }
-            assert!((f - on_1).norm() < 1e-9, "{f:?} {on_1:?}");
-            let largest_step = (0..3 * ticks)
-                .map(|_| {
-                    a.task_progress(2);
-                    let next = a.force(0.0, p, Vec2::ZERO, FOLLOWING, dt);
-                    let step = (next - f).norm();
-                    f = next;
-                    step
-                })
-                .fold(0.0, f64::max);
-            assert!((f - on_2).norm() < 1e-9, "{f:?} {on_2:?}");
-            let per_tick = (on_2 - on_1).norm() * dt / DEFAULT_BLEND_TIME;
-            assert!(
-                largest_step <= per_tick + 1e-12,
-                "{largest_step} > {per_tick}"
-            );
-        })
-        .unwrap();
+    with_assistance(&model, &scene, |a| {
+        a.reset();
+        let mut f = Vec2::ZERO;
+        for _ in 0..3 * ticks {
+            a.task_progress(1);
+            f = a.force(0.0, p, Vec2::ZERO, FOLLOWING, dt);
+        }
+        assert!((f - on_1).norm() < 1e-9, "{f:?} {on_1:?}");
+        let largest_step = (0..3 * ticks)
+            .map(|_| {
+                a.task_progress(2);
+                let next = a.force(0.0, p, Vec2::ZERO, FOLLOWING, dt);
+                let step = (next - f).norm();
+                f = next;
+                step
+            })
+            .fold(0.0, f64::max);
+        assert!((f - on_2).norm() < 1e-9, "{f:?} {on_2:?}");
+        let per_tick = (on_2 - on_1).norm() * dt / DEFAULT_BLEND_TIME;
+        assert!(
+            largest_step <= per_tick + 1e-12,
+            "{largest_step} > {per_tick}"
+        );
+    });
 }

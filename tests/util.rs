@@ -1,8 +1,12 @@
 //! Shared helpers for the tests: seeded random data from an RNG independent
-//! of the one inside the core.
+//! of the one inside the core, and the simulator's intent-aware assistance.
 
 #![allow(dead_code)]
 
+use intent::core::assist::ArbiterConfig;
+use intent::sim::assisted::IntentAssistance;
+use intent::sim::model::IntentModel;
+use intent::sim::scene::Scene;
 use rand::rngs::StdRng;
 use rand::{Rng, SeedableRng};
 
@@ -19,4 +23,25 @@ pub fn uniform_f32(rng: &mut StdRng, n: usize, lo: f32, hi: f32) -> Vec<f32> {
 /// `n` uniform values in [lo, hi).
 pub fn uniform_f64(rng: &mut StdRng, n: usize, lo: f64, hi: f64) -> Vec<f64> {
     (0..n).map(|_| rng.random_range(lo..hi)).collect()
+}
+
+/// Runs `f` with the intent-aware assistance of `model` over `scene` and the
+/// default arbiter (the recogniser's views live only inside `f`).
+pub fn with_assistance<R>(
+    model: &IntentModel,
+    scene: &Scene,
+    f: impl FnOnce(&mut IntentAssistance<'_, '_>) -> R,
+) -> R {
+    model
+        .with_views(|rm| {
+            let mut a = IntentAssistance::new(
+                rm,
+                model.recognizer().unwrap(),
+                ArbiterConfig::default(),
+                scene,
+            )
+            .unwrap();
+            f(&mut a)
+        })
+        .unwrap()
 }
