@@ -268,14 +268,23 @@ impl Subject {
     /// Hand stiffness 150 N/m: a light precision grip on a stylus, below the
     /// few hundred N/m of a braced arm holding a handle (Mussa-Ivaldi, Hogan
     /// & Bizzi 1985), which are an upper bound. The wander (drift_noise
-    /// 0.15 √s, drift_time 4 s, smoothed over 0.15 s) and the Fitts slope
-    /// (0.675 s/bit) were set in the experiment's tuning (README): a rougher,
-    /// faster-leaking wander made following windows look like detours and
-    /// held recognition near 80 %. With the governor pacing movements
-    /// continuously (session 2), its time constant is 1 s (0.5 s gave
-    /// 2 points lower window accuracy; a gain of 3 lowered it by 6 points),
-    /// and the operator wants to be within 45 % of a goal's radius (3.6 mm of
-    /// 8 mm) before it holds still.
+    /// 0.15 √s, drift_time 4 s, smoothed over [`DRIFT_SMOOTHING`]) and the
+    /// Fitts slope (0.675 s/bit) were set in the experiment's tuning
+    /// (README): a rougher, faster-leaking wander made following windows look
+    /// like detours and held recognition near 80 %.
+    ///
+    /// The governor averages the perceived deviation over 3 s, about one
+    /// path segment, so its pace follows the error the operator has been
+    /// making on this and the last segment rather than the swing of each
+    /// reach, and its gain is 4 (g = 2 at a quarter of the path tolerance,
+    /// 3.75 mm): the speed of steering through a tunnel is proportional to
+    /// its width (Accot & Zhai 1997), and people keep their speed down while
+    /// they see themselves miss. With the 1 s average of earlier versions a
+    /// gain above 2 made the pace swing within a reach and cost 4–10 points
+    /// of held-out window accuracy; averaged over 3 s, gain 4 costs about one.
+    /// The operator wants to be within 30 % of a goal's radius (2.4 mm of
+    /// 8 mm) before it holds still, the care of the paper's expert user, and
+    /// that also sets the Fitts width of its homing reach.
     pub fn base(name: &str) -> Self {
         Subject {
             name: name.to_string(),
@@ -296,11 +305,11 @@ impl Subject {
             tremor_amplitude: 0.15e-3,
             tremor_frequency: 10.0,
             path_tolerance: 0.015,
-            target_margin: 0.45,
+            target_margin: 0.3,
             obstacle_margin: 0.010,
             align_distance: 0.015,
-            governor_gain: 2.0,
-            governor_time: 1.0,
+            governor_gain: 4.0,
+            governor_time: 3.0,
             slack_time: default_slack_time(),
         }
     }
@@ -544,12 +553,19 @@ struct Resonator {
 }
 
 /// Time constant of the stage that smooths the wander, s. It removes the
-/// white-noise roughness of the walk above about 1 Hz without changing its
+/// white-noise roughness of the walk above about 0.4 Hz without changing its
 /// slow course: reaching deviations are smooth, low-frequency departures
-/// from the straight line, not a jitter of lateral velocity. (At 50 ms the
-/// wander's lateral velocity was about the forward speed itself, so
-/// following looked like the sideways motion of a detour.)
-const DRIFT_SMOOTHING: f64 = 0.15;
+/// from the straight line (hand paths are straight or gently curved: Morasso
+/// 1981, Exp. Brain Res. 42; Flash & Hogan 1985), at most about one sideways
+/// swing over a 1–2 s reach, not a jitter of lateral velocity. A walk of
+/// increment intensity σ·v smoothed over τ has a lateral velocity of RMS
+/// σ·v/√(2τ) per axis: 0.17 of the forward speed at τ = 0.4 s, against 0.27
+/// at the earlier 0.15 s and about the forward speed itself at 50 ms, where
+/// following looked like the sideways motion of a detour. Its position
+/// wander (set by the leak) is hardly changed: unassisted path error moved
+/// by under 0.5 mm, and held-out window accuracy rose from 89–92 % to
+/// 93–98 % over seeds 0–9 (the README's tuning notes).
+const DRIFT_SMOOTHING: f64 = 0.4;
 
 /// Time constant, s, of the smoothing of the felt hand-spring stretch
 /// ([`Subject::slack_time`]): slower than tremor (8–12 Hz) and the rise of a
