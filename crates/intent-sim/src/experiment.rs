@@ -108,13 +108,20 @@
 //! 100 N/m and reaches 30 mm beyond the target (it must catch the hand at
 //! the start of the homing reach, 15–25 mm out, or the drift the fixture had
 //! been holding is released there), with an 8 mm central ramp so its centre
-//! stiffness stays below the device's ~500 N/m. The obstacle field keeps the
-//! paper's 20 N/m but reaches 20 mm beyond the obstacle (35 mm radius), so
-//! the fixture is off over the whole detour (the operator's detour runs at
-//! 30 mm from the centre; a fixture switched back on there pulls the hand
-//! toward the obstacle) but stays on along the first and last segments,
-//! which pass 38 mm from the obstacle's centre (at 40 mm the fixture was off
-//! over a third of them). The path error leaves out that same 35 mm radius.
+//! stiffness stays below the device's ~500 N/m. The obstacle field is
+//! 200 N/m and reaches 20 mm beyond the obstacle (35 mm radius), so it
+//! pushes 3 N at contact (end-effector touching, 20 mm from the centre),
+//! just under a Touch's 3.3 N peak. Contacts happen where the superposed
+//! sub-movements of the detour cut the corner at the top of its arc; at the
+//! paper's 20 N/m the field pushed 0.3 N there, a 2 mm deflection of the
+//! hand, and oracle-assisted trials touched the obstacle as often as
+//! unassisted ones (0.23 per trial both, 80 trials of the throw-away probe;
+//! 0.12 at 100 N/m, 0.03 at 200 N/m). The field radius makes the fixture
+//! off over the whole detour (the operator's detour runs at 30 mm from the
+//! centre; a fixture switched back on there pulls the hand toward the
+//! obstacle) but on along the first and last segments, which pass 38 mm
+//! from the obstacle's centre (at 40 mm the fixture was off over a third of
+//! them). The path error leaves out that same 35 mm radius.
 //!
 //! Everything is deterministic for a seed: each trial has its own seed, rayon
 //! collects results in input order, and training is sequential per model.
@@ -219,7 +226,9 @@ pub struct ExperimentConfig {
     pub max_pool_trials: usize,
     /// Fewest test trials (the online evaluation runs over all of them).
     pub min_test_trials: usize,
-    /// Assistance trials per subject and condition.
+    /// Assistance trials per subject and condition (default 40: with 20 the
+    /// standard error of a subject's time change was about 2.5 points, as
+    /// large as the margin to the 25 % target).
     pub assist_trials: usize,
     /// The arbiter of the assisted and oracle conditions.
     pub arbiter: ArbiterConfig,
@@ -253,7 +262,7 @@ impl Default for ExperimentConfig {
             pool_batch: 16,
             max_pool_trials: 400,
             min_test_trials: 16,
-            assist_trials: 20,
+            assist_trials: 40,
             arbiter,
             window_lengths: vec![3, 4, 6, 8, 10],
             curve_train_per_class: 200,
@@ -383,15 +392,16 @@ pub fn default_train_settings() -> TrainSettings {
 /// The arbiter of the experiment's assisted and oracle conditions: the
 /// paper's fixture (500 N/m, §4.1), a target field of 100 N/m reaching 30 mm
 /// beyond the target (38 mm radius) with an 8 mm central ramp (centre
-/// stiffness k·r/ε = 475 N/m, below the Touch's ~500 N/m), and the paper's
-/// 20 N/m obstacle field reaching 20 mm beyond the obstacle (35 mm radius,
-/// also where the fixture is off). Why not the paper's fields: see the
-/// module docs ("Assistance settings").
+/// stiffness k·r/ε = 475 N/m, below the Touch's ~500 N/m), and a 200 N/m
+/// obstacle field reaching 20 mm beyond the obstacle (35 mm radius, also
+/// where the fixture is off; 3 N at contact). Why not the paper's 20 N/m
+/// fields: see the module docs ("Assistance settings").
 pub fn default_arbiter() -> ArbiterConfig {
     let mut a = ArbiterConfig::default();
     a.target_field.stiffness = 100.0;
     a.target_field.margin = 0.030;
     a.target_field.core_radius = 0.008;
+    a.obstacle_field.stiffness = 200.0;
     a.obstacle_field.margin = 0.020;
     a
 }
@@ -639,7 +649,9 @@ pub struct SettingsSummary {
     pub deployed_assisted_trials: usize,
     /// Scene context of the deployed recogniser's decision.
     pub deployed_context: DeployedContext,
-    /// Assistance trials per subject and condition.
+    /// Assistance trials per subject and condition (default 40: with 20 the
+    /// standard error of a subject's time change was about 2.5 points, as
+    /// large as the margin to the 25 % target).
     pub assist_trials: usize,
     /// Recognition sample period, s.
     pub sample_period_s: f64,
