@@ -45,10 +45,13 @@
 //! apart from the table's models, for two reasons measured in the closed
 //! loop: (1) windows of W = 8 or 10 frames (0.72 or 0.88 s) made decisions
 //! 0.67–0.75 s late (median, the curve on seed 0),
-//! longer than many motion phases, so the window curve's shorter
-//! [`ExperimentConfig::deployed_window`] (3 frames, 0.32 s; with the scene
-//! context below, 3 frames gave 1–7 points more in-loop accuracy than 4 on
-//! seeds 0–3) with a shorter hysteresis is deployed; (2) assisted motion differs from unassisted
+//! longer than many motion phases, so the window curve's shortest
+//! [`ExperimentConfig::deployed_window`] (2 frames, 0.24 s) with a shorter
+//! hysteresis is deployed: with the scene context below it decided
+//! 40 ms sooner (median) than 3 frames and gave the same online accuracy,
+//! and the assisted time change came 1–2 points nearer the oracle's on
+//! seeds 0–16 (3 frames had given 1–7 points more in-loop accuracy than 4
+//! on seeds 0–3); (2) assisted motion differs from unassisted
 //! motion (the fixture takes out most of the orthogonal velocity), and a
 //! model trained only on unassisted windows decided "aligning" or
 //! "avoiding" for most of the assisted following (in-loop accuracy about
@@ -71,17 +74,17 @@
 //! avoiding only within the obstacle field, where those laws act at all).
 //! Velocity alone could not tell the end of a transport reach from the
 //! homing reach into a goal, or the top of the detour arc from straight
-//! following (W = 3 windows see 0.32 s of motion). The arbiter, too, sees
+//! following (W = 2 windows see 0.24 s of motion). The arbiter, too, sees
 //! only the pending goal as a target and the path segment into it as the
 //! fixture's path ([`AssistGeometry::pending_view`]): a goal already
 //! acquired would pull the hand back as it leaves, and the whole polyline's
 //! fixture pulled a hand leaving the destination onto the segment it had
 //! just finished (they meet at 32°).
 //! Measured on seed 0 (online accuracy; in-loop accuracy; assisted path
-//! error and time change over the four subjects): velocity alone 65.5 %,
-//! 49–53 %, −33…−45 %, −15…−18 %; the gate alone 72.1 %, 70–72 %,
-//! −54…−60 %, −20…−27 %; the table alone 76.7 %, 70–71 %, −46…−52 %,
-//! −20…−26 %; both 79.6 %, 77–78 %, −56…−60 %, −23…−30 %.
+//! error and time change over the four subjects): velocity alone 75.4 %,
+//! 58–59 %, −36…−41 %, −19…−24 %; the gate alone 80.4 %, 73–75 %,
+//! −55…−59 %, −26…−30 %; the table alone 82.2 %, 70–74 %, −43…−51 %,
+//! −24…−29 %; both 84.8 %, 77–79 %, −51…−59 %, −27…−33 %.
 //!
 //! # Online evaluation
 //! The deployed model runs sample by sample over every
@@ -255,7 +258,7 @@ impl Default for ExperimentConfig {
             train_sizes: vec![200, 500],
             test_per_class: 200,
             deployed_codebook: 32,
-            deployed_window: 3,
+            deployed_window: 2,
             deployed_hysteresis_s: 0.08,
             deployed_context: DeployedContext::LearnedAndGate(ContextPrior::default()),
             deployed_assisted_trials: 32,
@@ -264,7 +267,7 @@ impl Default for ExperimentConfig {
             min_test_trials: 16,
             assist_trials: 40,
             arbiter,
-            window_lengths: vec![3, 4, 6, 8, 10],
+            window_lengths: vec![2, 3, 4, 6, 8, 10],
             curve_train_per_class: 200,
             quick: false,
         }
