@@ -1,8 +1,11 @@
 //! The simulator: scene files, the device, the synthetic operator, the
 //! closed-loop trial and labelled windows.
 
+use intent::core::assist::ArbiterConfig;
 use intent::core::geometry::{closest_point_on_polyline, closest_point_on_segment, Vec2, Vector};
+use intent::sim::assisted::IntentAssistance;
 use intent::sim::device::{Device, DeviceParams, CONTACT_TOLERANCE};
+use intent::sim::experiment::{default_arbiter, default_trial};
 use intent::sim::operator::{
     fitts_time, min_jerk, min_jerk_rate, plan_segment, Operator, Sensed, Subject, ALIGNING,
     AVOIDING, FELT_SMOOTHING, FOLLOWING, NUM_CLASSES, STOPPING,
@@ -880,4 +883,60 @@ fn intent_assistance_blends_to_the_next_segment_at_an_acquisition() {
             "{largest_step} > {per_tick}"
         );
     });
+}
+
+/// Contacts over `n` trials (subjects in turn, seeds 0..n) with the
+/// arbiter fed the ground-truth label (`None`: no assistance).
+fn oracle_contacts(arbiter: Option<ArbiterConfig>, n: u64) -> usize {
+    let scene = Scene::paper_default();
+    let subjects = Subject::paper_subjects();
+    let model = intent::sim::builtin::builtin_model().unwrap();
+    let config = TrialConfig {
+        oracle_labels: true,
+        ..default_trial(&scene, &default_arbiter())
+    };
+    model
+        .with_views(|rm| {
+            (0..n)
+                .map(|seed| {
+                    let subject = &subjects[(seed % 4) as usize];
+                    let r = match arbiter {
+                        None => run_trial(&scene, subject, &mut NoAssistance, &config, seed),
+                        Some(a) => {
+                            let mut assist =
+                                IntentAssistance::new(rm, model.recognizer().unwrap(), a, &scene)
+                                    .unwrap();
+                            run_trial(&scene, subject, &mut assist, &config, seed)
+                        }
+                    };
+                    r.unwrap().metrics.contacts
+                })
+                .sum()
+        })
+        .unwrap()
+}
+
+#[test]
+fn the_experiments_obstacle_field_keeps_the_hand_off_the_obstacle() {
+    // The detour's superposed sub-movements cut the corner at the top of
+    // the arc; the experiment's 200 N/m field pushes 3 N at contact, the
+    // paper's 20 N/m only 0.3 N (a 2 mm deflection of a 150 N/m hand).
+    let n = 40;
+    let unassisted = oracle_contacts(None, n);
+    let experiment = oracle_contacts(Some(default_arbiter()), n);
+    let mut paper = default_arbiter();
+    paper.obstacle_field.stiffness = 20.0;
+    let papers_field = oracle_contacts(Some(paper), n);
+    assert!(
+        unassisted >= 5,
+        "the task should be hard: {unassisted} contacts"
+    );
+    assert!(
+        4 * experiment <= unassisted,
+        "experiment's field {experiment} vs none {unassisted}"
+    );
+    assert!(
+        2 * experiment < papers_field,
+        "experiment's field {experiment} vs the paper's {papers_field}"
+    );
 }
