@@ -149,6 +149,47 @@ fn the_default_experiment_has_the_papers_sets() {
 }
 
 #[test]
+fn the_default_experiment_meets_the_issues_targets_on_seed_0() {
+    // The whole default run (about 14 s in release): the recognition table
+    // (86 % at 200 windows per class, 92 % at 500) and, for every subject,
+    // assistance cutting path error by 40 % and time by 25 % with fewer
+    // obstacle contacts. A regression guard on the tuned operator and
+    // settings; other seeds are measured in the README.
+    let summary = run_experiment(&ExperimentConfig::default(), &|_| {})
+        .unwrap()
+        .summary;
+    for (codebook, by_size) in &summary.recognition {
+        let at = |n: &str| by_size[n].accuracy;
+        assert!(
+            at("train_200") >= 0.86,
+            "codebook {codebook}: {}",
+            at("train_200")
+        );
+        assert!(
+            at("train_500") >= 0.92,
+            "codebook {codebook}: {}",
+            at("train_500")
+        );
+    }
+    for s in &summary.assistance.subjects {
+        let (u, a) = (&s.unassisted, &s.assisted);
+        assert_eq!(u.completed, u.trials);
+        assert_eq!(a.completed, a.trials);
+        let error = 1.0 - a.path_error_mm.mean / u.path_error_mm.mean;
+        let time = 1.0 - a.time_s.mean / u.time_s.mean;
+        assert!(error >= 0.40, "subject {}: path error change {error}", s.id);
+        assert!(time >= 0.25, "subject {}: time change {time}", s.id);
+        assert!(
+            a.contacts < u.contacts,
+            "subject {}: contacts {} vs {}",
+            s.id,
+            a.contacts,
+            u.contacts
+        );
+    }
+}
+
+#[test]
 fn labels_cover_all_four_classes_and_seeds_differ() {
     let a = quick_summary(11);
     for (c, &share) in a.data.label_share.iter().enumerate() {
