@@ -3,7 +3,6 @@
 
 use intent::core::assist::ArbiterConfig;
 use intent::core::geometry::{closest_point_on_polyline, closest_point_on_segment, Vec2, Vector};
-use intent::sim::assisted::IntentAssistance;
 use intent::sim::device::{Device, DeviceParams, CONTACT_TOLERANCE};
 use intent::sim::experiment::{default_arbiter, default_trial};
 use intent::sim::operator::{
@@ -890,30 +889,28 @@ fn intent_assistance_blends_to_the_next_segment_at_an_acquisition() {
 fn oracle_contacts(arbiter: Option<ArbiterConfig>, n: u64) -> usize {
     let scene = Scene::paper_default();
     let subjects = Subject::paper_subjects();
-    let model = intent::sim::builtin::builtin_model().unwrap();
     let config = TrialConfig {
         oracle_labels: true,
         ..default_trial(&scene, &default_arbiter())
     };
-    model
-        .with_views(|rm| {
-            (0..n)
-                .map(|seed| {
-                    let subject = &subjects[(seed % 4) as usize];
-                    let r = match arbiter {
-                        None => run_trial(&scene, subject, &mut NoAssistance, &config, seed),
-                        Some(a) => {
-                            let mut assist =
-                                IntentAssistance::new(rm, model.recognizer().unwrap(), a, &scene)
-                                    .unwrap();
-                            run_trial(&scene, subject, &mut assist, &config, seed)
-                        }
-                    };
-                    r.unwrap().metrics.contacts
-                })
-                .sum()
-        })
-        .unwrap()
+    let contacts = |assistance: &mut dyn Assistance| -> usize {
+        (0..n)
+            .map(|seed| {
+                let subject = &subjects[(seed % 4) as usize];
+                run_trial(&scene, subject, assistance, &config, seed)
+                    .unwrap()
+                    .metrics
+                    .contacts
+            })
+            .sum()
+    };
+    match arbiter {
+        None => contacts(&mut NoAssistance),
+        Some(a) => {
+            let model = intent::sim::builtin::builtin_model().unwrap();
+            super::util::with_assistance_of(&model, &scene, a, |assist| contacts(assist))
+        }
+    }
 }
 
 #[test]

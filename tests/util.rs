@@ -32,15 +32,20 @@ pub fn with_assistance<R>(
     scene: &Scene,
     f: impl FnOnce(&mut IntentAssistance<'_, '_>) -> R,
 ) -> R {
+    with_assistance_of(model, scene, ArbiterConfig::default(), f)
+}
+
+/// [`with_assistance`] with the arbiter `arbiter`.
+pub fn with_assistance_of<R>(
+    model: &IntentModel,
+    scene: &Scene,
+    arbiter: ArbiterConfig,
+    f: impl FnOnce(&mut IntentAssistance<'_, '_>) -> R,
+) -> R {
     model
         .with_views(|rm| {
-            let mut a = IntentAssistance::new(
-                rm,
-                model.recognizer().unwrap(),
-                ArbiterConfig::default(),
-                scene,
-            )
-            .unwrap();
+            let mut a =
+                IntentAssistance::new(rm, model.recognizer().unwrap(), arbiter, scene).unwrap();
             f(&mut a)
         })
         .unwrap()
