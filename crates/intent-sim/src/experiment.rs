@@ -44,7 +44,7 @@
 //! The recogniser used online and in the assisted condition is trained
 //! apart from the table's models, for two reasons measured in the closed
 //! loop: (1) windows of W = 8 or 10 frames (0.72 or 0.88 s) made decisions
-//! 0.67–0.75 s late (median, the curve on seed 0),
+//! 0.63–0.71 s late (median, the curve on seed 0),
 //! longer than many motion phases, so the window curve's shortest
 //! [`ExperimentConfig::deployed_window`] (2 frames, 0.24 s) with a shorter
 //! hysteresis is deployed: with the scene context below it decided
