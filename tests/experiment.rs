@@ -4,7 +4,7 @@
 use std::path::Path;
 use std::process::Command;
 
-use intent::sim::experiment::{run_experiment, ExperimentConfig, Summary};
+use intent::sim::experiment::{paper, run_experiment, ExperimentConfig, Summary};
 use serde_json::Value;
 
 /// The summary of a `--quick` run with `seed`, in process.
@@ -161,12 +161,12 @@ fn the_default_experiment_meets_the_issues_targets_on_seed_0() {
     for (codebook, by_size) in &summary.recognition {
         let at = |n: &str| by_size[n].accuracy;
         assert!(
-            at("train_200") >= 0.86,
+            at("train_200") >= paper::ACCURACY_200,
             "codebook {codebook}: {}",
             at("train_200")
         );
         assert!(
-            at("train_500") >= 0.92,
+            at("train_500") >= paper::ACCURACY_500,
             "codebook {codebook}: {}",
             at("train_500")
         );

@@ -652,9 +652,7 @@ pub struct SettingsSummary {
     pub deployed_assisted_trials: usize,
     /// Scene context of the deployed recogniser's decision.
     pub deployed_context: DeployedContext,
-    /// Assistance trials per subject and condition (default 40: with 20 the
-    /// standard error of a subject's time change was about 2.5 points, as
-    /// large as the margin to the 25 % target).
+    /// Assistance trials per subject and condition.
     pub assist_trials: usize,
     /// Recognition sample period, s.
     pub sample_period_s: f64,
