@@ -3,6 +3,8 @@
 mod common;
 pub mod demo;
 pub mod inspect;
+#[cfg(feature = "live")]
+pub mod live;
 pub mod replay;
 pub mod sim;
 pub mod train;
@@ -37,5 +39,7 @@ pub fn run(cli: Cli) -> anyhow::Result<Outcome> {
         Command::Sim(args) => sim::run(&args),
         Command::Train(args) => train::run(&args),
         Command::Replay(args) => replay::run(&args),
+        #[cfg(feature = "live")]
+        Command::Live(args) => live::run(&args),
     }
 }

@@ -1,0 +1,398 @@
+//! The ROS 2 side: one node (ros2-client on RustDDS) with the pose
+//! subscription, the force publisher and the decision publishers, and the
+//! QoS of each.
+//!
+//! - Pose: BestEffort, KeepLast(1), volatile: a late pose is worth nothing,
+//!   the newest one is all the loop wants.
+//! - Force: Reliable, KeepLast(1), volatile: matches the drivers' depth-1
+//!   subscriptions, and RustDDS drops samples written before a match
+//!   (RustDDS issue #25), so the session waits for the match first.
+//! - Decision (`std_msgs/String`, the class name or `undecided`) and
+//!   posterior (`std_msgs/Float64MultiArray`, one value per class in the
+//!   model's order, dimension label `class`): Reliable, KeepLast(10).
+
+use std::net::IpAddr;
+
+use ros2_client::dds::rustdds::DomainParticipantBuilder;
+use ros2_client::{
+    Context, MessageTypeName, Name, Node, NodeName, NodeOptions, Publisher, QosProfile,
+    Subscription,
+    qos::{Durability, History, WhenFull},
+};
+
+use crate::input::{Frame, InputError, PoseKind, PoseSample};
+use crate::msg::{
+    self, Float64MultiArray, Header, MultiArrayDimension, MultiArrayLayout, OmniFeedback,
+    OmniState, PoseStamped, StringMsg, Time, TwistStamped, TypeName, Vector3, Wrench,
+    WrenchStamped,
+};
+
+/// Which message the force topic carries.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum ForceKind {
+    /// `geometry_msgs/WrenchStamped` (stamp: the answered pose's).
+    WrenchStamped,
+    /// `omni_msgs/OmniFeedback` (the `omni_common` drivers' `force_feedback`).
+    OmniFeedback,
+}
+
+/// Why the ROS 2 side failed.
+#[derive(Debug, thiserror::Error)]
+pub enum NodeError {
+    /// A topic name is not a valid ROS 2 name.
+    #[error("`{0}` is not a valid ROS 2 topic name (e.g. /phantom/pose)")]
+    TopicName(String),
+    /// RustDDS or ros2-client refused to create an entity.
+    #[error("creating the ROS 2 {what} failed: {detail}")]
+    Create {
+        /// Which entity.
+        what: &'static str,
+        /// The library's message.
+        detail: String,
+    },
+    /// Reading the pose topic failed for a reason other than a bad payload.
+    #[error("reading the pose topic failed: {0}")]
+    Read(String),
+}
+
+fn create_err(what: &'static str) -> impl FnOnce(ros2_client::CreateError) -> NodeError {
+    move |e| NodeError::Create {
+        what,
+        detail: e.to_string(),
+    }
+}
+
+/// `/a/b/c` as ros2-client's namespace and base name (`/a/b`, `c`).
+fn topic_name(topic: &str) -> Result<Name, NodeError> {
+    let bad = || NodeError::TopicName(topic.to_string());
+    let (ns, base) = topic.rsplit_once('/').ok_or_else(bad)?;
+    let ns = if ns.is_empty() { "/" } else { ns };
+    Name::new(ns, base).map_err(|_| bad())
+}
+
+fn type_name(t: TypeName) -> MessageTypeName {
+    MessageTypeName::new(t.package, t.name)
+}
+
+const POSE_QOS: QosProfile = QosProfile::subscription_default()
+    .reliability_best_effort()
+    .durability(Durability::Volatile)
+    .history(History::KeepLast { depth: 1 });
+
+const FORCE_QOS: QosProfile = QosProfile::publisher_default()
+    .reliability_reliable(WhenFull::DEFAULT)
+    .durability(Durability::Volatile)
+    .history(History::KeepLast { depth: 1 });
+
+const DECISION_QOS: QosProfile = QosProfile::publisher_default()
+    .reliability_reliable(WhenFull::DEFAULT)
+    .durability(Durability::Volatile)
+    .history(History::KeepLast { depth: 10 });
+
+/// The pose subscription of one of the supported types.
+pub enum PoseSubscription {
+    /// `PoseStamped`.
+    Pose(Subscription<PoseStamped>),
+    /// `TwistStamped`.
+    Twist(Subscription<TwistStamped>),
+    /// `OmniState`.
+    Omni(Subscription<OmniState>),
+}
+
+/// A pose taken from the topic: the sample (or why it is bad) and the
+/// frame of its header.
+pub type Taken = (Result<PoseSample, InputError>, String);
+
+impl PoseSubscription {
+    /// The next pose, if one is waiting.
+    ///
+    /// # Errors
+    /// [`NodeError::Read`] when the reader itself fails; a payload that does
+    /// not decode is an `Ok` with [`InputError::Decode`].
+    pub fn take(&self, frame: &Frame) -> Result<Option<Taken>, NodeError> {
+        fn one<M: 'static + serde::de::DeserializeOwned>(
+            sub: &Subscription<M>,
+            convert: impl FnOnce(&M) -> (Result<PoseSample, InputError>, String),
+        ) -> Result<Option<Taken>, NodeError> {
+            match sub.take() {
+                Ok(Some((m, _))) => Ok(Some(convert(&m))),
+                Ok(None) => Ok(None),
+                Err(ros2_client::ReadError::Deserialization { .. }) => {
+                    Ok(Some((Err(InputError::Decode), String::new())))
+                }
+                Err(e) => Err(NodeError::Read(e.to_string())),
+            }
+        }
+        match self {
+            Self::Pose(s) => one(s, |m| {
+                (crate::input::from_pose(m, frame), m.header.frame_id.clone())
+            }),
+            Self::Twist(s) => one(s, |m| {
+                (
+                    crate::input::from_twist(m, frame),
+                    m.header.frame_id.clone(),
+                )
+            }),
+            Self::Omni(s) => one(s, |m| {
+                (
+                    crate::input::from_omni_state(m, frame),
+                    m.header.frame_id.clone(),
+                )
+            }),
+        }
+    }
+
+    fn publisher_count(&self, node: &Node) -> usize {
+        match self {
+            Self::Pose(s) => s.get_publisher_count(node),
+            Self::Twist(s) => s.get_publisher_count(node),
+            Self::Omni(s) => s.get_publisher_count(node),
+        }
+    }
+
+    /// Registers the subscription with a mio 1 poll.
+    ///
+    /// # Errors
+    /// The registry's I/O error.
+    pub fn register(
+        &mut self,
+        registry: &ros2_client::dds::rustdds::mio1::Registry,
+        token: ros2_client::dds::rustdds::mio1::Token,
+    ) -> std::io::Result<()> {
+        use ros2_client::dds::rustdds::mio1::Interest;
+        match self {
+            Self::Pose(s) => registry.register(s, token, Interest::READABLE),
+            Self::Twist(s) => registry.register(s, token, Interest::READABLE),
+            Self::Omni(s) => registry.register(s, token, Interest::READABLE),
+        }
+    }
+}
+
+/// The force publisher of one of the supported types.
+pub enum ForcePublisher {
+    /// `WrenchStamped`.
+    Wrench(Publisher<WrenchStamped>),
+    /// `OmniFeedback`.
+    Omni(Publisher<OmniFeedback>),
+}
+
+impl ForcePublisher {
+    /// Publishes `force` (N, device frame) answering the pose stamped
+    /// `stamp_ns` in `frame_id` at `position` (the driver's unit).
+    ///
+    /// # Errors
+    /// The writer's message when the sample cannot be written.
+    pub fn publish(
+        &self,
+        force: [f64; 3],
+        stamp_ns: i64,
+        frame_id: &str,
+        position: [f64; 3],
+    ) -> Result<(), String> {
+        let force = Vector3::from_array(force);
+        match self {
+            Self::Wrench(p) => p
+                .publish(WrenchStamped {
+                    header: Header {
+                        stamp: Time::from_ns(stamp_ns),
+                        frame_id: frame_id.to_string(),
+                    },
+                    wrench: Wrench {
+                        force,
+                        torque: Vector3::default(),
+                    },
+                })
+                .map_err(|e| e.to_string()),
+            Self::Omni(p) => p
+                .publish(OmniFeedback {
+                    force,
+                    position: Vector3::from_array(position),
+                })
+                .map_err(|e| e.to_string()),
+        }
+    }
+
+    fn subscription_count(&self, node: &Node) -> usize {
+        match self {
+            Self::Wrench(p) => p.get_subscription_count(node),
+            Self::Omni(p) => p.get_subscription_count(node),
+        }
+    }
+}
+
+/// Names and types of the node's topics, and where DDS may talk.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Topics {
+    /// Pose topic (default `/phantom/pose`).
+    pub pose: String,
+    /// Its message type.
+    pub pose_kind: PoseKind,
+    /// Force topic (default `/phantom/force_feedback`).
+    pub force: String,
+    /// Its message type.
+    pub force_kind: ForceKind,
+    /// Decision topic (`std_msgs/String`).
+    pub decision: String,
+    /// Posterior topic (`std_msgs/Float64MultiArray`).
+    pub posterior: String,
+    /// DDS domain id.
+    pub domain: u16,
+    /// Addresses DDS may use (`[127.0.0.1]`: loopback only).
+    pub networks: Vec<IpAddr>,
+}
+
+/// The node and its endpoints.
+pub struct LiveNode {
+    /// The ros2-client node (its spinner runs on its own thread).
+    pub node: Node,
+    /// The pose subscription.
+    pub pose: PoseSubscription,
+    /// The force publisher.
+    pub force: ForcePublisher,
+    /// The decision publisher.
+    pub decision: Publisher<StringMsg>,
+    /// The posterior publisher.
+    pub posterior: Publisher<Float64MultiArray>,
+}
+
+impl LiveNode {
+    /// Creates the participant (restricted to `topics.networks`), the node
+    /// `intent_live`, its endpoints, and starts the spinner that tracks
+    /// matching.
+    ///
+    /// # Errors
+    /// [`NodeError`] for bad names or a refused entity.
+    pub fn create(topics: &Topics) -> Result<Self, NodeError> {
+        let participant = DomainParticipantBuilder::new(topics.domain)
+            .with_only_networks(topics.networks.iter().copied())
+            .build()
+            .map_err(|e| NodeError::Create {
+                what: "participant",
+                detail: e.to_string(),
+            })?;
+        let context =
+            Context::from_domain_participant(participant).map_err(create_err("context"))?;
+        let name = NodeName::new("/", "intent_live")
+            .map_err(|_| NodeError::TopicName("intent_live".into()))?;
+        let mut node =
+            context
+                .new_node(name, NodeOptions::new())
+                .map_err(|e| NodeError::Create {
+                    what: "node",
+                    detail: e.to_string(),
+                })?;
+        let pose_type = match topics.pose_kind {
+            PoseKind::PoseStamped => msg::POSE_STAMPED,
+            PoseKind::TwistStamped => msg::TWIST_STAMPED,
+            PoseKind::OmniState => msg::OMNI_STATE,
+        };
+        let pose_topic = node
+            .create_topic(&topic_name(&topics.pose)?, type_name(pose_type), &POSE_QOS)
+            .map_err(create_err("pose topic"))?;
+        let pose = match topics.pose_kind {
+            PoseKind::PoseStamped => PoseSubscription::Pose(
+                node.create_subscription(&pose_topic, None)
+                    .map_err(create_err("pose subscription"))?,
+            ),
+            PoseKind::TwistStamped => PoseSubscription::Twist(
+                node.create_subscription(&pose_topic, None)
+                    .map_err(create_err("pose subscription"))?,
+            ),
+            PoseKind::OmniState => PoseSubscription::Omni(
+                node.create_subscription(&pose_topic, None)
+                    .map_err(create_err("pose subscription"))?,
+            ),
+        };
+        let force_type = match topics.force_kind {
+            ForceKind::WrenchStamped => msg::WRENCH_STAMPED,
+            ForceKind::OmniFeedback => msg::OMNI_FEEDBACK,
+        };
+        let force_topic = node
+            .create_topic(
+                &topic_name(&topics.force)?,
+                type_name(force_type),
+                &FORCE_QOS,
+            )
+            .map_err(create_err("force topic"))?;
+        let force = match topics.force_kind {
+            ForceKind::WrenchStamped => ForcePublisher::Wrench(
+                node.create_publisher(&force_topic, None)
+                    .map_err(create_err("force publisher"))?,
+            ),
+            ForceKind::OmniFeedback => ForcePublisher::Omni(
+                node.create_publisher(&force_topic, None)
+                    .map_err(create_err("force publisher"))?,
+            ),
+        };
+        let decision_topic = node
+            .create_topic(
+                &topic_name(&topics.decision)?,
+                type_name(msg::STRING),
+                &DECISION_QOS,
+            )
+            .map_err(create_err("decision topic"))?;
+        let decision = node
+            .create_publisher(&decision_topic, None)
+            .map_err(create_err("decision publisher"))?;
+        let posterior_topic = node
+            .create_topic(
+                &topic_name(&topics.posterior)?,
+                type_name(msg::FLOAT64_MULTI_ARRAY),
+                &DECISION_QOS,
+            )
+            .map_err(create_err("posterior topic"))?;
+        let posterior = node
+            .create_publisher(&posterior_topic, None)
+            .map_err(create_err("posterior publisher"))?;
+        let spinner = node.spinner().map_err(create_err("spinner"))?;
+        std::thread::Builder::new()
+            .name("intent-ros2-spin".into())
+            .spawn(move || {
+                // Ends when the node stops its spinner or is dropped.
+                let _ = futures::executor::block_on(spinner.spin());
+            })
+            .map_err(|e| NodeError::Create {
+                what: "spinner thread",
+                detail: e.to_string(),
+            })?;
+        Ok(Self {
+            node,
+            pose,
+            force,
+            decision,
+            posterior,
+        })
+    }
+
+    /// Whether the pose topic has a publisher and the force topic a
+    /// subscriber (the driver, or a peer, is there).
+    pub fn matched(&self) -> bool {
+        self.pose.publisher_count(&self.node) > 0 && self.force.subscription_count(&self.node) > 0
+    }
+
+    /// Publishes a decision (`None`: `undecided`) and the posteriors.
+    pub fn publish_decision(&self, decision: Option<&str>, posteriors: &[f64]) {
+        // Losing a decision message does not touch the force path.
+        let _ = self.decision.publish(StringMsg {
+            data: decision.unwrap_or("undecided").to_string(),
+        });
+        let n = u32::try_from(posteriors.len()).unwrap_or(u32::MAX);
+        let _ = self.posterior.publish(Float64MultiArray {
+            layout: MultiArrayLayout {
+                dim: vec![MultiArrayDimension {
+                    label: "class".into(),
+                    size: n,
+                    stride: n,
+                }],
+                data_offset: 0,
+            },
+            data: posteriors.to_vec(),
+        });
+    }
+}
+
+impl Drop for LiveNode {
+    fn drop(&mut self) {
+        self.node.stop_spinner();
+    }
+}

@@ -1,0 +1,376 @@
+//! `intent live` against an independent DDS: a Python peer on Cyclone DDS
+//! (PyPI `cyclonedds`, tests/live/peer.py) publishes a recorded trial's
+//! positions as PoseStamped at 1 kHz and collects the WrenchStamped answers,
+//! both inside a private network namespace holding only `lo` (`unshare
+//! -rn`, then `ip link set lo up`), so no packet can leave the machine.
+//!
+//! Checked: at least 99 % of the poses answered; the session's recording
+//! replays (`intent replay`) to the same decisions and posteriors bit for
+//! bit, and to the forces the peer received within [`FORCE_TOL_N`]; the
+//! recording holds exactly the poses sent; the last force after the peer
+//! stops publishing is zero. Also, without the network: the live loop's
+//! grid and heading are those of `intent replay`.
+//!
+//! The peer's Python is `INTENT_LIVE_PYTHON` (default: `python3`); it must
+//! have `cyclonedds` (python/requirements-test.txt). Without `unshare`
+//! permission the network test is skipped and says why.
+
+use std::path::{Path, PathBuf};
+use std::process::Command;
+
+use intent::log::resample;
+use intent::replay::{ReferenceMode, References};
+use intent::sim::record;
+use intent_ros2::grid::Grid;
+use intent_ros2::heading::Heading;
+use rand::{Rng, SeedableRng};
+use serde_json::Value;
+
+/// The forces are the same arithmetic on the same inputs; the JSON round
+/// trip of the recording is exact, so this only absorbs nothing but
+/// printing: 1e-9 N is the issue's bound.
+const FORCE_TOL_N: f64 = 1e-9;
+
+/// Poses published: 6 s of the trial at 1 kHz.
+const POSES: usize = 6000;
+
+/// Share of poses that must be answered.
+const ANSWERED: f64 = 0.99;
+
+fn bin() -> PathBuf {
+    PathBuf::from(env!("CARGO_BIN_EXE_intent"))
+}
+
+fn run_ok(cmd: &mut Command) -> std::process::Output {
+    let out = cmd.output().expect("spawn");
+    assert!(
+        out.status.success(),
+        "{cmd:?} failed: {}\n{}",
+        String::from_utf8_lossy(&out.stdout),
+        String::from_utf8_lossy(&out.stderr)
+    );
+    out
+}
+
+/// Whether a private network namespace can be made here.
+fn unshare_works() -> Result<(), String> {
+    let out = Command::new("unshare")
+        .args(["-rn", "sh", "-c", "ip link set lo up && ip -o link"])
+        .output()
+        .map_err(|e| format!("unshare cannot be run: {e}"))?;
+    if !out.status.success() {
+        return Err(format!(
+            "unshare -rn is not permitted here: {}",
+            String::from_utf8_lossy(&out.stderr).trim()
+        ));
+    }
+    let links = String::from_utf8_lossy(&out.stdout);
+    assert_eq!(
+        links.lines().count(),
+        1,
+        "the namespace holds more than lo: {links}"
+    );
+    Ok(())
+}
+
+fn python() -> String {
+    std::env::var("INTENT_LIVE_PYTHON").unwrap_or_else(|_| "python3".into())
+}
+
+/// Messages of `topic` in `path` as JSON, with log times.
+fn json_messages(path: &Path, topic: &str) -> Vec<(u64, Value)> {
+    let bytes = std::fs::read(path).expect("read mcap");
+    let mut out = Vec::new();
+    for m in mcap::MessageStream::new(&bytes).expect("mcap") {
+        let m = m.expect("message");
+        if m.channel.topic == topic {
+            out.push((m.log_time, serde_json::from_slice(&m.data).expect("json")));
+        }
+    }
+    out
+}
+
+fn xy(v: &Value) -> [f64; 2] {
+    [v["x"].as_f64().expect("x"), v["y"].as_f64().expect("y")]
+}
+
+#[test]
+fn the_grid_is_replays_grid() {
+    let mut rng = rand::rngs::StdRng::seed_from_u64(18);
+    for _ in 0..200 {
+        let start: i64 = rng.random_range(0..2_000_000_000_000_000_000);
+        let rate = [100.0, 125.0, 1000.0 / 7.0][rng.random_range(0..3)];
+        let mut grid = Grid::new(start, rate);
+        let mut t = start;
+        let mut k = 0u64;
+        for _ in 0..300 {
+            let next = t + rng.random_range(1..30_000_000);
+            while let Some(p) = grid.next_in(t, next) {
+                assert_eq!(p.t_ns, resample::grid_point(start, k, rate), "point {k}");
+                k += 1;
+            }
+            t = next;
+        }
+    }
+}
+
+#[test]
+fn the_heading_is_replays_heading() {
+    let mut rng = rand::rngs::StdRng::seed_from_u64(7);
+    let rate = 100.0;
+    let mut ours = Heading::new(intent::replay::DEFAULT_HEADING_WINDOW_S, rate);
+    let mut theirs = References::new(
+        ReferenceMode::Heading,
+        None,
+        false,
+        rate,
+        intent::replay::DEFAULT_HEADING_WINDOW_S,
+    )
+    .expect("references");
+    for k in 0..2000i64 {
+        let v = intent::core::Vec2::new(rng.random_range(-0.2..0.2), rng.random_range(-0.2..0.2));
+        let a = ours.push(v);
+        let b = theirs.next(k * 10_000_000, k as f64 * 0.01, None, v);
+        assert_eq!(
+            (a.x.to_bits(), a.y.to_bits()),
+            (b.x.to_bits(), b.y.to_bits()),
+            "sample {k}"
+        );
+    }
+}
+
+/// Writes the trial's first [`POSES`] servo positions (1 kHz) as CSV.
+fn trial_poses(dir: &Path, scene: &Path) -> Vec<[f64; 2]> {
+    let trial = dir.join("trial.mcap");
+    run_ok(
+        Command::new(bin())
+            .args(["sim", "--seed", "3", "--scene"])
+            .arg(scene)
+            .arg("--out")
+            .arg(&trial),
+    );
+    let poses: Vec<[f64; 2]> = json_messages(&trial, record::SERVO.topic)
+        .iter()
+        .take(POSES)
+        .map(|(_, m)| xy(&m["position"]))
+        .collect();
+    assert_eq!(poses.len(), POSES, "the trial is shorter than the test");
+    let csv: String = poses
+        .iter()
+        .map(|p| format!("{:?},{:?}\n", p[0], p[1]))
+        .collect();
+    std::fs::write(dir.join("poses.csv"), csv).expect("write csv");
+    poses
+}
+
+const CYCLONE_LO: &str = r#"<CycloneDDS><Domain id="any"><General><Interfaces><NetworkInterface name="lo"/></Interfaces><AllowMulticast>false</AllowMulticast></General><Discovery><ParticipantIndex>auto</ParticipantIndex><MaxAutoParticipantIndex>32</MaxAutoParticipantIndex><Peers><Peer address="127.0.0.1"/></Peers></Discovery></Domain></CycloneDDS>"#;
+
+/// Runs `intent live` and the peer in one private namespace; the live
+/// process is stopped with SIGINT after the peer exits.
+fn run_session(dir: &Path, scene: &Path) {
+    let script = r#"set -e
+ip link set lo up
+"$BIN" live --scene "$SCENE" --pose-topic /phantom/pose --pose-msg pose \
+  --force-topic /phantom/force_command --force-msg wrench --max-pose-age 1 \
+  --match-timeout 60 --record "$DIR/rec.mcap" >"$DIR/live.out" 2>"$DIR/live.err" &
+LIVE=$!
+status=0
+"$PY" "$PEER" "$DIR/poses.csv" "$DIR/peer.json" /phantom/pose /phantom/force_command || status=$?
+kill -INT $LIVE
+wait $LIVE || echo "live exit $?" >>"$DIR/live.err"
+exit $status
+"#;
+    let out = Command::new("unshare")
+        .args(["-rn", "sh", "-c", script])
+        .env("BIN", bin())
+        .env("SCENE", scene)
+        .env("DIR", dir)
+        .env("PY", python())
+        .env(
+            "PEER",
+            Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/live/peer.py"),
+        )
+        .env("CYCLONEDDS_URI", CYCLONE_LO)
+        .output()
+        .expect("spawn unshare");
+    let log = |name: &str| std::fs::read_to_string(dir.join(name)).unwrap_or_default();
+    assert!(
+        out.status.success(),
+        "session failed: {}\n{}\nlive: {}\n{}",
+        String::from_utf8_lossy(&out.stdout),
+        String::from_utf8_lossy(&out.stderr),
+        log("live.out"),
+        log("live.err")
+    );
+    assert!(
+        !log("live.err").contains("live exit"),
+        "intent live: {}",
+        log("live.err")
+    );
+    println!("intent live: {}", log("live.out"));
+}
+
+fn percentile(sorted: &[f64], q: f64) -> f64 {
+    sorted[((sorted.len() - 1) as f64 * q).round() as usize]
+}
+
+#[test]
+fn live_answers_a_cyclone_peer_as_replay_does() {
+    if let Err(why) = unshare_works() {
+        eprintln!("SKIPPED live_answers_a_cyclone_peer_as_replay_does: {why}");
+        return;
+    }
+    let probe = Command::new(python())
+        .args(["-c", "import cyclonedds"])
+        .output();
+    assert!(
+        probe.is_ok_and(|o| o.status.success()),
+        "{} has no cyclonedds: pip install -r python/requirements-test.txt (or set INTENT_LIVE_PYTHON)",
+        python()
+    );
+    let dir = tempfile::tempdir().expect("tempdir");
+    let scene = dir.path().join("scene.json");
+    let paper = intent::sim::scene::Scene::paper_default();
+    std::fs::write(
+        &scene,
+        paper.to_json_string(intent::sim::scene::Units::Metres),
+    )
+    .expect("scene");
+    let poses = trial_poses(dir.path(), &scene);
+    run_session(dir.path(), &scene);
+
+    let peer: Value = serde_json::from_str(
+        &std::fs::read_to_string(dir.path().join("peer.json")).expect("peer.json"),
+    )
+    .expect("peer json");
+    let t0 = peer["t0"].as_i64().expect("t0");
+    let forces: Vec<(i64, [f64; 3])> = peer["forces"]
+        .as_array()
+        .expect("forces")
+        .iter()
+        .map(|f| {
+            let v: Vec<f64> = f.as_array().expect("row")[1..4]
+                .iter()
+                .map(|x| x.as_f64().expect("f"))
+                .collect();
+            (f[0].as_i64().expect("stamp"), [v[0], v[1], v[2]])
+        })
+        .collect();
+    // The first answer per stamp (later ones are the watchdog's ramp).
+    let mut answer = std::collections::BTreeMap::new();
+    for (stamp, f) in &forces {
+        answer.entry(*stamp).or_insert(*f);
+    }
+    let answered = (0..POSES as i64)
+        .filter(|k| answer.contains_key(&(t0 + k * 1_000_000)))
+        .count();
+    assert!(
+        answered as f64 >= ANSWERED * POSES as f64,
+        "{answered} of {POSES} poses answered"
+    );
+    let last = forces.last().expect("no force").1;
+    assert_eq!(
+        last, [0.0; 3],
+        "the last force after the peer stopped is not zero"
+    );
+
+    let mut rtt: Vec<f64> = peer["rtt_us"]
+        .as_array()
+        .expect("rtt")
+        .iter()
+        .map(|v| v.as_f64().expect("us"))
+        .collect();
+    rtt.sort_by(f64::total_cmp);
+    println!(
+        "round trip with the Cyclone peer (debug={}): p50 {:.0} us, p99 {:.0} us over {} poses; {answered} of {POSES} answered",
+        cfg!(debug_assertions),
+        percentile(&rtt, 0.5),
+        percentile(&rtt, 0.99),
+        rtt.len()
+    );
+
+    // The recording holds the poses sent, in order.
+    let rec = dir.path().join("rec.mcap");
+    let servo = json_messages(&rec, record::SERVO.topic);
+    let recorded: Vec<(i64, [f64; 2])> = servo
+        .iter()
+        .map(|(t, m)| (*t as i64, xy(&m["position"])))
+        .collect();
+    for (t, p) in &recorded {
+        let k = usize::try_from((t - t0) / 1_000_000).expect("stamp before t0");
+        assert_eq!(*p, poses[k], "recorded pose at {t} is not the pose sent");
+    }
+
+    // Replay the recording: same decisions, same forces.
+    let ann = dir.path().join("ann.mcap");
+    let summary = dir.path().join("summary.json");
+    let out = Command::new(bin())
+        .arg("replay")
+        .arg(&rec)
+        .arg("--out")
+        .arg(&ann)
+        .arg("--json")
+        .arg(&summary)
+        .output()
+        .expect("replay");
+    assert!(
+        out.status.code().is_some_and(|c| c == 0 || c == 3),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let s: Value =
+        serde_json::from_str(&std::fs::read_to_string(&summary).expect("summary")).expect("json");
+    assert_eq!(
+        s["force_rate_hz"].as_f64(),
+        Some(1000.0),
+        "replay did not run at the servo rate: {s}"
+    );
+    let live_rec = json_messages(&rec, record::RECOGNISER_OUTPUT.topic);
+    let replay_rec = json_messages(&ann, intent::replay::REPLAY_RECOGNISER.topic);
+    assert_eq!(live_rec.len(), replay_rec.len(), "sample counts differ");
+    assert!(
+        live_rec.len() > POSES / 20,
+        "too few samples: {}",
+        live_rec.len()
+    );
+    for ((ta, a), (tb, b)) in live_rec.iter().zip(&replay_rec) {
+        assert_eq!(ta, tb);
+        assert_eq!(a["decision"], b["decision"], "decision at {ta}");
+        assert_eq!(a["posterior"], b["posterior"], "posterior at {ta}");
+    }
+    let decided = live_rec
+        .iter()
+        .filter(|(_, m)| !m["decision"].is_null())
+        .count();
+    assert!(
+        decided > live_rec.len() / 2,
+        "the recogniser rarely decided: {decided}"
+    );
+    let replay_force = json_messages(&ann, intent::replay::REPLAY_FORCE.topic);
+    let mut compared = 0;
+    for (t, m) in &replay_force {
+        let f = xy(&m["force"]);
+        if let Some(got) = answer.get(&(*t as i64)) {
+            for (a, b) in [got[0], got[1]].iter().zip(f) {
+                assert!(
+                    (a - b).abs() <= FORCE_TOL_N,
+                    "force at {t}: peer {got:?}, replay {f:?}"
+                );
+            }
+            assert_eq!(got[2], 0.0);
+            compared += 1;
+        }
+    }
+    assert!(
+        compared as f64 >= ANSWERED * replay_force.len() as f64,
+        "{compared} forces compared"
+    );
+    let nonzero = replay_force
+        .iter()
+        .filter(|(_, m)| xy(&m["force"]) != [0.0, 0.0])
+        .count();
+    assert!(
+        nonzero > replay_force.len() / 4,
+        "the assistance hardly pushed: {nonzero}"
+    );
+}
