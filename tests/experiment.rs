@@ -270,3 +270,89 @@ fn paper_mode_deploys_the_tables_model_with_the_papers_assistance() {
         s.assistance.subjects[0].unassisted.digests
     );
 }
+
+/// The smaller scene of the out-of-sample issue (targets 50 mm out, radius
+/// 6 mm, obstacle radius 10 mm) runs: every class occurs, and the table
+/// finds its windows.
+#[test]
+fn the_smaller_scene_runs_with_every_class() {
+    use intent::sim::scene::Scene;
+    let scene = Scene::from_json_file(
+        Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/data/scenes/small.json"),
+    )
+    .unwrap();
+    let config = ExperimentConfig {
+        scene,
+        ..ExperimentConfig::quick()
+    };
+    let s = run_experiment(&config, &|_| {}).unwrap().summary;
+    assert_eq!(s.data.classes_occur, vec![true; 4]);
+    assert!(s.data.train_pool_per_class.iter().all(|&n| n >= 50));
+    assert!(s
+        .assistance
+        .subjects
+        .iter()
+        .all(|x| x.assisted.completed == x.assisted.trials));
+}
+
+/// A scene whose obstacle lies clear of the path has no avoiding: the
+/// experiment still runs, leaves avoiding out of the table, and the
+/// deployed model gives it prior 0, so it is never decided online.
+#[test]
+fn a_class_that_cannot_occur_is_left_out_and_never_decided() {
+    use intent::core::Vec2;
+    use intent::sim::operator::{classes_that_occur, Subject, AVOIDING};
+    use intent::sim::scene::Scene;
+    let mut scene = Scene::paper_default();
+    scene.obstacles[0].center = Vec2::new(0.0, -0.060);
+    assert_eq!(
+        classes_that_occur(&scene, &Subject::paper_subjects()),
+        [true, true, false, true]
+    );
+    assert_eq!(
+        classes_that_occur(&Scene::paper_default(), &Subject::paper_subjects()),
+        [true; 4]
+    );
+    let config = ExperimentConfig {
+        scene,
+        ..ExperimentConfig::quick()
+    };
+    let out = run_experiment(&config, &|_| {}).unwrap();
+    let s = &out.summary;
+    assert_eq!(s.data.classes_occur, vec![true, true, false, true]);
+    assert_eq!(out.model.priors[AVOIDING], 0.0);
+    assert!(out.model.priors.iter().sum::<f64>() > 0.999);
+    assert!(s.online.confusion.iter().all(|row| row[AVOIDING] == 0));
+    for by_n in s.recognition.values() {
+        for r in by_n.values() {
+            assert_eq!(r.train_windows_per_class[AVOIDING], 0);
+            assert!(r.confusion.iter().all(|row| row[AVOIDING] == 0));
+        }
+    }
+}
+
+/// With new subjects, every model is trained on the paper's four and every
+/// held-out and assistance trial is run with the new ones.
+#[test]
+fn new_subjects_run_the_held_out_and_assistance_trials() {
+    use intent::sim::population::Population;
+    let new = Population::default().draw(7, 3).unwrap();
+    let config = ExperimentConfig {
+        new_subjects: new.clone(),
+        ..ExperimentConfig::quick()
+    };
+    let s = run_experiment(&config, &|_| {}).unwrap().summary;
+    assert_eq!(s.new_subjects, 3);
+    let names: Vec<&str> = s
+        .assistance
+        .subjects
+        .iter()
+        .map(|x| x.name.as_str())
+        .collect();
+    let expected: Vec<&str> = new.iter().map(|x| x.name.as_str()).collect();
+    assert_eq!(names, expected);
+    assert_eq!(s.online.accuracy_by_subject.len(), 3);
+    let text = intent::sim::experiment::report(&s);
+    assert!(text.contains("3 new subjects"), "{text}");
+    assert!(text.contains("meeting both targets"), "{text}");
+}

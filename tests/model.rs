@@ -213,3 +213,52 @@ fn version_1_model_replays_as_before() {
         );
     }
 }
+
+/// A class that cannot occur: `train_occurring` trains the others as
+/// `train` does on them alone, gives the absent class a placeholder with
+/// prior 0, and that class is never decided, even on its own windows. With
+/// every class occurring it is `train` bit for bit.
+#[test]
+fn a_class_that_cannot_occur_gets_prior_zero_and_is_never_decided() {
+    use intent::sim::model::train_occurring;
+    let names = ["following", "aligning", "avoiding", "stopping"];
+    let data = synthetic_windows(30, 72, 1);
+    let all: Vec<TrainingWindow> = data
+        .iter()
+        .map(|(p, o, c)| TrainingWindow {
+            parallel: p,
+            orthogonal: o,
+            label: *c,
+        })
+        .collect();
+    let same = train_occurring(&all, &names, &[true; 4], &small_settings()).unwrap();
+    assert_eq!(same.to_json(), trained().to_json());
+
+    let without: Vec<TrainingWindow> = all.iter().filter(|w| w.label != 2).copied().collect();
+    let occurs = [true, true, false, true];
+    let model = train_occurring(&without, &names, &occurs, &small_settings()).unwrap();
+    model.validate().unwrap();
+    assert_eq!(model.n_classes(), 4);
+    assert_eq!(model.priors[2], 0.0);
+    assert!((model.priors[0] - 1.0 / 3.0).abs() < 1e-12);
+    assert_eq!(model.training.as_ref().unwrap().windows_per_class[2], 0);
+    let three = train(
+        &without
+            .iter()
+            .map(|w| TrainingWindow {
+                label: [0, 1, 9, 2][w.label],
+                ..*w
+            })
+            .collect::<Vec<_>>(),
+        &["following", "aligning", "stopping"],
+        &small_settings(),
+    )
+    .unwrap();
+    assert_eq!(model.hmms[3], three.hmms[2]);
+    let pairs: Vec<(&[f64], &[f64])> = all.iter().map(|w| (w.parallel, w.orthogonal)).collect();
+    let scores = model.classify_windows(&pairs).unwrap();
+    assert!(scores.iter().all(|s| s.class != Some(2)));
+    assert!(scores.iter().all(|s| s.posteriors[2] == 0.0));
+    // A window of the absent class is an error, not silently dropped.
+    assert!(train_occurring(&all, &names, &occurs, &small_settings()).is_err());
+}

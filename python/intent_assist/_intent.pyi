@@ -1087,7 +1087,10 @@ def run_experiment(
     *,
     seed: int = 0,
     quick: bool = False,
+    paper: bool = False,
     scene: Optional[Scene] = None,
+    random_scene: Optional[int] = None,
+    new_subjects: int = 0,
     subjects: Optional[Sequence[Union[int, str]]] = None,
     return_model: Literal[False] = False,
 ) -> dict:
@@ -1105,7 +1108,16 @@ def run_experiment(
             windows per class, 2 assistance trials per subject and
             condition; about a second in a release build) instead of the
             full one (minutes).
-        scene: the task (default: the paper's, as ``intent demo``).
+        paper: the paper's own system in the loop (``intent demo --paper``).
+        scene: the task (default: the paper's, as ``intent demo``; ``--scene``).
+            The table's window adapts to it, and a class that cannot occur
+            in it (avoiding, when no obstacle blocks the path) is left out
+            and never decided (``data["classes_occur"]``).
+        random_scene: the random scene of this scene seed instead (each run
+            of ``intent demo --random-scenes``); not with ``scene``.
+        new_subjects: train on the four subjects, run the held-out and
+            assistance trials with this many new subjects drawn from the
+            documented population with ``seed`` (``--new-subjects``).
         subjects: the subjects to simulate, as indices into
             :func:`subjects` or names, each once (default: all four). In the
             result ``assistance["subjects"][i]["id"]`` numbers the chosen
@@ -1133,15 +1145,19 @@ def run_experiment(
 
     Raises:
         InputError: ``subjects`` empty, not a list, naming an unknown
-            subject or one twice; an experiment that cannot run in the
-            given scene (for example a class that gets no training window).
+            subject or one twice; ``scene`` and ``random_scene`` together;
+            an experiment that cannot run in the given scene (a class that
+            occurs but gets too few windows even at W = 4 frames).
     """
 @overload
 def run_experiment(
     *,
     seed: int = 0,
     quick: bool = False,
+    paper: bool = False,
     scene: Optional[Scene] = None,
+    random_scene: Optional[int] = None,
+    new_subjects: int = 0,
     subjects: Optional[Sequence[Union[int, str]]] = None,
     return_model: Literal[True],
 ) -> tuple[dict, IntentModel]:

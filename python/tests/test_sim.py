@@ -387,6 +387,27 @@ def test_run_experiment_is_deterministic_and_takes_a_scene_and_subjects(quick_su
     assert ia.sim.run_experiment(seed=QUICK_SEED + 1, quick=True, subjects=[0]) != two
 
 
+def test_run_experiment_takes_the_demo_flags_and_equals_intent_demo(tmp_path):
+    """`random_scene` and `new_subjects` are `intent demo`'s
+    `--random-scenes` (one run) and `--new-subjects`: the same summary."""
+    binary = os.environ.get("INTENT_BIN")
+    if not binary:
+        pytest.skip("INTENT_BIN is not set to the built `intent` binary (scripts/test-all.sh sets it)")
+    ours = ia.sim.run_experiment(seed=3, quick=True, random_scene=3, new_subjects=2)
+    assert ours["new_subjects"] == 2
+    assert len(ours["assistance"]["subjects"]) == 2
+    assert len(ours["data"]["classes_occur"]) == 4
+    subprocess.run(
+        [binary, "demo", "--quick", "--random-scenes", "1", "--scene-seed", "3",
+         "--new-subjects", "2", "--out", str(tmp_path)],
+        check=True,
+        capture_output=True,
+    )
+    assert json.loads((tmp_path / "scene-3" / "summary.json").read_text()) == ours
+    with pytest.raises(ia.InputError, match="not both"):
+        ia.sim.run_experiment(quick=True, scene=ia.default_scene(), random_scene=1)
+
+
 def test_experiment_trials_rerun_from_python_with_the_same_digests():
     """Round trip: the deployed model of `run_experiment(seed=0,
     quick=True)` and a trial seed from its summary give, through

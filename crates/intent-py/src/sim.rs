@@ -7,7 +7,7 @@ use std::sync::Arc;
 
 use intent_core::{Intent, Vec2};
 use intent_sim::assisted::{ObserveOnly, RecognitionSample};
-use intent_sim::experiment::{self, ExperimentConfig};
+use intent_sim::experiment::{self, ExperimentOptions};
 use intent_sim::operator::Subject;
 use intent_sim::record::{self, RecordError};
 use intent_sim::scene::{Scene as SimScene, SceneError, Units};
@@ -356,29 +356,36 @@ fn subjects_arg(obj: &Bound<'_, PyAny>) -> PyResult<Vec<Subject>> {
 
 /// Runs the paper's experiment in simulation, as `intent demo` does, and
 /// returns the dict of its `summary.json` (with `return_model`: a tuple of
-/// it and the deployed model, the `model.json` of `intent demo`).
+/// it and the deployed model, the `model.json` of `intent demo`). The
+/// keywords are `intent demo`'s flags: `paper` (`--paper`), `scene`
+/// (`--scene`), `random_scene` (the scene of one scene seed, as each run of
+/// `--random-scenes`), `new_subjects` (`--new-subjects`).
 #[pyfunction]
-#[pyo3(signature = (*, seed = 0, quick = false, scene = None, subjects = None, return_model = false))]
+#[pyo3(signature = (*, seed = 0, quick = false, paper = false, scene = None, random_scene = None, new_subjects = 0, subjects = None, return_model = false))]
+#[allow(clippy::too_many_arguments)]
 pub fn run_experiment<'py>(
     py: Python<'py>,
     seed: u64,
     quick: bool,
+    paper: bool,
     scene: Option<&Bound<'py, PyScene>>,
+    random_scene: Option<u64>,
+    new_subjects: usize,
     subjects: Option<&Bound<'py, PyAny>>,
     return_model: bool,
 ) -> PyResult<Bound<'py, PyAny>> {
-    // The same configuration as `intent demo [--quick] --seed N`.
-    let mut config = if quick {
-        ExperimentConfig::quick()
-    } else {
-        ExperimentConfig::default()
+    // The same configuration as `intent demo` with the same flags.
+    let options = ExperimentOptions {
+        seed,
+        quick,
+        paper,
+        scene: scene.map(|s| s.get().scene_value()),
+        random_scene,
+        new_subjects,
     };
-    config.seed = seed;
-    if let Some(scene) = scene {
-        config.scene = scene.get().scene_value();
-        // The path error leaves out the obstacle field, whose radius
-        // follows the scene's obstacles.
-    }
+    let mut config = options
+        .config()
+        .map_err(|e| input_error(format!("experiment: {e}")))?;
     if let Some(list) = subjects.filter(|s| !s.is_none()) {
         config.subjects = subjects_arg(list)?;
     }

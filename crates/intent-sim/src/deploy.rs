@@ -30,7 +30,7 @@ use serde::{Deserialize, Serialize};
 use crate::assisted::AssistGeometry;
 use crate::context::LearnedContext;
 use crate::experiment::{ExperimentError, Progress};
-use crate::model::{train, ContextSettings, IntentModel, TrainSettings, TrainingWindow};
+use crate::model::{train_occurring, ContextSettings, IntentModel, TrainSettings, TrainingWindow};
 use crate::operator::{CLASS_NAMES, NUM_CLASSES};
 use crate::pool::{
     label_share, mix, Pool, PoolEnv, PURPOSE_DEPLOY, PURPOSE_MODEL, PURPOSE_SPLIT, PURPOSE_TRAIN,
@@ -199,10 +199,10 @@ pub fn train_deployed(
         })
         .collect();
     let train_settings = settings.train_settings(env.seed);
-    let mut model = train(&windows, &CLASS_NAMES, &train_settings)?;
+    let mut model = train_occurring(&windows, &CLASS_NAMES, &env.occurs, &train_settings)?;
     drop(windows);
     let trials = || unassisted.trials.iter().chain(&assisted.trials);
-    model.priors = label_share(trials(), 1);
+    model.priors = occurring_priors(label_share(trials(), 1), &env.occurs);
     model.assistance = settings.assistance;
     model.context = context_settings(
         settings.context,
@@ -218,6 +218,25 @@ pub fn train_deployed(
         assisted,
         windows_per_class,
     })
+}
+
+/// `share` with the classes that cannot occur set to 0 and the rest
+/// rescaled to sum to 1 (unchanged when every class occurs).
+fn occurring_priors(share: Vec<f64>, occurs: &[bool; NUM_CLASSES]) -> Vec<f64> {
+    if occurs.iter().all(|&o| o) {
+        return share;
+    }
+    let kept: f64 = share
+        .iter()
+        .zip(occurs)
+        .filter(|(_, &o)| o)
+        .map(|(p, _)| p)
+        .sum();
+    share
+        .iter()
+        .zip(occurs)
+        .map(|(&p, &o)| if o { p / kept } else { 0.0 })
+        .collect()
 }
 
 /// The model file's context section for `context`: the gate's settings,

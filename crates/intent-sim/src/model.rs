@@ -474,6 +474,96 @@ pub fn train(
     Ok(model)
 }
 
+/// Trains a model of `class_names.len()` classes of which only those with
+/// `occurs[c]` can happen (a class the scene rules out, such as avoiding
+/// where no obstacle blocks the path). The occurring classes are trained as
+/// [`train`] does (over their own labels, renumbered in order); each other
+/// class gets a placeholder model (the first occurring class's start and
+/// transitions, uniform emissions, no training window) and prior 0, so it
+/// is never decided.
+/// With every class occurring this is [`train`] itself, bit for bit.
+///
+/// # Errors
+/// As [`train`]; [`ModelError::Training`] when no class occurs, a window's
+/// label is out of range, or a window is of a class that cannot occur.
+pub fn train_occurring(
+    windows: &[TrainingWindow<'_>],
+    class_names: &[&str],
+    occurs: &[bool],
+    settings: &TrainSettings,
+) -> Result<IntentModel, ModelError> {
+    if occurs.len() != class_names.len() {
+        return Err(ModelError::Training(format!(
+            "{} occurrence flags for {} classes",
+            occurs.len(),
+            class_names.len()
+        )));
+    }
+    if occurs.iter().all(|&o| o) {
+        return train(windows, class_names, settings);
+    }
+    let present: Vec<usize> = (0..occurs.len()).filter(|&c| occurs[c]).collect();
+    if present.is_empty() {
+        return Err(ModelError::Training("no class can occur".into()));
+    }
+    let mut renumbered = Vec::with_capacity(windows.len());
+    for (i, w) in windows.iter().enumerate() {
+        let Some(label) = present.iter().position(|&c| c == w.label) else {
+            return Err(ModelError::Training(format!(
+                "window {i} is of class {} which cannot occur",
+                w.label
+            )));
+        };
+        renumbered.push(TrainingWindow { label, ..*w });
+    }
+    let names: Vec<&str> = present.iter().map(|&c| class_names[c]).collect();
+    let trained = train(&renumbered, &names, settings)?;
+    Ok(with_placeholders(trained, class_names, &present))
+}
+
+/// `trained` (over the classes `present`, in order) widened to every class
+/// of `class_names`: placeholder models with prior 0 in the other slots.
+fn with_placeholders(trained: IntentModel, class_names: &[&str], present: &[usize]) -> IntentModel {
+    let n = class_names.len();
+    let template = &trained.hmms[0];
+    let states = template.n_states;
+    let placeholder = HmmData {
+        emission: template
+            .n_symbols
+            .iter()
+            .flat_map(|&m| std::iter::repeat_n(1.0 / m as f64, states * m))
+            .collect(),
+        ..template.clone()
+    };
+    let mut hmms = vec![placeholder; n];
+    let mut priors = vec![0.0; n];
+    for (k, &c) in present.iter().enumerate() {
+        hmms[c] = trained.hmms[k].clone();
+        priors[c] = 1.0 / present.len() as f64;
+    }
+    let training = trained.training.map(|t| {
+        let mut info = TrainingInfo {
+            windows_per_class: vec![0; n],
+            iterations: vec![0; n],
+            converged: vec![true; n],
+            ..t.clone()
+        };
+        for (k, &c) in present.iter().enumerate() {
+            info.windows_per_class[c] = t.windows_per_class[k];
+            info.iterations[c] = t.iterations[k];
+            info.converged[c] = t.converged[k];
+        }
+        info
+    });
+    IntentModel {
+        classes: class_names.iter().map(|s| s.to_string()).collect(),
+        priors,
+        hmms,
+        training,
+        ..trained
+    }
+}
+
 /// Per-window classification result.
 #[derive(Clone, Debug, PartialEq)]
 pub struct WindowScore {

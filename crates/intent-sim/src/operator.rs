@@ -554,6 +554,28 @@ const DETOUR_ARC: [(f64, f64); 3] = [
     ),
 ];
 
+/// Which classes the operator's plan produces in `scene` for any of
+/// `subjects` (indexed by class): stopping always (the rest before the
+/// start and every dwell), the others when a planned leg of some segment
+/// has that label: following for a transport reach, aligning for a homing
+/// reach, avoiding only when a segment detours round an obstacle. A scene
+/// whose obstacles all lie clear of the path has no avoiding.
+pub fn classes_that_occur(scene: &Scene, subjects: &[Subject]) -> [bool; NUM_CLASSES] {
+    let mut occurs = [false; NUM_CLASSES];
+    occurs[STOPPING] = true;
+    let path = scene.nominal_path();
+    for subject in subjects {
+        for (goal, &from) in scene.goals().iter().zip(&path) {
+            for leg in plan_segment(scene, subject, from, goal) {
+                if let Some(o) = occurs.get_mut(leg.label) {
+                    *o = true;
+                }
+            }
+        }
+    }
+    occurs
+}
+
 /// The legs the operator plans for the path segment from `from` to `goal`
 /// (module docs: transport, detour around obstacles, homing).
 pub fn plan_segment(scene: &Scene, subject: &Subject, from: Vec2, goal: &Goal) -> Vec<Leg> {

@@ -60,6 +60,10 @@ pub struct PoolEnv {
     pub batch: usize,
     /// Most trials to simulate in one pool.
     pub max_trials: usize,
+    /// Which classes can occur in the scene, by class
+    /// ([`crate::operator::classes_that_occur`]); a pool waits for windows
+    /// of those only.
+    pub occurs: [bool; NUM_CLASSES],
 }
 
 /// One trial kept for windows and the online evaluation.
@@ -240,7 +244,10 @@ impl Pool {
     ) -> Result<WindowIndex, ExperimentError> {
         loop {
             let index = self.index(spec)?;
-            let short = index.iter().any(|c| c.len() < need);
+            let short = index
+                .iter()
+                .zip(env.occurs)
+                .any(|(c, occurs)| occurs && c.len() < need);
             let n = self.trials.len();
             if (!short && n >= min_trials) || n >= env.max_trials {
                 return Ok(index);
@@ -255,18 +262,19 @@ impl Pool {
 }
 
 /// Fails with [`ExperimentError::NotEnoughWindows`] when a class of
-/// `index` has fewer than `need` windows.
+/// `index` that `occurs` has fewer than `need` windows.
 ///
 /// # Errors
 /// As above.
 pub fn check_enough(
     index: &WindowIndex,
+    occurs: &[bool; NUM_CLASSES],
     need: usize,
     frames: usize,
     trials: usize,
 ) -> Result<(), ExperimentError> {
     for (c, v) in index.iter().enumerate() {
-        if v.len() < need {
+        if occurs[c] && v.len() < need {
             return Err(ExperimentError::NotEnoughWindows {
                 class: CLASS_NAMES[c],
                 have: v.len(),

@@ -60,7 +60,7 @@ pub(super) fn assist_trial(
 ) -> Result<(AssistRun, Vec<RecognitionSample>), ExperimentError> {
     let mut trial = config.trial.clone();
     trial.record_steps = record_steps;
-    let subj = &config.subjects[subject];
+    let subj = &config.evaluated_subjects()[subject];
     if condition == Condition::Unassisted {
         let result = run_trial(&config.scene, subj, &mut NoAssistance, &trial, seed)?;
         return Ok((
@@ -220,7 +220,7 @@ pub(super) fn assistance_trials(
     model: &IntentModel,
     progress: &(dyn Fn(Progress) + Sync),
 ) -> Result<AssistanceRuns, ExperimentError> {
-    let n_subjects = config.subjects.len();
+    let n_subjects = config.evaluated_subjects().len();
     let step_dt = config.trial.device.dt;
     let conditions = [
         Condition::Unassisted,
@@ -293,7 +293,7 @@ pub(super) fn assistance_trials(
             };
             SubjectSummary {
                 id: s + 1,
-                name: config.subjects[s].name.clone(),
+                name: config.evaluated_subjects()[s].name.clone(),
                 path_error_reduction_pct: reduction(
                     unassisted.path_error_mm.mean,
                     assisted.path_error_mm.mean,

@@ -1,6 +1,6 @@
 //! The accuracy / latency trade-off over the window length W.
 
-use crate::model::train;
+use crate::model::train_occurring;
 use crate::operator::CLASS_NAMES;
 use crate::pool::{mix, shuffled, take, windows_of, PoolEnv, PURPOSE_SPLIT};
 use crate::windows::WindowSpec;
@@ -34,19 +34,23 @@ pub(super) fn window_curve(
                 .train_pool
                 .ensure(env, &cspec, config.curve_train_per_class, 0, &|_| {})?;
         let te_index = table.test_pool.ensure(
-            env,
+            &table.test_env,
             &cspec,
             config.test_per_class,
             config.min_test_trials,
             &|_| {},
         )?;
-        let per_class = tr_index
-            .iter()
-            .map(Vec::len)
-            .min()
-            .unwrap_or(0)
-            .min(config.curve_train_per_class);
-        let test_n = te_index.iter().map(Vec::len).min().unwrap_or(0);
+        let fewest = |index: &crate::pool::WindowIndex| {
+            index
+                .iter()
+                .zip(env.occurs)
+                .filter(|(_, occurs)| *occurs)
+                .map(|(c, _)| c.len())
+                .min()
+                .unwrap_or(0)
+        };
+        let per_class = fewest(&tr_index).min(config.curve_train_per_class);
+        let test_n = fewest(&te_index);
         if per_class == 0 || test_n == 0 {
             progress(Progress::Advance(1));
             continue;
@@ -60,9 +64,10 @@ pub(super) fn window_curve(
             mix(&[config.seed, PURPOSE_SPLIT, 3, frames as u64]),
         );
         let tw = windows_of(&table.train_pool, &take(&tr, per_class), clen);
-        let mut cmodel = train(
+        let mut cmodel = train_occurring(
             &tw,
             &CLASS_NAMES,
+            &env.occurs,
             &settings_for(config, frames, config.deploy.train.codebook_size),
         )?;
         cmodel.assistance = config.deploy.assistance;
@@ -76,7 +81,7 @@ pub(super) fn window_curve(
             &cmodel,
             &config.scene,
             &table.test_pool.trials,
-            config.subjects.len(),
+            config.evaluated_subjects().len(),
             sample_dt,
             mix(&[config.seed, PURPOSE_SPLIT, 8, frames as u64]),
             &|_| {},

@@ -40,6 +40,36 @@
 //! ([`ExperimentConfig::window_lengths`]) shows the price in decision
 //! latency.
 //!
+//! # Any scene
+//! [`ExperimentConfig::scene`] may be any valid scene (`intent demo --scene
+//! FILE`, or [`Scene::random`] for `--random-scenes`). Two rules adapt the
+//! experiment to it, both decided before any result is seen:
+//! - **Classes.** [`crate::operator::classes_that_occur`] reads the
+//!   operator's plan of every segment: following, aligning and stopping
+//!   occur in every valid scene; avoiding only when an obstacle's clearance
+//!   meets a segment. A class that cannot occur gets no windows, is left
+//!   out of the table's and the deployed model's training (a placeholder
+//!   model with prior 0, [`crate::model::train_occurring`]) and is never
+//!   decided; [`DataSummary::classes_occur`] records it. Every valid scene
+//!   runs.
+//! - **The table's W.** The longest of [`TABLE_WINDOWS`] (10, 8, 6, 4
+//!   frames) at which every class that occurs has the largest training set
+//!   and the test windows within [`ExperimentConfig::max_pool_trials`]
+//!   (pools are simulated once and re-indexed for a shorter W). Short
+//!   segments hold fewer long pure windows: in the smaller scene (targets
+//!   50 mm out) following had 90 windows of 10 frames in 400 trials. The
+//!   deployed W (2 frames) and the trial counts do not change.
+//!   [`ExperimentError::NotEnoughWindows`] remains only when even 4 frames
+//!   are too long.
+//!
+//! # New subjects
+//! With [`ExperimentConfig::new_subjects`] (`--new-subjects N`: the
+//! [`crate::population`] drawn with the experiment seed) every model is
+//! still trained on the four paper subjects, and every held-out trial (the
+//! table's test windows, the online evaluation, the assistance trials) is
+//! run with the new subjects, subject `k mod N` for trial k. The summary
+//! then holds one row per new subject and the report the distribution.
+//!
 //! # The deployed model
 //! The recogniser used online and in the assisted condition is trained
 //! apart from the table's models, for two reasons measured in the closed
@@ -136,19 +166,21 @@ use intent_core::recognizer::{Features, RecognizerConfig};
 
 use crate::deploy::{train_deployed, DeploySettings};
 use crate::model::{IntentModel, ModelError, TrainSettings};
-use crate::operator::{Subject, CLASS_NAMES};
+use crate::operator::{Subject, CLASS_NAMES, NUM_CLASSES};
 use crate::pool::{label_share, mix, Pool, PoolEnv, PURPOSE_SPLIT, PURPOSE_TRAIN};
 use crate::scene::Scene;
 use crate::trial::{TrialConfig, TrialError};
 use crate::windows::WindowError;
 
+pub mod ablation;
 mod assistance;
 mod curve;
 mod online;
+mod options;
 pub mod paper;
 mod report;
 mod seeds;
-mod stats;
+pub mod stats;
 mod summary;
 mod table;
 
@@ -156,8 +188,8 @@ pub use crate::deploy::DeployedContext;
 pub use assistance::assist_trial_seed;
 use assistance::assistance_trials;
 use curve::window_curve;
-use online::online_eval;
-pub use online::replay_log;
+pub use online::{online_eval, replay_log, LatencyTally};
+pub use options::ExperimentOptions;
 pub use report::report;
 pub use seeds::{SeedRow, SeedsSummary, Spread, TargetsMet};
 pub use summary::*;
@@ -205,8 +237,14 @@ pub struct ExperimentConfig {
     pub seed: u64,
     /// The task scene.
     pub scene: Scene,
-    /// The subjects (the paper's four).
+    /// The subjects every model is trained on (the paper's four).
     pub subjects: Vec<Subject>,
+    /// Subjects nothing was trained or tuned on (`--new-subjects N`:
+    /// [`Subject::population`] of the experiment seed). When not empty, the
+    /// held-out test trials (the table's test windows, the online
+    /// evaluation) and the assistance trials are theirs; when empty, the
+    /// training subjects' own.
+    pub new_subjects: Vec<Subject>,
     /// Trial settings (per-step recording is switched off for bulk trials).
     pub trial: TrialConfig,
     /// Training settings of the recogniser for the recognition table (its W
@@ -255,6 +293,7 @@ impl Default for ExperimentConfig {
             trial: bulk_trial(),
             scene,
             subjects: Subject::paper_subjects(),
+            new_subjects: Vec::new(),
             train: default_train_settings(),
             codebook_sizes: vec![32, 256],
             train_sizes: vec![200, 500],
@@ -333,6 +372,38 @@ impl ExperimentConfig {
             seed: self.seed,
             batch: self.pool_batch,
             max_trials: self.max_pool_trials,
+            occurs: self.classes_that_occur(),
+        }
+    }
+
+    /// Which classes can occur in the scene for the training or the new
+    /// subjects ([`crate::operator::classes_that_occur`]).
+    pub fn classes_that_occur(&self) -> [bool; NUM_CLASSES] {
+        let everyone: Vec<Subject> = self
+            .subjects
+            .iter()
+            .chain(&self.new_subjects)
+            .cloned()
+            .collect();
+        crate::operator::classes_that_occur(&self.scene, &everyone)
+    }
+
+    /// The pools of the held-out trials: the new subjects' if there are
+    /// any, the training subjects' otherwise.
+    pub fn test_env(&self) -> PoolEnv {
+        PoolEnv {
+            subjects: self.evaluated_subjects().to_vec(),
+            ..self.pool_env()
+        }
+    }
+
+    /// The subjects the held-out and assistance trials are run with
+    /// ([`ExperimentConfig::new_subjects`] if any).
+    pub fn evaluated_subjects(&self) -> &[Subject] {
+        if self.new_subjects.is_empty() {
+            &self.subjects
+        } else {
+            &self.new_subjects
         }
     }
 
@@ -383,6 +454,11 @@ impl ExperimentConfig {
 
 /// W of the recognition table, frames (module docs, "The table's window").
 pub const TABLE_WINDOW: usize = 10;
+
+/// The table's W in order of preference, frames: the longest at which
+/// every class that can occur in the scene has its training and test
+/// windows within the trial budget is used (module docs, "Any scene").
+pub const TABLE_WINDOWS: [usize; 4] = [TABLE_WINDOW, 8, 6, 4];
 
 /// The recogniser and training settings of the experiment (see the module
 /// docs and the README for how they were chosen): log-power features and
@@ -489,7 +565,7 @@ pub fn run_experiment(
 ) -> Result<ExperimentOutput, ExperimentError> {
     config.validate()?;
     let env = config.pool_env();
-    let n_subjects = config.subjects.len();
+    let n_subjects = config.evaluated_subjects().len();
     let sample_dt = config.trial.device.dt * config.trial.sample_every as f64;
 
     // The deployed model first: its unassisted trials begin the table's pool.
@@ -523,9 +599,8 @@ pub fn run_experiment(
         mix(&[config.seed, PURPOSE_SPLIT, 9]),
         progress,
     )?;
-    online.deployed_window_accuracy = Some(table::deployed_window_accuracy(
-        config, &env, &model, &mut table,
-    )?);
+    online.deployed_window_accuracy =
+        Some(table::deployed_window_accuracy(config, &model, &mut table)?);
     progress(Progress::End);
 
     let assistance = assistance_trials(config, &model, progress)?;
@@ -555,9 +630,10 @@ pub fn run_experiment(
             test_pool_per_class: table.test_pool_per_class,
             test_per_class: config.test_per_class,
             label_share: label_share(table.test_pool.trials.iter(), 0),
+            classes_occur: env.occurs.to_vec(),
         },
         settings: SettingsSummary {
-            table_window_frames: config.train.recognizer.window,
+            table_window_frames: table.window,
             window_frames: model.recognizer.window,
             features: model.recognizer.features,
             hysteresis_s: model.recognizer.hysteresis_s,
@@ -580,6 +656,7 @@ pub fn run_experiment(
         },
         quick: config.quick,
         paper: config.paper,
+        new_subjects: config.new_subjects.len(),
     };
     Ok(ExperimentOutput {
         summary,

@@ -48,13 +48,16 @@ pub(super) fn online_decisions(
 
 /// Per-change latencies (s) and misses, per class of the new label.
 #[derive(Default)]
-pub(super) struct LatencyTally {
-    pub(super) latencies: Vec<(usize, f64)>,
-    pub(super) missed: usize,
+pub struct LatencyTally {
+    /// (class of the new label, latency s) of every recognised change.
+    pub latencies: Vec<(usize, f64)>,
+    /// Changes not recognised before the next change.
+    pub missed: usize,
 }
 
 impl LatencyTally {
-    fn add(&mut self, labels: &[usize], decisions: &[Option<usize>], dt: f64) {
+    /// Adds the label changes of one run of samples `dt` s apart.
+    pub fn add(&mut self, labels: &[usize], decisions: &[Option<usize>], dt: f64) {
         let n = labels.len().min(decisions.len());
         let mut i = 1;
         while i < n {
@@ -72,7 +75,8 @@ impl LatencyTally {
         }
     }
 
-    fn summary(&self) -> LatencySummary {
+    /// Median, p90 and mean latency (ms), detected and missed changes.
+    pub fn summary(&self) -> LatencySummary {
         let ms = |v: &mut Vec<f64>| {
             v.sort_by(f64::total_cmp);
             v.iter_mut().for_each(|x| *x *= 1e3);
@@ -117,7 +121,10 @@ pub(super) fn percentile(sorted: &[f64], q: f64) -> f64 {
 
 /// Online accuracy, confusion and latency of `model`'s system in `scene`
 /// over the trials.
-pub(super) fn online_eval(
+///
+/// # Errors
+/// [`ExperimentError::Model`] when the model's system cannot be built.
+pub fn online_eval(
     model: &IntentModel,
     scene: &Scene,
     trials: &[PoolTrial],

@@ -13,8 +13,87 @@ pub fn report(summary: &Summary) -> String {
     recognition_section(&mut o, summary);
     online_section(&mut o, summary);
     assistance_section(&mut o, summary);
+    population_section(&mut o, summary);
     curve_section(&mut o, summary);
     o
+}
+
+/// The error target (−40 % or better) and the time target (−25 % or
+/// better) of the README, as reductions in %.
+pub const TARGET_REDUCTIONS_PCT: (f64, f64) = (40.0, 25.0);
+
+/// Median of `values` (NaN when empty); the mean of the two middle values
+/// for an even count.
+pub fn median(values: &[f64]) -> f64 {
+    let mut v: Vec<f64> = values.iter().copied().filter(|x| !x.is_nan()).collect();
+    v.sort_by(f64::total_cmp);
+    match v.len() {
+        0 => f64::NAN,
+        n if n % 2 == 1 => v[n / 2],
+        n => 0.5 * (v[n / 2 - 1] + v[n / 2]),
+    }
+}
+
+/// With new subjects: the distribution over them of the online and
+/// in-loop accuracy and of the error and time changes, and how many meet
+/// both targets.
+fn population_section(o: &mut String, summary: &Summary) {
+    if summary.new_subjects == 0 {
+        return;
+    }
+    let subjects = &summary.assistance.subjects;
+    let column = |f: &dyn Fn(usize, &SubjectSummary) -> f64| -> Vec<f64> {
+        subjects.iter().enumerate().map(|(i, s)| f(i, s)).collect()
+    };
+    let online = column(&|i, _| {
+        summary
+            .online
+            .accuracy_by_subject
+            .get(i)
+            .copied()
+            .unwrap_or(f64::NAN)
+    });
+    let in_loop = column(&|_, s| s.assisted.recognition_accuracy.unwrap_or(f64::NAN));
+    let error = column(&|_, s| -s.path_error_reduction_pct);
+    let time = column(&|_, s| -s.time_reduction_pct);
+    let (e, t) = TARGET_REDUCTIONS_PCT;
+    let meeting = subjects
+        .iter()
+        .filter(|s| s.path_error_reduction_pct >= e && s.time_reduction_pct >= t)
+        .count();
+    let _ = writeln!(
+        o,
+        "\n{} new subjects (drawn from the population of seed {}; nothing was trained or tuned on them)",
+        subjects.len(),
+        summary.seed
+    );
+    let _ = writeln!(
+        o,
+        "  {:<24} {:>9} {:>9} {:>9}",
+        "figure", "median", "min", "max"
+    );
+    for (name, v, scale) in [
+        ("online accuracy, %", &online, 100.0),
+        ("in-loop accuracy, %", &in_loop, 100.0),
+        ("path error change, %", &error, 1.0),
+        ("time change, %", &time, 1.0),
+    ] {
+        let lo = v.iter().copied().fold(f64::INFINITY, f64::min);
+        let hi = v.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+        let _ = writeln!(
+            o,
+            "  {:<24} {:>9.1} {:>9.1} {:>9.1}",
+            name,
+            scale * median(v),
+            scale * lo,
+            scale * hi
+        );
+    }
+    let _ = writeln!(
+        o,
+        "  subjects meeting both targets (error −{e:.0} % or better, time −{t:.0} % or better): {meeting} of {}",
+        subjects.len()
+    );
 }
 
 fn pct(x: f64) -> String {
@@ -170,9 +249,15 @@ fn online_section(o: &mut String, summary: &Summary) {
 
 /// The assistance rows and the in-loop confusion.
 fn assistance_section(o: &mut String, summary: &Summary) {
+    // The paper's rows belong to its four subjects on its scene.
+    let paper_rows = summary.new_subjects == 0;
     for s in &summary.assistance.subjects {
-        let p1 = paper::TABLE1.get(s.id.wrapping_sub(1));
-        let p3 = paper::TABLE3.get(s.id.wrapping_sub(1));
+        let p1 = paper::TABLE1
+            .get(s.id.wrapping_sub(1))
+            .filter(|_| paper_rows);
+        let p3 = paper::TABLE3
+            .get(s.id.wrapping_sub(1))
+            .filter(|_| paper_rows);
         let rows: [(&str, &ConditionSummary, Option<&paper::Row>); 3] = [
             ("unassisted", &s.unassisted, p1),
             ("assisted", &s.assisted, p3),
@@ -197,15 +282,18 @@ fn assistance_section(o: &mut String, summary: &Summary) {
         }
         let _ = writeln!(
             o,
-            "       assistance: path error −{:.0} % [{:.0}, {:.0}], time −{:.1} % [{:.1}, {:.1}] (95 % CI; paper: −{:.0} %, −{:.0} %); oracle time −{:.1} %; recognition in the loop {}, appropriate assistance {}",
+            "       assistance: path error −{:.0} % [{:.0}, {:.0}], time −{:.1} % [{:.1}, {:.1}] (95 % CI{}); oracle time −{:.1} %; recognition in the loop {}, appropriate assistance {}",
             s.path_error_reduction_pct,
             s.path_error_reduction_ci95[0],
             s.path_error_reduction_ci95[1],
             s.time_reduction_pct,
             s.time_reduction_ci95[0],
             s.time_reduction_ci95[1],
-            p1.zip(p3).map_or(0.0, |(a, b)| 100.0 * (a.1 - b.1) / a.1),
-            p1.zip(p3).map_or(0.0, |(a, b)| 100.0 * (a.3 - b.3) / a.3),
+            p1.zip(p3).map_or(String::new(), |(a, b)| format!(
+                "; paper: −{:.0} %, −{:.0} %",
+                100.0 * (a.1 - b.1) / a.1,
+                100.0 * (a.3 - b.3) / a.3
+            )),
             s.oracle_time_reduction_pct,
             s.assisted.recognition_accuracy.map_or("-".into(), pct),
             s.assisted.appropriate_assistance.map_or("-".into(), pct)

@@ -207,6 +207,11 @@ pub struct DataSummary {
     pub test_per_class: usize,
     /// Share of samples per class over the test trials.
     pub label_share: Vec<f64>,
+    /// Which classes can occur in the scene
+    /// ([`crate::operator::classes_that_occur`]); a class that cannot is
+    /// left out of the table and never decided.
+    #[serde(default)]
+    pub classes_occur: Vec<bool>,
 }
 
 /// The settings that shaped the numbers, for the record.
@@ -267,6 +272,10 @@ pub struct Summary {
     pub quick: bool,
     /// True for a `--paper` run (the paper's system in the loop).
     pub paper: bool,
+    /// New subjects the held-out and assistance trials were run with (0:
+    /// the training subjects themselves).
+    #[serde(default)]
+    pub new_subjects: usize,
 }
 
 impl Summary {

@@ -6,10 +6,11 @@ use std::collections::BTreeMap;
 use rayon::prelude::*;
 
 use crate::deploy::model_seed;
-use crate::model::{train, IntentModel, TrainSettings, TrainingWindow};
+use crate::model::{train_occurring, IntentModel, TrainSettings, TrainingWindow};
 use crate::operator::{CLASS_NAMES, NUM_CLASSES};
 use crate::pool::{
-    check_enough, mix, shuffled, take, windows_of, Pool, PoolEnv, PURPOSE_SPLIT, PURPOSE_TEST,
+    check_enough, mix, shuffled, take, windows_of, Pool, PoolEnv, WindowIndex, PURPOSE_SPLIT,
+    PURPOSE_TEST,
 };
 use crate::windows::WindowSpec;
 
@@ -78,12 +79,96 @@ pub(super) fn window_accuracy_ci95(
 pub(super) struct Table {
     pub(super) train_pool: Pool,
     pub(super) test_pool: Pool,
+    /// The held-out trials' settings (the new subjects', if any).
+    pub(super) test_env: PoolEnv,
+    /// W of the table, frames ([`table_window`]).
+    pub(super) window: usize,
     pub(super) train_pool_per_class: Vec<usize>,
     pub(super) test_pool_per_class: Vec<usize>,
     pub(super) recognition: BTreeMap<String, BTreeMap<String, RecognitionResult>>,
     /// The table's model of the deployed codebook size and the largest
     /// training set (the paper mode's deployed model).
     pub(super) largest: Option<IntentModel>,
+}
+
+/// The table's pools and the window they are indexed with.
+struct TablePools {
+    spec: WindowSpec,
+    train_pool: Pool,
+    train_index: WindowIndex,
+    test_pool: Pool,
+    test_index: WindowIndex,
+}
+
+/// Simulates the table's training and test trials and picks its W
+/// ([`TABLE_WINDOWS`]): the longest candidate, not above the configured W,
+/// at which every class that can occur has its training and test windows
+/// within the trial budget. The pools are simulated once for the first
+/// candidate and re-indexed for the shorter ones, so the rule costs no
+/// extra trials.
+fn table_pools(
+    config: &ExperimentConfig,
+    env: &PoolEnv,
+    test_env: &PoolEnv,
+    mut train_pool: Pool,
+    progress: &(dyn Fn(Progress) + Sync),
+) -> Result<TablePools, ExperimentError> {
+    let max_train = *config.train_sizes.last().unwrap_or(&0);
+    let configured = WindowSpec::for_recognizer(&config.train.recognizer);
+    let mut candidates: Vec<usize> = std::iter::once(configured.frames)
+        .chain(
+            TABLE_WINDOWS
+                .iter()
+                .copied()
+                .filter(|&w| w < configured.frames),
+        )
+        .collect();
+    candidates.dedup();
+    let mut test_pool = Pool::new(PURPOSE_TEST);
+    let mut last_error = None;
+    for frames in candidates {
+        let spec = WindowSpec {
+            frames,
+            ..configured
+        };
+        let train_index = train_pool.ensure(env, &spec, max_train, 0, progress)?;
+        let test_index = test_pool.ensure(
+            test_env,
+            &spec,
+            config.test_per_class,
+            config.min_test_trials.max(test_env.subjects.len()),
+            progress,
+        )?;
+        let checks = check_enough(
+            &train_index,
+            &env.occurs,
+            max_train,
+            frames,
+            train_pool.trials.len(),
+        )
+        .and_then(|()| {
+            check_enough(
+                &test_index,
+                &env.occurs,
+                config.test_per_class,
+                frames,
+                test_pool.trials.len(),
+            )
+        });
+        match checks {
+            Ok(()) => {
+                return Ok(TablePools {
+                    spec,
+                    train_pool,
+                    train_index,
+                    test_pool,
+                    test_index,
+                })
+            }
+            Err(e) => last_error = Some(e),
+        }
+    }
+    Err(last_error.unwrap_or_else(|| ExperimentError::Config("no table window".into())))
 }
 
 /// The recognition table (paper §5.3): every (codebook, training size)
@@ -93,33 +178,23 @@ pub(super) struct Table {
 pub(super) fn recognition_table(
     config: &ExperimentConfig,
     env: &PoolEnv,
-    mut train_pool: Pool,
+    train_pool: Pool,
     progress: &(dyn Fn(Progress) + Sync),
 ) -> Result<Table, ExperimentError> {
-    let spec = WindowSpec::for_recognizer(&config.train.recognizer);
-    let (w, len) = (spec.frames, spec.samples());
-    let max_train = *config.train_sizes.last().unwrap_or(&0);
+    let test_env = config.test_env();
     progress(Progress::Begin {
         stage: Stage::Pool,
         total: 0,
     });
-    let train_index = train_pool.ensure(env, &spec, max_train, 0, progress)?;
-    check_enough(&train_index, max_train, w, train_pool.trials.len())?;
-    let mut test_pool = Pool::new(PURPOSE_TEST);
-    let test_index = test_pool.ensure(
-        env,
-        &spec,
-        config.test_per_class,
-        config.min_test_trials,
-        progress,
-    )?;
-    check_enough(
-        &test_index,
-        config.test_per_class,
-        w,
-        test_pool.trials.len(),
-    )?;
+    let TablePools {
+        spec,
+        train_pool,
+        train_index,
+        test_pool,
+        test_index,
+    } = table_pools(config, env, &test_env, train_pool, progress)?;
     progress(Progress::End);
+    let (w, len) = (spec.frames, spec.samples());
 
     let train_order = shuffled(&train_index, mix(&[config.seed, PURPOSE_SPLIT, 0]));
     let test_order = shuffled(&test_index, mix(&[config.seed, PURPOSE_SPLIT, 1]));
@@ -139,7 +214,8 @@ pub(super) fn recognition_table(
         .par_iter()
         .map(|&(k, n)| {
             let tw = windows_of(&train_pool, &take(&train_order, n), len);
-            let model = train(&tw, &CLASS_NAMES, &settings_for(config, w, k))?;
+            let model =
+                train_occurring(&tw, &CLASS_NAMES, &env.occurs, &settings_for(config, w, k))?;
             let (accuracy, confusion, right) = evaluate_windows(&model, &test_windows)?;
             let ci_seed = mix(&[config.seed, PURPOSE_SPLIT, 7, k as u64, n as u64]);
             progress(Progress::Advance(1));
@@ -150,7 +226,11 @@ pub(super) fn recognition_table(
                     accuracy,
                     accuracy_ci95: window_accuracy_ci95(&test_chosen, &right, ci_seed),
                     confusion,
-                    train_windows_per_class: vec![n; NUM_CLASSES],
+                    train_windows_per_class: env
+                        .occurs
+                        .iter()
+                        .map(|&o| if o { n } else { 0 })
+                        .collect(),
                 },
                 model,
             ))
@@ -171,6 +251,8 @@ pub(super) fn recognition_table(
     }
     drop(test_windows);
     Ok(Table {
+        test_env,
+        window: w,
         train_pool_per_class: train_index.iter().map(Vec::len).collect(),
         test_pool_per_class: test_index.iter().map(Vec::len).collect(),
         train_pool,
@@ -185,13 +267,12 @@ pub(super) fn recognition_table(
 /// interval over test trials.
 pub(super) fn deployed_window_accuracy(
     config: &ExperimentConfig,
-    env: &PoolEnv,
     model: &IntentModel,
     table: &mut Table,
 ) -> Result<(f64, [f64; 2]), ExperimentError> {
     let spec = config.deploy.window_spec();
     let index = table.test_pool.ensure(
-        env,
+        &table.test_env,
         &spec,
         config.test_per_class,
         config.min_test_trials,

@@ -1,4 +1,6 @@
-//! `intent demo [--out DIR] [--seed N] [--quick]`: the paper's whole
+//! `intent demo [--out DIR] [--seed N | --seeds A..B] [--quick] [--paper]
+//! [--scene FILE | --random-scenes N [--scene-seed S]] [--new-subjects N]
+//! [--ablation]`: the paper's whole
 //! experiment in simulation (recognition tables, online accuracy and
 //! latency, assistance trials, window-length curve), printed beside the
 //! paper's numbers, with `summary.json`, the figures (PNG and SVG) and two
@@ -11,7 +13,8 @@ use std::time::Instant;
 
 use anyhow::{Context, Result};
 use indicatif::{ProgressBar, ProgressStyle};
-use intent::sim::experiment::{self, ExperimentConfig, Progress, Stage};
+use intent::sim::experiment::{self, ExperimentConfig, ExperimentOptions, Progress, Stage};
+use intent::sim::scene::{Scene, Units};
 use intent::sim::to_log;
 use intent::sim::{plots, record};
 
@@ -43,6 +46,38 @@ pub struct Args {
     /// (ExperimentConfig::paper). Same trials and seeds as without it.
     #[arg(long)]
     pub paper: bool,
+    /// Run on this scene (JSON, the format of docs/model.md's scene
+    /// section, as `intent sim --scene`) instead of the paper's. The table's
+    /// W adapts to it (the longest of 10, 8, 6, 4 frames with enough
+    /// windows); a class that cannot occur in it (avoiding, when no obstacle
+    /// blocks the path) is left out and never decided.
+    #[arg(long, value_name = "FILE", conflicts_with = "random_scenes")]
+    pub scene: Option<PathBuf>,
+    /// Run on N random scenes (2-4 targets, 0-3 obstacles, from the
+    /// documented ranges of intent_sim::random_scene): scene k has scene
+    /// seed S+k and experiment seed S+k. Writes DIR/scene-<seed>/ with
+    /// scene.json, summary.json and model.json, and one summary in DIR.
+    #[arg(long, value_name = "N", conflicts_with = "seeds")]
+    pub random_scenes: Option<u64>,
+    /// First scene seed of --random-scenes (0-19 tune, 1000-1019 evaluate).
+    #[arg(
+        long,
+        value_name = "S",
+        default_value_t = 1000,
+        requires = "random_scenes"
+    )]
+    pub scene_seed: u64,
+    /// Train on the four paper subjects, then run the held-out trials and
+    /// the assistance trials with N new subjects drawn from the documented
+    /// population (intent_sim::population) with the experiment seed.
+    #[arg(long, value_name = "N")]
+    pub new_subjects: Option<usize>,
+    /// Also run the ablation table: each difference from the paper switched
+    /// back alone (context table, field gate, log power, W, hysteresis,
+    /// blend, field stiffness, assisted training), one experiment each
+    /// (about nine times the default run), written to DIR/ablation.json.
+    #[arg(long, conflicts_with_all = ["seeds", "random_scenes"])]
+    pub ablation: bool,
 }
 
 /// Progress display: one bar per stage on a terminal, one line per stage otherwise.
@@ -126,48 +161,61 @@ fn parse_seed_range(text: &str) -> Result<(u64, u64), String> {
     Ok((a, b))
 }
 
-fn base_config(args: &Args) -> ExperimentConfig {
-    let base = if args.quick {
-        ExperimentConfig::quick()
-    } else {
-        ExperimentConfig::default()
+/// The experiment of `seed` (and of the random scene of `random_scene`)
+/// with the flags' settings.
+fn config_for(args: &Args, seed: u64, random_scene: Option<u64>) -> Result<ExperimentConfig> {
+    let scene = match &args.scene {
+        Some(path) => Some(
+            Scene::from_json_file(path)
+                .with_context(|| format!("cannot read scene {}", path.display()))?,
+        ),
+        None => None,
     };
-    if args.paper {
-        ExperimentConfig::paper(base)
-    } else {
-        base
-    }
+    let options = ExperimentOptions {
+        seed,
+        quick: args.quick,
+        paper: args.paper,
+        scene,
+        random_scene,
+        new_subjects: args.new_subjects.unwrap_or(0),
+    };
+    Ok(options.config()?)
 }
 
-/// `--seeds A..B`: one experiment per seed, one summary.
-fn run_seeds(args: &Args, first: u64, last: u64) -> Result<Outcome> {
+/// One experiment of a sweep: the folder it writes into and its settings.
+struct Run {
+    dir: String,
+    config: ExperimentConfig,
+}
+
+/// A sweep: every run's summary.json, model.json (and scene.json for
+/// random scenes) in DIR/<run>/, one summary with a row per run in DIR.
+fn run_sweep(args: &Args, runs: Vec<Run>) -> Result<Outcome> {
     let bars = Bars::start(&args.out)?;
     let started = Instant::now();
+    let total = runs.len();
     let mut summaries = Vec::new();
-    for seed in first..=last {
-        let done = summaries.len() as f64;
-        let eta = if done > 0.0 {
-            let per = started.elapsed().as_secs_f64() / done;
-            format!(", about {:.0} s left", per * ((last - seed + 1) as f64))
+    for run in runs {
+        let done = summaries.len();
+        let eta = if done > 0 {
+            let per = started.elapsed().as_secs_f64() / done as f64;
+            format!(", about {:.0} s left", per * (total - done) as f64)
         } else {
             String::new()
         };
-        eprintln!(
-            "intent demo: seed {seed} ({} of {}{eta})",
-            done + 1.0,
-            last - first + 1
-        );
-        let config = ExperimentConfig {
-            seed,
-            ..base_config(args)
-        };
-        let output = experiment::run_experiment(&config, &|p| bars.report(p))?;
-        let dir = args.out.join(format!("seed-{seed}"));
+        eprintln!("intent demo: {} ({} of {total}{eta})", run.dir, done + 1);
+        let output = experiment::run_experiment(&run.config, &|p| bars.report(p))?;
+        let dir = args.out.join(&run.dir);
         std::fs::create_dir_all(&dir)
             .with_context(|| format!("cannot create output folder {}", dir.display()))?;
-        let path = dir.join("summary.json");
-        std::fs::write(&path, output.summary.to_json() + "\n")
-            .with_context(|| format!("cannot write {}", path.display()))?;
+        write_file(
+            &dir.join("summary.json"),
+            &(output.summary.to_json() + "\n"),
+        )?;
+        if args.random_scenes.is_some() {
+            let scene = run.config.scene.to_json_string(Units::Millimetres);
+            write_file(&dir.join("scene.json"), &(scene + "\n"))?;
+        }
         let model = dir.join("model.json");
         output
             .model
@@ -178,10 +226,9 @@ fn run_seeds(args: &Args, first: u64, last: u64) -> Result<Outcome> {
     let all = experiment::SeedsSummary::of(&summaries);
     println!("{}", all.report());
     let path = args.out.join("summary.json");
-    std::fs::write(&path, all.to_json() + "\n")
-        .with_context(|| format!("cannot write {}", path.display()))?;
+    write_file(&path, &(all.to_json() + "\n"))?;
     println!(
-        "\n{} experiments took {:.1} s. Summary: {} (each seed's summary.json and model.json in {}/seed-<N>/)",
+        "\n{} experiments took {:.1} s. Summary: {} (each run's files in {}/<run>/)",
         summaries.len(),
         started.elapsed().as_secs_f64(),
         path.display(),
@@ -190,13 +237,77 @@ fn run_seeds(args: &Args, first: u64, last: u64) -> Result<Outcome> {
     Ok(Outcome::Success)
 }
 
+fn write_file(path: &Path, text: &str) -> Result<()> {
+    std::fs::write(path, text).with_context(|| format!("cannot write {}", path.display()))
+}
+
+/// `--seeds A..B`: one run per seed.
+fn seed_runs(args: &Args, first: u64, last: u64) -> Result<Vec<Run>> {
+    (first..=last)
+        .map(|seed| {
+            Ok(Run {
+                dir: format!("seed-{seed}"),
+                config: config_for(args, seed, None)?,
+            })
+        })
+        .collect()
+}
+
+/// `--random-scenes N`: scene and experiment seed S+k for run k.
+fn scene_runs(args: &Args, n: u64) -> Result<Vec<Run>> {
+    (args.scene_seed..args.scene_seed.saturating_add(n))
+        .map(|seed| {
+            Ok(Run {
+                dir: format!("scene-{seed}"),
+                config: config_for(args, seed, Some(seed))?,
+            })
+        })
+        .collect()
+}
+
+/// `--ablation`: the variants, one after the other, and their table.
+fn run_ablation(args: &Args) -> Result<Outcome> {
+    let bars = Bars::start(&args.out)?;
+    let started = Instant::now();
+    let variants = experiment::ablation::variants(&config_for(args, args.seed, None)?);
+    let mut rows = Vec::new();
+    for (k, variant) in variants.iter().enumerate() {
+        eprintln!(
+            "intent demo: ablation {} ({} of {})",
+            variant.name,
+            k + 1,
+            variants.len()
+        );
+        let output = experiment::run_experiment(&variant.config, &|p| bars.report(p))?;
+        rows.push(experiment::ablation::AblationRow::of(
+            variant,
+            &output.summary,
+        ));
+    }
+    println!("{}", experiment::ablation::report(args.seed, &rows));
+    let path = args.out.join("ablation.json");
+    let json = serde_json::to_string_pretty(&rows).context("cannot encode the ablation")?;
+    write_file(&path, &(json + "\n"))?;
+    println!(
+        "\nThe ablation took {:.1} s. Table: {}",
+        started.elapsed().as_secs_f64(),
+        path.display()
+    );
+    Ok(Outcome::Success)
+}
+
 /// Runs the demo.
 pub fn run(args: &Args) -> Result<Outcome> {
     if let Some((first, last)) = args.seeds {
-        return run_seeds(args, first, last);
+        return run_sweep(args, seed_runs(args, first, last)?);
     }
-    let mut config = base_config(args);
-    config.seed = args.seed;
+    if let Some(n) = args.random_scenes {
+        return run_sweep(args, scene_runs(args, n)?);
+    }
+    if args.ablation {
+        return run_ablation(args);
+    }
+    let config = config_for(args, args.seed, None)?;
     let bars = Bars::start(&args.out)?;
     let started = Instant::now();
     let output = experiment::run_experiment(&config, &|p| bars.report(p))?;

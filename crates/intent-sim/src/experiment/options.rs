@@ -1,0 +1,68 @@
+//! The experiment's front-end options, in one place: `intent demo`'s flags
+//! and Python's `run_experiment` keywords both become an
+//! [`ExperimentConfig`] through [`ExperimentOptions::config`].
+
+use super::{ExperimentConfig, ExperimentError};
+use crate::population::Population;
+use crate::scene::Scene;
+
+/// What a front end can choose about an experiment run.
+#[derive(Clone, Debug, Default)]
+pub struct ExperimentOptions {
+    /// Experiment seed (0–19 tune, 1000–1019 evaluate).
+    pub seed: u64,
+    /// The reduced run of [`ExperimentConfig::quick`].
+    pub quick: bool,
+    /// The paper's own system in the loop ([`ExperimentConfig::paper`]).
+    pub paper: bool,
+    /// A scene instead of the paper's.
+    pub scene: Option<Scene>,
+    /// The random scene of this scene seed ([`Scene::random`]) instead of
+    /// the paper's (not together with `scene`).
+    pub random_scene: Option<u64>,
+    /// New subjects for the held-out and assistance trials
+    /// ([`ExperimentConfig::new_subjects`], drawn with the experiment seed);
+    /// 0 for the training subjects themselves.
+    pub new_subjects: usize,
+}
+
+impl ExperimentOptions {
+    /// The experiment these options describe.
+    ///
+    /// # Errors
+    /// [`ExperimentError::Config`] for a scene given twice, a random scene
+    /// that cannot be drawn, or a population that cannot be drawn.
+    pub fn config(&self) -> Result<ExperimentConfig, ExperimentError> {
+        let base = if self.quick {
+            ExperimentConfig::quick()
+        } else {
+            ExperimentConfig::default()
+        };
+        let mut config = if self.paper {
+            ExperimentConfig::paper(base)
+        } else {
+            base
+        };
+        config.seed = self.seed;
+        match (&self.scene, self.random_scene) {
+            (Some(_), Some(_)) => {
+                return Err(ExperimentError::Config(
+                    "give a scene or a random scene seed, not both".into(),
+                ))
+            }
+            (Some(scene), None) => config.scene = scene.clone(),
+            (None, Some(seed)) => {
+                config.scene = Scene::random(seed).map_err(|e| {
+                    ExperimentError::Config(format!("random scene of seed {seed}: {e}"))
+                })?;
+            }
+            (None, None) => {}
+        }
+        if self.new_subjects > 0 {
+            config.new_subjects = Population::default()
+                .draw(self.seed, self.new_subjects)
+                .map_err(|e| ExperimentError::Config(format!("new subjects: {e}")))?;
+        }
+        Ok(config)
+    }
+}
