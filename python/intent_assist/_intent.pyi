@@ -49,6 +49,7 @@ __all__ = [
     "default_scene",
     "mcap_inspect",
     "mcap_replay",
+    "LiveSession",
     "run_experiment",
     "run_trial",
     "subjects",
@@ -1221,3 +1222,70 @@ def mcap_replay(
         InputError: an unknown or ambiguous topic, bad options, a scene
             reference without a scene.
     """
+
+class LiveSession:
+    """``intent live``'s loop on a Rust thread that never holds the GIL
+    (use :class:`intent_assist.live.Live`).
+
+    Starts at construction: a ROS 2 node (ros2-client on RustDDS, 127.0.0.1
+    only unless ``networks`` names other local addresses) subscribes to the
+    pose, waits up to ``match_timeout`` s for the driver, then answers every
+    pose with a force (N) until :meth:`stop`, ending with a zero force.
+
+    Args:
+        model: the deployed system (default: :meth:`IntentModel.builtin`).
+        scene: the task scene (default: none, the heading reference).
+        pose_topic: pose topic. pose_msg: ``"pose"`` (PoseStamped),
+            ``"twist"`` (TwistStamped) or ``"omni-state"`` (OmniState).
+        force_topic: force topic. force_msg: ``"wrench"`` (WrenchStamped)
+            or ``"omni-feedback"`` (OmniFeedback).
+        decision_topic, posterior_topic: std_msgs/String and
+            Float64MultiArray outputs.
+        units: ``"m"`` or ``"mm"`` (default: m, mm for OmniState).
+        plane: ``"xy"``, ``"xz"`` or ``"yz"``: the device axes of the model's plane.
+        domain: DDS domain id. networks: extra local addresses for DDS.
+        max_pose_age: oldest stamp accepted, s behind this clock.
+        match_timeout: longest wait for the driver, s.
+        record: path of an MCAP recording (replays with ``intent replay``).
+
+    Raises:
+        InputError: an unknown option value.
+    """
+
+    def __init__(
+        self,
+        model: Optional[IntentModel] = None,
+        scene: Optional[Scene] = None,
+        *,
+        pose_topic: str = "/phantom/pose",
+        pose_msg: str = "pose",
+        force_topic: str = "/phantom/force_feedback",
+        force_msg: str = "omni-feedback",
+        decision_topic: str = "/intent/decision",
+        posterior_topic: str = "/intent/posterior",
+        units: Optional[str] = None,
+        plane: str = "xy",
+        domain: int = 0,
+        networks: Sequence[str] = (),
+        max_pose_age: float = 0.05,
+        match_timeout: float = 60.0,
+        record: Optional[str] = None,
+    ) -> None: ...
+    @property
+    def status(self) -> str:
+        """What the session is doing ("waiting for ...", "matched; running")."""
+    @property
+    def running(self) -> bool:
+        """Whether the session thread is still running."""
+    def stop(self) -> dict[str, object]:
+        """Stops the session (final zero force); its report: ``poses``,
+        ``used``, ``ignored``, ``restarts``, ``forces``, ``samples``,
+        ``latency_p50_us``, ``latency_p99_us``, ``latency_max_us``,
+        ``recorded``, ``exit``.
+
+        Raises:
+            InputError: the session could not run (no match in time, ...)
+                or was already stopped.
+        """
+    def wait(self) -> dict[str, object]:
+        """Waits for the session to end by itself; its report (as :meth:`stop`)."""

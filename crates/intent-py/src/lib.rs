@@ -12,6 +12,7 @@ mod assist;
 mod convert;
 mod errors;
 mod hmm;
+mod live;
 mod mcap;
 mod model;
 mod psd;
@@ -47,6 +48,9 @@ mod _intent {
 
     #[pymodule_export]
     use crate::mcap::{mcap_inspect, mcap_replay};
+
+    #[pymodule_export]
+    use crate::live::LiveSession;
 
     #[pymodule_init]
     fn init(m: &Bound<'_, PyModule>) -> PyResult<()> {
