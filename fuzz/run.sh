@@ -12,7 +12,7 @@ set -euo pipefail
 cd "$(dirname "$0")"
 SECONDS_PER_TARGET="${1:-60}"
 shift || true
-ALL=(model_json scene_json mcap_read cdr_decode recognizer arbiter)
+ALL=(model_json scene_json mcap_read cdr_decode recognizer arbiter live_decode)
 TARGETS=("${@:-${ALL[@]}}")
 [ ${#TARGETS[@]} -eq 0 ] && TARGETS=("${ALL[@]}")
 JOBS="${JOBS:-1}"
@@ -31,7 +31,7 @@ seed() {
                 echo "note: $SHARED not found; mcap_read starts from tests/data/*.mcap only"
             fi
             cp ../tests/data/*.mcap "$dir"/ ;;
-        cdr_decode) cp seeds/cdr/*.bin "$dir"/ ;;
+        cdr_decode|live_decode) cp seeds/cdr/*.bin "$dir"/ ;;
         *) ;;
     esac
 }

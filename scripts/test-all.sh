@@ -37,6 +37,11 @@ if [ -d python/tests ] && ls python/tests/test_*.py >/dev/null 2>&1; then
         export INTENT_BIN="$TARGET_DIR/debug/intent"
     fi
     "$VENV/bin/python" -m pytest -q python/tests
+    # `intent live` (feature `live`) against a Cyclone DDS peer from the
+    # venv (cyclonedds is in requirements-test.txt), in a private network
+    # namespace; the test says so and skips when unshare is not permitted.
+    echo "== Rust: intent live against Cyclone DDS (cargo test --features live --test live) =="
+    INTENT_LIVE_PYTHON="$VENV/bin/python" cargo test --features live --test live
 else
     echo "== Python: no tests yet (python/tests/test_*.py), skipped =="
 fi
