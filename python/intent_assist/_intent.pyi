@@ -1223,6 +1223,7 @@ def mcap_replay(
             reference without a scene.
     """
 
+@final
 class LiveSession:
     """``intent live``'s loop on a Rust thread that never holds the GIL
     (use :class:`intent_assist.live.Live`).
@@ -1252,8 +1253,8 @@ class LiveSession:
         InputError: an unknown option value.
     """
 
-    def __init__(
-        self,
+    def __new__(
+        cls,
         model: Optional[IntentModel] = None,
         scene: Optional[Scene] = None,
         *,
@@ -1266,11 +1267,12 @@ class LiveSession:
         units: Optional[str] = None,
         plane: str = "xy",
         domain: int = 0,
-        networks: Sequence[str] = (),
+        networks: Optional[Sequence[str]] = None,
         max_pose_age: float = 0.05,
         match_timeout: float = 60.0,
         record: Optional[str] = None,
-    ) -> None: ...
+    ) -> "LiveSession":
+        """Starts the session thread (arguments as for the class)."""
     @property
     def status(self) -> str:
         """What the session is doing ("waiting for ...", "matched; running")."""

@@ -32,7 +32,8 @@ def test_stubtest_passes(tmp_path):
 
 
 def test_package_exports_and_typing_marker():
-    native = set(_intent.__all__) - {"mcap_inspect", "mcap_replay"}  # as intent_assist.mcap.*
+    # as intent_assist.mcap.* and intent_assist.live.LiveSession
+    native = set(_intent.__all__) - {"mcap_inspect", "mcap_replay", "LiveSession"}
     assert set(ia.__all__) == native | {"IntentClassifier", "mcap", "sim"}
     assert ia.mcap.replay is _intent.mcap_replay and ia.sim.run_trial is _intent.run_trial
     assert ia.__version__ == _intent.__version__ and ia.__version__.count(".") == 2

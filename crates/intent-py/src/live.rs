@@ -96,25 +96,25 @@ fn report_dict<'py>(py: Python<'py>, r: &Report) -> PyResult<Bound<'py, PyDict>>
 impl LiveSession {
     /// Starts the session on its own thread (see intent_assist.live).
     #[new]
-    #[pyo3(signature = (model=None, scene=None, *, pose_topic="/phantom/pose".to_string(),
-        pose_msg="pose", force_topic="/phantom/force_feedback".to_string(),
-        force_msg="omni-feedback", decision_topic="/intent/decision".to_string(),
-        posterior_topic="/intent/posterior".to_string(), units=None, plane="xy", domain=0,
-        networks=Vec::new(), max_pose_age=0.05, match_timeout=60.0, record=None))]
+    #[pyo3(signature = (model=None, scene=None, *, pose_topic="/phantom/pose",
+        pose_msg="pose", force_topic="/phantom/force_feedback",
+        force_msg="omni-feedback", decision_topic="/intent/decision",
+        posterior_topic="/intent/posterior", units=None, plane="xy", domain=0,
+        networks=None, max_pose_age=0.05, match_timeout=60.0, record=None))]
     #[allow(clippy::too_many_arguments)]
     fn new(
         model: Option<&Bound<'_, PyIntentModel>>,
         scene: Option<&Bound<'_, PyScene>>,
-        pose_topic: String,
+        pose_topic: &str,
         pose_msg: &str,
-        force_topic: String,
+        force_topic: &str,
         force_msg: &str,
-        decision_topic: String,
-        posterior_topic: String,
+        decision_topic: &str,
+        posterior_topic: &str,
         units: Option<&str>,
         plane: &str,
         domain: u16,
-        networks: Vec<IpAddr>,
+        networks: Option<Vec<IpAddr>>,
         max_pose_age: f64,
         match_timeout: f64,
         record: Option<PathBuf>,
@@ -129,15 +129,15 @@ impl LiveSession {
         }
         let kind = pose_kind(pose_msg)?;
         let mut nets = vec![IpAddr::V4(Ipv4Addr::LOCALHOST)];
-        nets.extend(networks);
+        nets.extend(networks.unwrap_or_default());
         let options = SessionOptions {
             topics: Topics {
-                pose: pose_topic,
+                pose: pose_topic.to_string(),
                 pose_kind: kind,
-                force: force_topic,
+                force: force_topic.to_string(),
                 force_kind: force_kind(force_msg)?,
-                decision: decision_topic,
-                posterior: posterior_topic,
+                decision: decision_topic.to_string(),
+                posterior: posterior_topic.to_string(),
                 domain,
                 networks: nets,
             },
