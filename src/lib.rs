@@ -5,5 +5,7 @@
 pub use intent_core as core;
 pub use intent_sim as sim;
 
+pub mod labels;
 pub mod log;
+pub mod recordings;
 pub mod replay;

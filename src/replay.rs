@@ -14,7 +14,11 @@
 //!   arithmetic). Otherwise acquisitions are detected from the positions at
 //!   the stream rate with the trial's rule (the end-effector centre stays in
 //!   the goal for its dwell time); this can be up to one sample late.
-//!   Needs positions (own device state or PoseStamped sources).
+//!   Needs positions (own device state, PoseStamped or CSV sources). A
+//!   scene with explicit `paths` gives the tangent of the nearest path
+//!   instead while the hand is within
+//!   [`intent_sim::scene::PATH_CAPTURE_RADIUS`] of it
+//!   ([`Scene::path_reference`]).
 //! - [`ReferenceMode::Heading`]: the direction of recent motion, the mean
 //!   velocity over the last [`ReplayOptions::heading_window_s`] (current
 //!   sample included). An approximation: the reference of the paper is the
@@ -466,37 +470,40 @@ pub struct ReplayReport {
     pub timeline: TimelineSummary,
 }
 
-/// Mean of the last `n` velocities (the heading reference).
-struct Heading {
-    ring: Vec<Vec2>,
+/// Mean of the last `n` velocities (the heading reference), planar or 3-D.
+#[derive(Debug, Clone)]
+pub struct Heading<V = Vec2> {
+    ring: Vec<V>,
     next: usize,
     filled: usize,
 }
 
-impl Heading {
-    fn new(n: usize) -> Self {
+impl<V: Vector> Heading<V> {
+    /// The mean over the last `n` (at least 1) velocities.
+    pub fn new(n: usize) -> Self {
         Self {
-            ring: vec![Vec2::ZERO; n.max(1)],
+            ring: vec![V::ZERO; n.max(1)],
             next: 0,
             filled: 0,
         }
     }
 
-    fn reset(&mut self) {
+    /// Forgets every velocity (a gap).
+    pub fn reset(&mut self) {
         self.next = 0;
         self.filled = 0;
     }
 
-    fn push(&mut self, v: Vec2) -> Vec2 {
+    /// Adds `v` (m/s; a non-finite one is skipped) and returns the unit
+    /// direction of the mean, zero when the mean is zero.
+    pub fn push(&mut self, v: V) -> V {
         if v.is_finite() {
             self.ring[self.next] = v;
             self.next = (self.next + 1) % self.ring.len();
             self.filled = (self.filled + 1).min(self.ring.len());
         }
-        let sum = self.ring[..self.filled]
-            .iter()
-            .fold(Vec2::ZERO, |a, &b| a + b);
-        intent_core::geometry::normalize(sum).unwrap_or(Vec2::ZERO)
+        let sum = self.ring[..self.filled].iter().fold(V::ZERO, |a, &b| a + b);
+        intent_core::geometry::normalize(sum).unwrap_or(V::ZERO)
     }
 }
 
@@ -508,9 +515,11 @@ pub struct References<'s> {
     task: Option<&'s TaskTrack>,
     task_next: usize,
     acquisition: Option<TaskProgress>,
-    heading: Heading,
+    heading: Heading<Vec2>,
     /// Goals acquired at the last sample, while the scene reference runs.
     acquired: Option<usize>,
+    /// The scene, when it has explicit paths ([`Scene::path_reference`]).
+    paths: Option<&'s Scene>,
 }
 
 impl<'s> References<'s> {
@@ -552,6 +561,7 @@ impl<'s> References<'s> {
             acquisition: scene.map(|s| TaskProgress::new(&s.scene)),
             heading: Heading::new(heading_n),
             acquired: None,
+            paths: scene.map(|s| &s.scene).filter(|s| !s.paths.is_empty()),
         })
     }
 
@@ -600,7 +610,10 @@ impl<'s> References<'s> {
                     }),
                 };
                 self.acquired = Some(acquired);
-                tracker.update(p, acquired)
+                let toward_goal = tracker.update(p, acquired);
+                self.paths
+                    .and_then(|s| s.path_reference(p))
+                    .unwrap_or(toward_goal)
             }
             _ => {
                 self.acquired = None;

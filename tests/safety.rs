@@ -64,6 +64,7 @@ fn random_scene(r: &mut StdRng) -> Scene {
             end_effector_radius: r.random_range(0.003..0.006),
             targets,
             obstacles: Vec::new(),
+            paths: Vec::new(),
         };
         let path = scene.nominal_path();
         for i in 0..r.random_range(0..=2) {

@@ -160,10 +160,6 @@ impl AnnotatedWriter {
     /// [`LogError::OutputIsInput`]; the errors of [`read_log`] on the input;
     /// [`LogError::Write`] / [`LogError::Io`] for the output.
     pub fn create(input: &Path, output: &Path) -> Result<Self, LogError> {
-        let io_out = |source| LogError::Io {
-            path: output.to_path_buf(),
-            source,
-        };
         if same_file(input, output).map_err(|source| LogError::Io {
             path: input.to_path_buf(),
             source,
@@ -172,27 +168,7 @@ impl AnnotatedWriter {
                 path: output.to_path_buf(),
             });
         }
-        let dir = match output.parent() {
-            Some(p) if !p.as_os_str().is_empty() => p.to_path_buf(),
-            _ => PathBuf::from("."),
-        };
-        let tmp = tempfile::Builder::new()
-            .prefix(".intent-annotated-")
-            .suffix(".mcap.tmp")
-            .tempfile_in(&dir)
-            .map_err(io_out)?;
-        #[cfg(unix)]
-        {
-            use std::os::unix::fs::PermissionsExt;
-            fs::set_permissions(tmp.path(), fs::Permissions::from_mode(0o644)).map_err(io_out)?;
-        }
-        let options = record::write_options().profile(input_profile(input).unwrap_or_default());
-        let mut writer = options
-            .create(BufWriter::new(tmp))
-            .map_err(|e| LogError::Write {
-                path: output.to_path_buf(),
-                detail: e.to_string(),
-            })?;
+        let mut writer = Self::open(output, input_profile(input).unwrap_or_default())?;
         let report = read_log(
             input,
             &mut Copier {
@@ -273,6 +249,50 @@ impl AnnotatedWriter {
         self.writer
             .write_to_known_channel(&header, data)
             .map_err(|e| self.err(e))
+    }
+
+    /// The temporary output next to `output`, with an MCAP writer of `profile`.
+    fn open(output: &Path, profile: String) -> Result<Inner, LogError> {
+        let io_out = |source| LogError::Io {
+            path: output.to_path_buf(),
+            source,
+        };
+        let dir = match output.parent() {
+            Some(p) if !p.as_os_str().is_empty() => p.to_path_buf(),
+            _ => PathBuf::from("."),
+        };
+        let tmp = tempfile::Builder::new()
+            .prefix(".intent-annotated-")
+            .suffix(".mcap.tmp")
+            .tempfile_in(&dir)
+            .map_err(io_out)?;
+        #[cfg(unix)]
+        {
+            use std::os::unix::fs::PermissionsExt;
+            fs::set_permissions(tmp.path(), fs::Permissions::from_mode(0o644)).map_err(io_out)?;
+        }
+        let options = record::write_options().profile(profile);
+        options
+            .create(BufWriter::new(tmp))
+            .map_err(|e| LogError::Write {
+                path: output.to_path_buf(),
+                detail: e.to_string(),
+            })
+    }
+
+    /// A new log with no input to copy (the annotated form of a CSV
+    /// recording): atomic as [`Self::create`]; its report is `report`
+    /// (the recording's, as the caller read it).
+    ///
+    /// # Errors
+    /// [`LogError::Io`] / [`LogError::Write`].
+    pub fn create_new(output: &Path, report: ReadReport) -> Result<Self, LogError> {
+        Ok(Self {
+            output: output.to_path_buf(),
+            writer: Self::open(output, String::new())?,
+            report,
+            sequences: Default::default(),
+        })
     }
 
     /// Finishes the file, syncs it and renames it over the output path.

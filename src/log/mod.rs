@@ -10,14 +10,20 @@
 //! - [`own`]: the project's own JSON channels (written by
 //!   `intent_sim::record`), including reading a whole trial log back.
 //! - [`annotate`]: the atomic writer of annotated copies of a log.
+//! - [`csv`]: CSV recordings (rows of time and position), with errors that
+//!   name the line and column; [`plane`]: the working plane of 3-D poses;
+//!   [`recording`]: a CSV recording streamed as samples at the model rate.
 //!
 //! Every channel, time base and unit convention is documented in
 //! `docs/mcap.md`.
 
 pub mod annotate;
 pub mod cdr;
+pub mod csv;
 pub mod own;
+pub mod plane;
 pub mod read;
+pub mod recording;
 pub mod resample;
 pub mod source;
 pub mod stream;
@@ -29,6 +35,7 @@ pub use read::{
     read_log, read_summary, ChannelInfo, CountOnly, Fault, FaultKind, LogVisitor, MessageRef,
     ReadReport, SchemaInfo, SummaryInfo,
 };
+pub use recording::{read_csv_stream, stream_csv, Dims, RecordingInfo, RecordingOptions, Sample};
 pub use source::{candidates, Candidate, SourceKind};
 pub use stream::{
     read_stream, read_stream_with_progress, Gap, Segment, StreamOptions, TimeBase, Units,
@@ -116,6 +123,9 @@ pub enum LogError {
         /// The path given for both.
         path: PathBuf,
     },
+    /// A CSV recording has a bad row (the error names the line and column).
+    #[error(transparent)]
+    Csv(#[from] csv::CsvError),
     /// Writing an output MCAP failed.
     #[error("{}: writing failed: {detail}", path.display())]
     Write {

@@ -119,3 +119,144 @@ pub fn central_difference(positions: &[[f64; 2]], dt_s: f64) -> Vec<[f64; 2]> {
     out.push(diff(positions[n - 2], positions[n - 1], dt_s));
     out
 }
+
+/// One point of the grid of a [`StreamResampler`].
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct GridPoint<const N: usize> {
+    /// Segment index (0-based; a gap starts the next).
+    pub segment: usize,
+    /// Index of the point in its segment.
+    pub k: u64,
+    /// Time, ns ([`grid_point`] of the segment's first sample).
+    pub t_ns: i64,
+    /// The interpolated value.
+    pub value: [f64; N],
+}
+
+/// The streaming form of [`split_at_gaps`], [`grid`] and [`interpolate`]:
+/// samples in, grid points out as soon as they are known, with the same
+/// values bit for bit and memory that does not grow with the length.
+#[derive(Debug, Clone)]
+pub struct StreamResampler<const N: usize> {
+    rate_hz: f64,
+    max_gap_ns: i64,
+    prev: Option<(i64, [f64; N])>,
+    start_ns: i64,
+    k: u64,
+    segment: usize,
+}
+
+impl<const N: usize> StreamResampler<N> {
+    /// A resampler to `rate_hz` (> 0) that starts a segment after a gap of
+    /// more than `max_gap_ns`.
+    pub fn new(rate_hz: f64, max_gap_ns: i64) -> Self {
+        Self {
+            rate_hz,
+            max_gap_ns,
+            prev: None,
+            start_ns: 0,
+            k: 0,
+            segment: 0,
+        }
+    }
+
+    /// The next sample, at a time after the previous one's; calls `out`
+    /// for every grid point up to it. Returns the gap `(last before, this)`
+    /// in ns when this sample starts a new segment.
+    pub fn push(
+        &mut self,
+        t_ns: i64,
+        value: [f64; N],
+        out: &mut impl FnMut(GridPoint<N>),
+    ) -> Option<(i64, i64)> {
+        let mut gap = None;
+        match self.prev {
+            Some((pt, pv)) if t_ns - pt <= self.max_gap_ns => loop {
+                let g = grid_point(self.start_ns, self.k, self.rate_hz);
+                if g > t_ns {
+                    break;
+                }
+                let value = if g == t_ns {
+                    value
+                } else {
+                    let w = (g - pt) as f64 / (t_ns - pt) as f64;
+                    std::array::from_fn(|i| pv[i] + w * (value[i] - pv[i]))
+                };
+                self.emit(g, value, out);
+            },
+            prev => {
+                if let Some((pt, _)) = prev {
+                    self.segment += 1;
+                    gap = Some((pt, t_ns));
+                }
+                self.start_ns = t_ns;
+                self.k = 0;
+                self.emit(t_ns, value, out);
+            }
+        }
+        self.prev = Some((t_ns, value));
+        gap
+    }
+
+    fn emit(&mut self, t_ns: i64, value: [f64; N], out: &mut impl FnMut(GridPoint<N>)) {
+        out(GridPoint {
+            segment: self.segment,
+            k: self.k,
+            t_ns,
+            value,
+        });
+        self.k += 1;
+    }
+}
+
+/// The streaming form of [`central_difference`] over the grid points of a
+/// [`StreamResampler`]: each point comes out one point late with its
+/// velocity (same arithmetic, bit for bit); a segment of one point gives
+/// nothing (it is counted in [`Differentiator::dropped`]).
+#[derive(Debug, Clone)]
+pub struct Differentiator<const N: usize> {
+    dt_s: f64,
+    /// The last two points of the current segment (older first).
+    last: [Option<GridPoint<N>>; 2],
+    /// Segments of one point, dropped.
+    pub dropped: usize,
+}
+
+impl<const N: usize> Differentiator<N> {
+    /// Differences on a grid of spacing `dt_s`.
+    pub fn new(dt_s: f64) -> Self {
+        Self {
+            dt_s,
+            last: [None, None],
+            dropped: 0,
+        }
+    }
+
+    fn diff(a: [f64; N], b: [f64; N], h: f64) -> [f64; N] {
+        std::array::from_fn(|i| (b[i] - a[i]) / h)
+    }
+
+    /// The next grid point; calls `out(point, velocity)` for the point
+    /// before it (and ends the previous segment when this one starts a new).
+    pub fn push(&mut self, p: GridPoint<N>, out: &mut impl FnMut(GridPoint<N>, [f64; N])) {
+        if self.last[1].is_some_and(|q| q.segment != p.segment) {
+            self.finish(out);
+        }
+        match self.last {
+            [None, Some(q)] => out(q, Self::diff(q.value, p.value, self.dt_s)),
+            [Some(a), Some(q)] => out(q, Self::diff(a.value, p.value, 2.0 * self.dt_s)),
+            _ => {}
+        }
+        self.last = [self.last[1], Some(p)];
+    }
+
+    /// Ends the current segment: its last point with a one-sided difference.
+    pub fn finish(&mut self, out: &mut impl FnMut(GridPoint<N>, [f64; N])) {
+        match self.last {
+            [Some(a), Some(q)] => out(q, Self::diff(a.value, q.value, self.dt_s)),
+            [None, Some(_)] => self.dropped += 1,
+            _ => {}
+        }
+        self.last = [None, None];
+    }
+}

@@ -32,6 +32,8 @@ pub enum SourceKind {
     TwistStamped,
     /// ROS 2 `geometry_msgs/msg/Vector3Stamped` (taken as a velocity).
     Vector3Stamped,
+    /// A CSV recording of positions ([`super::csv`]); never an MCAP channel.
+    Csv,
 }
 
 impl SourceKind {
@@ -74,7 +76,7 @@ impl SourceKind {
 
     /// Whether the channel carries positions (differentiated to velocity).
     pub fn is_position(self) -> bool {
-        matches!(self, Self::PoseStamped)
+        matches!(self, Self::PoseStamped | Self::Csv)
     }
 
     /// Short name, as in `--json` output.
@@ -84,6 +86,7 @@ impl SourceKind {
             Self::PoseStamped => "pose_stamped",
             Self::TwistStamped => "twist_stamped",
             Self::Vector3Stamped => "vector3_stamped",
+            Self::Csv => "csv",
         }
     }
 }

@@ -26,6 +26,7 @@ use serde::Serialize;
 
 use super::cdr;
 use super::own::{DeviceStateMsg, LabelMsg};
+use super::plane::{Plane, PlaneFit, Projection};
 use super::read::{read_log, ChannelInfo, LogVisitor, MessageRef, ReadReport, SchemaInfo};
 use super::resample;
 use super::source::{self, Candidate, SourceKind};
@@ -63,6 +64,9 @@ pub struct StreamOptions {
     pub max_gap_s: f64,
     /// Factor from the log's length unit to metres (default 1).
     pub scale: f64,
+    /// The working plane of ROS 3-D positions and velocities (default
+    /// x–y; [`super::plane`]). The project's own channels are planar.
+    pub plane: Plane,
 }
 
 impl Default for StreamOptions {
@@ -72,6 +76,7 @@ impl Default for StreamOptions {
             rate_hz: 100.0,
             max_gap_s: 0.1,
             scale: 1.0,
+            plane: Plane::Xy,
         }
     }
 }
@@ -148,6 +153,9 @@ pub struct VelocityStream {
     pub decode_errors: u64,
     /// Range of z over the source messages, in metres (ROS sources).
     pub z_range: Option<[f64; 2]>,
+    /// The working plane of a 3-D source, with its normal and residual
+    /// (ROS and CSV sources).
+    pub projection: Option<Projection>,
     /// Everything a user should know about (fault, gaps, skipped messages...).
     pub warnings: Vec<String>,
 }
@@ -161,6 +169,53 @@ impl VelocityStream {
     /// Whether the stream carries labels.
     pub fn has_labels(&self) -> bool {
         self.segments.iter().any(|s| s.labels.is_some())
+    }
+
+    /// The stream of a CSV recording read by
+    /// [`super::recording::read_csv_stream`]: its report lists no channel
+    /// and counts the rows as messages; the source is the file itself.
+    pub fn from_csv(
+        path: &Path,
+        info: super::recording::RecordingInfo,
+        segments: Vec<Segment>,
+        time_base: TimeBase,
+    ) -> Self {
+        let file_len = std::fs::metadata(path).map_or(0, |m| m.len());
+        let t = |ns: i64| u64::try_from(ns).unwrap_or(0);
+        let report = ReadReport {
+            path: path.to_path_buf(),
+            file_len,
+            profile: String::new(),
+            library: "csv".into(),
+            schemas: Default::default(),
+            channels: Default::default(),
+            messages: info.csv.rows,
+            chunks: 0,
+            compressions: Default::default(),
+            attachments: 0,
+            metadata: 0,
+            log_time_range: Some((t(info.csv.first_ns), t(info.csv.last_ns))),
+            faults: Vec::new(),
+        };
+        Self {
+            report,
+            source: Candidate {
+                topic: path.display().to_string(),
+                kind: SourceKind::Csv,
+                channel_ids: Vec::new(),
+                messages: info.csv.rows,
+            },
+            time_base,
+            rate_hz: info.rate_hz,
+            origin_ns: info.origin_ns,
+            segments,
+            gaps: info.gaps,
+            messages_used: info.csv.rows,
+            decode_errors: 0,
+            z_range: None,
+            projection: info.projection,
+            warnings: info.warnings,
+        }
     }
 }
 
@@ -248,6 +303,7 @@ impl LogVisitor for Collector<'_> {
                 Some(SourceKind::Vector3Stamped) => cdr::decode_vector3_stamped(m.data)
                     .map(|p| (p.header.stamp_ns(), p.vector))
                     .map_err(|e| e.to_string()),
+                Some(SourceKind::Csv) => Err("not an MCAP source".to_string()),
                 Some(SourceKind::DeviceState) | None => {
                     serde_json::from_slice::<DeviceStateMsg>(m.data)
                         .map(|d| {
@@ -429,7 +485,24 @@ fn build(
                 [r[0].min(s.1[2]), r[1].max(s.1[2])]
             })
     });
-    if let Some([lo, hi]) = z_range {
+    let projection = if own {
+        None
+    } else {
+        let mut fit = PlaneFit::default();
+        samples.iter().for_each(|s| fit.push(s.1));
+        let p = match o.plane {
+            Plane::Fit => fit.finish().map_err(|e| {
+                LogError::InvalidOptions(format!("{}: --plane fit: {e}", report.path.display()))
+            })?,
+            plane => fit.report_fixed(plane),
+        };
+        for s in &mut samples {
+            let [u, v] = p.project(s.1);
+            s.1 = [u, v, s.1[2]];
+        }
+        Some(p)
+    };
+    if let Some([lo, hi]) = z_range.filter(|_| o.plane == Plane::Xy) {
         let extent = |k: usize| {
             let (a, b) = samples
                 .iter()
@@ -441,7 +514,7 @@ fn build(
         let xy = extent(0).max(extent(1));
         if hi - lo > 0.1 * xy && hi > lo {
             warnings.push(format!(
-                "z varies by {:.3} (x-y extent {:.3}); only x and y are used",
+                "z varies by {:.3} (x-y extent {:.3}); only x and y are used (--plane yz|xz|fit chooses another plane)",
                 hi - lo,
                 xy
             ));
@@ -475,7 +548,7 @@ fn build(
             .map(|s| [s.1[0], s.1[1]])
             .collect();
         let (velocity, position) = match kind {
-            SourceKind::PoseStamped => {
+            SourceKind::PoseStamped | SourceKind::Csv => {
                 let p = resample::interpolate(t, &xy, &grid);
                 (resample::central_difference(&p, dt), Some(p))
             }
@@ -527,6 +600,7 @@ fn build(
         segments,
         gaps,
         z_range,
+        projection,
         warnings,
     })
 }

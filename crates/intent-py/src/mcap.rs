@@ -128,6 +128,7 @@ pub fn mcap_replay<'py>(
         rate_hz: model.recognizer.sample_rate_hz,
         max_gap_s: max_gap,
         scale,
+        ..StreamOptions::default()
     };
     let n_classes = model.n_classes();
     let run = py.detach(|| -> Outcome<_> {

@@ -323,6 +323,7 @@ impl SceneRanges {
             end_effector_radius: self.end_effector_radius,
             targets: Vec::with_capacity(n_targets),
             obstacles: Vec::with_capacity(n_obstacles),
+            paths: Vec::new(),
         };
         for i in 0..n_targets {
             let target = (0..TRIES_PER_ITEM)

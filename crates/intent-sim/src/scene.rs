@@ -19,6 +19,9 @@
 //!   ],
 //!   "obstacles": [
 //!     { "name": "obstacle", "center": [0, 45], "radius": 15 }
+//!   ],
+//!   "paths": [
+//!     { "name": "arc", "points": [[0, 0], [-40, 35], [-80, 50]] }
 //!   ]
 //! }
 //! ```
@@ -34,7 +37,15 @@
 //!   acquired when the end-effector centre stays within `radius` of `center`
 //!   for `dwell` seconds without a break (leaving resets the clock).
 //! - `obstacles` (may be empty): fixed discs the end-effector collides with.
-//! - `name` fields are optional labels (default `target<i>` / `obstacle<i>`).
+//! - `paths` (optional, may be empty): named polylines in the file's units,
+//!   each at least two points with no two consecutive points equal. A curve
+//!   is given as a dense polyline. Paths say where the hand is meant to go
+//!   when that is not the straight segments between targets; recordings are
+//!   scored against them (the reference rule is [`Scene::path_reference`]).
+//!   The simulator's operator and the path fixture of a simulated trial
+//!   follow the nominal path and ignore `paths`.
+//! - `name` fields are optional labels (default `target<i>` / `obstacle<i>` /
+//!   `path<i>`). Target dwells may be 0 (a target acquired on entry).
 //!
 //! Unknown fields are rejected. Validation errors name the field, e.g.
 //! `obstacles[0].radius must be > 0 (got -1)`.
@@ -102,6 +113,22 @@ pub struct Obstacle {
     pub radius: f64,
 }
 
+/// A named polyline the hand is meant to follow.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct ScenePath {
+    /// Label.
+    pub name: String,
+    /// Vertices in order, m (at least two; consecutive ones distinct).
+    pub points: Vec<Vec2>,
+}
+
+/// Farthest the hand may be from a path for its tangent to be the
+/// reference direction, m ([`Scene::path_reference`]): the obstacle
+/// field's reach in the deployed system (15 mm obstacle + 20 mm margin),
+/// so a hand that leaves a path to avoid something is steered by the
+/// pending goal instead.
+pub const PATH_CAPTURE_RADIUS: f64 = 0.035;
+
 /// A validated planar task scene, SI units.
 #[derive(Clone, Debug, PartialEq, Serialize)]
 pub struct Scene {
@@ -117,6 +144,9 @@ pub struct Scene {
     pub targets: Vec<Target>,
     /// Obstacles.
     pub obstacles: Vec<Obstacle>,
+    /// Explicit paths (may be empty).
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub paths: Vec<ScenePath>,
 }
 
 /// Length unit of a scene file.
@@ -162,6 +192,14 @@ struct ObstacleFile {
 
 #[derive(Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
+struct PathFile {
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    name: Option<String>,
+    points: Vec<[f64; 2]>,
+}
+
+#[derive(Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
 struct SceneFile {
     #[serde(default)]
     units: Units,
@@ -172,6 +210,8 @@ struct SceneFile {
     targets: Vec<TargetFile>,
     #[serde(default)]
     obstacles: Vec<ObstacleFile>,
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    paths: Vec<PathFile>,
 }
 
 const MM: f64 = 1e-3;
@@ -249,6 +289,7 @@ impl Scene {
                 center: Vec2::new(0.0, 45.0 * MM),
                 radius: 15.0 * MM,
             }],
+            paths: Vec::new(),
         }
     }
 
@@ -317,6 +358,14 @@ impl Scene {
                     radius: o.radius * s,
                 })
                 .collect(),
+            paths: self
+                .paths
+                .iter()
+                .map(|q| PathFile {
+                    name: Some(q.name.clone()),
+                    points: q.points.iter().map(|&v| p(v)).collect(),
+                })
+                .collect(),
         };
         // Serialising plain numbers and strings to a String cannot fail.
         serde_json::to_string_pretty(&file).unwrap_or_default()
@@ -351,6 +400,16 @@ impl Scene {
                 radius: o.radius * s,
             });
         }
+        let mut paths = Vec::with_capacity(f.paths.len());
+        for (i, q) in f.paths.into_iter().enumerate() {
+            for (j, &pt) in q.points.iter().enumerate() {
+                check_point(&format!("paths[{i}].points[{j}]"), pt)?;
+            }
+            paths.push(ScenePath {
+                name: q.name.unwrap_or_else(|| format!("path{i}")),
+                points: q.points.into_iter().map(v).collect(),
+            });
+        }
         let scene = Scene {
             origin: v(f.origin),
             home_radius: f.home_radius * s,
@@ -358,6 +417,7 @@ impl Scene {
             end_effector_radius: f.end_effector_radius * s,
             targets,
             obstacles,
+            paths,
         };
         scene.validate()?;
         Ok(scene)
@@ -404,6 +464,7 @@ impl Scene {
                 }
             }
         }
+        self.validate_paths()?;
         let path = self.nominal_path();
         for (k, pair) in path.windows(2).enumerate() {
             if (pair[1] - pair[0]).norm() <= intent_core::geometry::ZERO_LENGTH {
@@ -421,6 +482,51 @@ impl Scene {
             }
         }
         Ok(())
+    }
+
+    fn validate_paths(&self) -> Result<(), SceneError> {
+        for (i, q) in self.paths.iter().enumerate() {
+            if q.points.len() < 2 {
+                return Err(invalid(
+                    format!("paths[{i}].points"),
+                    format!("must hold at least 2 points (got {})", q.points.len()),
+                ));
+            }
+            for (j, &p) in q.points.iter().enumerate() {
+                check_point(&format!("paths[{i}].points[{j}]"), [p.x, p.y])?;
+            }
+            for (j, w) in q.points.windows(2).enumerate() {
+                if (w[1] - w[0]).norm() <= intent_core::geometry::ZERO_LENGTH {
+                    return Err(invalid(
+                        format!("paths[{i}].points[{}]", j + 1),
+                        "coincides with the previous point: zero-length segment",
+                    ));
+                }
+            }
+        }
+        Ok(())
+    }
+
+    /// The reference direction from the explicit paths at `position` (m):
+    /// the unit tangent, in the direction the polyline is listed, of the
+    /// segment of the nearest path closest to `position`, when that path
+    /// is within [`PATH_CAPTURE_RADIUS`]; `None` otherwise (no paths, all
+    /// farther away), when the reference is the direction toward the
+    /// pending goal as without paths. Ties between paths go to the one
+    /// listed first.
+    pub fn path_reference(&self, position: Vec2) -> Option<Vec2> {
+        let mut best: Option<(f64, Vec2)> = None;
+        for q in &self.paths {
+            for w in q.points.windows(2) {
+                let (c, _) = closest_point_on_segment(position, w[0], w[1]);
+                let d = (position - c).norm();
+                if best.is_none_or(|(b, _)| d < b) {
+                    best = intent_core::geometry::normalize(w[1] - w[0]).map(|t| (d, t));
+                }
+            }
+        }
+        best.filter(|(d, _)| *d <= PATH_CAPTURE_RADIUS)
+            .map(|(_, t)| t)
     }
 
     /// Vertices of the nominal path: origin, each target centre in order,

@@ -126,6 +126,7 @@ pub fn scene_from_trial_scene(s: &TrialScene, dwell: f64) -> Result<Scene, Scene
                 radius: c.radius,
             })
             .collect(),
+        paths: Vec::new(),
     };
     scene.validate()?;
     Ok(scene)

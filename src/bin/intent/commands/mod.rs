@@ -2,6 +2,7 @@
 
 mod common;
 pub mod demo;
+pub mod eval;
 pub mod inspect;
 #[cfg(feature = "live")]
 pub mod live;
@@ -39,6 +40,7 @@ pub fn run(cli: Cli) -> anyhow::Result<Outcome> {
         Command::Sim(args) => sim::run(&args),
         Command::Train(args) => train::run(&args),
         Command::Replay(args) => replay::run(&args),
+        Command::Eval(args) => eval::run(&args),
         #[cfg(feature = "live")]
         Command::Live(args) => live::run(&args),
     }

@@ -9,11 +9,12 @@
 //! gaps, skipped messages, a fallback of the reference or of the servo rate).
 
 use std::fmt::Write as _;
-use std::io::Write;
 use std::path::{Path, PathBuf};
 
-use anyhow::{bail, Context, Result};
-use intent::log::{self, AnnotatedWriter, StreamOptions, Units};
+use anyhow::{bail, Result};
+use intent::labels::LabelSource;
+use intent::log::{self, AnnotatedWriter, StreamOptions};
+use intent::recordings::Format;
 use intent::replay::{
     self, ReferenceMode, ReplayOptions, ReplayReport, SceneSource, REPLAY_FORCE, REPLAY_RECOGNISER,
 };
@@ -22,7 +23,6 @@ use intent::sim::system::System;
 use serde_json::{json, Value};
 
 use super::common::{self, say};
-use super::train::UnitArg;
 use super::Outcome;
 
 /// Reference direction of the recogniser.
@@ -37,9 +37,10 @@ pub enum ReferenceArg {
 /// Arguments of `intent replay`.
 #[derive(Debug, clap::Args)]
 pub struct Args {
-    /// The MCAP log to replay (the project's own trial logs, or ROS 2 bags
-    /// with geometry_msgs PoseStamped, TwistStamped or Vector3Stamped).
-    #[arg(value_name = "LOG.mcap")]
+    /// The log to replay: MCAP (the project's own trial logs, or ROS 2 bags
+    /// with geometry_msgs PoseStamped, TwistStamped or Vector3Stamped) or a
+    /// CSV recording (by the extension; docs/recordings.md).
+    #[arg(value_name = "LOG.mcap|REC.csv")]
     pub log: PathBuf,
     /// Model file from `intent train`; default: the built-in model, trained
     /// on the default simulation (crates/intent-sim/data/builtin_model.json).
@@ -53,9 +54,6 @@ pub struct Args {
     /// supported ROS topic (an ambiguous choice lists the candidates).
     #[arg(long, value_name = "T")]
     pub topic: Option<String>,
-    /// Length unit of the log's positions and velocities.
-    #[arg(long, value_enum, default_value_t = UnitArg::M)]
-    pub units: UnitArg,
     /// Reference direction: scene (task progress along the nominal path;
     /// default when there is a scene) or heading (direction of recent motion,
     /// an approximation; default without a scene).
@@ -64,38 +62,24 @@ pub struct Args {
     /// Averaging time of the heading reference, s.
     #[arg(long, value_name = "S", default_value_t = replay::DEFAULT_HEADING_WINDOW_S)]
     pub heading_window: f64,
-    /// Longest time between samples inside one segment, s; longer gaps reset
-    /// the recogniser and are reported as warnings.
-    #[arg(long, value_name = "S", default_value_t = 0.1)]
-    pub max_gap: f64,
+    /// How the recording is read (CSV layout, units, plane, gaps).
+    #[command(flatten)]
+    pub recording: common::RecordingArgs,
+    /// Labels to score against and to write into the annotated copy
+    /// (default: an MCAP log's own intent.Label channel).
+    #[command(flatten)]
+    pub labels: common::LabelArgs,
     /// Write an annotated copy: every original record unchanged plus the
-    /// /intent/replay/recogniser and /intent/replay/force channels (atomic;
-    /// must not be the input).
+    /// /intent/replay/recogniser and /intent/replay/force channels, and
+    /// /intent/replay/label with --labels or --label-from-scene (atomic;
+    /// must not be the input). Of a CSV recording: a new MCAP log with
+    /// those channels and the device state.
     #[arg(long, value_name = "ANNOTATED.mcap")]
     pub out: Option<PathBuf>,
     /// Write the summary as JSON to this file (atomic; stable keys, see
     /// docs/mcap.md; must not be the input or the --out file).
     #[arg(long, value_name = "SUMMARY.json")]
     pub json: Option<PathBuf>,
-}
-
-/// Writes `text` to `path` atomically (temporary file in the same folder, rename).
-fn write_atomic(path: &Path, text: &str) -> Result<()> {
-    let dir = match path.parent() {
-        Some(p) if !p.as_os_str().is_empty() => p.to_path_buf(),
-        _ => PathBuf::from("."),
-    };
-    let mut tmp = tempfile::Builder::new()
-        .prefix(".intent-summary-")
-        .tempfile_in(&dir)
-        .with_context(|| format!("{}: cannot create a temporary file", path.display()))?;
-    tmp.write_all(text.as_bytes())
-        .and_then(|()| tmp.as_file().sync_all())
-        .with_context(|| format!("{}: writing failed", path.display()))?;
-    tmp.persist(path)
-        .map_err(|e| e.error)
-        .with_context(|| format!("{}: cannot rename the temporary file", path.display()))?;
-    Ok(())
 }
 
 fn pct(part: f64, whole: f64) -> f64 {
@@ -297,6 +281,61 @@ fn report_faults_of_unusable(path: &Path, e: &log::LogError) {
     }
 }
 
+/// The channels an annotated copy gets.
+#[derive(Debug, Clone, Copy)]
+struct Channels {
+    recogniser: u16,
+    force: u16,
+    /// Labels from --labels or --label-from-scene.
+    label: Option<u16>,
+    /// The device state (a CSV recording's annotated log).
+    state: Option<u16>,
+}
+
+/// The label channel an annotated copy gets with --labels or
+/// --label-from-scene (schema `intent.Label`).
+const REPLAY_LABEL: record::ChannelSpec = record::ChannelSpec {
+    topic: "/intent/replay/label",
+    ..record::LABEL
+};
+
+/// Writes one replayed sample into the annotated copy.
+fn annotate(
+    w: &mut AnnotatedWriter,
+    c: Channels,
+    step: &replay::Step<'_>,
+) -> Result<(), log::LogError> {
+    let mut posterior = [0.0; CLASSES];
+    let mut ll = [f64::NEG_INFINITY; CLASSES];
+    for (d, s) in posterior.iter_mut().zip(step.posteriors) {
+        *d = *s;
+    }
+    for (d, s) in ll.iter_mut().zip(step.log_likelihoods) {
+        *d = *s;
+    }
+    let t_log = u64::try_from(step.t_ns).unwrap_or(0);
+    let message = record::recogniser_message(step.t_s, step.decision, &posterior, &ll);
+    w.write(c.recogniser, t_log, &message)?;
+    w.write(
+        c.force,
+        t_log,
+        &record::force_message(step.t_s, [step.force.x, step.force.y]),
+    )?;
+    if let (Some(ch), Some(l)) = (c.label, step.label) {
+        w.write(ch, t_log, &record::label_message(step.t_s, l))?;
+    }
+    if let Some(ch) = c.state {
+        let p = step.position.unwrap_or_default();
+        let v = step.velocity;
+        w.write(
+            ch,
+            t_log,
+            &record::device_state_message(step.t_s, [p.x, p.y], [v.x, v.y]),
+        )?;
+    }
+    Ok(())
+}
+
 /// Runs `intent replay`.
 pub fn run(args: &Args) -> Result<Outcome> {
     let mut inputs = vec![("the log", args.log.as_path())];
@@ -323,35 +362,68 @@ pub fn run(args: &Args) -> Result<Outcome> {
             model.classes.len()
         );
     }
+    let csv = Format::of(&args.log) == Format::Csv;
     // Created first so an output that is the input is refused at once; an
     // error below drops it, which removes its temporary file.
     let mut writer = match &args.out {
-        Some(out) => Some(AnnotatedWriter::create(&args.log, out)?),
-        None => None,
+        Some(out) if !csv => Some(AnnotatedWriter::create(&args.log, out)?),
+        _ => None,
     };
-    let options = StreamOptions {
-        topic: args.topic.clone(),
-        rate_hz: model.recognizer.sample_rate_hz,
-        max_gap_s: args.max_gap,
-        scale: Units::from(args.units).scale(),
+    let rate = model.recognizer.sample_rate_hz;
+    let stream = if csv {
+        log::read_csv_stream(&args.log, &args.recording.options(rate)?)
+    } else {
+        let options = StreamOptions {
+            topic: args.topic.clone(),
+            rate_hz: rate,
+            max_gap_s: args.recording.max_gap,
+            scale: args.recording.mcap_scale()?,
+            plane: args.recording.options(rate)?.plane,
+        };
+        let len = std::fs::metadata(&args.log).map(|m| m.len()).unwrap_or(0);
+        let bar = common::byte_bar(len, "reading");
+        let s = log::read_stream_with_progress(&args.log, &options, &mut |done, total| {
+            bar.set_length(total);
+            bar.set_position(done);
+        });
+        bar.finish_and_clear();
+        s
     };
-    let len = std::fs::metadata(&args.log).map(|m| m.len()).unwrap_or(0);
-    let bar = common::byte_bar(len, "reading");
-    let stream = log::read_stream_with_progress(&args.log, &options, &mut |done, total| {
-        bar.set_length(total);
-        bar.set_position(done);
-    });
-    bar.finish_and_clear();
-    let stream = match stream {
+    let mut stream = match stream {
         Ok(s) => s,
         Err(e) => {
             report_faults_of_unusable(&args.log, &e);
             return Err(e.into());
         }
     };
+    if let (Some(out), true) = (&args.out, csv) {
+        writer = Some(AnnotatedWriter::create_new(out, stream.report.clone())?);
+    }
     let mut warnings = stream.warnings.clone();
 
-    let scene = replay::scene_for_log(&args.log, &stream.report, file_scene)?;
+    let scene = if csv {
+        file_scene.map(|scene| {
+            let replay_scene = replay::ReplayScene {
+                scene,
+                task: None,
+                servo: None,
+            };
+            (replay_scene, SceneSource::File)
+        })
+    } else {
+        replay::scene_for_log(&args.log, &stream.report, file_scene)?
+    };
+    let label_source = args.labels.source(&args.log, &model.classes)?;
+    intent::labels::label_stream(
+        &mut stream,
+        &label_source,
+        scene.as_ref().map(|s| &s.0.scene),
+    )
+    .map_err(|e| anyhow::anyhow!("{}: {e}", args.log.display()))?;
+    let write_labels = matches!(
+        label_source,
+        LabelSource::Intervals(_) | LabelSource::Scene(_)
+    );
     let has_positions = stream.segments.iter().all(|s| s.position.is_some());
     let (mode, scene_note) = match (args.reference, &scene) {
         (Some(ReferenceArg::Scene), None) => {
@@ -389,10 +461,16 @@ pub fn run(args: &Args) -> Result<Outcome> {
     };
 
     let channels = match writer.as_mut() {
-        Some(w) => Some((
-            w.add_json_channel(&REPLAY_RECOGNISER)?,
-            w.add_json_channel(&REPLAY_FORCE)?,
-        )),
+        Some(w) => Some(Channels {
+            recogniser: w.add_json_channel(&REPLAY_RECOGNISER)?,
+            force: w.add_json_channel(&REPLAY_FORCE)?,
+            label: write_labels
+                .then(|| w.add_json_channel(&REPLAY_LABEL))
+                .transpose()?,
+            state: csv
+                .then(|| w.add_json_channel(&record::DEVICE_STATE))
+                .transpose()?,
+        }),
         None => None,
     };
     let bar = common::bar(stream.samples() as u64, "replaying");
@@ -405,26 +483,8 @@ pub fn run(args: &Args) -> Result<Outcome> {
             scene.as_ref().map(|s| &s.0),
             &replay_options,
             |step| {
-                if let (Some(w), Some((rec, force))) = (writer.as_mut(), channels) {
-                    let mut posterior = [0.0; CLASSES];
-                    let mut ll = [f64::NEG_INFINITY; CLASSES];
-                    for (d, s) in posterior.iter_mut().zip(step.posteriors) {
-                        *d = *s;
-                    }
-                    for (d, s) in ll.iter_mut().zip(step.log_likelihoods) {
-                        *d = *s;
-                    }
-                    let t_log = u64::try_from(step.t_ns).unwrap_or(0);
-                    w.write(
-                        rec,
-                        t_log,
-                        &record::recogniser_message(step.t_s, step.decision, &posterior, &ll),
-                    )?;
-                    w.write(
-                        force,
-                        t_log,
-                        &record::force_message(step.t_s, [step.force.x, step.force.y]),
-                    )?;
+                if let (Some(w), Some(c)) = (writer.as_mut(), channels) {
+                    annotate(w, c, step)?;
                 }
                 bar.inc(1);
                 Ok(())
@@ -466,7 +526,7 @@ pub fn run(args: &Args) -> Result<Outcome> {
     common::emit(&o)?;
     if let Some(path) = &args.json {
         let value = summary_json(args, &stream, &report, &model.classes, &warnings);
-        write_atomic(path, &(serde_json::to_string_pretty(&value)? + "\n"))?;
+        common::write_atomic(path, &(serde_json::to_string_pretty(&value)? + "\n"))?;
     }
     for w in &warnings {
         common::warn(&args.log, w);

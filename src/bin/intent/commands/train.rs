@@ -1,49 +1,28 @@
 //! `intent train`: the deployed system (codebooks, class models, priors,
 //! scene context, assistance) from simulated trials (`--sim`, the way
-//! `intent demo` trains it) or from labelled MCAP logs (the project's
-//! `intent.Label` channel); writes a version-2 model file (JSON,
+//! `intent demo` trains it) or from labelled recordings (MCAP logs with
+//! the project's `intent.Label` channel, or MCAP and CSV recordings with
+//! an interval file or the scene labeller, `docs/recordings.md`); writes a version-2 model file (JSON,
 //! `docs/model.md`) atomically. Every setting's default is
 //! [`DeploySettings::default`]: with no other flag, `intent train --sim
 //! --seed N` writes the `model.json` of `intent demo --seed N`, bit for bit.
 
 use std::path::{Path, PathBuf};
 
-use anyhow::{bail, Context, Result};
+use anyhow::{Context, Result};
 use intent::core::assist::{ArbiterConfig, ContextPrior};
-use intent::core::decompose::decompose_planar;
 use intent::core::recognizer::Features;
-use intent::core::Vec2;
-use intent::log::{self, resample, StreamOptions, Units};
-use intent::replay::{self, ReferenceMode, References};
-use intent::sim::builtin;
+use intent::recordings::train::train_on_recordings;
+use intent::recordings::{Input, WalkOptions};
 use intent::sim::deploy::{self, DeploySettings, DeployedContext};
 use intent::sim::experiment::{ExperimentConfig, Progress};
 use intent::sim::model::IntentModel;
-use intent::sim::operator::NUM_CLASSES;
+use intent::sim::operator::CLASS_NAMES;
 use intent::sim::scene::Scene;
 use intent::sim::system::System;
-use intent::sim::windows::{cut_windows, LabelledWindow, WindowSpec};
 
 use super::common::{self, say};
 use super::Outcome;
-
-/// Length unit of the logs.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
-pub enum UnitArg {
-    /// Metres.
-    M,
-    /// Millimetres.
-    Mm,
-}
-
-impl From<UnitArg> for Units {
-    fn from(u: UnitArg) -> Self {
-        match u {
-            UnitArg::M => Units::Metres,
-            UnitArg::Mm => Units::Millimetres,
-        }
-    }
-}
 
 /// Feature transform of the PSD bins.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
@@ -95,29 +74,11 @@ fn default_context() -> ContextArg {
     }
 }
 
-/// Arguments of `intent train`. SI units: N/m, m, s, N, N·s/m.
-#[derive(Debug, clap::Args)]
-pub struct Args {
-    /// Labelled MCAP logs (with the intent.Label channel, e.g. from `intent sim`).
-    #[arg(
-        value_name = "LOG.mcap",
-        required_unless_present = "sim",
-        conflicts_with = "sim"
-    )]
-    pub logs: Vec<PathBuf>,
-    /// Train on simulated trials as `intent demo` does (unassisted and
-    /// oracle-assisted trials of the four subjects) instead of logs.
-    #[arg(long)]
-    pub sim: bool,
-    /// With --sim: unassisted training trials.
-    #[arg(long, value_name = "N", default_value_t = defaults().unassisted_trials,
-          conflicts_with = "logs")]
-    pub unassisted_trials: usize,
-    /// With --sim: oracle-assisted training trials (the model's own
-    /// assistance fed the true intent); 0 trains on unassisted motion only.
-    #[arg(long, value_name = "N", default_value_t = defaults().assisted_trials,
-          conflicts_with = "logs")]
-    pub assisted_trials: usize,
+/// The training recipe: every setting of the model file, with the
+/// deployed system's defaults (shared by `train` and `eval --cv`). SI
+/// units: N/m, m, s, N, N·s/m.
+#[derive(Debug, Clone, clap::Args)]
+pub struct RecipeArgs {
     /// Keep at most N training windows per class.
     #[arg(long, value_name = "N", default_value_t = defaults().windows_per_class)]
     pub windows_per_class: usize,
@@ -147,7 +108,7 @@ pub struct Args {
     #[arg(long, value_name = "F", default_value_t = default_floor())]
     pub log_floor: f32,
     /// Scene context of the decision (learned: counted from the training
-    /// samples' positions; logs need positions and a scene).
+    /// samples' positions; recordings need positions and a scene).
     #[arg(long, value_enum, default_value_t = default_context())]
     pub context: ContextArg,
     /// Path-fixture stiffness across the path, N/m.
@@ -186,210 +147,180 @@ pub struct Args {
     /// Limit on the force's rate of change, N/s (default: off).
     #[arg(long, value_name = "N/s")]
     pub rate_limit: Option<f64>,
+}
+
+/// Arguments of `intent train`.
+#[derive(Debug, clap::Args)]
+pub struct Args {
+    /// Labelled recordings: MCAP logs (labels from their intent.Label
+    /// channel, e.g. from `intent sim`) or CSV files (by the extension),
+    /// with --labels or --label-from-scene; glob patterns are expanded.
+    #[arg(
+        value_name = "RECORDING",
+        required_unless_present = "sim",
+        conflicts_with = "sim"
+    )]
+    pub logs: Vec<PathBuf>,
+    /// Train on simulated trials as `intent demo` does (unassisted and
+    /// oracle-assisted trials of the four subjects) instead of recordings.
+    #[arg(long)]
+    pub sim: bool,
+    /// With --sim: unassisted training trials.
+    #[arg(long, value_name = "N", default_value_t = defaults().unassisted_trials,
+          conflicts_with = "logs")]
+    pub unassisted_trials: usize,
+    /// With --sim: oracle-assisted training trials (the model's own
+    /// assistance fed the true intent); 0 trains on unassisted motion only.
+    #[arg(long, value_name = "N", default_value_t = defaults().assisted_trials,
+          conflicts_with = "logs")]
+    pub assisted_trials: usize,
+    /// The model file's settings.
+    #[command(flatten)]
+    pub recipe: RecipeArgs,
     /// Scene file: the scene simulated with --sim, and the reference scene
-    /// for logs (default: the paper's scene with --sim; the log's own scene).
+    /// for recordings (default: the paper's scene with --sim; a log's own
+    /// scene); `{stem}` stands for each recording's file stem.
     #[arg(long, value_name = "FILE")]
-    pub scene: Option<PathBuf>,
-    /// Topic of the logs to read (default: chosen as `replay` does).
+    pub scene: Option<String>,
+    /// Topic of MCAP logs to read (default: chosen as `replay` does).
     #[arg(long, value_name = "T", conflicts_with = "sim")]
     pub topic: Option<String>,
-    /// Length unit of the logs.
-    #[arg(long, value_enum, default_value_t = UnitArg::M, conflicts_with = "sim")]
-    pub units: UnitArg,
+    /// How recordings are read.
+    #[command(flatten)]
+    pub recording: common::RecordingArgs,
+    /// Where labels come from.
+    #[command(flatten)]
+    pub labels: common::LabelArgs,
     /// Where to write the model (JSON; written atomically; not one of the
-    /// logs or the --scene file).
+    /// recordings or the --scene file).
     #[arg(long, value_name = "MODEL.json")]
     pub out: PathBuf,
 }
 
 /// The deployed-system settings the arguments ask for.
 pub fn settings(args: &Args) -> DeploySettings {
-    let mut s = defaults();
-    let window = usize::from(args.window);
-    let r = &mut s.train.recognizer;
-    r.window = window;
-    r.min_frames = window;
-    r.hysteresis_s = args.hysteresis;
-    r.features = match args.features {
-        FeatureArg::Power => Features::Power,
-        FeatureArg::LogPower => Features::LogPower {
-            floor: args.log_floor,
-        },
-    };
-    s.train.codebook_size = usize::from(args.codebook);
-    s.train.n_states = usize::from(args.states);
+    let mut s = args.recipe.settings();
     s.unassisted_trials = args.unassisted_trials;
     s.assisted_trials = args.assisted_trials;
-    s.windows_per_class = args.windows_per_class;
-    let gate = match defaults().context {
-        DeployedContext::FieldGate(p) | DeployedContext::LearnedAndGate(p) => p,
-        _ => ContextPrior::default(),
-    };
-    s.context = match args.context {
-        ContextArg::None => DeployedContext::None,
-        ContextArg::Gate => DeployedContext::FieldGate(gate),
-        ContextArg::Learned => DeployedContext::Learned,
-        ContextArg::LearnedAndGate => DeployedContext::LearnedAndGate(gate),
-    };
-    let a: &mut ArbiterConfig = &mut s.assistance;
-    a.fixture_stiffness = args.fixture_stiffness;
-    a.target_field.stiffness = args.target_stiffness;
-    a.target_field.margin = args.target_margin;
-    a.target_field.core_radius = args.target_core;
-    a.obstacle_field.stiffness = args.obstacle_stiffness;
-    a.obstacle_field.margin = args.obstacle_margin;
-    a.obstacle_field.core_radius = args.obstacle_core;
-    a.blend_time = args.blend_time;
-    a.damping = args.damping;
-    a.stopping_damping = args.stopping_damping;
-    a.force_limit = args.force_limit;
-    a.rate_limit = args.rate_limit;
     s
 }
 
-/// Windows and context samples of the logs.
-#[derive(Default)]
-struct LogData {
-    windows: Vec<LabelledWindow>,
-    /// (position, label, pending goal) of every labelled sample with a position.
-    samples: Vec<(Vec2, usize, Option<usize>)>,
-    /// Labelled samples per class.
-    label_counts: [usize; NUM_CLASSES],
-    /// The scene of the first log that had one.
-    scene: Option<Scene>,
-}
-
-/// Labelled, non-straddling windows of one log; `warned` is set when the
-/// log is damaged or had to be approximated.
-fn read_log(
-    path: &Path,
-    args: &Args,
-    settings: &DeploySettings,
-    file_scene: Option<&Scene>,
-    data: &mut LogData,
-    warned: &mut bool,
-) -> Result<()> {
-    let recognizer = settings.train.recognizer;
-    let options = StreamOptions {
-        topic: args.topic.clone(),
-        rate_hz: recognizer.sample_rate_hz,
-        scale: Units::from(args.units).scale(),
-        ..StreamOptions::default()
-    };
-    let stream = log::read_stream(path, &options)?;
-    for w in &stream.warnings {
-        common::warn(path, w);
-        *warned = true;
-    }
-    if !stream.has_labels() {
-        bail!(
-            "{}: no labels (the log has no intent.Label channel): cannot train from it",
-            path.display()
-        );
-    }
-    let scene = replay::scene_for_log(path, &stream.report, file_scene.cloned())?;
-    let mode = if scene.is_some() {
-        ReferenceMode::Scene
-    } else {
-        common::warn(
-            path,
-            "no scene: velocity components taken against the heading (an approximation)",
-        );
-        *warned = true;
-        ReferenceMode::Heading
-    };
-    if data.scene.is_none() {
-        data.scene = scene.as_ref().map(|s| s.0.scene.clone());
-    }
-    let has_positions = stream.segments.iter().all(|s| s.position.is_some());
-    let mut refs = References::new(
-        mode,
-        scene.as_ref().map(|s| &s.0),
-        has_positions,
-        stream.rate_hz,
-        replay::DEFAULT_HEADING_WINDOW_S,
-    )?;
-    let spec = WindowSpec::for_recognizer(&recognizer);
-    for seg in &stream.segments {
-        refs.segment_start();
-        let (mut p, mut o, mut labels) = (Vec::new(), Vec::new(), Vec::new());
-        let mut flush = |p: &mut Vec<f64>, o: &mut Vec<f64>, l: &mut Vec<usize>| -> Result<()> {
-            let w = cut_windows(p, o, l, &spec)?;
-            data.windows.extend(w.into_iter().filter(|w| !w.straddles));
-            p.clear();
-            o.clear();
-            l.clear();
-            Ok(())
+impl RecipeArgs {
+    /// The deployed-system settings of the recipe.
+    pub fn settings(&self) -> DeploySettings {
+        let args = self;
+        let mut s = defaults();
+        let window = usize::from(args.window);
+        let r = &mut s.train.recognizer;
+        r.window = window;
+        r.min_frames = window;
+        r.hysteresis_s = args.hysteresis;
+        r.features = match args.features {
+            FeatureArg::Power => Features::Power,
+            FeatureArg::LogPower => Features::LogPower {
+                floor: args.log_floor,
+            },
         };
-        for (k, v) in seg.velocity.iter().enumerate() {
-            let t_ns = resample::grid_point(seg.start_ns, k as u64, stream.rate_hz);
-            let t_s = (t_ns - stream.origin_ns) as f64 * 1e-9;
-            let velocity = Vec2::new(v[0], v[1]);
-            let position = seg
-                .position
-                .as_ref()
-                .and_then(|q| q.get(k))
-                .map(|q| Vec2::new(q[0], q[1]));
-            let reference = refs.next(t_ns, t_s, position, velocity);
-            let label = seg
-                .labels
-                .as_ref()
-                .and_then(|l| l.get(k).copied().flatten());
-            match label.map(usize::from).filter(|&l| l < NUM_CLASSES) {
-                Some(l) => {
-                    let c = decompose_planar(velocity, reference);
-                    p.push(c.parallel);
-                    o.push(c.orthogonal);
-                    labels.push(l);
-                    data.label_counts[l] += 1;
-                    if let Some(pos) = position {
-                        data.samples.push((pos, l, refs.pending()));
-                    }
-                }
-                None => flush(&mut p, &mut o, &mut labels)?,
-            }
-        }
-        flush(&mut p, &mut o, &mut labels)?;
+        s.train.codebook_size = usize::from(args.codebook);
+        s.train.n_states = usize::from(args.states);
+        s.windows_per_class = args.windows_per_class;
+        let gate = match defaults().context {
+            DeployedContext::FieldGate(p) | DeployedContext::LearnedAndGate(p) => p,
+            _ => ContextPrior::default(),
+        };
+        s.context = match args.context {
+            ContextArg::None => DeployedContext::None,
+            ContextArg::Gate => DeployedContext::FieldGate(gate),
+            ContextArg::Learned => DeployedContext::Learned,
+            ContextArg::LearnedAndGate => DeployedContext::LearnedAndGate(gate),
+        };
+        let a: &mut ArbiterConfig = &mut s.assistance;
+        a.fixture_stiffness = args.fixture_stiffness;
+        a.target_field.stiffness = args.target_stiffness;
+        a.target_field.margin = args.target_margin;
+        a.target_field.core_radius = args.target_core;
+        a.obstacle_field.stiffness = args.obstacle_stiffness;
+        a.obstacle_field.margin = args.obstacle_margin;
+        a.obstacle_field.core_radius = args.obstacle_core;
+        a.blend_time = args.blend_time;
+        a.damping = args.damping;
+        a.stopping_damping = args.stopping_damping;
+        a.force_limit = args.force_limit;
+        a.rate_limit = args.rate_limit;
+        s
     }
-    Ok(())
+
+    /// Checks the settings before any work.
+    pub fn checked(&self) -> Result<DeploySettings> {
+        let s = self.settings();
+        s.assistance.validate().context("assistance settings")?;
+        s.train
+            .recognizer
+            .validate()
+            .context("recogniser settings")?;
+        Ok(s)
+    }
 }
 
-/// A model from labelled logs, with the settings' context and assistance.
+/// The labelled recordings of `paths`, with their label source and scene
+/// (`scene`: a file pattern with `{stem}`), for `train` and `eval`.
+pub fn inputs(
+    paths: &[PathBuf],
+    scene: Option<&str>,
+    labels: &common::LabelArgs,
+    classes: &[String],
+) -> Result<Vec<Input>> {
+    paths
+        .iter()
+        .map(|p| {
+            Ok(Input {
+                path: p.clone(),
+                labels: labels.source(p, classes)?,
+                scene: common::scene_for(scene, p)?,
+            })
+        })
+        .collect()
+}
+
+/// How recordings are walked, from the shared flags.
+pub fn walk_options(
+    recording: &common::RecordingArgs,
+    topic: Option<&str>,
+    rate_hz: f64,
+) -> Result<WalkOptions> {
+    Ok(WalkOptions {
+        recording: recording.options(rate_hz)?,
+        topic: topic.map(str::to_string),
+        mcap_scale: match recording.units {
+            common::LengthArg::Px => 1.0,
+            _ => recording.mcap_scale()?,
+        },
+        ..WalkOptions::default()
+    })
+}
+
+/// A model from labelled recordings, with the settings' context and assistance.
 fn train_on_logs(
     args: &Args,
     settings: &DeploySettings,
-    file_scene: Option<&Scene>,
     warned: &mut bool,
 ) -> Result<(IntentModel, usize)> {
-    let bar = common::bar(args.logs.len() as u64, "reading");
-    let mut data = LogData::default();
-    for (i, path) in args.logs.iter().enumerate() {
-        read_log(path, args, settings, file_scene, &mut data, warned)?;
-        bar.set_position(i as u64 + 1);
-    }
-    bar.finish_and_clear();
-    let windows = builtin::cap_per_class(data.windows, Some(settings.windows_per_class));
+    let paths = common::expand_globs(&args.logs)?;
+    let classes: Vec<String> = CLASS_NAMES.iter().map(|c| c.to_string()).collect();
+    let inputs = inputs(&paths, args.scene.as_deref(), &args.labels, &classes)?;
+    let o = walk_options(
+        &args.recording,
+        args.topic.as_deref(),
+        settings.train.recognizer.sample_rate_hz,
+    )?;
     let spinner = common::spinner("training");
-    let mut model = builtin::train_on_windows(&windows, &settings.train_settings(args.seed))?;
+    let trained = train_on_recordings(&inputs, settings, &o, args.recipe.seed, &mut |w| {
+        eprintln!("intent: warning: {w}");
+        *warned = true;
+    });
     spinner.finish_and_clear();
-    // Priors: the classes' shares of the labelled samples (one pseudo-sample
-    // each, so none is zero), as for the simulated training.
-    let total = data.label_counts.iter().sum::<usize>() + NUM_CLASSES;
-    model.priors = data
-        .label_counts
-        .iter()
-        .map(|&n| (n + 1) as f64 / total as f64)
-        .collect();
-    model.assistance = settings.assistance;
-    model.context = deploy::context_settings(
-        settings.context,
-        &settings.train.recognizer,
-        data.scene.as_ref().or(file_scene),
-        data.samples.into_iter(),
-    )
-    .map_err(|e| anyhow::anyhow!("--context {:?}: {e}", args.context))?;
-    model.validate()?;
-    Ok((model, windows.len()))
+    let (model, info) = trained.map_err(|e| anyhow::anyhow!("{e}"))?;
+    Ok((model, info.windows))
 }
 
 /// Runs `intent train`.
@@ -400,29 +331,20 @@ pub fn run(args: &Args) -> Result<Outcome> {
         .map(|p| ("a training log", p.as_path()))
         .collect();
     if let Some(p) = &args.scene {
-        inputs.push(("the --scene file", p.as_path()));
+        inputs.push(("the --scene file", Path::new(p)));
     }
     common::refuse_overwriting(&[("--out", &args.out)], &inputs)?;
+    args.recipe.checked()?;
     let settings = settings(args);
-    settings
-        .assistance
-        .validate()
-        .context("assistance settings")?;
-    settings
-        .train
-        .recognizer
-        .validate()
-        .context("recogniser settings")?;
-    let file_scene = args
-        .scene
-        .as_ref()
-        .map(|p| common::load_scene(p))
-        .transpose()?;
+    let file_scene = match (&args.scene, args.sim) {
+        (Some(p), true) => Some(common::load_scene(Path::new(p))?),
+        _ => None,
+    };
     let mut warned = false;
     let (model, n_windows, source) = if args.sim {
         let scene = file_scene.clone().unwrap_or_else(Scene::paper_default);
         let env = ExperimentConfig {
-            seed: args.seed,
+            seed: args.recipe.seed,
             scene,
             ..ExperimentConfig::default()
         }
@@ -440,12 +362,16 @@ pub fn run(args: &Args) -> Result<Outcome> {
         let n: usize = deployed.windows_per_class.iter().sum();
         let source = format!(
             "{} unassisted and {} oracle-assisted simulated trials (seed {})",
-            settings.unassisted_trials, settings.assisted_trials, args.seed
+            settings.unassisted_trials, settings.assisted_trials, args.recipe.seed
         );
         (deployed.model, n, source)
     } else {
-        let (model, n) = train_on_logs(args, &settings, file_scene.as_ref(), &mut warned)?;
-        (model, n, format!("{} logs", args.logs.len()))
+        let (model, n) = train_on_logs(args, &settings, &mut warned)?;
+        (
+            model,
+            n,
+            format!("{} recordings", common::expand_globs(&args.logs)?.len()),
+        )
     };
     // The check: the file describes a system the one constructor builds.
     let check_scene = file_scene.unwrap_or_else(Scene::paper_default);
@@ -526,7 +452,7 @@ mod tests {
             panic!("not train");
         };
         assert_eq!(settings(&args), DeploySettings::default());
-        assert_eq!(args.seed, 0);
+        assert_eq!(args.recipe.seed, 0);
         assert!(args.scene.is_none());
     }
 }

@@ -1,0 +1,313 @@
+//! `intent eval RECORDING...`: scores a model (`--model`, default the
+//! built-in one), or a training recipe by leave-one-group-out
+//! cross-validation (`--cv --group-by REGEX`), on labelled recordings:
+//! per-class accuracy with 95 % bootstrap intervals, the confusion matrix,
+//! decision latency and the time per class; a table, and `--json` with
+//! the stable keys of docs/recordings.md.
+//!
+//! Exit codes: 0 ok, 1 error (a bad recording names its line and column;
+//! nothing is written), 2 usage, 3 finished with warnings.
+
+use std::fmt::Write as _;
+use std::path::{Path, PathBuf};
+
+use anyhow::{anyhow, bail, Result};
+use intent::recordings::cv::{self, Evaluation};
+use intent::replay::ReferenceMode;
+use serde_json::{json, Map, Value};
+
+use super::common::{self, say};
+use super::replay::ReferenceArg;
+use super::train::{inputs, walk_options, RecipeArgs};
+use super::Outcome;
+
+/// Arguments of `intent eval`.
+#[derive(Debug, clap::Args)]
+pub struct Args {
+    /// Labelled recordings (CSV by the extension, else MCAP); glob
+    /// patterns are expanded.
+    #[arg(value_name = "RECORDING", required = true)]
+    pub recordings: Vec<PathBuf>,
+    /// Model to score; default: the built-in model.
+    #[arg(long, value_name = "MODEL.json", conflicts_with = "cv")]
+    pub model: Option<PathBuf>,
+    /// Cross-validate the training recipe (the train flags below) instead:
+    /// leave one group out, train on the rest, score the held-out group.
+    #[arg(long, requires = "group_by")]
+    pub cv: bool,
+    /// Regular expression over each recording's path giving its group (a
+    /// person or a session): the first capture group, else the whole match.
+    #[arg(long, value_name = "REGEX")]
+    pub group_by: Option<String>,
+    /// The recipe cross-validated with --cv.
+    #[command(flatten)]
+    pub recipe: RecipeArgs,
+    /// Scene file; `{stem}` stands for each recording's file stem
+    /// (default: an MCAP log's own scene).
+    #[arg(long, value_name = "FILE")]
+    pub scene: Option<String>,
+    /// Topic of MCAP logs (default: chosen as `replay` does).
+    #[arg(long, value_name = "T")]
+    pub topic: Option<String>,
+    /// Reference direction (default: scene when there is one, else heading).
+    #[arg(long, value_enum, value_name = "scene|heading")]
+    pub reference: Option<ReferenceArg>,
+    /// How recordings are read.
+    #[command(flatten)]
+    pub recording: common::RecordingArgs,
+    /// Where labels come from (default: an MCAP log's intent.Label channel).
+    #[command(flatten)]
+    pub labels: common::LabelArgs,
+    /// Seed of the bootstrap intervals.
+    #[arg(long, value_name = "N", default_value_t = 0)]
+    pub bootstrap_seed: u64,
+    /// Write the results as JSON (atomic; stable keys, docs/recordings.md).
+    #[arg(long, value_name = "FILE")]
+    pub json: Option<PathBuf>,
+}
+
+fn named<T: Into<Value> + Clone>(classes: &[String], values: &[T]) -> Map<String, Value> {
+    classes
+        .iter()
+        .zip(values)
+        .map(|(c, v)| (c.clone(), v.clone().into()))
+        .collect()
+}
+
+fn ci(w: &intent::recordings::score::WithCi) -> Value {
+    json!({"value": w.value, "ci95": w.ci95})
+}
+
+/// The JSON object with exactly the documented keys.
+fn to_json(args: &Args, model_name: &str, e: &Evaluation, warnings: &[String]) -> Value {
+    let p = &e.pooled;
+    let c = &p.classes;
+    let by_class: Map<String, Value> = c
+        .iter()
+        .zip(&p.accuracy_by_class)
+        .map(|(n, w)| (n.clone(), ci(w)))
+        .collect();
+    let mut decided = named(c, &p.decided_time_s);
+    decided.insert("undecided".into(), json!(p.undecided_time_s));
+    let l = &p.latency;
+    let median_by_class: Map<String, Value> = c
+        .iter()
+        .zip(&l.median_by_class)
+        .map(|(n, m)| (n.clone(), json!(m)))
+        .collect();
+    let per_recording: Vec<Value> = e
+        .recordings
+        .iter()
+        .map(|r| {
+            let t: u64 = r.confusion.iter().flatten().sum();
+            let h: u64 = (0..c.len()).map(|k| r.confusion[k][k]).sum();
+            json!({
+                "file": r.path.display().to_string(),
+                "group": r.group,
+                "samples": r.samples,
+                "labelled": r.labelled,
+                "accuracy": (t > 0).then(|| h as f64 / t as f64),
+                "reference": match r.reference { ReferenceMode::Scene => "scene", ReferenceMode::Heading => "heading" },
+            })
+        })
+        .collect();
+    json!({
+        "mode": if args.cv { "cv" } else { "model" },
+        "model": (!args.cv).then_some(model_name),
+        "group_by": args.group_by,
+        "recordings": p.recordings,
+        "classes": c,
+        "samples": p.samples,
+        "labelled": p.labelled,
+        "decided": p.decided,
+        "accuracy": ci(&p.accuracy),
+        "accuracy_by_class": by_class,
+        "confusion": {"classes": c, "counts": p.confusion, "undecided": p.undecided},
+        "latency_ms": {
+            "median": l.median, "p90": l.p90, "mean": l.mean,
+            "detected": l.detected, "missed": l.missed, "median_by_class": median_by_class,
+        },
+        "time_per_decided_class_s": decided,
+        "time_per_label_s": named(c, &p.label_time_s),
+        "folds": e.folds,
+        "per_recording": per_recording,
+        "warnings": warnings,
+    })
+}
+
+fn pct(v: Option<f64>) -> String {
+    v.map_or_else(|| "-".into(), |v| format!("{:.1} %", 100.0 * v))
+}
+
+fn interval(w: &intent::recordings::score::WithCi) -> String {
+    match w.ci95 {
+        Some([a, b]) => format!("{} [{:.1}, {:.1}]", pct(w.value), 100.0 * a, 100.0 * b),
+        None => pct(w.value),
+    }
+}
+
+fn table(args: &Args, model_name: &str, e: &Evaluation) -> String {
+    let p = &e.pooled;
+    let mut o = String::new();
+    match args.cv {
+        true => say!(
+            o,
+            "recipe:     leave-one-group-out over {} groups (--group-by {})",
+            e.folds.len(),
+            args.group_by.as_deref().unwrap_or("")
+        ),
+        false => say!(o, "model:      {model_name}"),
+    }
+    say!(
+        o,
+        "recordings: {} ({} samples, {} labelled, {} labelled with a decision)",
+        p.recordings,
+        p.samples,
+        p.labelled,
+        p.decided
+    );
+    say!(
+        o,
+        "accuracy:   {} (95 % bootstrap interval over recordings)",
+        interval(&p.accuracy)
+    );
+    let w = p.classes.iter().map(String::len).max().unwrap_or(9).max(9);
+    say!(
+        o,
+        "  {:<w$} {:>22} {:>10} {:>10}",
+        "class",
+        "accuracy [95 % CI]",
+        "labelled s",
+        "decided s"
+    );
+    for (k, name) in p.classes.iter().enumerate() {
+        say!(
+            o,
+            "  {name:<w$} {:>22} {:>10.1} {:>10.1}",
+            interval(&p.accuracy_by_class[k]),
+            p.label_time_s[k],
+            p.decided_time_s[k]
+        );
+    }
+    say!(
+        o,
+        "  {:<w$} {:>22} {:>10} {:>10.1}",
+        "undecided",
+        "",
+        "",
+        p.undecided_time_s
+    );
+    say!(o, "confusion:  rows label, columns decision (samples)");
+    let _ = write!(o, "  {:<w$}", "");
+    for c in &p.classes {
+        let _ = write!(o, " {c:>w$}");
+    }
+    say!(o, " {:>w$}", "undecided");
+    for (k, c) in p.classes.iter().enumerate() {
+        let _ = write!(o, "  {c:<w$}");
+        for n in &p.confusion[k] {
+            let _ = write!(o, " {n:>w$}");
+        }
+        say!(o, " {:>w$}", p.undecided[k]);
+    }
+    let l = &p.latency;
+    say!(o, "latency:    median {:.0} ms, p90 {:.0} ms, mean {:.0} ms ({} label changes recognised, {} missed)", l.median, l.p90, l.mean, l.detected, l.missed);
+    for f in &e.folds {
+        say!(
+            o,
+            "  fold without {:<12} trained on {} recordings ({} windows), {} scored: {}",
+            f.group,
+            f.train_recordings,
+            f.train_windows,
+            f.test_recordings,
+            pct(f.accuracy)
+        );
+    }
+    o
+}
+
+/// Runs `intent eval`.
+pub fn run(args: &Args) -> Result<Outcome> {
+    let paths = common::expand_globs(&args.recordings)?;
+    let mut reads: Vec<(&str, &Path)> =
+        paths.iter().map(|p| ("a recording", p.as_path())).collect();
+    if let Some(m) = &args.model {
+        reads.push(("the --model file", m.as_path()));
+    }
+    if let Some(j) = &args.json {
+        common::refuse_overwriting(&[("--json", j)], &reads)?;
+    }
+    let groups = match &args.group_by {
+        Some(r) => {
+            let re = regex::Regex::new(r)
+                .map_err(|e| anyhow!("--group-by: not a regular expression: {e}"))?;
+            paths
+                .iter()
+                .map(|p| cv::group_of(&re, p))
+                .collect::<Result<Vec<_>, _>>()?
+        }
+        None => Vec::new(),
+    };
+    let settings = args.recipe.checked()?;
+    let (model, model_name) = if args.cv {
+        (None, String::new())
+    } else {
+        let (m, n) = common::load_model(args.model.as_deref())?;
+        (Some(m), n)
+    };
+    let classes = model.as_ref().map_or_else(
+        || {
+            intent::sim::operator::CLASS_NAMES
+                .iter()
+                .map(|c| c.to_string())
+                .collect()
+        },
+        |m| m.classes.clone(),
+    );
+    let rate = model
+        .as_ref()
+        .map_or(settings.train.recognizer.sample_rate_hz, |m| {
+            m.recognizer.sample_rate_hz
+        });
+    let mut o = walk_options(&args.recording, args.topic.as_deref(), rate)?;
+    o.reference = args.reference.map(|r| match r {
+        ReferenceArg::Scene => ReferenceMode::Scene,
+        ReferenceArg::Heading => ReferenceMode::Heading,
+    });
+    let inputs = inputs(&paths, args.scene.as_deref(), &args.labels, &classes)?;
+    let bar = common::bar(if args.cv { groups.len() as u64 } else { 0 }, "folds");
+    let evaluation = match &model {
+        Some(m) => cv::evaluate_model(m, &inputs, &groups, &o, args.bootstrap_seed),
+        None => cv::leave_one_group_out(
+            &inputs,
+            &groups,
+            &settings,
+            &o,
+            args.recipe.seed,
+            |_, k, _| bar.set_position(k as u64),
+        ),
+    };
+    bar.finish_and_clear();
+    let evaluation = evaluation.map_err(|e| anyhow!("{e}"))?;
+    if evaluation.pooled.labelled == 0 {
+        bail!("no recording has a labelled sample: give --labels FILE or --label-from-scene");
+    }
+    let warnings: Vec<String> = evaluation
+        .recordings
+        .iter()
+        .flat_map(|r| {
+            r.warnings
+                .iter()
+                .map(move |w| format!("{}: {w}", r.path.display()))
+        })
+        .collect();
+    common::emit(&table(args, &model_name, &evaluation))?;
+    if let Some(path) = &args.json {
+        let value = to_json(args, &model_name, &evaluation, &warnings);
+        common::write_atomic(path, &(serde_json::to_string_pretty(&value)? + "\n"))?;
+    }
+    for w in &warnings {
+        eprintln!("intent: warning: {w}");
+    }
+    Ok(Outcome::from_warnings(!warnings.is_empty()))
+}

@@ -1,0 +1,310 @@
+//! Users' own recordings (`intent::recordings`): scoring simulated logs
+//! with their true labels gives the experiment's own online accuracy and
+//! latency; CSV recordings read back what was written; the labeller's
+//! agreement with the operator's labels; scene paths; interval files.
+
+use std::path::{Path, PathBuf};
+
+use intent::labels::{LabelRules, LabelSource};
+use intent::log::csv::{CsvOptions, LengthUnit, TimeUnit};
+use intent::log::{self, RecordingOptions};
+use intent::recordings::cv::evaluate_model;
+use intent::recordings::{Input, WalkOptions};
+use intent::sim::builtin;
+use intent::sim::experiment::online_eval;
+use intent::sim::operator::{Subject, CLASS_NAMES, NUM_CLASSES};
+use intent::sim::pool::PoolTrial;
+use intent::sim::record;
+use intent::sim::scene::Scene;
+use intent::sim::to_log;
+use intent::sim::trial::{run_trial, NoAssistance, TrialConfig, TrialResult};
+
+/// Tuning seeds only (0–19): the trials these tests simulate.
+const SEEDS: [u64; 4] = [3, 4, 5, 6];
+
+/// Unassisted trials of the paper's scene, one per subject.
+fn trials() -> Vec<(usize, TrialResult)> {
+    let scene = Scene::paper_default();
+    let subjects = Subject::paper_subjects();
+    SEEDS
+        .iter()
+        .enumerate()
+        .map(|(i, &seed)| {
+            let s = i % subjects.len();
+            let r = run_trial(
+                &scene,
+                &subjects[s],
+                &mut NoAssistance,
+                &TrialConfig::default(),
+                seed,
+            )
+            .unwrap();
+            (s, r)
+        })
+        .collect()
+}
+
+/// Each trial as the MCAP log `intent sim` writes (labels and task channel).
+fn write_logs(dir: &Path, trials: &[(usize, TrialResult)]) -> Vec<PathBuf> {
+    let scene = Scene::paper_default();
+    trials
+        .iter()
+        .enumerate()
+        .map(|(i, (_, r))| {
+            let log = to_log::trial_log(&scene, &r.trace, None, 10).unwrap();
+            let task = to_log::task_samples(&r.trace);
+            let path = dir.join(format!("subject{i}-trial.mcap"));
+            record::write_trial_file_with_task(&path, &log, &task).unwrap();
+            path
+        })
+        .collect()
+}
+
+#[test]
+fn eval_of_simulated_logs_with_true_labels_is_the_experiments_online_evaluation() {
+    let model = builtin::builtin_model().unwrap();
+    let trials = trials();
+    let dir = tempfile::tempdir().unwrap();
+    let paths = write_logs(dir.path(), &trials);
+    let pool: Vec<PoolTrial> = trials.iter().map(|(s, r)| PoolTrial::of(*s, r)).collect();
+    let dt = 1.0 / model.recognizer.sample_rate_hz;
+    let (online, latency) =
+        online_eval(&model, &Scene::paper_default(), &pool, 4, dt, 0, &|_| {}).unwrap();
+
+    let inputs: Vec<Input> = paths
+        .iter()
+        .map(|p| Input {
+            path: p.clone(),
+            labels: LabelSource::Log,
+            scene: None,
+        })
+        .collect();
+    let eval = evaluate_model(&model, &inputs, &[], &WalkOptions::default(), 0).unwrap();
+    let p = &eval.pooled;
+    let confusion: Vec<Vec<usize>> = p
+        .confusion
+        .iter()
+        .map(|r| r.iter().map(|&c| c as usize).collect())
+        .collect();
+    assert_eq!(confusion, online.confusion);
+    assert_eq!(p.accuracy.value, Some(online.accuracy));
+    assert_eq!(p.latency, latency);
+    // The same bootstrap over the same units with the same seed.
+    assert_eq!(p.accuracy.ci95, Some(online.accuracy_ci95));
+}
+
+/// The labeller against the operator's own labels on simulated logs:
+/// agreement per class (a measurement of the labeller, printed; the test
+/// asserts only that it labels every class and agrees far above chance).
+#[test]
+fn scene_labeller_agreement_with_the_operators_labels() {
+    let trials = trials();
+    let dir = tempfile::tempdir().unwrap();
+    let paths = write_logs(dir.path(), &trials);
+    let mut agree = [[0u64; NUM_CLASSES]; NUM_CLASSES];
+    for path in &paths {
+        let input = Input {
+            path: path.clone(),
+            labels: LabelSource::Scene(LabelRules::default()),
+            scene: Some(Scene::paper_default()),
+        };
+        let stream = log::read_stream(path, &Default::default()).unwrap();
+        let truth: Vec<Option<u8>> = stream
+            .segments
+            .iter()
+            .flat_map(|s| s.labels.clone().unwrap_or_default())
+            .collect();
+        let mut k = 0;
+        intent::recordings::walk(
+            &input,
+            &WalkOptions::default(),
+            |_| Ok(()),
+            |l| {
+                if let (Some(t), Some(r)) = (truth.get(k).copied().flatten(), l.label) {
+                    agree[usize::from(t)][usize::from(r)] += 1;
+                }
+                k += 1;
+                Ok(())
+            },
+        )
+        .unwrap();
+        assert_eq!(k, truth.len());
+    }
+    let total: u64 = agree.iter().flatten().sum();
+    let diag: u64 = (0..NUM_CLASSES).map(|c| agree[c][c]).sum();
+    for (c, name) in CLASS_NAMES.iter().enumerate() {
+        let row: u64 = agree[c].iter().sum();
+        println!(
+            "labeller vs operator, {name}: {:.1} % of {row} samples",
+            100.0 * agree[c][c] as f64 / row.max(1) as f64
+        );
+        assert!(row > 0 && agree[c][c] > 0, "{name}: {:?}", agree[c]);
+    }
+    println!(
+        "labeller vs operator, all: {:.1} % of {total}",
+        100.0 * diag as f64 / total as f64
+    );
+    assert!(diag as f64 > 0.5 * total as f64, "{agree:?}");
+}
+
+/// A simulated trial exported as CSV (t, x, y) with an interval file of
+/// its labels reads back at the same positions, and scores.
+#[test]
+fn a_trial_exported_as_csv_with_intervals_reads_back_and_scores() {
+    let trials = trials();
+    let (_, r) = &trials[0];
+    let dir = tempfile::tempdir().unwrap();
+    let csv = dir.path().join("trial.csv");
+    let mut text = String::from("t,x,y\n");
+    let t0 = r.trace.samples[0].t;
+    for s in &r.trace.samples {
+        text.push_str(&format!("{},{},{}\n", s.t - t0, s.position.x, s.position.y));
+    }
+    std::fs::write(&csv, text).unwrap();
+    let labels: Vec<Option<u8>> = r
+        .trace
+        .samples
+        .iter()
+        .map(|s| Some(s.label as u8))
+        .collect();
+    let classes: Vec<String> = CLASS_NAMES.iter().map(|c| c.to_string()).collect();
+    let intervals = dir.path().join("trial.labels.csv");
+    std::fs::write(
+        &intervals,
+        intent::labels::intervals::runs_as_intervals(&labels, 100.0, &classes),
+    )
+    .unwrap();
+
+    let stream = log::read_csv_stream(&csv, &RecordingOptions::default()).unwrap();
+    assert_eq!(stream.samples(), r.trace.samples.len());
+    let p = stream.segments[0].position.as_ref().unwrap();
+    for (got, s) in p.iter().zip(&r.trace.samples) {
+        // The times went through decimal text: the grid lands within a
+        // nanosecond of each row, so positions agree to rounding.
+        assert!((got[0] - s.position.x).abs() < 1e-9 && (got[1] - s.position.y).abs() < 1e-9);
+    }
+    let input = Input {
+        path: csv,
+        labels: LabelSource::Intervals(
+            intent::labels::Intervals::load(&intervals, &classes).unwrap(),
+        ),
+        scene: Some(Scene::paper_default()),
+    };
+    let model = builtin::builtin_model().unwrap();
+    let eval = evaluate_model(&model, &[input], &[], &WalkOptions::default(), 0).unwrap();
+    assert_eq!(eval.pooled.labelled as usize, labels.len());
+    assert!(eval.pooled.accuracy.value.unwrap() > 0.5);
+}
+
+#[test]
+fn streaming_resampler_equals_the_batch_resampling() {
+    use intent::log::resample::{self, Differentiator, StreamResampler};
+    // Irregular stamps with a gap: 8 ms ± 3 ms, a 0.3 s hole at row 60.
+    let mut t = 0i64;
+    let mut times = Vec::new();
+    for i in 0..150 {
+        t += 8_000_000 + ((i * 7919) % 7 - 3) * 1_000_000;
+        if i == 60 {
+            t += 300_000_000;
+        }
+        times.push(t);
+    }
+    let values: Vec<[f64; 2]> = times
+        .iter()
+        .map(|&t| [(t as f64 * 1e-9).sin(), 0.1 * t as f64 * 1e-9])
+        .collect();
+    let mut streamed = Vec::new();
+    let mut rs = StreamResampler::<2>::new(100.0, 100_000_000);
+    let mut diff = Differentiator::<2>::new(0.01);
+    let mut out =
+        |p: resample::GridPoint<2>, v: [f64; 2]| streamed.push((p.segment, p.t_ns, p.value, v));
+    for (&t, &v) in times.iter().zip(&values) {
+        rs.push(t, v, &mut |g| diff.push(g, &mut out));
+    }
+    diff.finish(&mut out);
+    let mut batch = Vec::new();
+    for (si, r) in resample::split_at_gaps(&times, 100_000_000)
+        .into_iter()
+        .enumerate()
+    {
+        let grid = resample::grid(times[r.start], times[r.end - 1], 100.0);
+        let p = resample::interpolate(&times[r.clone()], &values[r.clone()], &grid);
+        let v = resample::central_difference(&p, 0.01);
+        for i in 0..v.len() {
+            batch.push((si, grid[i], p[i], v[i]));
+        }
+    }
+    assert_eq!(streamed, batch);
+}
+
+#[test]
+fn csv_units_columns_and_3d_planes() {
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("r.csv");
+    // No header, ms, mm, columns in another order, a z column; the hand
+    // moves in the y–z plane.
+    let mut text = String::new();
+    for i in 0..200 {
+        let t = i as f64 * 10.0;
+        text.push_str(&format!("{},{},{},7\n", 0.5 * i as f64, 3.0, t));
+    }
+    std::fs::write(&path, text).unwrap();
+    let o = RecordingOptions {
+        csv: CsvOptions {
+            header: false,
+            columns: Some([
+                log::csv::Column::Index(2),
+                log::csv::Column::Index(3),
+                log::csv::Column::Index(0),
+            ]),
+            z: Some(log::csv::Column::Index(1)),
+            time: TimeUnit::Ms,
+            length: LengthUnit::Mm,
+            ..CsvOptions::default()
+        },
+        plane: log::plane::Plane::Yz,
+        ..RecordingOptions::default()
+    };
+    let s = log::read_csv_stream(&path, &o).unwrap();
+    // 0.5 mm per 10 ms along y = 0.05 m/s; z constant.
+    let v = s.segments[0].velocity[100];
+    assert!((v[0] - 0.05).abs() < 1e-12 && v[1].abs() < 1e-12, "{v:?}");
+    let fit = log::read_csv_stream(
+        &path,
+        &RecordingOptions {
+            plane: log::plane::Plane::Fit,
+            ..o.clone()
+        },
+    );
+    // On a line the least-squares plane is not defined: an error, not a guess.
+    assert!(fit.is_err());
+}
+
+#[test]
+fn scene_paths_validate_and_give_the_tangent_reference() {
+    use intent::core::Vec2;
+    let text = r#"{"units": "mm", "origin": [0, 0], "home_radius": 8, "home_dwell": 0.5,
+        "end_effector_radius": 5, "targets": [{"center": [100, 0], "radius": 8, "dwell": 0}],
+        "paths": [{"name": "arc", "points": [[0, 0], [50, 30], [100, 0]]}]}"#;
+    let scene = Scene::from_json_str(text).unwrap();
+    assert_eq!(scene.paths[0].name, "arc");
+    assert_eq!(scene.targets[0].dwell, 0.0);
+    let t = scene.path_reference(Vec2::new(0.02, 0.013)).unwrap();
+    let expect = Vec2::new(50.0, 30.0) * (1.0 / (50f64.hypot(30.0)));
+    assert!((t.x - expect.x).abs() < 1e-12 && (t.y - expect.y).abs() < 1e-12);
+    assert!(scene.path_reference(Vec2::new(0.05, -0.05)).is_none());
+    let round = Scene::from_json_str(&scene.to_json_string(intent::sim::scene::Units::Millimetres))
+        .unwrap();
+    assert_eq!(round.paths.len(), 1);
+    for (bad, field) in [
+        (r#"[{"points": [[0, 0]]}]"#, "paths[0].points"),
+        (r#"[{"points": [[0, 0], [0, 0]]}]"#, "paths[0].points[1]"),
+    ] {
+        let t = text.replace(
+            r#"[{"name": "arc", "points": [[0, 0], [50, 30], [100, 0]]}]"#,
+            bad,
+        );
+        let e = Scene::from_json_str(&t).unwrap_err().to_string();
+        assert!(e.starts_with(field), "{e}");
+    }
+}
