@@ -262,3 +262,47 @@ fn a_class_that_cannot_occur_gets_prior_zero_and_is_never_decided() {
     // A window of the absent class is an error, not silently dropped.
     assert!(train_occurring(&all, &names, &occurs, &small_settings()).is_err());
 }
+
+/// The unknown rule's threshold is the statistic's quantile at the target
+/// rate: it rejects that share of its calibration windows (known motion)
+/// and a similar share of fresh known windows, and far more of a motion
+/// none of the classes explain (broadband noise on both streams).
+#[test]
+fn the_unknown_threshold_rejects_its_target_share_of_known_windows() {
+    use intent::core::recognizer::UnknownStatistic;
+    use intent::sim::unknown::{calibrate, rejection_rate};
+    let model = trained();
+    let as_pairs = |d: &[(Vec<f64>, Vec<f64>, usize)]| -> Vec<(Vec<f64>, Vec<f64>)> {
+        d.iter().map(|(p, o, _)| (p.clone(), o.clone())).collect()
+    };
+    let calibration = as_pairs(&synthetic_windows(100, 72, 2));
+    let fresh = as_pairs(&synthetic_windows(100, 72, 3));
+    let mut r = rng(4);
+    let noise: Vec<(Vec<f64>, Vec<f64>)> = (0..200)
+        .map(|_| {
+            let p = (0..72).map(|_| r.random_range(-0.3..0.3)).collect();
+            let o = (0..72).map(|_| r.random_range(-0.3..0.3)).collect();
+            (p, o)
+        })
+        .collect();
+    fn view(v: &[(Vec<f64>, Vec<f64>)]) -> Vec<(&[f64], &[f64])> {
+        v.iter()
+            .map(|(p, o)| (p.as_slice(), o.as_slice()))
+            .collect()
+    }
+    let rule = calibrate(
+        &model,
+        UnknownStatistic::BestLogLikelihoodPerFrame,
+        &view(&calibration),
+        0.05,
+    )
+    .unwrap();
+    let own = rejection_rate(&model, &rule, &view(&calibration)).unwrap();
+    assert!((0.03..=0.05).contains(&own), "{own}");
+    let held_out = rejection_rate(&model, &rule, &view(&fresh)).unwrap();
+    assert!(held_out < 0.12, "{held_out}");
+    let other = rejection_rate(&model, &rule, &view(&noise)).unwrap();
+    assert!(other > 0.5, "{other}");
+    assert!(calibrate(&model, rule.statistic, &view(&calibration), 1.0).is_err());
+    assert!(calibrate(&model, rule.statistic, &[], 0.02).is_err());
+}

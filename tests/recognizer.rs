@@ -348,3 +348,94 @@ fn a_ruled_out_class_is_never_decided_and_bad_offsets_are_refused() {
         assert_eq!(r.context(), &[0.0, 0.0]);
     });
 }
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(24))]
+    /// With no unknown rule, or one that never fires, the decisions and
+    /// posteriors are bit-identical; a rule that always fires decides
+    /// `unknown` (class C) from the first decision on.
+    #[test]
+    fn an_unknown_rule_that_never_fires_changes_nothing(seed in 0u64..1000) {
+        use intent::core::recognizer::{UnknownRule, UnknownStatistic};
+        let (book, parts) = random_model_parts(seed);
+        let symbols = [8usize, 8];
+        let shape = Shape::new(3, &symbols).unwrap();
+        let (sl, tl) = (shape.start_len(), shape.transition_len());
+        let views: Vec<HmmView> = parts
+            .iter()
+            .map(|p| HmmView::new(shape, &p[..sl], &p[sl..sl + tl], &p[sl + tl..]).unwrap())
+            .collect();
+        let cb = Codebook::new(&book, 9).unwrap();
+        let priors = [-(3f64.ln()); 3];
+        let model = RecognizerModel::new(cb, cb, &views, &priors).unwrap();
+        let mut r = rng(seed ^ 0x5eed);
+        let n = 300;
+        let v: Vec<Vec2> = (0..n).map(|_| Vec2::new(r.random_range(-0.2..0.2), r.random_range(-0.2..0.2))).collect();
+        let d = vec![Vec2::new(1.0, 0.0); n];
+        let base = RecognizerConfig { window: 4, min_frames: 2, hysteresis_s: 0.08, ..RecognizerConfig::default() };
+        let run = |cfg: RecognizerConfig| {
+            let mut rec = Recognizer::new(cfg, &model).unwrap();
+            let out: Vec<(Option<usize>, Vec<f64>)> = v
+                .iter()
+                .map(|&a| {
+                    let o = rec.push(&model, a, d[0]).unwrap();
+                    (o.decision, rec.posteriors().to_vec())
+                })
+                .collect();
+            (out, rec.unknown_class())
+        };
+        let rule = |statistic, threshold| RecognizerConfig {
+            unknown: Some(UnknownRule { statistic, threshold }),
+            ..base
+        };
+        let (plain, _) = run(base);
+        for statistic in [
+            UnknownStatistic::BestLogLikelihoodPerFrame,
+            UnknownStatistic::PosteriorMargin,
+            UnknownStatistic::PosteriorCertainty,
+        ] {
+            let (never, _) = run(rule(statistic, -1e300));
+            prop_assert_eq!(&plain, &never);
+            let (always, unknown) = run(rule(statistic, 1e300));
+            prop_assert_eq!(unknown, 3);
+            for ((p, _), (a, _)) in plain.iter().zip(&always) {
+                prop_assert_eq!(p.is_some(), a.is_some());
+                if a.is_some() {
+                    prop_assert_eq!(*a, Some(3));
+                }
+            }
+        }
+    }
+}
+
+/// The statistics, against direct computations.
+#[test]
+fn unknown_statistics_are_the_documented_formulas() {
+    use intent::core::recognizer::{UnknownRule, UnknownStatistic};
+    let lls = [-12.0, -9.0, -30.0];
+    let posts = [0.2, 0.7, 0.1];
+    let per_frame =
+        UnknownRule::statistic_of(UnknownStatistic::BestLogLikelihoodPerFrame, &lls, &posts, 3);
+    assert_eq!(per_frame, -3.0);
+    let margin = UnknownRule::statistic_of(UnknownStatistic::PosteriorMargin, &lls, &posts, 3);
+    assert!((margin - 0.5).abs() < 1e-15);
+    let certainty =
+        UnknownRule::statistic_of(UnknownStatistic::PosteriorCertainty, &lls, &posts, 3);
+    let h: f64 = posts.iter().map(|p: &f64| -p * p.ln()).sum();
+    assert!((certainty - (1.0 - h / 3f64.ln())).abs() < 1e-12);
+    let uniform = [1.0 / 3.0; 3];
+    let flat = UnknownRule::statistic_of(UnknownStatistic::PosteriorCertainty, &lls, &uniform, 3);
+    assert!(flat.abs() < 1e-12);
+    assert!(UnknownRule::statistic_of(
+        UnknownStatistic::BestLogLikelihoodPerFrame,
+        &lls,
+        &posts,
+        0
+    )
+    .is_nan());
+    let bad = UnknownRule {
+        statistic: UnknownStatistic::PosteriorMargin,
+        threshold: f64::NAN,
+    };
+    assert!(bad.validate().is_err());
+}

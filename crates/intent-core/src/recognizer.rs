@@ -110,6 +110,101 @@ impl Features {
     }
 }
 
+/// What the recogniser measures of a scored window to decide that it is
+/// none of the classes. Each is larger the better the window is explained;
+/// a window below the rule's threshold is `unknown`.
+#[derive(Clone, Copy, Debug, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[cfg_attr(feature = "serde", serde(rename_all = "snake_case"))]
+pub enum UnknownStatistic {
+    /// The best class's log-likelihood per frame of the window, nats (both
+    /// streams' symbols): low when no class model explains the symbols.
+    BestLogLikelihoodPerFrame,
+    /// The leading posterior minus the runner-up's, 0 to 1: low when two
+    /// classes explain the window equally well.
+    PosteriorMargin,
+    /// 1 − H/ln C of the posteriors (H their entropy, C the classes), 0 to
+    /// 1: low when the posterior is spread over the classes.
+    PosteriorCertainty,
+}
+
+/// When a window is `unknown`: its [`UnknownStatistic`] is below
+/// `threshold`. A threshold is calibrated on known training windows to a
+/// false-rejection rate; the decision then goes through the same
+/// hysteresis as any class.
+#[derive(Clone, Copy, Debug, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+pub struct UnknownRule {
+    /// The statistic compared.
+    pub statistic: UnknownStatistic,
+    /// Windows whose statistic is below it are `unknown` (the statistic's
+    /// units: nats per frame, or a share 0 to 1).
+    pub threshold: f64,
+}
+
+impl UnknownRule {
+    /// The statistic of a scored window: `log_likelihoods` per class (nats),
+    /// `posteriors` per class, `frames` in the window. NaN when undefined
+    /// (no class, no frame).
+    pub fn statistic_of(
+        statistic: UnknownStatistic,
+        log_likelihoods: &[f64],
+        posteriors: &[f64],
+        frames: usize,
+    ) -> f64 {
+        match statistic {
+            UnknownStatistic::BestLogLikelihoodPerFrame => {
+                let best = log_likelihoods
+                    .iter()
+                    .copied()
+                    .fold(f64::NEG_INFINITY, f64::max);
+                if frames == 0 || log_likelihoods.is_empty() {
+                    f64::NAN
+                } else {
+                    best / frames as f64
+                }
+            }
+            UnknownStatistic::PosteriorMargin => {
+                let (mut first, mut second) = (0.0f64, 0.0f64);
+                for &p in posteriors {
+                    if p > first {
+                        second = first;
+                        first = p;
+                    } else if p > second {
+                        second = p;
+                    }
+                }
+                first - second
+            }
+            UnknownStatistic::PosteriorCertainty => {
+                if posteriors.len() < 2 {
+                    return 1.0;
+                }
+                let entropy: f64 = posteriors
+                    .iter()
+                    .filter(|&&p| p > 0.0)
+                    .map(|&p| -p * libm::log(p))
+                    .sum();
+                1.0 - entropy / libm::log(posteriors.len() as f64)
+            }
+        }
+    }
+
+    /// Checks the threshold.
+    ///
+    /// # Errors
+    /// [`Error::OutOfRange`] for a threshold that is not finite.
+    pub fn validate(&self) -> Result<(), Error> {
+        if self.threshold.is_finite() {
+            Ok(())
+        } else {
+            Err(Error::OutOfRange {
+                what: "unknown.threshold (must be finite)",
+            })
+        }
+    }
+}
+
 /// Settings of the online recogniser.
 #[derive(Clone, Copy, Debug, PartialEq)]
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
@@ -130,6 +225,14 @@ pub struct RecognizerConfig {
     /// (rounded up to whole frame hops; 0 switches at once). Default 0.16 s
     /// (two hops at the default framing).
     pub hysteresis_s: f64,
+    /// When a window is none of the classes ([`UnknownRule`]); `None`
+    /// always decides one of them. An `unknown` decision is the class index
+    /// C (one past the last class).
+    #[cfg_attr(
+        feature = "serde",
+        serde(default, skip_serializing_if = "Option::is_none")
+    )]
+    pub unknown: Option<UnknownRule>,
 }
 
 impl Default for RecognizerConfig {
@@ -141,6 +244,7 @@ impl Default for RecognizerConfig {
             min_frames: 8,
             sample_rate_hz: 100.0,
             hysteresis_s: 0.16,
+            unknown: None,
         }
     }
 }
@@ -182,6 +286,9 @@ impl RecognizerConfig {
             return Err(Error::OutOfRange {
                 what: "hysteresis_s (must be finite and >= 0)",
             });
+        }
+        if let Some(rule) = &self.unknown {
+            rule.validate()?;
         }
         self.features.validate()
     }
@@ -404,6 +511,8 @@ pub struct Recognizer {
     context: [f64; MAX_CLASSES],
     work: [f64; 2 * MAX_STATES],
     reference: Option<Vec2>,
+    /// The unknown rule's statistic at the latest scoring (NaN before).
+    unknown_statistic: f64,
     leader: Option<usize>,
     challenger: Option<usize>,
     challenger_frames: u32,
@@ -441,6 +550,7 @@ impl Recognizer {
             context: [0.0; MAX_CLASSES],
             work: [0.0; 2 * MAX_STATES],
             reference: None,
+            unknown_statistic: f64::NAN,
             leader: None,
             challenger: None,
             challenger_frames: 0,
@@ -468,6 +578,7 @@ impl Recognizer {
         self.posteriors = [0.0; MAX_CLASSES];
         self.context = [0.0; MAX_CLASSES];
         self.reference = None;
+        self.unknown_statistic = f64::NAN;
         self.leader = None;
         self.challenger = None;
         self.challenger_frames = 0;
@@ -479,6 +590,23 @@ impl Recognizer {
     /// The current decision (class index).
     pub fn decision(&self) -> Option<usize> {
         self.decision
+    }
+
+    /// The class index of an `unknown` decision: C, one past the last
+    /// class (decided only with [`RecognizerConfig::unknown`]).
+    pub fn unknown_class(&self) -> usize {
+        self.n_classes
+    }
+
+    /// True when the current decision is `unknown`.
+    pub fn is_unknown(&self) -> bool {
+        self.decision == Some(self.n_classes)
+    }
+
+    /// The unknown rule's statistic at the latest scoring (NaN without a
+    /// rule or before the first scoring).
+    pub fn unknown_statistic(&self) -> f64 {
+        self.unknown_statistic
     }
 
     /// Per-class natural-log likelihoods of the latest scored window (C entries).
@@ -661,7 +789,7 @@ impl Recognizer {
 
     fn decided_posterior(&self) -> f64 {
         self.decision
-            .and_then(|c| self.posteriors.get(c).copied())
+            .and_then(|c| self.posteriors().get(c).copied())
             .unwrap_or(0.0)
     }
 
@@ -711,7 +839,16 @@ impl Recognizer {
         {
             *p = m + o;
         }
-        let leader = posteriors_from_log_likelihoods(lls, priors.get(..c).unwrap_or(&[]), posts)?;
+        let mut leader =
+            posteriors_from_log_likelihoods(lls, priors.get(..c).unwrap_or(&[]), posts)?;
+        if let (Some(rule), Some(_)) = (self.config.unknown, leader) {
+            let statistic = UnknownRule::statistic_of(rule.statistic, lls, posts, self.len);
+            self.unknown_statistic = statistic;
+            // NaN compares false: an undefined statistic is not unknown.
+            if statistic < rule.threshold {
+                leader = Some(c);
+            }
+        }
         self.leader = leader;
         let Some(leader) = leader else {
             return Ok(false);

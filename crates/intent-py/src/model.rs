@@ -257,6 +257,7 @@ impl PyIntentModel {
             min_frames: window,
             sample_rate_hz: sample_rate,
             hysteresis_s: hysteresis,
+            unknown: None,
         };
         recognizer
             .validate()

@@ -42,4 +42,5 @@ pub mod scene;
 pub mod system;
 pub mod to_log;
 pub mod trial;
+pub mod unknown;
 pub mod windows;

@@ -573,6 +573,8 @@ pub struct WindowScore {
     pub log_likelihoods: Vec<f64>,
     /// Posterior per class.
     pub posteriors: Vec<f64>,
+    /// Frames in the window.
+    pub frames: usize,
 }
 
 /// What the core views of a model borrow besides the model itself: one
@@ -764,6 +766,7 @@ impl IntentModel {
                     class,
                     log_likelihoods: lls,
                     posteriors: posts,
+                    frames: n,
                 });
             }
             Ok(out)
