@@ -78,6 +78,9 @@ pub struct Spread {
     pub max: f64,
     /// Mean.
     pub mean: f64,
+    /// Median.
+    #[serde(default)]
+    pub median: f64,
     /// 95 % bootstrap interval of the mean, resampling seeds (the subjects
     /// of a seed stay together).
     pub mean_ci95: [f64; 2],
@@ -111,6 +114,12 @@ pub struct TargetsMet {
     pub time: usize,
     /// Pairs with both and fewer contacts assisted than unassisted (or none).
     pub all: usize,
+    /// Pairs where assistance lowered both the path error and the time.
+    #[serde(default)]
+    pub improved: usize,
+    /// Runs (seeds or scenes) where it lowered both for every subject.
+    #[serde(default)]
+    pub runs_improved: usize,
 }
 
 fn spread(per_seed: &[Vec<f64>], seed: u64) -> Spread {
@@ -127,6 +136,7 @@ fn spread(per_seed: &[Vec<f64>], seed: u64) -> Spread {
         min: all.iter().copied().fold(f64::INFINITY, f64::min),
         max: all.iter().copied().fold(f64::NEG_INFINITY, f64::max),
         mean: mean_of(&idx),
+        median: super::report::median(&all),
         mean_ci95: bootstrap_ci95(per_seed.len(), seed, mean_of),
     }
 }
@@ -172,11 +182,18 @@ impl SeedsSummary {
             error: 0,
             time: 0,
             all: 0,
+            improved: 0,
+            runs_improved: 0,
         };
         for r in &rows {
+            let better =
+                |k: usize| r.path_error_reduction_pct[k] > 0.0 && r.time_reduction_pct[k] > 0.0;
+            met.runs_improved += usize::from((0..r.path_error_reduction_pct.len()).all(better));
             for k in 0..r.path_error_reduction_pct.len() {
-                let e = r.path_error_reduction_pct[k] >= 40.0;
-                let t = r.time_reduction_pct[k] >= 25.0;
+                met.improved += usize::from(better(k));
+                let (error_target, time_target) = super::report::TARGET_REDUCTIONS_PCT;
+                let e = r.path_error_reduction_pct[k] >= error_target;
+                let t = r.time_reduction_pct[k] >= time_target;
                 let c = r.contacts_assisted[k] < r.contacts_unassisted[k]
                     || r.contacts_unassisted[k] == 0.0;
                 met.pairs += 1;
@@ -241,21 +258,21 @@ impl SeedsSummary {
         }
         let _ = writeln!(
             o,
-            "\n  {:<32} {:>9} {:>9} {:>9} {:>20}",
-            "figure", "min", "max", "mean", "95 % CI of the mean"
+            "\n  {:<32} {:>9} {:>9} {:>9} {:>9} {:>20}",
+            "figure", "min", "max", "median", "mean", "95 % CI of the mean"
         );
         for (name, s) in &self.spread {
             let _ = writeln!(
                 o,
-                "  {:<32} {:>9.3} {:>9.3} {:>9.3}   [{:.3}, {:.3}]",
-                name, s.min, s.max, s.mean, s.mean_ci95[0], s.mean_ci95[1]
+                "  {:<32} {:>9.3} {:>9.3} {:>9.3} {:>9.3}   [{:.3}, {:.3}]",
+                name, s.min, s.max, s.median, s.mean, s.mean_ci95[0], s.mean_ci95[1]
             );
         }
         let t = &self.targets_met;
         let _ = writeln!(
             o,
-            "\n  subject × seed pairs: {} · error −40 % or better: {} · time −25 % or better: {} · both and fewer contacts: {}",
-            t.pairs, t.error, t.time, t.all
+            "\n  subject × seed pairs: {} · error −40 % or better: {} · time −25 % or better: {} · both and fewer contacts: {} · error and time both lower: {}\n  runs where assistance lowered error and time for every subject: {} of {}",
+            t.pairs, t.error, t.time, t.all, t.improved, t.runs_improved, self.rows.len()
         );
         o
     }
