@@ -106,23 +106,28 @@ fn bench(c: &mut Criterion) {
         scale: 1.0,
         plane: Plane::Xy,
     };
-    let payloads: Vec<Vec<u8>> = (0..1_000_000).map(payload).collect();
+    let config = LiveConfig {
+        max_age_s: f64::INFINITY,
+        ..LiveConfig::default()
+    };
+    let payloads: Vec<Vec<u8>> = (0..100_000).map(payload).collect();
     let _ = model.with_views(|views| {
-        let Ok(mut l) = LiveLoop::new(
-            views,
-            system,
-            Some(&scene),
-            LiveConfig {
-                max_age_s: f64::INFINITY,
-                ..LiveConfig::default()
-            },
-        ) else {
+        let fresh = || LiveLoop::new(views, system.clone(), Some(&scene), config);
+        let Ok(mut l) = fresh() else {
             return;
         };
         let mut k = 0usize;
         c.bench_function("live/pose_to_force_payload", |b| {
             b.iter(|| {
-                let p = &payloads[k % payloads.len()];
+                // A new loop at every wrap: the stamps must keep rising, or
+                // every later pose would take the cheap stale path.
+                if k == payloads.len() {
+                    k = 0;
+                    if let Ok(new) = fresh() {
+                        l = new;
+                    }
+                }
+                let p = &payloads[k];
                 k += 1;
                 black_box(one(&mut l, black_box(p), &frame))
             })
