@@ -356,3 +356,30 @@ fn new_subjects_run_the_held_out_and_assistance_trials() {
     assert!(text.contains("3 new subjects"), "{text}");
     assert!(text.contains("meeting both targets"), "{text}");
 }
+
+/// A deployed model with an `unknown` rule: calibrated on held-out
+/// training windows and stored in the model file; the experiment reports
+/// the share of held-out known test windows it rejects, which stays near
+/// the target, and runs its loop with `unknown` decisions in it.
+#[test]
+fn an_unknown_rule_is_calibrated_stored_and_its_false_rejection_measured() {
+    use intent::core::recognizer::UnknownStatistic;
+    use intent::sim::deploy::UnknownCalibration;
+    let mut config = ExperimentConfig::quick();
+    config.deploy.unknown = Some(UnknownCalibration {
+        statistic: UnknownStatistic::BestLogLikelihoodPerFrame,
+        false_rejection: 0.05,
+    });
+    let out = run_experiment(&config, &|_| {}).unwrap();
+    let rule = out.model.recognizer.unknown.expect("a calibrated rule");
+    assert_eq!(rule.statistic, UnknownStatistic::BestLogLikelihoodPerFrame);
+    let reloaded = intent::sim::model::IntentModel::from_json(&out.model.to_json()).unwrap();
+    assert_eq!(reloaded.recognizer.unknown, Some(rule));
+    let rate = out.summary.online.unknown_false_rejection.unwrap();
+    assert!((0.0..=0.15).contains(&rate), "{rate}");
+    assert!(intent::sim::experiment::report(&out.summary).contains("false-rejection rate"));
+    // Without a rule, nothing of it appears in the model file.
+    let plain = run_experiment(&ExperimentConfig::quick(), &|_| {}).unwrap();
+    assert!(!plain.model.to_json().contains("unknown"));
+    assert!(plain.summary.online.unknown_false_rejection.is_none());
+}

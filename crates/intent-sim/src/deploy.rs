@@ -18,10 +18,12 @@
 //! Their non-straddling windows of W frames are shuffled per class and cut
 //! to [`DeploySettings::windows_per_class`]; the class priors are the
 //! classes' shares of all those trials' samples; the learned context table
-//! is counted from the same samples.
+//! is counted from the same samples. With [`DeploySettings::unknown`], the
+//! windows beyond the training set (shuffled, per class) are held out to
+//! calibrate the `unknown` threshold ([`crate::unknown::calibrate`]).
 
 use intent_core::assist::{ArbiterConfig, ContextPrior};
-use intent_core::recognizer::{Features, RecognizerConfig};
+use intent_core::recognizer::{Features, RecognizerConfig, UnknownStatistic};
 use rand::seq::SliceRandom;
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
@@ -74,6 +76,21 @@ pub struct DeploySettings {
     pub context: DeployedContext,
     /// The arbiter (stored in the model file's `assistance`).
     pub assistance: ArbiterConfig,
+    /// How the recogniser's `unknown` decision is calibrated, or `None`
+    /// for a recogniser that always decides one of the classes.
+    pub unknown: Option<UnknownCalibration>,
+}
+
+/// The calibration of the `unknown` decision
+/// ([`intent_core::recognizer::UnknownRule`], [`crate::unknown`]): its
+/// statistic and the share of held-out known training windows it may
+/// reject.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct UnknownCalibration {
+    /// The statistic thresholded.
+    pub statistic: UnknownStatistic,
+    /// Target false-rejection rate on known windows, 0 to 1 (e.g. 0.02).
+    pub false_rejection: f64,
 }
 
 /// W of the deployed recogniser, frames (0.24 s at the paper's framing).
@@ -98,6 +115,7 @@ impl Default for DeploySettings {
             windows_per_class: 500,
             context: DeployedContext::LearnedAndGate(ContextPrior::default()),
             assistance: default_assistance(),
+            unknown: None,
         }
     }
 }
@@ -175,11 +193,16 @@ pub fn train_deployed(
     let len = spec.samples();
     let (from_unassisted, from_assisted) = (unassisted.index(&spec)?, assisted.index(&spec)?);
     let mut merged: Vec<Vec<(usize, usize, usize)>> = vec![Vec::new(); NUM_CLASSES];
+    // The windows beyond the training set: held out for the calibration.
+    let mut held_out: Vec<(usize, usize, usize)> = Vec::new();
     for (c, list) in merged.iter_mut().enumerate() {
         list.extend(from_unassisted[c].iter().map(|&(t, s)| (0, t, s)));
         list.extend(from_assisted[c].iter().map(|&(t, s)| (1, t, s)));
         let mut rng = ChaCha8Rng::seed_from_u64(mix(&[env.seed, PURPOSE_SPLIT, 5, c as u64]));
         list.shuffle(&mut rng);
+        if settings.unknown.is_some() {
+            held_out.extend(list.iter().skip(settings.windows_per_class));
+        }
         list.truncate(settings.windows_per_class);
     }
     let windows_per_class: Vec<usize> = merged.iter().map(Vec::len).collect();
@@ -211,6 +234,21 @@ pub fn train_deployed(
         trials().flat_map(|t| t.context_samples()),
     )
     .map_err(ExperimentError::Config)?;
+    if let Some(calibration) = settings.unknown {
+        let windows: Vec<(&[f64], &[f64])> = held_out
+            .iter()
+            .map(|&(p, t, s)| {
+                let trial = &pools[p].trials[t];
+                (&trial.parallel[s..s + len], &trial.orthogonal[s..s + len])
+            })
+            .collect();
+        model.recognizer.unknown = Some(crate::unknown::calibrate(
+            &model,
+            calibration.statistic,
+            &windows,
+            calibration.false_rejection,
+        )?);
+    }
     model.validate()?;
     Ok(Deployed {
         model,

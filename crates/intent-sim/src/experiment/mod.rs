@@ -599,8 +599,9 @@ pub fn run_experiment(
         mix(&[config.seed, PURPOSE_SPLIT, 9]),
         progress,
     )?;
-    online.deployed_window_accuracy =
-        Some(table::deployed_window_accuracy(config, &model, &mut table)?);
+    let (accuracy, ci, false_rejection) = table::deployed_windows(config, &model, &mut table)?;
+    online.deployed_window_accuracy = Some((accuracy, ci));
+    online.unknown_false_rejection = false_rejection;
     progress(Progress::End);
 
     let assistance = assistance_trials(config, &model, progress)?;

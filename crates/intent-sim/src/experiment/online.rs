@@ -157,7 +157,10 @@ pub fn online_eval(
         }
         for (&l, &dec) in t.labels.iter().zip(d) {
             if let Some(dec) = dec {
-                confusion[l][dec] += 1;
+                // An `unknown` decision (class C) has no column of its own.
+                if let Some(cell) = confusion.get_mut(l).and_then(|row| row.get_mut(dec)) {
+                    *cell += 1;
+                }
                 by_subject[t.subject].1 += 1;
                 if dec == l {
                     by_subject[t.subject].0 += 1;
@@ -175,6 +178,7 @@ pub fn online_eval(
                 pooled_ratio(&hits, &totals, idx)
             }),
             deployed_window_accuracy: None,
+            unknown_false_rejection: None,
             confusion,
             trials: trials.len(),
             accuracy_by_subject: by_subject

@@ -219,6 +219,13 @@ fn online_section(o: &mut String, summary: &Summary) {
             ci(c)
         );
     }
+    if let Some(rate) = on.unknown_false_rejection {
+        let _ = writeln!(
+            o,
+            "  of those known windows the `unknown` rule rejects {} (its false-rejection rate)",
+            pct(rate)
+        );
+    }
     for (c, row) in on.confusion.iter().enumerate() {
         let n: usize = row.iter().sum();
         let _ = writeln!(

@@ -167,6 +167,11 @@ pub struct OnlineSummary {
     /// the test trials (velocity alone; `test_per_class` per class), with its
     /// 95 % interval over test trials: next to the table's.
     pub deployed_window_accuracy: Option<(f64, [f64; 2])>,
+    /// With an `unknown` rule: the share of those held-out known windows it
+    /// rejects (its false-rejection rate; the calibration target is in
+    /// the deploy settings).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub unknown_false_rejection: Option<f64>,
     /// confusion\[label\]\[decision\] in samples.
     pub confusion: Vec<Vec<usize>>,
     /// Trials evaluated.

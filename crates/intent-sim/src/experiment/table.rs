@@ -262,14 +262,15 @@ pub(super) fn recognition_table(
     })
 }
 
-/// The deployed model's accuracy on `test_per_class` held-out windows per
-/// class of its own W from the test trials (velocity alone), with its 95 %
-/// interval over test trials.
-pub(super) fn deployed_window_accuracy(
+/// The deployed model on `test_per_class` held-out windows per class of
+/// its own W from the test trials (velocity alone): its accuracy with its
+/// 95 % interval over test trials, and, with an `unknown` rule, the share
+/// of those known windows the rule rejects (its false-rejection rate).
+pub(super) fn deployed_windows(
     config: &ExperimentConfig,
     model: &IntentModel,
     table: &mut Table,
-) -> Result<(f64, [f64; 2]), ExperimentError> {
+) -> Result<(f64, [f64; 2], Option<f64>), ExperimentError> {
     let spec = config.deploy.window_spec();
     let index = table.test_pool.ensure(
         &table.test_env,
@@ -283,5 +284,13 @@ pub(super) fn deployed_window_accuracy(
     let windows = windows_of(&table.test_pool, &chosen, spec.samples());
     let (accuracy, _, right) = evaluate_windows(model, &windows)?;
     let ci = window_accuracy_ci95(&chosen, &right, mix(&[config.seed, PURPOSE_SPLIT, 11]));
-    Ok((accuracy, ci))
+    let false_rejection = match &model.recognizer.unknown {
+        Some(rule) => {
+            let pairs: Vec<(&[f64], &[f64])> =
+                windows.iter().map(|w| (w.parallel, w.orthogonal)).collect();
+            Some(crate::unknown::rejection_rate(model, rule, &pairs)?)
+        }
+        None => None,
+    };
+    Ok((accuracy, ci, false_rejection))
 }
