@@ -1426,3 +1426,56 @@ fn demo_seed_range_writes_one_summary_with_a_row_per_seed() {
 fn read_json(path: &Path) -> serde_json::Value {
     serde_json::from_str(&std::fs::read_to_string(path).unwrap()).unwrap()
 }
+
+/// `intent train --sim --unknown-rate R` stores a calibrated `unknown` rule
+/// in the model file; a rate outside [0, 1) and
+/// the flag without --sim are refused, and nothing is written.
+#[test]
+fn train_unknown_rate_stores_a_calibrated_rule() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("m.json");
+    let base = [
+        "train",
+        "--sim",
+        "--unassisted-trials",
+        "16",
+        "--assisted-trials",
+        "2",
+        "--windows-per-class",
+        "40",
+    ];
+    let with = |extra: &[&str]| {
+        let mut a: Vec<&str> = base.to_vec();
+        a.extend_from_slice(extra);
+        a.extend_from_slice(&["--out", out.to_str().unwrap()]);
+        intent(&a)
+    };
+    let o = with(&["--unknown-rate", "1.5"]);
+    assert_eq!(code(&o), 1, "{}", stderr(&o));
+    assert!(stderr(&o).contains("--unknown-rate"), "{}", stderr(&o));
+    assert!(!out.exists());
+    let o = intent(&[
+        "train",
+        "x.mcap",
+        "--unknown-rate",
+        "0.02",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert_ne!(code(&o), 0);
+    assert!(!out.exists());
+    let o = with(&[
+        "--unknown-rate",
+        "0.02",
+        "--unknown-statistic",
+        "posterior-margin",
+    ]);
+    assert_eq!(code(&o), 0, "{}", stderr(&o));
+    let model = intent::sim::model::IntentModel::load(&out).unwrap();
+    let rule = model.recognizer.unknown.expect("a rule in the model file");
+    assert_eq!(
+        rule.statistic,
+        intent::core::recognizer::UnknownStatistic::PosteriorMargin
+    );
+    assert!(rule.threshold.is_finite());
+}

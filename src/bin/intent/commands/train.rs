@@ -11,10 +11,10 @@ use std::path::{Path, PathBuf};
 
 use anyhow::{Context, Result};
 use intent::core::assist::{ArbiterConfig, ContextPrior};
-use intent::core::recognizer::Features;
+use intent::core::recognizer::{Features, UnknownStatistic};
 use intent::recordings::train::train_on_recordings;
 use intent::recordings::{Input, WalkOptions};
-use intent::sim::deploy::{self, DeploySettings, DeployedContext};
+use intent::sim::deploy::{self, DeploySettings, DeployedContext, UnknownCalibration};
 use intent::sim::experiment::{ExperimentConfig, Progress};
 use intent::sim::model::IntentModel;
 use intent::sim::operator::CLASS_NAMES;
@@ -31,6 +31,17 @@ pub enum FeatureArg {
     Power,
     /// ln(PSD + floor) (`--log-floor`).
     LogPower,
+}
+
+/// The statistic an `unknown` rule thresholds (docs/model.md).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum UnknownStatisticArg {
+    /// The best class's log-likelihood per frame, nats.
+    BestLogLikelihoodPerFrame,
+    /// The leading posterior minus the runner-up's.
+    PosteriorMargin,
+    /// 1 − entropy / ln C of the posteriors.
+    PosteriorCertainty,
 }
 
 /// Scene context of the decision.
@@ -147,6 +158,14 @@ pub struct RecipeArgs {
     /// Limit on the force's rate of change, N/s (default: off).
     #[arg(long, value_name = "N/s")]
     pub rate_limit: Option<f64>,
+    /// Calibrate an `unknown` decision (none of the classes) that rejects
+    /// this share of held-out known training windows, e.g. 0.02 (with
+    /// --sim; default: off, every decision is one of the classes).
+    #[arg(long, value_name = "SHARE")]
+    pub unknown_rate: Option<f64>,
+    /// The statistic the `unknown` rule thresholds.
+    #[arg(long, value_enum, default_value = "best-log-likelihood-per-frame")]
+    pub unknown_statistic: UnknownStatisticArg,
 }
 
 /// Arguments of `intent train`.
@@ -247,6 +266,16 @@ impl RecipeArgs {
         a.stopping_damping = args.stopping_damping;
         a.force_limit = args.force_limit;
         a.rate_limit = args.rate_limit;
+        s.unknown = args.unknown_rate.map(|false_rejection| UnknownCalibration {
+            statistic: match args.unknown_statistic {
+                UnknownStatisticArg::BestLogLikelihoodPerFrame => {
+                    UnknownStatistic::BestLogLikelihoodPerFrame
+                }
+                UnknownStatisticArg::PosteriorMargin => UnknownStatistic::PosteriorMargin,
+                UnknownStatisticArg::PosteriorCertainty => UnknownStatistic::PosteriorCertainty,
+            },
+            false_rejection,
+        });
         s
     }
 
@@ -258,6 +287,11 @@ impl RecipeArgs {
             .recognizer
             .validate()
             .context("recogniser settings")?;
+        if let Some(rate) = self.unknown_rate {
+            if !(0.0..1.0).contains(&rate) {
+                anyhow::bail!("--unknown-rate {rate} is not a share in [0, 1)");
+            }
+        }
         Ok(s)
     }
 }
@@ -335,6 +369,9 @@ pub fn run(args: &Args) -> Result<Outcome> {
     }
     common::refuse_overwriting(&[("--out", &args.out)], &inputs)?;
     args.recipe.checked()?;
+    if args.recipe.unknown_rate.is_some() && !args.sim {
+        anyhow::bail!("--unknown-rate calibrates on simulated training windows: it needs --sim");
+    }
     let settings = settings(args);
     let file_scene = match (&args.scene, args.sim) {
         (Some(p), true) => Some(common::load_scene(Path::new(p))?),
