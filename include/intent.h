@@ -93,6 +93,34 @@
 // 8-byte words of the storage (`INTENT_SYSTEM_SIZE / 8`).
 #define INTENT_SYSTEM_WORDS (INTENT_SYSTEM_SIZE / 8)
 
+// `IntentHmmArrays::max_jump` of an ergodic class model (every transition
+// allowed); a value ≥ 0 is a left-right model with that largest jump.
+#define INTENT_TOPOLOGY_ERGODIC -1
+
+// `IntentRecognizerSettings::features`: the PSD bins as they are.
+#define INTENT_FEATURES_POWER 0
+
+// `IntentRecognizerSettings::features`: ln(P + `log_power_floor`) per bin.
+#define INTENT_FEATURES_LOG_POWER 1
+
+// `IntentRecognizerSettings::frame_window`: the symmetric Hamming window.
+#define INTENT_WINDOW_SYMMETRIC 0
+
+// `IntentRecognizerSettings::frame_window`: the periodic Hamming window.
+#define INTENT_WINDOW_PERIODIC 1
+
+// `IntentRecognizerSettings::unknown_statistic`: no unknown decision.
+#define INTENT_UNKNOWN_NONE -1
+
+// `unknown_statistic`: the best class's log-likelihood per frame, nats.
+#define INTENT_UNKNOWN_BEST_LOG_LIKELIHOOD_PER_FRAME 0
+
+// `unknown_statistic`: the leading posterior minus the runner-up's.
+#define INTENT_UNKNOWN_POSTERIOR_MARGIN 1
+
+// `unknown_statistic`: 1 − H/ln C of the posteriors.
+#define INTENT_UNKNOWN_POSTERIOR_CERTAINTY 2
+
 // Success.
 #define INTENT_OK 0
 
@@ -150,6 +178,135 @@
 typedef struct IntentSystem {
     uint64_t opaque[INTENT_SYSTEM_WORDS];
 } IntentSystem;
+
+// One class model: a discrete HMM over the two streams' symbols.
+typedef struct IntentHmmArrays {
+    // N, hidden states.
+    size_t n_states;
+    // Symbols of each stream (the codebook sizes: parallel, orthogonal).
+    size_t n_symbols[2];
+    // Initial state distribution π, N values (sum 1).
+    const double *start;
+    // Transitions A, N × N row-major (rows sum 1).
+    const double *transition;
+    // Emissions B: the N × n_symbols\[0\] matrix of the parallel stream,
+    // then the N × n_symbols\[1\] one of the orthogonal stream, row-major
+    // (rows sum 1).
+    const double *emission;
+    // Topology: ≥ 0, left-right with this largest forward jump (the
+    // paper's 1); `INTENT_TOPOLOGY_ERGODIC`, every transition allowed.
+    int32_t max_jump;
+} IntentHmmArrays;
+
+// One stream's codebook: `size` codewords of `dim` values (`dim` is the
+// PSD bins, frame_len / 2 + 1), row-major, in feature units.
+typedef struct IntentCodebookArrays {
+    // `size × dim` values.
+    const float *codewords;
+    // Codewords.
+    size_t size;
+    // Values per codeword.
+    size_t dim;
+} IntentCodebookArrays;
+
+// The recogniser's settings (the model file's `recognizer`, docs/model.md).
+typedef struct IntentRecognizerSettings {
+    // PSD frame length k, samples (16, 32, 64, …).
+    size_t frame_len;
+    // Hop between frames, samples (1..=k).
+    size_t hop;
+    // `INTENT_WINDOW_SYMMETRIC` or `INTENT_WINDOW_PERIODIC`.
+    int32_t frame_window;
+    // `INTENT_FEATURES_POWER` or `INTENT_FEATURES_LOG_POWER`.
+    int32_t features;
+    // Floor of the log-power features, (m/s)² (> 0; read only with
+    // `INTENT_FEATURES_LOG_POWER`).
+    float log_power_floor;
+    // W: frames in the scored window.
+    size_t window;
+    // Frames needed before the first decision (1..=window).
+    size_t min_frames;
+    // Velocity sample rate, Hz.
+    double sample_rate_hz;
+    // How long a new class must lead before the decision switches, s.
+    double hysteresis_s;
+    // `INTENT_UNKNOWN_NONE` or the statistic of the unknown rule.
+    int32_t unknown_statistic;
+    // Windows whose statistic is below this are unknown (its units; read
+    // only with a statistic).
+    double unknown_threshold;
+} IntentRecognizerSettings;
+
+// The arbiter's settings (the model file's `assistance`), SI.
+typedef struct IntentAssistSettings {
+    // Path-fixture stiffness orthogonal to the path, N/m (≥ 0).
+    double fixture_stiffness;
+    // Target field stiffness, N/m (≥ 0).
+    double target_stiffness;
+    // Target field radius beyond the target's, m (> 0).
+    double target_margin;
+    // Target field's central ramp radius, m (> 0).
+    double target_core_radius;
+    // Obstacle field stiffness, N/m (≥ 0).
+    double obstacle_stiffness;
+    // Obstacle field radius beyond the obstacle's, m (> 0).
+    double obstacle_margin;
+    // Obstacle field's central ramp radius, m (> 0).
+    double obstacle_core_radius;
+    // Damping of the stopping law, N·s/m (≥ 0).
+    double stopping_damping;
+    // Viscous damping added to every law, N·s/m (≥ 0).
+    double damping;
+    // Blend time after a switch of law, s (≥ 0).
+    double blend_time;
+    // Limit on the force's norm, N (> 0).
+    double force_limit;
+    // Limit on the force's rate of change, N/s (> 0), or 0 for none.
+    double rate_limit;
+} IntentAssistSettings;
+
+// The scene context of the decision (the model file's `context`).
+typedef struct IntentContextSettings {
+    // Nonzero: the field gate below is on.
+    int32_t has_gate;
+    // Gate: distance beyond a field where its intent stays plausible, m (≥ 0).
+    double gate_lead;
+    // Gate: width of the logistic edge, m (> 0).
+    double gate_edge;
+    // Gate: prior weight far from every field (0 < outside ≤ 1).
+    double gate_outside;
+    // Learned table: cells per distance, or 0 for no table.
+    size_t learned_cells;
+    // Learned table: cell size, m (> 0).
+    double learned_cell;
+    // Learned table: pseudo-samples of the overall shares per cell (≥ 0).
+    double learned_shrinkage;
+    // Learned table: factor on every offset (≥ 0).
+    double learned_weight;
+    // Learned table: cells × cells rows (target-distance cell major) of
+    // one natural-log offset per class (4 classes): cells² · 4 values.
+    const double *learned_offsets;
+} IntentContextSettings;
+
+// A model given as the arrays it holds, for `intent_system_init_arrays`:
+// the same content as a model file (docs/model.md), checked the same way.
+// The arrays are copied at init; they need not outlive the call.
+typedef struct IntentModelArrays {
+    // Classes C (model order: following, aligning, avoiding, stopping).
+    size_t n_classes;
+    // Class priors, C values (sum 1).
+    const double *priors;
+    // The class models, C entries.
+    const struct IntentHmmArrays *hmms;
+    // Codebooks: parallel stream, then orthogonal.
+    struct IntentCodebookArrays codebooks[2];
+    // Recogniser settings.
+    struct IntentRecognizerSettings recognizer;
+    // Arbiter settings.
+    struct IntentAssistSettings assistance;
+    // Scene context of the decision.
+    struct IntentContextSettings context;
+} IntentModelArrays;
 
 // One servo sample: when, where the end-effector is, and optionally how
 // fast it moves.
@@ -263,6 +420,42 @@ int32_t intent_system_check(const char *model_json,
                             const char *scene_json,
                             char *message,
                             size_t capacity);
+
+// Builds a system in `storage` from a model given as its arrays
+// (`IntentModelArrays`: codebooks, class HMMs, priors, recogniser,
+// assistance and context settings) and, optionally, a scene file's JSON
+// text. The arrays are checked as a model file is (sizes, probabilities,
+// topology, ranges) and copied: they need not outlive the call. The same
+// arrays as a model file's give the same forces, bit for bit. Not for the
+// servo thread: it allocates.
+//
+// Errors as `intent_system_init`; a NULL array whose length (from the
+// sizes) is nonzero is `INTENT_ERR_NULL`, a bad size, value or code
+// `INTENT_ERR_MODEL_INVALID` (`intent_system_check_arrays` gives the
+// message naming the field).
+//
+// # Safety
+// `storage` as for `intent_system_init`; `model` must be NULL or point to
+// an `IntentModelArrays` whose pointers are NULL or point to the number
+// of readable values its documentation gives; `scene_json` must be NULL
+// or a NUL-terminated string.
+int32_t intent_system_init_arrays(struct IntentSystem *storage,
+                                  size_t size,
+                                  const struct IntentModelArrays *model,
+                                  const char *scene_json);
+
+// Checks a model's arrays and a scene file's JSON text as
+// `intent_system_init_arrays` would, without building a handle, and
+// writes the reason into `message` as `intent_system_check` does. Returns
+// the status `intent_system_init_arrays` would return.
+//
+// # Safety
+// `model` and `scene_json` as for `intent_system_init_arrays`; `message`
+// must be NULL or point to `capacity` writable bytes.
+int32_t intent_system_check_arrays(const struct IntentModelArrays *model,
+                                   const char *scene_json,
+                                   char *message,
+                                   size_t capacity);
 
 // Releases the system in `sys` (the model's arrays, the scene's
 // geometry); the storage then holds no live system and may be

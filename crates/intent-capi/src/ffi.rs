@@ -15,14 +15,17 @@ use std::sync::OnceLock;
 use intent_core::recognizer::RecognizerModel;
 use intent_sim::model::{IntentModel, ModelError, ViewBuffers};
 
-use crate::load::{load, LoadError};
+use crate::arrays::{model_from_slices, product, HmmSlices, ModelSlices};
+use crate::load::{load, load_model, LoadError};
 use crate::servo::ServoSystem;
 use crate::status::{
     describe, INTENT_ERR_MODEL_INVALID, INTENT_ERR_NOT_INITIALISED, INTENT_ERR_NULL,
     INTENT_ERR_PANIC, INTENT_ERR_STORAGE_ALIGN, INTENT_ERR_STORAGE_SIZE, INTENT_OK,
 };
+use intent_sim::operator::NUM_CLASSES;
+
 use crate::{
-    IntentDecision, IntentForce, IntentSample, IntentSystem, INTENT_ABI_VERSION,
+    IntentDecision, IntentForce, IntentModelArrays, IntentSample, IntentSystem, INTENT_ABI_VERSION,
     INTENT_SYSTEM_ALIGN, INTENT_SYSTEM_SIZE,
 };
 
@@ -243,7 +246,27 @@ pub unsafe extern "C" fn intent_system_init(
     model_json: *const c_char,
     scene_json: *const c_char,
 ) -> i32 {
-    if storage.is_null() || model_json.is_null() {
+    // SAFETY: the caller's contract on the storage and the texts.
+    unsafe {
+        init_with(storage, size, model_json.is_null(), || {
+            load_texts(model_json, scene_json)
+        })
+    }
+}
+
+/// `intent_system_init` with the loading step `load`: the storage checks,
+/// then the system `load` builds written into the storage.
+///
+/// # Safety
+/// As `intent_system_init` for `storage` and `size`; `load` must be safe
+/// to call (its own pointers valid).
+unsafe fn init_with(
+    storage: *mut IntentSystem,
+    size: usize,
+    model_null: bool,
+    load: impl FnOnce() -> Result<crate::load::Loaded, LoadError>,
+) -> i32 {
+    if storage.is_null() || model_null {
         return INTENT_ERR_NULL;
     }
     if size < INTENT_SYSTEM_SIZE {
@@ -257,8 +280,7 @@ pub unsafe extern "C" fn intent_system_init(
     // failed init leaves no tag behind.
     unsafe { storage.cast::<u64>().write(0) };
     guarded(|| {
-        // SAFETY: the caller's contract on the texts.
-        let loaded = match unsafe { load_texts(model_json, scene_json) } {
+        let loaded = match load() {
             Ok(l) => l,
             Err((status, _)) => return status,
         };
@@ -296,10 +318,23 @@ pub unsafe extern "C" fn intent_system_check(
     message: *mut c_char,
     capacity: usize,
 ) -> i32 {
+    // SAFETY: the caller's contract on the texts and the message buffer.
+    unsafe { check_with(|| load_texts(model_json, scene_json), message, capacity) }
+}
+
+/// `intent_system_check` with the loading step `load`.
+///
+/// # Safety
+/// As `intent_system_check` for `message` and `capacity`; `load` must be
+/// safe to call.
+unsafe fn check_with(
+    load: impl FnOnce() -> Result<crate::load::Loaded, LoadError>,
+    message: *mut c_char,
+    capacity: usize,
+) -> i32 {
     let mut text = String::new();
     let status = guarded(|| {
-        // SAFETY: the caller's contract on the texts.
-        match unsafe { load_texts(model_json, scene_json) }.and_then(|l| {
+        match load().and_then(|l| {
             LoadedModel::new(l.model).map_err(|e| (INTENT_ERR_MODEL_INVALID, e.to_string()))
         }) {
             Ok(_) => {
@@ -323,6 +358,177 @@ pub unsafe extern "C" fn intent_system_check(
         }
     }
     status
+}
+
+/// A slice of `len` values at `p`: empty for `len` 0 (any `p`), else `p`
+/// must be non-NULL and aligned.
+///
+/// # Safety
+/// A non-NULL `p` with `len` > 0 must point to `len` readable values that
+/// stay unchanged for `'a`.
+unsafe fn slice_at<'a, T>(what: &str, p: *const T, len: usize) -> Result<&'a [T], LoadError> {
+    if len == 0 {
+        return Ok(&[]);
+    }
+    if p.is_null() {
+        return Err((INTENT_ERR_NULL, format!("{what} is NULL")));
+    }
+    if !p.is_aligned() {
+        return Err((
+            INTENT_ERR_MODEL_INVALID,
+            format!("{what} is not aligned for its type"),
+        ));
+    }
+    // SAFETY: non-NULL and aligned (checked), `len` readable values (the
+    // caller's contract); a slice over more than isize::MAX bytes cannot
+    // be readable memory, so the contract excludes it.
+    Ok(unsafe { std::slice::from_raw_parts(p, len) })
+}
+
+/// The slices of a model's arrays, with the lengths their sizes imply.
+///
+/// # Safety
+/// Every pointer of `m` must be NULL or point to as many readable values
+/// as `IntentModelArrays` documents, unchanged during the call.
+unsafe fn model_slices(m: &IntentModelArrays) -> Result<ModelSlices<'_>, LoadError> {
+    let n = m.n_classes;
+    // SAFETY: the caller's contract, for every slice below.
+    let priors = unsafe { slice_at("priors", m.priors, n)? };
+    // SAFETY: the caller's contract.
+    let hmm_arrays = unsafe { slice_at("hmms", m.hmms, n)? };
+    let mut hmms = Vec::with_capacity(hmm_arrays.len());
+    for (c, h) in hmm_arrays.iter().enumerate() {
+        let states = h.n_states;
+        let symbols = h.n_symbols[0].checked_add(h.n_symbols[1]).ok_or_else(|| {
+            (
+                INTENT_ERR_MODEL_INVALID,
+                format!("hmms[{c}].n_symbols overflow"),
+            )
+        })?;
+        let transition = product(&format!("hmms[{c}].transition"), states, states)?;
+        let emission = product(&format!("hmms[{c}].emission"), states, symbols)?;
+        hmms.push(HmmSlices {
+            n_states: states,
+            n_symbols: h.n_symbols,
+            // SAFETY: the caller's contract.
+            start: unsafe { slice_at(&format!("hmms[{c}].start"), h.start, states)? },
+            // SAFETY: the caller's contract.
+            transition: unsafe {
+                slice_at(&format!("hmms[{c}].transition"), h.transition, transition)?
+            },
+            // SAFETY: the caller's contract.
+            emission: unsafe { slice_at(&format!("hmms[{c}].emission"), h.emission, emission)? },
+            max_jump: h.max_jump,
+        });
+    }
+    let mut codebooks: [(&[f32], usize); 2] = [(&[], 0); 2];
+    for (i, (slot, book)) in codebooks.iter_mut().zip(&m.codebooks).enumerate() {
+        let len = product(&format!("codebooks[{i}]"), book.size, book.dim)?;
+        // SAFETY: the caller's contract.
+        *slot = (
+            unsafe { slice_at(&format!("codebooks[{i}].codewords"), book.codewords, len)? },
+            book.dim,
+        );
+    }
+    let cells = m.context.learned_cells;
+    let offsets = product("context.learned_offsets", cells, cells)
+        .and_then(|rows| product("context.learned_offsets", rows, NUM_CLASSES))?;
+    Ok(ModelSlices {
+        priors,
+        hmms,
+        codebooks,
+        recognizer: m.recognizer,
+        assistance: m.assistance,
+        context: m.context,
+        // SAFETY: the caller's contract.
+        learned_offsets: unsafe {
+            slice_at(
+                "context.learned_offsets",
+                m.context.learned_offsets,
+                offsets,
+            )?
+        },
+    })
+}
+
+/// Loads a model's arrays as `intent_system_init_arrays` does (after its
+/// NULL check of the model).
+///
+/// # Safety
+/// As `model_slices` for `*model`, and `scene_json` as `c_bytes`.
+unsafe fn load_arrays(
+    model: *const IntentModelArrays,
+    scene_json: *const c_char,
+) -> Result<crate::load::Loaded, LoadError> {
+    if model.is_null() {
+        return Err((INTENT_ERR_NULL, "the model arrays are NULL".to_owned()));
+    }
+    if !model.is_aligned() {
+        return Err((
+            INTENT_ERR_MODEL_INVALID,
+            "the model arrays struct is not aligned".to_owned(),
+        ));
+    }
+    // SAFETY: non-NULL and aligned (checked), readable (the caller's
+    // contract).
+    let m = unsafe { &*model };
+    // SAFETY: the caller's contract.
+    let slices = unsafe { model_slices(m)? };
+    let model = model_from_slices(&slices)?;
+    // SAFETY: the caller's contract.
+    load_model(model, unsafe { c_bytes(scene_json) })
+}
+
+/// Builds a system in `storage` from a model given as its arrays
+/// (`IntentModelArrays`: codebooks, class HMMs, priors, recogniser,
+/// assistance and context settings) and, optionally, a scene file's JSON
+/// text. The arrays are checked as a model file is (sizes, probabilities,
+/// topology, ranges) and copied: they need not outlive the call. The same
+/// arrays as a model file's give the same forces, bit for bit. Not for the
+/// servo thread: it allocates.
+///
+/// Errors as `intent_system_init`; a NULL array whose length (from the
+/// sizes) is nonzero is `INTENT_ERR_NULL`, a bad size, value or code
+/// `INTENT_ERR_MODEL_INVALID` (`intent_system_check_arrays` gives the
+/// message naming the field).
+///
+/// # Safety
+/// `storage` as for `intent_system_init`; `model` must be NULL or point to
+/// an `IntentModelArrays` whose pointers are NULL or point to the number
+/// of readable values its documentation gives; `scene_json` must be NULL
+/// or a NUL-terminated string.
+#[no_mangle]
+pub unsafe extern "C" fn intent_system_init_arrays(
+    storage: *mut IntentSystem,
+    size: usize,
+    model: *const IntentModelArrays,
+    scene_json: *const c_char,
+) -> i32 {
+    // SAFETY: the caller's contract on the storage, the arrays and the text.
+    unsafe {
+        init_with(storage, size, model.is_null(), || {
+            load_arrays(model, scene_json)
+        })
+    }
+}
+
+/// Checks a model's arrays and a scene file's JSON text as
+/// `intent_system_init_arrays` would, without building a handle, and
+/// writes the reason into `message` as `intent_system_check` does. Returns
+/// the status `intent_system_init_arrays` would return.
+///
+/// # Safety
+/// `model` and `scene_json` as for `intent_system_init_arrays`; `message`
+/// must be NULL or point to `capacity` writable bytes.
+#[no_mangle]
+pub unsafe extern "C" fn intent_system_check_arrays(
+    model: *const IntentModelArrays,
+    scene_json: *const c_char,
+    message: *mut c_char,
+    capacity: usize,
+) -> i32 {
+    // SAFETY: the caller's contract.
+    unsafe { check_with(|| load_arrays(model, scene_json), message, capacity) }
 }
 
 /// Releases the system in `sys` (the model's arrays, the scene's

@@ -95,6 +95,7 @@
 
 pub mod status;
 
+mod arrays;
 mod ffi;
 mod load;
 mod servo;
@@ -102,7 +103,8 @@ mod servo;
 pub use ffi::{
     intent_abi_version, intent_builtin_model_json, intent_decision, intent_paper_scene_json,
     intent_reset, intent_servo_step, intent_status_str, intent_system_align, intent_system_check,
-    intent_system_free, intent_system_init, intent_system_size,
+    intent_system_check_arrays, intent_system_free, intent_system_init, intent_system_init_arrays,
+    intent_system_size,
 };
 
 /// Version of this ABI: a change to a function's signature or to a
@@ -221,4 +223,168 @@ pub struct IntentDecision {
     /// Class natural-log likelihoods of the latest scored window (-∞
     /// allowed; 0 before the first).
     pub log_likelihoods: [f64; INTENT_MAX_CLASSES],
+}
+
+/// `IntentHmmArrays::max_jump` of an ergodic class model (every transition
+/// allowed); a value ≥ 0 is a left-right model with that largest jump.
+pub const INTENT_TOPOLOGY_ERGODIC: i32 = -1;
+
+/// `IntentRecognizerSettings::features`: the PSD bins as they are.
+pub const INTENT_FEATURES_POWER: i32 = 0;
+/// `IntentRecognizerSettings::features`: ln(P + `log_power_floor`) per bin.
+pub const INTENT_FEATURES_LOG_POWER: i32 = 1;
+
+/// `IntentRecognizerSettings::frame_window`: the symmetric Hamming window.
+pub const INTENT_WINDOW_SYMMETRIC: i32 = 0;
+/// `IntentRecognizerSettings::frame_window`: the periodic Hamming window.
+pub const INTENT_WINDOW_PERIODIC: i32 = 1;
+
+/// `IntentRecognizerSettings::unknown_statistic`: no unknown decision.
+pub const INTENT_UNKNOWN_NONE: i32 = -1;
+/// `unknown_statistic`: the best class's log-likelihood per frame, nats.
+pub const INTENT_UNKNOWN_BEST_LOG_LIKELIHOOD_PER_FRAME: i32 = 0;
+/// `unknown_statistic`: the leading posterior minus the runner-up's.
+pub const INTENT_UNKNOWN_POSTERIOR_MARGIN: i32 = 1;
+/// `unknown_statistic`: 1 − H/ln C of the posteriors.
+pub const INTENT_UNKNOWN_POSTERIOR_CERTAINTY: i32 = 2;
+
+/// One stream's codebook: `size` codewords of `dim` values (`dim` is the
+/// PSD bins, frame_len / 2 + 1), row-major, in feature units.
+#[repr(C)]
+#[derive(Clone, Copy, Debug)]
+pub struct IntentCodebookArrays {
+    /// `size × dim` values.
+    pub codewords: *const f32,
+    /// Codewords.
+    pub size: usize,
+    /// Values per codeword.
+    pub dim: usize,
+}
+
+/// One class model: a discrete HMM over the two streams' symbols.
+#[repr(C)]
+#[derive(Clone, Copy, Debug)]
+pub struct IntentHmmArrays {
+    /// N, hidden states.
+    pub n_states: usize,
+    /// Symbols of each stream (the codebook sizes: parallel, orthogonal).
+    pub n_symbols: [usize; 2],
+    /// Initial state distribution π, N values (sum 1).
+    pub start: *const f64,
+    /// Transitions A, N × N row-major (rows sum 1).
+    pub transition: *const f64,
+    /// Emissions B: the N × n_symbols\[0\] matrix of the parallel stream,
+    /// then the N × n_symbols\[1\] one of the orthogonal stream, row-major
+    /// (rows sum 1).
+    pub emission: *const f64,
+    /// Topology: ≥ 0, left-right with this largest forward jump (the
+    /// paper's 1); `INTENT_TOPOLOGY_ERGODIC`, every transition allowed.
+    pub max_jump: i32,
+}
+
+/// The recogniser's settings (the model file's `recognizer`, docs/model.md).
+#[repr(C)]
+#[derive(Clone, Copy, Debug)]
+pub struct IntentRecognizerSettings {
+    /// PSD frame length k, samples (16, 32, 64, …).
+    pub frame_len: usize,
+    /// Hop between frames, samples (1..=k).
+    pub hop: usize,
+    /// `INTENT_WINDOW_SYMMETRIC` or `INTENT_WINDOW_PERIODIC`.
+    pub frame_window: i32,
+    /// `INTENT_FEATURES_POWER` or `INTENT_FEATURES_LOG_POWER`.
+    pub features: i32,
+    /// Floor of the log-power features, (m/s)² (> 0; read only with
+    /// `INTENT_FEATURES_LOG_POWER`).
+    pub log_power_floor: f32,
+    /// W: frames in the scored window.
+    pub window: usize,
+    /// Frames needed before the first decision (1..=window).
+    pub min_frames: usize,
+    /// Velocity sample rate, Hz.
+    pub sample_rate_hz: f64,
+    /// How long a new class must lead before the decision switches, s.
+    pub hysteresis_s: f64,
+    /// `INTENT_UNKNOWN_NONE` or the statistic of the unknown rule.
+    pub unknown_statistic: i32,
+    /// Windows whose statistic is below this are unknown (its units; read
+    /// only with a statistic).
+    pub unknown_threshold: f64,
+}
+
+/// The arbiter's settings (the model file's `assistance`), SI.
+#[repr(C)]
+#[derive(Clone, Copy, Debug)]
+pub struct IntentAssistSettings {
+    /// Path-fixture stiffness orthogonal to the path, N/m (≥ 0).
+    pub fixture_stiffness: f64,
+    /// Target field stiffness, N/m (≥ 0).
+    pub target_stiffness: f64,
+    /// Target field radius beyond the target's, m (> 0).
+    pub target_margin: f64,
+    /// Target field's central ramp radius, m (> 0).
+    pub target_core_radius: f64,
+    /// Obstacle field stiffness, N/m (≥ 0).
+    pub obstacle_stiffness: f64,
+    /// Obstacle field radius beyond the obstacle's, m (> 0).
+    pub obstacle_margin: f64,
+    /// Obstacle field's central ramp radius, m (> 0).
+    pub obstacle_core_radius: f64,
+    /// Damping of the stopping law, N·s/m (≥ 0).
+    pub stopping_damping: f64,
+    /// Viscous damping added to every law, N·s/m (≥ 0).
+    pub damping: f64,
+    /// Blend time after a switch of law, s (≥ 0).
+    pub blend_time: f64,
+    /// Limit on the force's norm, N (> 0).
+    pub force_limit: f64,
+    /// Limit on the force's rate of change, N/s (> 0), or 0 for none.
+    pub rate_limit: f64,
+}
+
+/// The scene context of the decision (the model file's `context`).
+#[repr(C)]
+#[derive(Clone, Copy, Debug)]
+pub struct IntentContextSettings {
+    /// Nonzero: the field gate below is on.
+    pub has_gate: i32,
+    /// Gate: distance beyond a field where its intent stays plausible, m (≥ 0).
+    pub gate_lead: f64,
+    /// Gate: width of the logistic edge, m (> 0).
+    pub gate_edge: f64,
+    /// Gate: prior weight far from every field (0 < outside ≤ 1).
+    pub gate_outside: f64,
+    /// Learned table: cells per distance, or 0 for no table.
+    pub learned_cells: usize,
+    /// Learned table: cell size, m (> 0).
+    pub learned_cell: f64,
+    /// Learned table: pseudo-samples of the overall shares per cell (≥ 0).
+    pub learned_shrinkage: f64,
+    /// Learned table: factor on every offset (≥ 0).
+    pub learned_weight: f64,
+    /// Learned table: cells × cells rows (target-distance cell major) of
+    /// one natural-log offset per class (4 classes): cells² · 4 values.
+    pub learned_offsets: *const f64,
+}
+
+/// A model given as the arrays it holds, for `intent_system_init_arrays`:
+/// the same content as a model file (docs/model.md), checked the same way.
+/// The arrays are copied at init; they need not outlive the call.
+#[repr(C)]
+#[derive(Clone, Copy, Debug)]
+pub struct IntentModelArrays {
+    /// Classes C (model order: following, aligning, avoiding, stopping).
+    pub n_classes: usize,
+    /// Class priors, C values (sum 1).
+    pub priors: *const f64,
+    /// The class models, C entries.
+    pub hmms: *const IntentHmmArrays,
+    /// Codebooks: parallel stream, then orthogonal.
+    pub codebooks: [IntentCodebookArrays; 2],
+    /// Recogniser settings.
+    pub recognizer: IntentRecognizerSettings,
+    /// Arbiter settings.
+    pub assistance: IntentAssistSettings,
+    /// Scene context of the decision.
+    pub context: IntentContextSettings,
 }

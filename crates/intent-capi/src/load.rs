@@ -45,6 +45,16 @@ pub(crate) fn load(model_text: &[u8], scene_text: Option<&[u8]>) -> Result<Loade
     })?;
     let model =
         IntentModel::from_json(model_text).map_err(|e| (model_status(&e), e.to_string()))?;
+    load_model(model, scene_text)
+}
+
+/// Builds the servo loop of a checked `model` in the scene of `scene_text`
+/// (a scene file, or none): the rest of [`load`], shared by the model's
+/// arrays (`intent_system_init_arrays`).
+pub(crate) fn load_model(
+    model: IntentModel,
+    scene_text: Option<&[u8]>,
+) -> Result<Loaded, LoadError> {
     let scene = match scene_text {
         None => None,
         Some(text) => {

@@ -9,6 +9,8 @@
     clippy::panic
 )]
 
+#[path = "capi/arrays.rs"]
+mod arrays;
 #[path = "capi/c.rs"]
 mod c;
 mod common;

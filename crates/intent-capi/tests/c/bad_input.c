@@ -1,5 +1,5 @@
 /*
- * bad_input.c: the rows capi-1 to capi-11 of docs/errors.md, from C. Each
+ * bad_input.c: the rows capi-1 to capi-11 and capi-13 of docs/errors.md, from C. Each
  * bad input gets its status code, a zero force and no crash; a rejected
  * sample leaves the system as it was. Prints "N passed, M failed" and
  * exits nonzero on any failure (the capi test runs it).
@@ -93,6 +93,51 @@ static int check_message(const char *model, const char *scene, int32_t status, c
     char message[1024];
     return intent_system_check(model, scene, message, sizeof message) == status &&
            strstr(message, part) != NULL;
+}
+
+
+/* A small valid model as arrays: 4 classes of one-state HMMs over two
+ * 2-symbol codebooks of 9 bins (k = 16), power features, no context. */
+static const float CODEWORDS[18] = {0, 0, 0, 0, 0, 0, 0, 0, 0, 1, 1, 1, 1, 1, 1, 1, 1, 1};
+static const double PRIORS[4] = {0.25, 0.25, 0.25, 0.25};
+static const double ONE[1] = {1.0};
+static const double EMISSION[4] = {0.5, 0.5, 0.5, 0.5};
+static const double BAD_EMISSION[4] = {0.5, 0.6, 0.5, 0.5};
+
+static IntentModelArrays small_model(IntentHmmArrays hmms[4]) {
+    IntentModelArrays m;
+    size_t c;
+    memset(&m, 0, sizeof m);
+    for (c = 0; c < 4; c++) {
+        hmms[c].n_states = 1;
+        hmms[c].n_symbols[0] = hmms[c].n_symbols[1] = 2;
+        hmms[c].start = ONE;
+        hmms[c].transition = ONE;
+        hmms[c].emission = EMISSION;
+        hmms[c].max_jump = 1;
+    }
+    m.n_classes = 4;
+    m.priors = PRIORS;
+    m.hmms = hmms;
+    m.codebooks[0].codewords = m.codebooks[1].codewords = CODEWORDS;
+    m.codebooks[0].size = m.codebooks[1].size = 2;
+    m.codebooks[0].dim = m.codebooks[1].dim = 9;
+    m.recognizer.frame_len = 16;
+    m.recognizer.hop = 8;
+    m.recognizer.frame_window = INTENT_WINDOW_SYMMETRIC;
+    m.recognizer.features = INTENT_FEATURES_POWER;
+    m.recognizer.window = 2;
+    m.recognizer.min_frames = 2;
+    m.recognizer.sample_rate_hz = 100.0;
+    m.recognizer.hysteresis_s = 0.08;
+    m.recognizer.unknown_statistic = INTENT_UNKNOWN_NONE;
+    m.assistance.fixture_stiffness = 500.0;
+    m.assistance.target_stiffness = m.assistance.obstacle_stiffness = 20.0;
+    m.assistance.target_margin = m.assistance.obstacle_margin = 0.015;
+    m.assistance.target_core_radius = m.assistance.obstacle_core_radius = 0.002;
+    m.assistance.blend_time = 0.05;
+    m.assistance.force_limit = 3.3;
+    return m;
 }
 
 int main(void) {
@@ -347,6 +392,74 @@ int main(void) {
     CHECK("status", strcmp(intent_status_str(1), "unknown status code") == 0, "unknown");
 
     intent_system_free(&sys);
+
+    /* capi-13: a model given as arrays. */
+    {
+        static IntentSystem arr;
+        IntentHmmArrays hmms[4];
+        IntentModelArrays m = small_model(hmms);
+        CHECK("capi-13", intent_system_check_arrays(&m, scene, message, sizeof message) == INTENT_OK,
+              "check_arrays(valid): %s", message);
+        CHECK("capi-13", intent_system_init_arrays(&arr, sizeof arr, &m, scene) == INTENT_OK,
+              "init_arrays(valid)");
+        CHECK("capi-13", intent_servo_step(&arr, &s, &out) == INTENT_OK, "step of the arrays system");
+        CHECK("capi-13", intent_system_free(&arr) == INTENT_OK, "free");
+        CHECK("capi-13", intent_system_init_arrays(&arr, sizeof arr, NULL, scene) == INTENT_ERR_NULL,
+              "init_arrays(NULL)");
+
+        m.priors = NULL;
+        CHECK("capi-13", intent_system_init_arrays(&arr, sizeof arr, &m, scene) == INTENT_ERR_NULL,
+              "NULL priors");
+        CHECK("capi-13",
+              intent_system_check_arrays(&m, scene, message, sizeof message) == INTENT_ERR_NULL &&
+                  strstr(message, "priors is NULL"),
+              "NULL priors message: %s", message);
+        poison(&out);
+        CHECK("capi-13", intent_servo_step(&arr, &s, &out) == INTENT_ERR_NOT_INITIALISED &&
+                             is_zero_force(&out),
+              "no live system after a failed init_arrays");
+
+        m = small_model(hmms);
+        hmms[2].emission = BAD_EMISSION;
+        CHECK("capi-13",
+              intent_system_check_arrays(&m, scene, message, sizeof message) ==
+                      INTENT_ERR_MODEL_INVALID &&
+                  strstr(message, "hmms[2]"),
+              "emission row not summing to 1: %s", message);
+        CHECK("capi-13",
+              intent_system_init_arrays(&arr, sizeof arr, &m, scene) == INTENT_ERR_MODEL_INVALID,
+              "init_arrays(bad emission)");
+
+        m = small_model(hmms);
+        m.codebooks[1].dim = 8;
+        CHECK("capi-13",
+              intent_system_check_arrays(&m, scene, message, sizeof message) ==
+                  INTENT_ERR_MODEL_INVALID,
+              "codebook of the wrong dimension: %s", message);
+
+        m = small_model(hmms);
+        m.recognizer.features = 5;
+        CHECK("capi-13",
+              intent_system_check_arrays(&m, scene, message, sizeof message) ==
+                      INTENT_ERR_MODEL_INVALID &&
+                  strstr(message, "recognizer.features = 5"),
+              "unknown features code: %s", message);
+
+        m = small_model(hmms);
+        m.assistance.force_limit = NAN;
+        CHECK("capi-13",
+              intent_system_check_arrays(&m, scene, message, sizeof message) ==
+                      INTENT_ERR_MODEL_INVALID &&
+                  strstr(message, "force_limit"),
+              "NaN force limit: %s", message);
+
+        m = small_model(hmms);
+        m.context.learned_cells = 2;
+        CHECK("capi-13",
+              intent_system_check_arrays(&m, scene, message, sizeof message) == INTENT_ERR_NULL,
+              "learned table without offsets: %s", message);
+    }
+
     printf("%d passed, %d failed\n", passed, failed);
     return failed == 0 ? 0 : 1;
 }

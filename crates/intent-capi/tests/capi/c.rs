@@ -1,7 +1,7 @@
 //! The C and C++ programs, compiled with the system's `cc` and `c++`
 //! against `libintent_capi.a` (the link line from `--print
 //! native-static-libs`) and run:
-//! - `tests/c/bad_input.c`: the rows capi-1 to capi-11 of docs/errors.md;
+//! - `tests/c/bad_input.c`: the rows capi-1 to capi-11 and capi-13 of docs/errors.md;
 //! - `tests/c/replay_si.c`: a recorded trial in SI units stepped from C
 //!   gives the simulator's own recorded forces bit for bit;
 //! - `examples/c/servo_loop.c` under `hd_shim.h` and
