@@ -7,6 +7,7 @@ mod hmm;
 mod log;
 mod psd;
 mod recognizer;
+mod recordings;
 mod sim;
 mod vq;
 
@@ -18,6 +19,7 @@ criterion_group!(
     assist::benches,
     log::benches,
     sim::benches,
-    recognizer::benches
+    recognizer::benches,
+    recordings::benches
 );
 criterion_main!(benches);

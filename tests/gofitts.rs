@@ -139,7 +139,7 @@ impl Trial {
 /// Longest gap inside a segment, s: a mouse reports only when it moves,
 /// so a still pointer leaves gaps; up to half a second they are rests
 /// (interpolated as no motion), longer ones split the trial.
-const MAX_GAP_S: f64 = 0.5;
+pub const MAX_GAP_S: f64 = 0.5;
 
 /// How the importer's CSV files are read (as the CLI flags
 /// `--time ms --units px --px-size 0.00025 --max-gap 0.5` say).

@@ -308,3 +308,364 @@ fn scene_paths_validate_and_give_the_tangent_reference() {
         assert!(e.starts_with(field), "{e}");
     }
 }
+
+/// The error of reading `text` as a CSV recording with default options.
+fn csv_error(text: &str) -> String {
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("bad.csv");
+    std::fs::write(&path, text).unwrap();
+    let e = log::read_csv_stream(&path, &RecordingOptions::default()).unwrap_err();
+    e.to_string()
+        .replace(&dir.path().display().to_string(), "DIR")
+}
+
+/// Reading `text` fails with a message starting with `prefix`.
+fn expect_csv(text: &str, prefix: &str) {
+    let e = csv_error(text);
+    assert!(e.starts_with(prefix), "{e}");
+}
+
+#[test]
+fn e_csv_1_missing_column_or_field_names_the_line_and_column() {
+    expect_csv(
+        "t,x\n0,1\n",
+        "DIR/bad.csv:1: no column `y`; the header has: t, x",
+    );
+    expect_csv(
+        "t,x,y\n0,0,0\n0.01,0\n",
+        "DIR/bad.csv:3, column `y`: missing field 2",
+    );
+}
+
+#[test]
+fn e_csv_2_time_that_does_not_increase_names_the_line() {
+    expect_csv(
+        "t,x,y\n0,0,0\n0.01,0,0\n0.01,0,0\n",
+        "DIR/bad.csv:4, column `t`: time 0.01 does not increase",
+    );
+}
+
+#[test]
+fn e_csv_3_nan_or_text_names_the_line_and_column() {
+    expect_csv(
+        "t,x,y\n0,0,0\n0.01,NaN,0\n",
+        "DIR/bad.csv:3, column `x`: `NaN` is not finite",
+    );
+    expect_csv(
+        "t,x,y\n0,0,abc\n",
+        "DIR/bad.csv:2, column `y`: `abc` is not a number",
+    );
+}
+
+#[test]
+fn e_csv_4_wrong_units_name_the_line_and_column() {
+    // Millimetres read as metres: 80 m is beyond any hand's reach.
+    expect_csv(
+        "t,x,y\n0,0,0\n0.01,80,0\n",
+        "DIR/bad.csv:3, column `x`: 80 m is beyond 10 m: wrong units?",
+    );
+}
+
+#[test]
+fn e_csv_5_empty_file_or_header_only() {
+    assert!(csv_error("").starts_with("DIR/bad.csv:1: no data row"));
+    assert!(csv_error("t,x,y\n").starts_with("DIR/bad.csv:2: no data row"));
+    assert!(csv_error("# only a comment\n").contains("no data row"));
+}
+
+#[test]
+fn e_csv_6_a_line_longer_than_the_limit_names_it() {
+    let long = "9".repeat(log::csv::MAX_LINE_BYTES + 10);
+    expect_csv(
+        &format!("t,x,y\n0,0,0\n0.01,0,{long}\n"),
+        "DIR/bad.csv:3: the line is longer than 4096 bytes",
+    );
+    // No line end at all: refused before the whole file is buffered.
+    expect_csv(
+        &"1".repeat(3 * log::csv::MAX_LINE_BYTES),
+        "DIR/bad.csv:1: the line is longer",
+    );
+}
+
+#[test]
+fn e_csv_7_cli_exits_1_naming_the_line_and_writes_nothing() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    let csv = d.join("rec.csv");
+    std::fs::write(&csv, "t,x,y\n0,0,0\n0.01,0,0\n0.005,0,0\n").unwrap();
+    let labels = d.join("labels.csv");
+    std::fs::write(&labels, "start_s,end_s,label\n0,1,following\n").unwrap();
+    let (json, out) = (d.join("eval.json"), d.join("annotated.mcap"));
+    let p = |p: &Path| p.to_str().unwrap().to_string();
+    let eval = super::cli::intent(&[
+        "eval",
+        &p(&csv),
+        "--labels",
+        &p(&labels),
+        "--json",
+        &p(&json),
+    ]);
+    let err = String::from_utf8_lossy(&eval.stderr);
+    assert_eq!(eval.status.code(), Some(1), "{err}");
+    assert!(
+        err.contains("rec.csv:4, column `t`: time 0.005 does not increase"),
+        "{err}"
+    );
+    let replay = super::cli::intent(&["replay", &p(&csv), "--out", &p(&out), "--json", &p(&json)]);
+    assert_eq!(replay.status.code(), Some(1));
+    let train = super::cli::intent(&[
+        "train",
+        &p(&csv),
+        "--labels",
+        &p(&labels),
+        "--out",
+        &p(&json),
+    ]);
+    assert_eq!(train.status.code(), Some(1));
+    let px = super::cli::intent(&["replay", &p(&csv), "--units", "px"]);
+    assert!(String::from_utf8_lossy(&px.stderr).contains("--units px needs --px-size"));
+    let left: Vec<_> = std::fs::read_dir(d)
+        .unwrap()
+        .map(|e| e.unwrap().file_name())
+        .collect();
+    assert_eq!(left.len(), 2, "{left:?}");
+}
+
+fn interval_error(text: &str) -> String {
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("l.csv");
+    std::fs::write(&path, text).unwrap();
+    let classes: Vec<String> = CLASS_NAMES.iter().map(|c| c.to_string()).collect();
+    let e = intent::labels::Intervals::load(&path, &classes).unwrap_err();
+    e.to_string()
+        .replace(&dir.path().display().to_string(), "DIR")
+}
+
+#[test]
+fn e_label_1_overlapping_intervals_name_the_later_line() {
+    let e = interval_error("start_s,end_s,label\n0,1,following\n2,3,stopping\n0.5,1.5,aligning\n");
+    assert_eq!(e, "DIR/l.csv:4: overlaps the interval of line 2");
+}
+
+#[test]
+fn e_label_2_unknown_label_names_the_line() {
+    let e = interval_error("0,1,following\n1,2,walking\n");
+    let expected =
+        "DIR/l.csv:2: unknown label `walking`; the model's classes are following, aligning";
+    assert!(e.starts_with(expected), "{e}");
+}
+
+#[test]
+fn e_label_3_bad_times_or_fields_name_the_line() {
+    assert_eq!(
+        interval_error("0,1,following\n2,1,stopping\n"),
+        "DIR/l.csv:2: end 1 s is not after start 2 s"
+    );
+    assert_eq!(
+        interval_error("0,x,following\n"),
+        "DIR/l.csv:1: end_s `x` is not a number"
+    );
+    assert_eq!(
+        interval_error("0,1\n"),
+        "DIR/l.csv:1: missing field 3 (label)"
+    );
+    assert_eq!(
+        interval_error("0,NaN,stopping\n"),
+        "DIR/l.csv:1: times 0, NaN must be finite"
+    );
+    assert_eq!(
+        interval_error("start_s,end_s,label\n"),
+        "DIR/l.csv:0: holds no interval"
+    );
+}
+
+#[test]
+fn e_label_4_scene_labels_without_a_scene_or_with_bad_thresholds() {
+    let dir = tempfile::tempdir().unwrap();
+    let csv = dir.path().join("r.csv");
+    std::fs::write(&csv, "t,x,y\n0,0,0\n0.01,0,0\n0.02,0,0\n").unwrap();
+    let walk = |labels: LabelSource, scene: Option<Scene>| {
+        let input = Input {
+            path: csv.clone(),
+            labels,
+            scene,
+        };
+        intent::recordings::walk(&input, &WalkOptions::default(), |_| Ok(()), |_| Ok(()))
+            .unwrap_err()
+            .to_string()
+    };
+    assert!(walk(LabelSource::Scene(LabelRules::default()), None)
+        .contains("--label-from-scene needs a scene"));
+    let bad = LabelRules {
+        t_rest: -1.0,
+        ..LabelRules::default()
+    };
+    let e = walk(LabelSource::Scene(bad), Some(Scene::paper_default()));
+    assert_eq!(e, "label rule t_rest = -1 must be finite and >= 0");
+    assert!(walk(LabelSource::Log, None).contains("a CSV recording has no label channel"));
+}
+
+#[test]
+fn e_eval_1_groups_that_do_not_match_or_too_few_for_cross_validation() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    let csv = d.join("person1-a.csv");
+    std::fs::write(&csv, "t,x,y\n0,0,0\n0.01,0,0\n").unwrap();
+    let p = csv.to_str().unwrap();
+    let o = super::cli::intent(&["eval", p, "--cv", "--group-by", "subject(\\d+)"]);
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(1));
+    assert!(
+        err.contains("person1-a.csv: --group-by `subject(\\d+)` does not match the path"),
+        "{err}"
+    );
+    let o = super::cli::intent(&[
+        "eval",
+        p,
+        "--cv",
+        "--group-by",
+        "(person\\d)",
+        "--label-from-scene",
+    ]);
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(
+        err.contains("cross-validation needs at least two groups; --group-by found 1 (person1)"),
+        "{err}"
+    );
+    // A CSV recording without any label source: nothing to score.
+    let o = super::cli::intent(&["eval", p]);
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(err.contains("no recording has a labelled sample"), "{err}");
+    let o = super::cli::intent(&["eval", "--cv", p]);
+    assert_eq!(o.status.code(), Some(2), "--cv requires --group-by");
+}
+
+#[path = "recording_fixture.rs"]
+mod recording_fixture;
+
+/// Peak resident memory of this process so far, bytes (Linux `VmHWM`).
+fn peak_rss_bytes() -> Option<u64> {
+    let status = std::fs::read_to_string("/proc/self/status").ok()?;
+    let line = status.lines().find(|l| l.starts_with("VmHWM:"))?;
+    let kb: u64 = line.split_whitespace().nth(1)?.parse().ok()?;
+    Some(kb * 1024)
+}
+
+/// Ten hours at 1 kHz (36 M rows, about 1 GB of CSV) imported, labelled
+/// and evaluated in a stream: the peak memory stays below 100 MB. Slow
+/// and disk-hungry, so not in the default suite: run it alone with
+/// `cargo test --release --test tests -- --ignored ten_hours --nocapture`.
+#[test]
+#[ignore]
+fn ten_hours_at_1khz_are_evaluated_in_bounded_memory() {
+    use recording_fixture::{write_labels, write_recording, HOUR_ROWS};
+    /// The bound on the peak resident memory, bytes.
+    const PEAK_LIMIT: u64 = 100 * 1024 * 1024;
+    let dir = tempfile::tempdir().unwrap();
+    let (csv, labels) = (
+        dir.path().join("10h.csv"),
+        dir.path().join("10h.labels.csv"),
+    );
+    write_recording(&csv, 10 * HOUR_ROWS);
+    write_labels(&labels, 10 * HOUR_ROWS / 1000);
+    let model = builtin::builtin_model().unwrap();
+    let input = Input {
+        path: csv.clone(),
+        labels: LabelSource::Intervals(
+            intent::labels::Intervals::load(&labels, &model.classes).unwrap(),
+        ),
+        scene: None,
+    };
+    let start = std::time::Instant::now();
+    let e = evaluate_model(&model, &[input], &[], &WalkOptions::default(), 0).unwrap();
+    let peak = peak_rss_bytes().unwrap();
+    println!(
+        "10 h at 1 kHz ({} MB of CSV): {} samples at 100 Hz, accuracy {:?}, {:.1} s, peak RSS {:.1} MB",
+        std::fs::metadata(&csv).unwrap().len() / 1_000_000,
+        e.pooled.samples,
+        e.pooled.accuracy.value,
+        start.elapsed().as_secs_f64(),
+        peak as f64 / 1048576.0
+    );
+    assert_eq!(e.pooled.samples, HOUR_ROWS);
+    assert!(peak < PEAK_LIMIT, "peak {peak} bytes");
+}
+
+/// `intent replay` of a CSV recording with interval labels, and of an MCAP
+/// log with scene labels: the labels are scored and written into the
+/// annotated log as `/intent/replay/label`, beside the decisions.
+#[test]
+fn replay_writes_the_labels_into_the_annotated_log() {
+    let trials = trials();
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    let (_, r) = &trials[1];
+    let csv = d.join("trial.csv");
+    let t0 = r.trace.samples[0].t;
+    let rows: String = r
+        .trace
+        .samples
+        .iter()
+        .map(|s| format!("{},{},{}\n", s.t - t0, s.position.x, s.position.y))
+        .collect();
+    std::fs::write(&csv, format!("t,x,y\n{rows}")).unwrap();
+    let labels: Vec<Option<u8>> = r
+        .trace
+        .samples
+        .iter()
+        .map(|s| Some(s.label as u8))
+        .collect();
+    let classes: Vec<String> = CLASS_NAMES.iter().map(|c| c.to_string()).collect();
+    let intervals = d.join("labels.csv");
+    let text = intent::labels::intervals::runs_as_intervals(&labels, 100.0, &classes);
+    std::fs::write(&intervals, text).unwrap();
+    let scene = d.join("scene.json");
+    let units = intent::sim::scene::Units::Millimetres;
+    std::fs::write(&scene, Scene::paper_default().to_json_string(units)).unwrap();
+    let mcap = write_logs(d, &trials[1..2]).remove(0);
+    let p = |p: &Path| p.to_str().unwrap().to_string();
+    for (input, flags) in [
+        (
+            &csv,
+            vec![
+                "--labels".to_string(),
+                p(&intervals),
+                "--scene".into(),
+                p(&scene),
+            ],
+        ),
+        (&mcap, vec!["--label-from-scene".to_string()]),
+    ] {
+        let (out, json) = (d.join("annotated.mcap"), d.join("summary.json"));
+        let mut args = vec![
+            "replay".to_string(),
+            p(input),
+            "--out".into(),
+            p(&out),
+            "--json".into(),
+            p(&json),
+        ];
+        args.extend(flags);
+        let o = super::cli::intent(&args.iter().map(String::as_str).collect::<Vec<_>>());
+        assert!(
+            matches!(o.status.code(), Some(0 | 3)),
+            "{}",
+            String::from_utf8_lossy(&o.stderr)
+        );
+        let summary: serde_json::Value =
+            serde_json::from_str(&std::fs::read_to_string(&json).unwrap()).unwrap();
+        assert!(summary["accuracy"].as_f64().unwrap() > 0.3, "{summary}");
+        let report = log::read_log(&out, &mut log::CountOnly).unwrap();
+        let count = |topic: &str| {
+            report
+                .channels
+                .values()
+                .find(|c| c.topic == topic)
+                .map(|c| c.messages)
+        };
+        let samples = summary["samples"].as_u64().unwrap();
+        assert_eq!(count("/intent/replay/label"), Some(samples), "{input:?}");
+        assert_eq!(count("/intent/replay/recogniser"), Some(samples));
+        std::fs::remove_file(&out).unwrap();
+    }
+}

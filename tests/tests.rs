@@ -17,6 +17,7 @@ mod pipeline;
 mod population;
 mod psd;
 mod random_scene;
+mod reaches;
 mod recognizer;
 mod recordings;
 mod regressions;

@@ -25,7 +25,8 @@ Every call that loops over data releases the GIL while it computes.
 Units are SI throughout: m, m/s, N, N/m, N·s/m, s.
 """
 
-from typing import Final, Iterable, Literal, Optional, Sequence, TypedDict, Union, final, overload
+import os
+from typing import Any, Final, Iterable, Literal, Optional, Sequence, TypedDict, Union, final, overload
 
 import numpy as np
 import numpy.typing as npt
@@ -50,6 +51,8 @@ __all__ = [
     "mcap_inspect",
     "mcap_replay",
     "LiveSession",
+    "recordings_evaluate",
+    "recordings_read_csv",
     "run_experiment",
     "run_trial",
     "subjects",
@@ -1291,3 +1294,53 @@ class LiveSession:
         """
     def wait(self) -> dict[str, object]:
         """Waits for the session to end by itself; its report (as :meth:`stop`)."""
+
+
+def recordings_read_csv(
+    path: Union[str, "os.PathLike[str]"],
+    *,
+    columns: Optional[Sequence[str]] = None,
+    header: bool = True,
+    delimiter: str = ",",
+    time: Literal["s", "ms", "ns"] = "s",
+    units: Literal["m", "mm", "px"] = "m",
+    px_size: Optional[float] = None,
+    plane: Literal["xy", "yz", "xz", "fit"] = "xy",
+    dims: int = 2,
+    rate: float = 100.0,
+    max_gap: float = 0.1,
+) -> dict[str, Any]:
+    """Reads a CSV recording (docs/recordings.md) at ``rate`` Hz: ``t`` (s
+    since the first row), ``segment``, ``position`` (m) and ``velocity``
+    (m/s) as ``(n, 2)`` arrays (``(n, 3)`` with ``dims=3``), ``rows``,
+    ``columns``, ``rate_hz``, ``gaps`` [(start s, end s)], ``projection``
+    (``u``, ``v``, ``normal``, ``rms_residual_m``; None in 3-D) and
+    ``warnings``. A bad row raises ``IntentFileError`` naming the line and
+    column. Exposed as ``intent_assist.io.read_csv``."""
+
+def recordings_evaluate(
+    paths: Sequence[str],
+    *,
+    group_by: Optional[str] = None,
+    model: Optional["IntentModel"] = None,
+    labels: Optional[str] = None,
+    label_from_scene: bool = False,
+    scene: Optional[str] = None,
+    v_rest: Optional[float] = None,
+    t_rest: Optional[float] = None,
+    codebook: Optional[int] = None,
+    states: Optional[int] = None,
+    window: Optional[int] = None,
+    windows_per_class: Optional[int] = None,
+    seed: int = 0,
+    bootstrap_seed: int = 0,
+    time: Literal["s", "ms", "ns"] = "s",
+    units: Literal["m", "mm", "px"] = "m",
+    px_size: Optional[float] = None,
+    plane: Literal["xy", "yz", "xz", "fit"] = "xy",
+    max_gap: float = 0.1,
+) -> str:
+    """Scores ``model`` (default: the built-in one) on labelled recordings,
+    or with ``group_by`` and no model cross-validates the training recipe
+    leaving one group out; the JSON text of ``intent eval --json``. Used by
+    ``intent_assist.eval``."""

@@ -32,8 +32,10 @@ def test_stubtest_passes(tmp_path):
 
 
 def test_package_exports_and_typing_marker():
-    # as intent_assist.mcap.* and intent_assist.live.LiveSession
-    native = set(_intent.__all__) - {"mcap_inspect", "mcap_replay", "LiveSession"}
+    # as intent_assist.mcap.*, intent_assist.live.LiveSession, intent_assist.io / .eval
+    native = set(_intent.__all__) - {
+        "mcap_inspect", "mcap_replay", "LiveSession", "recordings_read_csv", "recordings_evaluate"
+    }
     assert set(ia.__all__) == native | {"IntentClassifier", "mcap", "sim"}
     assert ia.mcap.replay is _intent.mcap_replay and ia.sim.run_trial is _intent.run_trial
     assert ia.__version__ == _intent.__version__ and ia.__version__.count(".") == 2

@@ -55,6 +55,20 @@ pub struct Evaluation {
     pub folds: Vec<Fold>,
 }
 
+impl Evaluation {
+    /// Every recording's warnings, prefixed with its path.
+    pub fn warnings(&self) -> Vec<String> {
+        self.recordings
+            .iter()
+            .flat_map(|r| {
+                r.warnings
+                    .iter()
+                    .map(move |w| format!("{}: {w}", r.path.display()))
+            })
+            .collect()
+    }
+}
+
 /// Scores `model` on every input.
 ///
 /// # Errors

@@ -12,6 +12,7 @@
 //! ([`crate::labels`]).
 
 pub mod cv;
+pub mod report;
 pub mod score;
 pub mod train;
 

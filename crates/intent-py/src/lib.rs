@@ -16,6 +16,7 @@ mod live;
 mod mcap;
 mod model;
 mod psd;
+mod recordings;
 mod sim;
 mod vq;
 
@@ -51,6 +52,9 @@ mod _intent {
 
     #[pymodule_export]
     use crate::live::LiveSession;
+
+    #[pymodule_export]
+    use crate::recordings::{recordings_evaluate, recordings_read_csv};
 
     #[pymodule_init]
     fn init(m: &Bound<'_, PyModule>) -> PyResult<()> {

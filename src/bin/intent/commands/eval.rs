@@ -14,7 +14,6 @@ use std::path::{Path, PathBuf};
 use anyhow::{anyhow, bail, Result};
 use intent::recordings::cv::{self, Evaluation};
 use intent::replay::ReferenceMode;
-use serde_json::{json, Map, Value};
 
 use super::common::{self, say};
 use super::replay::ReferenceArg;
@@ -64,75 +63,6 @@ pub struct Args {
     /// Write the results as JSON (atomic; stable keys, docs/recordings.md).
     #[arg(long, value_name = "FILE")]
     pub json: Option<PathBuf>,
-}
-
-fn named<T: Into<Value> + Clone>(classes: &[String], values: &[T]) -> Map<String, Value> {
-    classes
-        .iter()
-        .zip(values)
-        .map(|(c, v)| (c.clone(), v.clone().into()))
-        .collect()
-}
-
-fn ci(w: &intent::recordings::score::WithCi) -> Value {
-    json!({"value": w.value, "ci95": w.ci95})
-}
-
-/// The JSON object with exactly the documented keys.
-fn to_json(args: &Args, model_name: &str, e: &Evaluation, warnings: &[String]) -> Value {
-    let p = &e.pooled;
-    let c = &p.classes;
-    let by_class: Map<String, Value> = c
-        .iter()
-        .zip(&p.accuracy_by_class)
-        .map(|(n, w)| (n.clone(), ci(w)))
-        .collect();
-    let mut decided = named(c, &p.decided_time_s);
-    decided.insert("undecided".into(), json!(p.undecided_time_s));
-    let l = &p.latency;
-    let median_by_class: Map<String, Value> = c
-        .iter()
-        .zip(&l.median_by_class)
-        .map(|(n, m)| (n.clone(), json!(m)))
-        .collect();
-    let per_recording: Vec<Value> = e
-        .recordings
-        .iter()
-        .map(|r| {
-            let t: u64 = r.confusion.iter().flatten().sum();
-            let h: u64 = (0..c.len()).map(|k| r.confusion[k][k]).sum();
-            json!({
-                "file": r.path.display().to_string(),
-                "group": r.group,
-                "samples": r.samples,
-                "labelled": r.labelled,
-                "accuracy": (t > 0).then(|| h as f64 / t as f64),
-                "reference": match r.reference { ReferenceMode::Scene => "scene", ReferenceMode::Heading => "heading" },
-            })
-        })
-        .collect();
-    json!({
-        "mode": if args.cv { "cv" } else { "model" },
-        "model": (!args.cv).then_some(model_name),
-        "group_by": args.group_by,
-        "recordings": p.recordings,
-        "classes": c,
-        "samples": p.samples,
-        "labelled": p.labelled,
-        "decided": p.decided,
-        "accuracy": ci(&p.accuracy),
-        "accuracy_by_class": by_class,
-        "confusion": {"classes": c, "counts": p.confusion, "undecided": p.undecided},
-        "latency_ms": {
-            "median": l.median, "p90": l.p90, "mean": l.mean,
-            "detected": l.detected, "missed": l.missed, "median_by_class": median_by_class,
-        },
-        "time_per_decided_class_s": decided,
-        "time_per_label_s": named(c, &p.label_time_s),
-        "folds": e.folds,
-        "per_recording": per_recording,
-        "warnings": warnings,
-    })
 }
 
 fn pct(v: Option<f64>) -> String {
@@ -292,18 +222,15 @@ pub fn run(args: &Args) -> Result<Outcome> {
     if evaluation.pooled.labelled == 0 {
         bail!("no recording has a labelled sample: give --labels FILE or --label-from-scene");
     }
-    let warnings: Vec<String> = evaluation
-        .recordings
-        .iter()
-        .flat_map(|r| {
-            r.warnings
-                .iter()
-                .map(move |w| format!("{}: {w}", r.path.display()))
-        })
-        .collect();
+    let warnings = evaluation.warnings();
     common::emit(&table(args, &model_name, &evaluation))?;
     if let Some(path) = &args.json {
-        let value = to_json(args, &model_name, &evaluation, &warnings);
+        let value = intent::recordings::report::to_json(
+            &evaluation,
+            (!args.cv).then_some(model_name.as_str()),
+            args.group_by.as_deref(),
+            &warnings,
+        );
         common::write_atomic(path, &(serde_json::to_string_pretty(&value)? + "\n"))?;
     }
     for w in &warnings {

@@ -1,0 +1,287 @@
+//! Users' own recordings (the root package's `recordings` module): read a
+//! CSV recording into arrays, and score a model or cross-validate a
+//! training recipe on labelled recordings, with the keys of `intent eval
+//! --json` (docs/recordings.md).
+
+use std::path::PathBuf;
+
+use intent::labels::{Intervals, LabelRules, LabelSource};
+use intent::log::csv::{Column, CsvOptions, LengthUnit, TimeUnit};
+use intent::log::plane::Plane;
+use intent::log::{Dims, RecordingOptions};
+use intent::recordings::{self as rec, cv, Input, WalkOptions};
+use intent_sim::deploy::DeploySettings;
+use pyo3::prelude::*;
+use pyo3::types::PyDict;
+
+use crate::convert::{array1, array2};
+use crate::errors::{input_error, Failure};
+
+/// The reading options from the Python keywords.
+#[allow(clippy::too_many_arguments)]
+fn options(
+    columns: Option<Vec<String>>,
+    header: bool,
+    delimiter: &str,
+    time: &str,
+    units: &str,
+    px_size: Option<f64>,
+    plane: &str,
+    dims: u8,
+    rate: f64,
+    max_gap: f64,
+) -> PyResult<RecordingOptions> {
+    let time = match time {
+        "s" => TimeUnit::S,
+        "ms" => TimeUnit::Ms,
+        "ns" => TimeUnit::Ns,
+        o => {
+            return Err(input_error(format!(
+                "`time` must be \"s\", \"ms\" or \"ns\", got {o:?}"
+            )))
+        }
+    };
+    let length = match (units, px_size) {
+        ("m", _) => LengthUnit::M,
+        ("mm", _) => LengthUnit::Mm,
+        ("px", Some(s)) => LengthUnit::Px(s),
+        ("px", None) => return Err(input_error("`units=\"px\"` needs `px_size` (m per pixel)")),
+        (o, _) => {
+            return Err(input_error(format!(
+                "`units` must be \"m\", \"mm\" or \"px\", got {o:?}"
+            )))
+        }
+    };
+    let plane = match plane {
+        "xy" => Plane::Xy,
+        "yz" => Plane::Yz,
+        "xz" => Plane::Xz,
+        "fit" => Plane::Fit,
+        o => {
+            return Err(input_error(format!(
+                "`plane` must be \"xy\", \"yz\", \"xz\" or \"fit\", got {o:?}"
+            )))
+        }
+    };
+    let dims = match dims {
+        2 => Dims::Two,
+        3 => Dims::Three,
+        o => return Err(input_error(format!("`dims` must be 2 or 3, got {o}"))),
+    };
+    let delimiter = match delimiter.as_bytes() {
+        [d] => *d,
+        _ => return Err(input_error("`delimiter` must be one ASCII character")),
+    };
+    let columns = match columns.as_deref() {
+        None => None,
+        Some([t, x, y]) => Some(([t, x, y].map(|c| Column::parse(c)), None)),
+        Some([t, x, y, z]) => Some(([t, x, y].map(|c| Column::parse(c)), Some(Column::parse(z)))),
+        Some(c) => {
+            return Err(input_error(format!(
+                "`columns` must name 3 or 4 columns, got {}",
+                c.len()
+            )))
+        }
+    };
+    Ok(RecordingOptions {
+        csv: CsvOptions {
+            header,
+            delimiter,
+            z: columns.as_ref().and_then(|c| c.1.clone()),
+            columns: columns.map(|c| c.0),
+            time,
+            length,
+        },
+        plane,
+        dims,
+        rate_hz: rate,
+        max_gap_s: max_gap,
+    })
+}
+
+/// Reads a CSV recording at `rate` Hz: times (s since the first row),
+/// segment index, positions and velocities (SI) and what the reader found.
+#[pyfunction]
+#[pyo3(signature = (path, *, columns = None, header = true, delimiter = ",", time = "s", units = "m", px_size = None, plane = "xy", dims = 2, rate = 100.0, max_gap = 0.1))]
+#[allow(clippy::too_many_arguments)]
+pub fn recordings_read_csv<'py>(
+    py: Python<'py>,
+    path: PathBuf,
+    columns: Option<Vec<String>>,
+    header: bool,
+    delimiter: &str,
+    time: &str,
+    units: &str,
+    px_size: Option<f64>,
+    plane: &str,
+    dims: u8,
+    rate: f64,
+    max_gap: f64,
+) -> PyResult<Bound<'py, PyDict>> {
+    let o = options(
+        columns, header, delimiter, time, units, px_size, plane, dims, rate, max_gap,
+    )?;
+    let width = if o.dims == Dims::Three { 3 } else { 2 };
+    let run = py.detach(|| {
+        let (mut t, mut seg, mut p, mut v) = (Vec::new(), Vec::new(), Vec::new(), Vec::new());
+        let mut origin = None;
+        let info = intent::log::stream_csv(&path, &o, |s| {
+            let t0 = *origin.get_or_insert(s.t_ns);
+            t.push((s.t_ns - t0) as f64 * 1e-9);
+            seg.push(s.segment as u64);
+            p.extend_from_slice(&s.position[..width]);
+            v.extend_from_slice(&s.velocity[..width]);
+            Ok(())
+        });
+        info.map(|i| (i, t, seg, p, v))
+    });
+    let (info, t, seg, p, v) = run.map_err(|e| PyErr::from(Failure::file(e.to_string())))?;
+    let n = t.len();
+    let d = PyDict::new(py);
+    d.set_item("t", array1(py, t))?;
+    d.set_item("segment", array1(py, seg))?;
+    d.set_item("position", array2(py, p, n, width)?)?;
+    d.set_item("velocity", array2(py, v, n, width)?)?;
+    d.set_item("rows", info.csv.rows)?;
+    d.set_item("columns", info.csv.columns)?;
+    d.set_item("rate_hz", info.rate_hz)?;
+    d.set_item(
+        "gaps",
+        info.gaps
+            .iter()
+            .map(|g| (g.start_s, g.end_s))
+            .collect::<Vec<_>>(),
+    )?;
+    let projection = info.projection.map(|q| {
+        let pd = PyDict::new(py);
+        let _ = pd.set_item("u", q.u.to_vec());
+        let _ = pd.set_item("v", q.v.to_vec());
+        let _ = pd.set_item("normal", q.normal.to_vec());
+        let _ = pd.set_item("rms_residual_m", q.rms_residual_m);
+        pd
+    });
+    d.set_item("projection", projection)?;
+    d.set_item("warnings", info.warnings)?;
+    Ok(d)
+}
+
+/// Scores a model (`model`, or the built-in one without `group_by`), or
+/// cross-validates the training recipe leaving one `group_by` group out,
+/// on labelled recordings; the JSON text of `intent eval --json`.
+#[pyfunction]
+#[pyo3(signature = (paths, *, group_by = None, model = None, labels = None, label_from_scene = false, scene = None, v_rest = None, t_rest = None, codebook = None, states = None, window = None, windows_per_class = None, seed = 0, bootstrap_seed = 0, time = "s", units = "m", px_size = None, plane = "xy", max_gap = 0.1))]
+#[allow(clippy::too_many_arguments)]
+pub fn recordings_evaluate(
+    py: Python<'_>,
+    paths: Vec<PathBuf>,
+    group_by: Option<String>,
+    model: Option<&Bound<'_, crate::model::PyIntentModel>>,
+    labels: Option<String>,
+    label_from_scene: bool,
+    scene: Option<String>,
+    v_rest: Option<f64>,
+    t_rest: Option<f64>,
+    codebook: Option<usize>,
+    states: Option<usize>,
+    window: Option<usize>,
+    windows_per_class: Option<usize>,
+    seed: u64,
+    bootstrap_seed: u64,
+    time: &str,
+    units: &str,
+    px_size: Option<f64>,
+    plane: &str,
+    max_gap: f64,
+) -> PyResult<String> {
+    let cross = model.is_none() && group_by.is_some();
+    let name = if model.is_some() {
+        "the given model"
+    } else {
+        "built-in"
+    };
+    let model = (!cross)
+        .then(|| crate::model::model_or_builtin(model))
+        .transpose()?;
+    let mut settings = DeploySettings::default();
+    settings.train.codebook_size = codebook.unwrap_or(settings.train.codebook_size);
+    settings.train.n_states = states.unwrap_or(settings.train.n_states);
+    if let Some(w) = window {
+        settings.train.recognizer.window = w;
+        settings.train.recognizer.min_frames = w;
+    }
+    settings.windows_per_class = windows_per_class.unwrap_or(settings.windows_per_class);
+    let rate = model
+        .as_ref()
+        .map_or(settings.train.recognizer.sample_rate_hz, |m| {
+            m.recognizer.sample_rate_hz
+        });
+    let recording = options(
+        None, true, ",", time, units, px_size, plane, 2, rate, max_gap,
+    )?;
+    let classes: Vec<String> = model.as_ref().map_or_else(
+        || {
+            intent_sim::operator::CLASS_NAMES
+                .iter()
+                .map(|c| c.to_string())
+                .collect()
+        },
+        |m| m.classes.clone(),
+    );
+    let rules = LabelRules {
+        v_rest: v_rest.unwrap_or(intent::labels::rule::DEFAULT_V_REST),
+        t_rest: t_rest.unwrap_or(intent::labels::rule::DEFAULT_T_REST),
+        ..LabelRules::default()
+    };
+    let run = py.detach(|| -> Result<String, Failure> {
+        let fail = |e: &dyn std::fmt::Display| Failure::input(e.to_string());
+        let mut inputs = Vec::with_capacity(paths.len());
+        for p in &paths {
+            let labels = match (&labels, label_from_scene) {
+                (Some(pattern), _) => LabelSource::Intervals(
+                    Intervals::load(&rec::per_recording(pattern, p), &classes)
+                        .map_err(|e| fail(&e))?,
+                ),
+                (None, true) => LabelSource::Scene(rules),
+                (None, false) => match rec::Format::of(p) {
+                    rec::Format::Csv => LabelSource::None,
+                    rec::Format::Mcap => LabelSource::Log,
+                },
+            };
+            let scene = scene
+                .as_ref()
+                .map(|s| intent_sim::scene::Scene::from_json_file(rec::per_recording(s, p)))
+                .transpose()
+                .map_err(|e| fail(&e))?;
+            inputs.push(Input {
+                path: p.clone(),
+                labels,
+                scene,
+            });
+        }
+        let groups = match &group_by {
+            Some(r) => {
+                let re = regex::Regex::new(r).map_err(|e| fail(&e))?;
+                paths
+                    .iter()
+                    .map(|p| cv::group_of(&re, p))
+                    .collect::<Result<Vec<_>, _>>()
+                    .map_err(|e| fail(&e))?
+            }
+            None => Vec::new(),
+        };
+        let o = WalkOptions {
+            recording,
+            ..WalkOptions::default()
+        };
+        let e = match &model {
+            Some(m) => cv::evaluate_model(m, &inputs, &groups, &o, bootstrap_seed),
+            None => cv::leave_one_group_out(&inputs, &groups, &settings, &o, seed, |_, _, _| {}),
+        }
+        .map_err(|e| fail(&e))?;
+        let warnings = e.warnings();
+        let name = model.as_ref().map(|_| name);
+        let value = rec::report::to_json(&e, name, group_by.as_deref(), &warnings);
+        serde_json::to_string(&value).map_err(|e| fail(&e))
+    });
+    run.map_err(PyErr::from)
+}
