@@ -344,7 +344,7 @@ fn ambiguous_and_missing_topics_list_the_candidates() {
 
 /// Decoded (stamp ns, xyz) of every message on a topic, with the decoder
 /// that the CDR fixture tests check against the Python writer.
-fn decoded(path: &Path, topic: &str) -> Vec<(i64, [f64; 3])> {
+pub(super) fn decoded(path: &Path, topic: &str) -> Vec<(i64, [f64; 3])> {
     struct V<'a>(&'a str, Vec<(i64, [f64; 3])>);
     impl LogVisitor for V<'_> {
         fn message(&mut self, m: MessageRef<'_>) -> Result<(), LogError> {

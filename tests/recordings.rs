@@ -669,3 +669,82 @@ fn replay_writes_the_labels_into_the_annotated_log() {
         std::fs::remove_file(&out).unwrap();
     }
 }
+
+/// ROS 2 poses mapped to another plane: `--plane xz` gives the messages'
+/// x and z, sample for sample (stamps on the 10 ms grid); `fit` reports
+/// a unit normal and a residual.
+#[test]
+fn ros2_poses_are_mapped_to_the_chosen_plane() {
+    use intent::log::plane::Plane;
+    let path = super::log::data_dir().join("synthetic/synthetic_device_ros2_lz4.mcap");
+    let read = |plane| {
+        let o = log::StreamOptions {
+            topic: Some("/device/pose".into()),
+            plane,
+            ..log::StreamOptions::default()
+        };
+        log::read_stream(&path, &o).unwrap()
+    };
+    let (xy, xz) = (read(Plane::Xy), read(Plane::Xz));
+    let raw = super::log::decoded(&path, "/device/pose");
+    let p = xz.segments[0].position.as_ref().unwrap();
+    for (got, r) in p.iter().zip(&raw) {
+        assert_eq!(*got, [r.1[0], r.1[2]]);
+    }
+    assert_eq!(xy.projection.unwrap().plane, Plane::Xy);
+    let fit = read(Plane::Fit).projection.unwrap();
+    let n = fit.normal;
+    assert!(((n[0] * n[0] + n[1] * n[1] + n[2] * n[2]).sqrt() - 1.0).abs() < 1e-12);
+    assert!(fit.rms_residual_m.unwrap().is_finite());
+}
+
+/// `--dims 3`: the velocity split against the 3-D heading, so a straight
+/// 3-D motion is all along it (v_o = 0) and still scores.
+#[test]
+fn three_d_recordings_score_against_the_3d_heading() {
+    let dir = tempfile::tempdir().unwrap();
+    let csv = dir.path().join("r.csv");
+    let rows: String = (0..300)
+        .map(|i| {
+            let t = i as f64 * 0.01;
+            format!("{t},{},{},{}\n", 0.02 * t, 0.01 * t, 0.03 * t)
+        })
+        .collect();
+    std::fs::write(&csv, format!("t,x,y,z\n{rows}")).unwrap();
+    let intervals = dir.path().join("l.csv");
+    std::fs::write(&intervals, "0,3,following\n").unwrap();
+    let classes: Vec<String> = CLASS_NAMES.iter().map(|c| c.to_string()).collect();
+    let input = Input {
+        path: csv,
+        labels: LabelSource::Intervals(
+            intent::labels::Intervals::load(&intervals, &classes).unwrap(),
+        ),
+        scene: None,
+    };
+    let o = WalkOptions {
+        recording: RecordingOptions {
+            dims: log::Dims::Three,
+            ..RecordingOptions::default()
+        },
+        ..WalkOptions::default()
+    };
+    let speed = (0.02f64.powi(2) + 0.01f64.powi(2) + 0.03f64.powi(2)).sqrt();
+    let mut fed = Vec::new();
+    intent::recordings::walk(
+        &input,
+        &o,
+        |w| Ok(w.velocity),
+        |l| {
+            fed.push(l.item);
+            Ok(())
+        },
+    )
+    .unwrap();
+    assert_eq!(fed.len(), 300);
+    for v in &fed[1..] {
+        assert!((v.x - speed).abs() < 1e-12 && v.y.abs() < 1e-12, "{v:?}");
+    }
+    let model = builtin::builtin_model().unwrap();
+    let e = evaluate_model(&model, &[input], &[], &o, 0).unwrap();
+    assert_eq!(e.pooled.labelled, 300);
+}
