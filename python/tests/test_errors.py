@@ -264,7 +264,7 @@ def test_py_11_run_trial_bad_settings_and_unwritable_record(tmp_path):
     assert_only(tmp_path / "folder", [])
 
 
-def test_py_12_run_experiment_bad_subjects_and_a_scene_without_an_obstacle():
+def test_py_12_run_experiment_bad_subjects_and_scene_options():
     for subjects, match in (
         ([], "`subjects` must name at least one subject"),
         ([9], r"`subject` 9 is not an index 0..3"),
@@ -279,11 +279,14 @@ def test_py_12_run_experiment_bad_subjects_and_a_scene_without_an_obstacle():
         ia.sim.run_experiment(0)  # type: ignore[misc]
     with pytest.raises(OverflowError):
         ia.sim.run_experiment(seed=-1, quick=True)
-    # No obstacle: no "avoiding" windows, so the experiment cannot run.
+    with raises_input("experiment: experiment config: give a scene or a random scene seed, not both"):
+        ia.sim.run_experiment(quick=True, scene=ia.default_scene(), random_scene=3)
+    # No obstacle: avoiding cannot occur, so it is left out and never decided.
     scene = json.loads(ia.default_scene().to_json())
     scene["obstacles"] = []
-    with raises_input(r"experiment: training: class 2 \(avoiding\) has no training window"):
-        ia.sim.run_experiment(quick=True, subjects=[0], scene=ia.Scene.from_json(json.dumps(scene)))
+    s = ia.sim.run_experiment(quick=True, subjects=[0], scene=ia.Scene.from_json(json.dumps(scene)))
+    assert s["data"]["classes_occur"] == [True, True, False, True]
+    assert all(row[2] == 0 for row in s["online"]["confusion"])
 
 
 def test_py_13_inspect_empty_missing_and_truncated_files(trial_log, tmp_path):
