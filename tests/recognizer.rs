@@ -243,39 +243,46 @@ fn random_model_parts(seed: u64) -> (Vec<f32>, Vec<Vec<f64>>) {
     (book, parts)
 }
 
+/// The three-class model of `random_model_parts(seed)`, handed to `f`.
+fn with_random_model<R>(seed: u64, f: impl FnOnce(&RecognizerModel<'_>) -> R) -> R {
+    let (book, parts) = random_model_parts(seed);
+    let symbols = [8usize, 8];
+    let shape = Shape::new(3, &symbols).unwrap();
+    let (sl, tl) = (shape.start_len(), shape.transition_len());
+    let views: Vec<HmmView> = parts
+        .iter()
+        .map(|p| HmmView::new(shape, &p[..sl], &p[sl..sl + tl], &p[sl + tl..]).unwrap())
+        .collect();
+    let cb = Codebook::new(&book, 9).unwrap();
+    let priors = [-(3f64.ln()); 3];
+    f(&RecognizerModel::new(cb, cb, &views, &priors).unwrap())
+}
+
 proptest! {
     #![proptest_config(ProptestConfig::with_cases(32))]
     #[test]
     fn chunked_pushes_equal_single_pushes(seed in 0u64..1000, cuts in prop::collection::vec(1usize..50, 1..20)) {
-        let (book, parts) = random_model_parts(seed);
-        let symbols = [8usize, 8];
-        let shape = Shape::new(3, &symbols).unwrap();
-        let (sl, tl) = (shape.start_len(), shape.transition_len());
-        let views: Vec<HmmView> = parts
-            .iter()
-            .map(|p| HmmView::new(shape, &p[..sl], &p[sl..sl + tl], &p[sl + tl..]).unwrap())
-            .collect();
-        let cb = Codebook::new(&book, 9).unwrap();
-        let priors = [-(3f64.ln()); 3];
-        let model = RecognizerModel::new(cb, cb, &views, &priors).unwrap();
+        with_random_model(seed, |model| -> Result<(), TestCaseError> {
         let mut r = rng(seed ^ 0xabc);
         let n = 400;
         let v: Vec<Vec2> = (0..n).map(|_| Vec2::new(r.random_range(-0.2..0.2), r.random_range(-0.2..0.2))).collect();
         let d: Vec<Vec2> = (0..n).map(|i| if i % 50 == 7 { Vec2::new(0.0, 0.0) } else { Vec2::new(1.0, r.random_range(-1.0..1.0)) }).collect();
         let cfg = RecognizerConfig { window: 5, min_frames: 3, hysteresis_s: 0.08, ..RecognizerConfig::default() };
-        let mut one = Recognizer::new(cfg, &model).unwrap();
-        let single: Vec<_> = v.iter().zip(&d).map(|(&a, &b)| one.push(&model, a, b).unwrap().decision).collect();
-        let mut chunked_rec = Recognizer::new(cfg, &model).unwrap();
+        let mut one = Recognizer::new(cfg, model).unwrap();
+        let single: Vec<_> = v.iter().zip(&d).map(|(&a, &b)| one.push(model, a, b).unwrap().decision).collect();
+        let mut chunked_rec = Recognizer::new(cfg, model).unwrap();
         let mut chunked = vec![None; n];
         let mut at = 0;
         for c in cuts.iter().cycle() {
             if at >= n { break; }
             let end = (at + c).min(n);
-            chunked_rec.push_slice(&model, &v[at..end], &d[at..end], &mut chunked[at..end]).unwrap();
+            chunked_rec.push_slice(model, &v[at..end], &d[at..end], &mut chunked[at..end]).unwrap();
             at = end;
         }
         prop_assert_eq!(single, chunked);
         prop_assert_eq!(one.posteriors(), chunked_rec.posteriors());
+        Ok(())
+        })?;
     }
 }
 
@@ -357,28 +364,18 @@ proptest! {
     #[test]
     fn an_unknown_rule_that_never_fires_changes_nothing(seed in 0u64..1000) {
         use intent::core::recognizer::{UnknownRule, UnknownStatistic};
-        let (book, parts) = random_model_parts(seed);
-        let symbols = [8usize, 8];
-        let shape = Shape::new(3, &symbols).unwrap();
-        let (sl, tl) = (shape.start_len(), shape.transition_len());
-        let views: Vec<HmmView> = parts
-            .iter()
-            .map(|p| HmmView::new(shape, &p[..sl], &p[sl..sl + tl], &p[sl + tl..]).unwrap())
-            .collect();
-        let cb = Codebook::new(&book, 9).unwrap();
-        let priors = [-(3f64.ln()); 3];
-        let model = RecognizerModel::new(cb, cb, &views, &priors).unwrap();
+        with_random_model(seed, |model| -> Result<(), TestCaseError> {
         let mut r = rng(seed ^ 0x5eed);
         let n = 300;
         let v: Vec<Vec2> = (0..n).map(|_| Vec2::new(r.random_range(-0.2..0.2), r.random_range(-0.2..0.2))).collect();
         let d = vec![Vec2::new(1.0, 0.0); n];
         let base = RecognizerConfig { window: 4, min_frames: 2, hysteresis_s: 0.08, ..RecognizerConfig::default() };
         let run = |cfg: RecognizerConfig| {
-            let mut rec = Recognizer::new(cfg, &model).unwrap();
+            let mut rec = Recognizer::new(cfg, model).unwrap();
             let out: Vec<(Option<usize>, Vec<f64>)> = v
                 .iter()
                 .map(|&a| {
-                    let o = rec.push(&model, a, d[0]).unwrap();
+                    let o = rec.push(model, a, d[0]).unwrap();
                     (o.decision, rec.posteriors().to_vec())
                 })
                 .collect();
@@ -405,6 +402,8 @@ proptest! {
                 }
             }
         }
+        Ok(())
+        })?;
     }
 }
 
