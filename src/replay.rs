@@ -232,6 +232,8 @@ pub struct Step<'a> {
     pub t_s: f64,
     /// Index of the stream segment.
     pub segment: usize,
+    /// The first sample of its segment.
+    pub segment_start: bool,
     /// Velocity fed to the recogniser, m/s.
     pub velocity: Vec2,
     /// Position, m (position-carrying sources).
@@ -728,6 +730,204 @@ impl<'t> ServoCursor<'t> {
     }
 }
 
+/// One sample as [`Replayer::push`] takes it.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ReplaySample {
+    /// Index of the stream segment (a change resets the recogniser, the
+    /// arbiter and the heading).
+    pub segment: usize,
+    /// Time on the stream's time base, ns.
+    pub t_ns: i64,
+    /// Velocity, m/s.
+    pub velocity: Vec2,
+    /// Position, m (position-carrying sources).
+    pub position: Option<Vec2>,
+    /// The label known at this sample, if any (handed back in the step).
+    pub label: Option<u8>,
+}
+
+/// The replay of one stream, sample by sample: what [`replay`] runs over a
+/// whole [`VelocityStream`], for callers that stream their samples.
+/// Scoring against labels is the caller's [`Timeline`] (labels may become
+/// known only after the sample, see [`crate::labels::SceneLabeller`]).
+pub struct Replayer<'a> {
+    model: &'a RecognizerModel<'a>,
+    options: ReplayOptions,
+    references: References<'a>,
+    recognizer: intent_core::recognizer::Recognizer,
+    forces: ForceLoop<'a>,
+    servo: Option<ServoCursor<'a>>,
+    servo_rate_hz: Option<f64>,
+    context: Option<&'a dyn intent_sim::assisted::SceneContext>,
+    rate_hz: f64,
+    origin_ns: i64,
+    segment: Option<usize>,
+    segments: usize,
+    /// The class in force: the latest decision, as the trial hands it on.
+    decided: Option<usize>,
+    samples: usize,
+    rejected: usize,
+    servo_samples: usize,
+}
+
+impl<'a> Replayer<'a> {
+    /// A replay at `rate_hz` of a stream whose time 0 is `origin_ns`, with
+    /// or without positions; the arguments otherwise as for [`replay`].
+    ///
+    /// # Errors
+    /// As [`replay`].
+    pub fn new(
+        model: &'a RecognizerModel<'a>,
+        system: &'a System,
+        scene: Option<&'a ReplayScene>,
+        options: &ReplayOptions,
+        rate_hz: f64,
+        origin_ns: i64,
+        has_positions: bool,
+    ) -> Result<Self, ReplayError> {
+        let references = References::new(
+            options.reference,
+            scene,
+            has_positions,
+            rate_hz,
+            options.heading_window_s,
+        )?;
+        let geometry = if scene.is_some() && has_positions {
+            &system.geometry
+        } else {
+            no_geometry()
+        };
+        let forces = ForceLoop {
+            arbiter: Arbiter::new(system.arbiter).map_err(ReplayError::Core)?,
+            geometry,
+            pending: None,
+            faults: 0,
+        };
+        // The servo steps carry the task progress the scene reference stands
+        // for; with the heading reference there is none to act in.
+        let track = scene
+            .and_then(|s| s.servo.as_ref())
+            .filter(|_| references.mode() == ReferenceMode::Scene);
+        Ok(Self {
+            model,
+            options: *options,
+            references,
+            recognizer: system.recognizer.clone(),
+            forces,
+            servo: track.map(ServoCursor::new),
+            servo_rate_hz: None,
+            context: system.context.as_deref().filter(|_| has_positions),
+            rate_hz,
+            origin_ns,
+            segment: None,
+            segments: 0,
+            decided: None,
+            samples: 0,
+            rejected: 0,
+            servo_samples: 0,
+        })
+    }
+
+    /// The next sample, in time order: the recogniser's decision and the
+    /// arbiter's force.
+    pub fn push(&mut self, s: &ReplaySample) -> Step<'_> {
+        let segment_start = self.segment != Some(s.segment);
+        if segment_start {
+            self.segment = Some(s.segment);
+            self.segments += 1;
+            self.recognizer.reset();
+            self.forces.arbiter.reset();
+            self.references.segment_start();
+            if let Some(c) = self.servo.as_mut() {
+                c.segment_start();
+            }
+            self.decided = None;
+        }
+        let (t_ns, velocity, position) = (s.t_ns, s.velocity, s.position);
+        let t_s = (t_ns - self.origin_ns) as f64 * 1e-9;
+        let initial = self.options.initial_label;
+        let class_before = self.decided.unwrap_or(initial);
+        let forces = &mut self.forces;
+        let at_sample = self.servo.as_mut().and_then(|c| {
+            c.at_sample(t_ns, t_s, |step| {
+                forces.servo_tick(class_before, step);
+            })
+        });
+        if let Some(step) = &at_sample {
+            forces.task_progress(Some(step.goals_acquired));
+        }
+        let reference = self.references.next(t_ns, t_s, position, velocity);
+        if let (Some(ctx), Some(p)) = (self.context, position) {
+            apply_context(&mut self.recognizer, ctx, p, self.references.pending());
+        }
+        let decision = match self.recognizer.push(self.model, velocity, reference) {
+            Ok(out) => out.decision,
+            Err(_) => {
+                self.rejected += 1;
+                self.recognizer.decision()
+            }
+        };
+        if decision.is_some() {
+            self.decided = decision;
+        }
+        let class = self.decided.unwrap_or(initial);
+        let force = match &at_sample {
+            Some(step) => {
+                self.servo_samples += 1;
+                self.servo_rate_hz.get_or_insert(1.0 / step.dt);
+                forces.tick(class, step.position, step.velocity, step.dt)
+            }
+            None => {
+                forces.task_progress(self.references.pending());
+                let p = position.unwrap_or(Vec2::ZERO);
+                forces.tick(class, p, velocity, 1.0 / self.rate_hz)
+            }
+        };
+        self.samples += 1;
+        Step {
+            t_ns,
+            t_s,
+            segment: self.segments - 1,
+            segment_start,
+            velocity,
+            position,
+            reference,
+            decision,
+            posteriors: self.recognizer.posteriors(),
+            log_likelihoods: self.recognizer.log_likelihoods(),
+            force,
+            servo_rate: at_sample.is_some(),
+            label: s.label,
+        }
+    }
+
+    /// What the replay did, with the caller's `timeline`.
+    pub fn finish(self, timeline: TimelineSummary) -> ReplayReport {
+        let at_stream_rate = self.samples - self.servo_samples;
+        let servo_note = self
+            .servo
+            .and_then(|c| servo_note(c, at_stream_rate, self.rate_hz));
+        ReplayReport {
+            samples: self.samples,
+            segments: self.segments,
+            reference: self.references.mode(),
+            task_channel_used: self.references.task_used(),
+            rejected: self.rejected,
+            arbiter_faults: self.forces.faults,
+            force_rate_hz: self.servo_rate_hz.unwrap_or(self.rate_hz),
+            servo_samples: self.servo_samples,
+            servo_note,
+            timeline,
+        }
+    }
+}
+
+/// The geometry of a replay without a scene or without positions.
+fn no_geometry() -> &'static AssistGeometry {
+    static EMPTY: std::sync::OnceLock<AssistGeometry> = std::sync::OnceLock::new();
+    EMPTY.get_or_init(AssistGeometry::empty)
+}
+
 /// Replays `stream` through `system` (built by [`System::from_model`] from
 /// the model whose views are `model`, in the replay's scene), calling
 /// `each` for every sample in time order.
@@ -737,6 +937,7 @@ impl<'t> ServoCursor<'t> {
 /// then runs at (module docs); a scene reference on a source without
 /// positions falls back to the heading (the report says which was used).
 /// The system's scene context is applied at every sample with a position.
+/// [`Replayer`] is the same, sample by sample.
 ///
 /// # Errors
 /// [`ReplayError::NoScene`] for a scene reference without a scene;
@@ -753,127 +954,39 @@ pub fn replay(
 ) -> Result<ReplayReport, ReplayError> {
     let has_positions = stream.segments.iter().all(|s| s.position.is_some());
     let rate = stream.rate_hz;
-    let mut references = References::new(
-        options.reference,
+    let mut replayer = Replayer::new(
+        model,
+        system,
         scene,
-        has_positions,
+        options,
         rate,
-        options.heading_window_s,
+        stream.origin_ns,
+        has_positions,
     )?;
-    let mut recognizer = system.recognizer.clone();
-    let no_geometry = AssistGeometry::empty();
-    let geometry = if scene.is_some() && has_positions {
-        &system.geometry
-    } else {
-        &no_geometry
-    };
-    let mut forces = ForceLoop {
-        arbiter: Arbiter::new(system.arbiter).map_err(ReplayError::Core)?,
-        geometry,
-        pending: None,
-        faults: 0,
-    };
-    // The servo steps carry the task progress the scene reference stands
-    // for; with the heading reference there is none to act in.
-    let track = scene
-        .and_then(|s| s.servo.as_ref())
-        .filter(|_| references.mode() == ReferenceMode::Scene);
-    let mut servo = track.map(ServoCursor::new);
-    let mut servo_rate_hz = None;
-    let context = system.context.as_deref().filter(|_| has_positions);
     let mut timeline = Timeline::new(model.n_classes(), rate, stream.has_labels());
-    let dt = 1.0 / rate;
-    let (mut samples, mut rejected, mut servo_samples) = (0usize, 0usize, 0usize);
-
     for (si, seg) in stream.segments.iter().enumerate() {
-        recognizer.reset();
-        forces.arbiter.reset();
-        references.segment_start();
         timeline.segment_start();
-        if let Some(c) = servo.as_mut() {
-            c.segment_start();
-        }
-        // The class in force: the latest decision, as the trial hands it on.
-        let mut decided = None;
         for (k, &v) in seg.velocity.iter().enumerate() {
-            let t_ns = resample::grid_point(seg.start_ns, k as u64, rate);
-            let t_s = (t_ns - stream.origin_ns) as f64 * 1e-9;
-            let velocity = Vec2::new(v[0], v[1]);
-            let position = seg
-                .position
-                .as_ref()
-                .and_then(|p| p.get(k))
-                .map(|p| Vec2::new(p[0], p[1]));
-            let class_before = decided.unwrap_or(options.initial_label);
-            let at_sample = servo.as_mut().and_then(|c| {
-                c.at_sample(t_ns, t_s, |step| {
-                    forces.servo_tick(class_before, step);
-                })
-            });
-            if let Some(step) = &at_sample {
-                forces.task_progress(Some(step.goals_acquired));
-            }
-            let reference = references.next(t_ns, t_s, position, velocity);
-            if let (Some(ctx), Some(p)) = (context, position) {
-                apply_context(&mut recognizer, ctx, p, references.pending());
-            }
-            let decision = match recognizer.push(model, velocity, reference) {
-                Ok(out) => out.decision,
-                Err(_) => {
-                    rejected += 1;
-                    recognizer.decision()
-                }
-            };
-            if decision.is_some() {
-                decided = decision;
-            }
-            let class = decided.unwrap_or(options.initial_label);
-            let force = match &at_sample {
-                Some(step) => {
-                    servo_samples += 1;
-                    servo_rate_hz.get_or_insert(1.0 / step.dt);
-                    forces.tick(class, step.position, step.velocity, step.dt)
-                }
-                None => {
-                    forces.task_progress(references.pending());
-                    forces.tick(class, position.unwrap_or(Vec2::ZERO), velocity, dt)
-                }
-            };
-            let label = seg
-                .labels
-                .as_ref()
-                .and_then(|l| l.get(k).copied().flatten());
-            timeline.push(t_ns, decision, label);
-            each(&Step {
-                t_ns,
-                t_s,
+            let sample = ReplaySample {
                 segment: si,
-                velocity,
-                position,
-                reference,
-                decision,
-                posteriors: recognizer.posteriors(),
-                log_likelihoods: recognizer.log_likelihoods(),
-                force,
-                servo_rate: at_sample.is_some(),
-                label,
-            })?;
-            samples += 1;
+                t_ns: resample::grid_point(seg.start_ns, k as u64, rate),
+                velocity: Vec2::new(v[0], v[1]),
+                position: seg
+                    .position
+                    .as_ref()
+                    .and_then(|p| p.get(k))
+                    .map(|p| Vec2::new(p[0], p[1])),
+                label: seg
+                    .labels
+                    .as_ref()
+                    .and_then(|l| l.get(k).copied().flatten()),
+            };
+            let step = replayer.push(&sample);
+            timeline.push(step.t_ns, step.decision, step.label);
+            each(&step)?;
         }
     }
-    let servo_note = servo.and_then(|c| servo_note(c, samples - servo_samples, rate));
-    Ok(ReplayReport {
-        samples,
-        segments: stream.segments.len(),
-        reference: references.mode(),
-        task_channel_used: references.task_used(),
-        rejected,
-        arbiter_faults: forces.faults,
-        force_rate_hz: servo_rate_hz.unwrap_or(rate),
-        servo_samples,
-        servo_note,
-        timeline: timeline.summary(),
-    })
+    Ok(replayer.finish(timeline.summary()))
 }
 
 /// What to warn about a servo track that did not give every force: where

@@ -221,6 +221,7 @@ fn streaming_resampler_equals_the_batch_resampling() {
     for (&t, &v) in times.iter().zip(&values) {
         rs.push(t, v, &mut |g| diff.push(g, &mut out));
     }
+    rs.finish(&mut |g| diff.push(g, &mut out));
     diff.finish(&mut out);
     let mut batch = Vec::new();
     for (si, r) in resample::split_at_gaps(&times, 100_000_000)

@@ -75,3 +75,95 @@ pub fn label_stream(
     }
     Ok(())
 }
+
+enum Stage<'s, T> {
+    None,
+    Log,
+    Intervals(IntervalCursor<'s>),
+    Scene(SceneLabeller<'s, T>),
+}
+
+/// [`label_stream`] sample by sample, for callers that stream: items of
+/// type `T` travel with their sample and come out with its label, in
+/// order (with the scene labeller up to its `t_rest` late).
+pub struct StreamLabeller<'s, T> {
+    stage: Stage<'s, T>,
+}
+
+impl<'s, T> StreamLabeller<'s, T> {
+    /// The labels of `source` for a stream in `scene`, with or without
+    /// positions.
+    ///
+    /// # Errors
+    /// As [`label_stream`]: the scene labeller with bad thresholds, without
+    /// a scene or without positions.
+    pub fn new(
+        source: &'s LabelSource,
+        scene: Option<&'s intent_sim::scene::Scene>,
+        has_positions: bool,
+    ) -> Result<Self, String> {
+        let stage = match source {
+            LabelSource::None => Stage::None,
+            LabelSource::Log => Stage::Log,
+            LabelSource::Intervals(intervals) => Stage::Intervals(intervals.cursor()),
+            LabelSource::Scene(rules) => {
+                rules.validate()?;
+                let scene = scene.ok_or("--label-from-scene needs a scene (--scene FILE, or a log with an intent.Scene channel)")?;
+                if !has_positions {
+                    return Err(
+                        "--label-from-scene needs positions; this source carries velocities only"
+                            .into(),
+                    );
+                }
+                Stage::Scene(SceneLabeller::new(scene, *rules))
+            }
+        };
+        Ok(Self { stage })
+    }
+
+    /// Whether the samples get labels (`log_has_labels`: the log's own
+    /// label channel has some).
+    pub fn has_labels(&self, log_has_labels: bool) -> bool {
+        match self.stage {
+            Stage::None => false,
+            Stage::Log => log_has_labels,
+            Stage::Intervals(_) | Stage::Scene(_) => true,
+        }
+    }
+
+    /// The next sample, `t_ns` after the stream's first (`segment_start`
+    /// after a gap), with its position (m), velocity (m/s) and the log's own
+    /// label; `out` gets every item whose label is now known.
+    #[allow(clippy::too_many_arguments)]
+    pub fn push(
+        &mut self,
+        segment_start: bool,
+        t_ns: i64,
+        position: Option<intent_core::Vec2>,
+        velocity: intent_core::Vec2,
+        log_label: Option<u8>,
+        item: T,
+        out: &mut impl FnMut(T, Option<u8>),
+    ) {
+        match &mut self.stage {
+            Stage::None => out(item, None),
+            Stage::Log => out(item, log_label),
+            Stage::Intervals(cursor) => out(item, cursor.at(t_ns)),
+            Stage::Scene(labeller) => {
+                let mut put = |it: T, l: u8| out(it, Some(l));
+                if segment_start {
+                    labeller.segment_start(&mut put);
+                }
+                let p = position.unwrap_or(<intent_core::Vec2 as intent_core::Vector>::ZERO);
+                labeller.push(t_ns as f64 * 1e-9, p, velocity, item, &mut put);
+            }
+        }
+    }
+
+    /// Hands out what is still held (the end of the stream).
+    pub fn finish(&mut self, out: &mut impl FnMut(T, Option<u8>)) {
+        if let Stage::Scene(labeller) = &mut self.stage {
+            labeller.finish(&mut |it: T, l: u8| out(it, Some(l)));
+        }
+    }
+}

@@ -4,8 +4,10 @@
 //!   everything before the fault plus structured [`Fault`]s, never a panic.
 //! - [`cdr`]: the hand CDR decoder for the ROS 2 geometry messages.
 //! - [`source`]: which channels can feed the recogniser, and choosing one.
-//! - [`stream`]: a chosen channel → planar velocity (and position) segments
-//!   at the model rate, plus labels from the project's label channel.
+//! - [`scan`]: a chosen channel streamed at the model rate in two passes
+//!   (planar or 3-D samples, labels from the project's label channel), so
+//!   memory does not grow with the log; [`stream`]: the same gathered into
+//!   planar velocity (and position) segments.
 //! - [`resample`]: the resampling and gap-splitting primitives.
 //! - [`own`]: the project's own JSON channels (written by
 //!   `intent_sim::record`), including reading a whole trial log back.
@@ -25,6 +27,7 @@ pub mod plane;
 pub mod read;
 pub mod recording;
 pub mod resample;
+pub mod scan;
 pub mod source;
 pub mod stream;
 
@@ -36,6 +39,7 @@ pub use read::{
     ReadReport, SchemaInfo, SummaryInfo,
 };
 pub use recording::{read_csv_stream, stream_csv, Dims, RecordingInfo, RecordingOptions, Sample};
+pub use scan::{scan_log, LogSample, LogScan, StreamEnd};
 pub use source::{candidates, Candidate, SourceKind};
 pub use stream::{
     read_stream, read_stream_with_progress, Gap, Segment, StreamOptions, TimeBase, Units,

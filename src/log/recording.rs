@@ -181,6 +181,7 @@ pub fn stream_csv(
         }
         Ok(())
     })?;
+    resampler.finish(&mut |g| diff.push(g, &mut sink));
     diff.finish(&mut sink);
     if let Some(e) = failure {
         return Err(e);
@@ -244,6 +245,30 @@ fn warnings(
         }
     }
     w
+}
+
+/// The time of the first data row of the CSV recording at `path`, ns (the
+/// stream's time 0), reading no further than that row.
+///
+/// # Errors
+/// [`LogError::Csv`] for a bad header or first row (an empty file is
+/// `Ok(None)`: the full read reports it).
+pub fn first_row_ns(path: &Path, csv: &CsvOptions) -> Result<Option<i64>, LogError> {
+    enum Stop {
+        Csv(super::csv::CsvError),
+        First(i64),
+    }
+    impl From<super::csv::CsvError> for Stop {
+        fn from(e: super::csv::CsvError) -> Self {
+            Self::Csv(e)
+        }
+    }
+    match for_each_row::<Stop>(path, csv, |r| Err(Stop::First(r.t_ns))) {
+        Err(Stop::First(t)) => Ok(Some(t)),
+        Err(Stop::Csv(e)) if matches!(e.problem, super::csv::CsvProblem::Empty) => Ok(None),
+        Err(Stop::Csv(e)) => Err(e.into()),
+        Ok(s) => Ok(Some(s.first_ns)),
+    }
 }
 
 /// Reads a CSV recording whole into a [`VelocityStream`] (planar), for

@@ -135,7 +135,8 @@ pub struct GridPoint<const N: usize> {
 
 /// The streaming form of [`split_at_gaps`], [`grid`] and [`interpolate`]:
 /// samples in, grid points out as soon as they are known, with the same
-/// values bit for bit and memory that does not grow with the length.
+/// values bit for bit and memory that does not grow with the length. Call
+/// [`StreamResampler::finish`] after the last sample.
 #[derive(Debug, Clone)]
 pub struct StreamResampler<const N: usize> {
     rate_hz: f64,
@@ -161,7 +162,8 @@ impl<const N: usize> StreamResampler<N> {
     }
 
     /// The next sample, at a time after the previous one's; calls `out`
-    /// for every grid point up to it. Returns the gap `(last before, this)`
+    /// for every grid point before it (the point at its own time comes with
+    /// the next sample or [`Self::finish`]). Returns the gap `(last before, this)`
     /// in ns when this sample starts a new segment.
     pub fn push(
         &mut self,
@@ -171,21 +173,21 @@ impl<const N: usize> StreamResampler<N> {
     ) -> Option<(i64, i64)> {
         let mut gap = None;
         match self.prev {
+            // A grid point at a sample's own time waits for the next sample,
+            // as the batch form interpolates it from that sample (weight 0):
+            // the same bits, signed zeros and NaN neighbours included.
             Some((pt, pv)) if t_ns - pt <= self.max_gap_ns => loop {
                 let g = grid_point(self.start_ns, self.k, self.rate_hz);
-                if g > t_ns {
+                if g >= t_ns {
                     break;
                 }
-                let value = if g == t_ns {
-                    value
-                } else {
-                    let w = (g - pt) as f64 / (t_ns - pt) as f64;
-                    std::array::from_fn(|i| pv[i] + w * (value[i] - pv[i]))
-                };
+                let w = (g - pt) as f64 / (t_ns - pt) as f64;
+                let value = std::array::from_fn(|i| pv[i] + w * (value[i] - pv[i]));
                 self.emit(g, value, out);
             },
             prev => {
                 if let Some((pt, _)) = prev {
+                    self.end_segment(out);
                     self.segment += 1;
                     gap = Some((pt, t_ns));
                 }
@@ -196,6 +198,22 @@ impl<const N: usize> StreamResampler<N> {
         }
         self.prev = Some((t_ns, value));
         gap
+    }
+
+    /// Ends the stream: the grid point at the last sample's time, if the
+    /// grid has one there. Call it once after the last [`Self::push`].
+    pub fn finish(&mut self, out: &mut impl FnMut(GridPoint<N>)) {
+        self.end_segment(out);
+    }
+
+    /// The grid point at the current segment's last sample, which the
+    /// batch form takes as that sample's value.
+    fn end_segment(&mut self, out: &mut impl FnMut(GridPoint<N>)) {
+        if let Some((pt, pv)) = self.prev {
+            if self.k > 0 && grid_point(self.start_ns, self.k, self.rate_hz) == pt {
+                self.emit(pt, pv, out);
+            }
+        }
     }
 
     fn emit(&mut self, t_ns: i64, value: [f64; N], out: &mut impl FnMut(GridPoint<N>)) {

@@ -4,8 +4,8 @@
 //! cross-validation ([`score`], [`cv`]).
 //!
 //! [`walk`] is the one pipeline every consumer uses: the stream at the
-//! model rate ([`crate::log::stream_csv`] for CSV, streamed;
-//! [`crate::log::read_stream`] for MCAP), the reference direction
+//! model rate, streamed ([`crate::log::stream_csv`] for CSV,
+//! [`crate::log::scan_log`] for MCAP), the reference direction
 //! ([`crate::replay::References`]: the scene's task progress or explicit
 //! paths, else the heading; in 3-D the 3-D heading and
 //! [`intent_core::decompose::decompose_spatial`]), and the labels
@@ -305,7 +305,8 @@ where
 /// # Errors
 /// Reading errors (a bad CSV row names its line and column), a scene
 /// labeller or scene reference without a scene or without positions,
-/// `--dims 3` with a scene or an MCAP log, and the closures' own errors.
+/// `--dims 3` with a scene or the scene labeller, and the closures' own
+/// errors.
 pub fn walk<T>(
     input: &Input,
     o: &WalkOptions,
@@ -422,10 +423,11 @@ fn walk_mcap<T>(
     first: impl FnMut(&Walked) -> Result<T, RecordingError>,
     then: impl FnMut(Labelled<T>) -> Result<(), RecordingError>,
 ) -> Result<WalkInfo, RecordingError> {
-    if o.recording.dims == Dims::Three {
+    let name = input.path.display();
+    let three = o.recording.dims == Dims::Three;
+    if three && (input.scene.is_some() || matches!(input.labels, LabelSource::Scene(_))) {
         return Err(RecordingError::Invalid(format!(
-            "{}: --dims 3 reads CSV recordings; MCAP streams are mapped to a plane (--plane)",
-            input.path.display()
+            "{name}: --dims 3 scores against the 3-D heading; scenes are planar (leave out --scene and --label-from-scene)"
         )));
     }
     let options = StreamOptions {
@@ -434,45 +436,47 @@ fn walk_mcap<T>(
         max_gap_s: o.recording.max_gap_s,
         scale: o.mcap_scale,
         plane: o.recording.plane,
+        dims: o.recording.dims,
     };
-    let stream = log::read_stream(&input.path, &options)?;
-    if matches!(input.labels, LabelSource::Log) && !stream.has_labels() {
+    let scan = log::scan_log(&input.path, &options, &mut |_, _| {})?;
+    if matches!(input.labels, LabelSource::Log) && !scan.has_labels {
         return Err(RecordingError::Invalid(format!(
-            "{}: no labels (the log has no intent.Label channel): give --labels FILE or --label-from-scene",
-            input.path.display()
+            "{name}: no labels (the log has no intent.Label channel): give --labels FILE or --label-from-scene"
         )));
     }
-    let scene = replay::scene_for_log(&input.path, &stream.report, input.scene.clone())?;
+    // A 3-D walk has no scene: the reference is the 3-D heading.
+    let scene = match three {
+        true => None,
+        false => replay::scene_for_log(&input.path, &scan.report, input.scene.clone())?,
+    };
     let scene = scene.map(|s| s.0);
-    let has_positions = stream.segments.iter().all(|s| s.position.is_some());
-    let mut w = walker(input, o, scene.as_ref(), has_positions, false, first, then)?;
-    for (si, seg) in stream.segments.iter().enumerate() {
-        for (k, v) in seg.velocity.iter().enumerate() {
-            w.sample(Raw {
-                t_ns: log::resample::grid_point(seg.start_ns, k as u64, stream.rate_hz),
-                segment: si,
-                position: seg
-                    .position
-                    .as_ref()
-                    .and_then(|p| p.get(k))
-                    .map(|p| [p[0], p[1], 0.0]),
-                velocity: [v[0], v[1], 0.0],
-                log_label: seg
-                    .labels
-                    .as_ref()
-                    .and_then(|l| l.get(k).copied().flatten()),
-            });
-        }
-    }
-    let reference = w.refs.mode();
+    let has_positions = scan.has_positions();
+    let mut w = walker(input, o, scene.as_ref(), has_positions, three, first, then)?;
+    let end = scan.for_each(&mut |_, _| {}, |s| {
+        w.sample(Raw {
+            t_ns: s.t_ns,
+            segment: s.segment,
+            position: s.position,
+            velocity: s.velocity,
+            log_label: s.label,
+        });
+        Ok(())
+    })?;
+    let reference = if three {
+        ReferenceMode::Heading
+    } else {
+        w.refs.mode()
+    };
     let samples = w.finish()?;
+    let mut warnings = scan.warnings;
+    warnings.extend(end.warnings);
     Ok(WalkInfo {
         samples,
-        rows: stream.messages_used,
+        rows: scan.messages_used,
         reference,
-        projection: stream.projection,
-        rate_hz: stream.rate_hz,
-        warnings: stream.warnings,
+        projection: scan.projection,
+        rate_hz: scan.rate_hz,
+        warnings,
     })
 }
 

@@ -93,7 +93,7 @@ fn pct(part: f64, whole: f64) -> f64 {
 /// The summary object with exactly the documented keys.
 fn summary_json(
     args: &Args,
-    stream: &log::VelocityStream,
+    stream: &Read,
     report: &ReplayReport,
     classes: &[String],
     warnings: &[String],
@@ -113,8 +113,8 @@ fn summary_json(
     };
     json!({
         "file": args.log.display().to_string(),
-        "topic": stream.source.topic,
-        "messages_read": stream.report.messages,
+        "topic": stream.topic,
+        "messages_read": stream.messages_read,
         "samples": report.samples,
         "duration_s": report.samples as f64 / stream.rate_hz,
         "time_per_class_s": per_class,
@@ -122,14 +122,14 @@ fn summary_json(
         "accuracy": accuracy,
         "confusion": confusion,
         "warnings": warnings,
-        "truncated": stream.report.truncated(),
+        "truncated": stream.truncated,
         "force_rate_hz": report.force_rate_hz,
     })
 }
 
 fn print_text(
     args: &Args,
-    stream: &log::VelocityStream,
+    stream: &Read,
     report: &ReplayReport,
     classes: &[String],
     model_name: &str,
@@ -141,10 +141,10 @@ fn print_text(
     say!(
         o,
         "topic:      {} ({}, {} messages used of {} read)",
-        stream.source.topic,
-        stream.source.kind.name(),
+        stream.topic,
+        stream.kind.name(),
         stream.messages_used,
-        stream.report.messages
+        stream.messages_read
     );
     say!(
         o,
@@ -299,44 +299,110 @@ const REPLAY_LABEL: record::ChannelSpec = record::ChannelSpec {
     ..record::LABEL
 };
 
-/// Writes one replayed sample into the annotated copy.
+/// Writes one replayed sample, with its label, into the annotated copy.
 fn annotate(
     w: &mut AnnotatedWriter,
     c: Channels,
-    step: &replay::Step<'_>,
+    r: &Replayed,
+    label: Option<u8>,
 ) -> Result<(), log::LogError> {
-    let mut posterior = [0.0; CLASSES];
-    let mut ll = [f64::NEG_INFINITY; CLASSES];
-    for (d, s) in posterior.iter_mut().zip(step.posteriors) {
-        *d = *s;
-    }
-    for (d, s) in ll.iter_mut().zip(step.log_likelihoods) {
-        *d = *s;
-    }
-    let t_log = u64::try_from(step.t_ns).unwrap_or(0);
-    let message = record::recogniser_message(step.t_s, step.decision, &posterior, &ll);
+    let t_log = u64::try_from(r.t_ns).unwrap_or(0);
+    let message = record::recogniser_message(r.t_s, r.decision, &r.posteriors, &r.log_likelihoods);
     w.write(c.recogniser, t_log, &message)?;
     w.write(
         c.force,
         t_log,
-        &record::force_message(step.t_s, [step.force.x, step.force.y]),
+        &record::force_message(r.t_s, [r.force.x, r.force.y]),
     )?;
-    if let (Some(ch), Some(l)) = (c.label, step.label) {
-        w.write(ch, t_log, &record::label_message(step.t_s, l))?;
+    if let (Some(ch), Some(l)) = (c.label, label) {
+        w.write(ch, t_log, &record::label_message(r.t_s, l))?;
     }
     if let Some(ch) = c.state {
-        let p = step.position.unwrap_or_default();
-        let v = step.velocity;
+        let p = r.position.unwrap_or_default();
+        let v = r.velocity;
         w.write(
             ch,
             t_log,
-            &record::device_state_message(step.t_s, [p.x, p.y], [v.x, v.y]),
+            &record::device_state_message(r.t_s, [p.x, p.y], [v.x, v.y]),
         )?;
     }
     Ok(())
 }
 
-/// Runs `intent replay`.
+/// What the summary says about the input, from the scan of a log or the
+/// read of a CSV recording.
+struct Read {
+    topic: String,
+    kind: log::SourceKind,
+    messages_used: u64,
+    messages_read: u64,
+    rate_hz: f64,
+    time_base: log::TimeBase,
+    truncated: bool,
+}
+
+/// A replayed sample on its way to the labels, the timeline and the
+/// annotated copy (the scene labeller hands samples on up to `t_rest` late).
+#[derive(Clone, Copy)]
+struct Replayed {
+    t_ns: i64,
+    t_s: f64,
+    segment_start: bool,
+    decision: Option<usize>,
+    posteriors: [f64; CLASSES],
+    log_likelihoods: [f64; CLASSES],
+    force: intent::core::Vec2,
+    position: Option<intent::core::Vec2>,
+    velocity: intent::core::Vec2,
+}
+
+impl Replayed {
+    fn of(step: &replay::Step<'_>) -> Self {
+        let mut posteriors = [0.0; CLASSES];
+        let mut log_likelihoods = [f64::NEG_INFINITY; CLASSES];
+        for (d, s) in posteriors.iter_mut().zip(step.posteriors) {
+            *d = *s;
+        }
+        for (d, s) in log_likelihoods.iter_mut().zip(step.log_likelihoods) {
+            *d = *s;
+        }
+        Self {
+            t_ns: step.t_ns,
+            t_s: step.t_s,
+            segment_start: step.segment_start,
+            decision: step.decision,
+            posteriors,
+            log_likelihoods,
+            force: step.force,
+            position: step.position,
+            velocity: step.velocity,
+        }
+    }
+}
+
+/// The report of an annotated log made from a CSV recording (nothing is
+/// copied into it, so nothing is read).
+fn csv_report(path: &Path) -> log::ReadReport {
+    log::ReadReport {
+        path: path.to_path_buf(),
+        file_len: std::fs::metadata(path).map_or(0, |m| m.len()),
+        profile: String::new(),
+        library: "csv".into(),
+        schemas: Default::default(),
+        channels: Default::default(),
+        messages: 0,
+        chunks: 0,
+        compressions: Default::default(),
+        attachments: 0,
+        metadata: 0,
+        log_time_range: None,
+        faults: Vec::new(),
+    }
+}
+
+/// Runs `intent replay`: the log is streamed (a scan, then the samples one
+/// at a time through the recogniser, the arbiter, the labels and the
+/// annotated copy), so memory does not grow with its length.
 pub fn run(args: &Args) -> Result<Outcome> {
     let mut inputs = vec![("the log", args.log.as_path())];
     if let Some(p) = &args.scene {
@@ -350,6 +416,9 @@ pub fn run(args: &Args) -> Result<Outcome> {
         .filter_map(|(flag, p)| p.as_deref().map(|p| (flag, p)))
         .collect();
     common::refuse_overwriting(&outputs, &inputs)?;
+    if args.recording.dims == 3 {
+        bail!("--dims 3 is for train and eval: replay's forces act in the working plane (choose it with --plane)");
+    }
     let (model, model_name) = common::load_model(args.model.as_deref())?;
     let file_scene = args
         .scene
@@ -366,65 +435,66 @@ pub fn run(args: &Args) -> Result<Outcome> {
     // Created first so an output that is the input is refused at once; an
     // error below drops it, which removes its temporary file.
     let mut writer = match &args.out {
-        Some(out) if !csv => Some(AnnotatedWriter::create(&args.log, out)?),
-        _ => None,
+        Some(out) if csv => Some(AnnotatedWriter::create_new(out, csv_report(&args.log))?),
+        Some(out) => Some(AnnotatedWriter::create(&args.log, out)?),
+        None => None,
     };
     let rate = model.recognizer.sample_rate_hz;
-    let stream = if csv {
-        log::read_csv_stream(&args.log, &args.recording.options(rate)?)
+    let recording = args.recording.options(rate)?;
+    let len = std::fs::metadata(&args.log).map(|m| m.len()).unwrap_or(0);
+    let scan = if csv {
+        None
     } else {
         let options = StreamOptions {
             topic: args.topic.clone(),
             rate_hz: rate,
             max_gap_s: args.recording.max_gap,
             scale: args.recording.mcap_scale()?,
-            plane: args.recording.options(rate)?.plane,
+            plane: recording.plane,
+            dims: log::Dims::Two,
         };
-        let len = std::fs::metadata(&args.log).map(|m| m.len()).unwrap_or(0);
         let bar = common::byte_bar(len, "reading");
-        let s = log::read_stream_with_progress(&args.log, &options, &mut |done, total| {
+        let s = log::scan_log(&args.log, &options, &mut |done, total| {
             bar.set_length(total);
             bar.set_position(done);
         });
         bar.finish_and_clear();
-        s
-    };
-    let mut stream = match stream {
-        Ok(s) => s,
-        Err(e) => {
-            report_faults_of_unusable(&args.log, &e);
-            return Err(e.into());
+        match s {
+            Ok(s) => Some(s),
+            Err(e) => {
+                report_faults_of_unusable(&args.log, &e);
+                return Err(e.into());
+            }
         }
     };
-    if let (Some(out), true) = (&args.out, csv) {
-        writer = Some(AnnotatedWriter::create_new(out, stream.report.clone())?);
-    }
-    let mut warnings = stream.warnings.clone();
+    let mut warnings = scan.as_ref().map_or_else(Vec::new, |s| s.warnings.clone());
+    // The second pass's warnings (gaps) follow the scan's, as in the log's summary.
+    let scan_warnings = warnings.len();
 
-    let scene = if csv {
-        file_scene.map(|scene| {
+    let scene = match &scan {
+        None => file_scene.map(|scene| {
             let replay_scene = replay::ReplayScene {
                 scene,
                 task: None,
                 servo: None,
             };
             (replay_scene, SceneSource::File)
-        })
-    } else {
-        replay::scene_for_log(&args.log, &stream.report, file_scene)?
+        }),
+        Some(s) => replay::scene_for_log(&args.log, &s.report, file_scene)?,
     };
+    let has_positions = scan.as_ref().is_none_or(|s| s.has_positions());
     let label_source = args.labels.source(&args.log, &model.classes)?;
-    intent::labels::label_stream(
-        &mut stream,
+    let mut labeller = intent::labels::StreamLabeller::new(
         &label_source,
         scene.as_ref().map(|s| &s.0.scene),
+        has_positions,
     )
     .map_err(|e| anyhow::anyhow!("{}: {e}", args.log.display()))?;
+    let has_labels = labeller.has_labels(scan.as_ref().is_some_and(|s| s.has_labels));
     let write_labels = matches!(
         label_source,
         LabelSource::Intervals(_) | LabelSource::Scene(_)
     );
-    let has_positions = stream.segments.iter().all(|s| s.position.is_some());
     let (mode, scene_note) = match (args.reference, &scene) {
         (Some(ReferenceArg::Scene), None) => {
             bail!(
@@ -451,7 +521,7 @@ pub fn run(args: &Args) -> Result<Outcome> {
     if mode == ReferenceMode::Scene && !has_positions {
         warnings.push(format!(
             "topic {} carries velocities only: the scene reference needs positions, the heading is used",
-            stream.source.topic
+            scan.as_ref().map_or("", |s| s.source.topic.as_str())
         ));
     }
     let replay_options = ReplayOptions {
@@ -473,23 +543,108 @@ pub fn run(args: &Args) -> Result<Outcome> {
         }),
         None => None,
     };
-    let bar = common::bar(stream.samples() as u64, "replaying");
     let system = System::from_model(&model, scene.as_ref().map(|s| &s.0.scene))?;
-    let report = model.with_views(|rm| {
-        replay::replay(
-            &stream,
+    let origin_ns = match &scan {
+        Some(s) => s.origin_ns,
+        None => log::recording::first_row_ns(&args.log, &recording.csv)?.unwrap_or(0),
+    };
+    let mut timeline = replay::Timeline::new(model.classes.len(), rate, has_labels);
+    let bar = common::byte_bar(len, "replaying");
+    let (report, read) = model.with_views(|rm| -> Result<(ReplayReport, Read)> {
+        let mut replayer = replay::Replayer::new(
             rm,
             &system,
             scene.as_ref().map(|s| &s.0),
             &replay_options,
-            |step| {
-                if let (Some(w), Some(c)) = (writer.as_mut(), channels) {
-                    annotate(w, c, step)?;
+            rate,
+            origin_ns,
+            has_positions,
+        )?;
+        let mut failed: Option<log::LogError> = None;
+        let mut out = |r: Replayed, label: Option<u8>| {
+            if r.segment_start {
+                timeline.segment_start();
+            }
+            timeline.push(r.t_ns, r.decision, label);
+            if let (Some(w), Some(c), None) = (writer.as_mut(), channels, &failed) {
+                if let Err(e) = annotate(w, c, &r, label) {
+                    failed = Some(e);
                 }
-                bar.inc(1);
-                Ok(())
-            },
-        )
+            }
+        };
+        let mut feed = |s: replay::ReplaySample, log_label: Option<u8>| {
+            let step = replayer.push(&s);
+            let r = Replayed::of(&step);
+            labeller.push(
+                r.segment_start,
+                r.t_ns - origin_ns,
+                r.position,
+                r.velocity,
+                log_label,
+                r,
+                &mut out,
+            );
+        };
+        let v2 = |v: [f64; 3]| intent::core::Vec2::new(v[0], v[1]);
+        let read = match &scan {
+            Some(scan) => {
+                let end = scan.for_each(
+                    &mut |done, total| {
+                        bar.set_length(total);
+                        bar.set_position(done);
+                    },
+                    |s| {
+                        let sample = replay::ReplaySample {
+                            segment: s.segment,
+                            t_ns: s.t_ns,
+                            velocity: v2(s.velocity),
+                            position: s.position.map(v2),
+                            label: None,
+                        };
+                        feed(sample, s.label);
+                        Ok(())
+                    },
+                )?;
+                warnings.splice(scan_warnings..scan_warnings, end.warnings);
+                Read {
+                    topic: scan.source.topic.clone(),
+                    kind: scan.source.kind,
+                    messages_used: scan.messages_used,
+                    messages_read: scan.report.messages,
+                    rate_hz: scan.rate_hz,
+                    time_base: scan.time_base,
+                    truncated: scan.report.truncated(),
+                }
+            }
+            None => {
+                let info = log::stream_csv(&args.log, &recording, |s| {
+                    let sample = replay::ReplaySample {
+                        segment: s.segment,
+                        t_ns: s.t_ns,
+                        velocity: v2(s.velocity),
+                        position: Some(v2(s.position)),
+                        label: None,
+                    };
+                    feed(sample, None);
+                    Ok(())
+                })?;
+                warnings.extend(info.warnings.iter().cloned());
+                Read {
+                    topic: args.log.display().to_string(),
+                    kind: log::SourceKind::Csv,
+                    messages_used: info.csv.rows,
+                    messages_read: info.csv.rows,
+                    rate_hz: info.rate_hz,
+                    time_base: log::TimeBase::LogTime,
+                    truncated: false,
+                }
+            }
+        };
+        labeller.finish(&mut out);
+        if let Some(e) = failed {
+            return Err(e.into());
+        }
+        Ok((replayer.finish(timeline.summary()), read))
     })??;
     bar.finish_and_clear();
     if let Some(note) = &report.servo_note {
@@ -507,7 +662,7 @@ pub fn run(args: &Args) -> Result<Outcome> {
 
     let mut o = print_text(
         args,
-        &stream,
+        &read,
         &report,
         &model.classes,
         &model_name,
@@ -525,7 +680,7 @@ pub fn run(args: &Args) -> Result<Outcome> {
     }
     common::emit(&o)?;
     if let Some(path) = &args.json {
-        let value = summary_json(args, &stream, &report, &model.classes, &warnings);
+        let value = summary_json(args, &read, &report, &model.classes, &warnings);
         common::write_atomic(path, &(serde_json::to_string_pretty(&value)? + "\n"))?;
     }
     for w in &warnings {
