@@ -749,3 +749,130 @@ fn three_d_recordings_score_against_the_3d_heading() {
     let e = evaluate_model(&model, &[input], &[], &o, 0).unwrap();
     assert_eq!(e.pooled.labelled, 300);
 }
+
+/// The CSV reader's own decimal parsing gives `str::parse`'s value bit for
+/// bit: plain decimals of every length and sign, with signed zeros, and
+/// the forms it leaves to `str::parse` (exponents, many digits).
+#[test]
+fn csv_numbers_are_read_as_str_parse_reads_them() {
+    use rand::{Rng, SeedableRng};
+    let mut rng = rand::rngs::StdRng::seed_from_u64(17);
+    let mut fields: Vec<String> = [
+        "-0.000000",
+        "0",
+        "-0",
+        "+1.5",
+        ".5",
+        "1.",
+        "9007199254740993",
+        "123456789.123456789",
+        "1e-3",
+        "-2.5E2",
+        "0.30000000000000004",
+        "00000000000000000000001.25",
+    ]
+    .iter()
+    .map(|s| s.to_string())
+    .collect();
+    for _ in 0..20_000 {
+        let digits = rng.random_range(1..=20);
+        let point = rng.random_range(0..=digits);
+        let mut f: String = (0..digits)
+            .map(|_| char::from(b'0' + rng.random_range(0..10u8)))
+            .collect();
+        f.insert(point, '.');
+        if rng.random_bool(0.5) {
+            f.insert(0, '-');
+        }
+        // Keep the coordinates below the 10 m bound by scaling in the test.
+        fields.push(f);
+    }
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("numbers.csv");
+    let rows: String = fields
+        .iter()
+        .enumerate()
+        .map(|(i, f)| format!("{i},{f},0\n"))
+        .collect();
+    std::fs::write(&path, format!("t,x,y\n{rows}")).unwrap();
+    let opts = log::csv::CsvOptions {
+        length: log::csv::LengthUnit::Px(1e-30),
+        ..Default::default()
+    };
+    let mut got = Vec::new();
+    log::csv::for_each_row::<log::LogError>(&path, &opts, |r| {
+        got.push(r.p[0]);
+        Ok(())
+    })
+    .unwrap();
+    for (f, v) in fields.iter().zip(&got) {
+        let want = f.parse::<f64>().unwrap() * 1e-30;
+        assert_eq!(v.to_bits(), want.to_bits(), "{f}");
+    }
+    assert_eq!(got.len(), fields.len());
+}
+
+/// `--dims 3` on a ROS 2 PoseStamped bag: the 3-D positions as they are,
+/// so a straight 3-D motion is all along the 3-D heading (v_o = 0) and
+/// scores, from the library and from `intent eval`; `intent replay`
+/// refuses it (its forces are planar).
+#[test]
+fn three_d_ros2_poses_score_against_the_3d_heading() {
+    #[path = "pose_fixture.rs"]
+    #[allow(dead_code)]
+    mod pose_fixture;
+    let dir = tempfile::tempdir().unwrap();
+    let bag = dir.path().join("line.mcap");
+    let v = [0.02, 0.01, 0.03];
+    pose_fixture::write_poses(&bag, 3000, |i| {
+        let t = i as f64 * 1e-3;
+        (1_000_000_000 + i * 1_000_000, v.map(|c| c * t))
+    });
+    let intervals = dir.path().join("l.csv");
+    std::fs::write(&intervals, "0,3,following\n").unwrap();
+    let classes: Vec<String> = CLASS_NAMES.iter().map(|c| c.to_string()).collect();
+    let input = Input {
+        path: bag.clone(),
+        labels: LabelSource::Intervals(
+            intent::labels::Intervals::load(&intervals, &classes).unwrap(),
+        ),
+        scene: None,
+    };
+    let o = WalkOptions {
+        recording: RecordingOptions {
+            dims: log::Dims::Three,
+            ..RecordingOptions::default()
+        },
+        ..WalkOptions::default()
+    };
+    let speed = v.iter().map(|c| c * c).sum::<f64>().sqrt();
+    let mut fed = Vec::new();
+    let info = intent::recordings::walk(
+        &input,
+        &o,
+        |w| Ok(w.velocity),
+        |l| {
+            fed.push(l.item);
+            Ok(())
+        },
+    )
+    .unwrap();
+    assert_eq!(info.projection, None);
+    assert_eq!(fed.len(), 300);
+    for v in &fed[1..] {
+        assert!((v.x - speed).abs() < 1e-9 && v.y.abs() < 1e-9, "{v:?}");
+    }
+    let model = builtin::builtin_model().unwrap();
+    let e = evaluate_model(&model, &[input], &[], &o, 0).unwrap();
+    assert_eq!(e.pooled.labelled, 300);
+    let p = |p: &Path| p.to_str().unwrap().to_string();
+    let eval = super::cli::intent(&["eval", &p(&bag), "--dims", "3", "--labels", &p(&intervals)]);
+    assert!(
+        matches!(eval.status.code(), Some(0 | 3)),
+        "{}",
+        String::from_utf8_lossy(&eval.stderr)
+    );
+    let replay = super::cli::intent(&["replay", &p(&bag), "--dims", "3"]);
+    assert_eq!(replay.status.code(), Some(1));
+    assert!(String::from_utf8_lossy(&replay.stderr).contains("--dims 3 is for train and eval"));
+}

@@ -498,3 +498,92 @@ fn cap_per_class_spreads_evenly() {
     assert_eq!(starts, vec![0, 2, 5, 7, 100]); // floor(j·10/4) = 0, 2, 5, 7
     assert_eq!(builtin::cap_per_class(all.clone(), None).len(), 11);
 }
+
+#[path = "pose_fixture.rs"]
+mod pose_fixture;
+
+/// Runs the `intent` binary with `args` under `/usr/bin/time -v`; its exit
+/// code, its stderr and its peak resident memory in bytes.
+fn peak_rss_of_intent(args: &[&str]) -> (Option<i32>, String, u64) {
+    let o = std::process::Command::new("/usr/bin/time")
+        .arg("-v")
+        .arg(env!("CARGO_BIN_EXE_intent"))
+        .args(args)
+        .output()
+        .expect("/usr/bin/time (GNU time) runs the intent binary");
+    let stderr = String::from_utf8_lossy(&o.stderr).into_owned();
+    let kb: u64 = stderr
+        .lines()
+        .find_map(|l| l.trim().strip_prefix("Maximum resident set size (kbytes):"))
+        .and_then(|v| v.trim().parse().ok())
+        .unwrap_or_else(|| panic!("no peak memory in the output of time -v: {stderr}"));
+    (o.status.code(), stderr, kb * 1024)
+}
+
+/// `intent replay` (with an annotated copy) and `intent eval` of ROS 2
+/// PoseStamped bags at 1 kHz of 5 min, 20 min, 1 h and 10 h (the lengths
+/// in minutes from `INTENT_RSS_MINUTES`, comma-separated): the peak
+/// resident memory of each run stays below 100 MB, whatever the length.
+/// Slow (the 10 h bag is 36 M messages, about 2 GB, and its annotated copy
+/// as much again) and disk-hungry, so not in the default suite:
+/// `cargo test --release --test tests -- --ignored long_bags --nocapture`.
+#[test]
+#[ignore]
+fn long_bags_are_replayed_and_evaluated_in_bounded_memory() {
+    /// The bound on the peak resident memory, bytes.
+    const PEAK_LIMIT: u64 = 100 * 1024 * 1024;
+    let minutes: Vec<u64> = std::env::var("INTENT_RSS_MINUTES")
+        .unwrap_or_else(|_| "5,20,60,600".into())
+        .split(',')
+        .map(|m| m.trim().parse().expect("minutes"))
+        .collect();
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    let p = |p: &std::path::Path| p.to_str().unwrap().to_string();
+    for m in minutes {
+        let (bag, out, json) = (d.join("bag.mcap"), d.join("out.mcap"), d.join("s.json"));
+        let labels = d.join("labels.csv");
+        let started = std::time::Instant::now();
+        pose_fixture::write_pose_bag(&bag, m * 60_000, 0.0);
+        std::fs::write(&labels, format!("0,{},following\n", m * 60 + 1)).unwrap();
+        let written = started.elapsed().as_secs_f64();
+        let started = std::time::Instant::now();
+        let (code, stderr, replay_peak) =
+            peak_rss_of_intent(&["replay", &p(&bag), "--out", &p(&out), "--json", &p(&json)]);
+        let replay_s = started.elapsed().as_secs_f64();
+        assert!(matches!(code, Some(0 | 3)), "{stderr}");
+        let summary: serde_json::Value =
+            serde_json::from_str(&std::fs::read_to_string(&json).unwrap()).unwrap();
+        let samples = summary["samples"].as_u64().unwrap();
+        assert!(samples.abs_diff(m * 6000) <= 1, "{summary}");
+        let out_len = std::fs::metadata(&out).unwrap().len();
+        std::fs::remove_file(&out).unwrap();
+        let started = std::time::Instant::now();
+        let (code, stderr, eval_peak) = peak_rss_of_intent(&[
+            "eval",
+            &p(&bag),
+            "--labels",
+            &p(&labels),
+            "--json",
+            &p(&json),
+        ]);
+        let eval_s = started.elapsed().as_secs_f64();
+        assert!(matches!(code, Some(0 | 3)), "{stderr}");
+        println!(
+            "{m} min at 1 kHz ({} MB bag, written in {written:.1} s): replay --out ({} MB) {replay_s:.1} s, peak RSS {:.1} MB; eval {eval_s:.1} s, peak RSS {:.1} MB",
+            std::fs::metadata(&bag).unwrap().len() / 1_000_000,
+            out_len / 1_000_000,
+            replay_peak as f64 / 1048576.0,
+            eval_peak as f64 / 1048576.0
+        );
+        std::fs::remove_file(&bag).unwrap();
+        assert!(
+            replay_peak < PEAK_LIMIT,
+            "replay of {m} min: peak {replay_peak} bytes"
+        );
+        assert!(
+            eval_peak < PEAK_LIMIT,
+            "eval of {m} min: peak {eval_peak} bytes"
+        );
+    }
+}

@@ -365,11 +365,46 @@ fn shown(b: &[u8]) -> String {
     String::from_utf8_lossy(&b[..b.len().min(40)]).into_owned()
 }
 
+/// Powers of ten exact in f64.
+const POW10: [f64; 23] = [
+    1e0, 1e1, 1e2, 1e3, 1e4, 1e5, 1e6, 1e7, 1e8, 1e9, 1e10, 1e11, 1e12, 1e13, 1e14, 1e15, 1e16,
+    1e17, 1e18, 1e19, 1e20, 1e21, 1e22,
+];
+
+/// A plain decimal (`-12.345`: sign, digits, point, digits) whose digits
+/// fit in 2^53, with at most 22 after the point: the digits as an integer
+/// over a power of ten, both exact in f64, so one correctly rounded
+/// division gives the value `str::parse` gives (the same fast path it
+/// takes). `None` for anything else, which `str::parse` then reads.
+fn plain_decimal(f: &[u8]) -> Option<f64> {
+    let (negative, digits) = match f.split_first()? {
+        (b'-', rest) => (true, rest),
+        (b'+', rest) => (false, rest),
+        _ => (false, f),
+    };
+    let (mut m, mut n, mut frac, mut point) = (0u64, 0usize, 0usize, false);
+    for &c in digits {
+        match c {
+            b'0'..=b'9' if n < 19 => {
+                m = m * 10 + u64::from(c - b'0');
+                n += 1;
+                frac += usize::from(point);
+            }
+            b'.' if !point => point = true,
+            _ => return None,
+        }
+    }
+    if n == 0 || m > 1 << 53 || frac >= POW10.len() {
+        return None;
+    }
+    let v = m as f64 / POW10[frac];
+    Some(if negative { -v } else { v })
+}
+
 fn number(field: &[u8]) -> Result<f64, CsvProblem> {
     let f = trim(field);
-    let v: f64 = std::str::from_utf8(f)
-        .ok()
-        .and_then(|s| s.parse().ok())
+    let v: f64 = plain_decimal(f)
+        .or_else(|| std::str::from_utf8(f).ok().and_then(|s| s.parse().ok()))
         .ok_or_else(|| CsvProblem::NotANumber { text: shown(f) })?;
     if v.is_finite() {
         Ok(v)
