@@ -818,9 +818,7 @@ fn csv_numbers_are_read_as_str_parse_reads_them() {
 /// refuses it (its forces are planar).
 #[test]
 fn three_d_ros2_poses_score_against_the_3d_heading() {
-    #[path = "pose_fixture.rs"]
-    #[allow(dead_code)]
-    mod pose_fixture;
+    use super::replay::pose_fixture;
     let dir = tempfile::tempdir().unwrap();
     let bag = dir.path().join("line.mcap");
     let v = [0.02, 0.01, 0.03];

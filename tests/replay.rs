@@ -500,7 +500,8 @@ fn cap_per_class_spreads_evenly() {
 }
 
 #[path = "pose_fixture.rs"]
-mod pose_fixture;
+#[allow(dead_code)]
+pub(super) mod pose_fixture;
 
 /// Runs the `intent` binary with `args` under `/usr/bin/time -v`; its exit
 /// code, its stderr and its peak resident memory in bytes.
