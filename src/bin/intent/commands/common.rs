@@ -176,7 +176,7 @@ pub struct RecordingArgs {
     #[arg(long, value_enum, default_value_t = PlaneArg::Xy)]
     pub plane: PlaneArg,
     /// 2: map to the working plane; 3: score the 3-D velocity against the
-    /// 3-D heading (CSV only; no scene).
+    /// 3-D heading (CSV and ROS 2 poses; train and eval only; no scene).
     #[arg(long, value_name = "2|3", default_value_t = 2,
           value_parser = clap::value_parser!(u8).range(2..=3))]
     pub dims: u8,
