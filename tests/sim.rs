@@ -981,3 +981,249 @@ fn zero_force_assistance_gives_the_unassisted_trajectory_bit_for_bit() {
         assert_eq!(free.metrics, observed.metrics);
     }
 }
+
+mod other_motion {
+    //! Motions that are none of the four: labels, kinematics, determinism,
+    //! and the task's trials left as they were.
+
+    use intent::core::geometry::{Vec2, Vector};
+    use intent::sim::experiment::{assist_trial_seed, bulk_trial};
+    use intent::sim::operator::Subject;
+    use intent::sim::other_motion::{
+        run_other_trial, OtherKind, OtherPlan, OTHER, OTHER_DURATION_S, REPOSITION_JUMP_M,
+        REPOSITION_JUMP_S, REPOSITION_RADIUS_M, SCRIBBLE_RADIUS_M,
+    };
+    use intent::sim::scene::Scene;
+    use intent::sim::trial::{run_trial, NoAssistance, TrialConfig, TrialResult};
+
+    const DT: f64 = 1e-3;
+    /// The device body's position is single precision: about 1e-8 m here.
+    const DEVICE_ROUNDING_M: f64 = 1e-6;
+
+    fn trial(kind: OtherKind, subject: &Subject, seed: u64) -> (OtherPlan, TrialResult) {
+        let scene = Scene::paper_default();
+        let plan = OtherPlan::draw(kind, &scene, subject, DT, seed).unwrap();
+        let r = run_other_trial(
+            &scene,
+            subject,
+            &plan,
+            &mut NoAssistance,
+            &TrialConfig::default(),
+            seed,
+        )
+        .unwrap();
+        (plan, r)
+    }
+
+    #[test]
+    fn every_step_and_sample_is_labelled_other_for_the_whole_motion() {
+        let subject = &Subject::paper_subjects()[0];
+        for kind in OtherKind::ALL {
+            let (plan, r) = trial(kind, subject, 11);
+            let steps = (OTHER_DURATION_S / DT).round() as usize;
+            assert_eq!(r.trace.steps.len(), steps, "{kind:?}");
+            assert_eq!(r.trace.samples.len(), steps / 10, "{kind:?}");
+            assert!(r.trace.steps.iter().all(|s| usize::from(s.label) == OTHER));
+            assert!(r.trace.samples.iter().all(|s| s.label == OTHER));
+            assert_eq!(OTHER, intent::sim::operator::NUM_CLASSES);
+            // Unassisted: no force, and the stylus starts where the plan does.
+            assert_eq!(r.metrics.rms_assistance_force, 0.0);
+            // The device body stores f32-rounded positions.
+            assert!((r.trace.steps[0].position - plan.start).norm() < DEVICE_ROUNDING_M);
+        }
+    }
+
+    #[test]
+    fn the_same_seed_gives_the_same_motion_and_kinds_differ() {
+        let subject = &Subject::paper_subjects()[1];
+        let (_, a) = trial(OtherKind::Scribble, subject, 5);
+        let (_, b) = trial(OtherKind::Scribble, subject, 5);
+        let (_, c) = trial(OtherKind::Circle, subject, 5);
+        assert_eq!(a.trace.digest(), b.trace.digest());
+        assert_ne!(a.trace.digest(), c.trace.digest());
+    }
+
+    /// Digests of unassisted task trials of the quick experiment of seed 3
+    /// (subjects 1 and 2, assistance trial 0), recorded before the other
+    /// motions existed: the task's operator is unchanged bit for bit.
+    #[test]
+    fn task_trials_are_bit_identical_to_before_the_other_motions() {
+        let golden = ["3c4c761903437a26", "c3af82c3cf8576b0"];
+        let scene = Scene::paper_default();
+        for (k, want) in golden.iter().enumerate() {
+            let subject = &Subject::paper_subjects()[k];
+            let seed = assist_trial_seed(3, k, 0);
+            let r = run_trial(&scene, subject, &mut NoAssistance, &bulk_trial(), seed).unwrap();
+            assert_eq!(&r.trace.digest_hex(), want, "subject {}", k + 1);
+        }
+    }
+
+    /// Power of `x` (sampled every `dt` s) at frequency `f` (Hz): a plain
+    /// DFT bin, independent of the generator.
+    fn power_at(x: &[f64], dt: f64, f: f64) -> f64 {
+        let (mut re, mut im) = (0.0, 0.0);
+        for (i, &v) in x.iter().enumerate() {
+            let phase = std::f64::consts::TAU * f * i as f64 * dt;
+            re += v * phase.cos();
+            im -= v * phase.sin();
+        }
+        re * re + im * im
+    }
+
+    /// The peak must lie within this of the subject's tremor frequency, Hz:
+    /// the resonator's band is about 2 Hz wide (Q = 5) and 6 s of data give
+    /// bins of 0.17 Hz.
+    const TREMOR_PEAK_TOLERANCE_HZ: f64 = 1.0;
+
+    #[test]
+    fn rest_tremor_peaks_at_the_subjects_tremor_frequency_with_sub_millimetre_amplitude() {
+        for subject in Subject::paper_subjects() {
+            let (_, r) = trial(OtherKind::RestTremor, &subject, 3);
+            // The hand's force on the stylus carries the tremor of its
+            // equilibrium point (the stylus itself sees it through the
+            // hand–device low-pass, which moves its peak down by 1–2 Hz);
+            // the wander is slow.
+            // One periodogram is too noisy to locate a 2 Hz wide band: both
+            // axes, smoothed over 1 Hz.
+            let fx: Vec<f64> = r.trace.steps.iter().map(|s| s.operator_force.x).collect();
+            let fy: Vec<f64> = r.trace.steps.iter().map(|s| s.operator_force.y).collect();
+            let power = |f: f64| power_at(&fx, DT, f) + power_at(&fy, DT, f);
+            let smoothed = |f: f64| (-5..=5).map(|j| power(f + 0.1 * j as f64)).sum::<f64>();
+            let grid: Vec<f64> = (40..=180).map(|i| 0.1 * i as f64).collect();
+            let peak = grid
+                .iter()
+                .copied()
+                .max_by(|&a, &b| smoothed(a).total_cmp(&smoothed(b)))
+                .unwrap();
+            assert!(
+                (peak - subject.tremor_frequency).abs() <= TREMOR_PEAK_TOLERANCE_HZ,
+                "{}: peak {peak} Hz, tremor {} Hz",
+                subject.name,
+                subject.tremor_frequency
+            );
+            // Sub-millimetre: the stylus stays within 1 mm of its mean.
+            let n = r.trace.steps.len() as f64;
+            let mean = r
+                .trace
+                .steps
+                .iter()
+                .fold(Vec2::ZERO, |m, s| m + s.position * (1.0 / n));
+            let rms = (r
+                .trace
+                .steps
+                .iter()
+                .map(|s| (s.position - mean).norm_squared())
+                .sum::<f64>()
+                / n)
+                .sqrt();
+            assert!(rms < 1e-3, "{}: {rms} m", subject.name);
+        }
+    }
+
+    /// Slope of the least-squares line of log speed on log curvature.
+    fn power_law_exponent(plan: &OtherPlan, from_s: f64) -> f64 {
+        let k0 = (from_s / plan.dt) as usize;
+        let mut pts = Vec::new();
+        for k in k0.max(1)..plan.velocities.len() - 1 {
+            let v = plan.velocities[k];
+            let a = (plan.velocities[k + 1] - plan.velocities[k - 1]) * (0.5 / plan.dt);
+            let speed = v.norm();
+            let kappa = (v.x * a.y - v.y * a.x).abs() / speed.powi(3);
+            pts.push((kappa.ln(), speed.ln()));
+        }
+        let n = pts.len() as f64;
+        let (mx, my) = pts
+            .iter()
+            .fold((0.0, 0.0), |(a, b), &(x, y)| (a + x / n, b + y / n));
+        let sxy: f64 = pts.iter().map(|&(x, y)| (x - mx) * (y - my)).sum();
+        let sxx: f64 = pts.iter().map(|&(x, _)| (x - mx) * (x - mx)).sum();
+        sxy / sxx
+    }
+
+    /// Finite differences of the 1 kHz plan recover the law's exponent to
+    /// well within this.
+    const EXPONENT_TOLERANCE: f64 = 0.02;
+
+    #[test]
+    fn circles_follow_the_two_thirds_power_law() {
+        // v = K·κ^(−1/3) (Lacquaniti et al. 1983): after the speed-up from
+        // rest, log v against log κ has slope −1/3. Only ovals whose
+        // curvature varies enough give a well-posed fit.
+        let subject = &Subject::paper_subjects()[0];
+        let scene = Scene::paper_default();
+        let mut tested = 0;
+        for seed in 0..40 {
+            let plan = OtherPlan::draw(OtherKind::Circle, &scene, subject, DT, seed).unwrap();
+            let kappa: Vec<f64> = plan.velocities[1000..]
+                .windows(3)
+                .map(|w| {
+                    let a = (w[2] - w[0]) * (0.5 / DT);
+                    (w[1].x * a.y - w[1].y * a.x).abs() / w[1].norm().powi(3)
+                })
+                .collect();
+            let (lo, hi) = kappa
+                .iter()
+                .fold((f64::INFINITY, 0.0f64), |(l, h), &k| (l.min(k), h.max(k)));
+            if hi / lo < 1.5 {
+                continue;
+            }
+            let beta = power_law_exponent(&plan, 1.0);
+            assert!(
+                (beta + 1.0 / 3.0).abs() < EXPONENT_TOLERANCE,
+                "seed {seed}: {beta}"
+            );
+            tested += 1;
+        }
+        assert!(tested >= 5, "only {tested} ovals");
+    }
+
+    #[test]
+    fn figure_eights_slow_in_the_bends_and_cross_at_speed() {
+        let subject = &Subject::paper_subjects()[0];
+        let plan = OtherPlan::draw(
+            OtherKind::FigureEight,
+            &Scene::paper_default(),
+            subject,
+            DT,
+            2,
+        )
+        .unwrap();
+        let speeds: Vec<f64> = plan.velocities[1000..].iter().map(|v| v.norm()).collect();
+        let (lo, hi) = speeds
+            .iter()
+            .fold((f64::INFINITY, 0.0f64), |(l, h), &s| (l.min(s), h.max(s)));
+        // Curvature floored at 1/27 of its largest: a speed ratio of at most 3.
+        assert!(hi / lo > 1.5 && hi / lo <= 3.0 + 1e-6, "{lo} .. {hi}");
+        // Speeds of free drawing, about 0.05–0.5 m/s.
+        assert!(lo > 0.02 && hi < 0.6, "{lo} .. {hi}");
+    }
+
+    #[test]
+    fn scribbles_and_repositions_stay_near_their_start_at_their_stated_speeds() {
+        let subject = &Subject::paper_subjects()[2];
+        let scene = Scene::paper_default();
+        let scribble = OtherPlan::draw(OtherKind::Scribble, &scene, subject, DT, 4).unwrap();
+        // Superposed strokes can overshoot an aim point only by a fraction.
+        assert!(scribble
+            .offsets
+            .iter()
+            .all(|x| x.norm() <= 1.5 * SCRIBBLE_RADIUS_M));
+        let jumps = OtherPlan::draw(OtherKind::Reposition, &scene, subject, DT, 4).unwrap();
+        assert!(jumps
+            .offsets
+            .iter()
+            .all(|x| x.norm() <= REPOSITION_RADIUS_M + 1e-9));
+        // Minimum-jerk peak speed 1.875·D/T, within the jumps' ranges.
+        let peak = jumps
+            .velocities
+            .iter()
+            .map(|v| v.norm())
+            .fold(0.0, f64::max);
+        let lo = 1.875 * REPOSITION_JUMP_M[0] / REPOSITION_JUMP_S[1];
+        let hi = 1.875 * REPOSITION_JUMP_M[1] / REPOSITION_JUMP_S[0];
+        assert!(peak >= lo && peak <= hi + 1e-9, "{peak}");
+        // It pauses between jumps: part of the time the plan stands still.
+        let still = jumps.velocities.iter().filter(|v| v.norm() < 1e-6).count();
+        assert!(still > jumps.velocities.len() / 10);
+    }
+}

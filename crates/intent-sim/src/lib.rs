@@ -7,6 +7,8 @@
 //! - [`device`]: the end-effector as a rapier2d body at 1 kHz, contacts.
 //! - [`operator`]: the synthetic operator (sub-movements, hand impedance,
 //!   noise, tremor, speed–accuracy governor) and its subjects.
+//! - [`other_motion`]: motions that are none of the four (circles,
+//!   figure-eights, scribbles, rest tremor, repositioning), labelled other.
 //! - [`population`]: new subjects drawn from documented ranges.
 //! - [`context`]: a scene-context class prior learned from labelled trials.
 //! - [`system`]: the one constructor of the deployed system (recogniser,
@@ -32,6 +34,7 @@ pub mod device;
 pub mod experiment;
 pub mod model;
 pub mod operator;
+pub mod other_motion;
 pub mod plots;
 pub mod pool;
 pub mod population;

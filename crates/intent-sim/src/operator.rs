@@ -164,6 +164,10 @@
 //!   *aligning*;
 //! - otherwise (before the start, holding still in a goal during the dwell,
 //!   the reaction before the next segment, the final stop): *stopping*.
+//!
+//! An operator performing a motion that is none of the four
+//! ([`Operator::with_other`], [`crate::other_motion`]) labels every step
+//! [`OTHER`].
 
 use intent_core::geometry::{closest_point_on_segment, normalize, Vector};
 use intent_core::Vec2;
@@ -171,6 +175,7 @@ use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use rand_distr::{Distribution, StandardNormal};
 
+use crate::other_motion::{OtherPlan, OTHER};
 use crate::scene::{Goal, Scene};
 
 /// Class index: reaching along a path segment.
@@ -746,6 +751,9 @@ pub struct Operator {
     felt: Vec2,
     tremor: [Resonator; 2],
     stats: OperatorStats,
+    /// A motion that is none of the four, instead of the task
+    /// ([`Operator::with_other`]).
+    other: Option<Box<OtherPlan>>,
 }
 
 impl Operator {
@@ -787,7 +795,31 @@ impl Operator {
             felt: Vec2::ZERO,
             tremor: [Resonator::default(); 2],
             stats: OperatorStats::default(),
+            other: None,
         }
+    }
+
+    /// A fresh operator at rest at `plan.start` that performs `plan`, a
+    /// motion that is none of the four ([`crate::other_motion`]), instead
+    /// of the task: the same hand, wander, tremor and letting go as
+    /// [`Operator::new`] with the same `seed`, its equilibrium moved along
+    /// the plan, every step labelled [`OTHER`].
+    pub fn with_other(
+        scene: &Scene,
+        subject: &Subject,
+        dt: f64,
+        seed: u64,
+        plan: OtherPlan,
+    ) -> Self {
+        let mut op = Self::new(scene, subject, dt, seed);
+        op.base = plan.start;
+        op.last_via = plan.start;
+        op.current_line = (plan.start, plan.start);
+        op.history.fill((plan.start, plan.pending));
+        op.goal_index = plan.pending;
+        op.mode = Mode::Done;
+        op.other = Some(Box::new(plan));
+        op
     }
 
     /// What the operator has done so far.
@@ -948,11 +980,17 @@ impl Operator {
             }
         }
 
-        let label = match (dominant, self.mode) {
+        let mut label = match (dominant, self.mode) {
             (Some((_, l)), _) => l,
             (None, Mode::Homing { content: false }) => ALIGNING,
             _ => STOPPING,
         };
+        if let Some(plan) = &self.other {
+            let (offset, velocity) = plan.at(t);
+            x_eq += offset;
+            v_eq += velocity;
+            label = OTHER;
+        }
 
         // Signal-dependent wander: a leaky random walk of the equilibrium
         // point driven by noise ∝ planned speed, smoothed by a short
