@@ -379,7 +379,83 @@ fn an_unknown_rule_is_calibrated_stored_and_its_false_rejection_measured() {
     assert!((0.0..=0.15).contains(&rate), "{rate}");
     assert!(intent::sim::experiment::report(&out.summary).contains("false-rejection rate"));
     // Without a rule, nothing of it appears in the model file.
-    let plain = run_experiment(&ExperimentConfig::quick(), &|_| {}).unwrap();
+    let mut no_rule = ExperimentConfig::quick();
+    no_rule.deploy.unknown = None;
+    let plain = run_experiment(&no_rule, &|_| {}).unwrap();
     assert!(!plain.model.to_json().contains("unknown"));
     assert!(plain.summary.online.unknown_false_rejection.is_none());
+}
+
+/// The `other` section on a quick run with a rule: it counts the samples it
+/// says it counts, its shares are shares, the system without the rule
+/// pushes during other motion, and asking for no other-motion trial leaves
+/// every other result bit for bit as it was.
+#[test]
+fn the_other_section_measures_both_systems_and_changes_nothing_else() {
+    use intent::core::recognizer::UnknownStatistic;
+    use intent::sim::deploy::UnknownCalibration;
+    use intent::sim::other_motion::{OtherKind, OTHER_DURATION_S};
+    let mut config = ExperimentConfig::quick();
+    config.deploy.unknown = Some(UnknownCalibration {
+        statistic: UnknownStatistic::BestLogLikelihoodPerFrame,
+        false_rejection: 0.05,
+    });
+    let with = run_experiment(&config, &|_| {}).unwrap().summary;
+    let other = with.other.as_ref().expect("the section ran");
+    assert!(other.rule.is_some());
+    assert_eq!(other.kinds.len(), OtherKind::ALL.len());
+    let subjects = config.subjects.len();
+    let per_trial = (OTHER_DURATION_S * 100.0).round() as usize - 24;
+    for k in &other.kinds {
+        assert_eq!(k.trials, subjects * config.other_trials, "{:?}", k.kind);
+        assert_eq!(k.samples, k.trials * per_trial, "{:?}", k.kind);
+        let share = k.unknown_share.unwrap();
+        assert!((0.0..=1.0).contains(&share));
+        let decided: f64 = k.decisions_without_rule.iter().sum();
+        assert!(decided <= 1.0 + 1e-12, "{decided}");
+    }
+    assert!((other.counted_after_s - 0.24).abs() < 1e-9);
+    // Without the rule the system pushes on these motions (the issue's
+    // observation: about 2 N RMS).
+    assert!(
+        other.rms_force_without_rule_n > 0.3,
+        "{}",
+        other.rms_force_without_rule_n
+    );
+    let ratio = other.force_ratio.unwrap();
+    assert!(ratio.is_finite() && ratio >= 0.0);
+    let [lo, hi] = other.unknown_share_ci95.unwrap();
+    assert!(lo <= other.unknown_share.unwrap() && other.unknown_share.unwrap() <= hi);
+    assert_eq!(
+        other
+            .path_error_reduction_change_pts
+            .as_ref()
+            .unwrap()
+            .len(),
+        subjects
+    );
+    assert!(other.online_accuracy_drop_pts.unwrap().is_finite());
+    assert!(intent::sim::experiment::report(&with).contains("none of the four"));
+
+    let mut none = config.clone();
+    none.other_trials = 0;
+    let mut without = run_experiment(&none, &|_| {}).unwrap().summary;
+    assert!(without.other.is_none());
+    without.other = with.other.clone();
+    assert_eq!(without, with);
+}
+
+/// With no rule the section measures the system as it is, and the
+/// multi-seed summary carries its figures only when every run has them.
+#[test]
+fn without_a_rule_the_section_reports_the_system_alone() {
+    let mut config = ExperimentConfig::quick();
+    config.deploy.unknown = None;
+    let s = run_experiment(&config, &|_| {}).unwrap().summary;
+    let other = s.other.as_ref().unwrap();
+    assert!(other.rule.is_none() && other.unknown_share.is_none());
+    assert!(other.online_accuracy_drop_pts.is_none());
+    assert_eq!(other.online_accuracy_without_rule, s.online.accuracy);
+    let all = intent::sim::experiment::SeedsSummary::of(&[s]);
+    assert!(!all.spread.contains_key("other_unknown_share"));
 }

@@ -168,6 +168,27 @@ pub struct Deployed {
     pub assisted: Pool,
     /// Training windows per class actually used.
     pub windows_per_class: Vec<usize>,
+    /// The windows beyond the training set, (pool: 0 unassisted, 1
+    /// assisted; trial; first sample): what the `unknown` rule is
+    /// calibrated on.
+    pub held_out: Vec<(usize, usize, usize)>,
+    /// Samples per window, for [`Deployed::held_out_windows`].
+    held_out_len: usize,
+}
+
+impl Deployed {
+    /// The held-out windows' (parallel, orthogonal) velocities, m/s.
+    pub fn held_out_windows(&self) -> Vec<(&[f64], &[f64])> {
+        let pools = [&self.unassisted, &self.assisted];
+        let len = self.held_out_len;
+        self.held_out
+            .iter()
+            .map(|&(p, t, s)| {
+                let trial = &pools[p].trials[t];
+                (&trial.parallel[s..s + len], &trial.orthogonal[s..s + len])
+            })
+            .collect()
+    }
 }
 
 /// Trains the deployed model of `settings` in `env` (module docs);
@@ -200,9 +221,7 @@ pub fn train_deployed(
         list.extend(from_assisted[c].iter().map(|&(t, s)| (1, t, s)));
         let mut rng = ChaCha8Rng::seed_from_u64(mix(&[env.seed, PURPOSE_SPLIT, 5, c as u64]));
         list.shuffle(&mut rng);
-        if settings.unknown.is_some() {
-            held_out.extend(list.iter().skip(settings.windows_per_class));
-        }
+        held_out.extend(list.iter().skip(settings.windows_per_class));
         list.truncate(settings.windows_per_class);
     }
     let windows_per_class: Vec<usize> = merged.iter().map(Vec::len).collect();
@@ -234,28 +253,25 @@ pub fn train_deployed(
         trials().flat_map(|t| t.context_samples()),
     )
     .map_err(ExperimentError::Config)?;
-    if let Some(calibration) = settings.unknown {
-        let windows: Vec<(&[f64], &[f64])> = held_out
-            .iter()
-            .map(|&(p, t, s)| {
-                let trial = &pools[p].trials[t];
-                (&trial.parallel[s..s + len], &trial.orthogonal[s..s + len])
-            })
-            .collect();
-        model.recognizer.unknown = Some(crate::unknown::calibrate(
-            &model,
-            calibration.statistic,
-            &windows,
-            calibration.false_rejection,
-        )?);
-    }
-    model.validate()?;
-    Ok(Deployed {
+    let mut deployed = Deployed {
         model,
         unassisted,
         assisted,
         windows_per_class,
-    })
+        held_out,
+        held_out_len: len,
+    };
+    if let Some(calibration) = settings.unknown {
+        let rule = crate::unknown::calibrate(
+            &deployed.model,
+            calibration.statistic,
+            &deployed.held_out_windows(),
+            calibration.false_rejection,
+        )?;
+        deployed.model.recognizer.unknown = Some(rule);
+    }
+    deployed.model.validate()?;
+    Ok(deployed)
 }
 
 /// `share` with the classes that cannot occur set to 0 and the rest

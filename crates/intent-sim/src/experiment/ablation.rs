@@ -30,6 +30,7 @@ pub struct AblationVariant {
 pub fn variants(base: &ExperimentConfig) -> Vec<AblationVariant> {
     let full = ExperimentConfig {
         window_lengths: Vec::new(),
+        other_trials: 0,
         ..base.clone()
     };
     let with = |name, change, edit: &dyn Fn(&mut ExperimentConfig)| {

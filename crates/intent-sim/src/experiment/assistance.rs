@@ -29,6 +29,9 @@ pub(super) struct AssistRun {
     pub(super) result: TrialResult,
     /// Samples by (true label, decision in force), from the first decision on.
     pub(super) confusion: [[usize; NUM_CLASSES]; NUM_CLASSES],
+    /// Samples of a known class decided `unknown` (wrong, with no column
+    /// of the confusion).
+    pub(super) unknown: usize,
     /// Samples at which the class the arbiter acted on (the decision in
     /// force, the initial class before the first) was the true intent.
     pub(super) appropriate: usize,
@@ -39,7 +42,7 @@ impl AssistRun {
         (0..NUM_CLASSES).map(|c| self.confusion[c][c]).sum()
     }
     fn decided(&self) -> usize {
-        self.confusion.iter().flatten().sum()
+        self.confusion.iter().flatten().sum::<usize>() + self.unknown
     }
 }
 
@@ -67,6 +70,7 @@ pub(super) fn assist_trial(
             AssistRun {
                 result,
                 confusion: [[0; NUM_CLASSES]; NUM_CLASSES],
+                unknown: 0,
                 appropriate: 0,
             },
             Vec::new(),
@@ -76,10 +80,12 @@ pub(super) fn assist_trial(
     let mut a = IntentAssistance::new(deployed.views, deployed.system.clone())?;
     let result = run_trial(&config.scene, subj, &mut a, &trial, seed)?;
     let mut confusion = [[0; NUM_CLASSES]; NUM_CLASSES];
+    let mut unknown = 0;
     for (s, r) in result.trace.samples.iter().zip(&a.log) {
         if let (Some(d), true) = (r.decision, s.label < NUM_CLASSES) {
-            if let Some(cell) = confusion[s.label].get_mut(d) {
-                *cell += 1;
+            match confusion[s.label].get_mut(d) {
+                Some(cell) => *cell += 1,
+                None => unknown += 1,
             }
         }
     }
@@ -102,6 +108,7 @@ pub(super) fn assist_trial(
         AssistRun {
             result,
             confusion,
+            unknown,
             appropriate,
         },
         log,
@@ -194,6 +201,50 @@ pub(super) fn reduction(before: f64, after: f64) -> f64 {
     } else {
         0.0
     }
+}
+
+/// `condition` of every subject × assistance trial with `model`'s system
+/// (the seeds of [`assist_trial_seed`]): per subject, the mean path error
+/// (mm) and the mean execution time (s).
+pub(super) fn condition_means(
+    config: &ExperimentConfig,
+    model: &IntentModel,
+    condition: Condition,
+    progress: &(dyn Fn(Progress) + Sync),
+) -> Result<Vec<(f64, f64)>, ExperimentError> {
+    let n_subjects = config.evaluated_subjects().len();
+    let tasks: Vec<(usize, usize)> = (0..n_subjects)
+        .flat_map(|s| (0..config.assist_trials).map(move |i| (s, i)))
+        .collect();
+    let system = System::from_model(model, Some(&config.scene))?;
+    let runs = model.with_views(|views| {
+        let deployed = Deployed {
+            views,
+            system: &system,
+        };
+        tasks
+            .par_iter()
+            .map(|&(s, i)| {
+                let seed = assist_trial_seed(config.seed, s, i);
+                let r = assist_trial(config, deployed, s, condition, seed, false);
+                progress(Progress::Advance(1));
+                r.map(|(r, _)| r.result.metrics)
+            })
+            .collect::<Result<Vec<_>, ExperimentError>>()
+    })??;
+    Ok((0..n_subjects)
+        .map(|s| {
+            let mine: Vec<_> = tasks
+                .iter()
+                .zip(&runs)
+                .filter(|((ts, _), _)| *ts == s)
+                .map(|(_, m)| m)
+                .collect();
+            let pe: Vec<f64> = mine.iter().map(|m| m.path_error * 1e3).collect();
+            let t: Vec<f64> = mine.iter().map(|m| m.execution_time).collect();
+            (MeanStd::of(&pe).mean, MeanStd::of(&t).mean)
+        })
+        .collect())
 }
 
 /// The seed of assistance trial `i` of subject `subject` (0-based) in the

@@ -177,6 +177,7 @@ mod assistance;
 mod curve;
 mod online;
 mod options;
+pub mod other;
 pub mod paper;
 mod report;
 mod seeds;
@@ -277,6 +278,12 @@ pub struct ExperimentConfig {
     pub curve_train_per_class: usize,
     /// A reduced run (smaller sets than the paper's), recorded in the summary.
     pub quick: bool,
+    /// Trials per subject and kind of motion that is none of the four
+    /// ([`other`]: circle, figure-eight, scribble, rest tremor,
+    /// reposition), each run with the deployed system with and without its
+    /// `unknown` rule; 0 leaves the section out (and every other result is
+    /// the same either way: the section has seeds of its own).
+    pub other_trials: usize,
     /// The paper's own system in the loop ([`ExperimentConfig::paper`]):
     /// the table's model (codebook [`DeploySettings`]' size, the largest
     /// training set) is deployed as it is, velocity alone, with
@@ -305,6 +312,7 @@ impl Default for ExperimentConfig {
             assist_trials: 40,
             window_lengths: vec![2, 3, 4, 6, 8, 10],
             curve_train_per_class: 200,
+            other_trials: 4,
             quick: false,
             paper: false,
         }
@@ -333,6 +341,7 @@ impl ExperimentConfig {
             },
             window_lengths: vec![4, 8],
             curve_train_per_class: 30,
+            other_trials: 1,
             quick: true,
             ..full
         }
@@ -499,6 +508,8 @@ pub enum Stage {
     Assistance,
     /// The window-length curve.
     Curve,
+    /// Motions that are none of the four, with and without the `unknown` rule.
+    Other,
 }
 
 impl Stage {
@@ -511,6 +522,7 @@ impl Stage {
             Stage::Online => "online recognition",
             Stage::Assistance => "assistance trials",
             Stage::Curve => "window-length curve",
+            Stage::Other => "motions that are none of the four",
         }
     }
 }
@@ -606,6 +618,18 @@ pub fn run_experiment(
 
     let assistance = assistance_trials(config, &model, progress)?;
     let window_curve = window_curve(config, &env, &mut table, progress)?;
+    let other = if config.other_trials > 0 {
+        Some(other::other_section(
+            config,
+            &model,
+            &table.test_pool.trials,
+            &online,
+            &assistance.summary,
+            progress,
+        )?)
+    } else {
+        None
+    };
 
     let mut examples = assistance.examples;
     let (assisted_ex, assisted_log) = examples
@@ -658,6 +682,7 @@ pub fn run_experiment(
         quick: config.quick,
         paper: config.paper,
         new_subjects: config.new_subjects.len(),
+        other,
     };
     Ok(ExperimentOutput {
         summary,

@@ -146,6 +146,8 @@ pub fn online_eval(
     let mut confusion = vec![vec![0usize; NUM_CLASSES]; NUM_CLASSES];
     let mut by_subject = vec![(0usize, 0usize); n_subjects];
     let mut tally = LatencyTally::default();
+    // Known samples decided `unknown`: wrong, with no confusion column.
+    let mut unknown = 0usize;
     let mut hits = vec![0usize; trials.len()];
     let mut totals = vec![0usize; trials.len()];
     for (k, (t, d)) in trials.iter().zip(&decisions).enumerate() {
@@ -158,8 +160,9 @@ pub fn online_eval(
         for (&l, &dec) in t.labels.iter().zip(d) {
             if let Some(dec) = dec {
                 // An `unknown` decision (class C) has no column of its own.
-                if let Some(cell) = confusion.get_mut(l).and_then(|row| row.get_mut(dec)) {
-                    *cell += 1;
+                match confusion.get_mut(l).and_then(|row| row.get_mut(dec)) {
+                    Some(cell) => *cell += 1,
+                    None => unknown += 1,
                 }
                 by_subject[t.subject].1 += 1;
                 if dec == l {
@@ -169,7 +172,7 @@ pub fn online_eval(
         }
         tally.add(&t.labels, d, dt);
     }
-    let total: usize = confusion.iter().flatten().sum();
+    let total: usize = confusion.iter().flatten().sum::<usize>() + unknown;
     let correct: usize = (0..NUM_CLASSES).map(|c| confusion[c][c]).sum();
     Ok((
         OnlineSummary {

@@ -15,7 +15,102 @@ pub fn report(summary: &Summary) -> String {
     assistance_section(&mut o, summary);
     population_section(&mut o, summary);
     curve_section(&mut o, summary);
+    other_section(&mut o, summary);
     o
+}
+
+/// Motions that are none of the four, with and without the `unknown` rule.
+fn other_section(o: &mut String, summary: &Summary) {
+    let Some(x) = &summary.other else {
+        return;
+    };
+    let rule = x.rule.map_or("none".to_string(), |r| {
+        format!("{:?} below {:.4}", r.statistic, r.threshold)
+    });
+    let _ = writeln!(
+        o,
+        "\nMotions that are none of the four ({} per kind and subject, {:.0} s each, counted from {:.2} s after the start); unknown rule: {rule}",
+        x.trials_per_kind, x.duration_s, x.counted_after_s
+    );
+    let _ = writeln!(
+        o,
+        "  {:<13} {:>8} {:>9} {:>11} {:>11}   without the rule: {:>6} {:>6} {:>6} {:>6}",
+        "motion", "samples", "unknown", "RMS force", "without", "follow", "align", "avoid", "stop"
+    );
+    for k in &x.kinds {
+        let d = &k.decisions_without_rule;
+        let at = |i: usize| {
+            d.get(i)
+                .map_or(String::new(), |v| format!("{:5.1}%", 100.0 * v))
+        };
+        let _ = writeln!(
+            o,
+            "  {:<13} {:>8} {:>9} {:>9} N {:>9.3} N                     {:>6} {:>6} {:>6} {:>6}",
+            k.kind.name(),
+            k.samples,
+            k.unknown_share.map_or("-".into(), pct),
+            k.rms_force_n.map_or("-".into(), |f| format!("{f:.3}")),
+            k.rms_force_without_rule_n,
+            at(0),
+            at(1),
+            at(2),
+            at(3)
+        );
+    }
+    let verdict = |ok: bool| if ok { "met" } else { "NOT met" };
+    if let (Some(share), Some(c)) = (x.unknown_share, x.unknown_share_ci95) {
+        let _ = writeln!(
+            o,
+            "  decided unknown: {} {} (target ≥ {:.0} %: {})",
+            pct(share),
+            ci(c),
+            100.0 * other::TARGET_UNKNOWN_SHARE,
+            verdict(share >= other::TARGET_UNKNOWN_SHARE)
+        );
+    }
+    if let (Some(r), Some(c)) = (x.force_ratio, x.force_ratio_ci95) {
+        let _ = writeln!(
+            o,
+            "  RMS assistance force during them: {:.3} N with the rule, {:.3} N without: {} {} of it (target ≤ {:.0} %: {})",
+            x.rms_force_n.unwrap_or(f64::NAN),
+            x.rms_force_without_rule_n,
+            pct(r),
+            ci(c),
+            100.0 * other::TARGET_FORCE_RATIO,
+            verdict(r <= other::TARGET_FORCE_RATIO)
+        );
+    }
+    if let Some(drop) = x.online_accuracy_drop_pts {
+        let _ = writeln!(
+            o,
+            "  online accuracy on the known classes: {} with the rule, {} without: {:+.2} points (target a fall ≤ {:.0}: {})",
+            pct(summary.online.accuracy),
+            pct(x.online_accuracy_without_rule),
+            -drop,
+            other::TARGET_ACCURACY_DROP_PTS,
+            verdict(drop <= other::TARGET_ACCURACY_DROP_PTS)
+        );
+    }
+    if let (Some(e), Some(t)) = (
+        &x.path_error_reduction_change_pts,
+        &x.time_reduction_change_pts,
+    ) {
+        let worst = e.iter().chain(t).fold(0.0f64, |m, v| m.max(v.abs()));
+        let list = |v: &[f64]| {
+            v.iter()
+                .map(|d| format!("{d:+.1}"))
+                .collect::<Vec<_>>()
+                .join(", ")
+        };
+        let _ = writeln!(
+            o,
+            "  assisted reductions with the rule minus without, per subject: path error {} points, time {} points (target |change| ≤ {:.0}: {})",
+            list(e),
+            list(t),
+            other::TARGET_REDUCTION_CHANGE_PTS,
+            verdict(worst <= other::TARGET_REDUCTION_CHANGE_PTS)
+        );
+    }
 }
 
 /// The error target (−40 % or better) and the time target (−25 % or

@@ -35,6 +35,27 @@ pub struct SeedRow {
     pub contacts_unassisted: Vec<f64>,
     /// Per subject: contacts per trial assisted.
     pub contacts_assisted: Vec<f64>,
+    /// The `unknown` rule's false-rejection rate on held-out known windows.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub unknown_false_rejection: Option<f64>,
+    /// Share of `other` samples decided `unknown` ([`super::other`]).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub other_unknown_share: Option<f64>,
+    /// RMS assistance force during other motion with the rule, as a share
+    /// of the system's without it.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub other_force_ratio: Option<f64>,
+    /// Online accuracy without the rule minus with it, points.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub online_accuracy_drop_pts: Option<f64>,
+    /// Per subject: assisted path-error reduction with the rule minus
+    /// without, points.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub path_error_reduction_change_pts: Vec<f64>,
+    /// Per subject: assisted time reduction with the rule minus without,
+    /// points.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub time_reduction_change_pts: Vec<f64>,
 }
 
 impl SeedRow {
@@ -64,6 +85,20 @@ impl SeedRow {
             in_loop_accuracy: per(&|x| x.assisted.recognition_accuracy.unwrap_or(f64::NAN)),
             contacts_unassisted: per(&|x| x.unassisted.contacts),
             contacts_assisted: per(&|x| x.assisted.contacts),
+            unknown_false_rejection: s.online.unknown_false_rejection,
+            other_unknown_share: s.other.as_ref().and_then(|o| o.unknown_share),
+            other_force_ratio: s.other.as_ref().and_then(|o| o.force_ratio),
+            online_accuracy_drop_pts: s.other.as_ref().and_then(|o| o.online_accuracy_drop_pts),
+            path_error_reduction_change_pts: s
+                .other
+                .as_ref()
+                .and_then(|o| o.path_error_reduction_change_pts.clone())
+                .unwrap_or_default(),
+            time_reduction_change_pts: s
+                .other
+                .as_ref()
+                .and_then(|o| o.time_reduction_change_pts.clone())
+                .unwrap_or_default(),
         }
     }
 }
@@ -177,6 +212,30 @@ impl SeedsSummary {
             r.contacts_unassisted.clone()
         });
         add("contacts_assisted".into(), &|r| r.contacts_assisted.clone());
+        // The unknown rule's figures, when every run measured them.
+        let optional: [(&str, fn(&SeedRow) -> Option<f64>); 4] = [
+            ("unknown_false_rejection", |r| r.unknown_false_rejection),
+            ("other_unknown_share", |r| r.other_unknown_share),
+            ("other_force_ratio", |r| r.other_force_ratio),
+            ("online_accuracy_drop_pts", |r| r.online_accuracy_drop_pts),
+        ];
+        for (name, f) in optional {
+            if !rows.is_empty() && rows.iter().all(|r| f(r).is_some()) {
+                add(name.into(), &|r| f(r).into_iter().collect());
+            }
+        }
+        if !rows.is_empty()
+            && rows
+                .iter()
+                .all(|r| !r.path_error_reduction_change_pts.is_empty())
+        {
+            add("path_error_reduction_change_pts".into(), &|r| {
+                r.path_error_reduction_change_pts.clone()
+            });
+            add("time_reduction_change_pts".into(), &|r| {
+                r.time_reduction_change_pts.clone()
+            });
+        }
         let mut met = TargetsMet {
             pairs: 0,
             error: 0,

@@ -281,6 +281,10 @@ pub struct Summary {
     /// the training subjects themselves).
     #[serde(default)]
     pub new_subjects: usize,
+    /// Motions that are none of the four, with and without the `unknown`
+    /// rule ([`super::other`]); absent when none were run.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub other: Option<super::other::OtherSummary>,
 }
 
 impl Summary {

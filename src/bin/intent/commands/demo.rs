@@ -78,6 +78,14 @@ pub struct Args {
     /// (about nine times the default run), written to DIR/ablation.json.
     #[arg(long, conflicts_with_all = ["seeds", "random_scenes"])]
     pub ablation: bool,
+    /// Instead of the experiment, measure candidate `unknown` rules (each
+    /// statistic at false-rejection targets of 1, 2, 5 and 10 %) on the
+    /// seed or the --seeds range (meant for the tuning seeds 0-19): the
+    /// deployed model trained once per seed, 48 held-out trials, 2
+    /// other-motion trials per kind and subject, 10 assistance trials per
+    /// subject. Writes DIR/unknown_tuning.json and prints the table.
+    #[arg(long, conflicts_with_all = ["random_scenes", "ablation", "paper"])]
+    pub unknown_tuning: bool,
 }
 
 /// Progress display: one bar per stage on a terminal, one line per stage otherwise.
@@ -296,8 +304,41 @@ fn run_ablation(args: &Args) -> Result<Outcome> {
     Ok(Outcome::Success)
 }
 
+/// `--unknown-tuning`: the candidate rules on every seed, and their table.
+fn run_unknown_tuning(args: &Args) -> Result<Outcome> {
+    let bars = Bars::start(&args.out)?;
+    let started = Instant::now();
+    let (first, last) = args.seeds.unwrap_or((args.seed, args.seed));
+    let candidates = experiment::other::tuning_candidates();
+    let mut rows = Vec::new();
+    for seed in first..=last {
+        eprintln!("intent demo: unknown-rule tuning, seed {seed}");
+        let mut config = config_for(args, seed, None)?;
+        config.other_trials = 2;
+        config.assist_trials = 10;
+        rows.extend(experiment::other::tune_unknown(
+            &config,
+            &candidates,
+            48,
+            &|p| bars.report(p),
+        )?);
+        let json = serde_json::to_string_pretty(&rows).context("cannot encode the tuning")?;
+        write_file(&args.out.join("unknown_tuning.json"), &(json + "\n"))?;
+    }
+    println!("{}", experiment::other::tuning_report(&rows));
+    println!(
+        "\nThe tuning took {:.1} s. Rows: {}",
+        started.elapsed().as_secs_f64(),
+        args.out.join("unknown_tuning.json").display()
+    );
+    Ok(Outcome::Success)
+}
+
 /// Runs the demo.
 pub fn run(args: &Args) -> Result<Outcome> {
+    if args.unknown_tuning {
+        return run_unknown_tuning(args);
+    }
     if let Some((first, last)) = args.seeds {
         return run_sweep(args, seed_runs(args, first, last)?);
     }

@@ -1,0 +1,554 @@
+//! The `other` section: motions that are none of the four
+//! ([`crate::other_motion`]) run closed-loop with the deployed system, with
+//! its `unknown` rule and without it (the same model file with
+//! `recognizer.unknown` removed: the rule changes no trained parameter), and
+//! the four measures of what the rule costs and buys:
+//!
+//! - **Unknown share**: of the `other` samples from one deployed window
+//!   after the motion starts (the first sample at which a whole window of
+//!   the motion has been seen), the share at which the decision in force
+//!   is `unknown` (pooled over trials; 95 % bootstrap interval over trials).
+//! - **Online accuracy on the known classes**: the online evaluation's
+//!   accuracy (an `unknown` decision on a known sample counts as wrong)
+//!   with the rule, against the same evaluation without it.
+//! - **Assisted reductions**: the assisted condition of every assistance
+//!   trial run again without the rule (same seeds); its path-error and
+//!   time reductions against the same unassisted trials, per subject,
+//!   beside the reductions with the rule.
+//! - **Force during other motion**: the RMS assistance force over every
+//!   servo step of the motions (pooled: the root of the mean square over
+//!   trials of equal length) with the rule, as a share of the same without
+//!   it (95 % paired bootstrap interval over trials).
+//!
+//! Trial `i` of kind `k` for subject `s` has the seed
+//! [`crate::other_motion::other_trial_seed`]; both systems see the same
+//! plan and the same operator noise (common random numbers).
+
+use intent_core::recognizer::UnknownRule;
+use rayon::prelude::*;
+use serde::{Deserialize, Serialize};
+
+use crate::assisted::IntentAssistance;
+use crate::deploy::UnknownCalibration;
+use crate::model::IntentModel;
+use crate::operator::NUM_CLASSES;
+use crate::other_motion::{other_trial_seed, run_other_trial, OtherKind, OtherPlan, OTHER};
+use crate::pool::{mix, PoolTrial};
+use crate::system::System;
+use crate::trial::TrialResult;
+
+use super::assistance::{condition_means, reduction, Condition};
+use super::stats::{bootstrap_ci95, pooled_ratio};
+use super::*;
+
+/// The targets: at least this share of `other` samples decided
+/// `unknown`.
+pub const TARGET_UNKNOWN_SHARE: f64 = 0.90;
+/// Largest fall of the online accuracy on the known classes, points.
+pub const TARGET_ACCURACY_DROP_PTS: f64 = 3.0;
+/// Largest change of an assisted path-error or time reduction, points.
+pub const TARGET_REDUCTION_CHANGE_PTS: f64 = 2.0;
+/// Largest RMS assistance force during other motion, as a share of the
+/// system's without the rule.
+pub const TARGET_FORCE_RATIO: f64 = 0.10;
+
+/// Seed purpose of the section's bootstrap resamples.
+const PURPOSE_OTHER_BOOTSTRAP: u64 = 21;
+
+/// One kind of motion, all subjects pooled.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct OtherKindSummary {
+    /// The kind.
+    pub kind: OtherKind,
+    /// Trials run (per system).
+    pub trials: usize,
+    /// Samples counted (from one window after each motion's start).
+    pub samples: usize,
+    /// Share of them decided `unknown` with the rule (`None` without one).
+    pub unknown_share: Option<f64>,
+    /// Share of them at which each class (following, aligning, avoiding,
+    /// stopping) was the decision in force without the rule; the rest had
+    /// no decision yet.
+    pub decisions_without_rule: Vec<f64>,
+    /// RMS assistance force over the motions with the rule, N.
+    pub rms_force_n: Option<f64>,
+    /// The same without the rule, N.
+    pub rms_force_without_rule_n: f64,
+}
+
+/// What the section measured (module docs).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct OtherSummary {
+    /// Trials per kind and subject.
+    pub trials_per_kind: usize,
+    /// Duration of each motion, s.
+    pub duration_s: f64,
+    /// Samples are counted from this long after a motion starts (one
+    /// deployed window), s.
+    pub counted_after_s: f64,
+    /// The deployed rule (`None`: the system has none, and only the
+    /// without-rule figures are measured).
+    pub rule: Option<UnknownRule>,
+    /// Per kind.
+    pub kinds: Vec<OtherKindSummary>,
+    /// Share of counted `other` samples decided `unknown`, all kinds.
+    pub unknown_share: Option<f64>,
+    /// Its 95 % bootstrap interval over trials.
+    pub unknown_share_ci95: Option<[f64; 2]>,
+    /// RMS assistance force over the motions with the rule, N.
+    pub rms_force_n: Option<f64>,
+    /// The same without the rule, N.
+    pub rms_force_without_rule_n: f64,
+    /// `rms_force_n / rms_force_without_rule_n`.
+    pub force_ratio: Option<f64>,
+    /// Its 95 % paired bootstrap interval over trials.
+    pub force_ratio_ci95: Option<[f64; 2]>,
+    /// Online accuracy on the held-out known trials without the rule.
+    pub online_accuracy_without_rule: f64,
+    /// The online accuracy without the rule minus with it, points.
+    pub online_accuracy_drop_pts: Option<f64>,
+    /// Per subject: the assisted path-error reduction without the rule, %.
+    pub path_error_reduction_without_rule_pct: Vec<f64>,
+    /// Per subject: the assisted time reduction without the rule, %.
+    pub time_reduction_without_rule_pct: Vec<f64>,
+    /// Per subject: path-error reduction with the rule minus without, points.
+    pub path_error_reduction_change_pts: Option<Vec<f64>>,
+    /// Per subject: time reduction with the rule minus without, points.
+    pub time_reduction_change_pts: Option<Vec<f64>>,
+}
+
+/// One other-motion trial's counts.
+struct OtherRun {
+    kind: usize,
+    /// Counted samples.
+    counted: usize,
+    /// Counted samples whose decision in force was each label (the four
+    /// classes, then `unknown`).
+    decided: [usize; NUM_CLASSES + 1],
+    /// Mean square assistance force over the motion, N².
+    force_sq: f64,
+}
+
+/// The counts of one finished other-motion trial, from sample `from` on.
+fn counts(kind: usize, result: &TrialResult, from: usize) -> OtherRun {
+    let mut decided = [0; NUM_CLASSES + 1];
+    let mut in_force: Option<usize> = None;
+    let mut counted = 0;
+    for (i, s) in result.trace.samples.iter().enumerate() {
+        in_force = s.decision.or(in_force);
+        if i < from || s.label != OTHER {
+            continue;
+        }
+        counted += 1;
+        if let Some(slot) = in_force.and_then(|d| decided.get_mut(d)) {
+            *slot += 1;
+        }
+    }
+    let rms = result.metrics.rms_assistance_force;
+    OtherRun {
+        kind,
+        counted,
+        decided,
+        force_sq: rms * rms,
+    }
+}
+
+/// Every subject × kind × trial of `config` with `model`'s system; the
+/// plans are drawn once per task and shared by every model.
+fn other_runs(
+    config: &ExperimentConfig,
+    models: &[&IntentModel],
+    progress: &(dyn Fn(Progress) + Sync),
+) -> Result<Vec<Vec<OtherRun>>, ExperimentError> {
+    let subjects = config.evaluated_subjects();
+    let dt = config.trial.device.dt;
+    let tasks: Vec<(usize, usize, usize)> = (0..subjects.len())
+        .flat_map(|s| {
+            (0..OtherKind::ALL.len())
+                .flat_map(move |k| (0..config.other_trials).map(move |i| (s, k, i)))
+        })
+        .collect();
+    let from = config.deploy.window_spec().samples();
+    let plans: Result<Vec<(OtherPlan, u64)>, ExperimentError> = tasks
+        .par_iter()
+        .map(|&(s, k, i)| {
+            let seed = other_trial_seed(config.seed, s, OtherKind::ALL[k], i);
+            let plan = OtherPlan::draw(
+                OtherKind::ALL[k],
+                &config.scene,
+                &subjects[s],
+                dt,
+                mix(&[seed, 0]),
+            )?;
+            Ok((plan, mix(&[seed, 1])))
+        })
+        .collect();
+    let plans = plans?;
+    models
+        .iter()
+        .map(|model| {
+            let system = System::from_model(model, Some(&config.scene))?;
+            model.with_views(|views| {
+                tasks
+                    .par_iter()
+                    .zip(&plans)
+                    .map(|(&(s, k, _), (plan, seed))| {
+                        let mut a = IntentAssistance::new(views, system.clone())?;
+                        let r = run_other_trial(
+                            &config.scene,
+                            &subjects[s],
+                            plan,
+                            &mut a,
+                            &config.trial,
+                            *seed,
+                        )?;
+                        progress(Progress::Advance(1));
+                        Ok(counts(k, &r, from))
+                    })
+                    .collect::<Result<Vec<_>, ExperimentError>>()
+            })?
+        })
+        .collect()
+}
+
+/// `model` with its `unknown` rule removed.
+pub(super) fn without_rule(model: &IntentModel) -> IntentModel {
+    let mut m = model.clone();
+    m.recognizer.unknown = None;
+    m
+}
+
+/// Pooled share of counted samples decided `unknown` over `runs`
+/// (indices `idx`).
+fn unknown_share(runs: &[OtherRun], idx: &[usize]) -> f64 {
+    let hits: Vec<usize> = runs.iter().map(|r| r.decided[NUM_CLASSES]).collect();
+    let totals: Vec<usize> = runs.iter().map(|r| r.counted).collect();
+    pooled_ratio(&hits, &totals, idx)
+}
+
+fn rms(runs: &[OtherRun], idx: &[usize]) -> f64 {
+    (idx.iter().map(|&i| runs[i].force_sq).sum::<f64>() / idx.len().max(1) as f64).sqrt()
+}
+
+/// The section (module docs): `model` is the deployed system, `test` the
+/// held-out known trials, `online` and `assistance` the main evaluation's
+/// results with `model`.
+pub(super) fn other_section(
+    config: &ExperimentConfig,
+    model: &IntentModel,
+    test: &[PoolTrial],
+    online: &OnlineSummary,
+    assistance: &AssistanceSummary,
+    progress: &(dyn Fn(Progress) + Sync),
+) -> Result<OtherSummary, ExperimentError> {
+    let rule = model.recognizer.unknown;
+    let plain = without_rule(model);
+    let n_subjects = config.evaluated_subjects().len();
+    let per_model = (n_subjects * OtherKind::ALL.len() * config.other_trials) as u64;
+    let sample_dt = config.trial.device.dt * config.trial.sample_every as f64;
+    let with_rule = rule.is_some();
+    progress(Progress::Begin {
+        stage: Stage::Other,
+        total: per_model * (1 + u64::from(with_rule))
+            + if with_rule {
+                (n_subjects * config.assist_trials + test.len()) as u64
+            } else {
+                0
+            },
+    });
+    let models: Vec<&IntentModel> = if with_rule {
+        vec![&plain, model]
+    } else {
+        vec![model]
+    };
+    let mut runs = other_runs(config, &models, progress)?;
+    let ruled = if with_rule { runs.pop() } else { None };
+    let unruled = runs.pop().unwrap_or_default();
+    let boot = |k: u64| mix(&[config.seed, PURPOSE_OTHER_BOOTSTRAP, k]);
+
+    let kinds = OtherKind::ALL
+        .iter()
+        .enumerate()
+        .map(|(k, &kind)| {
+            let pick = |runs: &[OtherRun]| -> Vec<usize> {
+                (0..runs.len()).filter(|&i| runs[i].kind == k).collect()
+            };
+            let idx = pick(&unruled);
+            let samples: usize = idx.iter().map(|&i| unruled[i].counted).sum();
+            OtherKindSummary {
+                kind,
+                trials: idx.len(),
+                samples,
+                unknown_share: ruled.as_ref().map(|r| unknown_share(r, &pick(r))),
+                decisions_without_rule: (0..NUM_CLASSES)
+                    .map(|c| {
+                        idx.iter().map(|&i| unruled[i].decided[c]).sum::<usize>() as f64
+                            / samples.max(1) as f64
+                    })
+                    .collect(),
+                rms_force_n: ruled.as_ref().map(|r| rms(r, &pick(r))),
+                rms_force_without_rule_n: rms(&unruled, &idx),
+            }
+        })
+        .collect();
+    let all: Vec<usize> = (0..unruled.len()).collect();
+    let rms_without = rms(&unruled, &all);
+
+    // Without the rule on the known trials: online, and the assisted loop.
+    let (online_without, assisted_without) = if with_rule {
+        let (o, _) = online_eval(
+            &plain,
+            &config.scene,
+            test,
+            n_subjects,
+            sample_dt,
+            mix(&[config.seed, PURPOSE_SPLIT, 9]),
+            progress,
+        )?;
+        (
+            o.accuracy,
+            condition_means(config, &plain, Condition::Assisted, progress)?,
+        )
+    } else {
+        let means = assistance
+            .subjects
+            .iter()
+            .map(|s| (s.assisted.path_error_mm.mean, s.assisted.time_s.mean))
+            .collect();
+        (online.accuracy, means)
+    };
+    progress(Progress::End);
+    let (pe_without, time_without): (Vec<f64>, Vec<f64>) = assistance
+        .subjects
+        .iter()
+        .zip(&assisted_without)
+        .map(|(s, &(pe, t))| {
+            (
+                reduction(s.unassisted.path_error_mm.mean, pe),
+                reduction(s.unassisted.time_s.mean, t),
+            )
+        })
+        .unzip();
+    let change = |with: &dyn Fn(&SubjectSummary) -> f64, without: &[f64]| -> Vec<f64> {
+        assistance
+            .subjects
+            .iter()
+            .zip(without)
+            .map(|(s, w)| with(s) - w)
+            .collect()
+    };
+    Ok(OtherSummary {
+        trials_per_kind: config.other_trials,
+        duration_s: crate::other_motion::OTHER_DURATION_S,
+        counted_after_s: config.deploy.window_spec().samples() as f64 * sample_dt,
+        rule,
+        kinds,
+        unknown_share: ruled.as_ref().map(|r| unknown_share(r, &all)),
+        unknown_share_ci95: ruled
+            .as_ref()
+            .map(|r| bootstrap_ci95(r.len(), boot(0), |idx| unknown_share(r, idx))),
+        rms_force_n: ruled.as_ref().map(|r| rms(r, &all)),
+        rms_force_without_rule_n: rms_without,
+        force_ratio: ruled.as_ref().map(|r| rms(r, &all) / rms_without),
+        force_ratio_ci95: ruled
+            .as_ref()
+            .map(|r| bootstrap_ci95(r.len(), boot(1), |idx| rms(r, idx) / rms(&unruled, idx))),
+        online_accuracy_without_rule: online_without,
+        online_accuracy_drop_pts: with_rule.then(|| 100.0 * (online_without - online.accuracy)),
+        path_error_reduction_change_pts: with_rule
+            .then(|| change(&|s| s.path_error_reduction_pct, &pe_without)),
+        time_reduction_change_pts: with_rule
+            .then(|| change(&|s| s.time_reduction_pct, &time_without)),
+        path_error_reduction_without_rule_pct: pe_without,
+        time_reduction_without_rule_pct: time_without,
+    })
+}
+
+/// One candidate `unknown` rule measured on one tuning seed
+/// ([`tune_unknown`]).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct TuningRow {
+    /// The experiment seed (a tuning seed, 0–19).
+    pub seed: u64,
+    /// The candidate's statistic and false-rejection target.
+    pub calibration: UnknownCalibration,
+    /// Its calibrated threshold.
+    pub threshold: f64,
+    /// Share of counted `other` samples decided `unknown`.
+    pub unknown_share: f64,
+    /// RMS assistance force during other motion, as a share of the
+    /// system's without a rule.
+    pub force_ratio: f64,
+    /// Online accuracy without a rule minus with it, points.
+    pub accuracy_drop_pts: f64,
+    /// Per subject: assisted path-error reduction with the rule minus
+    /// without, points.
+    pub path_error_change_pts: Vec<f64>,
+    /// Per subject: assisted time reduction with the rule minus without,
+    /// points.
+    pub time_change_pts: Vec<f64>,
+}
+
+/// Measures every candidate rule in `candidates` on the experiment of
+/// `config` (meant for the tuning seeds only): the deployed model is
+/// trained once (a rule changes no trained parameter) and each candidate
+/// is calibrated on its held-out training windows; then the section's
+/// measures (module docs) over `test_trials` held-out known trials,
+/// `config.other_trials` other-motion trials per kind and subject and
+/// `config.assist_trials` assistance trials per subject.
+///
+/// # Errors
+/// As [`run_experiment`].
+pub fn tune_unknown(
+    config: &ExperimentConfig,
+    candidates: &[UnknownCalibration],
+    test_trials: usize,
+    progress: &(dyn Fn(Progress) + Sync),
+) -> Result<Vec<TuningRow>, ExperimentError> {
+    config.validate()?;
+    let env = config.pool_env();
+    let mut settings = config.deploy.clone();
+    settings.unknown = None;
+    let deployed = crate::deploy::train_deployed(&settings, &env, progress)?;
+    let plain = deployed.model.clone();
+    let windows = deployed.held_out_windows();
+    let models: Vec<IntentModel> = candidates
+        .iter()
+        .map(|c| {
+            let mut m = plain.clone();
+            m.recognizer.unknown = Some(crate::unknown::calibrate(
+                &plain,
+                c.statistic,
+                &windows,
+                c.false_rejection,
+            )?);
+            Ok(m)
+        })
+        .collect::<Result<_, ModelError>>()?;
+    drop(windows);
+    let mut test = crate::pool::Pool::new(crate::pool::PURPOSE_TEST);
+    test.simulate(&config.test_env(), test_trials, progress)?;
+    let n_subjects = config.evaluated_subjects().len();
+    let sample_dt = config.trial.device.dt * config.trial.sample_every as f64;
+    let online = |m: &IntentModel| {
+        online_eval(
+            m,
+            &config.scene,
+            &test.trials,
+            n_subjects,
+            sample_dt,
+            0,
+            progress,
+        )
+        .map(|(o, _)| o.accuracy)
+    };
+    let base_accuracy = online(&plain)?;
+    let all: Vec<&IntentModel> = std::iter::once(&plain).chain(&models).collect();
+    let runs = other_runs(config, &all, progress)?;
+    let unassisted = condition_means(config, &plain, Condition::Unassisted, progress)?;
+    let reductions = |m: &IntentModel| -> Result<(Vec<f64>, Vec<f64>), ExperimentError> {
+        Ok(condition_means(config, m, Condition::Assisted, progress)?
+            .iter()
+            .zip(&unassisted)
+            .map(|(&(pe, t), &(pe0, t0))| (reduction(pe0, pe), reduction(t0, t)))
+            .unzip())
+    };
+    let (base_pe, base_t) = reductions(&plain)?;
+    let every: Vec<usize> = (0..runs[0].len()).collect();
+    let base_force = rms(&runs[0], &every);
+    candidates
+        .iter()
+        .zip(&models)
+        .zip(runs.iter().skip(1))
+        .map(|((c, m), r)| {
+            let (pe, t) = reductions(m)?;
+            Ok(TuningRow {
+                seed: config.seed,
+                calibration: *c,
+                threshold: m.recognizer.unknown.map_or(f64::NAN, |u| u.threshold),
+                unknown_share: unknown_share(r, &every),
+                force_ratio: rms(r, &every) / base_force,
+                accuracy_drop_pts: 100.0 * (base_accuracy - online(m)?),
+                path_error_change_pts: pe.iter().zip(&base_pe).map(|(a, b)| a - b).collect(),
+                time_change_pts: t.iter().zip(&base_t).map(|(a, b)| a - b).collect(),
+            })
+        })
+        .collect()
+}
+
+/// The candidate rules [`tune_unknown`] tries by default: each statistic
+/// at false-rejection targets of 1, 2, 5 and 10 %.
+pub fn tuning_candidates() -> Vec<UnknownCalibration> {
+    use intent_core::recognizer::UnknownStatistic as S;
+    [
+        S::BestLogLikelihoodPerFrame,
+        S::PosteriorMargin,
+        S::PosteriorCertainty,
+    ]
+    .into_iter()
+    .flat_map(|statistic| {
+        [0.01, 0.02, 0.05, 0.10]
+            .into_iter()
+            .map(move |false_rejection| UnknownCalibration {
+                statistic,
+                false_rejection,
+            })
+    })
+    .collect()
+}
+
+/// The tuning rows of many seeds as a table: per candidate, the mean over
+/// seeds of each measure and the largest |change| of an assisted
+/// reduction over seeds and subjects.
+pub fn tuning_report(rows: &[TuningRow]) -> String {
+    use std::fmt::Write;
+    let mut seeds: Vec<u64> = rows.iter().map(|r| r.seed).collect();
+    seeds.sort_unstable();
+    seeds.dedup();
+    let mut o = String::new();
+    let _ = writeln!(
+        o,
+        "Unknown rule candidates over seeds {seeds:?} (means over seeds; changes are with the rule minus without, points)"
+    );
+    let _ = writeln!(
+        o,
+        "  {:<28} {:>6} {:>9} {:>9} {:>10} {:>11} {:>11} {:>10}",
+        "statistic",
+        "rate",
+        "unknown",
+        "force",
+        "acc. fall",
+        "|error ch.|",
+        "|time ch.|",
+        "worst |ch|"
+    );
+    let mut keys: Vec<UnknownCalibration> = Vec::new();
+    for r in rows {
+        if !keys.contains(&r.calibration) {
+            keys.push(r.calibration);
+        }
+    }
+    for key in keys {
+        let mine: Vec<&TuningRow> = rows.iter().filter(|r| r.calibration == key).collect();
+        let n = mine.len().max(1) as f64;
+        let mean = |f: &dyn Fn(&TuningRow) -> f64| mine.iter().map(|r| f(r)).sum::<f64>() / n;
+        let mean_abs = |v: &[f64]| v.iter().map(|x| x.abs()).sum::<f64>() / v.len().max(1) as f64;
+        let worst = mine
+            .iter()
+            .flat_map(|r| r.path_error_change_pts.iter().chain(&r.time_change_pts))
+            .fold(0.0f64, |m, v| m.max(v.abs()));
+        let _ = writeln!(
+            o,
+            "  {:<28} {:>5.1}% {:>8.1}% {:>8.1}% {:>10.2} {:>11.2} {:>11.2} {:>10.2}",
+            format!("{:?}", key.statistic),
+            100.0 * key.false_rejection,
+            100.0 * mean(&|r| r.unknown_share),
+            100.0 * mean(&|r| r.force_ratio),
+            mean(&|r| r.accuracy_drop_pts),
+            mean(&|r| mean_abs(&r.path_error_change_pts)),
+            mean(&|r| mean_abs(&r.time_change_pts)),
+            worst
+        );
+    }
+    o
+}
