@@ -28,10 +28,12 @@ pub trait Vector:
     /// Dot product.
     fn dot(self, other: Self) -> f64;
     /// Euclidean norm.
+    #[inline]
     fn norm(self) -> f64 {
         math::sqrt(self.dot(self))
     }
     /// Squared Euclidean norm.
+    #[inline]
     fn norm_squared(self) -> f64 {
         self.dot(self)
     }
@@ -76,6 +78,7 @@ impl Vec2 {
         }
     }
     /// The 2D cross product self.x·other.y − self.y·other.x.
+    #[inline]
     pub fn cross(self, other: Self) -> f64 {
         self.x * other.y - self.y * other.x
     }
@@ -92,24 +95,30 @@ macro_rules! impl_ops {
     ($t:ident, $($f:ident),+) => {
         impl Add for $t {
             type Output = Self;
+            #[inline]
             fn add(self, o: Self) -> Self { Self { $($f: self.$f + o.$f),+ } }
         }
         impl Sub for $t {
             type Output = Self;
+            #[inline]
             fn sub(self, o: Self) -> Self { Self { $($f: self.$f - o.$f),+ } }
         }
         impl Neg for $t {
             type Output = Self;
+            #[inline]
             fn neg(self) -> Self { Self { $($f: -self.$f),+ } }
         }
         impl Mul<f64> for $t {
             type Output = Self;
+            #[inline]
             fn mul(self, s: f64) -> Self { Self { $($f: self.$f * s),+ } }
         }
         impl AddAssign for $t {
+            #[inline]
             fn add_assign(&mut self, o: Self) { $(self.$f += o.$f;)+ }
         }
         impl SubAssign for $t {
+            #[inline]
             fn sub_assign(&mut self, o: Self) { $(self.$f -= o.$f;)+ }
         }
     };
@@ -120,9 +129,11 @@ impl_ops!(Vec3, x, y, z);
 impl Vector for Vec2 {
     const ZERO: Self = Self { x: 0.0, y: 0.0 };
     const DIM: usize = 2;
+    #[inline]
     fn dot(self, o: Self) -> f64 {
         self.x * o.x + self.y * o.y
     }
+    #[inline]
     fn norm(self) -> f64 {
         // sqrt of the squared norm is exact enough and several times faster
         // than hypot; hypot only where the squares overflow or underflow.
@@ -133,6 +144,7 @@ impl Vector for Vec2 {
             math::hypot(self.x, self.y)
         }
     }
+    #[inline]
     fn is_finite(self) -> bool {
         self.x.is_finite() && self.y.is_finite()
     }
@@ -148,9 +160,11 @@ impl Vector for Vec3 {
         z: 0.0,
     };
     const DIM: usize = 3;
+    #[inline]
     fn dot(self, o: Self) -> f64 {
         self.x * o.x + self.y * o.y + self.z * o.z
     }
+    #[inline]
     fn is_finite(self) -> bool {
         self.x.is_finite() && self.y.is_finite() && self.z.is_finite()
     }
@@ -165,6 +179,7 @@ pub const ZERO_LENGTH: f64 = 1e-9;
 
 /// The unit vector along `v`, or `None` when `v` is shorter than
 /// [`ZERO_LENGTH`] or not finite.
+#[inline]
 pub fn normalize<V: Vector>(v: V) -> Option<V> {
     let n = v.norm();
     if n.is_finite() && n > ZERO_LENGTH {
@@ -176,6 +191,7 @@ pub fn normalize<V: Vector>(v: V) -> Option<V> {
 
 /// The closest point to `p` on the segment from `a` to `b`, with its segment
 /// parameter `s ∈ [0, 1]` (0 at `a`). A degenerate segment (a = b) gives `a`, s = 0.
+#[inline]
 pub fn closest_point_on_segment<V: Vector>(p: V, a: V, b: V) -> (V, f64) {
     let ab = b - a;
     let len2 = ab.norm_squared();

@@ -22,6 +22,7 @@ const SATURATION_SHRINK: f64 = 1.0 - 1.0 / (1u64 << 49) as f64;
 /// The result's norm is at most `limit`·(1 − 2⁻⁴⁹), so it stays ≤ `limit`
 /// after rounding. A non-finite force (or one whose norm overflows) gives
 /// zero and `true`; a non-finite or negative `limit` is treated as 0.
+#[inline]
 pub fn saturate<V: Vector>(force: V, limit: f64) -> (V, bool) {
     let limit = if limit.is_finite() {
         limit.max(0.0)
@@ -36,6 +37,7 @@ pub fn saturate<V: Vector>(force: V, limit: f64) -> (V, bool) {
 
 /// [`saturate`] for a valid `limit`; `None` when the norm of `force` is not
 /// finite. The common case (inside the limit) costs one dot product.
+#[inline]
 fn saturate_finite<V: Vector>(force: V, limit: f64) -> Option<(V, bool)> {
     let cap = limit * SATURATION_SHRINK;
     let cap2 = cap * cap;
@@ -150,6 +152,7 @@ impl ArbiterConfig {
     }
 
     /// The following law of this configuration.
+    #[inline]
     pub fn path_fixture(&self) -> PathFixture {
         PathFixture {
             stiffness: self.fixture_stiffness,
@@ -158,6 +161,7 @@ impl ArbiterConfig {
     }
 
     /// The aligning law of this configuration.
+    #[inline]
     pub fn target_field_law(&self) -> TargetField {
         TargetField {
             params: self.target_field,
@@ -165,6 +169,7 @@ impl ArbiterConfig {
     }
 
     /// The avoiding law of this configuration.
+    #[inline]
     pub fn obstacle_field_law(&self) -> ObstacleField {
         ObstacleField {
             params: self.obstacle_field,
@@ -172,6 +177,7 @@ impl ArbiterConfig {
     }
 
     /// The stopping law of this configuration.
+    #[inline]
     pub fn stopping_law(&self) -> Damping {
         Damping {
             coefficient: self.stopping_damping,
@@ -399,9 +405,8 @@ impl<V: Vector> Arbiter<V> {
         scene: &Scene<'_, V>,
         dt: f64,
     ) -> ArbiterOutput<V> {
-        let config = self.config;
         self.run(
-            |s, sc| match intent {
+            |config, s, sc| match intent {
                 None => Ok(LawOutput::NONE),
                 Some(Intent::Following) => config.path_fixture().evaluate(s, sc),
                 Some(Intent::Aligning) => config.target_field_law().evaluate(s, sc),
@@ -426,7 +431,7 @@ impl<V: Vector> Arbiter<V> {
         dt: f64,
     ) -> ArbiterOutput<V> {
         self.run(
-            |s, sc| match intent {
+            |_, s, sc| match intent {
                 None => Ok(LawOutput::NONE),
                 Some(i) => laws.law(i).evaluate(s, sc),
             },
@@ -436,6 +441,7 @@ impl<V: Vector> Arbiter<V> {
         )
     }
 
+    #[inline]
     fn run<E>(
         &mut self,
         evaluate: E,
@@ -444,7 +450,7 @@ impl<V: Vector> Arbiter<V> {
         dt: f64,
     ) -> ArbiterOutput<V>
     where
-        E: FnOnce(&EffectorState<V>, &Scene<'_, V>) -> Result<LawOutput<V>, Error>,
+        E: FnOnce(&ArbiterConfig, &EffectorState<V>, &Scene<'_, V>) -> Result<LawOutput<V>, Error>,
     {
         match self.step(evaluate, state, scene, dt) {
             Ok(out) => out,
@@ -452,6 +458,7 @@ impl<V: Vector> Arbiter<V> {
         }
     }
 
+    #[inline]
     fn step<E>(
         &mut self,
         evaluate: E,
@@ -460,7 +467,7 @@ impl<V: Vector> Arbiter<V> {
         dt: f64,
     ) -> Result<ArbiterOutput<V>, Error>
     where
-        E: FnOnce(&EffectorState<V>, &Scene<'_, V>) -> Result<LawOutput<V>, Error>,
+        E: FnOnce(&ArbiterConfig, &EffectorState<V>, &Scene<'_, V>) -> Result<LawOutput<V>, Error>,
     {
         check_positive("dt", dt)?;
         if !state.position.is_finite() {
@@ -476,7 +483,7 @@ impl<V: Vector> Arbiter<V> {
             });
         }
         scene.validate()?;
-        let law = evaluate(state, scene)?;
+        let law = evaluate(&self.config, state, scene)?;
         if !law.force.is_finite() {
             return Err(Error::NonFinite {
                 what: "law force",

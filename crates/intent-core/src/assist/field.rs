@@ -137,6 +137,7 @@ impl FieldParams {
     };
 
     /// The field radius for an object of radius `object_radius`, m.
+    #[inline]
     pub fn field_radius(&self, object_radius: f64) -> f64 {
         object_radius + self.margin
     }
@@ -147,6 +148,7 @@ impl FieldParams {
     /// # Errors
     /// [`Error::NonFinite`] / [`Error::OutOfRange`] naming `field stiffness`,
     /// `field margin` or `core radius`.
+    #[inline]
     pub fn validate(&self) -> Result<(), Error> {
         check_non_negative("field stiffness", self.stiffness)?;
         check_positive("field margin", self.margin)?;

@@ -153,6 +153,7 @@ impl<'a, V: Vector> Scene<'a, V> {
     /// [`Error::NonFinite`] naming `path`, `targets` or `obstacles` and the
     /// index of the first bad element; [`Error::OutOfRange`] for a negative
     /// radius (`target radius`, `obstacle radius`).
+    #[inline]
     pub fn validate(&self) -> Result<(), Error> {
         if let Some(index) = self.path.iter().position(|v| !v.is_finite()) {
             return Err(Error::NonFinite {
@@ -165,6 +166,7 @@ impl<'a, V: Vector> Scene<'a, V> {
     }
 }
 
+#[inline]
 fn check_spheres<V: Vector>(
     spheres: &[Sphere<V>],
     what: &'static str,
@@ -297,6 +299,7 @@ impl<V: Vector> Law<V> for NoForce {
 }
 
 /// Checks that a law parameter is finite and ≥ 0.
+#[inline]
 fn check_non_negative(what: &'static str, value: f64) -> Result<(), Error> {
     if !value.is_finite() {
         Err(Error::NonFinite { what, index: 0 })
@@ -308,6 +311,7 @@ fn check_non_negative(what: &'static str, value: f64) -> Result<(), Error> {
 }
 
 /// Checks that a law parameter is finite and > 0.
+#[inline]
 fn check_positive(what: &'static str, value: f64) -> Result<(), Error> {
     check_non_negative(what, value)?;
     if value > 0.0 {
