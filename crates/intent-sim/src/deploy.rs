@@ -115,10 +115,32 @@ impl Default for DeploySettings {
             windows_per_class: 500,
             context: DeployedContext::LearnedAndGate(ContextPrior::default()),
             assistance: default_assistance(),
-            unknown: None,
+            unknown: Some(DEFAULT_UNKNOWN),
         }
     }
 }
+
+/// The deployed `unknown` rule: the posterior margin, calibrated to reject
+/// 10 % of the held-out known training windows.
+///
+/// Chosen on the tuning seeds 0–19 (`intent demo --unknown-tuning --seeds
+/// 0..19`: each statistic at 1, 2, 5 and 10 %, 48 held-out trials, 2
+/// other-motion trials per kind and subject, 10 assistance trials per
+/// subject) as the candidate that rejects the largest share of other motion
+/// among those whose mean costs stayed within the bounds (online
+/// accuracy on the known classes down by at most 3 points, each assisted
+/// reduction changed by at most 2 points). The best log-likelihood per
+/// frame was the only statistic that told other motion apart at all (14 %
+/// of it rejected at 1 %, 62 % at 10 %), but already at 1 % it lowered the
+/// assisted time reduction by 2.9 points (it rejects assisted following and
+/// fades the fixture), and 13 points at 10 %; the posterior margin and
+/// certainty cost at most 1.1 points of accuracy and 0.7 points of either
+/// reduction, and rejected 3 % of other motion at 10 % (the HMMs' posteriors
+/// over a 0.24 s window are as confident on a circle as on following).
+pub const DEFAULT_UNKNOWN: UnknownCalibration = UnknownCalibration {
+    statistic: UnknownStatistic::PosteriorMargin,
+    false_rejection: 0.10,
+};
 
 /// The deployed system's arbiter: the paper's fixture (500 N/m, §4.1), a
 /// target field of 100 N/m reaching 30 mm beyond the target (38 mm radius)
