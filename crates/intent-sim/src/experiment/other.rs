@@ -354,7 +354,7 @@ pub(super) fn other_section(
             .as_ref()
             .map(|r| bootstrap_ci95(r.len(), boot(1), |idx| rms(r, idx) / rms(&unruled, idx))),
         online_accuracy_without_rule: online_without,
-        online_accuracy_drop_pts: with_rule.then(|| 100.0 * (online_without - online.accuracy)),
+        online_accuracy_drop_pts: with_rule.then_some(100.0 * (online_without - online.accuracy)),
         path_error_reduction_change_pts: with_rule
             .then(|| change(&|s| s.path_error_reduction_pct, &pe_without)),
         time_reduction_change_pts: with_rule

@@ -157,6 +157,9 @@ pub struct TargetsMet {
     pub runs_improved: usize,
 }
 
+/// One optional figure of a row.
+type Figure = fn(&SeedRow) -> Option<f64>;
+
 fn spread(per_seed: &[Vec<f64>], seed: u64) -> Spread {
     let all: Vec<f64> = per_seed.iter().flatten().copied().collect();
     let mean_of = |idx: &[usize]| {
@@ -213,7 +216,7 @@ impl SeedsSummary {
         });
         add("contacts_assisted".into(), &|r| r.contacts_assisted.clone());
         // The unknown rule's figures, when every run measured them.
-        let optional: [(&str, fn(&SeedRow) -> Option<f64>); 4] = [
+        let optional: [(&str, Figure); 4] = [
             ("unknown_false_rejection", |r| r.unknown_false_rejection),
             ("other_unknown_share", |r| r.other_unknown_share),
             ("other_force_ratio", |r| r.other_force_ratio),
