@@ -374,3 +374,97 @@ fn live_answers_a_cyclone_peer_as_replay_does() {
         "the assistance hardly pushed: {nonzero}"
     );
 }
+
+/// `intent live ARGS` with a short match timeout: inside a private network
+/// namespace when one can be made (nothing can leave it even if a refusal
+/// came too late), else directly, since every case here is refused before
+/// a DDS entity exists.
+fn live_refusal(args: &[&str]) -> (Option<i32>, String) {
+    let out = if unshare_works().is_ok() {
+        Command::new("unshare")
+            .args([
+                "-rn",
+                "sh",
+                "-c",
+                r#"ip link set lo up && "$BIN" live "$@""#,
+                "sh",
+            ])
+            .args(args)
+            .env("BIN", bin())
+            .output()
+    } else {
+        Command::new(bin()).arg("live").args(args).output()
+    }
+    .expect("spawn intent live");
+    (
+        out.status.code(),
+        String::from_utf8_lossy(&out.stderr).into_owned(),
+    )
+}
+
+/// docs/errors.md live-10, live-11 and live-13: refused with the reason,
+/// exit 1, before the network, and nothing is written.
+#[test]
+fn bad_options_are_refused_before_the_network() {
+    let dir = tempfile::tempdir().expect("tempdir");
+    let scene = dir.path().join("scene.json");
+    std::fs::write(
+        &scene,
+        intent::sim::scene::Scene::paper_default()
+            .to_json_string(intent::sim::scene::Units::Metres),
+    )
+    .expect("scene");
+    let scene = scene.to_str().expect("utf-8 path");
+    let unwritable = dir.path().join("no/such/dir/rec.mcap");
+    let unwritable = unwritable.to_str().expect("utf-8 path");
+    let cases: [(&[&str], &str); 7] = [
+        (
+            &["--scene", scene, "--pose-msg", "twist"],
+            "a scene needs positions: TwistStamped carries velocities only",
+        ),
+        (&["--max-pose-age", "0"], "--max-pose-age must be positive"),
+        (
+            &["--max-pose-age", "NaN"],
+            "--max-pose-age must be positive",
+        ),
+        (&["--match-timeout=-1"], "--match-timeout must be a finite"),
+        (&["--match-timeout=inf"], "--match-timeout must be a finite"),
+        (
+            &["--pose-topic", "x y"],
+            "`x y` is not a valid ROS 2 topic name (e.g. /phantom/pose)",
+        ),
+        (&["--record", unwritable], "rec.mcap"),
+    ];
+    for (args, reason) in cases {
+        let mut with_timeout = args.to_vec();
+        if !args.iter().any(|a| a.starts_with("--match-timeout")) {
+            with_timeout.extend(["--match-timeout", "0"]);
+        }
+        let (code, stderr) = live_refusal(&with_timeout);
+        assert_eq!(code, Some(1), "{args:?}: {stderr}");
+        assert!(stderr.contains(reason), "{args:?}: {stderr}");
+        assert!(
+            !stderr.contains("waiting for"),
+            "{args:?} reached the network: {stderr}"
+        );
+    }
+    assert!(!Path::new(unwritable).exists());
+}
+
+/// docs/errors.md live-9: no driver within `--match-timeout`: exit 1 with
+/// the topics and the domain named.
+#[test]
+fn no_match_within_the_timeout_exits_1_naming_the_topics() {
+    if let Err(why) = unshare_works() {
+        eprintln!("SKIPPED no_match_within_the_timeout_exits_1_naming_the_topics: {why}");
+        return;
+    }
+    let (code, stderr) = live_refusal(&["--match-timeout", "0.5", "--domain", "7"]);
+    assert_eq!(code, Some(1), "{stderr}");
+    assert!(
+        stderr.contains(
+            "no match within 0.5 s: the pose topic /phantom/pose needs a publisher and the force topic /phantom/force_feedback a subscriber (is the driver running, on domain 7, on this host?)"
+        ),
+        "{stderr}"
+    );
+}

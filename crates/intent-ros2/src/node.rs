@@ -241,6 +241,20 @@ pub struct Topics {
     pub networks: Vec<IpAddr>,
 }
 
+impl Topics {
+    /// Checks the four topic names as ROS 2 names, so that a bad name is
+    /// refused before anything is created on the network.
+    ///
+    /// # Errors
+    /// [`NodeError::TopicName`] naming the first bad topic.
+    pub fn check_names(&self) -> Result<(), NodeError> {
+        for topic in [&self.pose, &self.force, &self.decision, &self.posterior] {
+            topic_name(topic)?;
+        }
+        Ok(())
+    }
+}
+
 /// The node and its endpoints.
 pub struct LiveNode {
     /// The ros2-client node (its spinner runs on its own thread).
@@ -263,6 +277,7 @@ impl LiveNode {
     /// # Errors
     /// [`NodeError`] for bad names or a refused entity.
     pub fn create(topics: &Topics) -> Result<Self, NodeError> {
+        topics.check_names()?;
         let participant = DomainParticipantBuilder::new(topics.domain)
             .with_only_networks(topics.networks.iter().copied())
             .build()

@@ -174,6 +174,7 @@ pub fn run(
             "a scene needs positions: TwistStamped carries velocities only; drop --scene or use PoseStamped/OmniState".into(),
         ));
     }
+    options.topics.check_names()?;
     let system = System::from_model(model, scene).map_err(|e| LiveError::Model(e.to_string()))?;
     let result = model.with_views(|views| -> Result<Report, LiveError> {
         let mut engine = LiveLoop::new(views, system, scene, options.config)?;
