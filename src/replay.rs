@@ -57,7 +57,7 @@
 //! reset; task progress is kept.
 
 use intent_core::assist::{Arbiter, EffectorState};
-use intent_core::recognizer::RecognizerModel;
+use intent_core::recognizer::{RecognizerModel, UnknownRule, UnknownStatistic};
 use intent_core::{Intent, Vec2, Vector};
 use intent_sim::assisted::{advance_pending, apply_context, AssistGeometry};
 use intent_sim::scene::Scene;
@@ -246,6 +246,13 @@ pub struct Step<'a> {
     pub posteriors: &'a [f64],
     /// Log-likelihoods of the latest scored window (−∞ allowed).
     pub log_likelihoods: &'a [f64],
+    /// The model's unknown rule, if it has one; a decision equal to the
+    /// number of classes (`posteriors.len()`) is then `unknown`.
+    pub unknown_rule: Option<UnknownRule>,
+    /// The rule's statistic at the latest scoring (its units: nats per
+    /// frame, or a share 0 to 1); NaN without a rule or before the first
+    /// scoring.
+    pub unknown_statistic: f64,
     /// The arbiter's force, N: of the servo step at this sample's time when
     /// `servo_rate` is set.
     pub force: Vec2,
@@ -254,6 +261,14 @@ pub struct Step<'a> {
     pub servo_rate: bool,
     /// The log's label at this sample, if it has labels.
     pub label: Option<u8>,
+}
+
+impl Step<'_> {
+    /// Whether the decision is `unknown` (the model's rule found the
+    /// window to be none of the classes).
+    pub fn is_unknown(&self) -> bool {
+        self.unknown_rule.is_some() && self.decision == Some(self.posteriors.len())
+    }
 }
 
 /// Why a replay could not run.
@@ -296,14 +311,18 @@ pub struct Latency {
 pub struct LabelScores {
     /// Samples with a label.
     pub labelled: u64,
-    /// Samples with a label and a decision.
+    /// Samples with a label and a decision (`unknown` included).
     pub decided: u64,
-    /// Correct decisions over samples with a label and a decision.
+    /// Correct decisions over samples with a label and a decision: an
+    /// `unknown` decision on a labelled sample is wrong.
     pub accuracy: Option<f64>,
     /// Counts, rows true class, columns decided class.
     pub confusion: Vec<Vec<u64>>,
     /// Labelled samples without a decision, per true class.
     pub undecided: Vec<u64>,
+    /// Labelled samples decided `unknown`, per true class (zeros for a
+    /// model without an unknown rule).
+    pub unknown: Vec<u64>,
     /// Latency of recognising label changes.
     pub latency: Latency,
 }
@@ -315,25 +334,32 @@ pub struct TimelineSummary {
     pub time_per_class_s: Vec<f64>,
     /// Time without a decision, s.
     pub undecided_s: f64,
-    /// Changes of the decision from one class to another (the first
-    /// decision and returns from "undecided" to the same class do not count).
+    /// Time decided `unknown`, s (0 for a model without an unknown rule).
+    pub unknown_s: f64,
+    /// Changes of the decision from one class to another, `unknown`
+    /// counting as one (the first decision and returns from "undecided" to
+    /// the same class do not count).
     pub switches: u64,
     /// Against the labels, when the log has them.
     pub labels: Option<LabelScores>,
 }
 
-/// Accumulates the decision timeline sample by sample.
+/// Accumulates the decision timeline sample by sample. A decision equal to
+/// the number of classes is `unknown` ([`intent_core::recognizer::Recognizer::unknown_class`]),
+/// counted apart from the classes and from "undecided".
 #[derive(Debug, Clone)]
 pub struct Timeline {
     dt: f64,
     per_class: Vec<u64>,
     undecided: u64,
+    unknown: u64,
     switches: u64,
     last_decided: Option<usize>,
     has_labels: bool,
     labelled: u64,
     confusion: Vec<Vec<u64>>,
     undecided_by_label: Vec<u64>,
+    unknown_by_label: Vec<u64>,
     prev_label: Option<u8>,
     onset: Option<(usize, i64)>,
     onsets: u64,
@@ -348,12 +374,14 @@ impl Timeline {
             dt: 1.0 / rate_hz,
             per_class: vec![0; n_classes],
             undecided: 0,
+            unknown: 0,
             switches: 0,
             last_decided: None,
             has_labels,
             labelled: 0,
             confusion: vec![vec![0; n_classes]; n_classes],
             undecided_by_label: vec![0; n_classes],
+            unknown_by_label: vec![0; n_classes],
             prev_label: None,
             onset: None,
             onsets: 0,
@@ -368,11 +396,17 @@ impl Timeline {
         self.onset = None;
     }
 
-    /// One sample at `t_ns` with its decision and label.
+    /// One sample at `t_ns` with its decision (`unknown`: the number of
+    /// classes) and label (labels past the classes are not scored).
     pub fn push(&mut self, t_ns: i64, decision: Option<usize>, label: Option<u8>) {
-        match decision.and_then(|d| self.per_class.get_mut(d).map(|n| (d, n))) {
-            Some((d, n)) => {
-                *n += 1;
+        let n_classes = self.per_class.len();
+        let decision = decision.filter(|&d| d <= n_classes);
+        match decision {
+            Some(d) => {
+                match self.per_class.get_mut(d) {
+                    Some(n) => *n += 1,
+                    None => self.unknown += 1,
+                }
                 if self.last_decided.is_some_and(|l| l != d) {
                     self.switches += 1;
                 }
@@ -380,12 +414,13 @@ impl Timeline {
             }
             None => self.undecided += 1,
         }
-        let Some(l) = label.map(usize::from).filter(|&l| l < self.per_class.len()) else {
+        let Some(l) = label.map(usize::from).filter(|&l| l < n_classes) else {
             return;
         };
         self.labelled += 1;
-        match decision.filter(|&d| d < self.per_class.len()) {
-            Some(d) => self.confusion[l][d] += 1,
+        match decision {
+            Some(d) if d < n_classes => self.confusion[l][d] += 1,
+            Some(_) => self.unknown_by_label[l] += 1,
             None => self.undecided_by_label[l] += 1,
         }
         if self.prev_label.is_some_and(|p| usize::from(p) != l) {
@@ -406,7 +441,8 @@ impl Timeline {
     /// The summary so far.
     pub fn summary(&self) -> TimelineSummary {
         let labels = self.has_labels.then(|| {
-            let decided: u64 = self.confusion.iter().flatten().sum();
+            let decided: u64 = self.confusion.iter().flatten().sum::<u64>()
+                + self.unknown_by_label.iter().sum::<u64>();
             let correct: u64 = (0..self.confusion.len())
                 .map(|c| self.confusion[c][c])
                 .sum();
@@ -424,6 +460,7 @@ impl Timeline {
                 accuracy: (decided > 0).then(|| correct as f64 / decided as f64),
                 confusion: self.confusion.clone(),
                 undecided: self.undecided_by_label.clone(),
+                unknown: self.unknown_by_label.clone(),
                 latency: Latency {
                     onsets: self.onsets,
                     recognised: n as u64,
@@ -436,6 +473,7 @@ impl Timeline {
         TimelineSummary {
             time_per_class_s: self.per_class.iter().map(|&n| n as f64 * self.dt).collect(),
             undecided_s: self.undecided as f64 * self.dt,
+            unknown_s: self.unknown as f64 * self.dt,
             switches: self.switches,
             labels,
         }
@@ -895,6 +933,8 @@ impl<'a> Replayer<'a> {
             decision,
             posteriors: self.recognizer.posteriors(),
             log_likelihoods: self.recognizer.log_likelihoods(),
+            unknown_rule: self.recognizer.config().unknown,
+            unknown_statistic: self.recognizer.unknown_statistic(),
             force,
             servo_rate: at_sample.is_some(),
             label: s.label,
@@ -1068,6 +1108,100 @@ pub const REPLAY_RECOGNISER: intent_sim::record::ChannelSpec = intent_sim::recor
     topic: "/intent/replay/recogniser",
     ..intent_sim::record::RECOGNISER_OUTPUT
 };
+
+/// Name of the `unknown` decision in outputs (JSON, text, Python).
+pub const UNKNOWN_NAME: &str = "unknown";
+
+/// The recogniser channel an annotated copy gets when the model has an
+/// unknown rule: the topic and schema name of [`REPLAY_RECOGNISER`], its
+/// schema extended by the `unknown` decision (class index 4), the rule's
+/// statistic and its threshold.
+pub const REPLAY_RECOGNISER_WITH_UNKNOWN: intent_sim::record::ChannelSpec =
+    intent_sim::record::ChannelSpec {
+        topic: "/intent/replay/recogniser",
+        schema: r##"{
+  "$schema": "https://json-schema.org/draft/2020-12/schema",
+  "title": "intent.RecogniserOutput",
+  "description": "Output of the online HMM recogniser at one sample, with the model's unknown rule. Classes: 0 following, 1 aligning, 2 avoiding, 3 stopping; decision 4 is unknown (none of the four).",
+  "type": "object",
+  "properties": {
+    "t": {"type": "number", "description": "Sample time in seconds since the start of the stream"},
+    "decision": {"type": ["integer", "null"], "minimum": 0, "maximum": 4, "description": "Recognised class, 4 for unknown, null before the first decision"},
+    "decision_name": {"type": ["string", "null"], "description": "Class name, 'unknown', or null"},
+    "posterior": {"type": "array", "items": {"type": "number"}, "minItems": 4, "maxItems": 4, "description": "Posterior probability per class"},
+    "log_likelihood": {"type": "array", "items": {"type": ["number", "null"]}, "minItems": 4, "maxItems": 4, "description": "Natural-log likelihood of the current window per class; null means -infinity (probability zero)"},
+    "unknown_statistic": {"type": ["number", "null"], "description": "The unknown rule's statistic at the latest scoring (nats per frame, or a share 0 to 1); null before the first scoring"},
+    "unknown_threshold": {"type": "number", "description": "The rule's threshold: a window whose statistic is below it is unknown"}
+  },
+  "required": ["t", "decision", "posterior", "log_likelihood", "unknown_statistic", "unknown_threshold"]
+}
+"##,
+        ..intent_sim::record::RECOGNISER_OUTPUT
+    };
+
+/// The name of an unknown statistic as the model file spells it
+/// (`posterior_margin`, ...).
+pub fn statistic_name(statistic: UnknownStatistic) -> &'static str {
+    match statistic {
+        UnknownStatistic::BestLogLikelihoodPerFrame => "best_log_likelihood_per_frame",
+        UnknownStatistic::PosteriorMargin => "posterior_margin",
+        UnknownStatistic::PosteriorCertainty => "posterior_certainty",
+    }
+}
+
+/// The unit of an unknown statistic, for text and axes.
+pub fn statistic_unit(statistic: UnknownStatistic) -> &'static str {
+    match statistic {
+        UnknownStatistic::BestLogLikelihoodPerFrame => "nats per frame",
+        UnknownStatistic::PosteriorMargin | UnknownStatistic::PosteriorCertainty => "share 0 to 1",
+    }
+}
+
+/// The recogniser channel for a model with (`true`) or without an unknown
+/// rule.
+pub fn replay_recogniser_channel(
+    has_unknown_rule: bool,
+) -> &'static intent_sim::record::ChannelSpec {
+    if has_unknown_rule {
+        &REPLAY_RECOGNISER_WITH_UNKNOWN
+    } else {
+        &REPLAY_RECOGNISER
+    }
+}
+
+/// The message of the annotated copy's recogniser channel for one sample
+/// at `t` s (JSON bytes). Without `unknown` (a model without a rule) it is
+/// [`intent_sim::record::recogniser_message`]; with `(rule, statistic)` the
+/// decision index 4 is named [`UNKNOWN_NAME`] and the message carries
+/// `unknown_statistic` (null when NaN) and `unknown_threshold`
+/// ([`REPLAY_RECOGNISER_WITH_UNKNOWN`]).
+pub fn recogniser_message(
+    t: f64,
+    decision: Option<usize>,
+    posterior: &[f64; intent_sim::record::CLASSES],
+    log_likelihood: &[f64; intent_sim::record::CLASSES],
+    unknown: Option<(UnknownRule, f64)>,
+) -> Vec<u8> {
+    let Some((rule, statistic)) = unknown else {
+        return intent_sim::record::recogniser_message(t, decision, posterior, log_likelihood);
+    };
+    let name = decision.and_then(|d| match d {
+        intent_sim::record::CLASSES => Some(UNKNOWN_NAME),
+        _ => intent_sim::operator::CLASS_NAMES.get(d).copied(),
+    });
+    let finite = |v: f64| v.is_finite().then_some(v);
+    serde_json::json!({
+        "t": t,
+        "decision": decision,
+        "decision_name": name,
+        "posterior": posterior.to_vec(),
+        "log_likelihood": log_likelihood.iter().map(|&v| finite(v)).collect::<Vec<_>>(),
+        "unknown_statistic": finite(statistic),
+        "unknown_threshold": rule.threshold,
+    })
+    .to_string()
+    .into_bytes()
+}
 
 /// The force channel an annotated copy gets (schema `intent.AssistanceForce`).
 pub const REPLAY_FORCE: intent_sim::record::ChannelSpec = intent_sim::record::ChannelSpec {

@@ -588,3 +588,287 @@ fn long_bags_are_replayed_and_evaluated_in_bounded_memory() {
         );
     }
 }
+
+/// The built-in model with `rule` as its unknown rule (`None`: without one,
+/// whatever the built-in file holds).
+fn builtin_with_rule(
+    rule: Option<intent::core::recognizer::UnknownRule>,
+) -> intent::sim::model::IntentModel {
+    let mut model = builtin::builtin_model().unwrap();
+    model.recognizer.unknown = rule;
+    model
+}
+
+/// A posterior-margin rule whose threshold is high enough that some
+/// windows of a paper trial are unknown and low enough that most are not
+/// (measured on subject 2, seed 11: a few per cent of the samples).
+const MARGIN_RULE: intent::core::recognizer::UnknownRule = intent::core::recognizer::UnknownRule {
+    statistic: intent::core::recognizer::UnknownStatistic::PosteriorMargin,
+    threshold: 0.9,
+};
+
+/// Per replayed sample: decision, whether it is unknown, the statistic,
+/// posteriors, label.
+type UnknownStep = (Option<usize>, bool, f64, Vec<f64>, Option<u8>);
+
+/// A recorded assisted trial replayed with `model` and the log's scene.
+fn replay_with(
+    model: &intent::sim::model::IntentModel,
+) -> (replay::ReplayReport, Vec<UnknownStep>) {
+    let (live, recognition) = live_trial(1, 11);
+    let scene = Scene::paper_default();
+    let log = to_log::trial_log(&scene, &live.trace, Some(&recognition), 10).unwrap();
+    let task = to_log::task_samples(&live.trace);
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("trial.mcap");
+    record::write_trial_file_with_task(&path, &log, &task).unwrap();
+    let stream = log::read_stream(&path, &StreamOptions::default()).unwrap();
+    let (rs, _) = replay::scene_for_log(&path, &stream.report, None)
+        .unwrap()
+        .unwrap();
+    let system = intent::sim::system::System::from_model(model, Some(&rs.scene)).unwrap();
+    let options = ReplayOptions {
+        reference: ReferenceMode::Scene,
+        ..ReplayOptions::default()
+    };
+    let mut steps = Vec::new();
+    let report = model
+        .with_views(|rm| {
+            replay::replay(&stream, rm, &system, Some(&rs), &options, |s| {
+                assert_eq!(s.unknown_rule, model.recognizer.unknown);
+                steps.push((
+                    s.decision,
+                    s.is_unknown(),
+                    s.unknown_statistic,
+                    s.posteriors.to_vec(),
+                    s.label,
+                ));
+                Ok(())
+            })
+        })
+        .unwrap()
+        .unwrap();
+    (report, steps)
+}
+
+/// With a rule, `unknown` decisions are counted apart from the classes and
+/// from "undecided", score as wrong against a known label, and every
+/// sample carries the rule's statistic (the posterior margin, recomputed
+/// here from the sample's posteriors); without one nothing is unknown.
+#[test]
+fn an_unknown_rule_is_counted_apart_and_its_statistic_reported() {
+    use intent::core::recognizer::{UnknownRule, UnknownStatistic};
+    const DT_S: f64 = 0.01;
+    // Sums of up to ~2000 steps of 0.01 s.
+    const TIME_TOL_S: f64 = 1e-9;
+
+    let (plain, plain_steps) = replay_with(&builtin_with_rule(None));
+    assert!(plain_steps
+        .iter()
+        .all(|(d, u, stat, _, _)| !u && stat.is_nan() && d.is_none_or(|d| d < 4)));
+    assert_eq!(plain.timeline.unknown_s, 0.0);
+    let plain_labels = plain.timeline.labels.as_ref().unwrap();
+    assert_eq!(plain_labels.unknown, vec![0; 4]);
+
+    let (report, steps) = replay_with(&builtin_with_rule(Some(MARGIN_RULE)));
+    let n = steps.len();
+    let unknown = steps.iter().filter(|s| s.1).count();
+    assert!(unknown > 0 && unknown < n / 2, "{unknown} of {n} unknown");
+    for (i, (d, u, stat, posts, _)) in steps.iter().enumerate() {
+        assert_eq!(*u, *d == Some(4), "sample {i}");
+        if posts.iter().all(|&p| p == 0.0) {
+            assert!(stat.is_nan(), "statistic before the first scoring at {i}");
+        } else {
+            let want = UnknownRule::statistic_of(UnknownStatistic::PosteriorMargin, &[], posts, 0);
+            assert_eq!(stat.to_bits(), want.to_bits(), "statistic at {i}");
+        }
+    }
+    // An unknown decision follows a window below the threshold (through
+    // the hysteresis), so some sample before it scored below.
+    let first = steps.iter().position(|s| s.1).unwrap();
+    assert!(steps[..=first].iter().any(|s| s.2 < MARGIN_RULE.threshold));
+
+    let t = &report.timeline;
+    assert!((t.unknown_s - unknown as f64 * DT_S).abs() < TIME_TOL_S);
+    let undecided = steps.iter().filter(|s| s.0.is_none()).count();
+    assert!((t.undecided_s - undecided as f64 * DT_S).abs() < TIME_TOL_S);
+    let total = t.time_per_class_s.iter().sum::<f64>() + t.undecided_s + t.unknown_s;
+    assert!((total - n as f64 * DT_S).abs() < TIME_TOL_S);
+
+    let l = t.labels.as_ref().unwrap();
+    let labelled_unknown = steps
+        .iter()
+        .filter(|s| s.1 && s.4.is_some_and(|l| l < 4))
+        .count() as u64;
+    assert_eq!(l.unknown.iter().sum::<u64>(), labelled_unknown);
+    let in_matrix: u64 = l.confusion.iter().flatten().sum();
+    assert_eq!(l.decided, in_matrix + labelled_unknown);
+    let correct: u64 = (0..4).map(|c| l.confusion[c][c]).sum();
+    let want = correct as f64 / l.decided as f64;
+    assert_eq!(l.accuracy, Some(want));
+    let correct_by_hand = steps
+        .iter()
+        .filter(|s| s.4.is_some() && s.0 == s.4.map(usize::from))
+        .count() as u64;
+    assert_eq!(correct, correct_by_hand);
+}
+
+#[test]
+fn timeline_counts_unknown_apart_from_classes_and_undecided() {
+    // 10 Hz, two classes, so decision 2 is unknown. Samples (decision, label):
+    let seq: [(Option<usize>, Option<u8>); 7] = [
+        (None, Some(0)),    // undecided
+        (Some(0), Some(0)), // correct
+        (Some(2), Some(0)), // unknown on a known label: wrong; switch 0 -> unknown
+        (Some(2), Some(1)), // onset of 1, unknown: wrong
+        (None, Some(1)),    // undecided
+        (Some(1), Some(1)), // recognised 0.2 s after the onset; switch unknown -> 1
+        (Some(2), None),    // unknown, unlabelled; switch 1 -> unknown
+    ];
+    let mut t = Timeline::new(2, 10.0, true);
+    for (k, (d, l)) in seq.iter().enumerate() {
+        t.push(k as i64 * 100_000_000, *d, *l);
+    }
+    let s = t.summary();
+    assert_eq!(s.time_per_class_s, vec![0.1, 0.1]);
+    assert!((s.undecided_s - 0.2).abs() < 1e-15);
+    assert!((s.unknown_s - 0.3).abs() < 1e-15);
+    assert_eq!(s.switches, 3);
+    let l = s.labels.unwrap();
+    assert_eq!(l.labelled, 6);
+    assert_eq!(l.decided, 4);
+    assert_eq!(l.confusion, vec![vec![1, 0], vec![0, 1]]);
+    assert_eq!(l.unknown, vec![1, 1]);
+    assert_eq!(l.undecided, vec![1, 1]);
+    assert_eq!(l.accuracy, Some(2.0 / 4.0));
+    assert_eq!(l.latency.onsets, 1);
+    assert!((l.latency.mean_s.unwrap() - 0.2).abs() < 1e-12);
+}
+
+/// The annotated recogniser message: without a rule the simulator's own,
+/// byte for byte; with one it names decision 4 `unknown` and carries the
+/// statistic (null while undefined) and the threshold.
+#[test]
+fn recogniser_message_carries_the_unknown_decision_statistic_and_threshold() {
+    let post = [0.1, 0.2, 0.3, 0.4];
+    let ll = [-1.0, f64::NEG_INFINITY, -3.0, -4.0];
+    for d in [None, Some(0), Some(3)] {
+        assert_eq!(
+            replay::recogniser_message(0.5, d, &post, &ll, None),
+            record::recogniser_message(0.5, d, &post, &ll)
+        );
+    }
+    let parse = |b: Vec<u8>| -> serde_json::Value { serde_json::from_slice(&b).unwrap() };
+    let m = parse(replay::recogniser_message(
+        0.5,
+        Some(4),
+        &post,
+        &ll,
+        Some((MARGIN_RULE, 0.25)),
+    ));
+    assert_eq!(m["decision"], 4);
+    assert_eq!(m["decision_name"], replay::UNKNOWN_NAME);
+    assert_eq!(m["unknown_statistic"], 0.25);
+    assert_eq!(m["unknown_threshold"], MARGIN_RULE.threshold);
+    assert_eq!(m["log_likelihood"][1], serde_json::Value::Null);
+    let m = parse(replay::recogniser_message(
+        0.0,
+        None,
+        &[0.0; 4],
+        &[0.0; 4],
+        Some((MARGIN_RULE, f64::NAN)),
+    ));
+    assert_eq!(m["unknown_statistic"], serde_json::Value::Null);
+    assert_eq!(m["decision_name"], serde_json::Value::Null);
+    let m = parse(replay::recogniser_message(
+        0.0,
+        Some(1),
+        &post,
+        &ll,
+        Some((MARGIN_RULE, 0.95)),
+    ));
+    assert_eq!(m["decision_name"], "aligning");
+    // The extended schema is the one written for a model with a rule, and
+    // validates as JSON.
+    let spec = replay::replay_recogniser_channel(true);
+    assert_eq!(spec.topic, replay::REPLAY_RECOGNISER.topic);
+    assert_eq!(spec.schema_name, replay::REPLAY_RECOGNISER.schema_name);
+    let schema: serde_json::Value = serde_json::from_str(spec.schema).unwrap();
+    assert_eq!(schema["properties"]["decision"]["maximum"], 4);
+    assert!(schema["properties"]["unknown_threshold"].is_object());
+    assert_eq!(
+        replay::replay_recogniser_channel(false).schema,
+        replay::REPLAY_RECOGNISER.schema
+    );
+}
+
+/// The timeline figure names every series it draws (SVG text), draws the
+/// lower panel only with a rule, and refuses an unknown file type.
+#[test]
+fn timeline_figure_draws_posterior_bands_decisions_and_the_threshold() {
+    use intent::sim::plots::{save_to, TimelineFigure, UnknownTrace};
+    let n = 300;
+    let t: Vec<f64> = (0..n).map(|i| i as f64 * 0.01).collect();
+    let posteriors: Vec<[f64; 4]> = (0..n)
+        .map(|i| match i {
+            0..=49 => [0.0; 4],
+            50..=199 => [0.7, 0.2, 0.05, 0.05],
+            _ => [0.4, 0.35, 0.15, 0.1],
+        })
+        .collect();
+    let decisions: Vec<Option<usize>> = (0..n)
+        .map(|i| match i {
+            0..=49 => None,
+            50..=219 => Some(0),
+            _ => Some(4),
+        })
+        .collect();
+    let margin: Vec<f64> = posteriors
+        .iter()
+        .map(|p| if p[0] == 0.0 { f64::NAN } else { p[0] - p[1] })
+        .collect();
+    let figure = TimelineFigure {
+        title: "test timeline".into(),
+        t,
+        posteriors,
+        decisions,
+        labels: Some(vec![Some(0); n]),
+        unknown: Some(UnknownTrace {
+            statistic_name: "posterior margin".into(),
+            unit: "share 0 to 1".into(),
+            values: margin,
+            threshold: 0.3,
+        }),
+    };
+    let dir = tempfile::tempdir().unwrap();
+    let svg = dir.path().join("timeline.svg");
+    save_to(&figure, &svg).unwrap();
+    let text = std::fs::read_to_string(&svg).unwrap();
+    for want in [
+        "test timeline",
+        "posterior following",
+        "posterior aligning",
+        "posterior avoiding",
+        "posterior stopping",
+        "decision unknown",
+        "unknown statistic: posterior margin",
+        "threshold 0.3000",
+        "ground-truth label",
+    ] {
+        assert!(text.contains(want), "the SVG lacks {want:?}");
+    }
+    let png = dir.path().join("timeline.PNG");
+    save_to(&figure, &png).unwrap();
+    assert!(std::fs::read(&png).unwrap().starts_with(b"\x89PNG"));
+    let plain = TimelineFigure {
+        unknown: None,
+        labels: None,
+        ..figure.clone()
+    };
+    save_to(&plain, &svg).unwrap();
+    let text = std::fs::read_to_string(&svg).unwrap();
+    assert!(text.contains("posterior following") && text.contains("no unknown rule"));
+    assert!(!text.contains("threshold"));
+    let err = save_to(&figure, &dir.path().join("timeline.pdf")).unwrap_err();
+    assert!(err.to_string().contains(".svg or .png"), "{err}");
+}

@@ -512,3 +512,276 @@ pub fn write_experiment_figures(
     written.extend(save(&curve, dir, "latency_accuracy")?);
     Ok(written)
 }
+
+/// Colour of each decision in [`TimelineFigure`]: the classes as in
+/// [`CLASS_COLORS`] except stopping, purple here because grey marks
+/// `unknown` (index [`NUM_CLASSES`]).
+pub const TIMELINE_COLORS: [RGBColor; NUM_CLASSES + 1] = [
+    CLASS_COLORS[0],
+    CLASS_COLORS[1],
+    CLASS_COLORS[2],
+    RGBColor(148, 103, 189),
+    RGBColor(170, 170, 170),
+];
+
+/// Height of a [`TimelineFigure`]'s upper panel (posteriors and strips), px.
+const UPPER_PANEL_PX: u32 = 500;
+
+/// Most points a [`TimelineFigure`] series is drawn with; longer series
+/// are thinned to every k-th sample so that an hour-long replay still
+/// gives a file a browser opens.
+pub const TIMELINE_MAX_POINTS: usize = 4000;
+
+/// One replayed trial's confidence over time: the posterior per class as
+/// stacked bands, the decision (and the label, if known) as colour strips
+/// with `unknown` in grey, and, for a model with an unknown rule, the
+/// rule's statistic against its threshold in a lower panel.
+#[derive(Clone, Debug)]
+pub struct TimelineFigure {
+    /// Title.
+    pub title: String,
+    /// Sample times, s.
+    pub t: Vec<f64>,
+    /// Posterior per class per sample (all zero before the first scoring).
+    pub posteriors: Vec<[f64; NUM_CLASSES]>,
+    /// Decision per sample: a class, [`NUM_CLASSES`] for `unknown`, or none.
+    pub decisions: Vec<Option<usize>>,
+    /// Ground-truth label per sample (a class or none), if known.
+    pub labels: Option<Vec<Option<usize>>>,
+    /// The unknown rule's statistic per sample (NaN before the first
+    /// scoring), its name and its threshold, for a model with a rule.
+    pub unknown: Option<UnknownTrace>,
+}
+
+/// The lower panel of a [`TimelineFigure`].
+#[derive(Clone, Debug)]
+pub struct UnknownTrace {
+    /// Name of the statistic, for the legend (e.g. "posterior margin").
+    pub statistic_name: String,
+    /// Its unit, for the axis ("nats per frame", or "share").
+    pub unit: String,
+    /// Value per sample (NaN: not yet scored).
+    pub values: Vec<f64>,
+    /// Windows below it are `unknown` (the statistic's unit).
+    pub threshold: f64,
+}
+
+/// Every k-th index so that at most [`TIMELINE_MAX_POINTS`] remain, the
+/// last sample kept.
+fn thinned(n: usize) -> Vec<usize> {
+    let step = n.div_ceil(TIMELINE_MAX_POINTS).max(1);
+    let mut idx: Vec<usize> = (0..n).step_by(step).collect();
+    if n > 0 && idx.last() != Some(&(n - 1)) {
+        idx.push(n - 1);
+    }
+    idx
+}
+
+impl Figure for TimelineFigure {
+    fn size(&self) -> (u32, u32) {
+        (1000, if self.unknown.is_some() { 750 } else { 500 })
+    }
+
+    fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> Result<(), String> {
+        root.fill(&WHITE).map_err(s)?;
+        let n = self
+            .t
+            .len()
+            .min(self.posteriors.len())
+            .min(self.decisions.len());
+        let t = &self.t[..n];
+        let t_max = t.last().copied().unwrap_or(1.0).max(1e-3);
+        let idx = thinned(n);
+        let (upper, lower) = match &self.unknown {
+            Some(_) => {
+                let (a, b) = root.split_vertically(UPPER_PANEL_PX);
+                (a, Some(b))
+            }
+            None => (root.clone(), None),
+        };
+        let strip_h = 0.1;
+        let rows: Vec<(&str, &[Option<usize>])> =
+            std::iter::once(("decision", &self.decisions[..n]))
+                .chain(
+                    self.labels
+                        .as_deref()
+                        .map(|l| ("label", &l[..l.len().min(n)])),
+                )
+                .collect();
+        let bottom = -(rows.len() as f64) * strip_h * 1.3 - 0.02;
+        let mut chart = ChartBuilder::on(&upper)
+            .caption(&self.title, (FONT, 22))
+            .margin(12)
+            .margin_bottom(30)
+            .x_label_area_size(40)
+            .y_label_area_size(60)
+            .build_cartesian_2d(0.0..t_max, bottom..1.0)
+            .map_err(s)?;
+        chart
+            .configure_mesh()
+            .x_desc("time (s)")
+            .y_desc("posterior")
+            .y_label_formatter(&|v| {
+                if *v < -1e-9 {
+                    String::new()
+                } else {
+                    format!("{v:.1}")
+                }
+            })
+            .label_style((FONT, 14))
+            .axis_desc_style((FONT, 16))
+            .draw()
+            .map_err(s)?;
+        // Stacked bands: class c fills between the sum of the classes
+        // before it and that sum plus its own posterior.
+        let cumulative = |i: usize, upto: usize| -> f64 { self.posteriors[i][..upto].iter().sum() };
+        for (c, name) in CLASS_NAMES.iter().enumerate() {
+            let color = TIMELINE_COLORS[c];
+            let mut outline: Vec<(f64, f64)> =
+                idx.iter().map(|&i| (t[i], cumulative(i, c + 1))).collect();
+            outline.extend(idx.iter().rev().map(|&i| (t[i], cumulative(i, c))));
+            chart
+                .draw_series(std::iter::once(Polygon::new(
+                    outline,
+                    color.mix(0.55).filled(),
+                )))
+                .map_err(s)?
+                .label(format!("posterior {name}"))
+                .legend(move |(x, y)| {
+                    Rectangle::new([(x, y - 5), (x + 20, y + 5)], color.mix(0.55).filled())
+                });
+        }
+        for (row, (_, classes)) in rows.iter().enumerate() {
+            let top = -0.02 - row as f64 * strip_h * 1.3;
+            chart
+                .draw_series(runs(t, classes).into_iter().map(|(a, b, c)| {
+                    let color = TIMELINE_COLORS.get(c).copied().unwrap_or(BLACK);
+                    Rectangle::new([(a, top - strip_h), (b, top)], color.filled())
+                }))
+                .map_err(s)?;
+        }
+        let unknown_color = TIMELINE_COLORS[NUM_CLASSES];
+        chart
+            .draw_series(std::iter::empty::<Rectangle<(f64, f64)>>())
+            .map_err(s)?
+            .label("decision unknown")
+            .legend(move |(x, y)| {
+                Rectangle::new([(x, y - 5), (x + 20, y + 5)], unknown_color.filled())
+            });
+        chart
+            .configure_series_labels()
+            .label_font((FONT, 13))
+            .background_style(WHITE.mix(0.85))
+            .border_style(BLACK)
+            .position(SeriesLabelPosition::UpperRight)
+            .draw()
+            .map_err(s)?;
+        let strips = if self.labels.is_some() {
+            "strips: recogniser decision (upper), ground-truth label (lower); grey: unknown"
+        } else {
+            "strip: recogniser decision; grey: unknown"
+        };
+        let note = match self.unknown {
+            Some(_) => strips.to_string(),
+            None => format!("{strips} (the model has no unknown rule)"),
+        };
+        upper
+            .draw(&Text::new(
+                note.as_str(),
+                (80, UPPER_PANEL_PX as i32 - 20),
+                (FONT, 13).into_font(),
+            ))
+            .map_err(s)?;
+        let (Some(trace), Some(lower)) = (&self.unknown, lower) else {
+            return Ok(());
+        };
+        let values = &trace.values[..trace.values.len().min(n)];
+        let finite = values.iter().copied().filter(|v| v.is_finite());
+        let lo = finite.clone().fold(trace.threshold, f64::min);
+        let hi = finite.fold(trace.threshold, f64::max);
+        let pad = 0.05 * (hi - lo).max(1e-3);
+        let mut stat = ChartBuilder::on(&lower)
+            .margin(12)
+            .x_label_area_size(40)
+            .y_label_area_size(60)
+            .build_cartesian_2d(0.0..t_max, lo - pad..hi + pad)
+            .map_err(s)?;
+        stat.configure_mesh()
+            .x_desc("time (s)")
+            .y_desc(trace.unit.as_str())
+            .label_style((FONT, 14))
+            .axis_desc_style((FONT, 16))
+            .draw()
+            .map_err(s)?;
+        // A NaN (no scoring yet, or a reset at a gap) breaks the line.
+        let mut pieces: Vec<Vec<(f64, f64)>> = vec![Vec::new()];
+        for &i in idx.iter().filter(|&&i| i < values.len()) {
+            let open = pieces.last().is_some_and(|p| !p.is_empty());
+            if values[i].is_finite() {
+                if let Some(p) = pieces.last_mut() {
+                    p.push((t[i], values[i]));
+                }
+            } else if open {
+                pieces.push(Vec::new());
+            }
+        }
+        let line = RGBColor(31, 119, 180);
+        for (k, piece) in pieces.into_iter().enumerate() {
+            let series = stat
+                .draw_series(LineSeries::new(piece, line.stroke_width(1)))
+                .map_err(s)?;
+            if k == 0 {
+                series
+                    .label(format!("unknown statistic: {}", trace.statistic_name))
+                    .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], line));
+            }
+        }
+        stat.draw_series(DashedLineSeries::new(
+            [(0.0, trace.threshold), (t_max, trace.threshold)],
+            6,
+            4,
+            BLACK.stroke_width(1),
+        ))
+        .map_err(s)?
+        .label(format!("threshold {:.4} (below: unknown)", trace.threshold))
+        .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], BLACK));
+        stat.configure_series_labels()
+            .label_font((FONT, 13))
+            .background_style(WHITE.mix(0.85))
+            .border_style(BLACK)
+            .position(SeriesLabelPosition::UpperRight)
+            .draw()
+            .map_err(s)?;
+        Ok(())
+    }
+}
+
+/// Writes `figure` to `path`, as SVG or PNG by the extension (`.svg`,
+/// `.png`; case-insensitive).
+///
+/// # Errors
+/// [`PlotError`] naming the file, also for another extension.
+pub fn save_to<F: Figure>(figure: &F, path: &Path) -> Result<(), PlotError> {
+    register_font();
+    let err = |message: String| PlotError {
+        path: path.display().to_string(),
+        message,
+    };
+    let ext = path
+        .extension()
+        .and_then(|e| e.to_str())
+        .map(str::to_ascii_lowercase);
+    match ext.as_deref() {
+        Some("svg") => {
+            let root = SVGBackend::new(path, figure.size()).into_drawing_area();
+            figure.draw(&root).map_err(err)?;
+            root.present().map_err(|e| err(e.to_string()))
+        }
+        Some("png") => {
+            let root = BitMapBackend::new(path, figure.size()).into_drawing_area();
+            figure.draw(&root).map_err(err)?;
+            root.present().map_err(|e| err(e.to_string()))
+        }
+        _ => Err(err("the file name must end in .svg or .png".into())),
+    }
+}

@@ -2,7 +2,8 @@
 //! velocity stream (the arbiter at the recorded servo steps when the log has
 //! them); the decision timeline (time per class, switches) and,
 //! when the log has labels, accuracy, confusion matrix and latency; an
-//! annotated copy (`--out`) and a JSON summary (`--json`).
+//! annotated copy (`--out`), a JSON summary (`--json`) and a figure of the
+//! decision timeline with its confidence (`--timeline-figure`).
 //!
 //! Exit codes: 0 ok, 1 error (not an MCAP file, no replayable topic, ...),
 //! 2 usage, 3 finished with warnings (damaged log replayed up to the fault,
@@ -11,13 +12,15 @@
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 
-use anyhow::{bail, Result};
+use anyhow::{bail, Context as _, Result};
+use intent::core::recognizer::UnknownRule;
 use intent::labels::LabelSource;
 use intent::log::{self, AnnotatedWriter, StreamOptions};
 use intent::recordings::Format;
 use intent::replay::{
     self, ReferenceMode, ReplayOptions, ReplayReport, SceneSource, REPLAY_FORCE, REPLAY_RECOGNISER,
 };
+use intent::sim::plots;
 use intent::sim::record::{self, CLASSES};
 use intent::sim::system::System;
 use serde_json::{json, Value};
@@ -80,6 +83,13 @@ pub struct Args {
     /// docs/mcap.md; must not be the input or the --out file).
     #[arg(long, value_name = "SUMMARY.json")]
     pub json: Option<PathBuf>,
+    /// Draw the decision timeline to this file (.svg or .png, atomic):
+    /// posterior per class as stacked bands, the decision (and the labels)
+    /// as colour strips with unknown in grey, and for a model with an
+    /// unknown rule its statistic against the threshold. Keeps every
+    /// sample's posteriors in memory (about 60 bytes per sample).
+    #[arg(long, value_name = "FILE.svg")]
+    pub timeline_figure: Option<PathBuf>,
 }
 
 fn pct(part: f64, whole: f64) -> f64 {
@@ -104,10 +114,16 @@ fn summary_json(
         per_class.insert(name.clone(), json!(s));
     }
     per_class.insert("undecided".into(), json!(t.undecided_s));
+    per_class.insert(replay::UNKNOWN_NAME.into(), json!(t.unknown_s));
     let (accuracy, confusion) = match &t.labels {
         Some(l) => (
             json!(l.accuracy),
-            json!({"classes": classes, "counts": l.confusion, "undecided": l.undecided}),
+            json!({
+                "classes": classes,
+                "counts": l.confusion,
+                "undecided": l.undecided,
+                "unknown": l.unknown,
+            }),
         ),
         None => (Value::Null, Value::Null),
     };
@@ -134,6 +150,7 @@ fn print_text(
     classes: &[String],
     model_name: &str,
     scene_note: &str,
+    unknown: Option<UnknownRule>,
 ) -> String {
     let mut o = String::new();
     let duration = report.samples as f64 / stream.rate_hz;
@@ -213,6 +230,17 @@ fn print_text(
         pct(t.undecided_s, duration)
     ));
     say!(o, "decisions:  {}", parts.join(", "));
+    if let Some(rule) = unknown {
+        say!(
+            o,
+            "unknown:    {:.2} s ({:.1} %); rule: {} below {} ({})",
+            t.unknown_s,
+            pct(t.unknown_s, duration),
+            replay::statistic_name(rule.statistic),
+            rule.threshold,
+            replay::statistic_unit(rule.statistic)
+        );
+    }
     say!(o, "switches:   {}", t.switches);
     match &t.labels {
         None => say!(o, "labels:     none in the log (no accuracy)"),
@@ -233,11 +261,17 @@ fn print_text(
             for c in classes {
                 let _ = write!(o, " {c:>w$}");
             }
+            if unknown.is_some() {
+                let _ = write!(o, " {:>w$}", replay::UNKNOWN_NAME);
+            }
             say!(o, " {:>w$}", "undecided");
             for (i, c) in classes.iter().enumerate() {
                 let _ = write!(o, "  {c:<w$}");
                 for n in &l.confusion[i] {
                     let _ = write!(o, " {n:>w$}");
+                }
+                if unknown.is_some() {
+                    let _ = write!(o, " {:>w$}", l.unknown[i]);
                 }
                 say!(o, " {:>w$}", l.undecided[i]);
             }
@@ -290,6 +324,8 @@ struct Channels {
     label: Option<u16>,
     /// The device state (a CSV recording's annotated log).
     state: Option<u16>,
+    /// The model's unknown rule (its statistic and threshold are written).
+    unknown: Option<UnknownRule>,
 }
 
 /// The label channel an annotated copy gets with --labels or
@@ -307,7 +343,13 @@ fn annotate(
     label: Option<u8>,
 ) -> Result<(), log::LogError> {
     let t_log = u64::try_from(r.t_ns).unwrap_or(0);
-    let message = record::recogniser_message(r.t_s, r.decision, &r.posteriors, &r.log_likelihoods);
+    let message = replay::recogniser_message(
+        r.t_s,
+        r.decision,
+        &r.posteriors,
+        &r.log_likelihoods,
+        c.unknown.map(|rule| (rule, r.unknown_statistic)),
+    );
     w.write(c.recogniser, t_log, &message)?;
     w.write(
         c.force,
@@ -351,6 +393,8 @@ struct Replayed {
     decision: Option<usize>,
     posteriors: [f64; CLASSES],
     log_likelihoods: [f64; CLASSES],
+    /// The unknown rule's statistic (NaN without a rule or before scoring).
+    unknown_statistic: f64,
     force: intent::core::Vec2,
     position: Option<intent::core::Vec2>,
     velocity: intent::core::Vec2,
@@ -373,11 +417,98 @@ impl Replayed {
             decision: step.decision,
             posteriors,
             log_likelihoods,
+            unknown_statistic: step.unknown_statistic,
             force: step.force,
             position: step.position,
             velocity: step.velocity,
         }
     }
+}
+
+/// The per-sample series of the timeline figure, in time order.
+struct FigureSeries {
+    t: Vec<f64>,
+    posteriors: Vec<[f64; CLASSES]>,
+    decisions: Vec<Option<usize>>,
+    labels: Option<Vec<Option<usize>>>,
+    unknown: Option<(UnknownRule, Vec<f64>)>,
+}
+
+impl FigureSeries {
+    fn new(has_labels: bool, unknown: Option<UnknownRule>) -> Self {
+        Self {
+            t: Vec::new(),
+            posteriors: Vec::new(),
+            decisions: Vec::new(),
+            labels: has_labels.then(Vec::new),
+            unknown: unknown.map(|rule| (rule, Vec::new())),
+        }
+    }
+
+    fn push(&mut self, r: &Replayed, label: Option<u8>) {
+        self.t.push(r.t_s);
+        self.posteriors.push(r.posteriors);
+        self.decisions.push(r.decision);
+        if let Some(l) = self.labels.as_mut() {
+            l.push(label.map(usize::from).filter(|&c| c < CLASSES));
+        }
+        if let Some((_, v)) = self.unknown.as_mut() {
+            v.push(r.unknown_statistic);
+        }
+    }
+
+    fn into_figure(self, title: String) -> plots::TimelineFigure {
+        plots::TimelineFigure {
+            title,
+            t: self.t,
+            posteriors: self.posteriors,
+            decisions: self.decisions,
+            labels: self.labels,
+            unknown: self.unknown.map(|(rule, values)| plots::UnknownTrace {
+                statistic_name: replay::statistic_name(rule.statistic).replace('_', " "),
+                unit: replay::statistic_unit(rule.statistic).into(),
+                values,
+                threshold: rule.threshold,
+            }),
+        }
+    }
+}
+
+/// The extension of a figure path (`svg` or `png`), or why it is refused.
+fn figure_kind(path: &Path) -> Result<&'static str> {
+    match path
+        .extension()
+        .and_then(|e| e.to_str())
+        .map(str::to_ascii_lowercase)
+        .as_deref()
+    {
+        Some("svg") => Ok("svg"),
+        Some("png") => Ok("png"),
+        _ => bail!(
+            "{}: --timeline-figure must name a .svg or .png file",
+            path.display()
+        ),
+    }
+}
+
+/// Draws `figure` into a temporary file next to `path` and renames it over
+/// `path`, so a failed drawing leaves nothing behind.
+fn write_figure(path: &Path, figure: plots::TimelineFigure) -> Result<()> {
+    let kind = figure_kind(path)?;
+    let dir = match path.parent() {
+        Some(p) if !p.as_os_str().is_empty() => p.to_path_buf(),
+        _ => PathBuf::from("."),
+    };
+    let tmp = tempfile::Builder::new()
+        .prefix(".intent-figure-")
+        .suffix(&format!(".{kind}"))
+        .tempfile_in(&dir)
+        .with_context(|| format!("{}: cannot create a temporary file", path.display()))?;
+    plots::save_to(&figure, tmp.path())?;
+    tmp.persist(path)
+        .map_err(|e| e.error)
+        .with_context(|| format!("{}: cannot rename the temporary file", path.display()))?;
+    Ok(())
 }
 
 /// The report of an annotated log made from a CSV recording (nothing is
@@ -411,23 +542,31 @@ pub fn run(args: &Args) -> Result<Outcome> {
     if let Some(p) = &args.model {
         inputs.push(("the --model file", p.as_path()));
     }
-    let outputs: Vec<(&str, &Path)> = [("--out", &args.out), ("--json", &args.json)]
-        .into_iter()
-        .filter_map(|(flag, p)| p.as_deref().map(|p| (flag, p)))
-        .collect();
+    let outputs: Vec<(&str, &Path)> = [
+        ("--out", &args.out),
+        ("--json", &args.json),
+        ("--timeline-figure", &args.timeline_figure),
+    ]
+    .into_iter()
+    .filter_map(|(flag, p)| p.as_deref().map(|p| (flag, p)))
+    .collect();
     common::refuse_overwriting(&outputs, &inputs)?;
     if args.recording.dims == 3 {
         bail!("--dims 3 is for train and eval: replay's forces act in the working plane (choose it with --plane)");
     }
+    if let Some(p) = &args.timeline_figure {
+        figure_kind(p)?;
+    }
     let (model, model_name) = common::load_model(args.model.as_deref())?;
+    let unknown = model.recognizer.unknown;
     let file_scene = args
         .scene
         .as_ref()
         .map(|p| common::load_scene(p))
         .transpose()?;
-    if args.out.is_some() && model.classes.len() != CLASSES {
+    if (args.out.is_some() || args.timeline_figure.is_some()) && model.classes.len() != CLASSES {
         bail!(
-            "the model has {} classes; the annotated channels hold {CLASSES}",
+            "the model has {} classes; the annotated channels and the timeline figure hold {CLASSES}",
             model.classes.len()
         );
     }
@@ -532,7 +671,7 @@ pub fn run(args: &Args) -> Result<Outcome> {
 
     let channels = match writer.as_mut() {
         Some(w) => Some(Channels {
-            recogniser: w.add_json_channel(&REPLAY_RECOGNISER)?,
+            recogniser: w.add_json_channel(replay::replay_recogniser_channel(unknown.is_some()))?,
             force: w.add_json_channel(&REPLAY_FORCE)?,
             label: write_labels
                 .then(|| w.add_json_channel(&REPLAY_LABEL))
@@ -540,6 +679,7 @@ pub fn run(args: &Args) -> Result<Outcome> {
             state: csv
                 .then(|| w.add_json_channel(&record::DEVICE_STATE))
                 .transpose()?,
+            unknown,
         }),
         None => None,
     };
@@ -549,6 +689,10 @@ pub fn run(args: &Args) -> Result<Outcome> {
         None => log::recording::first_row_ns(&args.log, &recording.csv)?.unwrap_or(0),
     };
     let mut timeline = replay::Timeline::new(model.classes.len(), rate, has_labels);
+    let mut figure = args
+        .timeline_figure
+        .as_ref()
+        .map(|_| FigureSeries::new(has_labels, unknown));
     let bar = common::byte_bar(len, "replaying");
     let (report, read) = model.with_views(|rm| -> Result<(ReplayReport, Read)> {
         let mut replayer = replay::Replayer::new(
@@ -566,6 +710,9 @@ pub fn run(args: &Args) -> Result<Outcome> {
                 timeline.segment_start();
             }
             timeline.push(r.t_ns, r.decision, label);
+            if let Some(f) = figure.as_mut() {
+                f.push(&r, label);
+            }
             if let (Some(w), Some(c), None) = (writer.as_mut(), channels, &failed) {
                 if let Err(e) = annotate(w, c, &r, label) {
                     failed = Some(e);
@@ -667,6 +814,7 @@ pub fn run(args: &Args) -> Result<Outcome> {
         &model.classes,
         &model_name,
         scene_note,
+        unknown,
     );
     if let Some(out) = &args.out {
         say!(
@@ -682,6 +830,16 @@ pub fn run(args: &Args) -> Result<Outcome> {
     if let Some(path) = &args.json {
         let value = summary_json(args, &read, &report, &model.classes, &warnings);
         common::write_atomic(path, &(serde_json::to_string_pretty(&value)? + "\n"))?;
+    }
+    if let (Some(path), Some(series)) = (&args.timeline_figure, figure) {
+        let name = args.log.file_name().map_or_else(
+            || args.log.display().to_string(),
+            |n| n.to_string_lossy().into_owned(),
+        );
+        write_figure(
+            path,
+            series.into_figure(format!("Decision timeline of {name}")),
+        )?;
     }
     for w in &warnings {
         common::warn(&args.log, w);
