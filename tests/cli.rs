@@ -397,12 +397,19 @@ fn sim_inspect_replay_round_trip_gives_the_live_decisions() {
     assert_eq!(s["truncated"], false);
     assert!(s["warnings"].as_array().unwrap().is_empty());
     let confusion = &s["confusion"]["counts"];
+    let unknown: u64 = s["confusion"]["unknown"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|n| n.as_u64().unwrap())
+        .sum();
     let decided: u64 = confusion
         .as_array()
         .unwrap()
         .iter()
         .flat_map(|r| r.as_array().unwrap().iter().map(|n| n.as_u64().unwrap()))
-        .sum();
+        .sum::<u64>()
+        + unknown;
     assert_eq!(
         decided as usize,
         live.iter().filter(|d| d.is_some()).count()
@@ -771,6 +778,7 @@ fn sim_train_replay_usage_errors_exit_2_and_help_lists_every_flag() {
                 "--reference",
                 "--out",
                 "--json",
+                "--timeline-figure",
             ],
         ),
     ] {
@@ -1478,4 +1486,159 @@ fn train_unknown_rate_stores_a_calibrated_rule() {
         intent::core::recognizer::UnknownStatistic::PosteriorMargin
     );
     assert!(rule.threshold.is_finite());
+}
+
+/// The built-in model file with `rule` as its unknown rule (JSON as in the
+/// model file; `None` removes any rule).
+fn model_with_rule(dir: &Path, name: &str, rule: Option<serde_json::Value>) -> std::path::PathBuf {
+    let text = std::fs::read_to_string(
+        Path::new(env!("CARGO_MANIFEST_DIR")).join("crates/intent-sim/data/builtin_model.json"),
+    )
+    .unwrap();
+    let mut model: serde_json::Value = serde_json::from_str(&text).unwrap();
+    let recognizer = model["recognizer"].as_object_mut().unwrap();
+    match rule {
+        Some(r) => recognizer.insert("unknown".into(), r),
+        None => recognizer.remove("unknown"),
+    };
+    let path = dir.join(name);
+    std::fs::write(&path, serde_json::to_string(&model).unwrap()).unwrap();
+    path
+}
+
+/// With a model whose unknown rule fires on some windows, `replay` says
+/// how long the decision was `unknown` in the text, the JSON summary
+/// (`time_per_class_s.unknown`, `confusion.unknown`), the annotated
+/// recogniser channel (decision 4 `unknown`, the statistic and the
+/// threshold) and the timeline figure; without a rule the text has no
+/// such line, the JSON says 0 and the channel is the simulator's.
+#[test]
+fn replay_reports_the_unknown_decision_in_text_json_mcap_and_figure() {
+    const THRESHOLD: f64 = 0.9;
+    let dir = tempfile::tempdir().unwrap();
+    let trial = trial_file(dir.path(), "t.mcap", 5);
+    let rule = model_with_rule(
+        dir.path(),
+        "rule.json",
+        Some(serde_json::json!({"statistic": "posterior_margin", "threshold": THRESHOLD})),
+    );
+    let plain = model_with_rule(dir.path(), "plain.json", None);
+    let run = |model: &Path, tag: &str| {
+        let summary = dir.path().join(format!("{tag}-summary.json"));
+        let annotated = dir.path().join(format!("{tag}.mcap"));
+        let figure = dir.path().join(format!("{tag}.svg"));
+        let o = intent(&[
+            "replay",
+            trial.to_str().unwrap(),
+            "--model",
+            model.to_str().unwrap(),
+            "--json",
+            summary.to_str().unwrap(),
+            "--out",
+            annotated.to_str().unwrap(),
+            "--timeline-figure",
+            figure.to_str().unwrap(),
+        ]);
+        assert_eq!(code(&o), 0, "{}", stderr(&o));
+        let svg = std::fs::read_to_string(&figure).unwrap();
+        (
+            stdout(&o),
+            read_summary(&summary),
+            all_messages(&annotated).0,
+            svg,
+        )
+    };
+
+    let (text, s, messages, svg) = run(&rule, "rule");
+    let line = text
+        .lines()
+        .find(|l| l.starts_with("unknown:"))
+        .unwrap_or_else(|| panic!("no unknown line: {text}"));
+    assert!(line.contains("posterior_margin below 0.9"), "{line}");
+    assert!(text.contains(" unknown undecided"), "{text}");
+    let per_class = s["time_per_class_s"].as_object().unwrap();
+    let unknown_s = per_class["unknown"].as_f64().unwrap();
+    assert!(unknown_s > 0.0, "{s}");
+    let total: f64 = per_class.values().map(|v| v.as_f64().unwrap()).sum();
+    assert!((total - s["duration_s"].as_f64().unwrap()).abs() < 1e-9);
+    let recogniser: Vec<serde_json::Value> = messages
+        .iter()
+        .filter(|m| m.0 == "/intent/replay/recogniser")
+        .map(|m| serde_json::from_slice(&m.5).unwrap())
+        .collect();
+    let unknown: Vec<&serde_json::Value> =
+        recogniser.iter().filter(|m| m["decision"] == 4).collect();
+    assert!(!unknown.is_empty());
+    assert!(unknown.iter().all(|m| m["decision_name"] == "unknown"));
+    // 100 Hz samples: the JSON time is their count times 0.01 s.
+    assert!((unknown.len() as f64 * 0.01 - unknown_s).abs() < 1e-9);
+    assert!(recogniser
+        .iter()
+        .all(|m| m["unknown_threshold"].as_f64() == Some(THRESHOLD)));
+    let stats: Vec<f64> = recogniser
+        .iter()
+        .filter_map(|m| m["unknown_statistic"].as_f64())
+        .collect();
+    assert!(stats.len() > recogniser.len() / 2);
+    assert!(stats.iter().all(|v| (0.0..=1.0).contains(v)));
+    assert!(stats.iter().any(|&v| v < THRESHOLD));
+    // Labelled unknown samples are in the confusion's own column and count
+    // as decided (wrong) in the accuracy.
+    let c = &s["confusion"];
+    let sum = |v: &serde_json::Value| -> u64 {
+        v.as_array()
+            .unwrap()
+            .iter()
+            .map(|n| n.as_u64().unwrap())
+            .sum()
+    };
+    let counts = c["counts"].as_array().unwrap();
+    let in_matrix: u64 = counts.iter().map(sum).sum();
+    let correct: u64 = (0..4).map(|i| counts[i][i].as_u64().unwrap()).sum();
+    let labelled_unknown = sum(&c["unknown"]);
+    assert!(labelled_unknown > 0);
+    let accuracy = s["accuracy"].as_f64().unwrap();
+    assert_eq!(
+        accuracy,
+        correct as f64 / (in_matrix + labelled_unknown) as f64
+    );
+    for want in [
+        "posterior following",
+        "posterior stopping",
+        "decision unknown",
+        "unknown statistic: posterior margin",
+        "threshold 0.9000",
+    ] {
+        assert!(svg.contains(want), "the figure lacks {want:?}");
+    }
+
+    let (text, s, messages, svg) = run(&plain, "plain");
+    assert!(!text.lines().any(|l| l.starts_with("unknown:")), "{text}");
+    assert!(!text.contains(" unknown undecided"), "{text}");
+    assert_eq!(s["time_per_class_s"]["unknown"], 0.0);
+    assert!(sum(&s["confusion"]["unknown"]) == 0);
+    let recogniser: Vec<serde_json::Value> = messages
+        .iter()
+        .filter(|m| m.0 == "/intent/replay/recogniser")
+        .map(|m| serde_json::from_slice(&m.5).unwrap())
+        .collect();
+    assert!(recogniser
+        .iter()
+        .all(|m| m.get("unknown_statistic").is_none() && m["decision"] != 4));
+    assert!(svg.contains("posterior following") && svg.contains("no unknown rule"));
+    assert!(!svg.contains("threshold"));
+
+    // A figure path that is neither .svg nor .png is refused before
+    // anything is read or written.
+    let bad = dir.path().join("figure.pdf");
+    let o = intent(&[
+        "replay",
+        trial.to_str().unwrap(),
+        "--timeline-figure",
+        bad.to_str().unwrap(),
+    ]);
+    assert_eq!(code(&o), 1);
+    assert!(stderr(&o).contains(".svg or .png"), "{}", stderr(&o));
+    assert!(!bad.exists());
+    assert!(hidden_files(dir.path()).is_empty());
 }
