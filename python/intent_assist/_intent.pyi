@@ -838,6 +838,10 @@ class IntentModel:
     def priors(self) -> _Float64Array:
         """Class priors, in model order (sum 1)."""
     @property
+    def unknown_rule(self) -> Optional[dict[str, Union[str, float]]]:
+        """The unknown rule stored in the model (as
+        :attr:`Recognizer.unknown_rule`), or None."""
+    @property
     def settings(self) -> dict[str, Union[int, float, str]]:
         """The recogniser settings: k, hop, features (and log_floor), window,
         min_frames, sample_rate (Hz), hysteresis (s), window_samples."""
@@ -902,7 +906,23 @@ class Recognizer:
         """Class names, in model order."""
     @property
     def decision(self) -> Optional[str]:
-        """The current decision, or None before the window first fills."""
+        """The current decision: a name from :attr:`classes`, ``"unknown"``
+        (the model's unknown rule found the window to be none of them), or
+        None before the window first fills."""
+    @property
+    def is_unknown(self) -> bool:
+        """Whether the current decision is ``"unknown"``."""
+    @property
+    def unknown_rule(self) -> Optional[dict[str, Union[str, float]]]:
+        """The model's unknown rule: ``statistic``
+        (``"best_log_likelihood_per_frame"``, ``"posterior_margin"`` or
+        ``"posterior_certainty"``), ``threshold`` (windows whose statistic
+        is below it are unknown) and ``unit`` (``"nats per frame"`` or
+        ``"share 0 to 1"``); None when the model has none."""
+    @property
+    def unknown_statistic(self) -> float:
+        """The unknown rule's statistic at the latest scoring (its unit);
+        NaN without a rule or before the first scoring."""
     @property
     def posteriors_(self) -> _Float64Array:
         """Class posteriors of the latest scored window."""
@@ -941,7 +961,8 @@ class Recognizer:
         home last; None or -1: unknown, every goal counts) is the one to
         reach, replace the offsets in use before scoring (see
         :meth:`set_context`). Returns ``(decision, posterior of the
-        decision)`` (None, 0.0 before the first decision).
+        decision)`` (None, 0.0 before the first decision; ``"unknown"``,
+        0.0 while the decision is unknown).
 
         Raises:
             InputError: a non-finite velocity or position (nothing is
@@ -959,7 +980,8 @@ class Recognizer:
         """:meth:`push` for n samples (rows of (n, 2) arrays; ``positions``
         (n, 2) in m and ``pending`` n goal indices, -1 for unknown), exactly
         as n calls would: returns the decision index after each sample (-1
-        for none; names in :attr:`classes`) and its posterior.
+        for none; names in :attr:`classes`; ``len(classes)`` for
+        ``"unknown"``) and its posterior.
 
         Raises:
             InputError: as :meth:`push` (checked before anything is
@@ -1217,8 +1239,16 @@ def mcap_replay(
         ``reference``, ``scene_source``, ``segments``, ``classes``, the
         per-sample arrays ``time`` (s), ``segment``, ``velocity`` (m/s),
         ``position`` (m, NaN without positions), ``reference_direction``,
-        ``decision`` (-1 for none), ``posteriors``, ``force`` (N), ``label``
-        (-1 for none), and ``log`` (what :func:`mcap_inspect` reports).
+        ``decision`` (-1 for none, ``len(classes)`` for unknown),
+        ``posteriors``, ``unknown_statistic`` (the model's unknown rule's
+        statistic per sample, NaN without a rule or before the first
+        scoring), ``force`` (N), ``label`` (-1 for none), the rule as
+        ``unknown_rule`` (as :attr:`Recognizer.unknown_rule`, None without)
+        and ``unknown_threshold`` (None without), and ``log`` (what
+        :func:`mcap_inspect` reports). ``time_per_class_s`` has the classes,
+        ``undecided`` and ``unknown`` (0 without a rule); ``confusion`` has
+        ``unknown`` per true class beside ``undecided``: an unknown decision
+        on a labelled sample counts as wrong in ``accuracy``.
 
     Raises:
         IntentFileError: unreadable, not MCAP, or no replayable channel.

@@ -196,6 +196,7 @@ pub fn mcap_replay<'py>(
         per_class.set_item(name, s)?;
     }
     per_class.set_item("undecided", t.undecided_s)?;
+    per_class.set_item(engine::UNKNOWN_NAME, t.unknown_s)?;
     d.set_item("time_per_class_s", per_class)?;
     d.set_item("switches", t.switches)?;
     match &t.labels {
@@ -205,6 +206,7 @@ pub fn mcap_replay<'py>(
             confusion.set_item("classes", model.classes.clone())?;
             confusion.set_item("counts", l.confusion.clone())?;
             confusion.set_item("undecided", l.undecided.clone())?;
+            confusion.set_item(engine::UNKNOWN_NAME, l.unknown.clone())?;
             d.set_item("confusion", confusion)?;
             let latency = PyDict::new(py);
             latency.set_item("onsets", l.latency.onsets)?;
@@ -240,6 +242,13 @@ pub fn mcap_replay<'py>(
     d.set_item("reference_direction", array2(py, arrays.reference, n, 2)?)?;
     d.set_item("decision", array1(py, arrays.decision))?;
     d.set_item("posteriors", array2(py, arrays.posteriors, n, n_classes)?)?;
+    let rule = model.recognizer.unknown;
+    d.set_item(
+        "unknown_rule",
+        crate::model::unknown_rule_dict(py, rule.as_ref())?,
+    )?;
+    d.set_item("unknown_threshold", rule.map(|r| r.threshold))?;
+    d.set_item("unknown_statistic", array1(py, arrays.unknown_statistic))?;
     d.set_item("force", array2(py, arrays.force, n, 2)?)?;
     d.set_item("label", array1(py, arrays.label))?;
     d.set_item("log", report_dict(py, &stream.report)?)?;
@@ -256,6 +265,7 @@ struct Arrays {
     reference: Vec<f64>,
     decision: Vec<i64>,
     posteriors: Vec<f64>,
+    unknown_statistic: Vec<f64>,
     force: Vec<f64>,
     label: Vec<i64>,
 }
@@ -272,6 +282,7 @@ impl Arrays {
         let mut row = step.posteriors.to_vec();
         row.resize(n_classes, 0.0);
         self.posteriors.extend(row);
+        self.unknown_statistic.push(step.unknown_statistic);
         self.force.extend([step.force.x, step.force.y]);
         self.label.push(step.label.map_or(-1, i64::from));
     }

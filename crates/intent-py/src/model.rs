@@ -13,7 +13,9 @@ use intent_core::assist::{ArbiterConfig, ContextPrior};
 use intent_core::decompose::decompose_planar;
 use intent_core::hmm::{BaumWelchSettings, Topology};
 use intent_core::psd::{FrameConfig, WindowKind};
-use intent_core::recognizer::{Features, Recognizer as CoreRecognizer, RecognizerConfig};
+use intent_core::recognizer::{
+    Features, Recognizer as CoreRecognizer, RecognizerConfig, UnknownRule,
+};
 use intent_core::vq::LbgParams;
 use intent_core::Vec2;
 use intent_sim::assisted::{apply_context, SceneContext};
@@ -162,6 +164,25 @@ fn context_dict<'py>(py: Python<'py>, c: &ContextSettings) -> PyResult<Bound<'py
         None => d.set_item("learned", py.None())?,
     }
     Ok(d)
+}
+
+/// The name of an `unknown` decision.
+const UNKNOWN_NAME: &str = intent::replay::UNKNOWN_NAME;
+
+/// An unknown rule as Python sees it: `statistic` (the model file's name)
+/// and `threshold` (the statistic's unit); None without a rule.
+pub(crate) fn unknown_rule_dict<'py>(
+    py: Python<'py>,
+    rule: Option<&UnknownRule>,
+) -> PyResult<Option<Bound<'py, PyDict>>> {
+    let Some(rule) = rule else {
+        return Ok(None);
+    };
+    let d = PyDict::new(py);
+    d.set_item("statistic", intent::replay::statistic_name(rule.statistic))?;
+    d.set_item("threshold", rule.threshold)?;
+    d.set_item("unit", intent::replay::statistic_unit(rule.statistic))?;
+    Ok(Some(d))
 }
 
 /// A trained intent model: two codebooks, one HMM per class and the
@@ -477,6 +498,13 @@ impl PyIntentModel {
         Ok(d)
     }
 
+    /// The unknown rule stored in the model (`statistic`, `threshold`), or
+    /// None.
+    #[getter]
+    fn unknown_rule<'py>(&self, py: Python<'py>) -> PyResult<Option<Bound<'py, PyDict>>> {
+        unknown_rule_dict(py, self.model.recognizer.unknown.as_ref())
+    }
+
     /// The scene context of the decision: `gate` and `learned`, each None or
     /// a dict of its settings (SI units).
     #[getter]
@@ -619,7 +647,11 @@ pub struct Recognizer {
 
 impl Recognizer {
     fn class_name(&self, decision: Option<usize>) -> Option<String> {
-        decision.and_then(|c| self.model.classes.get(c).cloned())
+        decision.and_then(|c| match self.model.classes.get(c) {
+            Some(name) => Some(name.clone()),
+            None if c == self.state.unknown_class() => Some(UNKNOWN_NAME.to_string()),
+            None => None,
+        })
     }
 
     /// The context, or why `argument` cannot be used.
@@ -683,6 +715,27 @@ impl Recognizer {
     #[getter]
     fn decision(&self) -> Option<String> {
         self.class_name(self.state.decision())
+    }
+
+    /// Whether the current decision is `unknown` (the model's unknown rule
+    /// found the window to be none of the classes).
+    #[getter]
+    fn is_unknown(&self) -> bool {
+        self.state.is_unknown()
+    }
+
+    /// The model's unknown rule (`statistic`, `threshold` in the
+    /// statistic's unit), or None.
+    #[getter]
+    fn unknown_rule<'py>(&self, py: Python<'py>) -> PyResult<Option<Bound<'py, PyDict>>> {
+        unknown_rule_dict(py, self.state.config().unknown.as_ref())
+    }
+
+    /// The unknown rule's statistic at the latest scoring (nats per frame,
+    /// or a share 0 to 1); NaN without a rule or before the first scoring.
+    #[getter]
+    fn unknown_statistic(&self) -> f64 {
+        self.state.unknown_statistic()
     }
 
     /// Class posteriors of the latest scored window.
