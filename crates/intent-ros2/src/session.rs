@@ -291,10 +291,7 @@ fn serve(
             }
             last = (pose.stamp_ns, frame_id, pose.raw_position);
             if std::mem::take(&mut tap.new_sample) {
-                let name = tap
-                    .decision
-                    .and_then(|d| model.classes.get(d))
-                    .map(String::as_str);
+                let name = tap.decision.map(|d| decision_name(&model.classes, d));
                 node.publish_decision(name, tap.posteriors.get(..tap.n_classes).unwrap_or(&[]));
             }
         }
@@ -316,6 +313,15 @@ fn serve(
     std::thread::sleep(FINAL_FLUSH);
     report.latency = latency(&mut latencies);
     Ok(report)
+}
+
+/// The decision topic's name of decision `index` among `classes`: any
+/// index past the classes is the unknown decision (index C of the
+/// recogniser's rule).
+fn decision_name(classes: &[String], index: usize) -> &str {
+    classes
+        .get(index)
+        .map_or(intent_sim::unknown::UNKNOWN_NAME, String::as_str)
 }
 
 fn bad_message(e: InputError, topic: &str) -> String {
@@ -388,4 +394,16 @@ pub fn stop_on_interrupt() -> Result<std::sync::Arc<AtomicBool>, LiveError> {
     ctrlc::set_handler(move || flag.store(true, Ordering::Relaxed))
         .map_err(|e| LiveError::Options(format!("cannot handle Ctrl-C: {e}")))?;
     Ok(stop)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_decision_past_the_classes_is_named_unknown() {
+        let classes: Vec<String> = ["following", "aligning"].map(String::from).to_vec();
+        assert_eq!(decision_name(&classes, 1), "aligning");
+        assert_eq!(decision_name(&classes, 2), "unknown");
+    }
 }

@@ -13,6 +13,11 @@
 
 use intent_core::recognizer::{UnknownRule, UnknownStatistic};
 
+/// Name of the `unknown` decision (class index = the number of classes) in
+/// every output that names decisions: replay's text and JSON, Python, and
+/// `intent live`'s decision topic.
+pub const UNKNOWN_NAME: &str = "unknown";
+
 use crate::model::{IntentModel, ModelError};
 
 /// The statistic of every window of (parallel, orthogonal) velocities
