@@ -52,6 +52,14 @@
 //!   channel or the detected acquisitions; forces then approximate the
 //!   recorded ones. [`ReplayReport::force_rate_hz`] says which rate ran.
 //!
+//! # Unknown
+//! With the model's unknown rule ([`UnknownRule`]) a decision may be
+//! `unknown`, the class index C one past the last class: the arbiter then
+//! gets no intent and fades its laws out, as the live loop does.
+//! [`Step::unknown_statistic`] carries the rule's statistic of every sample,
+//! and [`Timeline`] counts `unknown` apart from the classes and from
+//! "undecided" (against a known label it is a wrong decision).
+//!
 //! # Gaps
 //! At every segment start the recogniser, the arbiter and the heading are
 //! reset; task progress is kept.
@@ -1103,7 +1111,8 @@ pub fn scene_for_log(
     Ok(Some((ReplayScene { scene, task, servo }, SceneSource::Log)))
 }
 
-/// The recogniser channel an annotated copy gets (schema `intent.RecogniserOutput`).
+/// The recogniser channel an annotated copy gets for a model without an
+/// unknown rule (schema `intent.RecogniserOutput`, as the simulator's).
 pub const REPLAY_RECOGNISER: intent_sim::record::ChannelSpec = intent_sim::record::ChannelSpec {
     topic: "/intent/replay/recogniser",
     ..intent_sim::record::RECOGNISER_OUTPUT
