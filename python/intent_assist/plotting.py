@@ -20,6 +20,7 @@ if TYPE_CHECKING:  # pragma: no cover
     from matplotlib.axes import Axes
 
 __all__ = [
+    "plot_replay_timeline",
     "plot_trial",
     "plot_confusion_matrix",
     "plot_distortion_history",
@@ -30,6 +31,10 @@ __all__ = [
 
 # One colour per intent class, in INTENTS order.
 INTENT_COLOURS = ("tab:blue", "tab:orange", "tab:red", "tab:gray")
+
+# The timeline's colours: INTENT_COLOURS with stopping purple, because grey
+# marks the unknown decision (index len(INTENTS)).
+TIMELINE_COLOURS = ("tab:blue", "tab:orange", "tab:red", "tab:purple", "silver")
 
 
 def _axes(ax: Optional["Axes"]) -> "Axes":
@@ -180,4 +185,53 @@ def plot_trial(result: dict, scene: Any = None, axes: Optional[Sequence["Axes"]]
     comp = velocity_components(result["velocity"], result["reference"])
     plot_velocity_components(result["time"], comp[:, 0], comp[:, 1], result["label"], ax=axes[0])
     plot_trajectory(result["position"], scene.path, scene.targets, scene.obstacles, label="trajectory", ax=axes[1])
+    return axes
+
+
+def plot_replay_timeline(result: dict, axes: Optional[Sequence["Axes"]] = None) -> Sequence["Axes"]:
+    """A replayed log's confidence over time (:func:`intent_assist.mcap.replay`'s
+    result), as ``intent replay --timeline-figure`` draws it: the posterior
+    per class as stacked bands with the decision as a strip under them
+    (``unknown`` in grey, nothing while undecided), and, when the model has
+    an unknown rule, its statistic per sample against the threshold.
+
+    Args:
+        result: the dict returned by ``mcap.replay``.
+        axes: two axes to draw on, upper and lower (default: a new figure
+            with two; the lower one is left empty without a rule).
+    """
+    if axes is None:
+        import matplotlib.pyplot as plt
+
+        _, new = plt.subplots(2, 1, figsize=(10, 6), sharex=True, gridspec_kw={"height_ratios": [2, 1]})
+        axes = list(new)
+    t = np.asarray(result["time"], dtype=float)
+    post = np.asarray(result["posteriors"], dtype=float)
+    classes = list(result["classes"])
+    top = axes[0]
+    lower = np.zeros(len(t))
+    for c, name in enumerate(classes):
+        upper = lower + post[:, c]
+        top.fill_between(t, lower, upper, step="post", color=TIMELINE_COLOURS[c % 4], alpha=0.55, lw=0,
+                         label=f"posterior {name}")
+        lower = upper
+    decision = np.asarray(result["decision"])
+    strip = (-0.12, -0.02)
+    for k in range(len(classes) + 1):
+        on = decision == k
+        if on.any():
+            top.fill_between(t, strip[0], strip[1], where=on, step="post", color=TIMELINE_COLOURS[min(k, 4)],
+                             lw=0, label="decision unknown" if k == len(classes) else None)
+    top.set_ylim(strip[0] - 0.02, 1.0)
+    top.set_ylabel("posterior")
+    top.legend(loc="upper right", fontsize="small")
+    rule = result.get("unknown_rule")
+    bottom = axes[1]
+    if rule is not None:
+        stat = np.asarray(result["unknown_statistic"], dtype=float)
+        bottom.plot(t, stat, drawstyle="steps-post", lw=1, label=f"unknown statistic: {rule['statistic']}")
+        bottom.axhline(rule["threshold"], color="k", ls="--", lw=1, label=f"threshold {rule['threshold']:.4g} (below: unknown)")
+        bottom.set_ylabel(rule["unit"])
+        bottom.legend(loc="upper right", fontsize="small")
+    bottom.set_xlabel("time (s)")
     return axes

@@ -110,3 +110,30 @@ def test_replay_counts_unknown_apart_and_returns_the_statistic(models, recorded)
     assert plain["time_per_class_s"]["unknown"] == 0.0
     assert plain["confusion"]["unknown"] == [0] * unknown
     assert not (plain["decision"] == unknown).any()
+
+
+def test_plot_replay_timeline_draws_bands_strip_and_threshold(models, recorded):
+    pytest.importorskip("matplotlib")
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    from intent_assist import plotting
+
+    rule_model, plain_model = models
+    path, _ = recorded
+    out = mcap.replay(str(path), model=rule_model)
+    top, bottom = plotting.plot_replay_timeline(out)
+    labels = [t.get_text() for t in top.get_legend().get_texts()]
+    assert labels[:4] == [f"posterior {c}" for c in out["classes"]]
+    assert "decision unknown" in labels
+    lower = [t.get_text() for t in bottom.get_legend().get_texts()]
+    assert lower == ["unknown statistic: posterior_margin", f"threshold {THRESHOLD:.4g} (below: unknown)"]
+    assert bottom.lines[-1].get_ydata()[0] == THRESHOLD
+    plt.close("all")
+    _, axes = plt.subplots(2, 1)
+    plain = mcap.replay(str(path), model=plain_model)
+    assert plotting.plot_replay_timeline(plain, axes=axes) is axes
+    assert axes[1].get_legend() is None and not axes[1].lines
+    plt.close("all")
