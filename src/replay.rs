@@ -1118,8 +1118,9 @@ pub const REPLAY_RECOGNISER: intent_sim::record::ChannelSpec = intent_sim::recor
     ..intent_sim::record::RECOGNISER_OUTPUT
 };
 
-/// Name of the `unknown` decision in outputs (JSON, text, Python).
-pub const UNKNOWN_NAME: &str = "unknown";
+/// Name of the `unknown` decision in outputs (JSON, text, Python), the
+/// one all front ends use.
+pub use intent_sim::unknown::UNKNOWN_NAME;
 
 /// The recogniser channel an annotated copy gets when the model has an
 /// unknown rule: the topic and schema name of [`REPLAY_RECOGNISER`], its

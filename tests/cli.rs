@@ -1556,6 +1556,11 @@ fn replay_reports_the_unknown_decision_in_text_json_mcap_and_figure() {
         .unwrap_or_else(|| panic!("no unknown line: {text}"));
     assert!(line.contains("posterior_margin below 0.9"), "{line}");
     assert!(text.contains(" unknown undecided"), "{text}");
+    assert!(
+        text.lines()
+            .any(|l| l.starts_with("figure:") && l.contains("rule.svg") && l.contains("threshold")),
+        "{text}"
+    );
     let per_class = s["time_per_class_s"].as_object().unwrap();
     let unknown_s = per_class["unknown"].as_f64().unwrap();
     assert!(unknown_s > 0.0, "{s}");

@@ -826,11 +826,6 @@ pub fn run(args: &Args) -> Result<Outcome> {
             report.samples
         );
     }
-    common::emit(&o)?;
-    if let Some(path) = &args.json {
-        let value = summary_json(args, &read, &report, &model.classes, &warnings);
-        common::write_atomic(path, &(serde_json::to_string_pretty(&value)? + "\n"))?;
-    }
     if let (Some(path), Some(series)) = (&args.timeline_figure, figure) {
         let name = args.log.file_name().map_or_else(
             || args.log.display().to_string(),
@@ -840,6 +835,21 @@ pub fn run(args: &Args) -> Result<Outcome> {
             path,
             series.into_figure(format!("Decision timeline of {name}")),
         )?;
+        say!(
+            o,
+            "figure:     {} (decision timeline with posteriors{})",
+            path.display(),
+            if unknown.is_some() {
+                " and the unknown statistic against its threshold"
+            } else {
+                ""
+            }
+        );
+    }
+    common::emit(&o)?;
+    if let Some(path) = &args.json {
+        let value = summary_json(args, &read, &report, &model.classes, &warnings);
+        common::write_atomic(path, &(serde_json::to_string_pretty(&value)? + "\n"))?;
     }
     for w in &warnings {
         common::warn(&args.log, w);
