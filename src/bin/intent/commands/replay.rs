@@ -87,7 +87,7 @@ pub struct Args {
     /// posterior per class as stacked bands, the decision (and the labels)
     /// as colour strips with unknown in grey, and for a model with an
     /// unknown rule its statistic against the threshold. Keeps every
-    /// sample's posteriors in memory (about 60 bytes per sample).
+    /// sample's posteriors in memory (about 80 bytes per sample).
     #[arg(long, value_name = "FILE.svg")]
     pub timeline_figure: Option<PathBuf>,
 }
