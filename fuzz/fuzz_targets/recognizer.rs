@@ -6,13 +6,16 @@
 //! error; a non-finite velocity is refused without changing the state;
 //! every output is consistent (decision and leader below C, posteriors
 //! finite, in [0, 1] and summing to 1 or all 0, no NaN log-likelihood);
-//! `push_slice` gives exactly the decisions of one-by-one pushes. The raw
+//! `push_slice` gives exactly the decisions of one-by-one pushes; with an
+//! unknown rule from the input, the decision may also be C (unknown). The raw
 //! f32 samples also go through the PSD framer and a codebook.
 #![no_main]
 
 use intent_core::hmm::{init_random, HmmView, Shape, Topology};
 use intent_core::psd::{FrameConfig, Framer, WindowKind, SUPPORTED_FRAME_LENS};
-use intent_core::recognizer::{Features, Recognizer, RecognizerConfig, RecognizerModel};
+use intent_core::recognizer::{
+    Features, Recognizer, RecognizerConfig, RecognizerModel, UnknownRule, UnknownStatistic,
+};
 use intent_core::rng::SplitMix64;
 use intent_core::vq::Codebook;
 use intent_core::{Vec2, Vector};
@@ -38,6 +41,7 @@ struct Input {
     sample_rate_hz: f64,
     hysteresis_s: f64,
     codeword_scale: f32,
+    unknown: Option<(u8, f64)>,
     samples: Vec<[f64; 4]>,
     raw: Vec<f32>,
 }
@@ -150,7 +154,17 @@ fn run(input: Input) {
         min_frames: usize::from(input.min_frames % 80),
         sample_rate_hz: input.sample_rate_hz,
         hysteresis_s: input.hysteresis_s,
+        unknown: input.unknown.map(|(which, threshold)| UnknownRule {
+            statistic: match which % 3 {
+                0 => UnknownStatistic::BestLogLikelihoodPerFrame,
+                1 => UnknownStatistic::PosteriorMargin,
+                _ => UnknownStatistic::PosteriorCertainty,
+            },
+            threshold,
+        }),
     };
+    // The unknown decision is index C, one past the classes.
+    let decisions_below = if config.unknown.is_some() { c + 1 } else { c };
     let Ok(mut one) = Recognizer::new(config, &model) else {
         assert!(config.validate().is_err(), "valid settings refused");
         return;
@@ -172,10 +186,10 @@ fn run(input: Input) {
             Ok(out) => {
                 assert!(v.is_finite());
                 if let Some(d) = out.decision {
-                    assert!(d < c);
+                    assert!(d < decisions_below);
                 }
                 if let Some(l) = out.leader {
-                    assert!(l < c);
+                    assert!(l < decisions_below);
                 }
                 assert!(out.posterior.is_finite());
                 let posts = one.posteriors();

@@ -487,7 +487,9 @@ pub struct Output {
     pub decision: Option<usize>,
     /// Posterior of the decided class at the latest scoring (0 without a decision).
     pub posterior: f64,
-    /// The class with the highest posterior at the latest scoring.
+    /// The class with the highest posterior at the latest scoring, or C
+    /// (the number of classes: unknown) when the unknown rule rejected
+    /// that window.
     pub leader: Option<usize>,
     /// True when this sample completed a frame (and the window was scored).
     pub frame_completed: bool,
