@@ -76,12 +76,12 @@ use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
 use crate::device::Device;
-use crate::operator::{min_jerk, min_jerk_rate, Operator, Sensed, Subject, NUM_CLASSES};
+use crate::operator::{min_jerk, min_jerk_rate, Operator, Subject, NUM_CLASSES};
 use crate::pool::mix;
 use crate::scene::Scene;
 use crate::trial::{
-    Assistance, ProgressTracker, SampleRecord, StepRecord, Trace, TrialConfig, TrialError,
-    TrialMetrics, TrialResult,
+    Assistance, ProgressTracker, Trace, TrialConfig, TrialError, TrialLoop, TrialMetrics,
+    TrialResult,
 };
 
 /// Ground-truth label index of a motion that is none of the four classes
@@ -532,74 +532,31 @@ pub fn run_other_trial(
         return Err(TrialError::Config("sample_every must be >= 1".into()));
     }
     let steps = (plan.duration() / dt).round() as usize;
-    let mut device = Device::new(scene, &config.device, subject.hand_mass, plan.start);
-    let mut operator = Operator::with_other(scene, subject, dt, seed, plan.clone());
-    let mut tracker = ProgressTracker::new(scene);
     assistance.reset();
-    let mut trace = Trace {
-        steps: Vec::with_capacity(if config.record_steps { steps } else { 0 }),
-        samples: Vec::with_capacity(steps / config.sample_every + 1),
-        events: Vec::new(),
+    let mut lp = TrialLoop {
+        device: Device::new(scene, &config.device, subject.hand_mass, plan.start),
+        operator: Operator::with_other(scene, subject, dt, seed, plan.clone()),
+        tracker: ProgressTracker::new(scene),
+        assistance,
+        config,
+        trace: Trace {
+            steps: Vec::with_capacity(if config.record_steps { steps } else { 0 }),
+            samples: Vec::with_capacity(steps / config.sample_every + 1),
+            events: Vec::new(),
+        },
+        decided: config.initial_label,
+        nonfinite: 0,
     };
-    let mut decided = config.initial_label;
-    let (mut nonfinite, mut force_sq, mut force_peak) = (0, 0.0, 0.0f64);
+    let (mut force_sq, mut force_peak) = (0.0, 0.0f64);
     for k in 0..steps {
-        let t = k as f64 * dt;
-        let position = device.position();
-        let velocity = device.velocity();
-        let cmd = operator.step(
-            t,
-            Sensed {
-                position,
-                velocity,
-                goals_acquired: plan.pending,
-            },
-        );
-        assistance.task_progress(plan.pending);
-        if k % config.sample_every == 0 {
-            let reference = tracker.update(position, plan.pending);
-            let decision = assistance.observe(t, position, velocity, reference);
-            if let Some(d) = decision {
-                decided = d;
-            }
-            trace.samples.push(SampleRecord {
-                t,
-                position,
-                velocity,
-                reference,
-                segment: tracker.segment(),
-                progress: tracker.progress(),
-                label: cmd.label,
-                decision,
-            });
-        }
-        let assist_label = if config.oracle_labels {
-            cmd.label
-        } else {
-            decided
-        };
-        let mut f_assist = assistance.force(t, position, velocity, assist_label, dt);
-        if !f_assist.is_finite() {
-            f_assist = Vec2::ZERO;
-            nonfinite += 1;
-        }
-        let contacts = device.step(cmd.force + f_assist);
-        let f = f_assist.norm();
+        let position = lp.device.position();
+        let velocity = lp.device.velocity();
+        let f = lp
+            .step(k, position, velocity, plan.pending)
+            .assistance_force
+            .norm();
         force_sq += f * f;
         force_peak = force_peak.max(f);
-        if config.record_steps {
-            trace.steps.push(StepRecord {
-                t,
-                position,
-                velocity,
-                goals_acquired: plan.pending,
-                operator_force: cmd.force,
-                assistance_force: f_assist,
-                label: cmd.label as u8,
-                assist_label: assist_label as u8,
-                in_contact: contacts.in_contact,
-            });
-        }
     }
     let metrics = TrialMetrics {
         completed: true,
@@ -607,15 +564,15 @@ pub fn run_other_trial(
         path_error: 0.0,
         peak_assistance_force: force_peak,
         rms_assistance_force: (force_sq / steps.max(1) as f64).sqrt(),
-        contacts: device.contact_starts(),
-        contact_steps: device.steps_in_contact(),
+        contacts: lp.device.contact_starts(),
+        contact_steps: lp.device.steps_in_contact(),
         goal_entries: 0,
-        nonfinite_assistance_steps: nonfinite,
+        nonfinite_assistance_steps: lp.nonfinite,
         simulated_time: steps as f64 * dt,
     };
     Ok(TrialResult {
-        trace,
+        trace: lp.trace,
         metrics,
-        operator: operator.stats(),
+        operator: lp.operator.stats(),
     })
 }

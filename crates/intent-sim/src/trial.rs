@@ -40,7 +40,7 @@
 use intent_core::geometry::{closest_point_on_segment, normalize, Vector};
 use intent_core::Vec2;
 
-use crate::device::{Device, DeviceParams};
+use crate::device::{Device, DeviceParams, StepContacts};
 use crate::operator::{Operator, OperatorStats, Sensed, Subject, FOLLOWING, STOPPING};
 use crate::scene::{Goal, Scene, SceneError};
 
@@ -456,6 +456,107 @@ impl TaskProgress {
     }
 }
 
+/// The parts of the 1 kHz loop every trial shares ([`run_trial`], and the
+/// other-motion trials of [`crate::other_motion`]): the device, the
+/// operator, the recogniser's reference, the assistance, the trace, the
+/// decision in force and the count of non-finite assistance forces.
+pub(crate) struct TrialLoop<'a> {
+    pub(crate) device: Device,
+    pub(crate) operator: Operator,
+    pub(crate) tracker: ProgressTracker,
+    pub(crate) assistance: &'a mut dyn Assistance,
+    pub(crate) config: &'a TrialConfig,
+    pub(crate) trace: Trace,
+    pub(crate) decided: usize,
+    pub(crate) nonfinite: usize,
+}
+
+/// What one servo step applied.
+pub(crate) struct AppliedStep {
+    /// The operator's label of the step.
+    pub(crate) label: usize,
+    /// The assistance force, N (zero when the assistance gave a non-finite one).
+    pub(crate) assistance_force: Vec2,
+    /// The device's contacts during the step.
+    pub(crate) contacts: StepContacts,
+}
+
+impl TrialLoop<'_> {
+    /// Servo step `k` at the hand's `position` (m) and `velocity` (m/s)
+    /// with `goals_acquired` goals of the task done: the operator's
+    /// command, the recognition sample when due (recorded), the assistance
+    /// force on the decided (or, with oracle labels, the true) label, the
+    /// device step, and the step's record when asked for.
+    pub(crate) fn step(
+        &mut self,
+        k: usize,
+        position: Vec2,
+        velocity: Vec2,
+        goals_acquired: usize,
+    ) -> AppliedStep {
+        let config = self.config;
+        let dt = config.device.dt;
+        let t = k as f64 * dt;
+        let cmd = self.operator.step(
+            t,
+            Sensed {
+                position,
+                velocity,
+                goals_acquired,
+            },
+        );
+        self.assistance.task_progress(goals_acquired);
+        if k % config.sample_every == 0 {
+            let reference = self.tracker.update(position, goals_acquired);
+            let decision = self.assistance.observe(t, position, velocity, reference);
+            if let Some(d) = decision {
+                self.decided = d;
+            }
+            self.trace.samples.push(SampleRecord {
+                t,
+                position,
+                velocity,
+                reference,
+                segment: self.tracker.segment(),
+                progress: self.tracker.progress(),
+                label: cmd.label,
+                decision,
+            });
+        }
+        let assist_label = if config.oracle_labels {
+            cmd.label
+        } else {
+            self.decided
+        };
+        let mut f_assist = self
+            .assistance
+            .force(t, position, velocity, assist_label, dt);
+        if !f_assist.is_finite() {
+            f_assist = Vec2::ZERO;
+            self.nonfinite += 1;
+        }
+        let contacts = self.device.step(cmd.force + f_assist);
+        if config.record_steps {
+            self.trace.steps.push(StepRecord {
+                t,
+                position,
+                velocity,
+                goals_acquired,
+                operator_force: cmd.force,
+                assistance_force: f_assist,
+                label: cmd.label as u8,
+                assist_label: assist_label as u8,
+                in_contact: contacts.in_contact,
+            });
+        }
+        AppliedStep {
+            label: cmd.label,
+            assistance_force: f_assist,
+            contacts,
+        }
+    }
+}
+
 /// Runs one closed-loop trial of `subject` in `scene` with `assistance`,
 /// seeded by `seed` (the operator's noise; the rest is deterministic).
 ///
@@ -486,23 +587,26 @@ pub fn run_trial(
         )));
     }
     let max_steps = (config.time_cap / dt).ceil() as usize;
-    let mut device = Device::new(scene, &config.device, subject.hand_mass, scene.origin);
-    let mut operator = Operator::new(scene, subject, dt, seed);
-    let mut tracker = ProgressTracker::new(scene);
     let mut task = TaskProgress::new(scene);
     assistance.reset();
-
-    let mut trace = Trace {
-        steps: Vec::with_capacity(if config.record_steps {
-            max_steps.min(30_000)
-        } else {
-            0
-        }),
-        samples: Vec::with_capacity(max_steps.min(30_000) / config.sample_every + 1),
-        events: Vec::new(),
+    let mut lp = TrialLoop {
+        device: Device::new(scene, &config.device, subject.hand_mass, scene.origin),
+        operator: Operator::new(scene, subject, dt, seed),
+        tracker: ProgressTracker::new(scene),
+        assistance,
+        config,
+        trace: Trace {
+            steps: Vec::with_capacity(if config.record_steps {
+                max_steps.min(30_000)
+            } else {
+                0
+            }),
+            samples: Vec::with_capacity(max_steps.min(30_000) / config.sample_every + 1),
+            events: Vec::new(),
+        },
+        decided: config.initial_label,
+        nonfinite: 0,
     };
-    let mut decided = config.initial_label;
-    let mut nonfinite = 0;
     let num_goals = task.goals().len();
     // Per-step scratch for the metrics.
     let mut positions: Vec<(Vec2, f64, usize)> = Vec::with_capacity(max_steps.min(30_000));
@@ -511,14 +615,14 @@ pub fn run_trial(
 
     for k in 0..max_steps {
         let t = k as f64 * dt;
-        let position = device.position();
-        let velocity = device.velocity();
+        let position = lp.device.position();
+        let velocity = lp.device.velocity();
         let task_step = task.update(t, position);
         if let Some(goal) = task_step.entered {
-            trace.events.push(Event::Entered { t, goal });
+            lp.trace.events.push(Event::Entered { t, goal });
         }
         if let Some(goal) = task_step.acquired {
-            trace.events.push(Event::Acquired { t, goal });
+            lp.trace.events.push(Event::Acquired { t, goal });
         }
         if left_home.is_none() && (position - scene.origin).norm() > scene.home_radius {
             left_home = Some(k);
@@ -527,67 +631,19 @@ pub fn run_trial(
             completed_at = Some(k);
             break;
         }
-        let cmd = operator.step(
-            t,
-            Sensed {
-                position,
-                velocity,
-                goals_acquired: task.acquired(),
-            },
-        );
-        assistance.task_progress(task.acquired());
-        if k % config.sample_every == 0 {
-            let reference = tracker.update(position, task.acquired());
-            let decision = assistance.observe(t, position, velocity, reference);
-            if let Some(d) = decision {
-                decided = d;
-            }
-            trace.samples.push(SampleRecord {
-                t,
-                position,
-                velocity,
-                reference,
-                segment: tracker.segment(),
-                progress: tracker.progress(),
-                label: cmd.label,
-                decision,
-            });
+        let applied = lp.step(k, position, velocity, task.acquired());
+        if applied.contacts.started > 0 {
+            lp.trace.events.push(Event::Contact { t: t + dt });
         }
-        let assist_label = if config.oracle_labels {
-            cmd.label
-        } else {
-            decided
-        };
-        let mut f_assist = assistance.force(t, position, velocity, assist_label, dt);
-        if !f_assist.is_finite() {
-            f_assist = Vec2::ZERO;
-            nonfinite += 1;
-        }
-        let contacts = device.step(cmd.force + f_assist);
-        if contacts.started > 0 {
-            trace.events.push(Event::Contact { t: t + dt });
-        }
-        positions.push((position, f_assist.norm(), cmd.label));
-        if config.record_steps {
-            trace.steps.push(StepRecord {
-                t,
-                position,
-                velocity,
-                goals_acquired: task.acquired(),
-                operator_force: cmd.force,
-                assistance_force: f_assist,
-                label: cmd.label as u8,
-                assist_label: assist_label as u8,
-                in_contact: contacts.in_contact,
-            });
-        }
+        positions.push((position, applied.assistance_force.norm(), applied.label));
     }
 
     let steps_run = positions.len();
     let home = num_goals - 1;
     let end = match completed_at {
         // The stay that completed the trial began at the last entry home.
-        Some(k) => trace
+        Some(k) => lp
+            .trace
             .events
             .iter()
             .rev()
@@ -627,15 +683,15 @@ pub fn run_trial(
         },
         peak_assistance_force: force_peak,
         rms_assistance_force: (force_sq / interval).sqrt(),
-        contacts: device.contact_starts(),
-        contact_steps: device.steps_in_contact(),
+        contacts: lp.device.contact_starts(),
+        contact_steps: lp.device.steps_in_contact(),
         goal_entries: task.entries(),
-        nonfinite_assistance_steps: nonfinite,
+        nonfinite_assistance_steps: lp.nonfinite,
         simulated_time: steps_run as f64 * dt,
     };
     Ok(TrialResult {
-        trace,
+        trace: lp.trace,
         metrics,
-        operator: operator.stats(),
+        operator: lp.operator.stats(),
     })
 }
