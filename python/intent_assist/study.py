@@ -1,0 +1,777 @@
+"""Studies: experiment sweeps and batch replay/eval on a ``dask.distributed``
+cluster (``intent study``). Needs the ``[study]`` extra
+(``pip install 'intent-assist[study]'``: dask[distributed], pandas, pyarrow;
+matplotlib for the figures, tqdm for a nicer progress bar).
+
+    from intent_assist import study
+    df = study.run({"seeds": [3, 4], "quick": True})        # two rows
+    df = study.run("grid.json", out="results.parquet")       # resumable
+    python -m intent_assist.study grid.json --out results.parquet [--scheduler tcp://host:8786] [--workers N]
+
+Grid schema (a dict, or a ``.json`` / ``.yaml`` / ``.yml`` file holding one;
+YAML needs PyYAML). Every axis takes one value or a list; the runs are the
+cross product, in the order seeds x scenes x subjects x quick x settings:
+
+``seeds``
+    experiment seeds (int, or ``"A-B"`` for the inclusive range); default ``[0]``.
+``scenes``
+    ``"paper"`` (the paper's task, the default), a scene file path (relative
+    paths are resolved against the grid file's folder, else the current
+    one), ``"random:S"`` (the random scene of scene seed S, as one run of
+    ``intent demo --random-scenes``) or ``"random:A-B"`` (scene seeds A..B).
+``subjects``
+    ``"paper"`` (the four subjects, the default) or ``"new:N"`` (train on
+    the four, test and assist with N new subjects drawn with the seed,
+    ``--new-subjects N``).
+``quick``
+    bool (default ``False``): ``intent demo --quick``.
+``settings``
+    ``{name: value or [values]}``, crossed like the axes. The settings
+    ``run_experiment`` accepts today: ``paper`` (bool, the paper's own
+    system in the loop). Other names are refused when the grid is expanded.
+
+Each run is keyed by a stable hash (:func:`run_key`) of its settings (plus
+the content digest of a scene file), so a re-run with ``out`` skips the runs
+already in the Parquet file with ``status == "ok"``; failed runs are retried
+(``retry_failed=False`` keeps them). A run that raises is recorded with
+``status="error"`` and its ``error``; it never aborts the study. Rows are
+flushed to ``<out>.parts/`` as they finish, so a killed worker, a
+``client.restart()`` or a killed driver loses no finished run; the next
+:func:`run` folds the parts into ``out``.
+
+The result is one pandas DataFrame, one row per run: ``key``, the settings
+(``seed``, ``scene``, ``subjects``, ``quick``, each setting), ``status``,
+``error``, ``wall_s``, ``worker``, the headline metrics (see
+:func:`headline`: online accuracy with its 95 % CI, latency, the mean over
+subjects of the path-error and time reductions and each subject's with CI,
+the recognition-table accuracies) and ``summary_json``, the full summary of
+``sim.run_experiment`` (``json.loads`` gives it back). With ``out`` it is
+written as Parquet, and a figure per axis with more than one value
+(``<out stem>.<axis>.png``: each headline reduction and the online accuracy
+against the axis, mean over the other axes with a 95 % interval) beside it.
+
+Scaling: each run is one task on a worker with one Dask thread; the
+experiment's own rayon pool is sized by ``RAYON_NUM_THREADS`` to the
+worker's share of the cores (cores // workers, at least 1). The default
+cluster has one worker per core, so with more runs than cores every core
+runs one run at a time and the wall time is about runs x (one
+single-threaded run) / cores. With more cores than runs, use fewer workers
+(``workers=runs``) so each run's rayon pool gets several cores; a run's
+inner parallelism is bounded by its trials, so the speed-up per run is
+below linear. On a remote cluster start the workers with
+``--nthreads 1`` and ``RAYON_NUM_THREADS`` set to cores per worker.
+"""
+
+from __future__ import annotations
+
+import argparse
+import hashlib
+import itertools
+import json
+import math
+import os
+import socket
+import sys
+import time
+import warnings
+from pathlib import Path
+from typing import Any, Dict, Iterable, List, Mapping, Optional, Sequence, Tuple, Union
+
+__all__ = [
+    "load_grid",
+    "expand",
+    "run_key",
+    "headline",
+    "run",
+    "replay_many",
+    "eval_many",
+    "make_client",
+    "main",
+]
+
+GridLike = Union[Mapping[str, Any], str, "os.PathLike[str]"]
+
+#: Settings of the ``settings`` axis that ``sim.run_experiment`` accepts.
+SETTINGS = {"paper": bool}
+
+_AXES = ("seeds", "scenes", "subjects", "quick", "settings")
+
+
+# --- grid --------------------------------------------------------------------
+
+
+def load_grid(grid: GridLike) -> Tuple[Dict[str, Any], Path]:
+    """The grid dict and the folder relative scene paths resolve against."""
+    if isinstance(grid, Mapping):
+        return dict(grid), Path.cwd()
+    path = Path(grid)
+    text = path.read_text()
+    if path.suffix.lower() in (".yaml", ".yml"):
+        try:
+            import yaml  # type: ignore[import-untyped]
+        except ImportError as e:  # pragma: no cover - depends on the environment
+            raise ImportError("a YAML grid needs PyYAML (pip install pyyaml); or use JSON") from e
+        data = yaml.safe_load(text)
+    else:
+        data = json.loads(text)
+    if not isinstance(data, dict):
+        raise ValueError(f"{path}: a grid is an object of axes, not {type(data).__name__}")
+    return data, path.resolve().parent
+
+
+def _as_list(v: Any) -> List[Any]:
+    return list(v) if isinstance(v, (list, tuple)) else [v]
+
+
+def _range(text: str, what: str) -> List[int]:
+    a, sep, b = text.partition("-")
+    try:
+        lo = int(a)
+        hi = int(b) if sep else lo
+    except ValueError:
+        raise ValueError(f"{what}: `{text}` is not an integer or an A-B range") from None
+    if hi < lo:
+        raise ValueError(f"{what}: empty range `{text}`")
+    return list(range(lo, hi + 1))
+
+
+def _seeds(v: Any) -> List[int]:
+    out: List[int] = []
+    for s in _as_list(v):
+        if isinstance(s, bool):
+            raise ValueError(f"seeds: `{s}` is not an integer")
+        if isinstance(s, int):
+            out.append(s)
+        elif isinstance(s, str):
+            out.extend(_range(s, "seeds"))
+        else:
+            raise ValueError(f"seeds: `{s!r}` is not an integer")
+    return out
+
+
+def _scenes(v: Any, base: Path) -> List[str]:
+    out: List[str] = []
+    for s in _as_list(v):
+        if not isinstance(s, str):
+            raise ValueError(f"scenes: `{s!r}` is not a string")
+        if s in ("paper", "default"):
+            out.append("paper")
+        elif s.startswith("random:"):
+            out.extend(f"random:{k}" for k in _range(s[len("random:"):], "scenes"))
+        else:
+            p = Path(s)
+            out.append(str(p if p.is_absolute() else (base / p)))
+    return out
+
+
+def _subjects(v: Any) -> List[str]:
+    out: List[str] = []
+    for s in _as_list(v):
+        if s == "paper":
+            out.append("paper")
+        elif isinstance(s, str) and s.startswith("new:") and s[4:].isdigit() and int(s[4:]) > 0:
+            out.append(f"new:{int(s[4:])}")
+        else:
+            raise ValueError(f'subjects: `{s!r}` is neither "paper" nor "new:N" (N > 0)')
+    return out
+
+
+def expand(grid: GridLike) -> List[Dict[str, Any]]:
+    """The runs of a grid, in order, each a dict of its settings and ``key``."""
+    g, base = load_grid(grid)
+    unknown = sorted(set(g) - set(_AXES))
+    if unknown:
+        raise ValueError(f"unknown grid axis {unknown}; the axes are {list(_AXES)}")
+    seeds = _seeds(g.get("seeds", [0]))
+    scenes = _scenes(g.get("scenes", ["paper"]), base)
+    subjects = _subjects(g.get("subjects", ["paper"]))
+    quick = _as_list(g.get("quick", False))
+    if not all(isinstance(q, bool) for q in quick):
+        raise ValueError(f"quick: {quick!r} is not a bool or a list of bools")
+    settings = g.get("settings", {}) or {}
+    if not isinstance(settings, Mapping):
+        raise ValueError("settings: an object of {name: value or [values]}")
+    names = sorted(settings)
+    for n in names:
+        if n not in SETTINGS:
+            raise ValueError(f"settings: `{n}` is not a setting run_experiment takes; known: {sorted(SETTINGS)}")
+        for val in _as_list(settings[n]):
+            if not isinstance(val, SETTINGS[n]):
+                raise ValueError(f"settings.{n}: `{val!r}` is not a {SETTINGS[n].__name__}")
+    combos = list(itertools.product(*[_as_list(settings[n]) for n in names])) or [()]
+    runs = []
+    for seed, scene, subj, q, combo in itertools.product(seeds, scenes, subjects, quick, combos):
+        spec: Dict[str, Any] = {"seed": seed, "scene": scene, "subjects": subj, "quick": q}
+        spec.update(dict(zip(names, combo)))
+        spec["key"] = run_key(spec)
+        runs.append(spec)
+    return runs
+
+
+def _file_digest(path: str) -> Optional[str]:
+    try:
+        return hashlib.sha256(Path(path).read_bytes()).hexdigest()
+    except OSError:
+        return None
+
+
+def run_key(spec: Mapping[str, Any]) -> str:
+    """Stable hash (16 hex digits) of a run's settings: sha256 of their
+    canonical JSON, with a scene file's content digest (``None`` while the
+    file cannot be read, so a run re-keys once the file appears)."""
+    s = {k: v for k, v in spec.items() if k != "key"}
+    scene = s.get("scene", "paper")
+    if scene != "paper" and not str(scene).startswith("random:"):
+        s["scene_sha256"] = _file_digest(scene)
+    text = json.dumps(s, sort_keys=True, separators=(",", ":"))
+    return hashlib.sha256(text.encode()).hexdigest()[:16]
+
+
+def experiment_kwargs(spec: Mapping[str, Any]) -> Dict[str, Any]:
+    """The ``sim.run_experiment`` keyword arguments of a run (the serial equivalent)."""
+    from . import sim
+
+    kw: Dict[str, Any] = {"seed": int(spec["seed"]), "quick": bool(spec["quick"])}
+    scene = spec["scene"]
+    if scene.startswith("random:"):
+        kw["random_scene"] = int(scene[len("random:"):])
+    elif scene != "paper":
+        kw["scene"] = sim.Scene.from_file(scene)
+    if spec["subjects"] != "paper":
+        kw["new_subjects"] = int(spec["subjects"][4:])
+    for n in SETTINGS:
+        if n in spec:
+            kw[n] = spec[n]
+    return kw
+
+
+# --- metrics -----------------------------------------------------------------
+
+
+def _num(v: Any) -> float:
+    return float("nan") if v is None else float(v)
+
+
+def _ci(prefix: str, ci: Any, row: Dict[str, float]) -> None:
+    lo, hi = (ci if isinstance(ci, (list, tuple)) and len(ci) == 2 else (None, None))
+    row[prefix + "_ci_lo"] = _num(lo)
+    row[prefix + "_ci_hi"] = _num(hi)
+
+
+def headline(summary: Mapping[str, Any]) -> Dict[str, float]:
+    """The headline numbers of a ``run_experiment`` summary, flat:
+    ``online_accuracy`` (+ ``_ci_lo``/``_ci_hi``), ``latency_median_ms``,
+    ``latency_p90_ms``, ``path_error_reduction_pct``, ``time_reduction_pct``
+    and the oracle's (means over subjects), per subject ``s<id>_...`` with
+    the CIs the summary has, and ``table_<codebook>_<train>_accuracy``."""
+    row: Dict[str, float] = {}
+    online = summary.get("online") or {}
+    row["online_accuracy"] = _num(online.get("accuracy"))
+    _ci("online_accuracy", online.get("accuracy_ci95"), row)
+    lat = summary.get("latency_ms") or {}
+    row["latency_median_ms"] = _num(lat.get("median"))
+    row["latency_p90_ms"] = _num(lat.get("p90"))
+    subjects = (summary.get("assistance") or {}).get("subjects") or []
+    metrics = ("path_error_reduction_pct", "time_reduction_pct",
+               "oracle_path_error_reduction_pct", "oracle_time_reduction_pct")
+    for m in metrics:
+        vals = [s.get(m) for s in subjects if s.get(m) is not None]
+        row[m] = float(sum(vals) / len(vals)) if vals else float("nan")
+    for s in subjects:
+        p = f"s{s.get('id')}_"
+        for m in metrics:
+            row[p + m] = _num(s.get(m))
+            ci_name = m.replace("_pct", "_ci95")
+            if ci_name in s:
+                _ci(p + m, s.get(ci_name), row)
+        assisted = s.get("assisted") or {}
+        row[p + "assisted_recognition_accuracy"] = _num(assisted.get("recognition_accuracy"))
+    for cb, by_train in sorted((summary.get("recognition") or {}).items()):
+        for train, r in sorted(by_train.items()):
+            row[f"table_{cb}_{train}_accuracy"] = _num(r.get("accuracy"))
+    return row
+
+
+# --- tasks (run on the workers) ----------------------------------------------
+
+
+def _worker_name() -> str:
+    return f"{socket.gethostname()}:{os.getpid()}"
+
+
+def _run_one(spec: Dict[str, Any]) -> Dict[str, Any]:
+    """One experiment run; never raises (an error becomes the row's ``error``)."""
+    row: Dict[str, Any] = dict(spec)
+    row.update(status="ok", error=None, worker=_worker_name(),
+               rayon_threads=os.environ.get("RAYON_NUM_THREADS"))
+    t0 = time.perf_counter()
+    try:
+        from . import sim
+
+        summary = sim.run_experiment(**experiment_kwargs(spec))
+        row.update(headline(summary))
+        row["summary_json"] = json.dumps(summary, sort_keys=True)
+    except Exception as e:  # noqa: BLE001 - recorded, not raised
+        row.update(status="error", error=f"{type(e).__name__}: {e}", summary_json=None)
+    row["wall_s"] = time.perf_counter() - t0
+    return row
+
+
+def _load_model(model: Any) -> Any:
+    from ._intent import IntentModel
+
+    if model is None or isinstance(model, IntentModel):
+        return model
+    if isinstance(model, dict) and "model_json" in model:
+        return IntentModel(model["model_json"])
+    return IntentModel.load(str(model))
+
+
+def _load_scene(scene: Any) -> Any:
+    from ._intent import Scene
+
+    if scene is None or isinstance(scene, Scene):
+        return scene
+    if isinstance(scene, dict) and "scene_json" in scene:
+        return Scene.from_json(scene["scene_json"])
+    return Scene.from_file(str(scene))
+
+
+def _portable(kind: str, obj: Any) -> Any:
+    """Models and scenes go to the workers as JSON text (or their path)."""
+    if obj is None or isinstance(obj, (str, os.PathLike)):
+        return None if obj is None else str(obj)
+    return {f"{kind}_json": obj.to_json()}
+
+
+def _replay_one(path: str, options: Dict[str, Any]) -> Dict[str, Any]:
+    row: Dict[str, Any] = {"path": path, "status": "ok", "error": None, "worker": _worker_name()}
+    t0 = time.perf_counter()
+    try:
+        from . import mcap
+
+        opts = dict(options)
+        opts["model"] = _load_model(opts.get("model"))
+        opts["scene"] = _load_scene(opts.get("scene"))
+        r = mcap.replay(path, **opts)
+        for k in ("samples", "duration_s", "switches", "accuracy", "messages_read"):
+            v = r.get(k)
+            row[k] = _num(v) if not isinstance(v, (dict, list)) else float("nan")
+        row["summary_json"] = json.dumps(r, sort_keys=True)
+    except Exception as e:  # noqa: BLE001
+        row.update(status="error", error=f"{type(e).__name__}: {e}", summary_json=None)
+    row["wall_s"] = time.perf_counter() - t0
+    return row
+
+
+def _eval_one(paths: List[str], options: Dict[str, Any]) -> Dict[str, Any]:
+    row: Dict[str, Any] = {"paths": json.dumps(paths), "status": "ok", "error": None, "worker": _worker_name()}
+    t0 = time.perf_counter()
+    try:
+        from . import eval as ev
+
+        opts = dict(options)
+        model = _load_model(opts.pop("model", None))
+        if model is None and opts.get("group_by"):
+            r = ev.cross_validate(paths, **opts)
+        else:
+            r = ev.evaluate(paths, model=model, **opts)
+        acc = r.get("accuracy") or {}
+        row["accuracy"] = _num(acc.get("value") if isinstance(acc, dict) else acc)
+        ci = acc.get("ci95") if isinstance(acc, dict) else None
+        _ci("accuracy", ci, row)
+        row["summary_json"] = json.dumps(r, sort_keys=True)
+    except Exception as e:  # noqa: BLE001
+        row.update(status="error", error=f"{type(e).__name__}: {e}", summary_json=None)
+    row["wall_s"] = time.perf_counter() - t0
+    return row
+
+
+# --- cluster -----------------------------------------------------------------
+
+
+def make_client(workers: Optional[int] = None, scheduler: Optional[str] = None, *, quiet: bool = False) -> Any:
+    """A ``dask.distributed`` Client: to ``scheduler`` if given, else a
+    ``LocalCluster`` of ``workers`` processes (default one per core) on
+    127.0.0.1 with one thread each, each worker's rayon pool sized to its
+    share of the cores through ``RAYON_NUM_THREADS`` (set in the worker's
+    environment before it imports the extension)."""
+    from dask.distributed import Client, LocalCluster
+
+    if scheduler:
+        client = Client(scheduler)
+    else:
+        cores = os.cpu_count() or 1
+        n = workers or cores
+        share = str(max(1, cores // n))
+        cluster = LocalCluster(
+            n_workers=n, threads_per_worker=1, processes=True, host="127.0.0.1",
+            dashboard_address="127.0.0.1:0", env={"RAYON_NUM_THREADS": share},
+        )
+        client = Client(cluster)
+        client._intent_owns_cluster = True  # type: ignore[attr-defined]
+    if not quiet:
+        print(f"dask dashboard: {client.dashboard_link}", file=sys.stderr)
+    return client
+
+
+def _close(client: Any) -> None:
+    if getattr(client, "_intent_owns_cluster", False):
+        cluster = client.cluster
+        client.close()
+        cluster.close()
+
+
+class _Progress:
+    """tqdm when installed, else a one-line bar with ETA on stderr."""
+
+    def __init__(self, total: int, desc: str, enabled: bool) -> None:
+        self.total, self.n, self.t0, self.enabled = total, 0, time.monotonic(), enabled
+        self.bar = None
+        if enabled:
+            try:
+                from tqdm import tqdm
+
+                self.bar = tqdm(total=total, desc=desc, unit="run", file=sys.stderr)
+            except ImportError:
+                self._draw()
+
+    def _draw(self) -> None:
+        el = time.monotonic() - self.t0
+        eta = el / self.n * (self.total - self.n) if self.n else float("nan")
+        w = 30
+        fill = int(w * self.n / self.total) if self.total else w
+        eta_s = "?" if math.isnan(eta) else f"{eta:.0f}s"
+        print(f"\r[{'#' * fill}{'.' * (w - fill)}] {self.n}/{self.total} elapsed {el:.0f}s eta {eta_s}",
+              end="", file=sys.stderr, flush=True)
+
+    def update(self) -> None:
+        self.n += 1
+        if self.bar is not None:
+            self.bar.update(1)
+        elif self.enabled:
+            self._draw()
+
+    def close(self) -> None:
+        if self.bar is not None:
+            self.bar.close()
+        elif self.enabled:
+            print(file=sys.stderr)
+
+
+# --- persistence -------------------------------------------------------------
+
+
+def _parts_dir(out: Path) -> Path:
+    return out.with_name(out.name + ".parts")
+
+
+def _read_existing(out: Optional[Path]) -> Any:
+    """The rows in ``out`` and its unfolded parts (later parts win per key)."""
+    import pandas as pd
+
+    frames = []
+    if out is not None:
+        if out.exists():
+            frames.append(pd.read_parquet(out))
+        parts = _parts_dir(out)
+        if parts.is_dir():
+            for p in sorted(parts.glob("*.parquet"), key=lambda p: p.stat().st_mtime):
+                try:
+                    frames.append(pd.read_parquet(p))
+                except Exception:  # a part cut short by a killed driver
+                    warnings.warn(f"skipping unreadable part {p}")
+    if not frames:
+        return pd.DataFrame()
+    df = pd.concat(frames, ignore_index=True)
+    key = "key" if "key" in df.columns else None
+    return df.drop_duplicates(subset=key, keep="last") if key else df
+
+
+def _write_parquet(df: Any, path: Path) -> None:
+    tmp = path.with_name(path.name + ".tmp")
+    df.to_parquet(tmp, index=False)
+    os.replace(tmp, path)
+
+
+def _fold(out: Path, df: Any) -> None:
+    _write_parquet(df, out)
+    parts = _parts_dir(out)
+    if parts.is_dir():
+        for p in parts.glob("*"):
+            p.unlink()
+        parts.rmdir()
+
+
+def _gather(client: Any, fn: Any, items: List[Tuple[str, tuple]], out: Optional[Path], desc: str,
+            progress: bool) -> Tuple[List[Dict[str, Any]], int]:
+    """Runs ``fn(*args)`` for each ``(key, args)``; rows as they finish, each
+    flushed to ``<out>.parts/``; returns the rows and how many did not finish."""
+    import pandas as pd
+    from dask.distributed import as_completed
+
+    if not items:
+        return [], 0
+    futures = [client.submit(fn, *args, key=f"intent-{desc}-{key}", pure=False) for key, args in items]
+    parts = _parts_dir(out) if out is not None else None
+    if parts is not None:
+        parts.mkdir(parents=True, exist_ok=True)
+    bar = _Progress(len(futures), desc, progress)
+    rows: List[Dict[str, Any]] = []
+    lost = 0
+    try:
+        for fut in as_completed(futures):
+            try:
+                row = fut.result()
+            except Exception as e:  # noqa: BLE001
+                name = type(e).__name__
+                if name in ("CancelledError", "FutureCancelledError") or fut.status == "cancelled":
+                    lost += 1
+                    continue
+                key = fut.key.split("-", 2)[2]
+                row = {"key": key, "status": "error", "error": f"{name}: {e}", "summary_json": None}
+                spec = next((a[0] for k, a in items if k == key), None)
+                if isinstance(spec, dict):
+                    row = {**spec, **row}
+            rows.append(row)
+            if parts is not None:
+                _write_parquet(pd.DataFrame([row]), parts / f"{row.get('key', len(rows))}.parquet")
+            bar.update()
+    finally:
+        bar.close()
+    return rows, lost
+
+
+# --- studies -----------------------------------------------------------------
+
+
+def run(grid: GridLike, client: Any = None, out: Optional[Union[str, "os.PathLike[str]"]] = None, *,
+        workers: Optional[int] = None, scheduler: Optional[str] = None, retry_failed: bool = True,
+        progress: bool = True, figures: bool = True) -> Any:
+    """Runs a grid (see the module docs) on ``client`` (default: a
+    :func:`make_client` cluster, closed afterwards) and returns the
+    DataFrame of its runs, in grid order. With ``out`` (a ``.parquet``
+    path) the runs already there are skipped, new rows are flushed as they
+    finish and the table and the figures are written. Runs cut off by a
+    restarted or lost cluster are left out with a warning: re-run to finish them."""
+    import pandas as pd
+
+    specs = expand(grid)
+    outp = Path(out) if out is not None else None
+    done = _read_existing(outp)
+    skip = set()
+    if len(done) and "key" in done.columns:
+        ok = done["status"] == "ok" if retry_failed else done["status"].notna()
+        skip = set(done.loc[ok, "key"])
+    todo = [s for s in specs if s["key"] not in skip]
+    if skip and progress:
+        print(f"{len(specs) - len(todo)} of {len(specs)} runs already in {outp}; running {len(todo)}",
+              file=sys.stderr)
+    rows: List[Dict[str, Any]] = []
+    lost = 0
+    if todo:
+        own = client is None
+        if own:
+            client = make_client(workers, scheduler, quiet=not progress)
+        elif progress:
+            print(f"dask dashboard: {client.dashboard_link}", file=sys.stderr)
+        try:
+            rows, lost = _gather(client, _run_one, [(s["key"], (s,)) for s in todo], outp, "run", progress)
+        finally:
+            if own:
+                _close(client)
+    new = pd.DataFrame(rows)
+    allrows = pd.concat([d for d in (done, new) if len(d)], ignore_index=True) if (len(done) or len(new)) \
+        else pd.DataFrame()
+    if len(allrows):
+        allrows = allrows.drop_duplicates(subset="key", keep="last")
+    if outp is not None and len(allrows):
+        order = {s["key"]: i for i, s in enumerate(specs)}
+        allrows = allrows.assign(_o=allrows["key"].map(order).fillna(len(order))).sort_values("_o", kind="stable")
+        allrows = allrows.drop(columns="_o").reset_index(drop=True)
+        _fold(outp, allrows)
+    if lost:
+        warnings.warn(f"{lost} run(s) did not finish (cluster restarted or lost); run the study again to finish them")
+    result = _in_grid_order(allrows, specs)
+    if outp is not None and figures and len(result):
+        write_figures(result, specs, outp)
+    return result
+
+
+def _in_grid_order(df: Any, specs: List[Dict[str, Any]]) -> Any:
+    import pandas as pd
+
+    if not len(df):
+        return pd.DataFrame(columns=["key", "seed", "scene", "subjects", "quick", "status", "error"])
+    by_key = df.set_index("key", drop=False)
+    keys = [s["key"] for s in specs if s["key"] in by_key.index]
+    return by_key.loc[keys].reset_index(drop=True)
+
+
+_FIG_METRICS = (("time_reduction_pct", "time reduction (%)"),
+                ("path_error_reduction_pct", "path-error reduction (%)"),
+                ("online_accuracy", "online accuracy"))
+
+
+def write_figures(df: Any, specs: List[Dict[str, Any]], out: Path) -> List[Path]:
+    """One figure per axis with more than one value: each headline metric
+    against the axis, mean over the other axes with a 95 % interval (over
+    the runs; the run's own CI where a value has one run). Skipped with a
+    message when matplotlib is missing."""
+    try:
+        import matplotlib
+
+        matplotlib.use("Agg")
+        import matplotlib.pyplot as plt
+    except ImportError:
+        print("matplotlib is not installed: no study figures (pip install matplotlib)", file=sys.stderr)
+        return []
+    ok = df[df["status"] == "ok"]
+    axes = [c for c in specs[0] if c != "key"] if specs else []
+    written = []
+    for axis in axes:
+        values = list(dict.fromkeys(s[axis] for s in specs))
+        if len(values) < 2 or not len(ok):
+            continue
+        fig, axs = plt.subplots(1, len(_FIG_METRICS), figsize=(4 * len(_FIG_METRICS), 3.2))
+        labels = [str(v) if axis != "scene" or str(v).startswith(("random:", "paper")) else Path(str(v)).stem
+                  for v in values]
+        for ax, (m, name) in zip(axs, _FIG_METRICS):
+            means, los, his = [], [], []
+            for v in values:
+                sel = ok[ok[axis] == v][m].astype(float).dropna() if m in ok else []
+                n = len(sel)
+                if n == 0:
+                    means.append(float("nan")); los.append(0.0); his.append(0.0)
+                    continue
+                mu = float(sel.mean())
+                if n > 1:
+                    half = 1.96 * float(sel.std(ddof=1)) / math.sqrt(n)
+                    lo, hi = mu - half, mu + half
+                elif m + "_ci_lo" in ok:
+                    r = ok[ok[axis] == v].iloc[0]
+                    lo, hi = float(r[m + "_ci_lo"]), float(r[m + "_ci_hi"])
+                else:
+                    lo = hi = mu
+                means.append(mu)
+                los.append(max(0.0, mu - lo) if not math.isnan(lo) else 0.0)
+                his.append(max(0.0, hi - mu) if not math.isnan(hi) else 0.0)
+            x = range(len(values))
+            ax.errorbar(list(x), means, yerr=[los, his], fmt="o-", capsize=3)
+            ax.set_xticks(list(x))
+            ax.set_xticklabels(labels, rotation=30 if len(values) > 4 else 0, fontsize=8)
+            ax.set_xlabel(axis)
+            ax.set_ylabel(name)
+        fig.suptitle(f"{out.stem}: metrics vs {axis} (mean, 95 % interval)", fontsize=9)
+        fig.tight_layout()
+        path = out.with_name(f"{out.stem}.{axis}.png")
+        fig.savefig(path, dpi=110)
+        plt.close(fig)
+        written.append(path)
+    return written
+
+
+# --- batch replay / eval -----------------------------------------------------
+
+
+def _batch(fn: Any, desc: str, items: List[Tuple[str, tuple]], client: Any, out: Any, workers: Optional[int],
+           scheduler: Optional[str], progress: bool) -> Any:
+    import pandas as pd
+
+    own = client is None
+    if own:
+        client = make_client(workers, scheduler, quiet=not progress)
+    try:
+        rows, lost = _gather(client, fn, items, None, desc, progress)
+    finally:
+        if own:
+            _close(client)
+    if lost:
+        warnings.warn(f"{lost} task(s) did not finish (cluster restarted or lost)")
+    order = {k: i for i, (k, _) in enumerate(items)}
+    df = pd.DataFrame(rows)
+    if len(df):
+        df = df.assign(_o=df["key"].map(order)).sort_values("_o").drop(columns="_o").reset_index(drop=True)
+    if out is not None:
+        _write_parquet(df, Path(out))
+    return df
+
+
+def replay_many(paths: Iterable[Union[str, "os.PathLike[str]"]], *, client: Any = None, out: Any = None,
+                model: Any = None, scene: Any = None, workers: Optional[int] = None,
+                scheduler: Optional[str] = None, progress: bool = True, **options: Any) -> Any:
+    """``mcap.replay`` of every MCAP log on the cluster: a DataFrame, one row
+    per path in order (``path``, ``status``, ``error``, ``samples``,
+    ``duration_s``, ``switches``, ``accuracy``, ``summary_json`` equal to the
+    serial ``mcap.replay`` result). ``model``/``scene``: an object or a file
+    path (sent as JSON); ``options`` as ``mcap.replay``. A log that fails
+    is recorded with its error."""
+    opts = dict(options, model=_portable("model", model), scene=_portable("scene", scene))
+    items = []
+    for i, p in enumerate(paths):
+        key = hashlib.sha256(json.dumps([i, str(p), opts], sort_keys=True).encode()).hexdigest()[:16]
+        items.append((key, (str(p), opts)))
+    df = _batch(_replay_many_task, "replay", [(k, (k,) + a) for k, a in items], client, out, workers, scheduler,
+                progress)
+    return df
+
+
+def _replay_many_task(key: str, path: str, options: Dict[str, Any]) -> Dict[str, Any]:
+    return {"key": key, **_replay_one(path, options)}
+
+
+def eval_many(recording_sets: Iterable[Union[str, Sequence[str]]], *, client: Any = None, out: Any = None,
+              model: Any = None, workers: Optional[int] = None, scheduler: Optional[str] = None,
+              progress: bool = True, **options: Any) -> Any:
+    """``eval.evaluate`` (or ``eval.cross_validate`` when ``group_by`` is
+    given without a model) of each recording set on the cluster: one row per
+    set (a path, scored alone, or a list of paths) with ``paths``,
+    ``status``, ``error``, ``accuracy`` and its CI, and ``summary_json``
+    equal to the serial call's result. ``options`` as ``eval.evaluate``."""
+    m = _portable("model", model)
+    items = []
+    for i, s in enumerate(recording_sets):
+        paths = [str(s)] if isinstance(s, (str, os.PathLike)) else [str(p) for p in s]
+        opts = dict(options, model=m)
+        key = hashlib.sha256(json.dumps([i, paths, opts], sort_keys=True).encode()).hexdigest()[:16]
+        items.append((key, (key, paths, opts)))
+    return _batch(_eval_many_task, "eval", items, client, out, workers, scheduler, progress)
+
+
+def _eval_many_task(key: str, paths: List[str], options: Dict[str, Any]) -> Dict[str, Any]:
+    return {"key": key, **_eval_one(paths, options)}
+
+
+# --- command line ------------------------------------------------------------
+
+
+def main(argv: Optional[Sequence[str]] = None) -> int:
+    """``python -m intent_assist.study GRID --out results.parquet [--scheduler ADDR] [--workers N]``
+    (what ``intent study`` runs). Exit 0 when every run succeeded, 1 when
+    some failed or did not finish, 2 on a bad grid."""
+    ap = argparse.ArgumentParser(prog="intent study", description="Run an experiment grid on Dask.")
+    ap.add_argument("grid", help="grid file (.json, .yaml)")
+    ap.add_argument("--out", required=True, help="Parquet table (re-runs skip the rows in it)")
+    ap.add_argument("--scheduler", help="dask scheduler address (default: a local cluster)")
+    ap.add_argument("--workers", type=int, help="local workers (default: one per core)")
+    ap.add_argument("--no-figures", action="store_true", help="do not write the figures")
+    ap.add_argument("--keep-failed", action="store_true", help="do not retry runs recorded as failed")
+    a = ap.parse_args(argv)
+    try:
+        expand(a.grid)
+    except (OSError, ValueError) as e:
+        print(f"error: {a.grid}: {e}", file=sys.stderr)
+        return 2
+    df = run(a.grid, out=a.out, workers=a.workers, scheduler=a.scheduler,
+             retry_failed=not a.keep_failed, figures=not a.no_figures)
+    n = len(expand(a.grid))
+    ok = int((df["status"] == "ok").sum()) if len(df) else 0
+    failed = df[df["status"] != "ok"] if len(df) else df
+    print(f"{ok} of {n} runs ok; {len(failed)} failed; table {a.out}")
+    for _, r in failed.iterrows():
+        print(f"  failed {r['key']} seed={r['seed']} scene={r['scene']}: {r['error']}")
+    return 0 if ok == n else 1
+
+
+if __name__ == "__main__":
+    sys.exit(main())
