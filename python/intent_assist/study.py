@@ -295,6 +295,20 @@ def headline(summary: Mapping[str, Any]) -> Dict[str, float]:
 # --- tasks (run on the workers) ----------------------------------------------
 
 
+def _jsonable(o: Any) -> Any:
+    """numpy arrays and scalars (replay results hold arrays) as lists and numbers."""
+    if hasattr(o, "tolist"):
+        return o.tolist()
+    raise TypeError(f"Object of type {type(o).__name__} is not JSON serializable")
+
+
+def dumps(obj: Any) -> str:
+    """The ``summary_json`` text of a result: sorted keys, arrays as lists,
+    floats as their shortest round-trip repr (``json.loads`` gives back the
+    same numbers, bit for bit)."""
+    return json.dumps(obj, sort_keys=True, default=_jsonable)
+
+
 def _worker_name() -> str:
     return f"{socket.gethostname()}:{os.getpid()}"
 
@@ -310,7 +324,7 @@ def _run_one(spec: Dict[str, Any]) -> Dict[str, Any]:
 
         summary = sim.run_experiment(**experiment_kwargs(spec))
         row.update(headline(summary))
-        row["summary_json"] = json.dumps(summary, sort_keys=True)
+        row["summary_json"] = dumps(summary)
     except Exception as e:  # noqa: BLE001 - recorded, not raised
         row.update(status="error", error=f"{type(e).__name__}: {e}", summary_json=None)
     row["wall_s"] = time.perf_counter() - t0
@@ -357,7 +371,7 @@ def _replay_one(path: str, options: Dict[str, Any]) -> Dict[str, Any]:
         for k in ("samples", "duration_s", "switches", "accuracy", "messages_read"):
             v = r.get(k)
             row[k] = _num(v) if not isinstance(v, (dict, list)) else float("nan")
-        row["summary_json"] = json.dumps(r, sort_keys=True)
+        row["summary_json"] = dumps(r)
     except Exception as e:  # noqa: BLE001
         row.update(status="error", error=f"{type(e).__name__}: {e}", summary_json=None)
     row["wall_s"] = time.perf_counter() - t0
@@ -380,7 +394,7 @@ def _eval_one(paths: List[str], options: Dict[str, Any]) -> Dict[str, Any]:
         row["accuracy"] = _num(acc.get("value") if isinstance(acc, dict) else acc)
         ci = acc.get("ci95") if isinstance(acc, dict) else None
         _ci("accuracy", ci, row)
-        row["summary_json"] = json.dumps(r, sort_keys=True)
+        row["summary_json"] = dumps(r)
     except Exception as e:  # noqa: BLE001
         row.update(status="error", error=f"{type(e).__name__}: {e}", summary_json=None)
     row["wall_s"] = time.perf_counter() - t0

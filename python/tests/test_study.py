@@ -1,0 +1,167 @@
+"""intent_assist.study: grids on a two-worker LocalCluster on 127.0.0.1 give
+the serial runs' summaries bit for bit, record failures, resume, and lose no
+row when the cluster is restarted or a worker is killed mid-study."""
+
+import json
+import math
+import os
+import signal
+import threading
+import time
+import warnings
+
+import pytest
+
+pytest.importorskip("dask.distributed")
+pytest.importorskip("pandas")
+pytest.importorskip("pyarrow")
+
+import pandas as pd  # noqa: E402
+from dask.distributed import Client, LocalCluster  # noqa: E402
+
+import intent_assist as ia  # noqa: E402
+from intent_assist import mcap, sim, study  # noqa: E402
+from intent_assist import eval as ev  # noqa: E402
+
+
+@pytest.fixture(scope="module")
+def client():
+    cluster = LocalCluster(n_workers=2, threads_per_worker=1, processes=True, host="127.0.0.1",
+                           dashboard_address="127.0.0.1:0", env={"RAYON_NUM_THREADS": "1"})
+    c = Client(cluster)
+    assert c.scheduler.address.startswith("tcp://127.0.0.1:")
+    yield c
+    c.close()
+    cluster.close()
+
+
+def same(a, b):
+    return a == b or (isinstance(a, float) and isinstance(b, float) and math.isnan(a) and math.isnan(b))
+
+
+def test_expand_keys_and_schema(tmp_path):
+    runs = study.expand({"seeds": ["1-2", 5], "scenes": ["paper", "random:7-8"], "subjects": ["paper", "new:3"],
+                         "quick": True, "settings": {"paper": [False, True]}})
+    assert len(runs) == 3 * 3 * 2 * 2
+    assert len({r["key"] for r in runs}) == len(runs)
+    assert runs[0] == {"seed": 1, "scene": "paper", "subjects": "paper", "quick": True, "paper": False,
+                       "key": runs[0]["key"]}
+    assert study.expand({"seeds": [1, 2], "quick": True})[0]["key"] == study.expand({"quick": True, "seeds": 1})[0]["key"]
+    assert study.experiment_kwargs(runs[-1]) == {"seed": 5, "quick": True, "random_scene": 8, "new_subjects": 3,
+                                                 "paper": True}
+    grid = tmp_path / "grid.json"
+    grid.write_text(json.dumps({"seeds": 1, "scenes": ["scene.json"]}))
+    (run,) = study.expand(str(grid))
+    assert run["scene"] == str(tmp_path / "scene.json")
+    key_missing = run["key"]
+    (tmp_path / "scene.json").write_text(ia.default_scene().to_json())
+    assert study.expand(str(grid))[0]["key"] != key_missing  # keyed on the file's content too
+    for bad in ({"seed": [1]}, {"subjects": "new:0"}, {"settings": {"stiffness": [1.0]}}, {"quick": "yes"}):
+        with pytest.raises(ValueError):
+            study.expand(bad)
+
+
+def test_grid_equals_serial_runs_and_records_failure(client, tmp_path):
+    out = tmp_path / "r.parquet"
+    grid = {"seeds": [3, 4], "quick": True, "scenes": ["paper", str(tmp_path / "missing.json")]}
+    df = study.run(grid, client=client, out=out, progress=False)
+    assert list(df["seed"]) == [3, 3, 4, 4] and len(df) == 4
+    ok = df[df["status"] == "ok"]
+    bad = df[df["status"] != "ok"]
+    assert len(ok) == 2 and len(bad) == 2
+    assert all("missing.json" in e for e in bad["error"]) and bad["summary_json"].isna().all()
+    for _, row in ok.iterrows():
+        serial = sim.run_experiment(seed=int(row["seed"]), quick=True)
+        assert json.loads(row["summary_json"]) == serial  # every number, exactly
+        for k, v in study.headline(serial).items():
+            assert same(row[k], v), k
+        assert row["rayon_threads"] == "1"
+    on_disk = pd.read_parquet(out)
+    assert set(on_disk["key"]) == set(df["key"])
+    assert not (tmp_path / "r.parquet.parts").exists()
+    # Re-run: the finished rows are skipped (same wall_s, worker), the failed ones retried.
+    again = study.run(grid, client=client, out=out, progress=False, figures=False)
+    pd.testing.assert_frame_equal(again[again["status"] == "ok"].reset_index(drop=True),
+                                  ok.reset_index(drop=True), check_like=True, check_dtype=False)
+    t0 = time.monotonic()
+    kept = study.run(grid, client=client, out=out, progress=False, retry_failed=False, figures=False)
+    assert time.monotonic() - t0 < 2 and list(kept["key"]) == list(df["key"])
+    assert (tmp_path / "r.seed.png").exists() and (tmp_path / "r.scene.png").exists()
+
+
+def _wait_for_parts(out, n, timeout=120):
+    parts = out.with_name(out.name + ".parts")
+    t0 = time.monotonic()
+    while time.monotonic() - t0 < timeout:
+        if parts.is_dir() and len(list(parts.glob("*.parquet"))) >= n:
+            return
+        time.sleep(0.05)
+    raise AssertionError("no run finished")
+
+
+def _in_thread(fn):
+    box = {}
+
+    def target():
+        with warnings.catch_warnings(record=True) as w:
+            warnings.simplefilter("always")
+            box["df"] = fn()
+            box["warnings"] = [str(x.message) for x in w]
+
+    t = threading.Thread(target=target)
+    t.start()
+    return t, box
+
+
+def test_restart_mid_study_then_rerun_loses_no_row(client, tmp_path):
+    out = tmp_path / "r.parquet"
+    grid = {"seeds": [10, 11, 12, 13], "quick": True}
+    t, box = _in_thread(lambda: study.run(grid, client=client, out=out, progress=False, figures=False))
+    _wait_for_parts(out, 1)
+    client.restart()
+    t.join(120)
+    first = box["df"]
+    assert 1 <= len(first) < 4 and (first["status"] == "ok").all()
+    assert any("did not finish" in w for w in box["warnings"])
+    assert len(pd.read_parquet(out)) == len(first)
+    df = study.run(grid, client=client, out=out, progress=False, figures=False)
+    assert list(df["seed"]) == [10, 11, 12, 13] and (df["status"] == "ok").all()
+    kept = df.set_index("key").loc[first["key"], "wall_s"]
+    assert list(kept) == list(first["wall_s"])  # the finished rows were not re-run
+
+
+def test_killed_worker_loses_no_row(client, tmp_path):
+    out = tmp_path / "r.parquet"
+    grid = {"seeds": [20, 21, 22], "quick": True}
+    pids = client.run(os.getpid)
+    t, box = _in_thread(lambda: study.run(grid, client=client, out=out, progress=False, figures=False))
+    time.sleep(1.0)  # both workers are mid-run
+    os.kill(next(iter(pids.values())), signal.SIGKILL)
+    t.join(180)
+    df = box["df"]
+    if len(df) < 3:  # a task that died with its worker twice can be cancelled; the re-run finishes it
+        df = study.run(grid, client=client, out=out, progress=False, figures=False)
+    assert list(df["seed"]) == [20, 21, 22] and (df["status"] == "ok").all()
+
+
+def test_replay_many_and_eval_many_equal_serial(client, tmp_path):
+    paths = []
+    for i in range(2):
+        p = tmp_path / f"trial{i}.mcap"
+        ia.run_trial(ia.default_scene(), i, "off", seed=2 + i, record=str(p))
+        paths.append(str(p))
+    df = study.replay_many(paths + [str(tmp_path / "none.mcap")], client=client, progress=False,
+                           out=tmp_path / "replay.parquet")
+    assert list(df["status"]) == ["ok", "ok", "error"]
+    for p, s in zip(paths, df["summary_json"][:2]):
+        assert json.loads(s) == json.loads(study.dumps(mcap.replay(p)))
+    assert len(pd.read_parquet(tmp_path / "replay.parquet")) == 3
+
+    from test_eval import simulated_recordings
+
+    recs, labels, scene = simulated_recordings(tmp_path, 2)
+    sets = [[str(r)] for r in recs] + [[str(r) for r in recs]]
+    scored = study.eval_many(sets, client=client, progress=False, labels=labels, scene=scene)
+    assert (scored["status"] == "ok").all()
+    for s, row in zip(sets, scored["summary_json"]):
+        assert json.loads(row) == ev.evaluate(s, labels=labels, scene=scene)
