@@ -108,7 +108,7 @@ def load_grid(grid: GridLike) -> Tuple[Dict[str, Any], Path]:
     text = path.read_text()
     if path.suffix.lower() in (".yaml", ".yml"):
         try:
-            import yaml  # type: ignore[import-untyped]
+            import yaml  # type: ignore
         except ImportError as e:  # pragma: no cover - depends on the environment
             raise ImportError("a YAML grid needs PyYAML (pip install pyyaml); or use JSON") from e
         data = yaml.safe_load(text)
@@ -410,7 +410,7 @@ def make_client(workers: Optional[int] = None, scheduler: Optional[str] = None, 
     127.0.0.1 with one thread each, each worker's rayon pool sized to its
     share of the cores through ``RAYON_NUM_THREADS`` (set in the worker's
     environment before it imports the extension)."""
-    from dask.distributed import Client, LocalCluster
+    from dask.distributed import Client, LocalCluster  # type: ignore
 
     if scheduler:
         client = Client(scheduler)
@@ -444,7 +444,7 @@ class _Progress:
         self.bar = None
         if enabled:
             try:
-                from tqdm import tqdm
+                from tqdm import tqdm  # type: ignore
 
                 self.bar = tqdm(total=total, desc=desc, unit="run", file=sys.stderr)
             except ImportError:
@@ -482,7 +482,7 @@ def _parts_dir(out: Path) -> Path:
 
 def _read_existing(out: Optional[Path]) -> Any:
     """The rows in ``out`` and its unfolded parts (later parts win per key)."""
-    import pandas as pd
+    import pandas as pd  # type: ignore
 
     frames = []
     if out is not None:
@@ -521,8 +521,8 @@ def _gather(client: Any, fn: Any, items: List[Tuple[str, tuple]], out: Optional[
             progress: bool) -> Tuple[List[Dict[str, Any]], int]:
     """Runs ``fn(*args)`` for each ``(key, args)``; rows as they finish, each
     flushed to ``<out>.parts/``; returns the rows and how many did not finish."""
-    import pandas as pd
-    from dask.distributed import as_completed
+    import pandas as pd  # type: ignore
+    from dask.distributed import as_completed  # type: ignore
 
     if not items:
         return [], 0
@@ -568,7 +568,7 @@ def run(grid: GridLike, client: Any = None, out: Optional[Union[str, "os.PathLik
     path) the runs already there are skipped, new rows are flushed as they
     finish and the table and the figures are written. Runs cut off by a
     restarted or lost cluster are left out with a warning: re-run to finish them."""
-    import pandas as pd
+    import pandas as pd  # type: ignore
 
     specs = expand(grid)
     outp = Path(out) if out is not None else None
@@ -613,7 +613,7 @@ def run(grid: GridLike, client: Any = None, out: Optional[Union[str, "os.PathLik
 
 
 def _in_grid_order(df: Any, specs: List[Dict[str, Any]]) -> Any:
-    import pandas as pd
+    import pandas as pd  # type: ignore
 
     if not len(df):
         return pd.DataFrame(columns=["key", "seed", "scene", "subjects", "quick", "status", "error"])
@@ -653,7 +653,10 @@ def write_figures(df: Any, specs: List[Dict[str, Any]], out: Path) -> List[Path]
         for ax, (m, name) in zip(axs, _FIG_METRICS):
             means, los, his = [], [], []
             for v in values:
-                sel = ok[ok[axis] == v][m].astype(float).dropna() if m in ok else []
+                if m not in ok:
+                    means.append(float("nan")); los.append(0.0); his.append(0.0)
+                    continue
+                sel = ok[ok[axis] == v][m].astype(float).dropna()
                 n = len(sel)
                 if n == 0:
                     means.append(float("nan")); los.append(0.0); his.append(0.0)
@@ -690,7 +693,7 @@ def write_figures(df: Any, specs: List[Dict[str, Any]], out: Path) -> List[Path]
 
 def _batch(fn: Any, desc: str, items: List[Tuple[str, tuple]], client: Any, out: Any, workers: Optional[int],
            scheduler: Optional[str], progress: bool) -> Any:
-    import pandas as pd
+    import pandas as pd  # type: ignore
 
     own = client is None
     if own:

@@ -142,6 +142,7 @@ def test_killed_worker_loses_no_row(client, tmp_path):
     if len(df) < 3:  # a task that died with its worker twice can be cancelled; the re-run finishes it
         df = study.run(grid, client=client, out=out, progress=False, figures=False)
     assert list(df["seed"]) == [20, 21, 22] and (df["status"] == "ok").all()
+    assert set(client.run(os.getpid).values()) != set(pids.values())  # the nanny replaced the killed worker
 
 
 def test_replay_many_and_eval_many_equal_serial(client, tmp_path):
@@ -165,3 +166,22 @@ def test_replay_many_and_eval_many_equal_serial(client, tmp_path):
     assert (scored["status"] == "ok").all()
     for s, row in zip(sets, scored["summary_json"]):
         assert json.loads(row) == ev.evaluate(s, labels=labels, scene=scene)
+
+
+def test_module_cli_exit_codes(tmp_path):
+    import subprocess
+    import sys
+
+    bad = tmp_path / "bad.json"
+    bad.write_text(json.dumps({"seeds": [1], "stiffness": [1.0]}))
+    r = subprocess.run([sys.executable, "-m", "intent_assist.study", str(bad), "--out", str(tmp_path / "o.parquet")],
+                       capture_output=True, text=True, timeout=120)
+    assert r.returncode == 2 and "unknown grid axis" in r.stderr
+    grid = tmp_path / "grid.json"
+    grid.write_text(json.dumps({"seeds": [1], "scenes": ["missing.json"], "quick": True}))
+    out = tmp_path / "o.parquet"
+    r = subprocess.run([sys.executable, "-m", "intent_assist.study", str(grid), "--out", str(out), "--workers", "1"],
+                       capture_output=True, text=True, timeout=120)
+    assert r.returncode == 1, r.stderr
+    assert "0 of 1 runs ok" in r.stdout and "missing.json" in r.stdout and "dask dashboard: http://127.0.0.1:" in r.stderr
+    assert pd.read_parquet(out)["status"].tolist() == ["error"]
