@@ -526,7 +526,11 @@ def _gather(client: Any, fn: Any, items: List[Tuple[str, tuple]], out: Optional[
 
     if not items:
         return [], 0
-    futures = [client.submit(fn, *args, key=f"intent-{desc}-{key}", pure=False) for key, args in items]
+    # Task keys name the run (the dashboard shows them) and this call, so that
+    # a retried run is computed again rather than taken from an older future.
+    token = os.urandom(4).hex()
+    futures = [client.submit(fn, *args, key=f"intent-{desc}-{key}-{token}", pure=False) for key, args in items]
+    by_task = {f.key: (key, args) for f, (key, args) in zip(futures, items)}
     parts = _parts_dir(out) if out is not None else None
     if parts is not None:
         parts.mkdir(parents=True, exist_ok=True)
@@ -542,9 +546,9 @@ def _gather(client: Any, fn: Any, items: List[Tuple[str, tuple]], out: Optional[
                 if name in ("CancelledError", "FutureCancelledError") or fut.status == "cancelled":
                     lost += 1
                     continue
-                key = fut.key.split("-", 2)[2]
+                key, args = by_task[fut.key]
                 row = {"key": key, "status": "error", "error": f"{name}: {e}", "summary_json": None}
-                spec = next((a[0] for k, a in items if k == key), None)
+                spec = args[0]
                 if isinstance(spec, dict):
                     row = {**spec, **row}
             rows.append(row)

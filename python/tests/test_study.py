@@ -81,6 +81,8 @@ def test_grid_equals_serial_runs_and_records_failure(client, tmp_path):
     assert not (tmp_path / "r.parquet.parts").exists()
     # Re-run: the finished rows are skipped (same wall_s, worker), the failed ones retried.
     again = study.run(grid, client=client, out=out, progress=False, figures=False)
+    retried = again.set_index("key").loc[bad["key"], "wall_s"]
+    assert (retried.to_numpy() != bad["wall_s"].to_numpy()).all()
     pd.testing.assert_frame_equal(again[again["status"] == "ok"].reset_index(drop=True),
                                   ok.reset_index(drop=True), check_like=True, check_dtype=False)
     t0 = time.monotonic()
@@ -184,4 +186,6 @@ def test_module_cli_exit_codes(tmp_path):
                        capture_output=True, text=True, timeout=120)
     assert r.returncode == 1, r.stderr
     assert "0 of 1 runs ok" in r.stdout and "missing.json" in r.stdout and "dask dashboard: http://127.0.0.1:" in r.stderr
-    assert pd.read_parquet(out)["status"].tolist() == ["error"]
+    table = pd.read_parquet(out)
+    assert table["status"].tolist() == ["error"]
+    assert table["rayon_threads"].tolist() == [str(os.cpu_count())]  # one worker: all the cores for its rayon pool
