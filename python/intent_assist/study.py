@@ -1,6 +1,7 @@
 """Studies: experiment sweeps and batch replay/eval on a ``dask.distributed``
 cluster (``intent study``). Needs the ``[study]`` extra
-(``pip install 'intent-assist[study]'``: dask[distributed], pandas, pyarrow;
+(``pip install 'intent-assist[study]'``: dask[distributed], bokeh for the
+dashboard, pandas, pyarrow;
 matplotlib for the figures, tqdm for a nicer progress bar).
 
     from intent_assist import study
@@ -576,6 +577,8 @@ def run(grid: GridLike, client: Any = None, out: Optional[Union[str, "os.PathLik
 
     specs = expand(grid)
     outp = Path(out) if out is not None else None
+    if outp is not None:
+        outp.parent.mkdir(parents=True, exist_ok=True)
     done = _read_existing(outp)
     skip = set()
     if len(done) and "key" in done.columns:
@@ -714,6 +717,7 @@ def _batch(fn: Any, desc: str, items: List[Tuple[str, tuple]], client: Any, out:
     if len(df):
         df = df.assign(_o=df["key"].map(order)).sort_values("_o").drop(columns="_o").reset_index(drop=True)
     if out is not None:
+        Path(out).parent.mkdir(parents=True, exist_ok=True)
         _write_parquet(df, Path(out))
     return df
 
