@@ -1195,10 +1195,7 @@ pub fn recogniser_message(
     let Some((rule, statistic)) = unknown else {
         return intent_sim::record::recogniser_message(t, decision, posterior, log_likelihood);
     };
-    let name = decision.and_then(|d| match d {
-        intent_sim::record::CLASSES => Some(UNKNOWN_NAME),
-        _ => intent_sim::operator::CLASS_NAMES.get(d).copied(),
-    });
+    let name = decision.and_then(intent_sim::unknown::decision_name);
     let finite = |v: f64| v.is_finite().then_some(v);
     serde_json::json!({
         "t": t,

@@ -624,7 +624,8 @@ fn trial(n: usize) -> TrialLog {
                 velocity: [0.02 + 7e-3 * (7.0 * t).cos(), 0.002 * t],
                 force: [0.1 * (i % 7) as f64, -0.25],
                 label: ((i / 100) % 4) as u8,
-                decision: (i >= 20).then_some((i / 130) % 4),
+                // Decision 4 is `unknown` (the model's unknown rule).
+                decision: (i >= 20).then_some((i / 130) % 5),
                 posterior: [0.1, 0.2, 0.3, 0.4],
                 log_likelihood: [-1.5, f64::NEG_INFINITY, -(i as f64) / 3.0, -1e-300],
             }
@@ -692,6 +693,10 @@ fn invalid_trials_are_refused_and_leave_no_file() {
     let mut log = trial(10);
     log.samples[4].label = 4;
     assert!(record::write_trial_file(&path, &log).is_err());
+    let mut log = trial(30);
+    log.samples[25].decision = Some(5);
+    let e = record::write_trial_file(&path, &log).unwrap_err();
+    assert!(e.to_string().contains("sample 25"), "{e}");
     let mut log = trial(10);
     log.samples[5].t = 0.0;
     assert!(record::write_trial_file(&path, &log).is_err());

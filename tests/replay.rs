@@ -872,3 +872,34 @@ fn timeline_figure_draws_posterior_bands_decisions_and_the_threshold() {
     let err = save_to(&figure, &dir.path().join("timeline.pdf")).unwrap_err();
     assert!(err.to_string().contains(".svg or .png"), "{err}");
 }
+
+/// The velocity figure draws an `unknown` decision in the unknown grey and
+/// names it in the legend (only when one occurs).
+#[test]
+fn velocity_figure_draws_unknown_decisions() {
+    use intent::sim::plots::{decision_color, save_to, VelocityFigure, DECISION_COLORS};
+    let n = 200;
+    let figure = VelocityFigure {
+        title: "velocity figure".into(),
+        t: (0..n).map(|i| i as f64 * 0.01).collect(),
+        parallel: (0..n).map(|i| (i as f64 * 0.05).sin() * 0.1).collect(),
+        orthogonal: vec![0.01; n],
+        labels: vec![0; n],
+        decisions: Some((0..n).map(|i| Some(if i < 100 { 0 } else { 4 })).collect()),
+    };
+    let dir = tempfile::tempdir().unwrap();
+    let svg = dir.path().join("velocity.svg");
+    save_to(&figure, &svg).unwrap();
+    let text = std::fs::read_to_string(&svg).unwrap();
+    let grey = DECISION_COLORS[4];
+    let hex = format!("#{:02X}{:02X}{:02X}", grey.0, grey.1, grey.2);
+    assert!(text.contains("unknown"), "no unknown in the legend");
+    assert!(text.to_uppercase().contains(&hex), "no {hex} strip");
+    assert_eq!(decision_color(9), grey);
+    let known = VelocityFigure {
+        decisions: Some(vec![Some(1); n]),
+        ..figure
+    };
+    save_to(&known, &svg).unwrap();
+    assert!(!std::fs::read_to_string(&svg).unwrap().contains("unknown"));
+}

@@ -115,9 +115,9 @@ impl Default for DeploySettings {
             windows_per_class: 500,
             context: DeployedContext::LearnedAndGate(ContextPrior::default()),
             assistance: default_assistance(),
-            // DEFAULT_UNKNOWN once the experiment's figures and the MCAP
-            // writer take an `unknown` decision (plots.rs indexes the four
-            // class colours by decision; record.rs refuses a decision of 4).
+            // Not DEFAULT_UNKNOWN: on the tuning seeds it rejects about 3 %
+            // of other motion and costs about 1 point of online accuracy
+            // (README, "Knowing when it does not know").
             unknown: None,
         }
     }
@@ -126,7 +126,7 @@ impl Default for DeploySettings {
 /// The `unknown` rule chosen for the deployed system: the posterior
 /// margin, calibrated to reject 10 % of the held-out known training
 /// windows (`intent train --sim --unknown-rate 0.1 --unknown-statistic
-/// posterior-margin`). Not yet [`DeploySettings::default`]'s: see there.
+/// posterior-margin`). Not [`DeploySettings::default`]'s: see there.
 ///
 /// Chosen on the tuning seeds 0–19 (`intent demo --unknown-tuning --seeds
 /// 0..19`: each statistic at 1, 2, 5 and 10 %, 48 held-out trials, 2

@@ -41,14 +41,22 @@ fn register_font() {
     });
 }
 
-/// Colour of each class in the label strips (following, aligning,
-/// avoiding, stopping).
-pub const CLASS_COLORS: [RGBColor; NUM_CLASSES] = [
+/// Colour of each decision in every figure: following, aligning, avoiding,
+/// stopping, then `unknown` (index [`NUM_CLASSES`]) in grey. Index it with
+/// [`decision_color`], which also gives grey for anything beyond.
+pub const DECISION_COLORS: [RGBColor; NUM_CLASSES + 1] = [
     RGBColor(31, 119, 180),
     RGBColor(44, 160, 44),
     RGBColor(255, 127, 14),
-    RGBColor(127, 127, 127),
+    RGBColor(148, 103, 189),
+    RGBColor(170, 170, 170),
 ];
+
+/// The colour of decision or label `class` ([`DECISION_COLORS`]; grey, the
+/// `unknown` colour, for an index past the classes).
+pub fn decision_color(class: usize) -> RGBColor {
+    DECISION_COLORS[class.min(NUM_CLASSES)]
+}
 
 /// A figure that can be drawn on any plotters backend.
 pub trait Figure {
@@ -172,11 +180,9 @@ impl Figure for VelocityFigure {
         for (row, (_, classes)) in rows.iter().enumerate() {
             let (y0, y1) = strip(row as f64);
             chart
-                .draw_series(
-                    runs(&self.t, classes).into_iter().map(|(a, b, c)| {
-                        Rectangle::new([(a, y0), (b, y1)], CLASS_COLORS[c].filled())
-                    }),
-                )
+                .draw_series(runs(&self.t, classes).into_iter().map(|(a, b, c)| {
+                    Rectangle::new([(a, y0), (b, y1)], decision_color(c).filled())
+                }))
                 .map_err(s)?;
         }
         for (name, data, color) in [("v_p (along)", &p, BLUE), ("v_o (across)", &o, RED)] {
@@ -189,8 +195,16 @@ impl Figure for VelocityFigure {
                 .label(name)
                 .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], color));
         }
-        for (c, name) in CLASS_NAMES.iter().enumerate() {
-            let color = CLASS_COLORS[c];
+        let any_unknown = self
+            .decisions
+            .iter()
+            .flatten()
+            .any(|d| d.is_some_and(|c| c >= NUM_CLASSES));
+        let legend = CLASS_NAMES
+            .iter()
+            .chain(any_unknown.then_some(&crate::unknown::UNKNOWN_NAME));
+        for (c, name) in legend.enumerate() {
+            let color = decision_color(c);
             chart
                 .draw_series(std::iter::empty::<Rectangle<(f64, f64)>>())
                 .map_err(s)?
@@ -513,17 +527,6 @@ pub fn write_experiment_figures(
     Ok(written)
 }
 
-/// Colour of each decision in [`TimelineFigure`]: the classes as in
-/// [`CLASS_COLORS`] except stopping, purple here because grey marks
-/// `unknown` (index [`NUM_CLASSES`]).
-pub const TIMELINE_COLORS: [RGBColor; NUM_CLASSES + 1] = [
-    CLASS_COLORS[0],
-    CLASS_COLORS[1],
-    CLASS_COLORS[2],
-    RGBColor(148, 103, 189),
-    RGBColor(170, 170, 170),
-];
-
 /// Height of a [`TimelineFigure`]'s upper panel (posteriors and strips), px.
 const UPPER_PANEL_PX: u32 = 500;
 
@@ -636,7 +639,7 @@ impl Figure for TimelineFigure {
         // before it and that sum plus its own posterior.
         let cumulative = |i: usize, upto: usize| -> f64 { self.posteriors[i][..upto].iter().sum() };
         for (c, name) in CLASS_NAMES.iter().enumerate() {
-            let color = TIMELINE_COLORS[c];
+            let color = DECISION_COLORS[c];
             let mut outline: Vec<(f64, f64)> =
                 idx.iter().map(|&i| (t[i], cumulative(i, c + 1))).collect();
             outline.extend(idx.iter().rev().map(|&i| (t[i], cumulative(i, c))));
@@ -655,12 +658,12 @@ impl Figure for TimelineFigure {
             let top = -0.02 - row as f64 * strip_h * 1.3;
             chart
                 .draw_series(runs(t, classes).into_iter().map(|(a, b, c)| {
-                    let color = TIMELINE_COLORS.get(c).copied().unwrap_or(BLACK);
+                    let color = decision_color(c);
                     Rectangle::new([(a, top - strip_h), (b, top)], color.filled())
                 }))
                 .map_err(s)?;
         }
-        let unknown_color = TIMELINE_COLORS[NUM_CLASSES];
+        let unknown_color = DECISION_COLORS[NUM_CLASSES];
         chart
             .draw_series(std::iter::empty::<Rectangle<(f64, f64)>>())
             .map_err(s)?

@@ -127,11 +127,11 @@ pub const RECOGNISER_OUTPUT: ChannelSpec = ChannelSpec {
     schema: r##"{
   "$schema": "https://json-schema.org/draft/2020-12/schema",
   "title": "intent.RecogniserOutput",
-  "description": "Output of the online HMM recogniser at one sample. Classes: 0 following, 1 aligning, 2 avoiding, 3 stopping.",
+  "description": "Output of the online HMM recogniser at one sample. Decisions: 0 following, 1 aligning, 2 avoiding, 3 stopping, 4 unknown (none of the four: the model's unknown rule).",
   "type": "object",
   "properties": {
     "t": {"type": "number", "description": "Sample time in seconds since the start of the trial"},
-    "decision": {"type": ["integer", "null"], "minimum": 0, "maximum": 3, "description": "Recognised class, null before the first decision"},
+    "decision": {"type": ["integer", "null"], "minimum": 0, "maximum": 4, "description": "Recognised class (4: unknown), null before the first decision"},
     "decision_name": {"type": ["string", "null"]},
     "posterior": {"type": "array", "items": {"type": "number"}, "minItems": 4, "maxItems": 4, "description": "Posterior probability per class"},
     "log_likelihood": {"type": "array", "items": {"type": ["number", "null"]}, "minItems": 4, "maxItems": 4, "description": "Natural-log likelihood of the current window per class; null means -infinity (probability zero)"}
@@ -451,7 +451,7 @@ pub fn recogniser_message(
     posterior: &[f64; CLASSES],
     log_likelihood: &[f64; CLASSES],
 ) -> Vec<u8> {
-    let name = decision.and_then(|d| CLASS_NAMES.get(d).copied());
+    let name = decision.and_then(crate::unknown::decision_name);
     json!({
         "t": t,
         "decision": decision,
@@ -646,9 +646,9 @@ pub fn validate(log: &TrialLog) -> Result<(), RecordError> {
                 x.label
             )));
         }
-        if x.decision.is_some_and(|d| d >= CLASSES) {
+        if x.decision.is_some_and(|d| d > CLASSES) {
             return Err(RecordError::InvalidLog(format!(
-                "sample {i}: decision {:?} is not a class index (0..4)",
+                "sample {i}: decision {:?} is neither a class index (0..4) nor unknown (4)",
                 x.decision
             )));
         }

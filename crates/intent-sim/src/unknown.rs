@@ -18,6 +18,16 @@ use intent_core::recognizer::{UnknownRule, UnknownStatistic};
 /// `intent live`'s decision topic.
 pub const UNKNOWN_NAME: &str = "unknown";
 
+/// The name of decision `decision` of the four-class system: the class's
+/// name, [`UNKNOWN_NAME`] for index C, `None` beyond.
+pub fn decision_name(decision: usize) -> Option<&'static str> {
+    use crate::operator::{CLASS_NAMES, NUM_CLASSES};
+    match decision {
+        NUM_CLASSES => Some(UNKNOWN_NAME),
+        d => CLASS_NAMES.get(d).copied(),
+    }
+}
+
 use crate::model::{IntentModel, ModelError};
 
 /// The statistic of every window of (parallel, orthogonal) velocities
