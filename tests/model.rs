@@ -270,12 +270,14 @@ fn a_class_that_cannot_occur_gets_prior_zero_and_is_never_decided() {
 #[test]
 fn the_unknown_threshold_rejects_its_target_share_of_known_windows() {
     use intent::core::recognizer::UnknownStatistic;
-    use intent::sim::unknown::{calibrate, rejection_rate};
+    use intent::sim::unknown::{balanced_rejection_rate, calibrate, rejection_rate};
     let model = trained();
     let as_pairs = |d: &[(Vec<f64>, Vec<f64>, usize)]| -> Vec<(Vec<f64>, Vec<f64>)> {
         d.iter().map(|(p, o, _)| (p.clone(), o.clone())).collect()
     };
-    let calibration = as_pairs(&synthetic_windows(100, 72, 2));
+    let calibration_windows = synthetic_windows(100, 72, 2);
+    let classes: Vec<usize> = calibration_windows.iter().map(|w| w.2).collect();
+    let calibration = as_pairs(&calibration_windows);
     let fresh = as_pairs(&synthetic_windows(100, 72, 3));
     let mut r = rng(4);
     let noise: Vec<(Vec<f64>, Vec<f64>)> = (0..200)
@@ -294,15 +296,77 @@ fn the_unknown_threshold_rejects_its_target_share_of_known_windows() {
         &model,
         UnknownStatistic::BestLogLikelihoodPerFrame,
         &view(&calibration),
+        &classes,
         0.05,
     )
     .unwrap();
-    let own = rejection_rate(&model, &rule, &view(&calibration)).unwrap();
+    let own = balanced_rejection_rate(&model, &rule, &view(&calibration), &classes).unwrap();
     assert!((0.03..=0.05).contains(&own), "{own}");
     let held_out = rejection_rate(&model, &rule, &view(&fresh)).unwrap();
     assert!(held_out < 0.12, "{held_out}");
     let other = rejection_rate(&model, &rule, &view(&noise)).unwrap();
     assert!(other > 0.5, "{other}");
-    assert!(calibrate(&model, rule.statistic, &view(&calibration), 1.0).is_err());
-    assert!(calibrate(&model, rule.statistic, &[], 0.02).is_err());
+    assert!(calibrate(&model, rule.statistic, &view(&calibration), &classes, 1.0).is_err());
+    assert!(calibrate(&model, rule.statistic, &[], &[], 0.02).is_err());
+    assert!(calibrate(
+        &model,
+        rule.statistic,
+        &view(&calibration),
+        &classes[1..],
+        0.02
+    )
+    .is_err());
+}
+
+/// The class-balanced threshold against brute force: over every candidate
+/// threshold (each value, and above the largest), the chosen one rejects
+/// the largest balanced share not above the rate.
+mod balanced_threshold {
+    use intent::sim::unknown::balanced_threshold;
+    use proptest::prelude::*;
+
+    fn balanced_share(values: &[(f64, usize)], threshold: f64) -> f64 {
+        let classes: std::collections::BTreeSet<usize> = values.iter().map(|v| v.1).collect();
+        let per: Vec<f64> = classes
+            .iter()
+            .map(|&c| {
+                let of: Vec<f64> = values.iter().filter(|v| v.1 == c).map(|v| v.0).collect();
+                of.iter().filter(|&&v| v < threshold).count() as f64 / of.len() as f64
+            })
+            .collect();
+        per.iter().sum::<f64>() / per.len() as f64
+    }
+
+    #[test]
+    fn equal_weights_are_the_rank_rule_and_classes_weigh_equally() {
+        let one: Vec<(f64, usize)> = (0..100).map(|i| (i as f64, 0)).collect();
+        assert_eq!(balanced_threshold(&one, 0.05), Some(5.0));
+        assert_eq!(balanced_threshold(&one, 0.0), Some(0.0));
+        // 100 windows of class 0 below 10 windows of class 1: a quarter
+        // overall is half of class 0 and none of class 1.
+        let mut two = one.clone();
+        two.extend((0..10).map(|i| (1000.0 + i as f64, 1)));
+        assert_eq!(balanced_threshold(&two, 0.25), Some(50.0));
+        assert_eq!(balanced_threshold(&[], 0.1), None);
+    }
+
+    proptest! {
+        #[test]
+        fn the_threshold_is_the_best_feasible_one(
+            values in proptest::collection::vec((-50i32..50, 0usize..3), 1..60),
+            rate in 0.0f64..0.99,
+        ) {
+            let values: Vec<(f64, usize)> =
+                values.into_iter().map(|(v, c)| (f64::from(v), c)).collect();
+            let t = balanced_threshold(&values, rate).unwrap();
+            let share = balanced_share(&values, t);
+            prop_assert!(share <= rate + 1e-9, "share {share} above rate {rate}");
+            let best = values
+                .iter()
+                .map(|v| balanced_share(&values, v.0))
+                .filter(|&s| s <= rate + 1e-9)
+                .fold(0.0f64, f64::max);
+            prop_assert!((share - best).abs() < 1e-9, "share {share}, best feasible {best}");
+        }
+    }
 }

@@ -19,8 +19,11 @@
 //! to [`DeploySettings::windows_per_class`]; the class priors are the
 //! classes' shares of all those trials' samples; the learned context table
 //! is counted from the same samples. With [`DeploySettings::unknown`], the
-//! windows beyond the training set (shuffled, per class) are held out to
-//! calibrate the `unknown` threshold ([`crate::unknown::calibrate`]).
+//! unassisted trials' windows beyond the training set (shuffled, per class)
+//! are held out to calibrate the `unknown` threshold, each class weighted
+//! equally ([`crate::unknown::calibrate`]): the population that the
+//! experiment's held-out measure of the rate samples (unassisted test
+//! trials, an equal number of windows per class).
 
 use intent_core::assist::{ArbiterConfig, ContextPrior};
 use intent_core::recognizer::{Features, RecognizerConfig, UnknownStatistic};
@@ -195,9 +198,9 @@ pub struct Deployed {
     pub assisted: Pool,
     /// Training windows per class actually used.
     pub windows_per_class: Vec<usize>,
-    /// The windows beyond the training set, (pool: 0 unassisted, 1
-    /// assisted; trial; first sample): what the `unknown` rule is
-    /// calibrated on.
+    /// The windows of the unassisted trials beyond the training set,
+    /// (class, trial, first sample): what the `unknown` rule is calibrated
+    /// on.
     pub held_out: Vec<(usize, usize, usize)>,
     /// Samples per window, for [`Deployed::held_out_windows`].
     held_out_len: usize,
@@ -206,15 +209,37 @@ pub struct Deployed {
 impl Deployed {
     /// The held-out windows' (parallel, orthogonal) velocities, m/s.
     pub fn held_out_windows(&self) -> Vec<(&[f64], &[f64])> {
-        let pools = [&self.unassisted, &self.assisted];
         let len = self.held_out_len;
         self.held_out
             .iter()
-            .map(|&(p, t, s)| {
-                let trial = &pools[p].trials[t];
+            .map(|&(_, t, s)| {
+                let trial = &self.unassisted.trials[t];
                 (&trial.parallel[s..s + len], &trial.orthogonal[s..s + len])
             })
             .collect()
+    }
+
+    /// The held-out windows' classes.
+    pub fn held_out_classes(&self) -> Vec<usize> {
+        self.held_out.iter().map(|&(c, _, _)| c).collect()
+    }
+
+    /// The rule of `calibration` for this model, calibrated on the held-out
+    /// windows ([`crate::unknown::calibrate`]).
+    ///
+    /// # Errors
+    /// As [`crate::unknown::calibrate`].
+    pub fn calibrate(
+        &self,
+        calibration: UnknownCalibration,
+    ) -> Result<intent_core::recognizer::UnknownRule, crate::model::ModelError> {
+        crate::unknown::calibrate(
+            &self.model,
+            calibration.statistic,
+            &self.held_out_windows(),
+            &self.held_out_classes(),
+            calibration.false_rejection,
+        )
     }
 }
 
@@ -248,7 +273,12 @@ pub fn train_deployed(
         list.extend(from_assisted[c].iter().map(|&(t, s)| (1, t, s)));
         let mut rng = ChaCha8Rng::seed_from_u64(mix(&[env.seed, PURPOSE_SPLIT, 5, c as u64]));
         list.shuffle(&mut rng);
-        held_out.extend(list.iter().skip(settings.windows_per_class));
+        held_out.extend(
+            list.iter()
+                .skip(settings.windows_per_class)
+                .filter(|&&(p, _, _)| p == 0)
+                .map(|&(_, t, s)| (c, t, s)),
+        );
         list.truncate(settings.windows_per_class);
     }
     let windows_per_class: Vec<usize> = merged.iter().map(Vec::len).collect();
@@ -289,13 +319,7 @@ pub fn train_deployed(
         held_out_len: len,
     };
     if let Some(calibration) = settings.unknown {
-        let rule = crate::unknown::calibrate(
-            &deployed.model,
-            calibration.statistic,
-            &deployed.held_out_windows(),
-            calibration.false_rejection,
-        )?;
-        deployed.model.recognizer.unknown = Some(rule);
+        deployed.model.recognizer.unknown = Some(deployed.calibrate(calibration)?);
     }
     deployed.model.validate()?;
     Ok(deployed)

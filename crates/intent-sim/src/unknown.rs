@@ -48,17 +48,21 @@ pub fn statistics(
 }
 
 /// The rule of `statistic` whose threshold rejects the share
-/// `false_rejection` (0 to 1) of `windows`: the statistic's value at rank
-/// ⌊share · n⌋ in ascending order (windows strictly below it are
-/// rejected; ties can only lower the share).
+/// `false_rejection` (0 to 1) of `windows`, each class weighted equally:
+/// `classes[i]` is window i's class, and the rate is the mean over the
+/// classes that have windows of the share of each class's windows rejected
+/// ([`balanced_threshold`]). Windows whose statistic is not finite are left
+/// out.
 ///
 /// # Errors
-/// [`ModelError::Invalid`] for no window, a share outside [0, 1), or no
-/// finite statistic; as [`statistics`].
+/// [`ModelError::Invalid`] for no window, a share outside [0, 1), classes
+/// and windows of different lengths, or no finite statistic; as
+/// [`statistics`].
 pub fn calibrate(
     model: &IntentModel,
     statistic: UnknownStatistic,
     windows: &[(&[f64], &[f64])],
+    classes: &[usize],
     false_rejection: f64,
 ) -> Result<UnknownRule, ModelError> {
     if !(0.0..1.0).contains(&false_rejection) {
@@ -66,21 +70,87 @@ pub fn calibrate(
             "unknown: false-rejection rate {false_rejection} is not in [0, 1)"
         )));
     }
-    let mut values: Vec<f64> = statistics(model, statistic, windows)?
-        .into_iter()
-        .filter(|v| v.is_finite())
-        .collect();
-    if values.is_empty() {
-        return Err(ModelError::Invalid(
-            "unknown: no calibration window with a finite statistic".into(),
-        ));
+    if classes.len() != windows.len() {
+        return Err(ModelError::Invalid(format!(
+            "unknown: {} calibration windows but {} classes",
+            windows.len(),
+            classes.len()
+        )));
     }
-    values.sort_by(f64::total_cmp);
-    let rank = ((false_rejection * values.len() as f64).floor() as usize).min(values.len() - 1);
+    let values: Vec<(f64, usize)> = statistics(model, statistic, windows)?
+        .into_iter()
+        .zip(classes.iter().copied())
+        .filter(|(v, _)| v.is_finite())
+        .collect();
+    let threshold = balanced_threshold(&values, false_rejection).ok_or_else(|| {
+        ModelError::Invalid("unknown: no calibration window with a finite statistic".into())
+    })?;
     Ok(UnknownRule {
         statistic,
-        threshold: values[rank],
+        threshold,
     })
+}
+
+/// The threshold that rejects (strictly below it) the largest share of
+/// `values` (statistic, class) not above `rate`, where a value of class c
+/// weighs 1/(K·n_c) (K classes present, n_c values of class c): the mean
+/// over the classes of each class's rejected share. With one class this is
+/// the value at rank ⌊rate · n⌋ in ascending order. Ties can only lower the
+/// share. `None` for no value.
+pub fn balanced_threshold(values: &[(f64, usize)], rate: f64) -> Option<f64> {
+    let mut counts = std::collections::BTreeMap::<usize, usize>::new();
+    for &(_, c) in values {
+        *counts.entry(c).or_default() += 1;
+    }
+    let present = counts.len() as f64;
+    let mut sorted = values.to_vec();
+    sorted.sort_by(|a, b| a.0.total_cmp(&b.0));
+    // Rounding slack: k equal weights of 1/n must reach k/n exactly.
+    let limit = rate + 1e-12;
+    let mut below = 0.0;
+    let mut pick = sorted.first()?.0;
+    for &(v, c) in &sorted {
+        if below > limit {
+            break;
+        }
+        pick = v;
+        below += 1.0 / (present * counts[&c] as f64);
+    }
+    Some(pick)
+}
+
+/// The mean over the classes present in `classes` of the share of their
+/// windows that `rule` rejects under `model` (the rate [`calibrate`]
+/// targets).
+///
+/// # Errors
+/// As [`statistics`]; [`ModelError::Invalid`] for classes and windows of
+/// different lengths.
+pub fn balanced_rejection_rate(
+    model: &IntentModel,
+    rule: &UnknownRule,
+    windows: &[(&[f64], &[f64])],
+    classes: &[usize],
+) -> Result<f64, ModelError> {
+    if classes.len() != windows.len() {
+        return Err(ModelError::Invalid(format!(
+            "unknown: {} windows but {} classes",
+            windows.len(),
+            classes.len()
+        )));
+    }
+    let values = statistics(model, rule.statistic, windows)?;
+    let mut per_class = std::collections::BTreeMap::<usize, (usize, usize)>::new();
+    for (v, &c) in values.iter().zip(classes) {
+        let e = per_class.entry(c).or_default();
+        e.0 += usize::from(*v < rule.threshold);
+        e.1 += 1;
+    }
+    let shares: Vec<f64> = per_class
+        .values()
+        .map(|&(r, n)| r as f64 / n as f64)
+        .collect();
+    Ok(shares.iter().sum::<f64>() / shares.len().max(1) as f64)
 }
 
 /// The share of `windows` that `rule` rejects under `model`.

@@ -411,21 +411,14 @@ pub fn tune_unknown(
     settings.unknown = None;
     let deployed = crate::deploy::train_deployed(&settings, &env, progress)?;
     let plain = deployed.model.clone();
-    let windows = deployed.held_out_windows();
     let models: Vec<IntentModel> = candidates
         .iter()
-        .map(|c| {
+        .map(|&c| {
             let mut m = plain.clone();
-            m.recognizer.unknown = Some(crate::unknown::calibrate(
-                &plain,
-                c.statistic,
-                &windows,
-                c.false_rejection,
-            )?);
+            m.recognizer.unknown = Some(deployed.calibrate(c)?);
             Ok(m)
         })
         .collect::<Result<_, ModelError>>()?;
-    drop(windows);
     let mut test = crate::pool::Pool::new(crate::pool::PURPOSE_TEST);
     test.simulate(&config.test_env(), test_trials, progress)?;
     let n_subjects = config.evaluated_subjects().len();

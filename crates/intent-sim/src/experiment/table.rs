@@ -288,7 +288,10 @@ pub(super) fn deployed_windows(
         Some(rule) => {
             let pairs: Vec<(&[f64], &[f64])> =
                 windows.iter().map(|w| (w.parallel, w.orthogonal)).collect();
-            Some(crate::unknown::rejection_rate(model, rule, &pairs)?)
+            let classes: Vec<usize> = windows.iter().map(|w| w.label).collect();
+            Some(crate::unknown::balanced_rejection_rate(
+                model, rule, &pairs, &classes,
+            )?)
         }
         None => None,
     };
