@@ -1111,8 +1111,9 @@ pub fn scene_for_log(
     Ok(Some((ReplayScene { scene, task, servo }, SceneSource::Log)))
 }
 
-/// The recogniser channel an annotated copy gets for a model without an
-/// unknown rule (schema `intent.RecogniserOutput`, as the simulator's).
+/// The recogniser channel an annotated copy gets (schema
+/// `intent.RecogniserOutput`, as the simulator's; with an unknown rule its
+/// messages carry the rule's statistic and threshold).
 pub const REPLAY_RECOGNISER: intent_sim::record::ChannelSpec = intent_sim::record::ChannelSpec {
     topic: "/intent/replay/recogniser",
     ..intent_sim::record::RECOGNISER_OUTPUT
@@ -1121,33 +1122,6 @@ pub const REPLAY_RECOGNISER: intent_sim::record::ChannelSpec = intent_sim::recor
 /// Name of the `unknown` decision in outputs (JSON, text, Python), the
 /// one all front ends use.
 pub use intent_sim::unknown::UNKNOWN_NAME;
-
-/// The recogniser channel an annotated copy gets when the model has an
-/// unknown rule: the topic and schema name of [`REPLAY_RECOGNISER`], its
-/// schema extended by the `unknown` decision (class index 4), the rule's
-/// statistic and its threshold.
-pub const REPLAY_RECOGNISER_WITH_UNKNOWN: intent_sim::record::ChannelSpec =
-    intent_sim::record::ChannelSpec {
-        topic: "/intent/replay/recogniser",
-        schema: r##"{
-  "$schema": "https://json-schema.org/draft/2020-12/schema",
-  "title": "intent.RecogniserOutput",
-  "description": "Output of the online HMM recogniser at one sample, with the model's unknown rule. Classes: 0 following, 1 aligning, 2 avoiding, 3 stopping; decision 4 is unknown (none of the four).",
-  "type": "object",
-  "properties": {
-    "t": {"type": "number", "description": "Sample time in seconds since the start of the stream"},
-    "decision": {"type": ["integer", "null"], "minimum": 0, "maximum": 4, "description": "Recognised class, 4 for unknown, null before the first decision"},
-    "decision_name": {"type": ["string", "null"], "description": "Class name, 'unknown', or null"},
-    "posterior": {"type": "array", "items": {"type": "number"}, "minItems": 4, "maxItems": 4, "description": "Posterior probability per class"},
-    "log_likelihood": {"type": "array", "items": {"type": ["number", "null"]}, "minItems": 4, "maxItems": 4, "description": "Natural-log likelihood of the current window per class; null means -infinity (probability zero)"},
-    "unknown_statistic": {"type": ["number", "null"], "description": "The unknown rule's statistic at the latest scoring (nats per frame, or a share 0 to 1); null before the first scoring"},
-    "unknown_threshold": {"type": "number", "description": "The rule's threshold: a window whose statistic is below it is unknown"}
-  },
-  "required": ["t", "decision", "posterior", "log_likelihood", "unknown_statistic", "unknown_threshold"]
-}
-"##,
-        ..intent_sim::record::RECOGNISER_OUTPUT
-    };
 
 /// The name of an unknown statistic as the model file spells it
 /// (`posterior_margin`, ...).
@@ -1165,49 +1139,6 @@ pub fn statistic_unit(statistic: UnknownStatistic) -> &'static str {
         UnknownStatistic::BestLogLikelihoodPerFrame => "nats per frame",
         UnknownStatistic::PosteriorMargin | UnknownStatistic::PosteriorCertainty => "share 0 to 1",
     }
-}
-
-/// The recogniser channel for a model with (`true`) or without an unknown
-/// rule.
-pub fn replay_recogniser_channel(
-    has_unknown_rule: bool,
-) -> &'static intent_sim::record::ChannelSpec {
-    if has_unknown_rule {
-        &REPLAY_RECOGNISER_WITH_UNKNOWN
-    } else {
-        &REPLAY_RECOGNISER
-    }
-}
-
-/// The message of the annotated copy's recogniser channel for one sample
-/// at `t` s (JSON bytes). Without `unknown` (a model without a rule) it is
-/// [`intent_sim::record::recogniser_message`]; with `(rule, statistic)` the
-/// decision index 4 is named [`UNKNOWN_NAME`] and the message carries
-/// `unknown_statistic` (null when NaN) and `unknown_threshold`
-/// ([`REPLAY_RECOGNISER_WITH_UNKNOWN`]).
-pub fn recogniser_message(
-    t: f64,
-    decision: Option<usize>,
-    posterior: &[f64; intent_sim::record::CLASSES],
-    log_likelihood: &[f64; intent_sim::record::CLASSES],
-    unknown: Option<(UnknownRule, f64)>,
-) -> Vec<u8> {
-    let Some((rule, statistic)) = unknown else {
-        return intent_sim::record::recogniser_message(t, decision, posterior, log_likelihood);
-    };
-    let name = decision.and_then(intent_sim::unknown::decision_name);
-    let finite = |v: f64| v.is_finite().then_some(v);
-    serde_json::json!({
-        "t": t,
-        "decision": decision,
-        "decision_name": name,
-        "posterior": posterior.to_vec(),
-        "log_likelihood": log_likelihood.iter().map(|&v| finite(v)).collect::<Vec<_>>(),
-        "unknown_statistic": finite(statistic),
-        "unknown_threshold": rule.threshold,
-    })
-    .to_string()
-    .into_bytes()
 }
 
 /// The force channel an annotated copy gets (schema `intent.AssistanceForce`).

@@ -37,6 +37,15 @@ const POSES: usize = 6000;
 /// Share of poses that must be answered.
 const ANSWERED: f64 = 0.99;
 
+/// The rule the session's model carries: the best log-likelihood below
+/// −7.4 nats per frame (about a tenth of this trial's windows, so that the
+/// session decides some unknown and still assists; the built-in model's
+/// posteriors are too sure for a margin rule to fire on the task).
+const UNKNOWN_RULE: intent::core::recognizer::UnknownRule = intent::core::recognizer::UnknownRule {
+    statistic: intent::core::recognizer::UnknownStatistic::BestLogLikelihoodPerFrame,
+    threshold: -7.4,
+};
+
 fn bin() -> PathBuf {
     PathBuf::from(env!("CARGO_BIN_EXE_intent"))
 }
@@ -165,17 +174,17 @@ fn trial_poses(dir: &Path, scene: &Path) -> Vec<[f64; 2]> {
 
 const CYCLONE_LO: &str = r#"<CycloneDDS><Domain id="any"><General><Interfaces><NetworkInterface name="lo"/></Interfaces><AllowMulticast>false</AllowMulticast></General><Discovery><ParticipantIndex>auto</ParticipantIndex><MaxAutoParticipantIndex>32</MaxAutoParticipantIndex><Peers><Peer address="127.0.0.1"/></Peers></Discovery></Domain></CycloneDDS>"#;
 
-/// Runs `intent live` and the peer in one private namespace; the live
-/// process is stopped with SIGINT after the peer exits.
-fn run_session(dir: &Path, scene: &Path) {
+/// Runs `intent live` with `model` and the peer in one private namespace;
+/// the live process is stopped with SIGINT after the peer exits.
+fn run_session(dir: &Path, scene: &Path, model: &Path) {
     let script = r#"set -e
 ip link set lo up
-"$BIN" live --scene "$SCENE" --pose-topic /phantom/pose --pose-msg pose \
+"$BIN" live --model "$MODEL" --scene "$SCENE" --pose-topic /phantom/pose --pose-msg pose \
   --force-topic /phantom/force_command --force-msg wrench --max-pose-age 1 \
   --match-timeout 60 --record "$DIR/rec.mcap" >"$DIR/live.out" 2>"$DIR/live.err" &
 LIVE=$!
 status=0
-"$PY" "$PEER" "$DIR/poses.csv" "$DIR/peer.json" /phantom/pose /phantom/force_command || status=$?
+"$PY" "$PEER" "$DIR/poses.csv" "$DIR/peer.json" /phantom/pose /phantom/force_command /intent/unknown || status=$?
 kill -INT $LIVE
 wait $LIVE || echo "live exit $?" >>"$DIR/live.err"
 exit $status
@@ -184,6 +193,7 @@ exit $status
         .args(["-rn", "sh", "-c", script])
         .env("BIN", bin())
         .env("SCENE", scene)
+        .env("MODEL", model)
         .env("DIR", dir)
         .env("PY", python())
         .env(
@@ -237,7 +247,13 @@ fn live_answers_a_cyclone_peer_as_replay_does() {
     )
     .expect("scene");
     let poses = trial_poses(dir.path(), &scene);
-    run_session(dir.path(), &scene);
+    // The built-in model with an unknown rule, so that the statistic's
+    // topic and record are exercised (the rule changes no trained parameter).
+    let mut model = intent::sim::builtin::builtin_model().expect("built-in model");
+    model.recognizer.unknown = Some(UNKNOWN_RULE);
+    let model_path = dir.path().join("model.json");
+    model.save(&model_path).expect("model");
+    run_session(dir.path(), &scene, &model_path);
 
     let peer: Value = serde_json::from_str(
         &std::fs::read_to_string(dir.path().join("peer.json")).expect("peer.json"),
@@ -307,6 +323,8 @@ fn live_answers_a_cyclone_peer_as_replay_does() {
     let out = Command::new(bin())
         .arg("replay")
         .arg(&rec)
+        .arg("--model")
+        .arg(&model_path)
         .arg("--out")
         .arg(&ann)
         .arg("--json")
@@ -337,7 +355,27 @@ fn live_answers_a_cyclone_peer_as_replay_does() {
         assert_eq!(ta, tb);
         assert_eq!(a["decision"], b["decision"], "decision at {ta}");
         assert_eq!(a["posterior"], b["posterior"], "posterior at {ta}");
+        assert_eq!(
+            a["unknown_statistic"], b["unknown_statistic"],
+            "unknown statistic at {ta}"
+        );
+        assert_eq!(a["unknown_threshold"], UNKNOWN_RULE.threshold);
     }
+    let unknown_decisions = live_rec.iter().filter(|(_, m)| m["decision"] == 4).count();
+    assert!(unknown_decisions > 0, "no unknown decision recorded");
+    // The statistic's topic: [statistic, threshold] at the samples.
+    let published = peer["unknown"].as_array().expect("unknown messages");
+    assert!(
+        published.len() > live_rec.len() / 2,
+        "{} unknown messages for {} samples",
+        published.len(),
+        live_rec.len()
+    );
+    for m in published {
+        assert_eq!(m["label"], "statistic_threshold");
+        assert_eq!(m["data"][1], UNKNOWN_RULE.threshold);
+    }
+    assert!(published.iter().any(|m| m["data"][0].is_f64()));
     let decided = live_rec
         .iter()
         .filter(|(_, m)| !m["decision"].is_null())

@@ -919,8 +919,13 @@ fn annotated_copy_keeps_every_original_byte_and_adds_channels() {
         let ch = w.add_json_channel(&record::RECOGNISER_OUTPUT).unwrap();
         assert!(!w.copied().channels.contains_key(&ch));
         for k in 0..10u64 {
-            let msg =
-                record::recogniser_message(k as f64, Some(1), &[0.1, 0.7, 0.1, 0.1], &[-1.0; 4]);
+            let msg = record::recogniser_message(
+                k as f64,
+                Some(1),
+                &[0.1, 0.7, 0.1, 0.1],
+                &[-1.0; 4],
+                None,
+            );
             w.write(ch, k * 1_000_000, &msg).unwrap();
         }
         assert!(!out.exists(), "output visible before commit");

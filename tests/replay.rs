@@ -745,21 +745,19 @@ fn timeline_counts_unknown_apart_from_classes_and_undecided() {
     assert!((l.latency.mean_s.unwrap() - 0.2).abs() < 1e-12);
 }
 
-/// The annotated recogniser message: without a rule the simulator's own,
-/// byte for byte; with one it names decision 4 `unknown` and carries the
-/// statistic (null while undefined) and the threshold.
+/// The recogniser message: without a rule no unknown fields; with one it
+/// names decision 4 `unknown` and carries the statistic (null while
+/// undefined) and the threshold; the one schema describes both.
 #[test]
 fn recogniser_message_carries_the_unknown_decision_statistic_and_threshold() {
     let post = [0.1, 0.2, 0.3, 0.4];
     let ll = [-1.0, f64::NEG_INFINITY, -3.0, -4.0];
-    for d in [None, Some(0), Some(3)] {
-        assert_eq!(
-            replay::recogniser_message(0.5, d, &post, &ll, None),
-            record::recogniser_message(0.5, d, &post, &ll)
-        );
-    }
     let parse = |b: Vec<u8>| -> serde_json::Value { serde_json::from_slice(&b).unwrap() };
-    let m = parse(replay::recogniser_message(
+    for d in [None, Some(0), Some(3)] {
+        let m = parse(record::recogniser_message(0.5, d, &post, &ll, None));
+        assert!(m.get("unknown_statistic").is_none() && m.get("unknown_threshold").is_none());
+    }
+    let m = parse(record::recogniser_message(
         0.5,
         Some(4),
         &post,
@@ -771,7 +769,7 @@ fn recogniser_message_carries_the_unknown_decision_statistic_and_threshold() {
     assert_eq!(m["unknown_statistic"], 0.25);
     assert_eq!(m["unknown_threshold"], MARGIN_RULE.threshold);
     assert_eq!(m["log_likelihood"][1], serde_json::Value::Null);
-    let m = parse(replay::recogniser_message(
+    let m = parse(record::recogniser_message(
         0.0,
         None,
         &[0.0; 4],
@@ -780,7 +778,7 @@ fn recogniser_message_carries_the_unknown_decision_statistic_and_threshold() {
     ));
     assert_eq!(m["unknown_statistic"], serde_json::Value::Null);
     assert_eq!(m["decision_name"], serde_json::Value::Null);
-    let m = parse(replay::recogniser_message(
+    let m = parse(record::recogniser_message(
         0.0,
         Some(1),
         &post,
@@ -788,18 +786,10 @@ fn recogniser_message_carries_the_unknown_decision_statistic_and_threshold() {
         Some((MARGIN_RULE, 0.95)),
     ));
     assert_eq!(m["decision_name"], "aligning");
-    // The extended schema is the one written for a model with a rule, and
-    // validates as JSON.
-    let spec = replay::replay_recogniser_channel(true);
-    assert_eq!(spec.topic, replay::REPLAY_RECOGNISER.topic);
-    assert_eq!(spec.schema_name, replay::REPLAY_RECOGNISER.schema_name);
-    let schema: serde_json::Value = serde_json::from_str(spec.schema).unwrap();
+    let schema: serde_json::Value = serde_json::from_str(replay::REPLAY_RECOGNISER.schema).unwrap();
     assert_eq!(schema["properties"]["decision"]["maximum"], 4);
     assert!(schema["properties"]["unknown_threshold"].is_object());
-    assert_eq!(
-        replay::replay_recogniser_channel(false).schema,
-        replay::REPLAY_RECOGNISER.schema
-    );
+    assert!(schema["properties"]["unknown_statistic"].is_object());
 }
 
 /// The timeline figure names every series it draws (SVG text), draws the

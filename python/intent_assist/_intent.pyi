@@ -1275,6 +1275,9 @@ class LiveSession:
             or ``"omni-feedback"`` (OmniFeedback).
         decision_topic, posterior_topic: std_msgs/String and
             Float64MultiArray outputs.
+        unknown_topic: std_msgs/Float64MultiArray [statistic, threshold]
+            of the model's unknown rule, published only with a rule
+            (default ``/intent/unknown``).
         units: ``"m"`` or ``"mm"`` (default: m, mm for OmniState).
         plane: ``"xy"``, ``"xz"`` or ``"yz"``: the device axes of the model's plane.
         domain: DDS domain id. networks: extra local addresses for DDS.
@@ -1297,6 +1300,7 @@ class LiveSession:
         force_msg: str = "omni-feedback",
         decision_topic: str = "/intent/decision",
         posterior_topic: str = "/intent/posterior",
+        unknown_topic: Optional[str] = None,
         units: Optional[str] = None,
         plane: str = "xy",
         domain: int = 0,

@@ -5,7 +5,10 @@ CSV of x,y rows), stamped t0 + k ms, and collects the geometry_msgs/
 WrenchStamped answers. Writes a JSON result: the stamps sent, every force
 received (stamp, force, receive time) and the round trip of each first answer.
 
-Usage: peer.py POSES.csv RESULT.json POSE_TOPIC FORCE_TOPIC
+With UNKNOWN_TOPIC it also collects the std_msgs/Float64MultiArray
+[statistic, threshold] messages published there.
+
+Usage: peer.py POSES.csv RESULT.json POSE_TOPIC FORCE_TOPIC [UNKNOWN_TOPIC]
 The caller sets CYCLONEDDS_URI (loopback only, no multicast).
 """
 
@@ -82,6 +85,25 @@ class WrenchStamped(IdlStruct, typename="geometry_msgs::msg::dds_::WrenchStamped
     wrench: Wrench
 
 
+@dataclass
+class MultiArrayDimension(IdlStruct, typename="std_msgs::msg::dds_::MultiArrayDimension_"):
+    label: str
+    size: t.uint32
+    stride: t.uint32
+
+
+@dataclass
+class MultiArrayLayout(IdlStruct, typename="std_msgs::msg::dds_::MultiArrayLayout_"):
+    dim: t.sequence[MultiArrayDimension]
+    data_offset: t.uint32
+
+
+@dataclass
+class Float64MultiArray(IdlStruct, typename="std_msgs::msg::dds_::Float64MultiArray_"):
+    layout: MultiArrayLayout
+    data: t.sequence[t.float64]
+
+
 PERIOD_NS = 1_000_000  # 1 kHz
 TAIL_S = 0.5  # listening after the last pose: the watchdog's ramp to zero
 
@@ -92,6 +114,7 @@ def dds_name(topic):
 
 def main():
     poses_csv, result_path, pose_topic, force_topic = sys.argv[1:5]
+    unknown_topic = sys.argv[5] if len(sys.argv) > 5 else None
     rows = [tuple(map(float, line.split(","))) for line in open(poses_csv) if line.strip()]
     xcdr1 = Policy.DataRepresentation(use_cdrv0_representation=True)
     dp = DomainParticipant(0)
@@ -103,18 +126,34 @@ def main():
         force_t,
         qos=Qos(Policy.Reliability.Reliable(duration(seconds=1)), Policy.History.KeepLast(100000), xcdr1),
     )
+    unknown_reader = None
+    if unknown_topic:
+        unknown_t = Topic(dp, dds_name(unknown_topic), Float64MultiArray, qos=Qos(xcdr1))
+        unknown_reader = DataReader(
+            dp,
+            unknown_t,
+            qos=Qos(Policy.Reliability.Reliable(duration(seconds=1)), Policy.History.KeepLast(100000), xcdr1),
+        )
+    readers = [reader] + ([unknown_reader] if unknown_reader else [])
     deadline = time.monotonic() + 60
-    while (not writer.get_matched_subscriptions() or not reader.get_matched_publications()) and time.monotonic() < deadline:
+    while (
+        not writer.get_matched_subscriptions() or not all(r.get_matched_publications() for r in readers)
+    ) and time.monotonic() < deadline:
         time.sleep(0.01)
     if not writer.get_matched_subscriptions():
         print("peer: intent live never matched", file=sys.stderr)
         sys.exit(2)
     time.sleep(0.5)  # the node's force writer sees this reader too
     forces = []
+    unknown = []
     sent = {}
 
     def drain():
         now = time.time_ns()
+        if unknown_reader is not None:
+            for s in unknown_reader.take(N=1000):
+                if isinstance(s, Float64MultiArray):
+                    unknown.append({"label": s.layout.dim[0].label if s.layout.dim else None, "data": [None if x != x else x for x in s.data]})
         for s in reader.take(N=1000):
             if not isinstance(s, WrenchStamped):
                 continue
@@ -146,7 +185,15 @@ def main():
             seen.add(st)
             rtt.append((recv - sent[st]) / 1e3)
     json.dump(
-        {"t0": t0, "period_ns": PERIOD_NS, "sent": len(rows), "forces": forces, "rtt_us": rtt, "last_pose_ns": last_pose},
+        {
+            "t0": t0,
+            "period_ns": PERIOD_NS,
+            "sent": len(rows),
+            "forces": forces,
+            "rtt_us": rtt,
+            "last_pose_ns": last_pose,
+            "unknown": unknown,
+        },
         open(result_path, "w"),
     )
 

@@ -99,7 +99,7 @@ impl LiveSession {
     #[pyo3(signature = (model=None, scene=None, *, pose_topic="/phantom/pose",
         pose_msg="pose", force_topic="/phantom/force_feedback",
         force_msg="omni-feedback", decision_topic="/intent/decision",
-        posterior_topic="/intent/posterior", units=None, plane="xy", domain=0,
+        posterior_topic="/intent/posterior", unknown_topic=None, units=None, plane="xy", domain=0,
         networks=None, max_pose_age=0.05, match_timeout=60.0, record=None))]
     #[allow(clippy::too_many_arguments)]
     fn new(
@@ -111,6 +111,7 @@ impl LiveSession {
         force_msg: &str,
         decision_topic: &str,
         posterior_topic: &str,
+        unknown_topic: Option<&str>,
         units: Option<&str>,
         plane: &str,
         domain: u16,
@@ -138,6 +139,9 @@ impl LiveSession {
                 force_kind: force_kind(force_msg)?,
                 decision: decision_topic.to_string(),
                 posterior: posterior_topic.to_string(),
+                unknown: unknown_topic
+                    .unwrap_or(intent_ros2::node::UNKNOWN_TOPIC)
+                    .to_string(),
                 domain,
                 networks: nets,
             },

@@ -28,7 +28,7 @@
 use std::sync::Arc;
 
 use intent_core::assist::{Arbiter, EffectorState};
-use intent_core::recognizer::{Recognizer, RecognizerModel};
+use intent_core::recognizer::{Recognizer, RecognizerModel, UnknownRule};
 use intent_core::{Intent, Vec2, Vector};
 use intent_sim::assisted::{AssistGeometry, SceneContext, advance_pending, apply_context};
 use intent_sim::operator::STOPPING;
@@ -104,6 +104,9 @@ pub struct Sample<'a> {
     pub log_likelihoods: &'a [f64],
     /// With a scene: goals acquired as of this point and the progress along the path.
     pub task: Option<(usize, f64)>,
+    /// With the model's unknown rule: the rule and its statistic at the
+    /// latest scoring (NaN before the first).
+    pub unknown: Option<(UnknownRule, f64)>,
 }
 
 /// One arbiter step (a pose).
@@ -408,6 +411,11 @@ impl<'v, 'm> LiveLoop<'v, 'm> {
                 posteriors: self.recognizer.posteriors(),
                 log_likelihoods: self.recognizer.log_likelihoods(),
                 task,
+                unknown: self
+                    .recognizer
+                    .config()
+                    .unknown
+                    .map(|rule| (rule, self.recognizer.unknown_statistic())),
             });
         }
     }

@@ -7,9 +7,12 @@
 //! - Force: Reliable, KeepLast(1), volatile: matches the drivers' depth-1
 //!   subscriptions, and RustDDS drops samples written before a match
 //!   (RustDDS issue #25), so the session waits for the match first.
-//! - Decision (`std_msgs/String`, the class name or `undecided`) and
-//!   posterior (`std_msgs/Float64MultiArray`, one value per class in the
-//!   model's order, dimension label `class`): Reliable, KeepLast(10).
+//! - Decision (`std_msgs/String`, the class name, `unknown` or
+//!   `undecided`), posterior (`std_msgs/Float64MultiArray`, one value per
+//!   class in the model's order, dimension label `class`) and, with the
+//!   model's unknown rule, its statistic (`std_msgs/Float64MultiArray`,
+//!   [statistic, threshold], dimension label `statistic_threshold`; the
+//!   statistic is NaN before the first scoring): Reliable, KeepLast(10).
 
 use std::net::IpAddr;
 
@@ -235,6 +238,10 @@ pub struct Topics {
     pub decision: String,
     /// Posterior topic (`std_msgs/Float64MultiArray`).
     pub posterior: String,
+    /// Unknown-statistic topic (`std_msgs/Float64MultiArray`: statistic,
+    /// threshold), published only with the model's unknown rule (default
+    /// [`UNKNOWN_TOPIC`]).
+    pub unknown: String,
     /// DDS domain id.
     pub domain: u16,
     /// Addresses DDS may use (`[127.0.0.1]`: loopback only).
@@ -248,10 +255,35 @@ impl Topics {
     /// # Errors
     /// [`NodeError::TopicName`] naming the first bad topic.
     pub fn check_names(&self) -> Result<(), NodeError> {
-        for topic in [&self.pose, &self.force, &self.decision, &self.posterior] {
+        for topic in [
+            &self.pose,
+            &self.force,
+            &self.decision,
+            &self.posterior,
+            &self.unknown,
+        ] {
             topic_name(topic)?;
         }
         Ok(())
+    }
+}
+
+/// Default unknown-statistic topic.
+pub const UNKNOWN_TOPIC: &str = "/intent/unknown";
+
+/// A one-dimensional `Float64MultiArray` of `data` with dimension `label`.
+fn labelled_array(label: &str, data: &[f64]) -> Float64MultiArray {
+    let n = u32::try_from(data.len()).unwrap_or(u32::MAX);
+    Float64MultiArray {
+        layout: MultiArrayLayout {
+            dim: vec![MultiArrayDimension {
+                label: label.into(),
+                size: n,
+                stride: n,
+            }],
+            data_offset: 0,
+        },
+        data: data.to_vec(),
     }
 }
 
@@ -267,6 +299,8 @@ pub struct LiveNode {
     pub decision: Publisher<StringMsg>,
     /// The posterior publisher.
     pub posterior: Publisher<Float64MultiArray>,
+    /// The unknown-statistic publisher.
+    pub unknown: Publisher<Float64MultiArray>,
 }
 
 impl LiveNode {
@@ -359,6 +393,16 @@ impl LiveNode {
         let posterior = node
             .create_publisher(&posterior_topic, None)
             .map_err(create_err("posterior publisher"))?;
+        let unknown_topic = node
+            .create_topic(
+                &topic_name(&topics.unknown)?,
+                type_name(msg::FLOAT64_MULTI_ARRAY),
+                &DECISION_QOS,
+            )
+            .map_err(create_err("unknown topic"))?;
+        let unknown = node
+            .create_publisher(&unknown_topic, None)
+            .map_err(create_err("unknown publisher"))?;
         let spinner = node.spinner().map_err(create_err("spinner"))?;
         std::thread::Builder::new()
             .name("intent-ros2-spin".into())
@@ -376,6 +420,7 @@ impl LiveNode {
             force,
             decision,
             posterior,
+            unknown,
         })
     }
 
@@ -385,24 +430,25 @@ impl LiveNode {
         self.pose.publisher_count(&self.node) > 0 && self.force.subscription_count(&self.node) > 0
     }
 
-    /// Publishes a decision (`None`: `undecided`) and the posteriors.
-    pub fn publish_decision(&self, decision: Option<&str>, posteriors: &[f64]) {
+    /// Publishes a decision (`None`: `undecided`), the posteriors and, with
+    /// `unknown` = (statistic, threshold), the unknown statistic.
+    pub fn publish_decision(
+        &self,
+        decision: Option<&str>,
+        posteriors: &[f64],
+        unknown: Option<(f64, f64)>,
+    ) {
         // Losing a decision message does not touch the force path.
         let _ = self.decision.publish(StringMsg {
             data: decision.unwrap_or("undecided").to_string(),
         });
-        let n = u32::try_from(posteriors.len()).unwrap_or(u32::MAX);
-        let _ = self.posterior.publish(Float64MultiArray {
-            layout: MultiArrayLayout {
-                dim: vec![MultiArrayDimension {
-                    label: "class".into(),
-                    size: n,
-                    stride: n,
-                }],
-                data_offset: 0,
-            },
-            data: posteriors.to_vec(),
-        });
+        let _ = self.posterior.publish(labelled_array("class", posteriors));
+        if let Some((statistic, threshold)) = unknown {
+            let _ = self.unknown.publish(labelled_array(
+                "statistic_threshold",
+                &[statistic, threshold],
+            ));
+        }
     }
 }
 

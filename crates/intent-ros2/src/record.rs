@@ -4,7 +4,8 @@
 //! - `/intent/device` (`intent.DeviceState`) and `/device/pose` at every
 //!   recognition sample: the grid position and the velocity the recogniser
 //!   was given;
-//! - `/intent/recogniser` (`intent.RecogniserOutput`) and
+//! - `/intent/recogniser` (`intent.RecogniserOutput`, with the model's
+//!   unknown rule its statistic and threshold) and
 //!   `/intent/assistance` (`intent.AssistanceForce`, the force published
 //!   for the pose that completed the sample) at every sample;
 //! - with a scene: `/intent/scene`, the Foxglove scene, and `/intent/task`
@@ -24,6 +25,7 @@ use std::path::{Path, PathBuf};
 use std::sync::mpsc;
 use std::thread::JoinHandle;
 
+use intent_core::recognizer::UnknownRule;
 use intent_sim::record::{self, CLASSES, ServoStep, TaskSample, TrialScene};
 
 use crate::engine::{Observer, Sample, Step};
@@ -39,6 +41,7 @@ struct SampleEvent {
     posterior: [f64; CLASSES],
     log_likelihood: [f64; CLASSES],
     task: Option<(usize, f64)>,
+    unknown: Option<(UnknownRule, f64)>,
 }
 
 enum Event {
@@ -138,6 +141,7 @@ impl Observer for Recorder {
             posterior,
             log_likelihood,
             task: s.task,
+            unknown: s.unknown,
         }));
     }
 
@@ -260,7 +264,13 @@ impl Writer {
             self.put(
                 ids.3,
                 s.t_ns,
-                &record::recogniser_message(t, s.decision, &s.posterior, &s.log_likelihood),
+                &record::recogniser_message(
+                    t,
+                    s.decision,
+                    &s.posterior,
+                    &s.log_likelihood,
+                    s.unknown,
+                ),
             )?;
             if let (Some(id), Some((segment, progress))) = (self.ids.task, s.task) {
                 let task = TaskSample {

@@ -132,6 +132,8 @@ struct Tap {
     decision: Option<usize>,
     posteriors: [f64; CLASSES],
     n_classes: usize,
+    /// With the model's unknown rule: (statistic, threshold).
+    unknown: Option<(f64, f64)>,
     samples: u64,
 }
 
@@ -140,6 +142,9 @@ impl Observer for Tap {
         self.new_sample = true;
         self.samples += 1;
         self.decision = s.decision;
+        self.unknown = s
+            .unknown
+            .map(|(rule, statistic)| (statistic, rule.threshold));
         self.n_classes = s.posteriors.len().min(CLASSES);
         for (d, v) in self.posteriors.iter_mut().zip(s.posteriors) {
             *d = *v;
@@ -198,6 +203,7 @@ pub fn run(
             decision: None,
             posteriors: [0.0; CLASSES],
             n_classes: 0,
+            unknown: None,
             samples: 0,
         };
         let mut report = serve(&mut engine, &mut node, &mut tap, model, options, stop)?;
@@ -292,7 +298,11 @@ fn serve(
             last = (pose.stamp_ns, frame_id, pose.raw_position);
             if std::mem::take(&mut tap.new_sample) {
                 let name = tap.decision.map(|d| decision_name(&model.classes, d));
-                node.publish_decision(name, tap.posteriors.get(..tap.n_classes).unwrap_or(&[]));
+                node.publish_decision(
+                    name,
+                    tap.posteriors.get(..tap.n_classes).unwrap_or(&[]),
+                    tap.unknown,
+                );
             }
         }
         if let Some(force) = engine.safety_mut().on_idle(wall_ns()) {

@@ -20,6 +20,7 @@ use std::fs::{self, File};
 use std::io::{BufWriter, Seek, Write};
 use std::path::{Path, PathBuf};
 
+use intent_core::recognizer::UnknownRule;
 use serde_json::{json, Value};
 
 /// Number of intent classes in a recorded trial (paper §2: following,
@@ -134,7 +135,9 @@ pub const RECOGNISER_OUTPUT: ChannelSpec = ChannelSpec {
     "decision": {"type": ["integer", "null"], "minimum": 0, "maximum": 4, "description": "Recognised class (4: unknown), null before the first decision"},
     "decision_name": {"type": ["string", "null"]},
     "posterior": {"type": "array", "items": {"type": "number"}, "minItems": 4, "maxItems": 4, "description": "Posterior probability per class"},
-    "log_likelihood": {"type": "array", "items": {"type": ["number", "null"]}, "minItems": 4, "maxItems": 4, "description": "Natural-log likelihood of the current window per class; null means -infinity (probability zero)"}
+    "log_likelihood": {"type": "array", "items": {"type": ["number", "null"]}, "minItems": 4, "maxItems": 4, "description": "Natural-log likelihood of the current window per class; null means -infinity (probability zero)"},
+    "unknown_statistic": {"type": ["number", "null"], "description": "Only with an unknown rule: the rule's statistic at the latest scoring (nats per frame, or a share 0 to 1); null before the first scoring"},
+    "unknown_threshold": {"type": "number", "description": "Only with an unknown rule: its threshold; a window whose statistic is below it is unknown"}
   },
   "required": ["t", "decision", "posterior", "log_likelihood"]
 }
@@ -444,23 +447,30 @@ pub fn label_message(t: f64, class: u8) -> Vec<u8> {
 }
 
 /// The `intent.RecogniserOutput` message for one sample (JSON bytes);
-/// non-finite log-likelihoods are written as `null` (meaning −∞).
+/// non-finite log-likelihoods are written as `null` (meaning −∞). With
+/// `unknown` = (the model's rule, its statistic at the latest scoring) the
+/// message also carries `unknown_statistic` (null when not finite) and
+/// `unknown_threshold`.
 pub fn recogniser_message(
     t: f64,
     decision: Option<usize>,
     posterior: &[f64; CLASSES],
     log_likelihood: &[f64; CLASSES],
+    unknown: Option<(UnknownRule, f64)>,
 ) -> Vec<u8> {
     let name = decision.and_then(crate::unknown::decision_name);
-    json!({
+    let mut message = json!({
         "t": t,
         "decision": decision,
         "decision_name": name,
         "posterior": posterior.to_vec(),
         "log_likelihood": log_likelihood.iter().map(|&v| finite_or_null(v)).collect::<Vec<_>>(),
-    })
-    .to_string()
-    .into_bytes()
+    });
+    if let Some((rule, statistic)) = unknown {
+        message["unknown_statistic"] = finite_or_null(statistic);
+        message["unknown_threshold"] = json!(rule.threshold);
+    }
+    message.to_string().into_bytes()
 }
 
 /// The `foxglove.PoseInFrame` message of the end-effector at time `t` (s),
@@ -822,7 +832,7 @@ pub fn write_trial_with_task<W: Write + Seek>(
             &mut out,
             6,
             s.t,
-            &recogniser_message(s.t, s.decision, &s.posterior, ll),
+            &recogniser_message(s.t, s.decision, &s.posterior, ll, None),
         )?;
         if let Some(k) = task.get(i) {
             put(&mut out, TASK_K, s.t, &task_message(k))?;

@@ -82,6 +82,11 @@ pub struct Args {
     /// Posterior topic (std_msgs/Float64MultiArray, one value per class).
     #[arg(long, value_name = "T", default_value = "/intent/posterior")]
     pub posterior_topic: String,
+    /// Unknown-statistic topic (std_msgs/Float64MultiArray: the unknown
+    /// rule's statistic and threshold), published only when the model has
+    /// an unknown rule.
+    #[arg(long, value_name = "T", default_value = intent_ros2::node::UNKNOWN_TOPIC)]
+    pub unknown_topic: String,
     /// Length unit of the driver's positions and velocities; default m for
     /// PoseStamped/TwistStamped, mm for OmniState (the drivers' default).
     #[arg(long, value_enum)]
@@ -147,6 +152,7 @@ impl Args {
                 },
                 decision: self.decision_topic.clone(),
                 posterior: self.posterior_topic.clone(),
+                unknown: self.unknown_topic.clone(),
                 domain: self.domain,
                 networks,
             },

@@ -343,7 +343,7 @@ fn annotate(
     label: Option<u8>,
 ) -> Result<(), log::LogError> {
     let t_log = u64::try_from(r.t_ns).unwrap_or(0);
-    let message = replay::recogniser_message(
+    let message = record::recogniser_message(
         r.t_s,
         r.decision,
         &r.posteriors,
@@ -671,7 +671,7 @@ pub fn run(args: &Args) -> Result<Outcome> {
 
     let channels = match writer.as_mut() {
         Some(w) => Some(Channels {
-            recogniser: w.add_json_channel(replay::replay_recogniser_channel(unknown.is_some()))?,
+            recogniser: w.add_json_channel(&REPLAY_RECOGNISER)?,
             force: w.add_json_channel(&REPLAY_FORCE)?,
             label: write_labels
                 .then(|| w.add_json_channel(&REPLAY_LABEL))
