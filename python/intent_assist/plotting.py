@@ -29,12 +29,10 @@ __all__ = [
     "plot_velocity_components",
 ]
 
-# One colour per intent class, in INTENTS order.
-INTENT_COLOURS = ("tab:blue", "tab:orange", "tab:red", "tab:gray")
-
-# The timeline's colours: INTENT_COLOURS with stopping purple, because grey
-# marks the unknown decision (index len(INTENTS)).
-TIMELINE_COLOURS = ("tab:blue", "tab:orange", "tab:red", "tab:purple", "silver")
+# One colour per decision, in INTENTS order, then the unknown decision
+# (index len(INTENTS)) in grey: the colours of the Rust figures
+# (intent_sim::plots::DECISION_COLORS).
+DECISION_COLOURS = ("#1f77b4", "#2ca02c", "#ff7f0e", "#9467bd", "#aaaaaa")
 
 
 def _axes(ax: Optional["Axes"]) -> "Axes":
@@ -75,7 +73,7 @@ def plot_velocity_components(
         for s, e in zip(starts, ends):
             k = int(lab[s])
             if 0 <= k < len(INTENTS):
-                ax.axvspan(t[s], t[min(e, len(t) - 1)], color=INTENT_COLOURS[k], alpha=0.12, lw=0)
+                ax.axvspan(t[s], t[min(e, len(t) - 1)], color=DECISION_COLOURS[min(k, 4)], alpha=0.12, lw=0)
     ax.set_xlabel("time (s)")
     ax.set_ylabel("velocity (m/s)")
     ax.legend(loc="upper right")
@@ -212,7 +210,7 @@ def plot_replay_timeline(result: dict, axes: Optional[Sequence["Axes"]] = None) 
     lower = np.zeros(len(t))
     for c, name in enumerate(classes):
         upper = lower + post[:, c]
-        top.fill_between(t, lower, upper, step="post", color=TIMELINE_COLOURS[c % 4], alpha=0.55, lw=0,
+        top.fill_between(t, lower, upper, step="post", color=DECISION_COLOURS[c % 4], alpha=0.55, lw=0,
                          label=f"posterior {name}")
         lower = upper
     decision = np.asarray(result["decision"])
@@ -220,7 +218,7 @@ def plot_replay_timeline(result: dict, axes: Optional[Sequence["Axes"]] = None) 
     for k in range(len(classes) + 1):
         on = decision == k
         if on.any():
-            top.fill_between(t, strip[0], strip[1], where=on, step="post", color=TIMELINE_COLOURS[min(k, 4)],
+            top.fill_between(t, strip[0], strip[1], where=on, step="post", color=DECISION_COLOURS[min(k, 4)],
                              lw=0, label="decision unknown" if k == len(classes) else None)
     top.set_ylim(strip[0] - 0.02, 1.0)
     top.set_ylabel("posterior")
