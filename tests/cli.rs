@@ -1472,20 +1472,33 @@ fn train_unknown_rate_stores_a_calibrated_rule() {
     ]);
     assert_ne!(code(&o), 0);
     assert!(!out.exists());
+    // A statistic without a rate is a usage error.
+    let o = with(&["--unknown-statistic", "posterior-margin"]);
+    assert_eq!(code(&o), 2, "{}", stderr(&o));
+    assert!(!out.exists());
     let o = with(&[
         "--unknown-rate",
         "0.02",
         "--unknown-statistic",
-        "posterior-margin",
+        "best-log-likelihood-per-frame",
     ]);
     assert_eq!(code(&o), 0, "{}", stderr(&o));
     let model = intent::sim::model::IntentModel::load(&out).unwrap();
     let rule = model.recognizer.unknown.expect("a rule in the model file");
     assert_eq!(
         rule.statistic,
-        intent::core::recognizer::UnknownStatistic::PosteriorMargin
+        intent::core::recognizer::UnknownStatistic::BestLogLikelihoodPerFrame
     );
     assert!(rule.threshold.is_finite());
+    // Without --unknown-statistic: the deployed choice.
+    let o = with(&["--unknown-rate", "0.02"]);
+    assert_eq!(code(&o), 0, "{}", stderr(&o));
+    let model = intent::sim::model::IntentModel::load(&out).unwrap();
+    let rule = model.recognizer.unknown.expect("a rule in the model file");
+    assert_eq!(
+        rule.statistic,
+        intent::sim::deploy::DEFAULT_UNKNOWN.statistic
+    );
 }
 
 /// The built-in model file with `rule` as its unknown rule (JSON as in the

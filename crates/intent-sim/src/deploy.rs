@@ -128,8 +128,8 @@ impl Default for DeploySettings {
 
 /// The `unknown` rule chosen for the deployed system: the posterior
 /// margin, calibrated to reject 10 % of the held-out known training
-/// windows (`intent train --sim --unknown-rate 0.1 --unknown-statistic
-/// posterior-margin`). Not [`DeploySettings::default`]'s: see there.
+/// windows (`intent train --sim --unknown-rate 0.1`, whose statistic
+/// defaults to this one's). Not [`DeploySettings::default`]'s: see there.
 ///
 /// Chosen on the tuning seeds 0–19 (`intent demo --unknown-tuning --seeds
 /// 0..19`: each statistic at 1, 2, 5 and 10 %, 48 held-out trials, 2

@@ -14,7 +14,9 @@ use intent::core::assist::{ArbiterConfig, ContextPrior};
 use intent::core::recognizer::{Features, UnknownStatistic};
 use intent::recordings::train::train_on_recordings;
 use intent::recordings::{Input, WalkOptions};
-use intent::sim::deploy::{self, DeploySettings, DeployedContext, UnknownCalibration};
+use intent::sim::deploy::{
+    self, DeploySettings, DeployedContext, UnknownCalibration, DEFAULT_UNKNOWN,
+};
 use intent::sim::experiment::{ExperimentConfig, Progress};
 use intent::sim::model::IntentModel;
 use intent::sim::operator::CLASS_NAMES;
@@ -163,9 +165,11 @@ pub struct RecipeArgs {
     /// --sim; default: off, every decision is one of the classes).
     #[arg(long, value_name = "SHARE")]
     pub unknown_rate: Option<f64>,
-    /// The statistic the `unknown` rule thresholds.
-    #[arg(long, value_enum, default_value = "best-log-likelihood-per-frame")]
-    pub unknown_statistic: UnknownStatisticArg,
+    /// The statistic the `unknown` rule thresholds (with --unknown-rate;
+    /// default: the deployed choice, `intent_sim::deploy::DEFAULT_UNKNOWN`,
+    /// the posterior margin).
+    #[arg(long, value_enum, requires = "unknown_rate")]
+    pub unknown_statistic: Option<UnknownStatisticArg>,
 }
 
 /// Arguments of `intent train`.
@@ -266,16 +270,21 @@ impl RecipeArgs {
         a.stopping_damping = args.stopping_damping;
         a.force_limit = args.force_limit;
         a.rate_limit = args.rate_limit;
-        s.unknown = args.unknown_rate.map(|false_rejection| UnknownCalibration {
-            statistic: match args.unknown_statistic {
-                UnknownStatisticArg::BestLogLikelihoodPerFrame => {
-                    UnknownStatistic::BestLogLikelihoodPerFrame
-                }
-                UnknownStatisticArg::PosteriorMargin => UnknownStatistic::PosteriorMargin,
-                UnknownStatisticArg::PosteriorCertainty => UnknownStatistic::PosteriorCertainty,
-            },
-            false_rejection,
-        });
+        if let Some(false_rejection) = args.unknown_rate {
+            s.unknown = Some(UnknownCalibration {
+                statistic: match args.unknown_statistic {
+                    None => DEFAULT_UNKNOWN.statistic,
+                    Some(UnknownStatisticArg::BestLogLikelihoodPerFrame) => {
+                        UnknownStatistic::BestLogLikelihoodPerFrame
+                    }
+                    Some(UnknownStatisticArg::PosteriorMargin) => UnknownStatistic::PosteriorMargin,
+                    Some(UnknownStatisticArg::PosteriorCertainty) => {
+                        UnknownStatistic::PosteriorCertainty
+                    }
+                },
+                false_rejection,
+            });
+        }
         s
     }
 
