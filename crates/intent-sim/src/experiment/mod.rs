@@ -184,6 +184,8 @@ mod seeds;
 pub mod stats;
 mod summary;
 mod table;
+#[cfg(test)]
+mod unknown_scan;
 
 pub use crate::deploy::DeployedContext;
 pub use assistance::assist_trial_seed;
