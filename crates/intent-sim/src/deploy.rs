@@ -127,9 +127,10 @@ impl Default for DeploySettings {
 }
 
 /// The `unknown` rule chosen for the deployed system: the posterior
-/// margin, calibrated to reject 10 % of the held-out known training
-/// windows (`intent train --sim --unknown-rate 0.1`, whose statistic
-/// defaults to this one's). Not [`DeploySettings::default`]'s: see there.
+/// certainty (1 − H/ln C), calibrated to reject 10 % of the held-out known
+/// training windows (`intent train --sim --unknown-rate 0.1`, whose
+/// statistic defaults to this one's). Not [`DeploySettings::default`]'s:
+/// see there.
 ///
 /// Chosen on the tuning seeds 0–19 (`intent demo --unknown-tuning --seeds
 /// 0..19`: each statistic at 1, 2, 5 and 10 %, 48 held-out trials, 2
@@ -138,15 +139,16 @@ impl Default for DeploySettings {
 /// among those whose mean costs stayed within the bounds (online
 /// accuracy on the known classes down by at most 3 points, each assisted
 /// reduction changed by at most 2 points). The best log-likelihood per
-/// frame was the only statistic that told other motion apart at all (14 %
-/// of it rejected at 1 %, 62 % at 10 %), but already at 1 % it lowered the
-/// assisted time reduction by 2.9 points (it rejects assisted following and
-/// fades the fixture), and 13 points at 10 %; the posterior margin and
-/// certainty cost at most 1.1 points of accuracy and 0.7 points of either
-/// reduction, and rejected 3 % of other motion at 10 % (the HMMs' posteriors
-/// over a 0.24 s window are as confident on a circle as on following).
+/// frame was the only statistic that told other motion apart (19 % of it
+/// rejected at 1 %, 66 % at 10 %), but already at 1 % it lowered the
+/// assisted time reduction by 4.8 points (it rejects assisted following and
+/// fades the fixture), and 14 points at 10 %; the posterior margin and
+/// certainty cost at most 1.3 points of accuracy and 0.8 points of either
+/// reduction, and rejected under 4 % of other motion at 10 % (3.7 % the
+/// certainty, 3.6 % the margin: the HMMs' posteriors over a 0.24 s window
+/// are as confident on a circle as on following).
 pub const DEFAULT_UNKNOWN: UnknownCalibration = UnknownCalibration {
-    statistic: UnknownStatistic::PosteriorMargin,
+    statistic: UnknownStatistic::PosteriorCertainty,
     false_rejection: 0.10,
 };
 

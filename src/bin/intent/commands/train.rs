@@ -167,7 +167,7 @@ pub struct RecipeArgs {
     pub unknown_rate: Option<f64>,
     /// The statistic the `unknown` rule thresholds (with --unknown-rate;
     /// default: the deployed choice, `intent_sim::deploy::DEFAULT_UNKNOWN`,
-    /// the posterior margin).
+    /// the posterior certainty).
     #[arg(long, value_enum, requires = "unknown_rate")]
     pub unknown_statistic: Option<UnknownStatisticArg>,
 }
