@@ -77,6 +77,27 @@ fn type_name(t: TypeName) -> MessageTypeName {
     MessageTypeName::new(t.package, t.name)
 }
 
+/// A publisher of one of the decision topics (`what`: its name in errors),
+/// with [`DECISION_QOS`].
+fn decision_publisher<M: serde::Serialize>(
+    node: &mut Node,
+    topic: &str,
+    message: TypeName,
+    what: &'static str,
+) -> Result<Publisher<M>, NodeError> {
+    let topic = node
+        .create_topic(&topic_name(topic)?, type_name(message), &DECISION_QOS)
+        .map_err(|e| NodeError::Create {
+            what,
+            detail: format!("topic: {e}"),
+        })?;
+    node.create_publisher(&topic, None)
+        .map_err(|e| NodeError::Create {
+            what,
+            detail: format!("publisher: {e}"),
+        })
+}
+
 const POSE_QOS: QosProfile = QosProfile::subscription_default()
     .reliability_best_effort()
     .durability(Durability::Volatile)
@@ -373,36 +394,19 @@ impl LiveNode {
                     .map_err(create_err("force publisher"))?,
             ),
         };
-        let decision_topic = node
-            .create_topic(
-                &topic_name(&topics.decision)?,
-                type_name(msg::STRING),
-                &DECISION_QOS,
-            )
-            .map_err(create_err("decision topic"))?;
-        let decision = node
-            .create_publisher(&decision_topic, None)
-            .map_err(create_err("decision publisher"))?;
-        let posterior_topic = node
-            .create_topic(
-                &topic_name(&topics.posterior)?,
-                type_name(msg::FLOAT64_MULTI_ARRAY),
-                &DECISION_QOS,
-            )
-            .map_err(create_err("posterior topic"))?;
-        let posterior = node
-            .create_publisher(&posterior_topic, None)
-            .map_err(create_err("posterior publisher"))?;
-        let unknown_topic = node
-            .create_topic(
-                &topic_name(&topics.unknown)?,
-                type_name(msg::FLOAT64_MULTI_ARRAY),
-                &DECISION_QOS,
-            )
-            .map_err(create_err("unknown topic"))?;
-        let unknown = node
-            .create_publisher(&unknown_topic, None)
-            .map_err(create_err("unknown publisher"))?;
+        let decision = decision_publisher(&mut node, &topics.decision, msg::STRING, "decision")?;
+        let posterior = decision_publisher(
+            &mut node,
+            &topics.posterior,
+            msg::FLOAT64_MULTI_ARRAY,
+            "posterior",
+        )?;
+        let unknown = decision_publisher(
+            &mut node,
+            &topics.unknown,
+            msg::FLOAT64_MULTI_ARRAY,
+            "unknown",
+        )?;
         let spinner = node.spinner().map_err(create_err("spinner"))?;
         std::thread::Builder::new()
             .name("intent-ros2-spin".into())
