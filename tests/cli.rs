@@ -1253,6 +1253,37 @@ fn cli_7_demo_unwritable_output_folder_exits_1_naming_it() {
     assert_eq!(names(&out), ["summary.json"]);
 }
 
+#[test]
+fn cli_9_demo_set_naming_no_setting_or_a_bad_value_exits_1_naming_the_field() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("demo");
+    let out = out.to_str().unwrap();
+    for (set, want) in [
+        (
+            "assistance.fixture_stifness=300",
+            &[
+                "no setting `assistance.fixture_stifness`",
+                "fixture_stiffness",
+            ][..],
+        ),
+        (
+            "assistance.fixture_stiffness=stiff",
+            &["assistance.fixture_stiffness", "invalid type"],
+        ),
+        (
+            "assistance.force_limit=0",
+            &["assistance.force_limit = 0 must be finite and > 0"],
+        ),
+    ] {
+        let o = intent(&["demo", "--quick", "--out", out, "--set", set]);
+        assert_error(&o, want);
+    }
+    // Checked before the experiment runs: nothing written.
+    assert!(!dir.path().join("demo").exists());
+    let o = intent(&["demo", "--quick", "--out", out, "--set", "no-equals-sign"]);
+    assert_eq!(code(&o), 2, "{}", stderr(&o));
+}
+
 /// `intent sim` runs the system of the model file: a model trained with
 /// the field gate decides otherwise than one trained without, from the same
 /// trial seed, and the output says which context decided.

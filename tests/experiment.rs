@@ -242,6 +242,116 @@ fn bad_settings_are_refused_with_the_field_named() {
     assert!(e.contains("deploy.unassisted_trials"), "{e}");
 }
 
+/// Deploy overrides (`intent demo --set`, Python's `run_experiment(deploy=)`,
+/// the study grid's settings) merge onto the run's own settings by the
+/// field paths of the settings JSON: dotted and nested keys are the same,
+/// an empty object changes nothing, an enum changes variant by its value,
+/// and a bad path, type or value is refused naming the field.
+#[test]
+fn deploy_overrides_merge_by_field_path_and_name_the_bad_field() {
+    use intent::sim::deploy::{DeploySettings, DeployedContext};
+    use intent::sim::experiment::ExperimentOptions;
+    use serde_json::json;
+
+    let quick = ExperimentConfig::quick().deploy;
+    assert_eq!(quick.with_overrides(&json!({})).unwrap(), quick);
+    // The serde form round-trips every number exactly.
+    assert_eq!(
+        serde_json::from_value::<DeploySettings>(quick.to_json_value()).unwrap(),
+        quick
+    );
+    let dotted = quick
+        .with_overrides(&json!({"assistance.fixture_stiffness": 300, "train.codebook_size": 16}))
+        .unwrap();
+    let nested = quick
+        .with_overrides(
+            &json!({"assistance": {"fixture_stiffness": 300.0}, "train": {"codebook_size": 16}}),
+        )
+        .unwrap();
+    assert_eq!(dotted, nested);
+    let mut by_hand = quick.clone();
+    by_hand.assistance.fixture_stiffness = 300.0;
+    by_hand.train.codebook_size = 16;
+    assert_eq!(dotted, by_hand);
+    let learned = quick
+        .with_overrides(&json!({"context": "learned"}))
+        .unwrap();
+    assert_eq!(learned.context, DeployedContext::Learned);
+    let gate = quick
+        .with_overrides(&json!({"context.learned_and_gate.lead": 0.01}))
+        .unwrap();
+    let DeployedContext::LearnedAndGate(g) = gate.context else {
+        panic!("the variant changed: {:?}", gate.context);
+    };
+    assert_eq!(g.lead, 0.01);
+    let power = quick
+        .with_overrides(&json!({"train.recognizer.features": "power"}))
+        .unwrap();
+    assert_eq!(
+        power.train.recognizer.features,
+        intent::core::recognizer::Features::Power
+    );
+
+    let refused = |o: serde_json::Value, want: &[&str]| {
+        let e = quick.with_overrides(&o).unwrap_err().to_string();
+        for w in want {
+            assert!(e.contains(w), "{o}: {e:?} lacks {w:?}");
+        }
+    };
+    refused(
+        json!({"assistance.fixture_stifness": 1}),
+        &[
+            "no setting `assistance.fixture_stifness`",
+            "damping, fixture_stiffness, force_limit",
+        ],
+    );
+    refused(
+        json!({"assistance": {"nope": 1}}),
+        &["no setting `assistance.nope`"],
+    );
+    refused(
+        json!({"stiffness": 1}),
+        &["no setting `stiffness`", "assistance"],
+    );
+    refused(
+        json!({"assistance.fixture_stiffness.x": 1}),
+        &["`assistance.fixture_stiffness` is not an object"],
+    );
+    refused(
+        json!({"assistance.fixture_stiffness": "stiff"}),
+        &["assistance.fixture_stiffness", "invalid type"],
+    );
+    refused(
+        json!({"assistance.target_field.margin": -0.01}),
+        &["assistance.target_field.margin = -0.01 must be finite and > 0"],
+    );
+    refused(
+        json!({"train.codebook_size": 0}),
+        &["train.codebook_size must be >= 1"],
+    );
+    refused(json!({"train.recognizer.window": 0}), &["train.recognizer"]);
+    refused(json!([1]), &["an object of field paths"]);
+
+    // The front ends' options: merged onto the quick (or paper) settings.
+    let options = ExperimentOptions {
+        quick: true,
+        deploy: Some(json!({"assistance.fixture_stiffness": 300})),
+        ..ExperimentOptions::default()
+    };
+    let mut stiff = quick.clone();
+    stiff.assistance.fixture_stiffness = 300.0;
+    assert_eq!(options.config().unwrap().deploy, stiff);
+    let paper = ExperimentOptions {
+        paper: true,
+        quick: true,
+        deploy: Some(json!({"assistance.target_field.stiffness": 40})),
+        ..ExperimentOptions::default()
+    };
+    let deploy = paper.config().unwrap().deploy;
+    assert_eq!(deploy.assistance.target_field.stiffness, 40.0);
+    assert_eq!(deploy.context, DeployedContext::None);
+}
+
 /// `--paper` runs the paper's system in the loop: the table's own model
 /// (raw power, W = 10, uniform priors) deployed with no context, no
 /// hysteresis and the paper's instant 20 N/m assistance, on the same trials.

@@ -19,7 +19,8 @@ numpy in, numpy out, over the Rust core ``intent-core``:
 - the simulator: :func:`run_trial` of the synthetic operator in a
   :class:`Scene` (:func:`default_scene` is the paper's), :func:`subjects`,
   and the paper's whole experiment, :func:`run_experiment` (the
-  ``summary.json`` of ``intent demo`` as a dict, and its deployed model);
+  ``summary.json`` of ``intent demo`` as a dict, and its deployed model;
+  :func:`deploy_settings` shows the deployed system's settings it can override);
 - MCAP logs: :mod:`intent_assist.mcap` (``inspect``, ``replay``);
 - assistance laws and the arbiter: :func:`path_fixture_force`,
   :func:`attractive_field`, :func:`repulsive_field`, :func:`damping_force`,
@@ -47,6 +48,7 @@ from ._intent import (
     attractive_field,
     damping_force,
     default_scene,
+    deploy_settings,
     path_fixture_force,
     psd_frames,
     repulsive_field,
@@ -78,6 +80,7 @@ __all__ = [
     "sim",
     "damping_force",
     "default_scene",
+    "deploy_settings",
     "path_fixture_force",
     "psd_frames",
     "repulsive_field",

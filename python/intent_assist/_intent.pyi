@@ -48,6 +48,7 @@ __all__ = [
     "IntentModel",
     "Recognizer",
     "default_scene",
+    "deploy_settings",
     "mcap_inspect",
     "mcap_replay",
     "LiveSession",
@@ -1108,6 +1109,26 @@ def run_trial(
         IntentFileError: ``record`` cannot be written.
     """
 
+def deploy_settings(
+    deploy: Union[None, dict, str] = None, *, quick: bool = False, paper: bool = False
+) -> dict:
+    """The deployed system's settings of an experiment run (``quick``,
+    ``paper`` as :func:`run_experiment`) with the ``deploy`` overrides
+    merged in, as the dict of their settings JSON: ``train`` (the model
+    file's ``training.settings``: ``recognizer`` with ``hysteresis_s`` s,
+    ``window`` frames, ``features``; ``codebook_size``, ``n_states``, ...),
+    ``unassisted_trials``, ``assisted_trials``, ``windows_per_class``,
+    ``context``, ``assistance`` (the model file's: ``fixture_stiffness``
+    N/m, ``target_field.stiffness`` N/m, ``target_field.margin`` m, ...)
+    and ``unknown``. Its field paths are what ``deploy`` and the study
+    grid's ``settings`` take.
+
+    Raises:
+        InputError: an override naming no setting (the message lists the
+            fields there are), of the wrong type or out of range, naming
+            the field.
+    """
+
 @overload
 def run_experiment(
     *,
@@ -1118,6 +1139,7 @@ def run_experiment(
     random_scene: Optional[int] = None,
     new_subjects: int = 0,
     subjects: Optional[Sequence[Union[int, str]]] = None,
+    deploy: Union[None, dict, str] = None,
     return_model: Literal[False] = False,
 ) -> dict:
     """Runs the paper's whole experiment in simulation, as ``intent demo``
@@ -1148,6 +1170,12 @@ def run_experiment(
             :func:`subjects` or names, each once (default: all four). In the
             result ``assistance["subjects"][i]["id"]`` numbers the chosen
             subjects 1..n in the order given; ``name`` says which one it is.
+        deploy: overrides of the deployed system's settings (``intent demo
+            --set``), a dict (or its JSON text) by field path of the
+            settings JSON of :func:`deploy_settings`, dotted
+            (``{"assistance.fixture_stiffness": 300}``, N/m) or nested
+            (``{"assistance": {"fixture_stiffness": 300}}``), merged onto
+            the run's own settings (``quick``, ``paper``).
         return_model: also return the deployed model.
 
     Returns:
@@ -1172,6 +1200,8 @@ def run_experiment(
     Raises:
         InputError: ``subjects`` empty, not a list, naming an unknown
             subject or one twice; ``scene`` and ``random_scene`` together;
+            a ``deploy`` override naming no setting (the message lists the
+            fields there are), of the wrong type or out of range;
             an experiment that cannot run in the given scene (a class that
             occurs but gets too few windows even at W = 4 frames).
     """
@@ -1185,6 +1215,7 @@ def run_experiment(
     random_scene: Optional[int] = None,
     new_subjects: int = 0,
     subjects: Optional[Sequence[Union[int, str]]] = None,
+    deploy: Union[None, dict, str] = None,
     return_model: Literal[True],
 ) -> tuple[dict, IntentModel]:
     """:func:`run_experiment` with ``return_model=True``: returns

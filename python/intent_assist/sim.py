@@ -8,8 +8,10 @@ experiment (what ``intent demo`` runs).
     seed = summary["assistance"]["subjects"][0]["trial_seeds"][0]
     again = sim.run_trial(subject=0, seed=seed, assist="on", model=model)
     assert again["digest"] == summary["assistance"]["subjects"][0]["assisted"]["digests"][0]
+    stiff = sim.run_experiment(seed=0, quick=True, deploy={"assistance.fixture_stiffness": 300.0})
+    sim.deploy_settings()["assistance"]["fixture_stiffness"]   # 500.0 N/m: the names deploy takes
 """
 
-from ._intent import Scene, default_scene, run_experiment, run_trial, subjects
+from ._intent import Scene, default_scene, deploy_settings, run_experiment, run_trial, subjects
 
-__all__ = ["Scene", "default_scene", "run_experiment", "run_trial", "subjects"]
+__all__ = ["Scene", "default_scene", "deploy_settings", "run_experiment", "run_trial", "subjects"]

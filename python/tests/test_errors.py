@@ -281,6 +281,19 @@ def test_py_12_run_experiment_bad_subjects_and_scene_options():
         ia.sim.run_experiment(seed=-1, quick=True)
     with raises_input("experiment: experiment config: give a scene or a random scene seed, not both"):
         ia.sim.run_experiment(quick=True, scene=ia.default_scene(), random_scene=3)
+    # Deploy overrides: refused before anything runs, naming the field (and, when there is none, the fields there are).
+    for deploy, match in (
+        ({"assistance.fixture_stifness": 300}, r"no setting `assistance.fixture_stifness`; assistance has: .*fixture_stiffness"),
+        ({"assistance": {"force_limit": 0}}, r"assistance.force_limit = 0 must be finite and > 0"),
+        ({"train.codebook_size": 1.5}, r"train.codebook_size: invalid type: floating point"),
+        ({"assistance.damping": float("nan")}, "`deploy` must be JSON-able"),
+        ('{"assistance": ', "`deploy` is not JSON"),
+        (3, "`deploy` must be a dict of deploy settings"),
+    ):
+        with raises_input(match):
+            ia.sim.run_experiment(quick=True, deploy=deploy)  # type: ignore[arg-type]
+        with raises_input(match):
+            ia.sim.deploy_settings(deploy)  # type: ignore[arg-type]
     # No obstacle: avoiding cannot occur, so it is left out and never decided.
     scene = json.loads(ia.default_scene().to_json())
     scene["obstacles"] = []

@@ -45,7 +45,9 @@ mod _intent {
     use crate::model::{velocity_components, PyIntentModel, Recognizer};
 
     #[pymodule_export]
-    use crate::sim::{default_scene, run_experiment, run_trial, subjects, PyScene};
+    use crate::sim::{
+        default_scene, deploy_settings, run_experiment, run_trial, subjects, PyScene,
+    };
 
     #[pymodule_export]
     use crate::mcap::{mcap_inspect, mcap_replay};

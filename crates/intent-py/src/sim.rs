@@ -354,14 +354,67 @@ fn subjects_arg(obj: &Bound<'_, PyAny>) -> PyResult<Vec<Subject>> {
     Ok(chosen)
 }
 
+/// The deploy overrides of `run_experiment` / `deploy_settings` (a dict or
+/// its JSON text) as JSON; `None` for none.
+fn deploy_arg(obj: Option<&Bound<'_, PyAny>>) -> PyResult<Option<serde_json::Value>> {
+    let Some(obj) = obj.filter(|o| !o.is_none()) else {
+        return Ok(None);
+    };
+    let text: String = if obj.is_instance_of::<PyString>() {
+        obj.extract()?
+    } else if obj.is_instance_of::<PyDict>() {
+        // Python's own encoder: the dict may hold any JSON-able values;
+        // allow_nan=False so a NaN is refused here, naming the argument.
+        let kwargs = PyDict::new(obj.py());
+        kwargs.set_item("allow_nan", false)?;
+        obj.py()
+            .import("json")?
+            .call_method("dumps", (obj,), Some(&kwargs))
+            .map_err(|e| input_error(format!("`deploy` must be JSON-able: {e}")))?
+            .extract()?
+    } else {
+        return Err(input_error(
+            "`deploy` must be a dict of deploy settings by field path (or its JSON text)",
+        ));
+    };
+    serde_json::from_str(&text)
+        .map(Some)
+        .map_err(|e| input_error(format!("`deploy` is not JSON: {e}")))
+}
+
+/// The deployed system's settings of a run (`quick`, `paper`) with the
+/// `deploy` overrides merged in, as the dict of the settings JSON (field
+/// paths and units: docs/study.md).
+#[pyfunction]
+#[pyo3(signature = (deploy = None, *, quick = false, paper = false))]
+pub fn deploy_settings<'py>(
+    py: Python<'py>,
+    deploy: Option<&Bound<'py, PyAny>>,
+    quick: bool,
+    paper: bool,
+) -> PyResult<Bound<'py, PyAny>> {
+    let options = ExperimentOptions {
+        quick,
+        paper,
+        deploy: deploy_arg(deploy)?,
+        ..ExperimentOptions::default()
+    };
+    let config = options
+        .config()
+        .map_err(|e| input_error(format!("experiment: {e}")))?;
+    let text = config.deploy.to_json_value().to_string();
+    py.import("json")?.call_method1("loads", (text,))
+}
+
 /// Runs the paper's experiment in simulation, as `intent demo` does, and
 /// returns the dict of its `summary.json` (with `return_model`: a tuple of
 /// it and the deployed model, the `model.json` of `intent demo`). The
 /// keywords are `intent demo`'s flags: `paper` (`--paper`), `scene`
 /// (`--scene`), `random_scene` (the scene of one scene seed, as each run of
-/// `--random-scenes`), `new_subjects` (`--new-subjects`).
+/// `--random-scenes`), `new_subjects` (`--new-subjects`), `deploy`
+/// (`--set`, overrides of the deployed system's settings by field path).
 #[pyfunction]
-#[pyo3(signature = (*, seed = 0, quick = false, paper = false, scene = None, random_scene = None, new_subjects = 0, subjects = None, return_model = false))]
+#[pyo3(signature = (*, seed = 0, quick = false, paper = false, scene = None, random_scene = None, new_subjects = 0, subjects = None, deploy = None, return_model = false))]
 #[allow(clippy::too_many_arguments)]
 pub fn run_experiment<'py>(
     py: Python<'py>,
@@ -372,6 +425,7 @@ pub fn run_experiment<'py>(
     random_scene: Option<u64>,
     new_subjects: usize,
     subjects: Option<&Bound<'py, PyAny>>,
+    deploy: Option<&Bound<'py, PyAny>>,
     return_model: bool,
 ) -> PyResult<Bound<'py, PyAny>> {
     // The same configuration as `intent demo` with the same flags.
@@ -382,6 +436,7 @@ pub fn run_experiment<'py>(
         scene: scene.map(|s| s.get().scene_value()),
         random_scene,
         new_subjects,
+        deploy: deploy_arg(deploy)?,
     };
     let mut config = options
         .config()

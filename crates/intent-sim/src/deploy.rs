@@ -60,7 +60,11 @@ pub enum DeployedContext {
 /// Everything that decides the deployed model (module docs). The defaults
 /// are the system `intent demo` measures; how each was chosen is in the
 /// experiment's module docs and the README.
-#[derive(Clone, Debug, PartialEq)]
+///
+/// Its serde form is the settings JSON of [`DeploySettings::with_overrides`]:
+/// `assistance` as the model file's `assistance`, `train` as its
+/// `training.settings`.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct DeploySettings {
     /// Recogniser and training settings: features, W, hysteresis, codebook
     /// size, states, topology, Baum–Welch. The training seed is derived from
@@ -177,6 +181,133 @@ impl DeploySettings {
     pub fn window_spec(&self) -> WindowSpec {
         WindowSpec::for_recognizer(&self.train.recognizer)
     }
+
+    /// These settings as their settings JSON (the serde form: `train`,
+    /// `unassisted_trials`, `assisted_trials`, `windows_per_class`,
+    /// `context`, `assistance`, `unknown`; SI units as in the model file).
+    pub fn to_json_value(&self) -> serde_json::Value {
+        // Plain data with finite numbers: serialisation cannot fail.
+        serde_json::to_value(self).unwrap_or_default()
+    }
+
+    /// These settings with `overrides` merged in by field path, checked.
+    /// `overrides` is a JSON object whose keys are field paths of the
+    /// settings JSON ([`DeploySettings::to_json_value`]), dotted
+    /// (`{"assistance.fixture_stiffness": 300}`) or nested
+    /// (`{"assistance": {"fixture_stiffness": 300}}`); a value replaces the
+    /// field, an object merges into an object field. An enum changes
+    /// variant by its whole value (`{"context": "learned"}`,
+    /// `{"train.recognizer.features": "power"}`). Shared by `intent demo
+    /// --set` and Python's `run_experiment(deploy=...)`.
+    ///
+    /// # Errors
+    /// [`ExperimentError::Config`] naming the field: one that does not
+    /// exist (with the fields that do), a value of the wrong type, or one
+    /// out of range (the model file's checks, e.g.
+    /// `assistance.fixture_stiffness = -1 must be finite and >= 0`).
+    pub fn with_overrides(&self, overrides: &serde_json::Value) -> Result<Self, ExperimentError> {
+        let bad = |m: String| ExperimentError::Config(format!("deploy settings: {m}"));
+        let serde_json::Value::Object(fields) = overrides else {
+            return Err(bad(format!(
+                "the overrides must be an object of field paths, not {overrides}"
+            )));
+        };
+        let mut value = self.to_json_value();
+        for (key, v) in fields {
+            merge_at(&mut value, "", key, v).map_err(bad)?;
+        }
+        let merged: Self = serde_path_to_error::deserialize(value)
+            .map_err(|e| bad(format!("{}: {}", e.path(), e.inner())))?;
+        merged.check().map_err(bad)?;
+        Ok(merged)
+    }
+
+    /// The checks of the model file's sections and of the training sizes.
+    fn check(&self) -> Result<(), String> {
+        crate::model::check_assistance(&self.assistance).map_err(|e| e.to_string())?;
+        self.train
+            .recognizer
+            .validate()
+            .map_err(|e| format!("train.recognizer: {e}"))?;
+        if let DeployedContext::FieldGate(g) | DeployedContext::LearnedAndGate(g) = &self.context {
+            g.validate().map_err(|e| format!("context: {e}"))?;
+        }
+        for (name, n) in [
+            ("train.codebook_size", self.train.codebook_size),
+            ("train.n_states", self.train.n_states),
+            ("unassisted_trials", self.unassisted_trials),
+            ("windows_per_class", self.windows_per_class),
+        ] {
+            if n == 0 {
+                return Err(format!("{name} must be >= 1"));
+            }
+        }
+        if let Some(u) = &self.unknown {
+            if !(0.0..1.0).contains(&u.false_rejection) {
+                return Err(format!(
+                    "unknown.false_rejection = {} must be a share in [0, 1)",
+                    u.false_rejection
+                ));
+            }
+        }
+        Ok(())
+    }
+}
+
+/// Merges `value` into `node` at the dotted `path`; `prefix` is the path
+/// of `node` itself, for messages.
+fn merge_at(
+    node: &mut serde_json::Value,
+    prefix: &str,
+    path: &str,
+    value: &serde_json::Value,
+) -> Result<(), String> {
+    let mut node = node;
+    let mut walked = prefix.to_string();
+    for name in path.split('.') {
+        let full = if walked.is_empty() {
+            name.to_string()
+        } else {
+            format!("{walked}.{name}")
+        };
+        let serde_json::Value::Object(fields) = node else {
+            return Err(format!("no setting `{full}`: `{walked}` is not an object"));
+        };
+        let known = fields.keys().cloned().collect::<Vec<_>>().join(", ");
+        let Some(next) = fields.get_mut(name) else {
+            let owner = if walked.is_empty() {
+                "the settings"
+            } else {
+                &walked
+            };
+            return Err(format!("no setting `{full}`; {owner} has: {known}"));
+        };
+        node = next;
+        walked = full;
+    }
+    merge_value(node, &walked, value)
+}
+
+/// Replaces `node` (at path `at`) by `value`, or merges field by field
+/// where both are objects; an externally tagged enum (a one-key object)
+/// given a one-key object of another key changes variant instead.
+fn merge_value(
+    node: &mut serde_json::Value,
+    at: &str,
+    value: &serde_json::Value,
+) -> Result<(), String> {
+    if let (serde_json::Value::Object(have), serde_json::Value::Object(give)) = (&*node, value) {
+        let new_variant =
+            have.len() == 1 && give.len() == 1 && give.keys().all(|k| !have.contains_key(k));
+        if !new_variant {
+            for (k, v) in give {
+                merge_at(node, at, k, v)?;
+            }
+            return Ok(());
+        }
+    }
+    *node = value.clone();
+    Ok(())
 }
 
 /// The training seed of a model of W = `frames` and `codebook` codewords in

@@ -24,6 +24,11 @@ pub struct ExperimentOptions {
     /// ([`ExperimentConfig::new_subjects`], drawn with the experiment seed);
     /// 0 for the training subjects themselves.
     pub new_subjects: usize,
+    /// Overrides of the deployed system's settings, merged onto those of
+    /// the run (quick, paper) by field path
+    /// ([`crate::deploy::DeploySettings::with_overrides`]); `None` or an
+    /// empty object for none.
+    pub deploy: Option<serde_json::Value>,
 }
 
 impl ExperimentOptions {
@@ -31,7 +36,8 @@ impl ExperimentOptions {
     ///
     /// # Errors
     /// [`ExperimentError::Config`] for a scene given twice, a random scene
-    /// that cannot be drawn, or a population that cannot be drawn.
+    /// that cannot be drawn, a population that cannot be drawn, or a deploy
+    /// override naming no setting or out of range.
     pub fn config(&self) -> Result<ExperimentConfig, ExperimentError> {
         let base = if self.quick {
             ExperimentConfig::quick()
@@ -44,6 +50,9 @@ impl ExperimentOptions {
             base
         };
         config.seed = self.seed;
+        if let Some(overrides) = &self.deploy {
+            config.deploy = config.deploy.with_overrides(overrides)?;
+        }
         match (&self.scene, self.random_scene) {
             (Some(_), Some(_)) => {
                 return Err(ExperimentError::Config(

@@ -86,6 +86,14 @@ pub struct Args {
     /// subject. Writes DIR/unknown_tuning.json and prints the table.
     #[arg(long, conflicts_with_all = ["random_scenes", "ablation", "paper"])]
     pub unknown_tuning: bool,
+    /// Override a setting of the deployed system (recogniser, training,
+    /// scene context, assistance) by its field path in the settings JSON,
+    /// e.g. `--set assistance.fixture_stiffness=300` (N/m) or `--set
+    /// context=learned`; VALUE is JSON, a bare word a string; repeatable.
+    /// Applies to every run (--seeds, --random-scenes). Paths and units:
+    /// docs/study.md ("Deploy settings").
+    #[arg(long = "set", value_name = "PATH=VALUE", value_parser = parse_override)]
+    pub set: Vec<(String, serde_json::Value)>,
 }
 
 /// Progress display: one bar per stage on a terminal, one line per stage otherwise.
@@ -169,6 +177,16 @@ fn parse_seed_range(text: &str) -> Result<(u64, u64), String> {
     Ok((a, b))
 }
 
+/// `PATH=VALUE` of `--set`: VALUE as JSON, else as a string.
+fn parse_override(text: &str) -> Result<(String, serde_json::Value), String> {
+    let (path, value) = text
+        .split_once('=')
+        .ok_or_else(|| format!("{text:?} is not PATH=VALUE"))?;
+    let value = serde_json::from_str(value.trim())
+        .unwrap_or_else(|_| serde_json::Value::String(value.trim().to_string()));
+    Ok((path.trim().to_string(), value))
+}
+
 /// The experiment of `seed` (and of the random scene of `random_scene`)
 /// with the flags' settings.
 fn config_for(args: &Args, seed: u64, random_scene: Option<u64>) -> Result<ExperimentConfig> {
@@ -186,6 +204,8 @@ fn config_for(args: &Args, seed: u64, random_scene: Option<u64>) -> Result<Exper
         scene,
         random_scene,
         new_subjects: args.new_subjects.unwrap_or(0),
+        deploy: (!args.set.is_empty())
+            .then(|| serde_json::Value::Object(args.set.iter().cloned().collect())),
     };
     Ok(options.config()?)
 }
