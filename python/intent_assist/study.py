@@ -27,9 +27,17 @@ cross product, in the order seeds x scenes x subjects x quick x settings:
 ``quick``
     bool (default ``False``): ``intent demo --quick``.
 ``settings``
-    ``{name: value or [values]}``, crossed like the axes. The settings
-    ``run_experiment`` accepts today: ``paper`` (bool, the paper's own
-    system in the loop). Other names are refused when the grid is expanded.
+    ``{name: value or [values]}``, crossed like the axes. ``paper`` (bool,
+    the paper's own system in the loop, ``intent demo --paper``), or the
+    field path of a deployed-system setting in the settings JSON of
+    :func:`sim.deploy_settings <intent_assist.sim.deploy_settings>`, e.g.
+    ``"assistance.fixture_stiffness": [200, 500]`` (N/m),
+    ``"train.recognizer.hysteresis_s"`` (s), ``"train.codebook_size"``,
+    ``"context": ["learned", "none"]``; each run passes its values to
+    ``run_experiment(deploy=...)`` (``intent demo --set PATH=VALUE``).
+    Values are numbers, strings, bools or null. A name that is no setting,
+    or a value of the wrong type or out of range, is refused when the grid
+    is expanded, naming the field.
 
 Each run is keyed by a stable hash (:func:`run_key`) of its settings (plus
 the content digest of a scene file), so a re-run with ``out`` skips the runs
@@ -49,7 +57,10 @@ the recognition-table accuracies) and ``summary_json``, the full summary of
 ``sim.run_experiment`` (``json.loads`` gives it back). With ``out`` it is
 written as Parquet, and a figure per axis with more than one value
 (``<out stem>.<axis>.png``: each headline reduction and the online accuracy
-against the axis, mean over the other axes with a 95 % interval) beside it.
+against the axis) beside it. The figures plot :func:`summarize`: per axis
+value, the mean over the runs with a 95 % Student-t interval of that mean
+(over the runs, n - 1 degrees of freedom), or the run's own 95 % interval
+where a value has a single run.
 
 Scaling: each run is one task on a worker with one Dask thread; the
 experiment's own rayon pool is sized by ``RAYON_NUM_THREADS`` to the
@@ -83,6 +94,9 @@ __all__ = [
     "expand",
     "run_key",
     "headline",
+    "summarize",
+    "t_quantile_975",
+    "deploy_overrides",
     "run",
     "replay_many",
     "eval_many",
@@ -92,10 +106,17 @@ __all__ = [
 
 GridLike = Union[Mapping[str, Any], str, "os.PathLike[str]"]
 
-#: Settings of the ``settings`` axis that ``sim.run_experiment`` accepts.
+#: Settings of the ``settings`` axis that are ``sim.run_experiment``
+#: keywords; every other name is a deploy setting's field path.
 SETTINGS = {"paper": bool}
 
 _AXES = ("seeds", "scenes", "subjects", "quick", "settings")
+
+#: The spec entries that are not settings.
+_FIXED = ("seed", "scene", "subjects", "quick", "key")
+
+#: z of a two-sided 95 % normal interval.
+_Z95 = 1.959963984540054
 
 
 # --- grid --------------------------------------------------------------------
@@ -194,11 +215,16 @@ def expand(grid: GridLike) -> List[Dict[str, Any]]:
         raise ValueError("settings: an object of {name: value or [values]}")
     names = sorted(settings)
     for n in names:
-        if n not in SETTINGS:
-            raise ValueError(f"settings: `{n}` is not a setting run_experiment takes; known: {sorted(SETTINGS)}")
+        if not isinstance(n, str) or not n or n in _FIXED:
+            raise ValueError(f"settings: `{n!r}` is not a setting name (`paper` or a deploy setting's field path)")
         for val in _as_list(settings[n]):
-            if not isinstance(val, SETTINGS[n]):
-                raise ValueError(f"settings.{n}: `{val!r}` is not a {SETTINGS[n].__name__}")
+            if n in SETTINGS:
+                if not isinstance(val, SETTINGS[n]):
+                    raise ValueError(f"settings.{n}: `{val!r}` is not a {SETTINGS[n].__name__}")
+            elif not (val is None or isinstance(val, (bool, int, float, str))):
+                raise ValueError(
+                    f"settings.{n}: `{val!r}` is not a number, string, bool or null; give an object's "
+                    f"fields by their own paths (e.g. assistance.target_field.stiffness)")
     combos = list(itertools.product(*[_as_list(settings[n]) for n in names])) or [()]
     runs = []
     for seed, scene, subj, q, combo in itertools.product(seeds, scenes, subjects, quick, combos):
@@ -206,7 +232,33 @@ def expand(grid: GridLike) -> List[Dict[str, Any]]:
         spec.update(dict(zip(names, combo)))
         spec["key"] = run_key(spec)
         runs.append(spec)
+    _check_deploy(runs)
     return runs
+
+
+def deploy_overrides(spec: Mapping[str, Any]) -> Dict[str, Any]:
+    """The deploy settings of a run (its settings other than ``paper``), by field path."""
+    return {k: v for k, v in spec.items() if k not in _FIXED and k not in SETTINGS}
+
+
+def _check_deploy(runs: List[Dict[str, Any]]) -> None:
+    """Each distinct set of deploy overrides, merged by the extension as the
+    run will merge it, so that a bad name or value fails before anything runs."""
+    seen = set()
+    for spec in runs:
+        deploy = deploy_overrides(spec)
+        if not deploy:
+            continue
+        probe = (bool(spec["quick"]), bool(spec.get("paper", False)), json.dumps(deploy, sort_keys=True))
+        if probe in seen:
+            continue
+        seen.add(probe)
+        from . import sim
+
+        try:
+            sim.deploy_settings(deploy, quick=probe[0], paper=probe[1])
+        except ValueError as e:
+            raise ValueError(f"settings {deploy}: {e}") from None
 
 
 def _file_digest(path: str) -> Optional[str]:
@@ -243,6 +295,9 @@ def experiment_kwargs(spec: Mapping[str, Any]) -> Dict[str, Any]:
     for n in SETTINGS:
         if n in spec:
             kw[n] = spec[n]
+    deploy = deploy_overrides(spec)
+    if deploy:
+        kw["deploy"] = deploy
     return kw
 
 
@@ -259,12 +314,32 @@ def _ci(prefix: str, ci: Any, row: Dict[str, float]) -> None:
     row[prefix + "_ci_hi"] = _num(hi)
 
 
+def _mean_ci(m: str, cis: List[Any], row: Dict[str, float]) -> None:
+    """``<m>_ci_lo``/``_ci_hi`` of the mean over subjects ``row[m]``: each
+    subject's 95 % bootstrap interval read as a normal one (standard error
+    half-width / 1.96), the subjects' trials being independent, so the
+    mean's standard error is sqrt(sum se^2) / n; one subject keeps its own
+    interval. NaN when a subject has none (the oracle's path error)."""
+    ok = [c for c in cis if isinstance(c, (list, tuple)) and len(c) == 2 and None not in c]
+    if not cis or len(ok) != len(cis) or math.isnan(row[m]):
+        row[m + "_ci_lo"] = row[m + "_ci_hi"] = float("nan")
+        return
+    if len(ok) == 1:
+        _ci(m, ok[0], row)
+        return
+    se = math.sqrt(sum(((hi - lo) / (2 * _Z95)) ** 2 for lo, hi in ok)) / len(ok)
+    row[m + "_ci_lo"] = row[m] - _Z95 * se
+    row[m + "_ci_hi"] = row[m] + _Z95 * se
+
+
 def headline(summary: Mapping[str, Any]) -> Dict[str, float]:
     """The headline numbers of a ``run_experiment`` summary, flat:
     ``online_accuracy`` (+ ``_ci_lo``/``_ci_hi``), ``latency_median_ms``,
     ``latency_p90_ms``, ``path_error_reduction_pct``, ``time_reduction_pct``
-    and the oracle's (means over subjects), per subject ``s<id>_...`` with
-    the CIs the summary has, and ``table_<codebook>_<train>_accuracy``."""
+    and the oracle's (means over subjects, with ``_ci_lo``/``_ci_hi``: the
+    subjects' intervals combined, see ``_mean_ci``), per subject
+    ``s<id>_...`` with the CIs the summary has, and
+    ``table_<codebook>_<train>_accuracy``."""
     row: Dict[str, float] = {}
     online = summary.get("online") or {}
     row["online_accuracy"] = _num(online.get("accuracy"))
@@ -278,6 +353,7 @@ def headline(summary: Mapping[str, Any]) -> Dict[str, float]:
     for m in metrics:
         vals = [s.get(m) for s in subjects if s.get(m) is not None]
         row[m] = float(sum(vals) / len(vals)) if vals else float("nan")
+        _mean_ci(m, [s.get(m.replace("_pct", "_ci95")) for s in subjects], row)
     for s in subjects:
         p = f"s{s.get('id')}_"
         for m in metrics:
@@ -634,11 +710,90 @@ _FIG_METRICS = (("time_reduction_pct", "time reduction (%)"),
                 ("online_accuracy", "online accuracy"))
 
 
+def _t_mass(t: float, nu: int) -> float:
+    """P(|T| < t) for Student's t with ``nu`` degrees of freedom, by the
+    finite series of Abramowitz & Stegun 26.7.3 (odd nu) and 26.7.4 (even)."""
+    theta = math.atan(t / math.sqrt(nu))
+    c2, sin = math.cos(theta) ** 2, math.sin(theta)
+    if nu % 2 == 1:
+        term = total = 0.0
+        if nu > 1:
+            term = total = math.cos(theta)
+            for k in range(1, (nu - 1) // 2):
+                term *= c2 * (2 * k) / (2 * k + 1)
+                total += term
+        return 2 / math.pi * (theta + sin * total)
+    term = total = 1.0
+    for k in range(1, nu // 2):
+        term *= c2 * (2 * k - 1) / (2 * k)
+        total += term
+    return sin * total
+
+
+def t_quantile_975(nu: int) -> float:
+    """The 0.975 quantile of Student's t with ``nu`` >= 1 degrees of
+    freedom (the half-width factor of a two-sided 95 % interval), by
+    bisection on :func:`_t_mass` to 1e-12."""
+    if nu < 1:
+        raise ValueError(f"degrees of freedom {nu} < 1")
+    lo, hi = 0.0, 64.0  # t(0.975, 1) = 12.7
+    while hi - lo > 1e-12:
+        mid = 0.5 * (lo + hi)
+        lo, hi = (mid, hi) if _t_mass(mid, nu) < 0.95 else (lo, mid)
+    return 0.5 * (lo + hi)
+
+
+def _is(col: Any, v: Any) -> Any:
+    """Rows of a column equal to an axis value (None matches missing values)."""
+    return col.isna() if v is None else col == v
+
+
+def summarize(df: Any, axis: str, metrics: Optional[Sequence[str]] = None,
+              values: Optional[Sequence[Any]] = None) -> Any:
+    """Per value of ``axis`` (``values``, default in order of appearance),
+    over the rows with ``status == "ok"``: ``runs`` and, per metric
+    (default the figures': time and path-error reduction, online accuracy),
+    its mean over the runs with ``_ci_lo``/``_ci_hi``, a 95 % interval:
+    Student's t of the mean, mean ± t(0.975, n-1) s / sqrt(n), over the n >= 2
+    runs with a value (``<metric>_ci`` = ``"t over runs"``), or with one run
+    that run's own 95 % interval (``"run"``: the bootstrap of the summary,
+    or for a mean over subjects their combined one) where the row has it.
+    The averages run over every other axis, so the interval is across
+    seeds, scenes, ... alike."""
+    import pandas as pd  # type: ignore
+
+    metrics = list(metrics) if metrics is not None else [m for m, _ in _FIG_METRICS]
+    ok = df[df["status"] == "ok"] if "status" in df else df
+    if values is None:
+        values = list(dict.fromkeys(df[axis].tolist())) if axis in df else []
+    out = []
+    for v in values:
+        sel = ok[_is(ok[axis], v)] if axis in ok else ok.iloc[0:0]
+        rec: Dict[str, Any] = {axis: v, "runs": len(sel)}
+        for m in metrics:
+            vals = sel[m].astype(float).dropna() if m in sel else pd.Series([], dtype=float)
+            n = len(vals)
+            mu = float(vals.mean()) if n else float("nan")
+            lo = hi = float("nan")
+            how = None
+            if n >= 2:
+                half = t_quantile_975(n - 1) * float(vals.std(ddof=1)) / math.sqrt(n)
+                lo, hi, how = mu - half, mu + half, "t over runs"
+            elif n == 1 and m + "_ci_lo" in sel:
+                r = sel.loc[vals.index[0]]
+                lo, hi = float(r[m + "_ci_lo"]), float(r[m + "_ci_hi"])
+                how = None if math.isnan(lo) or math.isnan(hi) else "run"
+            rec.update({m: mu, m + "_ci_lo": lo, m + "_ci_hi": hi, m + "_ci": how})
+        out.append(rec)
+    return pd.DataFrame(out)
+
+
 def write_figures(df: Any, specs: List[Dict[str, Any]], out: Path) -> List[Path]:
     """One figure per axis with more than one value: each headline metric
-    against the axis, mean over the other axes with a 95 % interval (over
-    the runs; the run's own CI where a value has one run). Skipped with a
-    message when matplotlib is missing."""
+    against the axis, the :func:`summarize` means with their 95 % interval
+    (Student's t over the runs; the run's own where a value has one run).
+    A numeric setting is drawn at its values, other axes as categories.
+    Skipped with a message when matplotlib is missing."""
     try:
         import matplotlib
 
@@ -654,39 +809,26 @@ def write_figures(df: Any, specs: List[Dict[str, Any]], out: Path) -> List[Path]
         values = list(dict.fromkeys(s[axis] for s in specs))
         if len(values) < 2 or not len(ok):
             continue
-        fig, axs = plt.subplots(1, len(_FIG_METRICS), figsize=(4 * len(_FIG_METRICS), 3.2))
+        table = summarize(df, axis, values=values)
+        numeric = axis not in _FIXED and all(isinstance(v, (int, float)) and not isinstance(v, bool)
+                                             for v in values)
+        x = [float(v) for v in values] if numeric else list(range(len(values)))
         labels = [str(v) if axis != "scene" or str(v).startswith(("random:", "paper")) else Path(str(v)).stem
                   for v in values]
+        fig, axs = plt.subplots(1, len(_FIG_METRICS), figsize=(4 * len(_FIG_METRICS), 3.2))
         for ax, (m, name) in zip(axs, _FIG_METRICS):
-            means, los, his = [], [], []
-            for v in values:
-                if m not in ok:
-                    means.append(float("nan")); los.append(0.0); his.append(0.0)
-                    continue
-                sel = ok[ok[axis] == v][m].astype(float).dropna()
-                n = len(sel)
-                if n == 0:
-                    means.append(float("nan")); los.append(0.0); his.append(0.0)
-                    continue
-                mu = float(sel.mean())
-                if n > 1:
-                    half = 1.96 * float(sel.std(ddof=1)) / math.sqrt(n)
-                    lo, hi = mu - half, mu + half
-                elif m + "_ci_lo" in ok:
-                    r = ok[ok[axis] == v].iloc[0]
-                    lo, hi = float(r[m + "_ci_lo"]), float(r[m + "_ci_hi"])
-                else:
-                    lo = hi = mu
-                means.append(mu)
-                los.append(max(0.0, mu - lo) if not math.isnan(lo) else 0.0)
-                his.append(max(0.0, hi - mu) if not math.isnan(hi) else 0.0)
-            x = range(len(values))
-            ax.errorbar(list(x), means, yerr=[los, his], fmt="o-", capsize=3)
-            ax.set_xticks(list(x))
-            ax.set_xticklabels(labels, rotation=30 if len(values) > 4 else 0, fontsize=8)
+            mu = table[m].to_numpy(dtype=float)
+            lo = (mu - table[m + "_ci_lo"].to_numpy(dtype=float))
+            hi = (table[m + "_ci_hi"].to_numpy(dtype=float) - mu)
+            yerr = [[0.0 if math.isnan(e) else max(0.0, e) for e in lo],
+                    [0.0 if math.isnan(e) else max(0.0, e) for e in hi]]
+            ax.errorbar(x, mu, yerr=yerr, fmt="o-", capsize=3)
+            if not numeric:
+                ax.set_xticks(x)
+                ax.set_xticklabels(labels, rotation=30 if len(values) > 4 else 0, fontsize=8)
             ax.set_xlabel(axis)
             ax.set_ylabel(name)
-        fig.suptitle(f"{out.stem}: metrics vs {axis} (mean, 95 % interval)", fontsize=9)
+        fig.suptitle(f"{out.stem}: metrics vs {axis} (mean, 95 % t interval over runs)", fontsize=9)
         fig.tight_layout()
         path = out.with_name(f"{out.stem}.{axis}.png")
         fig.savefig(path, dpi=110)

@@ -5,6 +5,9 @@ row when the cluster is restarted or a worker is killed mid-study."""
 import json
 import math
 import os
+import re
+import subprocess
+import sys
 import signal
 import threading
 import time
@@ -39,6 +42,17 @@ def same(a, b):
     return a == b or (isinstance(a, float) and isinstance(b, float) and math.isnan(a) and math.isnan(b))
 
 
+_SERIAL = {}
+
+
+def serial(seed, **deploy):
+    """The serial run of a quick grid row, computed once per test session."""
+    key = (seed, json.dumps(deploy, sort_keys=True))
+    if key not in _SERIAL:
+        _SERIAL[key] = sim.run_experiment(seed=seed, quick=True, **({"deploy": deploy} if deploy else {}))
+    return _SERIAL[key]
+
+
 def test_expand_keys_and_schema(tmp_path):
     runs = study.expand({"seeds": ["1-2", 5], "scenes": ["paper", "random:7-8"], "subjects": ["paper", "new:3"],
                          "quick": True, "settings": {"paper": [False, True]}})
@@ -59,6 +73,21 @@ def test_expand_keys_and_schema(tmp_path):
     for bad in ({"seed": [1]}, {"subjects": "new:0"}, {"settings": {"stiffness": [1.0]}}, {"quick": "yes"}):
         with pytest.raises(ValueError):
             study.expand(bad)
+    # Deploy settings by field path: in the key, passed as `deploy`, checked up front naming the field.
+    stiff = study.expand({"seeds": 1, "quick": True, "settings": {"assistance.fixture_stiffness": [200, 400],
+                                                                  "paper": False}})
+    assert [r["assistance.fixture_stiffness"] for r in stiff] == [200, 400]
+    assert len({r["key"] for r in stiff}) == 2
+    assert stiff[0]["key"] != study.expand({"seeds": 1, "quick": True, "settings": {"paper": False}})[0]["key"]
+    assert study.experiment_kwargs(stiff[1]) == {"seed": 1, "quick": True, "paper": False,
+                                                 "deploy": {"assistance.fixture_stiffness": 400}}
+    assert sim.deploy_settings(study.deploy_overrides(stiff[1]), quick=True)["assistance"]["fixture_stiffness"] == 400
+    for bad, says in (({"assistance.fixture_stifness": [1]}, "no setting `assistance.fixture_stifness`"),
+                      ({"assistance.force_limit": [-1.0]}, "assistance.force_limit = -1 must be finite and > 0"),
+                      ({"train.codebook_size": ["many"]}, "train.codebook_size"),
+                      ({"assistance": [{"fixture_stiffness": 1}]}, "by their own paths")):
+        with pytest.raises(ValueError, match=re.escape(says)):
+            study.expand({"settings": bad})
 
 
 def test_grid_equals_serial_runs_and_records_failure(client, tmp_path):
@@ -71,9 +100,9 @@ def test_grid_equals_serial_runs_and_records_failure(client, tmp_path):
     assert len(ok) == 2 and len(bad) == 2
     assert all("missing.json" in e for e in bad["error"]) and bad["summary_json"].isna().all()
     for _, row in ok.iterrows():
-        serial = sim.run_experiment(seed=int(row["seed"]), quick=True)
-        assert json.loads(row["summary_json"]) == serial  # every number, exactly
-        for k, v in study.headline(serial).items():
+        alone = serial(int(row["seed"]))
+        assert json.loads(row["summary_json"]) == alone  # every number, exactly
+        for k, v in study.headline(alone).items():
             assert same(row[k], v), k
         assert row["rayon_threads"] == "1"
     on_disk = pd.read_parquet(out)
@@ -89,6 +118,53 @@ def test_grid_equals_serial_runs_and_records_failure(client, tmp_path):
     kept = study.run(grid, client=client, out=out, progress=False, retry_failed=False, figures=False)
     assert time.monotonic() - t0 < 2 and list(kept["key"]) == list(df["key"])
     assert (tmp_path / "r.seed.png").exists() and (tmp_path / "r.scene.png").exists()
+
+
+def test_settings_axis_rows_equal_serial_runs_with_the_same_overrides(client, tmp_path):
+    out = tmp_path / "s.parquet"
+    grid = {"seeds": 3, "quick": True, "settings": {"assistance.fixture_stiffness": [200, 800]}}
+    df = study.run(grid, client=client, out=out, progress=False)
+    assert (df["status"] == "ok").all() and list(df["assistance.fixture_stiffness"]) == [200, 800]
+    rows = [json.loads(t) for t in df["summary_json"]]
+    for row, k in zip(rows, (200, 800)):
+        assert row == serial(3, **{"assistance.fixture_stiffness": k})
+    assert rows[0]["assistance"] != rows[1]["assistance"]  # the stiffness changed the assisted trials
+    assert rows[0]["recognition"] == rows[1]["recognition"]  # and not the unassisted table
+    assert (tmp_path / "s.assistance.fixture_stiffness.png").exists()
+    table = study.summarize(df, "assistance.fixture_stiffness")
+    assert list(table["runs"]) == [1, 1] and set(table["time_reduction_pct_ci"]) == {"run"}
+    assert (table["time_reduction_pct_ci_lo"] <= table["time_reduction_pct"]).all()
+
+
+def test_summarize_gives_a_t_interval_over_runs():
+    # Closed forms: t(0.975, 1) = tan(0.475 pi); t(0.975, 2) = sqrt(1.805 / 0.0975); the normal limit.
+    assert study.t_quantile_975(1) == pytest.approx(math.tan(0.475 * math.pi), abs=1e-9)
+    assert study.t_quantile_975(2) == pytest.approx(math.sqrt(1.805 / 0.0975), abs=1e-9)
+    assert study.t_quantile_975(10) == pytest.approx(2.228139, abs=1e-6)
+    assert study.t_quantile_975(100000) == pytest.approx(1.959964, abs=1e-4)
+    df = pd.DataFrame({"status": ["ok"] * 4 + ["error"], "k": [1, 1, 1, 2, 2],
+                       "time_reduction_pct": [10.0, 14.0, 12.0, 30.0, float("nan")],
+                       "time_reduction_pct_ci_lo": [8.0, 12.0, 10.0, 25.0, float("nan")],
+                       "time_reduction_pct_ci_hi": [12.0, 16.0, 14.0, 33.0, float("nan")]})
+    t = study.summarize(df, "k", metrics=["time_reduction_pct"]).set_index("k")
+    half = study.t_quantile_975(2) * 2.0 / math.sqrt(3)  # s = 2 over the three runs
+    assert t.loc[1, "runs"] == 3 and t.loc[1, "time_reduction_pct"] == pytest.approx(12.0)
+    assert t.loc[1, "time_reduction_pct_ci_lo"] == pytest.approx(12.0 - half)
+    assert t.loc[1, "time_reduction_pct_ci_hi"] == pytest.approx(12.0 + half)
+    assert t.loc[1, "time_reduction_pct_ci"] == "t over runs"
+    # One ok run: its own interval; the failed run is left out.
+    assert t.loc[2, "runs"] == 1 and t.loc[2, "time_reduction_pct_ci"] == "run"
+    assert (t.loc[2, "time_reduction_pct_ci_lo"], t.loc[2, "time_reduction_pct_ci_hi"]) == (25.0, 33.0)
+
+
+def test_headline_mean_over_subjects_carries_the_subjects_combined_interval():
+    subjects = [{"id": i + 1, "time_reduction_pct": v, "time_reduction_ci95": [v - h, v + h]}
+                for i, (v, h) in enumerate(((10.0, 2.0), (20.0, 4.0)))]
+    row = study.headline({"assistance": {"subjects": subjects}})
+    se = math.sqrt((2.0 / 1.959963984540054) ** 2 + (4.0 / 1.959963984540054) ** 2) / 2
+    assert row["time_reduction_pct"] == 15.0
+    assert row["time_reduction_pct_ci_hi"] - 15.0 == pytest.approx(1.959963984540054 * se)
+    assert math.isnan(row["oracle_path_error_reduction_pct_ci_lo"])  # the summary has no interval for it
 
 
 def _wait_for_parts(out, n, timeout=120):
@@ -171,8 +247,6 @@ def test_replay_many_and_eval_many_equal_serial(client, tmp_path):
 
 
 def test_module_cli_exit_codes(tmp_path):
-    import subprocess
-    import sys
 
     bad = tmp_path / "bad.json"
     bad.write_text(json.dumps({"seeds": [1], "stiffness": [1.0]}))
@@ -189,3 +263,4 @@ def test_module_cli_exit_codes(tmp_path):
     table = pd.read_parquet(out)
     assert table["status"].tolist() == ["error"]
     assert table["rayon_threads"].tolist() == [str(os.cpu_count())]  # one worker: all the cores for its rayon pool
+
