@@ -1284,6 +1284,73 @@ fn cli_9_demo_set_naming_no_setting_or_a_bad_value_exits_1_naming_the_field() {
     assert_eq!(code(&o), 2, "{}", stderr(&o));
 }
 
+/// A Python that is not there, or has no `intent_assist.study` (here: the
+/// system's python3 without its site-packages), is an environment error:
+/// exit 2, as a usage error, saying what to install; nothing runs.
+#[test]
+fn cli_10_study_without_the_python_runner_exits_2_saying_what_to_install() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    let grid = d.join("grid.json");
+    std::fs::write(&grid, r#"{"seeds": [1], "quick": true}"#).unwrap();
+    let out = d.join("r.parquet");
+    let study = |python: &Path| {
+        Command::new(env!("CARGO_BIN_EXE_intent"))
+            .args([
+                "study",
+                grid.to_str().unwrap(),
+                "--out",
+                out.to_str().unwrap(),
+            ])
+            .env("INTENT_PYTHON", python)
+            .output()
+            .expect("the intent binary runs")
+    };
+    let o = study(&d.join("no-such-python"));
+    assert_eq!(code(&o), 2, "{}", stderr(&o));
+    for want in [
+        "intent: error: ",
+        "no-such-python",
+        "pip install 'intent-assist[study]'",
+    ] {
+        assert!(
+            stderr(&o).contains(want),
+            "{want:?} missing: {}",
+            stderr(&o)
+        );
+    }
+    // python3 -I -S: no site-packages, so neither the package nor dask.
+    if Command::new("python3").arg("-V").output().is_ok() {
+        let bare = d.join("bare-python");
+        std::fs::write(&bare, "#!/bin/sh\nexec python3 -I -S \"$@\"\n").unwrap();
+        #[cfg(unix)]
+        {
+            use std::os::unix::fs::PermissionsExt;
+            std::fs::set_permissions(&bare, std::fs::Permissions::from_mode(0o755)).unwrap();
+        }
+        let o = study(&bare);
+        assert_eq!(code(&o), 2, "{}", stderr(&o));
+        for want in [
+            "intent_assist.study",
+            "dask.distributed",
+            "pip install 'intent-assist[study]'",
+        ] {
+            assert!(
+                stderr(&o).contains(want),
+                "{want:?} missing: {}",
+                stderr(&o)
+            );
+        }
+    }
+    assert!(!out.exists() && !d.join("r.parquet.parts").exists());
+    let help = stdout(&intent(&["--help"]));
+    assert!(help.contains("study"), "{help}");
+    let help = stdout(&intent(&["study", "--help"]));
+    for f in ["--out", "--scheduler", "--workers", "INTENT_PYTHON"] {
+        assert!(help.contains(f), "study --help lacks {f}: {help}");
+    }
+}
+
 /// `intent sim` runs the system of the model file: a model trained with
 /// the field gate decides otherwise than one trained without, from the same
 /// trial seed, and the output says which context decided.

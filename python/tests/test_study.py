@@ -264,3 +264,23 @@ def test_module_cli_exit_codes(tmp_path):
     assert table["status"].tolist() == ["error"]
     assert table["rayon_threads"].tolist() == [str(os.cpu_count())]  # one worker: all the cores for its rayon pool
 
+
+def test_intent_study_launches_the_module_and_passes_its_exit_code(tmp_path):
+    binary = os.environ.get("INTENT_BIN")
+    if not binary:
+        pytest.skip("INTENT_BIN is not set to the built `intent` binary (scripts/test-all.sh sets it)")
+    env = dict(os.environ, INTENT_PYTHON=sys.executable)
+    bad = tmp_path / "bad.json"
+    bad.write_text(json.dumps({"seeds": [1], "stiffness": [1.0]}))
+    r = subprocess.run([binary, "study", str(bad), "--out", str(tmp_path / "o.parquet")], env=env,
+                       capture_output=True, text=True, timeout=120)
+    assert r.returncode == 2 and "unknown grid axis" in r.stderr
+    grid = tmp_path / "grid.json"
+    grid.write_text(json.dumps({"seeds": [3], "quick": True}))
+    out = tmp_path / "r.parquet"
+    r = subprocess.run([binary, "study", str(grid), "--out", str(out), "--workers", "1", "--no-figures"], env=env,
+                       capture_output=True, text=True, timeout=300)
+    assert r.returncode == 0, r.stderr
+    assert "1 of 1 runs ok" in r.stdout and "dask dashboard: http://127.0.0.1:" in r.stderr
+    (row,) = pd.read_parquet(out).to_dict("records")
+    assert row["status"] == "ok" and json.loads(row["summary_json"]) == serial(3)

@@ -44,6 +44,11 @@ pub enum Command {
     /// accuracy with 95 % intervals, confusion matrix, latency, time per
     /// class (docs/recordings.md).
     Eval(commands::eval::Args),
+    /// Run an experiment grid (seeds × scenes × subjects × deploy settings)
+    /// on a Dask cluster into one resumable Parquet table with figures:
+    /// launches `python -m intent_assist.study` ($INTENT_PYTHON, else
+    /// python3; needs `pip install 'intent-assist[study]'`; docs/study.md).
+    Study(commands::study::Args),
     /// Run the model's system live over ROS 2 with a haptic device's driver:
     /// poses in, assistance forces out, until Ctrl-C (README: Live with a
     /// Geomagic Touch).

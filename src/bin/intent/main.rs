@@ -1,6 +1,7 @@
 //! The `intent` command line. `main` is the one place where outcomes become
-//! exit codes: 0 ok, 1 error, 2 usage (clap), 3 finished with warnings (for
-//! example a truncated log read up to the fault).
+//! exit codes: 0 ok, 1 error, 2 usage (clap, or a missing interpreter or
+//! package: nothing ran), 3 finished with warnings (for example a truncated
+//! log read up to the fault); `intent study` passes its runner's code through.
 
 mod cli;
 mod commands;
@@ -31,9 +32,14 @@ fn main() -> ExitCode {
     match commands::run(cli) {
         Ok(Outcome::Success) => ExitCode::SUCCESS,
         Ok(Outcome::Warnings) => ExitCode::from(EXIT_WARNINGS),
+        Ok(Outcome::Exit(code)) => ExitCode::from(code),
         Err(e) => {
             eprintln!("intent: error: {}", message(&e));
-            ExitCode::from(EXIT_ERROR)
+            if e.is::<commands::UsageError>() {
+                ExitCode::from(EXIT_USAGE)
+            } else {
+                ExitCode::from(EXIT_ERROR)
+            }
         }
     }
 }

@@ -8,6 +8,7 @@ pub mod inspect;
 pub mod live;
 pub mod replay;
 pub mod sim;
+pub mod study;
 pub mod train;
 
 use crate::cli::{Cli, Command};
@@ -19,7 +20,16 @@ pub enum Outcome {
     Success,
     /// Finished, but warnings were printed (exit 3).
     Warnings,
+    /// A child process's own exit code, passed through (`intent study`).
+    Exit(u8),
 }
+
+/// An error of how the command was called or of its environment (a
+/// missing interpreter or Python package): exit 2, as clap's usage errors,
+/// since nothing was run.
+#[derive(Debug, thiserror::Error)]
+#[error("{0}")]
+pub struct UsageError(pub String);
 
 impl Outcome {
     /// `Warnings` when `warned`, else `Success`.
@@ -41,6 +51,7 @@ pub fn run(cli: Cli) -> anyhow::Result<Outcome> {
         Command::Train(args) => train::run(&args),
         Command::Replay(args) => replay::run(&args),
         Command::Eval(args) => eval::run(&args),
+        Command::Study(args) => study::run(&args),
         #[cfg(feature = "live")]
         Command::Live(args) => live::run(&args),
     }
