@@ -2,15 +2,18 @@
 //! components against the reference [`walk`] gives, cut into windows
 //! inside runs of labelled samples (windows that straddle a label change
 //! are left out), at most `windows_per_class` per class spread evenly;
-//! priors are the classes' shares of the labelled samples (one
+//! the recordings are read twice, so that only the kept windows are ever
+//! held: the first pass counts each class's windows, the second keeps the
+//! ones the cap picks ([`intent_sim::builtin::CapPerClass`]) and counts the
+//! context table; priors are the classes' shares of the labelled samples (one
 //! pseudo-sample each); the scene context is learned from the samples'
 //! positions when the settings ask for it; the assistance is the
 //! settings'.
 
-use intent_core::decompose::decompose_planar;
+use intent_core::decompose::{decompose_planar, Components};
 use intent_core::Vec2;
-use intent_sim::builtin;
-use intent_sim::deploy::{self, DeploySettings};
+use intent_sim::builtin::CapPerClass;
+use intent_sim::deploy::{ContextSamples, DeploySettings};
 use intent_sim::model::IntentModel;
 use intent_sim::model::{train_occurring, TrainingWindow};
 use intent_sim::operator::{AVOIDING, CLASS_NAMES, NUM_CLASSES};
@@ -18,7 +21,7 @@ use intent_sim::scene::Scene;
 use intent_sim::windows::{cut_windows, LabelledWindow, WindowSpec};
 
 use super::score::scene_of;
-use super::{walk, Input, RecordingError, WalkOptions};
+use super::{walk, Input, RecordingError, WalkInfo, WalkOptions};
 
 /// What was trained on.
 #[derive(Debug, Clone, PartialEq, Default)]
@@ -29,62 +32,102 @@ pub struct TrainInfo {
     pub label_counts: [usize; NUM_CLASSES],
 }
 
-/// Windows and context samples gathered from the recordings.
+/// What the first pass over the recordings finds.
 #[derive(Default)]
-struct Gathered {
-    windows: Vec<LabelledWindow>,
-    /// (position, label, pending goal) of every labelled sample with a position.
-    samples: Vec<(Vec2, usize, Option<usize>)>,
+struct Survey {
+    /// The recordings with their scenes resolved.
+    inputs: Vec<Input>,
+    /// Windows per class that do not straddle a label change.
+    windows: [usize; NUM_CLASSES],
     label_counts: [usize; NUM_CLASSES],
+    /// The first recording's scene that has one: the learned context's.
     scene: Option<Scene>,
     /// Some recording has no scene, or a scene with an obstacle: avoiding
     /// can occur.
     avoiding_can_occur: bool,
 }
 
-/// The current run of labelled samples.
+/// The current run of labelled samples. It is cut as it grows, so a long
+/// run holds at most [`Run::CHUNK`] samples beyond one window.
 #[derive(Default)]
 struct Run {
     parallel: Vec<f64>,
     orthogonal: Vec<f64>,
     labels: Vec<usize>,
+    /// Samples of the run already cut and dropped: window starts count
+    /// from the run's first sample, as if it had been cut whole.
+    dropped: usize,
 }
 
 impl Run {
+    /// Samples held beyond one window before they are cut.
+    const CHUNK: usize = 4096;
+
+    fn push(
+        &mut self,
+        c: Components,
+        label: usize,
+        spec: &WindowSpec,
+        out: &mut dyn FnMut(LabelledWindow),
+    ) -> Result<(), RecordingError> {
+        self.parallel.push(c.parallel);
+        self.orthogonal.push(c.orthogonal);
+        self.labels.push(label);
+        if self.labels.len() >= spec.samples() + Self::CHUNK {
+            self.cut(spec, out)?;
+        }
+        Ok(())
+    }
+
+    /// Hands the windows held so far that do not straddle to `out`, and
+    /// drops the samples before the next window's start.
+    fn cut(
+        &mut self,
+        spec: &WindowSpec,
+        out: &mut dyn FnMut(LabelledWindow),
+    ) -> Result<(), RecordingError> {
+        let windows = cut_windows(&self.parallel, &self.orthogonal, &self.labels, spec)
+            .map_err(|e| RecordingError::Invalid(format!("cutting windows: {e}")))?;
+        // The next window starts one stride after the last cut; a stride
+        // (the hop) is at most a frame, so that start is among the samples
+        // held.
+        let next = (windows.len() * spec.stride).min(self.labels.len());
+        for mut w in windows.into_iter().filter(|w| !w.straddles) {
+            w.start += self.dropped;
+            out(w);
+        }
+        self.parallel.drain(..next);
+        self.orthogonal.drain(..next);
+        self.labels.drain(..next);
+        self.dropped += next;
+        Ok(())
+    }
+
+    /// Cuts what is left and starts a new run.
     fn flush(
         &mut self,
         spec: &WindowSpec,
-        out: &mut Vec<LabelledWindow>,
+        out: &mut dyn FnMut(LabelledWindow),
     ) -> Result<(), RecordingError> {
-        let w = cut_windows(&self.parallel, &self.orthogonal, &self.labels, spec)
-            .map_err(|e| RecordingError::Invalid(format!("cutting windows: {e}")))?;
-        out.extend(w.into_iter().filter(|w| !w.straddles));
-        self.parallel.clear();
-        self.orthogonal.clear();
-        self.labels.clear();
+        self.cut(spec, out)?;
+        *self = Self::default();
         Ok(())
     }
 }
 
-fn gather(
+/// Walks `input` (its scene resolved): each window of its runs of labelled
+/// samples that does not straddle a label change goes to `window`, and each
+/// labelled sample's (class, position m, pending goal) to `sample`.
+fn walk_labelled(
     input: &Input,
     o: &WalkOptions,
     spec: &WindowSpec,
-    g: &mut Gathered,
-    warn: &mut dyn FnMut(String),
-) -> Result<(), RecordingError> {
-    let scene = scene_of(input)?;
-    g.avoiding_can_occur |= scene.as_ref().is_none_or(|s| !s.obstacles.is_empty());
-    if g.scene.is_none() {
-        g.scene.clone_from(&scene);
-    }
-    let input = Input {
-        scene,
-        ..input.clone()
-    };
+    window: &mut dyn FnMut(LabelledWindow),
+    sample: &mut dyn FnMut(usize, Option<Vec2>, Option<usize>),
+) -> Result<WalkInfo, RecordingError> {
     let mut run = Run::default();
     let info = walk(
-        &input,
+        input,
         o,
         |w| {
             Ok((
@@ -96,34 +139,92 @@ fn gather(
         |l| {
             let (c, position, pending) = l.item;
             if l.segment_start {
-                run.flush(spec, &mut g.windows)?;
+                run.flush(spec, window)?;
             }
             match l.label.map(usize::from).filter(|&c| c < NUM_CLASSES) {
                 Some(label) => {
-                    run.parallel.push(c.parallel);
-                    run.orthogonal.push(c.orthogonal);
-                    run.labels.push(label);
-                    g.label_counts[label] += 1;
-                    if let Some(p) = position {
-                        g.samples.push((p, label, pending));
-                    }
+                    run.push(c, label, spec, window)?;
+                    sample(label, position, pending);
                 }
-                None => run.flush(spec, &mut g.windows)?,
+                None => run.flush(spec, window)?,
             }
             Ok(())
         },
     )?;
-    run.flush(spec, &mut g.windows)?;
-    let name = input.path.display();
-    info.warnings
-        .iter()
-        .for_each(|w| warn(format!("{name}: {w}")));
-    if input.scene.is_none() && o.recording.dims == crate::log::Dims::Two {
-        warn(format!(
-            "{name}: no scene: velocity components taken against the heading (an approximation)"
+    run.flush(spec, window)?;
+    Ok(info)
+}
+
+/// The first pass: each recording's scene, its warnings (to `warn`), the
+/// labelled samples and surviving windows per class.
+fn survey(
+    inputs: &[Input],
+    o: &WalkOptions,
+    spec: &WindowSpec,
+    warn: &mut dyn FnMut(String),
+) -> Result<Survey, RecordingError> {
+    let mut s = Survey::default();
+    for input in inputs {
+        let scene = scene_of(input)?;
+        s.avoiding_can_occur |= scene.as_ref().is_none_or(|s| !s.obstacles.is_empty());
+        if s.scene.is_none() {
+            s.scene.clone_from(&scene);
+        }
+        let input = Input {
+            scene,
+            ..input.clone()
+        };
+        let (windows, labels) = (&mut s.windows, &mut s.label_counts);
+        let info = walk_labelled(
+            &input,
+            o,
+            spec,
+            &mut |w| windows[w.label] += 1,
+            &mut |label, _, _| labels[label] += 1,
+        )?;
+        let name = input.path.display();
+        info.warnings
+            .iter()
+            .for_each(|w| warn(format!("{name}: {w}")));
+        if input.scene.is_none() && o.recording.dims == crate::log::Dims::Two {
+            warn(format!(
+                "{name}: no scene: velocity components taken against the heading (an approximation)"
+            ));
+        }
+        s.inputs.push(input);
+    }
+    Ok(s)
+}
+
+/// The second pass: the windows [`intent_sim::builtin::cap_per_class`] keeps of the
+/// ones `s` counted, and the samples counted into `context`.
+fn keep(
+    s: &Survey,
+    o: &WalkOptions,
+    spec: &WindowSpec,
+    cap: usize,
+    context: &mut ContextSamples,
+) -> Result<Vec<LabelledWindow>, RecordingError> {
+    let mut capped = CapPerClass::new(s.windows, cap);
+    for input in &s.inputs {
+        walk_labelled(
+            input,
+            o,
+            spec,
+            &mut |w| capped.offer(w),
+            &mut |label, position, pending| {
+                if let Some(p) = position {
+                    context.add(p, label, pending);
+                }
+            },
+        )?;
+    }
+    if capped.offered() != s.windows {
+        return Err(RecordingError::Invalid(
+            "the recordings changed while they were read for training".into(),
         ));
     }
-    Ok(())
+    Ok(capped.into_windows())
 }
 
 /// The class models of `windows`, and which classes can occur: every
@@ -173,17 +274,15 @@ pub fn train_on_recordings(
     let mut o = o.clone();
     o.recording.rate_hz = settings.train.recognizer.sample_rate_hz;
     let spec = WindowSpec::for_recognizer(&settings.train.recognizer);
-    let mut g = Gathered::default();
-    for input in inputs {
-        gather(input, &o, &spec, &mut g, warn)?;
-    }
-    let windows = builtin::cap_per_class(g.windows, Some(settings.windows_per_class));
-    let (mut model, present) = train_present(&windows, settings, seed, g.avoiding_can_occur)?;
+    let s = survey(inputs, &o, &spec, warn)?;
+    let mut context = ContextSamples::new(settings.context, s.scene.as_ref());
+    let windows = keep(&s, &o, &spec, settings.windows_per_class, &mut context)?;
+    let (mut model, present) = train_present(&windows, settings, seed, s.avoiding_can_occur)?;
     // Priors: the classes' shares of the labelled samples, one
     // pseudo-sample each; 0 for a class that cannot occur (never decided).
     let share = |c: usize| {
         if present[c] {
-            (g.label_counts[c] + 1) as f64
+            (s.label_counts[c] + 1) as f64
         } else {
             0.0
         }
@@ -191,19 +290,81 @@ pub fn train_on_recordings(
     let total: f64 = (0..NUM_CLASSES).map(share).sum();
     model.priors = (0..NUM_CLASSES).map(|c| share(c) / total).collect();
     model.assistance = settings.assistance;
-    model.context = deploy::context_settings(
-        settings.context,
-        &settings.train.recognizer,
-        g.scene.as_ref(),
-        g.samples.into_iter(),
-    )
-    .map_err(|e| RecordingError::Invalid(format!("context: {e}")))?;
+    model.context = context
+        .settings(&settings.train.recognizer)
+        .map_err(|e| RecordingError::Invalid(format!("context: {e}")))?;
     model.validate()?;
     Ok((
         model,
         TrainInfo {
             windows: windows.len(),
-            label_counts: g.label_counts,
+            label_counts: s.label_counts,
         },
     ))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use intent_sim::builtin::cap_per_class;
+    use proptest::prelude::*;
+
+    /// Components of sample `i`: distinct per sample, so a window taken
+    /// from the wrong place shows.
+    fn components(i: usize) -> Components {
+        Components {
+            parallel: i as f64,
+            orthogonal: -(i as f64) * 0.5,
+        }
+    }
+
+    /// The windows of one run of `labels`, cut whole and capped by
+    /// [`cap_per_class`].
+    fn cut_whole(labels: &[usize], spec: &WindowSpec, cap: usize) -> Vec<LabelledWindow> {
+        let (parallel, orthogonal): (Vec<f64>, Vec<f64>) = (0..labels.len())
+            .map(|i| (components(i).parallel, components(i).orthogonal))
+            .unzip();
+        let all = cut_windows(&parallel, &orthogonal, labels, spec).unwrap();
+        cap_per_class(
+            all.into_iter().filter(|w| !w.straddles).collect(),
+            Some(cap),
+        )
+    }
+
+    /// The same run through [`Run`] twice: counting, then keeping.
+    fn two_passes(labels: &[usize], spec: &WindowSpec, cap: usize) -> Vec<LabelledWindow> {
+        let feed = |out: &mut dyn FnMut(LabelledWindow)| {
+            let mut run = Run::default();
+            for (i, &label) in labels.iter().enumerate() {
+                run.push(components(i), label, spec, out).unwrap();
+            }
+            run.flush(spec, out).unwrap();
+        };
+        let mut counts = [0; NUM_CLASSES];
+        feed(&mut |w| counts[w.label] += 1);
+        let mut capped = CapPerClass::new(counts, cap);
+        feed(&mut |w| capped.offer(w));
+        assert_eq!(capped.offered(), counts);
+        capped.into_windows()
+    }
+
+    proptest! {
+        #![proptest_config(ProptestConfig::with_cases(48))]
+
+        /// Runs long enough to be cut in several chunks, with caps below,
+        /// at and above the classes' counts.
+        #[test]
+        fn two_passes_keep_what_cap_per_class_keeps(
+            stretches in prop::collection::vec((0..NUM_CLASSES, 1usize..3000), 1..10),
+            cap in 0usize..600,
+            frames in 1usize..5,
+        ) {
+            let labels: Vec<usize> = stretches
+                .iter()
+                .flat_map(|&(c, n)| std::iter::repeat_n(c, n))
+                .collect();
+            let spec = WindowSpec::paper(frames);
+            prop_assert_eq!(two_passes(&labels, &spec, cap), cut_whole(&labels, &spec, cap));
+        }
+    }
 }

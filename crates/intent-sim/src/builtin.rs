@@ -29,35 +29,110 @@ pub fn builtin_model() -> Result<IntentModel, ModelError> {
 }
 
 /// At most `cap` windows per class, spread evenly over each class's windows
-/// in order (deterministic); `None` keeps all.
+/// in order (deterministic, as [`EvenSpread`] picks them), class by class;
+/// `None` keeps all, in their order.
 pub fn cap_per_class(windows: Vec<LabelledWindow>, cap: Option<usize>) -> Vec<LabelledWindow> {
     let Some(cap) = cap else {
         return windows;
     };
-    let mut by_class: Vec<Vec<LabelledWindow>> = vec![Vec::new(); NUM_CLASSES];
+    let mut counts = [0; NUM_CLASSES];
+    for w in &windows {
+        if let Some(n) = counts.get_mut(w.label) {
+            *n += 1;
+        }
+    }
+    let mut capped = CapPerClass::new(counts, cap);
     for w in windows {
-        if let Some(list) = by_class.get_mut(w.label) {
-            list.push(w);
+        capped.offer(w);
+    }
+    capped.into_windows()
+}
+
+/// Which of a class's `n` windows [`cap_per_class`] keeps, decided one
+/// window at a time in their order: all when `n <= cap`, else those at the
+/// indices floor(j·n/cap), j < cap (strictly increasing since n > cap).
+///
+/// # Examples
+/// ```
+/// use intent_sim::builtin::EvenSpread;
+/// let mut s = EvenSpread::new(10, 4);
+/// let kept: Vec<usize> = (0..10).filter(|_| s.keep_next()).collect();
+/// assert_eq!(kept, [0, 2, 5, 7]);
+/// ```
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct EvenSpread {
+    n: usize,
+    cap: usize,
+    seen: usize,
+    kept: usize,
+}
+
+impl EvenSpread {
+    /// The choice among `n` windows with at most `cap` kept.
+    pub fn new(n: usize, cap: usize) -> Self {
+        Self {
+            n,
+            cap,
+            seen: 0,
+            kept: 0,
         }
     }
-    let mut out = Vec::new();
-    for list in by_class {
-        let n = list.len();
-        if n <= cap {
-            out.extend(list);
-            continue;
-        }
-        // Indices floor(j·n/cap), j < cap: strictly increasing since n > cap.
-        let keep: Vec<usize> = (0..cap).map(|j| j * n / cap).collect();
-        let mut next = keep.iter().peekable();
-        for (i, w) in list.into_iter().enumerate() {
-            if next.peek() == Some(&&i) {
-                next.next();
-                out.push(w);
-            }
+
+    /// Whether the next window is kept.
+    pub fn keep_next(&mut self) -> bool {
+        let i = self.seen;
+        self.seen += 1;
+        let keep =
+            self.n <= self.cap || (self.kept < self.cap && i == self.kept * self.n / self.cap);
+        self.kept += usize::from(keep);
+        keep
+    }
+
+    /// Windows told so far.
+    pub fn seen(&self) -> usize {
+        self.seen
+    }
+}
+
+/// [`cap_per_class`] over windows offered one at a time, with each class's
+/// number of windows known beforehand (from a first pass over the same
+/// windows): only the kept windows are held.
+#[derive(Clone, Debug)]
+pub struct CapPerClass {
+    spread: [EvenSpread; NUM_CLASSES],
+    kept: [Vec<LabelledWindow>; NUM_CLASSES],
+}
+
+impl CapPerClass {
+    /// At most `cap` of the `counts[c]` windows of each class c.
+    pub fn new(counts: [usize; NUM_CLASSES], cap: usize) -> Self {
+        Self {
+            spread: counts.map(|n| EvenSpread::new(n, cap)),
+            kept: Default::default(),
         }
     }
-    out
+
+    /// Keeps `w` if it is one [`cap_per_class`] picks; a label that is not
+    /// a class is dropped.
+    pub fn offer(&mut self, w: LabelledWindow) {
+        let (Some(spread), Some(kept)) = (self.spread.get_mut(w.label), self.kept.get_mut(w.label))
+        else {
+            return;
+        };
+        if spread.keep_next() {
+            kept.push(w);
+        }
+    }
+
+    /// Windows offered so far per class.
+    pub fn offered(&self) -> [usize; NUM_CLASSES] {
+        self.spread.map(|s| s.seen())
+    }
+
+    /// The kept windows, class by class, each class's in the order offered.
+    pub fn into_windows(self) -> Vec<LabelledWindow> {
+        self.kept.into_iter().flatten().collect()
+    }
 }
 
 /// Trains a model on labelled windows (the four intent classes).

@@ -136,43 +136,85 @@ impl LearnedContext {
     }
 
     /// Counts `samples` (end-effector position, m, ground-truth class, and
-    /// the pending goal's index if known) over `geometry` with the default cell size, cell count and shrinkage,
-    /// offsets scaled by `weight` (non-finite or negative: 1). Samples with a
-    /// class ≥ [`NUM_CLASSES`] or a non-finite position are skipped; without
-    /// any sample every offset is 0.
+    /// the pending goal's index if known) over `geometry` with the default
+    /// cell size, cell count and shrinkage, offsets scaled by `weight`
+    /// ([`ContextCounts`]).
     pub fn fit(
         samples: impl Iterator<Item = (Vec2, usize, Option<usize>)>,
         geometry: &AssistGeometry,
         weight: f64,
     ) -> Self {
-        let mut table = LearnedContext {
-            table: LearnedTable {
-                cell: Self::DEFAULT_CELL,
-                cells: Self::DEFAULT_CELLS,
-                shrinkage: Self::DEFAULT_SHRINKAGE,
-                weight: if weight.is_finite() && weight >= 0.0 {
-                    weight
-                } else {
-                    1.0
-                },
-                offsets: Vec::new(),
-            },
-            geometry: geometry.clone(),
-        };
-        let n_cells = table.table.cells * table.table.cells;
-        let mut counts = vec![[0.0f64; NUM_CLASSES]; n_cells];
-        let mut total = [0.0f64; NUM_CLASSES];
-        for (p, label, pending) in samples {
-            let (Some(cell), true) = (table.cell_of(p, pending), label < NUM_CLASSES) else {
-                continue;
-            };
-            counts[cell][label] += 1.0;
-            total[label] += 1.0;
+        let mut counts = ContextCounts::new(geometry);
+        for (position, label, pending) in samples {
+            counts.add(position, label, pending);
         }
+        counts.fit(weight)
+    }
+}
+
+/// The class counts per cell of labelled samples, added one at a time
+/// (memory independent of the number of samples), from which
+/// [`ContextCounts::fit`] makes the [`LearnedContext`] with the default
+/// cell size, cell count and shrinkage.
+#[derive(Clone, Debug, PartialEq)]
+pub struct ContextCounts {
+    /// The table's shape over the geometry, offsets empty until the fit.
+    context: LearnedContext,
+    counts: Vec<[f64; NUM_CLASSES]>,
+    total: [f64; NUM_CLASSES],
+}
+
+impl ContextCounts {
+    /// No samples yet, distances measured over `geometry`.
+    pub fn new(geometry: &AssistGeometry) -> Self {
+        let table = LearnedTable {
+            cell: LearnedContext::DEFAULT_CELL,
+            cells: LearnedContext::DEFAULT_CELLS,
+            shrinkage: LearnedContext::DEFAULT_SHRINKAGE,
+            weight: 1.0,
+            offsets: Vec::new(),
+        };
+        let n_cells = table.cells * table.cells;
+        Self {
+            context: LearnedContext {
+                table,
+                geometry: geometry.clone(),
+            },
+            counts: vec![[0.0; NUM_CLASSES]; n_cells],
+            total: [0.0; NUM_CLASSES],
+        }
+    }
+
+    /// Counts one sample: end-effector `position`, m, ground-truth class
+    /// `label`, and the `pending` goal's index if known. A class ≥
+    /// [`NUM_CLASSES`] or a non-finite position is skipped.
+    pub fn add(&mut self, position: Vec2, label: usize, pending: Option<usize>) {
+        let (Some(cell), true) = (self.context.cell_of(position, pending), label < NUM_CLASSES)
+        else {
+            return;
+        };
+        self.counts[cell][label] += 1.0;
+        self.total[label] += 1.0;
+    }
+
+    /// The learned context of the samples counted, offsets scaled by
+    /// `weight` (non-finite or negative: 1); without any sample every
+    /// offset is 0.
+    pub fn fit(self, weight: f64) -> LearnedContext {
+        let Self {
+            mut context,
+            counts,
+            total,
+        } = self;
+        context.table.weight = if weight.is_finite() && weight >= 0.0 {
+            weight
+        } else {
+            1.0
+        };
         let all: f64 = total.iter().sum();
-        let (shrinkage, weight) = (table.table.shrinkage, table.table.weight);
-        table.table.offsets = if all == 0.0 {
-            vec![[0.0; NUM_CLASSES]; n_cells]
+        let (shrinkage, weight) = (context.table.shrinkage, context.table.weight);
+        context.table.offsets = if all == 0.0 {
+            vec![[0.0; NUM_CLASSES]; counts.len()]
         } else {
             // Every class gets at least one pseudo-sample overall, so no
             // share (and no offset) is zero or −∞.
@@ -193,7 +235,7 @@ impl LearnedContext {
                 })
                 .collect()
         };
-        table
+        context
     }
 }
 

@@ -30,7 +30,7 @@ use rand_chacha::ChaCha8Rng;
 use serde::{Deserialize, Serialize};
 
 use crate::assisted::AssistGeometry;
-use crate::context::LearnedContext;
+use crate::context::ContextCounts;
 use crate::experiment::{ExperimentError, Progress};
 use crate::model::{train_occurring, ContextSettings, IntentModel, TrainSettings, TrainingWindow};
 use crate::operator::{CLASS_NAMES, NUM_CLASSES};
@@ -51,7 +51,7 @@ pub enum DeployedContext {
     /// avoiding only within the obstacle field ([`ContextPrior`]).
     FieldGate(ContextPrior),
     /// A distance-to-target × distance-to-obstacle class table counted from
-    /// the deployed model's training trials ([`LearnedContext`]).
+    /// the deployed model's training trials ([`crate::context::LearnedContext`]).
     Learned,
     /// Both: the learned table's offsets plus the field gate's.
     LearnedAndGate(ContextPrior),
@@ -273,13 +273,13 @@ pub fn train_deployed(
     let trials = || unassisted.trials.iter().chain(&assisted.trials);
     model.priors = occurring_priors(label_share(trials(), 1), &env.occurs);
     model.assistance = settings.assistance;
-    model.context = context_settings(
-        settings.context,
-        &train_settings.recognizer,
-        Some(&env.scene),
-        trials().flat_map(|t| t.context_samples()),
-    )
-    .map_err(ExperimentError::Config)?;
+    let mut context = ContextSamples::new(settings.context, Some(&env.scene));
+    for (position, label, pending) in trials().flat_map(|t| t.context_samples()) {
+        context.add(position, label, pending);
+    }
+    model.context = context
+        .settings(&train_settings.recognizer)
+        .map_err(ExperimentError::Config)?;
     let mut deployed = Deployed {
         model,
         unassisted,
@@ -320,35 +320,73 @@ fn occurring_priors(share: Vec<f64>, occurs: &[bool; NUM_CLASSES]) -> Vec<f64> {
         .collect()
 }
 
-/// The model file's context section for `context`: the gate's settings,
-/// and the learned table counted from `samples` (position m, true class,
-/// pending goal) in `scene` for a recogniser of `recognizer`'s framing.
-///
-/// # Errors
-/// A message when a learned table is asked for without a scene.
-pub fn context_settings(
-    context: DeployedContext,
-    recognizer: &RecognizerConfig,
-    scene: Option<&Scene>,
-    samples: impl Iterator<Item = (Vec2, usize, Option<usize>)>,
-) -> Result<ContextSettings, String> {
-    let (gate, learned) = match context {
-        DeployedContext::None => (None, false),
-        DeployedContext::FieldGate(p) => (Some(p), false),
-        DeployedContext::Learned => (None, true),
-        DeployedContext::LearnedAndGate(p) => (Some(p), true),
-    };
-    let learned = match (learned, scene) {
-        (false, _) => None,
-        (true, None) => {
-            return Err("a learned context table needs a scene and positions".into());
+/// The labelled samples the model file's context section is learned
+/// from, counted as they come ([`ContextCounts`]: memory independent of
+/// their number); [`ContextSamples::settings`] gives the section.
+#[derive(Clone, Debug, PartialEq)]
+pub struct ContextSamples {
+    gate: Option<ContextPrior>,
+    learned: Learning,
+}
+
+/// Whether and where a [`ContextSamples`] learns a table.
+#[derive(Clone, Debug, PartialEq)]
+enum Learning {
+    /// No learned table asked for.
+    No,
+    /// A table asked for without a scene: an error when the section is made.
+    WithoutScene,
+    /// Counting in the scene's geometry.
+    In(ContextCounts),
+}
+
+impl ContextSamples {
+    /// No samples yet, for the context section of `context`; a learned
+    /// table is counted in `scene`.
+    pub fn new(context: DeployedContext, scene: Option<&Scene>) -> Self {
+        let (gate, learned) = match context {
+            DeployedContext::None => (None, false),
+            DeployedContext::FieldGate(p) => (Some(p), false),
+            DeployedContext::Learned => (None, true),
+            DeployedContext::LearnedAndGate(p) => (Some(p), true),
+        };
+        let learned = match (learned, scene) {
+            (false, _) => Learning::No,
+            (true, None) => Learning::WithoutScene,
+            (true, Some(scene)) => Learning::In(ContextCounts::new(&AssistGeometry::of(scene))),
+        };
+        Self { gate, learned }
+    }
+
+    /// Counts one sample: `position`, m, true class `label`, `pending` goal.
+    pub fn add(&mut self, position: Vec2, label: usize, pending: Option<usize>) {
+        if let Learning::In(counts) = &mut self.learned {
+            counts.add(position, label, pending);
         }
-        (true, Some(scene)) => {
-            // Frames overlap by k/hop: weigh the context at the rate of
-            // independent evidence (crate::context module docs).
-            let weight = recognizer.framing.frame_len() as f64 / recognizer.framing.hop() as f64;
-            Some(LearnedContext::fit(samples, &AssistGeometry::of(scene), weight).table)
-        }
-    };
-    Ok(ContextSettings { gate, learned })
+    }
+
+    /// The context section: the gate's settings, and the learned table of
+    /// the samples counted, for a recogniser of `recognizer`'s framing.
+    ///
+    /// # Errors
+    /// A message when a learned table is asked for without a scene.
+    pub fn settings(self, recognizer: &RecognizerConfig) -> Result<ContextSettings, String> {
+        let learned = match self.learned {
+            Learning::No => None,
+            Learning::WithoutScene => {
+                return Err("a learned context table needs a scene and positions".into());
+            }
+            Learning::In(counts) => {
+                // Frames overlap by k/hop: weigh the context at the rate of
+                // independent evidence (crate::context module docs).
+                let weight =
+                    recognizer.framing.frame_len() as f64 / recognizer.framing.hop() as f64;
+                Some(counts.fit(weight).table)
+            }
+        };
+        Ok(ContextSettings {
+            gate: self.gate,
+            learned,
+        })
+    }
 }
