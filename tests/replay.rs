@@ -11,7 +11,7 @@ use intent::replay::{
 use intent::sim::builtin::{self, BUILTIN_MODEL_JSON};
 use intent::sim::deploy::{train_deployed, DeploySettings};
 use intent::sim::experiment::ExperimentConfig;
-use intent::sim::operator::Subject;
+use intent::sim::operator::{Subject, NUM_CLASSES};
 use intent::sim::record;
 use intent::sim::scene::Scene;
 use intent::sim::to_log;
@@ -499,6 +499,53 @@ fn cap_per_class_spreads_evenly() {
     assert_eq!(builtin::cap_per_class(all.clone(), None).len(), 11);
 }
 
+proptest::proptest! {
+    #![proptest_config(proptest::prelude::ProptestConfig::with_cases(128))]
+
+    /// `cap_per_class` keeps, class by class, the windows at indices
+    /// floor(j·n/cap) of each class's n (all when n ≤ cap), and drops a
+    /// label that is not a class; `CapPerClass` fed the same windows after
+    /// their counts keeps the same.
+    #[test]
+    fn cap_per_class_keeps_floor_j_n_over_cap(
+        labels in proptest::collection::vec(0..=NUM_CLASSES, 0..400),
+        cap in 0usize..60,
+    ) {
+        let all: Vec<_> = labels
+            .iter()
+            .enumerate()
+            .map(|(start, &label)| intent::sim::windows::LabelledWindow {
+                start,
+                label,
+                majority: 1.0,
+                straddles: false,
+                parallel: vec![],
+                orthogonal: vec![],
+            })
+            .collect();
+        let mut expected = Vec::new();
+        for c in 0..NUM_CLASSES {
+            let of_c: Vec<usize> = (0..labels.len()).filter(|&i| labels[i] == c).collect();
+            let n = of_c.len();
+            match n <= cap {
+                true => expected.extend(&of_c),
+                false => expected.extend((0..cap).map(|j| of_c[j * n / cap])),
+            }
+        }
+        let starts = |w: Vec<intent::sim::windows::LabelledWindow>| -> Vec<usize> {
+            w.iter().map(|w| w.start).collect()
+        };
+        proptest::prop_assert_eq!(starts(builtin::cap_per_class(all.clone(), Some(cap))), expected.clone());
+        let mut counts = [0; NUM_CLASSES];
+        for &l in labels.iter().filter(|&&l| l < NUM_CLASSES) {
+            counts[l] += 1;
+        }
+        let mut capped = builtin::CapPerClass::new(counts, cap);
+        all.into_iter().for_each(|w| capped.offer(w));
+        proptest::prop_assert_eq!(starts(capped.into_windows()), expected);
+    }
+}
+
 #[path = "pose_fixture.rs"]
 #[allow(dead_code)]
 pub(super) mod pose_fixture;
@@ -586,6 +633,64 @@ fn long_bags_are_replayed_and_evaluated_in_bounded_memory() {
             eval_peak < PEAK_LIMIT,
             "eval of {m} min: peak {eval_peak} bytes"
         );
+    }
+}
+
+/// `intent train` on a ROS 2 PoseStamped bag at 1 kHz of 5 min, 20 min,
+/// 1 h and 10 h (the lengths in minutes from `INTENT_RSS_MINUTES`), labelled
+/// 10 s per class in turn, in the small test scene (so the learned context
+/// table is counted too): the peak resident memory stays below 100 MB,
+/// whatever the length. Slow and disk-hungry, so not in the default suite:
+/// `cargo test --release --test tests -- --ignored long_bags --nocapture`.
+#[test]
+#[ignore]
+fn long_bags_are_trained_on_in_bounded_memory() {
+    /// The bound on the peak resident memory, bytes.
+    const PEAK_LIMIT: u64 = 100 * 1024 * 1024;
+    /// Length of each labelled interval, s.
+    const INTERVAL_S: u64 = 10;
+    let minutes: Vec<u64> = std::env::var("INTENT_RSS_MINUTES")
+        .unwrap_or_else(|_| "5,20,60,600".into())
+        .split(',')
+        .map(|m| m.trim().parse().expect("minutes"))
+        .collect();
+    let scene =
+        std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/data/scenes/small.json");
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    let p = |p: &std::path::Path| p.to_str().unwrap().to_string();
+    for m in minutes {
+        let (bag, labels, model) = (d.join("bag.mcap"), d.join("labels.csv"), d.join("m.json"));
+        pose_fixture::write_pose_bag(&bag, m * 60_000, 0.0);
+        let intervals: String = (0..m * 60 / INTERVAL_S)
+            .map(|k| {
+                let class = intent::sim::operator::CLASS_NAMES[k as usize % 4];
+                format!("{},{},{class}\n", k * INTERVAL_S, (k + 1) * INTERVAL_S)
+            })
+            .collect();
+        std::fs::write(&labels, intervals).unwrap();
+        let started = std::time::Instant::now();
+        let (code, stderr, peak) = peak_rss_of_intent(&[
+            "train",
+            &p(&bag),
+            "--labels",
+            &p(&labels),
+            "--scene",
+            &p(&scene),
+            "--out",
+            &p(&model),
+        ]);
+        let train_s = started.elapsed().as_secs_f64();
+        assert_eq!(code, Some(0), "{stderr}");
+        let trained = intent::sim::model::IntentModel::load(&model).unwrap();
+        assert!(trained.context.learned.is_some());
+        println!(
+            "{m} min at 1 kHz ({} MB bag): train {train_s:.1} s, peak RSS {:.1} MB",
+            std::fs::metadata(&bag).unwrap().len() / 1_000_000,
+            peak as f64 / 1048576.0
+        );
+        std::fs::remove_file(&bag).unwrap();
+        assert!(peak < PEAK_LIMIT, "train on {m} min: peak {peak} bytes");
     }
 }
 
