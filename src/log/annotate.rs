@@ -20,6 +20,13 @@ use tempfile::NamedTempFile;
 use super::read::{read_log, ChannelInfo, LogVisitor, MessageRef, ReadReport, SchemaInfo};
 use super::LogError;
 
+/// Uncompressed chunk size of an annotated copy, bytes. The copy goes to a
+/// temporary file renamed at the end, so small chunks (the trial logs'
+/// [`record::CHUNK_SIZE`], which bound what a crash loses) buy nothing here;
+/// the MCAP writer keeps one chunk index entry per chunk until the file is
+/// closed, and 1 MiB chunks keep that 16 times smaller than 64 KiB ones.
+pub const ANNOTATED_CHUNK_SIZE: u64 = 1024 * 1024;
+
 type Inner = mcap::Writer<BufWriter<NamedTempFile>>;
 
 /// Writes an annotated copy of an MCAP log; see the module docs.
@@ -271,7 +278,9 @@ impl AnnotatedWriter {
             use std::os::unix::fs::PermissionsExt;
             fs::set_permissions(tmp.path(), fs::Permissions::from_mode(0o644)).map_err(io_out)?;
         }
-        let options = record::write_options().profile(profile);
+        let options = record::write_options()
+            .profile(profile)
+            .chunk_size(Some(ANNOTATED_CHUNK_SIZE));
         options
             .create(BufWriter::new(tmp))
             .map_err(|e| LogError::Write {
