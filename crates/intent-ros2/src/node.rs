@@ -270,7 +270,7 @@ pub struct Topics {
 }
 
 impl Topics {
-    /// Checks the four topic names as ROS 2 names, so that a bad name is
+    /// Checks every topic name as a ROS 2 name, so that a bad name is
     /// refused before anything is created on the network.
     ///
     /// # Errors
