@@ -10,6 +10,7 @@ use std::path::{Path, PathBuf};
 use std::sync::Once;
 
 use intent_core::Vec2;
+use plotters::coord::types::RangedCoordf64;
 use plotters::coord::Shift;
 use plotters::prelude::*;
 use plotters::style::FontStyle;
@@ -118,6 +119,20 @@ pub struct VelocityFigure {
     pub decisions: Option<Vec<Option<usize>>>,
 }
 
+/// Adds the legend entry `name`, drawn as a swatch of `style`, with no data.
+fn legend_swatch<DB: DrawingBackend>(
+    chart: &mut ChartContext<'_, DB, Cartesian2d<RangedCoordf64, RangedCoordf64>>,
+    name: &str,
+    style: ShapeStyle,
+) -> Result<(), String> {
+    chart
+        .draw_series(std::iter::empty::<Rectangle<(f64, f64)>>())
+        .map_err(s)?
+        .label(name)
+        .legend(move |(x, y)| Rectangle::new([(x, y - 5), (x + 20, y + 5)], style));
+    Ok(())
+}
+
 /// Contiguous runs of one class: (start time, end time, class).
 fn runs(t: &[f64], classes: &[Option<usize>]) -> Vec<(f64, f64, usize)> {
     let mut out = Vec::new();
@@ -204,14 +219,7 @@ impl Figure for VelocityFigure {
             .iter()
             .chain(any_unknown.then_some(&crate::unknown::UNKNOWN_NAME));
         for (c, name) in legend.enumerate() {
-            let color = decision_color(c);
-            chart
-                .draw_series(std::iter::empty::<Rectangle<(f64, f64)>>())
-                .map_err(s)?
-                .label(*name)
-                .legend(move |(x, y)| {
-                    Rectangle::new([(x, y - 5), (x + 20, y + 5)], color.filled())
-                });
+            legend_swatch(&mut chart, name, decision_color(c).filled())?;
         }
         chart
             .configure_series_labels()
@@ -329,11 +337,11 @@ impl Figure for TrajectoryFigure {
                 ))
                 .map_err(s)?;
         }
-        chart
-            .draw_series(std::iter::empty::<Rectangle<(f64, f64)>>())
-            .map_err(s)?
-            .label("obstacle (dashed: field radius)")
-            .legend(|(x, y)| Rectangle::new([(x, y - 5), (x + 20, y + 5)], RED.mix(0.35).filled()));
+        legend_swatch(
+            &mut chart,
+            "obstacle (dashed: field radius)",
+            RED.mix(0.35).filled(),
+        )?;
         chart
             .draw_series(LineSeries::new(
                 self.positions.iter().map(|p| (p.x * 1e3, p.y * 1e3)),
@@ -663,14 +671,11 @@ impl Figure for TimelineFigure {
                 }))
                 .map_err(s)?;
         }
-        let unknown_color = DECISION_COLORS[NUM_CLASSES];
-        chart
-            .draw_series(std::iter::empty::<Rectangle<(f64, f64)>>())
-            .map_err(s)?
-            .label("decision unknown")
-            .legend(move |(x, y)| {
-                Rectangle::new([(x, y - 5), (x + 20, y + 5)], unknown_color.filled())
-            });
+        legend_swatch(
+            &mut chart,
+            "decision unknown",
+            DECISION_COLORS[NUM_CLASSES].filled(),
+        )?;
         chart
             .configure_series_labels()
             .label_font((FONT, 13))
