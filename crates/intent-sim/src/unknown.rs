@@ -70,13 +70,7 @@ pub fn calibrate(
             "unknown: false-rejection rate {false_rejection} is not in [0, 1)"
         )));
     }
-    if classes.len() != windows.len() {
-        return Err(ModelError::Invalid(format!(
-            "unknown: {} calibration windows but {} classes",
-            windows.len(),
-            classes.len()
-        )));
-    }
+    check_classes(windows, classes)?;
     let values: Vec<(f64, usize)> = statistics(model, statistic, windows)?
         .into_iter()
         .zip(classes.iter().copied())
@@ -89,6 +83,19 @@ pub fn calibrate(
         statistic,
         threshold,
     })
+}
+
+/// One class per window, or [`ModelError::Invalid`].
+fn check_classes(windows: &[(&[f64], &[f64])], classes: &[usize]) -> Result<(), ModelError> {
+    if classes.len() == windows.len() {
+        Ok(())
+    } else {
+        Err(ModelError::Invalid(format!(
+            "unknown: {} windows but {} classes",
+            windows.len(),
+            classes.len()
+        )))
+    }
 }
 
 /// The threshold that rejects (strictly below it) the largest share of
@@ -132,13 +139,7 @@ pub fn balanced_rejection_rate(
     windows: &[(&[f64], &[f64])],
     classes: &[usize],
 ) -> Result<f64, ModelError> {
-    if classes.len() != windows.len() {
-        return Err(ModelError::Invalid(format!(
-            "unknown: {} windows but {} classes",
-            windows.len(),
-            classes.len()
-        )));
-    }
+    check_classes(windows, classes)?;
     let values = statistics(model, rule.statistic, windows)?;
     let mut per_class = std::collections::BTreeMap::<usize, (usize, usize)>::new();
     for (v, &c) in values.iter().zip(classes) {
