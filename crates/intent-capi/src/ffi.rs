@@ -606,19 +606,24 @@ pub unsafe extern "C" fn intent_servo_step(
     if unsafe { (*state).poisoned } {
         return INTENT_ERR_PANIC;
     }
+    // The force is written inside the closure, so that only the status
+    // comes back through the unwind boundary: returned whole, the step's
+    // output went through memory and its reload stalled every step.
     let result = catch_unwind(AssertUnwindSafe(|| {
         // SAFETY: as above; this is the only reference to the state while
         // the step runs.
         let state = unsafe { &mut *state };
-        state.servo.step(state.model.views(), &sample)
+        match state.servo.step(state.model.views(), &sample) {
+            Ok(step) => {
+                // SAFETY: as for the zero force above.
+                unsafe { out.write(step.force) };
+                step.status
+            }
+            Err(status) => status,
+        }
     }));
     match result {
-        Ok(Ok(step)) => {
-            // SAFETY: as for the zero force above.
-            unsafe { out.write(step.force) };
-            step.status
-        }
-        Ok(Err(status)) => status,
+        Ok(status) => status,
         Err(_) => {
             // SAFETY: a live `State`; the closure's reference ended with
             // the unwind.

@@ -414,7 +414,9 @@ impl TaskProgress {
     }
 
     /// Updates with the end-effector centre `p` (m) at time `t` (s, in
-    /// order); once every goal is acquired nothing changes.
+    /// order); once every goal is acquired nothing changes. Inline: it runs
+    /// on every servo step, and its small result should stay in registers.
+    #[inline]
     pub fn update(&mut self, t: f64, p: Vec2) -> TaskStep {
         let mut step = TaskStep::default();
         let Some(goal) = self.goals.get(self.acquired) else {

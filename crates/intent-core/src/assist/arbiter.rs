@@ -37,7 +37,9 @@ pub fn saturate<V: Vector>(force: V, limit: f64) -> (V, bool) {
 
 /// [`saturate`] for a valid `limit`; `None` when the norm of `force` is not
 /// finite. The common case (inside the limit) costs one dot product.
-#[inline]
+/// Always inlined: called out of line, its (vector, flag) result goes back
+/// through memory, and the reload stalled the servo step (a tenth of it).
+#[inline(always)]
 fn saturate_finite<V: Vector>(force: V, limit: f64) -> Option<(V, bool)> {
     let cap = limit * SATURATION_SHRINK;
     let cap2 = cap * cap;

@@ -37,6 +37,7 @@ use crate::Error;
 /// assert!((f.x + 0.16).abs() < 1e-12 && f.y == 0.0);
 /// # Ok::<(), intent_core::Error>(())
 /// ```
+#[inline]
 pub fn attractive_field<V: Vector>(
     p: V,
     centre: V,
@@ -195,16 +196,17 @@ impl<V: Vector> Law<V> for TargetField {
     }
 }
 
-/// A field law (position, centre, radius m, stiffness N/m, core radius m) → force N.
-type FieldLaw<V> = fn(V, V, f64, f64, f64) -> Result<V, Error>;
-
 /// The field `law` (attractive or repulsive) of the sphere nearest to
-/// `position`, with its index; `None` without spheres.
+/// `position`, with its index; `None` without spheres. `law` takes the
+/// position, centre, radius m, stiffness N/m and core radius m and returns
+/// the force, N; it is a type parameter (not a function pointer) so that it
+/// inlines into the servo step.
+#[inline]
 fn nearest_field<V: Vector>(
     params: &FieldParams,
     position: V,
     spheres: &[Sphere<V>],
-    law: FieldLaw<V>,
+    law: impl Fn(V, V, f64, f64, f64) -> Result<V, Error>,
 ) -> Result<Option<(usize, V)>, Error> {
     params.validate()?;
     let Some(index) = nearest_sphere(position, spheres) else {
