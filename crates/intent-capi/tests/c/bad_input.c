@@ -4,10 +4,13 @@
  * sample leaves the system as it was. Prints "N passed, M failed" and
  * exits nonzero on any failure (the capi test runs it).
  *
- * capi-3 (misaligned storage) is tested from Rust: forming a misaligned
- * IntentSystem pointer is itself undefined behaviour in C.
+ * capi-3's misaligned pointers are made from an address by memcpy
+ * (misaligned_at), not by a pointer cast: a cast to a misaligned
+ * IntentSystem * is itself undefined behaviour in C, while the library
+ * must still refuse whatever pointer bits a caller's bug hands it.
  */
 #include <math.h>
+#include <stdint.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -27,6 +30,14 @@ static int passed, failed;
             fputc('\n', stderr);                                                                   \
         }                                                                                          \
     } while (0)
+
+/* The pointer whose address is `offset` bytes past `base`, as a pointer
+ * to an object of any type (*out); formed from the integer address so
+ * that no misaligned pointer conversion happens in this file. */
+static void misaligned_at(const void *base, size_t offset, void *out, size_t out_size) {
+    uintptr_t address = (uintptr_t)base + offset;
+    memcpy(out, &address, out_size);
+}
 
 /* The force every error writes. */
 static int is_zero_force(const IntentForce *f) {
@@ -188,6 +199,51 @@ int main(void) {
     for (i = 0; i < sizeof other && ((unsigned char *)&other)[i] == 0xab; i++) {
     }
     CHECK("capi-2", i == sizeof other, "the storage was written at byte %zu", i);
+
+    /* capi-3: storage, handle, sample and output off their alignment. */
+    {
+        static _Alignas(8) unsigned char raw[sizeof(IntentSystem) + 8];
+        static _Alignas(8) unsigned char raw_sample[sizeof(IntentSample) + 8];
+        static _Alignas(8) unsigned char raw_out[sizeof(IntentForce) + 8];
+        IntentSystem *bad_storage;
+        IntentSample *bad_sample;
+        IntentForce *bad_out;
+        misaligned_at(raw, 1, &bad_storage, sizeof bad_storage);
+        misaligned_at(raw_sample, 4, &bad_sample, sizeof bad_sample);
+        misaligned_at(raw_out, 1, &bad_out, sizeof bad_out);
+        memset(raw, 0xab, sizeof raw);
+        CHECK("capi-3",
+              intent_system_init(bad_storage, sizeof raw - 1, model, scene) ==
+                  INTENT_ERR_STORAGE_ALIGN,
+              "init(misaligned storage)");
+        for (i = 0; i < sizeof raw && raw[i] == 0xab; i++) {
+        }
+        CHECK("capi-3", i == sizeof raw, "the misaligned storage was written at byte %zu", i);
+        poison(&out);
+        CHECK("capi-3",
+              intent_servo_step(bad_storage, &s, &out) == INTENT_ERR_STORAGE_ALIGN &&
+                  is_zero_force(&out),
+              "step(misaligned handle)");
+        CHECK("capi-3", intent_decision(bad_storage, &d) == INTENT_ERR_STORAGE_ALIGN,
+              "decision(misaligned handle)");
+        CHECK("capi-3", intent_reset(bad_storage) == INTENT_ERR_STORAGE_ALIGN,
+              "reset(misaligned handle)");
+        CHECK("capi-3", intent_system_free(bad_storage) == INTENT_ERR_STORAGE_ALIGN,
+              "free(misaligned handle)");
+        memcpy(raw_sample + 4, &s, sizeof s);
+        poison(&out);
+        CHECK("capi-3",
+              intent_servo_step(&sys, bad_sample, &out) == INTENT_ERR_STORAGE_ALIGN &&
+                  is_zero_force(&out),
+              "step(misaligned sample)");
+        memset(raw_out, 0xab, sizeof raw_out);
+        CHECK("capi-3", intent_servo_step(&sys, &s, bad_out) == INTENT_ERR_STORAGE_ALIGN,
+              "step(misaligned output)");
+        for (i = 0; i < sizeof raw_out && raw_out[i] == 0xab; i++) {
+        }
+        CHECK("capi-3", i == sizeof raw_out, "the misaligned output was written at byte %zu", i);
+        CHECK("capi-3", intent_decision(&sys, &d) == INTENT_OK, "the system is still live");
+    }
 
     /* capi-4: handles that hold no live system. */
     memset(&other, 0, sizeof other);

@@ -1,6 +1,6 @@
-//! Bad input through the ABI from Rust, where C cannot express it
-//! (capi-3: a misaligned pointer is undefined behaviour in C before any
-//! call), and the small entry points (sizes, texts, messages).
+//! Bad input through the ABI from Rust (capi-3's misaligned pointers at
+//! every offset, which C can form only through an integer address), and
+//! the small entry points (sizes, texts, messages).
 // Calling the C ABI from Rust is unsafe by nature; each call's SAFETY
 // comment says why it meets the contract.
 #![allow(unsafe_code)]
