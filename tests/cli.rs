@@ -1534,8 +1534,9 @@ fn read_json(path: &Path) -> serde_json::Value {
 }
 
 /// `intent train --sim --unknown-rate R` stores a calibrated `unknown` rule
-/// in the model file; a rate outside [0, 1) and
-/// the flag without --sim are refused, and nothing is written.
+/// in the model file; a rate outside [0, 1) is refused, and nothing is
+/// written. On recordings see
+/// `train_unknown_rate_on_recordings_holds_out_the_windows_beyond_the_cap`.
 #[test]
 fn train_unknown_rate_stores_a_calibrated_rule() {
     let dir = tempfile::tempdir().unwrap();
@@ -1559,16 +1560,6 @@ fn train_unknown_rate_stores_a_calibrated_rule() {
     let o = with(&["--unknown-rate", "1.5"]);
     assert_eq!(code(&o), 1, "{}", stderr(&o));
     assert!(stderr(&o).contains("--unknown-rate"), "{}", stderr(&o));
-    assert!(!out.exists());
-    let o = intent(&[
-        "train",
-        "x.mcap",
-        "--unknown-rate",
-        "0.02",
-        "--out",
-        out.to_str().unwrap(),
-    ]);
-    assert_ne!(code(&o), 0);
     assert!(!out.exists());
     // A statistic without a rate is a usage error.
     let o = with(&["--unknown-statistic", "posterior-margin"]);
@@ -1597,6 +1588,51 @@ fn train_unknown_rate_stores_a_calibrated_rule() {
         rule.statistic,
         intent::sim::deploy::DEFAULT_UNKNOWN.statistic
     );
+}
+
+/// `intent train LOGS --unknown-rate R` calibrates the rule on the windows
+/// beyond --windows-per-class and says so; with a cap that leaves no
+/// window beyond it, it is refused naming the flag, and nothing is written.
+#[test]
+fn train_unknown_rate_on_recordings_holds_out_the_windows_beyond_the_cap() {
+    let dir = tempfile::tempdir().unwrap();
+    let trial = dir.path().join("t.mcap");
+    let o = intent(&["sim", "--assist", "off", "--out", trial.to_str().unwrap()]);
+    assert_eq!(code(&o), 0, "{}", stderr(&o));
+    let out = dir.path().join("m.json");
+    let train = |cap: &str| {
+        intent(&[
+            "train",
+            trial.to_str().unwrap(),
+            "--windows-per-class",
+            cap,
+            "--unknown-rate",
+            "0.1",
+            "--out",
+            out.to_str().unwrap(),
+        ])
+    };
+    let o = train("1000000");
+    assert_eq!(code(&o), 1, "{}", stderr(&o));
+    assert!(stderr(&o).contains("--windows-per-class"), "{}", stderr(&o));
+    assert!(!out.exists());
+    // One trial's stopping has about a dozen windows: a cap of 8 leaves
+    // some of every class.
+    let o = train("8");
+    assert_eq!(code(&o), 0, "{}", stderr(&o));
+    assert!(
+        stdout(&o).contains("held out to calibrate the unknown rule")
+            && stdout(&o).contains("unknown: a window whose PosteriorCertainty is below"),
+        "{}",
+        stdout(&o)
+    );
+    let model = intent::sim::model::IntentModel::load(&out).unwrap();
+    let rule = model.recognizer.unknown.expect("a rule in the model file");
+    assert_eq!(
+        rule.statistic,
+        intent::sim::deploy::DEFAULT_UNKNOWN.statistic
+    );
+    assert!(rule.threshold.is_finite());
 }
 
 /// The built-in model file with `rule` as its unknown rule (JSON as in the

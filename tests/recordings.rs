@@ -874,3 +874,103 @@ fn three_d_ros2_poses_score_against_the_3d_heading() {
     assert_eq!(replay.status.code(), Some(1));
     assert!(String::from_utf8_lossy(&replay.stderr).contains("--dims 3 is for train and eval"));
 }
+
+/// `intent train` on recordings with an `unknown` calibration: the windows
+/// beyond the cap are held out and the rule is calibrated on them; the
+/// class models are the same as without the calibration, and the rule
+/// rejects about its target share of fresh known windows (trials of other
+/// tuning seeds, scored as the experiment scores them).
+#[test]
+fn recordings_training_calibrates_the_unknown_rule_on_held_out_windows() {
+    use intent::recordings::train::train_on_recordings;
+    use intent::sim::deploy::{DeploySettings, UnknownCalibration};
+    use intent::sim::windows::{cut_windows, WindowSpec};
+
+    let trials = trials();
+    let dir = tempfile::tempdir().unwrap();
+    let inputs: Vec<Input> = write_logs(dir.path(), &trials)
+        .into_iter()
+        .map(|path| Input {
+            path,
+            labels: LabelSource::Log,
+            scene: None,
+        })
+        .collect();
+    let rate = 0.1;
+    let mut settings = DeploySettings {
+        windows_per_class: 60,
+        ..DeploySettings::default()
+    };
+    let train = |s: &DeploySettings| {
+        train_on_recordings(&inputs, s, &WalkOptions::default(), 0, &mut |_| {}).unwrap()
+    };
+    let (plain, plain_info) = train(&settings);
+    assert_eq!(plain_info.held_out, [0; NUM_CLASSES]);
+    settings.unknown = Some(UnknownCalibration {
+        statistic: intent::core::recognizer::UnknownStatistic::BestLogLikelihoodPerFrame,
+        false_rejection: rate,
+    });
+    let (model, info) = train(&settings);
+    let rule = model.recognizer.unknown.expect("a calibrated rule");
+    assert!(rule.threshold.is_finite());
+    let mut without_rule = model.clone();
+    without_rule.recognizer.unknown = None;
+    assert_eq!(without_rule, plain, "the calibration changed the training");
+    assert_eq!(info.windows, plain_info.windows);
+    // At most the cap again per class; the classes with more windows than
+    // the cap have some held out.
+    assert!(
+        info.held_out.iter().all(|&n| n <= 60),
+        "{:?}",
+        info.held_out
+    );
+    assert!(
+        info.held_out.iter().sum::<usize>() > 100,
+        "{:?}",
+        info.held_out
+    );
+
+    // Fresh known windows: tuning seeds the training did not see.
+    let scene = Scene::paper_default();
+    let subjects = Subject::paper_subjects();
+    let spec = WindowSpec::for_recognizer(&model.recognizer);
+    let fresh: Vec<PoolTrial> = (7..11u64)
+        .map(|seed| {
+            let s = seed as usize % subjects.len();
+            let r = run_trial(
+                &scene,
+                &subjects[s],
+                &mut NoAssistance,
+                &TrialConfig::default(),
+                seed,
+            )
+            .unwrap();
+            PoolTrial::of(s, &r)
+        })
+        .collect();
+    let mut windows = Vec::new();
+    let mut classes = Vec::new();
+    for t in &fresh {
+        for w in cut_windows(&t.parallel, &t.orthogonal, &t.labels, &spec).unwrap() {
+            if !w.straddles {
+                classes.push(w.label);
+                windows.push(w);
+            }
+        }
+    }
+    let views: Vec<(&[f64], &[f64])> = windows
+        .iter()
+        .map(|w| (w.parallel.as_slice(), w.orthogonal.as_slice()))
+        .collect();
+    let frr =
+        intent::sim::unknown::balanced_rejection_rate(&model, &rule, &views, &classes).unwrap();
+    println!(
+        "held out {:?}; fresh windows {}; false rejection {frr:.3} (target {rate})",
+        info.held_out,
+        views.len()
+    );
+    assert!(
+        (0.02..0.3).contains(&frr),
+        "false rejection {frr} against {rate}"
+    );
+}

@@ -541,7 +541,9 @@ proptest::proptest! {
             counts[l] += 1;
         }
         let mut capped = builtin::CapPerClass::new(counts, cap);
-        all.into_iter().for_each(|w| capped.offer(w));
+        all.into_iter().for_each(|w| {
+            let _ = capped.offer(w);
+        });
         proptest::prop_assert_eq!(starts(capped.into_windows()), expected);
     }
 }

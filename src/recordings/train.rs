@@ -8,16 +8,22 @@
 //! context table; priors are the classes' shares of the labelled samples (one
 //! pseudo-sample each); the scene context is learned from the samples'
 //! positions when the settings ask for it; the assistance is the
-//! settings'.
+//! settings'. With the settings' `unknown` calibration, the windows beyond
+//! the cap are held out (at most the cap per class again, spread evenly
+//! over them) and the rule's threshold is calibrated on them, each class
+//! weighted equally, as the simulated training calibrates on its windows
+//! beyond the training set ([`intent_sim::unknown::calibrate`]).
 
 use intent_core::decompose::{decompose_planar, Components};
+use intent_core::recognizer::UnknownRule;
 use intent_core::Vec2;
 use intent_sim::builtin::CapPerClass;
-use intent_sim::deploy::{ContextSamples, DeploySettings};
+use intent_sim::deploy::{ContextSamples, DeploySettings, UnknownCalibration};
 use intent_sim::model::IntentModel;
 use intent_sim::model::{train_occurring, TrainingWindow};
 use intent_sim::operator::{AVOIDING, CLASS_NAMES, NUM_CLASSES};
 use intent_sim::scene::Scene;
+use intent_sim::unknown::calibrate;
 use intent_sim::windows::{cut_windows, LabelledWindow, WindowSpec};
 
 use super::score::scene_of;
@@ -30,6 +36,9 @@ pub struct TrainInfo {
     pub windows: usize,
     /// Labelled samples per class.
     pub label_counts: [usize; NUM_CLASSES],
+    /// Windows per class held out from training for the `unknown` rule's
+    /// calibration (all zero without one).
+    pub held_out: [usize; NUM_CLASSES],
 }
 
 /// What the first pass over the recordings finds.
@@ -196,22 +205,69 @@ fn survey(
     Ok(s)
 }
 
-/// The second pass: the windows [`intent_sim::builtin::cap_per_class`] keeps of the
-/// ones `s` counted, and the samples counted into `context`.
+/// The windows of the second pass: those to train on, and those held out.
+struct Kept {
+    /// What [`intent_sim::builtin::cap_per_class`] keeps, class by class.
+    training: Vec<LabelledWindow>,
+    /// Of the windows beyond the cap, at most `held_out_cap` per class
+    /// spread evenly over them (the same rule), class by class.
+    held_out: Vec<LabelledWindow>,
+}
+
+/// The choice of [`Kept`] among windows offered one at a time, with each
+/// class's number of windows known beforehand.
+struct Split {
+    training: CapPerClass,
+    held_out: CapPerClass,
+}
+
+impl Split {
+    /// At most `cap` of each class's `counts[c]` windows to train on, and
+    /// at most `held_out_cap` of the rest held out.
+    fn new(counts: [usize; NUM_CLASSES], cap: usize, held_out_cap: usize) -> Self {
+        Self {
+            training: CapPerClass::new(counts, cap),
+            held_out: CapPerClass::new(counts.map(|n| n.saturating_sub(cap)), held_out_cap),
+        }
+    }
+
+    fn offer(&mut self, w: LabelledWindow) {
+        if let Some(beyond) = self.training.offer(w) {
+            // Beyond the held-out cap as well: not wanted.
+            let _ = self.held_out.offer(beyond);
+        }
+    }
+
+    /// Windows offered so far per class.
+    fn offered(&self) -> [usize; NUM_CLASSES] {
+        self.training.offered()
+    }
+
+    fn into_kept(self) -> Kept {
+        Kept {
+            training: self.training.into_windows(),
+            held_out: self.held_out.into_windows(),
+        }
+    }
+}
+
+/// The second pass: the windows [`intent_sim::builtin::cap_per_class`]
+/// keeps of the ones `s` counted, the held-out windows ([`Kept`]; none for
+/// a `held_out_cap` of 0), and the samples counted into `context`.
 fn keep(
     s: &Survey,
     o: &WalkOptions,
     spec: &WindowSpec,
-    cap: usize,
+    (cap, held_out_cap): (usize, usize),
     context: &mut ContextSamples,
-) -> Result<Vec<LabelledWindow>, RecordingError> {
-    let mut capped = CapPerClass::new(s.windows, cap);
+) -> Result<Kept, RecordingError> {
+    let mut split = Split::new(s.windows, cap, held_out_cap);
     for input in &s.inputs {
         walk_labelled(
             input,
             o,
             spec,
-            &mut |w| capped.offer(w),
+            &mut |w| split.offer(w),
             &mut |label, position, pending| {
                 if let Some(p) = position {
                     context.add(p, label, pending);
@@ -219,12 +275,40 @@ fn keep(
             },
         )?;
     }
-    if capped.offered() != s.windows {
+    if split.offered() != s.windows {
         return Err(RecordingError::Invalid(
             "the recordings changed while they were read for training".into(),
         ));
     }
-    Ok(capped.into_windows())
+    Ok(split.into_kept())
+}
+
+/// The `unknown` rule of `calibration` for `model`, calibrated on
+/// `held_out` (module docs).
+fn calibrated_rule(
+    model: &IntentModel,
+    calibration: UnknownCalibration,
+    held_out: &[LabelledWindow],
+) -> Result<UnknownRule, RecordingError> {
+    if held_out.is_empty() {
+        return Err(RecordingError::Invalid(
+            "unknown: no window is left beyond --windows-per-class to calibrate the rule on; \
+             lower --windows-per-class below the smallest class's windows, or record more"
+                .into(),
+        ));
+    }
+    let views: Vec<(&[f64], &[f64])> = held_out
+        .iter()
+        .map(|w| (w.parallel.as_slice(), w.orthogonal.as_slice()))
+        .collect();
+    let classes: Vec<usize> = held_out.iter().map(|w| w.label).collect();
+    Ok(calibrate(
+        model,
+        calibration.statistic,
+        &views,
+        &classes,
+        calibration.false_rejection,
+    )?)
 }
 
 /// The class models of `windows`, and which classes can occur: every
@@ -276,7 +360,10 @@ pub fn train_on_recordings(
     let spec = WindowSpec::for_recognizer(&settings.train.recognizer);
     let s = survey(inputs, &o, &spec, warn)?;
     let mut context = ContextSamples::new(settings.context, s.scene.as_ref());
-    let windows = keep(&s, &o, &spec, settings.windows_per_class, &mut context)?;
+    let cap = settings.windows_per_class;
+    let held_out_cap = if settings.unknown.is_some() { cap } else { 0 };
+    let kept = keep(&s, &o, &spec, (cap, held_out_cap), &mut context)?;
+    let windows = kept.training;
     let (mut model, present) = train_present(&windows, settings, seed, s.avoiding_can_occur)?;
     // Priors: the classes' shares of the labelled samples, one
     // pseudo-sample each; 0 for a class that cannot occur (never decided).
@@ -293,12 +380,28 @@ pub fn train_on_recordings(
     model.context = context
         .settings(&settings.train.recognizer)
         .map_err(|e| RecordingError::Invalid(format!("context: {e}")))?;
+    let mut held_out = [0; NUM_CLASSES];
+    for w in &kept.held_out {
+        held_out[w.label] += 1;
+    }
+    if let Some(calibration) = settings.unknown {
+        model.recognizer.unknown = Some(calibrated_rule(&model, calibration, &kept.held_out)?);
+        for (c, name) in CLASS_NAMES.iter().enumerate() {
+            if held_out[c] == 0 && s.windows[c] > 0 {
+                warn(format!(
+                    "unknown: no {name} window is left beyond --windows-per-class ({cap}): \
+                     the rule is calibrated without {name}"
+                ));
+            }
+        }
+    }
     model.validate()?;
     Ok((
         model,
         TrainInfo {
             windows: windows.len(),
             label_counts: s.label_counts,
+            held_out,
         },
     ))
 }
@@ -331,8 +434,38 @@ mod tests {
         )
     }
 
-    /// The same run through [`Run`] twice: counting, then keeping.
-    fn two_passes(labels: &[usize], spec: &WindowSpec, cap: usize) -> Vec<LabelledWindow> {
+    /// The windows of one run of `labels`, cut whole: those the cap keeps,
+    /// and of the rest what `cap_per_class` keeps at `held_out_cap`.
+    fn cut_whole_split(
+        labels: &[usize],
+        spec: &WindowSpec,
+        cap: usize,
+        held_out_cap: usize,
+    ) -> (Vec<LabelledWindow>, Vec<LabelledWindow>) {
+        let (parallel, orthogonal): (Vec<f64>, Vec<f64>) = (0..labels.len())
+            .map(|i| (components(i).parallel, components(i).orthogonal))
+            .unzip();
+        let all: Vec<LabelledWindow> = cut_windows(&parallel, &orthogonal, labels, spec)
+            .unwrap()
+            .into_iter()
+            .filter(|w| !w.straddles)
+            .collect();
+        let training = cap_per_class(all.clone(), Some(cap));
+        let rest: Vec<LabelledWindow> = all
+            .into_iter()
+            .filter(|w| !training.iter().any(|t| t.start == w.start))
+            .collect();
+        (training, cap_per_class(rest, Some(held_out_cap)))
+    }
+
+    /// The same run through [`Run`] twice: counting, then keeping
+    /// (training windows, held-out windows).
+    fn two_passes(
+        labels: &[usize],
+        spec: &WindowSpec,
+        cap: usize,
+        held_out_cap: usize,
+    ) -> (Vec<LabelledWindow>, Vec<LabelledWindow>) {
         let feed = |out: &mut dyn FnMut(LabelledWindow)| {
             let mut run = Run::default();
             for (i, &label) in labels.iter().enumerate() {
@@ -342,10 +475,11 @@ mod tests {
         };
         let mut counts = [0; NUM_CLASSES];
         feed(&mut |w| counts[w.label] += 1);
-        let mut capped = CapPerClass::new(counts, cap);
-        feed(&mut |w| capped.offer(w));
-        assert_eq!(capped.offered(), counts);
-        capped.into_windows()
+        let mut split = Split::new(counts, cap, held_out_cap);
+        feed(&mut |w| split.offer(w));
+        assert_eq!(split.offered(), counts);
+        let kept = split.into_kept();
+        (kept.training, kept.held_out)
     }
 
     proptest! {
@@ -364,7 +498,30 @@ mod tests {
                 .flat_map(|&(c, n)| std::iter::repeat_n(c, n))
                 .collect();
             let spec = WindowSpec::paper(frames);
-            prop_assert_eq!(two_passes(&labels, &spec, cap), cut_whole(&labels, &spec, cap));
+            let (training, held_out) = two_passes(&labels, &spec, cap, 0);
+            prop_assert_eq!(training, cut_whole(&labels, &spec, cap));
+            prop_assert!(held_out.is_empty());
+        }
+
+        /// The held-out windows are the cap's rule applied to the windows
+        /// the training cap leaves, none of them a training window.
+        #[test]
+        fn held_out_windows_are_the_even_spread_of_those_beyond_the_cap(
+            stretches in prop::collection::vec((0..NUM_CLASSES, 1usize..2000), 1..8),
+            cap in 0usize..300,
+            held_out_cap in 1usize..300,
+            frames in 1usize..5,
+        ) {
+            let labels: Vec<usize> = stretches
+                .iter()
+                .flat_map(|&(c, n)| std::iter::repeat_n(c, n))
+                .collect();
+            let spec = WindowSpec::paper(frames);
+            let (training, held_out) = two_passes(&labels, &spec, cap, held_out_cap);
+            let (want_training, want_held_out) = cut_whole_split(&labels, &spec, cap, held_out_cap);
+            prop_assert!(held_out.iter().all(|h| !training.iter().any(|t| t.start == h.start)));
+            prop_assert_eq!(training, want_training);
+            prop_assert_eq!(held_out, want_held_out);
         }
     }
 }

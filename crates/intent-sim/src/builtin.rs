@@ -43,7 +43,8 @@ pub fn cap_per_class(windows: Vec<LabelledWindow>, cap: Option<usize>) -> Vec<La
     }
     let mut capped = CapPerClass::new(counts, cap);
     for w in windows {
-        capped.offer(w);
+        // The windows beyond the cap are not wanted here.
+        let _ = capped.offer(w);
     }
     capped.into_windows()
 }
@@ -112,15 +113,19 @@ impl CapPerClass {
         }
     }
 
-    /// Keeps `w` if it is one [`cap_per_class`] picks; a label that is not
-    /// a class is dropped.
-    pub fn offer(&mut self, w: LabelledWindow) {
+    /// Keeps `w` if it is one [`cap_per_class`] picks, else hands it back
+    /// (the windows beyond the cap, for a calibration held out from
+    /// training); a label that is not a class is dropped.
+    pub fn offer(&mut self, w: LabelledWindow) -> Option<LabelledWindow> {
         let (Some(spread), Some(kept)) = (self.spread.get_mut(w.label), self.kept.get_mut(w.label))
         else {
-            return;
+            return None;
         };
         if spread.keep_next() {
             kept.push(w);
+            None
+        } else {
+            Some(w)
         }
     }
 

@@ -12,7 +12,7 @@ use std::path::{Path, PathBuf};
 use anyhow::{Context, Result};
 use intent::core::assist::{ArbiterConfig, ContextPrior};
 use intent::core::recognizer::{Features, UnknownStatistic};
-use intent::recordings::train::train_on_recordings;
+use intent::recordings::train::{train_on_recordings, TrainInfo};
 use intent::recordings::{Input, WalkOptions};
 use intent::sim::deploy::{
     self, DeploySettings, DeployedContext, UnknownCalibration, DEFAULT_UNKNOWN,
@@ -162,7 +162,9 @@ pub struct RecipeArgs {
     pub rate_limit: Option<f64>,
     /// Calibrate an `unknown` decision (none of the classes) that rejects
     /// this share of held-out known training windows, e.g. 0.02 (with
-    /// --sim; default: off, every decision is one of the classes).
+    /// --sim the training trials' windows beyond the training set; on
+    /// recordings the windows beyond --windows-per-class; default: off,
+    /// every decision is one of the classes).
     #[arg(long, value_name = "SHARE")]
     pub unknown_rate: Option<f64>,
     /// The statistic the `unknown` rule thresholds (with --unknown-rate;
@@ -347,7 +349,7 @@ fn train_on_logs(
     args: &Args,
     settings: &DeploySettings,
     warned: &mut bool,
-) -> Result<(IntentModel, usize)> {
+) -> Result<(IntentModel, TrainInfo)> {
     let paths = common::expand_globs(&args.logs)?;
     let classes: Vec<String> = CLASS_NAMES.iter().map(|c| c.to_string()).collect();
     let inputs = inputs(&paths, args.scene.as_deref(), &args.labels, &classes)?;
@@ -362,8 +364,7 @@ fn train_on_logs(
         *warned = true;
     });
     spinner.finish_and_clear();
-    let (model, info) = trained.map_err(|e| anyhow::anyhow!("{e}"))?;
-    Ok((model, info.windows))
+    trained.map_err(|e| anyhow::anyhow!("{e}"))
 }
 
 /// Runs `intent train`.
@@ -378,9 +379,6 @@ pub fn run(args: &Args) -> Result<Outcome> {
     }
     common::refuse_overwriting(&[("--out", &args.out)], &inputs)?;
     args.recipe.checked()?;
-    if args.recipe.unknown_rate.is_some() && !args.sim {
-        anyhow::bail!("--unknown-rate calibrates on simulated training windows: it needs --sim");
-    }
     let settings = settings(args);
     let file_scene = match (&args.scene, args.sim) {
         (Some(p), true) => Some(common::load_scene(Path::new(p))?),
@@ -412,11 +410,20 @@ pub fn run(args: &Args) -> Result<Outcome> {
         );
         (deployed.model, n, source)
     } else {
-        let (model, n) = train_on_logs(args, &settings, &mut warned)?;
+        let (model, info) = train_on_logs(args, &settings, &mut warned)?;
+        let held_out: usize = info.held_out.iter().sum();
+        let calibration = if model.recognizer.unknown.is_some() {
+            format!(" ({held_out} windows beyond --windows-per-class held out to calibrate the unknown rule)")
+        } else {
+            String::new()
+        };
         (
             model,
-            n,
-            format!("{} recordings", common::expand_globs(&args.logs)?.len()),
+            info.windows,
+            format!(
+                "{} recordings{calibration}",
+                common::expand_globs(&args.logs)?.len()
+            ),
         )
     };
     // The check: the file describes a system the one constructor builds.
@@ -471,6 +478,15 @@ pub fn run(args: &Args) -> Result<Outcome> {
         system.arbiter.obstacle_field.stiffness,
         system.arbiter.blend_time,
     );
+    if let Some(rule) = recognizer.unknown {
+        say!(
+            o,
+            "  unknown: a window whose {:?} is below {} (calibrated to reject {} of held-out known windows)",
+            rule.statistic,
+            rule.threshold,
+            settings.unknown.map_or(f64::NAN, |c| c.false_rejection)
+        );
+    }
     say!(
         o,
         "model:  {} (format {} version {})",
