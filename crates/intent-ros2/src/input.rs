@@ -191,7 +191,9 @@ pub fn from_omni_state(m: &OmniState, frame: &Frame) -> Result<PoseSample, Input
 }
 
 /// Decodes a serialized payload (the 4-byte encapsulation header, then
-/// CDR) as `T`, the way the subscription does (rustdds' `cdr_encoding`).
+/// CDR) as `T`, the way the subscription does: rustdds'
+/// `CDRDeserializerAdapter` accepts CDR_BE, CDR_LE and PL_CDR_LE (which it
+/// reads as little-endian CDR) and hands the body to `cdr_encoding`.
 ///
 /// # Errors
 /// [`InputError::Decode`] for an unknown encapsulation or a payload that
@@ -200,7 +202,7 @@ pub fn decode_cdr<T: DeserializeOwned>(payload: &[u8]) -> Result<T, InputError> 
     use ros2_client::dds::rustdds::cdr_encoding::CdrDeserializer;
     let (head, body) = payload.split_at_checked(4).ok_or(InputError::Decode)?;
     let value = match head {
-        [0x00, 0x01, _, _] => {
+        [0x00, 0x01 | 0x03, _, _] => {
             T::deserialize(&mut CdrDeserializer::<byteorder::LittleEndian>::new(body))
         }
         [0x00, 0x00, _, _] => {
