@@ -37,6 +37,13 @@ const POSES: usize = 6000;
 /// Share of poses that must be answered.
 const ANSWERED: f64 = 0.99;
 
+/// The peer's pauses (before pose, ms): a stalled driver or a loaded
+/// machine, its stamps going on that much later. The first is past the
+/// watchdog's 20 ms but inside a segment: the force ramps down and back in
+/// while the arbiter keeps pushing, so published and arbiter forces differ
+/// for a while. The second is past the loop's 0.1 s gap: it restarts.
+const PAUSES: [(usize, i64); 2] = [(2000, 40), (4000, 150)];
+
 /// The rule the session's model carries: the best log-likelihood below
 /// −7.4 nats per frame (about a tenth of this trial's windows, so that the
 /// session decides some unknown and still assists; the built-in model's
@@ -201,6 +208,10 @@ exit $status
             Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/live/peer.py"),
         )
         .env("CYCLONEDDS_URI", CYCLONE_LO)
+        .env(
+            "PEER_PAUSE",
+            PAUSES.map(|(k, ms)| format!("{k}:{ms}")).join(","),
+        )
         .output()
         .expect("spawn unshare");
     let log = |name: &str| std::fs::read_to_string(dir.join(name)).unwrap_or_default();
@@ -272,14 +283,26 @@ fn live_answers_a_cyclone_peer_as_replay_does() {
             (f[0].as_i64().expect("stamp"), [v[0], v[1], v[2]])
         })
         .collect();
+    let stamps: Vec<i64> = peer["stamps"]
+        .as_array()
+        .expect("stamps")
+        .iter()
+        .map(|v| v.as_i64().expect("stamp"))
+        .collect();
+    assert_eq!(stamps.len(), POSES);
+    for (k, ms) in PAUSES {
+        assert_eq!(
+            stamps[k] - stamps[k - 1],
+            (ms + 1) * 1_000_000,
+            "the peer did not pause before pose {k}"
+        );
+    }
     // The first answer per stamp (later ones are the watchdog's ramp).
     let mut answer = std::collections::BTreeMap::new();
     for (stamp, f) in &forces {
         answer.entry(*stamp).or_insert(*f);
     }
-    let answered = (0..POSES as i64)
-        .filter(|k| answer.contains_key(&(t0 + k * 1_000_000)))
-        .count();
+    let answered = stamps.iter().filter(|s| answer.contains_key(s)).count();
     assert!(
         answered as f64 >= ANSWERED * POSES as f64,
         "{answered} of {POSES} poses answered"
@@ -312,10 +335,13 @@ fn live_answers_a_cyclone_peer_as_replay_does() {
         .iter()
         .map(|(t, m)| (*t as i64, xy(&m["position"])))
         .collect();
+    let index: std::collections::HashMap<i64, usize> =
+        stamps.iter().enumerate().map(|(k, s)| (*s, k)).collect();
     for (t, p) in &recorded {
-        let k = usize::try_from((t - t0) / 1_000_000).expect("stamp before t0");
+        let k = index[t];
         assert_eq!(*p, poses[k], "recorded pose at {t} is not the pose sent");
     }
+    let _ = t0;
 
     // Replay the recording: same decisions, same forces.
     let ann = dir.path().join("ann.mcap");
@@ -384,24 +410,111 @@ fn live_answers_a_cyclone_peer_as_replay_does() {
         decided > live_rec.len() / 2,
         "the recogniser rarely decided: {decided}"
     );
+    // The session restarted once, at the long pause, and so did replay.
+    let live_out = std::fs::read_to_string(dir.path().join("live.out")).expect("live.out");
+    assert!(
+        live_out.contains("restarts 1)"),
+        "the pause did not restart the loop once: {live_out}"
+    );
+    let replay_text = String::from_utf8_lossy(&out.stdout);
+    assert!(
+        replay_text.contains(" in 2 segments "),
+        "replay did not restart at the pause: {replay_text}"
+    );
+    // What went out is the safety layer's force (watchdog ramp, rate
+    // limit); replay and the reference loop give the arbiter's. The
+    // recording holds both per pose (/intent/live/force). Checked: the peer
+    // received every published force; the live arbiter's force at every
+    // pose is the reference loop's over the recording, and at every sample
+    // replay ran at the servo rate it is replay's; so wherever the safety
+    // layer left the arbiter's force alone, the peer's force is replay's.
+    let live_force: Vec<(u64, [f64; 2], [f64; 2], bool)> =
+        json_messages(&rec, intent_ros2::record::LIVE_FORCE.topic)
+            .into_iter()
+            .map(|(t, m)| {
+                let start = m["segment_start"].as_bool().expect("segment_start");
+                (t, xy(&m["arbiter_force"]), xy(&m["force"]), start)
+            })
+            .collect();
+    assert_eq!(
+        live_force.len(),
+        servo.len(),
+        "a pose without its live force"
+    );
+    assert_eq!(
+        live_force.iter().filter(|f| f.3).count(),
+        2,
+        "segment starts recorded"
+    );
+    let close =
+        |a: [f64; 2], b: [f64; 2]| a.iter().zip(b).all(|(x, y)| (x - y).abs() <= FORCE_TOL_N);
+    let reference = reference_forces(&model, &paper, &rec);
+    assert_eq!(reference.len(), live_force.len());
+    let (mut answered_poses, mut safety_acted) = (0, 0);
+    for (&(t, arbiter, published, _), &(tr, f)) in live_force.iter().zip(&reference) {
+        assert_eq!(t, tr);
+        assert!(
+            close(arbiter, f),
+            "force at {t}: live arbiter {arbiter:?}, reference {f:?}"
+        );
+        if let Some(got) = answer.get(&(t as i64)) {
+            assert!(
+                close([got[0], got[1]], published),
+                "force at {t}: peer {got:?}, published {published:?}"
+            );
+            assert_eq!(got[2], 0.0);
+            answered_poses += 1;
+            if published != arbiter {
+                safety_acted += 1;
+            }
+        }
+    }
+    // The ramp down and back in at the short pause changed forces, and
+    // only briefly.
+    assert!(
+        safety_acted > 0,
+        "the safety layer never acted: the pauses tested nothing"
+    );
+    assert!(
+        (safety_acted as f64) < 0.01 * answered_poses as f64,
+        "the safety layer changed {safety_acted} of {answered_poses} forces"
+    );
+    let by_time: std::collections::HashMap<u64, ([f64; 2], [f64; 2])> =
+        live_force.iter().map(|f| (f.0, (f.1, f.2))).collect();
     let replay_force = json_messages(&ann, intent::replay::REPLAY_FORCE.topic);
     let mut compared = 0;
     for (t, m) in &replay_force {
+        // Replay runs the recorded servo steps only while every sample has
+        // a pose at its own time; a gap inside a segment (the short pause)
+        // leaves samples without one, and replay says so.
+        let Some(&(arbiter, published)) = by_time.get(t) else {
+            let warnings = s["warnings"].to_string();
+            assert!(
+                warnings.contains("no step at this sample's time"),
+                "replay left the servo rate at {t} without saying why: {warnings}"
+            );
+            break;
+        };
         let f = xy(&m["force"]);
-        if let Some(got) = answer.get(&(*t as i64)) {
-            for (a, b) in [got[0], got[1]].iter().zip(f) {
+        assert!(
+            close(arbiter, f),
+            "force at {t}: live arbiter {arbiter:?}, replay {f:?}"
+        );
+        match answer.get(&(*t as i64)) {
+            Some(got) if published == arbiter => {
                 assert!(
-                    (a - b).abs() <= FORCE_TOL_N,
+                    close([got[0], got[1]], f),
                     "force at {t}: peer {got:?}, replay {f:?}"
                 );
             }
-            assert_eq!(got[2], 0.0);
-            compared += 1;
+            _ => {}
         }
+        compared += 1;
     }
-    assert!(
-        compared as f64 >= ANSWERED * replay_force.len() as f64,
-        "{compared} forces compared"
+    assert!(compared > 0, "no force compared with replay");
+    println!(
+        "forces: {answered_poses} answered poses held against the reference loop ({safety_acted} changed by the safety layer); {compared} of {} samples held against replay at the servo rate",
+        replay_force.len()
     );
     let nonzero = replay_force
         .iter()
@@ -505,4 +618,232 @@ fn no_match_within_the_timeout_exits_1_naming_the_topics() {
         ),
         "{stderr}"
     );
+}
+
+/// The arbiter's force at every recorded pose, recomputed from the
+/// recording alone in the live loop's order: the servo steps' inputs, the
+/// recorded decisions (the latest at or before each pose's stamp) and the
+/// recorded segment starts (arbiter reset, decision forgotten); the pending
+/// goal from each step's goals acquired. Replay's servo loop is the same
+/// sequence, but runs it only while every sample has a pose at its time.
+fn reference_forces(
+    model: &intent::sim::model::IntentModel,
+    scene: &intent::sim::scene::Scene,
+    rec: &Path,
+) -> Vec<(u64, [f64; 2])> {
+    use intent::core::assist::{Arbiter, EffectorState};
+    let system = intent::sim::system::System::from_model(model, Some(scene)).expect("system");
+    let mut arbiter = Arbiter::new(system.arbiter).expect("arbiter");
+    let decisions = json_messages(rec, record::RECOGNISER_OUTPUT.topic);
+    let starts = json_messages(rec, intent_ros2::record::LIVE_FORCE.topic);
+    let mut next = 0;
+    let mut decided: Option<usize> = None;
+    let mut pending = None;
+    let mut out = Vec::new();
+    for ((t, m), (ts, l)) in json_messages(rec, record::SERVO.topic).iter().zip(&starts) {
+        assert_eq!(t, ts);
+        if l["segment_start"] == true {
+            arbiter.reset();
+            decided = None;
+        }
+        while let Some((_, d)) = decisions.get(next).filter(|(td, _)| td <= t) {
+            if let Some(c) = d["decision"].as_u64() {
+                decided = Some(c as usize);
+            }
+            next += 1;
+        }
+        let goals = m["goals_acquired"].as_u64().expect("goals") as usize;
+        intent::sim::assisted::advance_pending(&mut pending, Some(goals), &mut arbiter);
+        let p = xy(&m["position"]);
+        let v = xy(&m["velocity"]);
+        let label = decided.unwrap_or(intent::sim::operator::STOPPING);
+        let f = arbiter.update(
+            intent::core::Intent::from_index(label),
+            &EffectorState {
+                position: intent::core::Vec2::new(p[0], p[1]),
+                velocity: intent::core::Vec2::new(v[0], v[1]),
+            },
+            &system.geometry.pending_view(pending),
+            m["dt"].as_f64().expect("dt"),
+        );
+        out.push((*t, [f.force.x, f.force.y]));
+    }
+    out
+}
+
+/// Pose stamps around 1 kHz: `t0 + k ms`, each moved by up to
+/// ±`jitter_ns` (seeded), so none but the first need fall on the 100 Hz
+/// recognition grid.
+fn jittered_stamps(t0: i64, n: usize, jitter_ns: i64, seed: u64) -> Vec<i64> {
+    let mut rng = rand::rngs::StdRng::seed_from_u64(seed);
+    (0..n as i64)
+        .map(|k| {
+            let j = if k == 0 {
+                0
+            } else {
+                rng.random_range(-jitter_ns..=jitter_ns)
+            };
+            t0 + k * 1_000_000 + j
+        })
+        .collect()
+}
+
+/// Runs the live loop (no network) over `poses` at `stamps`, recording to
+/// `path`; the wall clock is the stamps, so the watchdog never fires.
+fn record_in_process(
+    path: &Path,
+    model: &intent::sim::model::IntentModel,
+    scene: Option<&intent::sim::scene::Scene>,
+    stamps: &[i64],
+    poses: &[[f64; 2]],
+) {
+    use intent_ros2::engine::LiveLoop;
+    use intent_ros2::input::PoseSample;
+    let system = intent::sim::system::System::from_model(model, scene).expect("system");
+    let config = intent_ros2::LiveConfig {
+        max_age_s: f64::INFINITY,
+        ..intent_ros2::LiveConfig::default()
+    };
+    model
+        .with_views(|views| {
+            let mut live = LiveLoop::new(views, system, scene, config).expect("loop");
+            let mut rec = intent_ros2::record::Recorder::create(
+                path,
+                scene.map(intent::sim::to_log::trial_scene),
+            )
+            .expect("recorder");
+            for (&stamp_ns, p) in stamps.iter().zip(poses) {
+                let pose = PoseSample {
+                    stamp_ns,
+                    position: Some(*p),
+                    velocity: None,
+                    raw_position: [p[0], p[1], 0.0],
+                };
+                live.on_pose(&pose, stamp_ns, &mut rec);
+            }
+            rec.finish().expect("recording");
+        })
+        .expect("views");
+}
+
+/// `intent replay` of `rec` with `model`: (summary JSON, annotated copy).
+fn replay_recording(dir: &Path, rec: &Path, model: &Path) -> (Value, PathBuf) {
+    let ann = dir.join(format!(
+        "{}-ann.mcap",
+        rec.file_stem().unwrap().to_string_lossy()
+    ));
+    let summary = dir.join("summary.json");
+    let out = Command::new(bin())
+        .arg("replay")
+        .arg(rec)
+        .arg("--model")
+        .arg(model)
+        .arg("--out")
+        .arg(&ann)
+        .arg("--json")
+        .arg(&summary)
+        .output()
+        .expect("replay");
+    assert!(
+        out.status.code().is_some_and(|c| c == 0 || c == 3),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let s =
+        serde_json::from_str(&std::fs::read_to_string(&summary).expect("summary")).expect("json");
+    (s, ann)
+}
+
+/// Recordings with pose stamps on and off the recognition grid, with and
+/// without a scene, replay to the live decisions and posteriors bit for
+/// bit. Forces replay at the servo rate, equal to the recorded ones, only
+/// with stamps on the grid and a scene: `intent replay` runs the recorded
+/// servo steps only with the scene reference and only while every sample
+/// has a step at its own time; otherwise it says it fell back to forces
+/// once per sample, which is checked here too.
+#[test]
+fn recordings_with_irregular_stamps_replay_to_the_same_decisions() {
+    let dir = tempfile::tempdir().expect("tempdir");
+    let scene_path = dir.path().join("scene.json");
+    let paper = intent::sim::scene::Scene::paper_default();
+    std::fs::write(
+        &scene_path,
+        paper.to_json_string(intent::sim::scene::Units::Metres),
+    )
+    .expect("scene");
+    let poses = trial_poses(dir.path(), &scene_path);
+    let mut model = intent::sim::builtin::builtin_model().expect("built-in model");
+    model.recognizer.unknown = Some(UNKNOWN_RULE);
+    let model_path = dir.path().join("model.json");
+    model.save(&model_path).expect("model");
+    let t0 = 1_700_000_000_000_000_000;
+    for (name, jitter_ns) in [("grid", 0), ("jitter", 300_000)] {
+        let stamps = jittered_stamps(t0, POSES, jitter_ns, 18);
+        for scene in [Some(&paper), None] {
+            let label = format!(
+                "{name}, {}",
+                if scene.is_some() { "scene" } else { "no scene" }
+            );
+            let rec = dir.path().join(format!("{name}-{}.mcap", scene.is_some()));
+            record_in_process(&rec, &model, scene, &stamps, &poses);
+            let (summary, ann) = replay_recording(dir.path(), &rec, &model_path);
+            let live = json_messages(&rec, record::RECOGNISER_OUTPUT.topic);
+            let replayed = json_messages(&ann, intent::replay::REPLAY_RECOGNISER.topic);
+            assert_eq!(live.len(), replayed.len(), "{label}: sample counts differ");
+            assert!(
+                live.len() >= POSES / 10 - 1,
+                "{label}: {} samples",
+                live.len()
+            );
+            for ((ta, a), (tb, b)) in live.iter().zip(&replayed) {
+                assert_eq!(ta, tb, "{label}");
+                assert_eq!(a["decision"], b["decision"], "{label}: decision at {ta}");
+                assert_eq!(a["posterior"], b["posterior"], "{label}: posterior at {ta}");
+                assert_eq!(
+                    a["unknown_statistic"], b["unknown_statistic"],
+                    "{label}: unknown statistic at {ta}"
+                );
+            }
+            let decided = live
+                .iter()
+                .filter(|(_, m)| !m["decision"].is_null())
+                .count();
+            assert!(
+                decided > live.len() / 2,
+                "{label}: rarely decided ({decided})"
+            );
+            // The recorded force of a sample is that of the pose that
+            // completed it; replay's is its arbiter's.
+            let recorded = json_messages(&rec, record::ASSISTANCE_FORCE.topic);
+            let forces = json_messages(&ann, intent::replay::REPLAY_FORCE.topic);
+            assert_eq!(recorded.len(), forces.len(), "{label}");
+            let worst = recorded
+                .iter()
+                .zip(&forces)
+                .map(|((_, a), (_, b))| {
+                    let (a, b) = (xy(&a["force"]), xy(&b["force"]));
+                    (a[0] - b[0]).abs().max((a[1] - b[1]).abs())
+                })
+                .fold(0.0, f64::max);
+            let nonzero = recorded
+                .iter()
+                .filter(|(_, m)| xy(&m["force"]) != [0.0, 0.0])
+                .count();
+            let warnings = summary["warnings"].to_string();
+            println!(
+                "{label}: {} samples, decisions bit for bit; {nonzero} nonzero live forces; replay forces at {} Hz, largest difference {worst:.3e} N; warnings {warnings}",
+                live.len(),
+                summary["force_rate_hz"]
+            );
+            if jitter_ns == 0 && scene.is_some() {
+                assert!(warnings == "[]", "{label}: {warnings}");
+                assert!(worst <= FORCE_TOL_N, "{label}: forces differ by {worst} N");
+            } else {
+                assert!(
+                    warnings.contains("not at the servo rate") || summary["force_rate_hz"] == 100.0,
+                    "{label}: replay did not say its forces are not the servo rate's: {summary}"
+                );
+            }
+        }
+    }
 }

@@ -8,9 +8,16 @@ received (stamp, force, receive time) and the round trip of each first answer.
 With UNKNOWN_TOPIC it also collects the std_msgs/Float64MultiArray
 [statistic, threshold] messages published there.
 
+With PEER_PAUSE=K:MS[,K:MS...] in the environment it stops publishing for
+MS milliseconds before pose K, and the stamps from pose K on are MS later
+(a driver that stalls, or a loaded machine): the live node's watchdog ramps
+the force down, and after a gap past 0.1 s its loop restarts.
+
 Usage: peer.py POSES.csv RESULT.json POSE_TOPIC FORCE_TOPIC [UNKNOWN_TOPIC]
 The caller sets CYCLONEDDS_URI (loopback only, no multicast).
 """
+
+import os
 
 import json
 import sys
@@ -161,9 +168,23 @@ def main():
             f = s.wrench.force
             forces.append([st, f.x, f.y, f.z, now])
 
+    pauses = {}
+    for item in filter(None, os.environ.get("PEER_PAUSE", "").split(",")):
+        at, ms = item.split(":")
+        pauses[int(at)] = int(ms) * 1_000_000
+    stamps = []
+    delay = 0
     t0 = (time.time_ns() // PERIOD_NS + 1) * PERIOD_NS
     for k, (x, y) in enumerate(rows):
-        stamp = t0 + k * PERIOD_NS
+        if k in pauses:
+            # The wall-clock pause is the full length even when the peer
+            # runs behind its schedule.
+            delay += pauses[k]
+            resume = time.time_ns() + pauses[k]
+            while time.time_ns() < resume:
+                pass
+        stamp = t0 + k * PERIOD_NS + delay
+        stamps.append(stamp)
         while time.time_ns() < stamp:
             pass
         msg = PoseStamped(
@@ -189,6 +210,7 @@ def main():
             "t0": t0,
             "period_ns": PERIOD_NS,
             "sent": len(rows),
+            "stamps": stamps,
             "forces": forces,
             "rtt_us": rtt,
             "last_pose_ns": last_pose,

@@ -128,6 +128,9 @@ pub struct Step {
     pub force: Vec2,
     /// The class the arbiter acted on.
     pub label: usize,
+    /// The pose started a segment (the first pose, or the first after a
+    /// gap): recogniser, arbiter and heading restarted before it.
+    pub segment_start: bool,
 }
 
 /// Receives what the loop computes, in time order: the samples of a pose,
@@ -321,6 +324,7 @@ impl<'v, 'm> LiveLoop<'v, 'm> {
             arbiter_force: out.force,
             force,
             label,
+            segment_start: verdict == Verdict::Restarted,
         });
         (verdict, force)
     }

@@ -6,7 +6,12 @@
 //!   the newest one is all the loop wants.
 //! - Force: Reliable, KeepLast(1), volatile: matches the drivers' depth-1
 //!   subscriptions, and RustDDS drops samples written before a match
-//!   (RustDDS issue #25), so the session waits for the match first.
+//!   (RustDDS issue #25), so the session waits for the match first. The
+//!   force is in the frame of the pose read ([`omni_feedback`] says why
+//!   that is the device's frame too).
+//!
+//! The node offers no parameter services: it has no parameters, and each
+//! service would decode requests from anyone on the domain.
 //! - Decision (`std_msgs/String`, the class name, `unknown` or
 //!   `undecided`), posterior (`std_msgs/Float64MultiArray`, one value per
 //!   class in the model's order, dimension label `class`) and, with the
@@ -201,8 +206,8 @@ pub enum ForcePublisher {
 }
 
 impl ForcePublisher {
-    /// Publishes `force` (N, device frame) answering the pose stamped
-    /// `stamp_ns` in `frame_id` at `position` (the driver's unit).
+    /// Publishes `force` (N, in the frame of the pose read) answering the
+    /// pose stamped `stamp_ns` in `frame_id` at `position` (the driver's unit).
     ///
     /// # Errors
     /// The writer's message when the sample cannot be written.
@@ -213,7 +218,6 @@ impl ForcePublisher {
         frame_id: &str,
         position: [f64; 3],
     ) -> Result<(), String> {
-        let force = Vector3::from_array(force);
         match self {
             Self::Wrench(p) => p
                 .publish(WrenchStamped {
@@ -222,16 +226,13 @@ impl ForcePublisher {
                         frame_id: frame_id.to_string(),
                     },
                     wrench: Wrench {
-                        force,
+                        force: Vector3::from_array(force),
                         torque: Vector3::default(),
                     },
                 })
                 .map_err(|e| e.to_string()),
             Self::Omni(p) => p
-                .publish(OmniFeedback {
-                    force,
-                    position: Vector3::from_array(position),
-                })
+                .publish(omni_feedback(force, position))
                 .map_err(|e| e.to_string()),
         }
     }
@@ -241,6 +242,22 @@ impl ForcePublisher {
             Self::Wrench(p) => p.get_subscription_count(node),
             Self::Omni(p) => p.get_subscription_count(node),
         }
+    }
+}
+
+/// The `OmniFeedback` for `force` (N) in the frame of the pose read, with
+/// the lock position `position` (the driver's unit): the force goes out in
+/// the pose's frame, component for component.
+///
+/// No axis mapping is needed: the `omni_common` drivers publish the stylus
+/// position as (x, −z, y) of the OpenHaptics device frame and apply a
+/// received force as (fx, fz, −fy) in that frame (`omni_state_callback` in
+/// `omni_common/src/omni_state.cpp`), the inverse rotation, so a force in
+/// the pose's frame acts along the same pose axes on the stylus.
+pub fn omni_feedback(force: [f64; 3], position: [f64; 3]) -> OmniFeedback {
+    OmniFeedback {
+        force: Vector3::from_array(force),
+        position: Vector3::from_array(position),
     }
 }
 
@@ -344,13 +361,15 @@ impl LiveNode {
             Context::from_domain_participant(participant).map_err(create_err("context"))?;
         let name = NodeName::new("/", "intent_live")
             .map_err(|_| NodeError::TopicName("intent_live".into()))?;
-        let mut node =
-            context
-                .new_node(name, NodeOptions::new())
-                .map_err(|e| NodeError::Create {
-                    what: "node",
-                    detail: e.to_string(),
-                })?;
+        // No parameter services: the node has no parameters, and each
+        // service would decode requests from anyone on the domain.
+        let options = NodeOptions::new().start_parameter_services(false);
+        let mut node = context
+            .new_node(name, options)
+            .map_err(|e| NodeError::Create {
+                what: "node",
+                detail: e.to_string(),
+            })?;
         let pose_type = match topics.pose_kind {
             PoseKind::PoseStamped => msg::POSE_STAMPED,
             PoseKind::TwistStamped => msg::TWIST_STAMPED,

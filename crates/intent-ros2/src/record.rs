@@ -11,7 +11,12 @@
 //! - with a scene: `/intent/scene`, the Foxglove scene, and `/intent/task`
 //!   (the goals acquired that the sample's reference used);
 //! - `/intent/servo` (`intent.ServoStep`) at every pose: the arbiter's input
-//!   and the published force.
+//!   and the published force;
+//! - `/intent/live/force` ([`LIVE_FORCE`]) at every pose: the arbiter's
+//!   force next to the published one and whether the pose started a
+//!   segment, so that a replay's forces (the arbiter's) can be held against
+//!   what went out where the safety layer (watchdog ramp, rate limit)
+//!   changed them.
 //!
 //! Log times are the header stamps (ns); the messages' `t` fields are
 //! seconds since the session's first stamp. Encoding and writing run on
@@ -29,6 +34,47 @@ use intent_core::recognizer::UnknownRule;
 use intent_sim::record::{self, CLASSES, ServoStep, TaskSample, TrialScene};
 
 use crate::engine::{Observer, Sample, Step};
+
+/// What the safety layer made of the arbiter's force at one pose: time (s),
+/// the arbiter's force and the published force (N, the model's plane), and
+/// whether the pose started a stream segment (the first pose, or the first
+/// after a gap: recogniser and arbiter restarted).
+pub const LIVE_FORCE: record::ChannelSpec = record::ChannelSpec {
+    topic: "/intent/live/force",
+    schema_name: "intent.LiveForce",
+    schema: r##"{
+  "$schema": "https://json-schema.org/draft/2020-12/schema",
+  "title": "intent.LiveForce",
+  "description": "One pose of an intent live session: the arbiter's force and the force published after the safety layer (clamp, rate limit, watchdog ramp), SI units, the model's plane.",
+  "type": "object",
+  "properties": {
+    "t": {"type": "number", "description": "The pose's stamp in seconds since the session's first stamp"},
+    "arbiter_force": {"$ref": "#/$defs/vec2", "description": "The arbiter's force in newtons"},
+    "force": {"$ref": "#/$defs/vec2", "description": "The force published in newtons"},
+    "segment_start": {"type": "boolean", "description": "The pose started a stream segment (recogniser and arbiter restarted)"}
+  },
+  "required": ["t", "arbiter_force", "force", "segment_start"],
+  "$defs": {
+    "vec2": {
+      "type": "object",
+      "properties": {"x": {"type": "number"}, "y": {"type": "number"}},
+      "required": ["x", "y"]
+    }
+  }
+}
+"##,
+};
+
+fn live_force_message(t: f64, step: &Step) -> Vec<u8> {
+    serde_json::json!({
+        "t": t,
+        "arbiter_force": {"x": step.arbiter_force.x, "y": step.arbiter_force.y},
+        "force": {"x": step.force.x, "y": step.force.y},
+        "segment_start": step.segment_start,
+    })
+    .to_string()
+    .into_bytes()
+}
 
 /// A recognition sample as recorded.
 #[derive(Debug, Clone, Copy)]
@@ -159,6 +205,7 @@ struct Ids {
     recogniser: u16,
     task: Option<u16>,
     servo: u16,
+    live_force: u16,
 }
 
 struct Writer {
@@ -191,6 +238,7 @@ impl Writer {
                 None => None,
             },
             servo: record::add_channel(&mut out, &record::SERVO)?,
+            live_force: record::add_channel(&mut out, &LIVE_FORCE)?,
         };
         Ok(Self {
             out,
@@ -293,6 +341,8 @@ impl Writer {
             goals_acquired: step.goals_acquired,
             force,
         };
-        self.put(self.ids.servo, step.t_ns, &record::servo_message(&servo))
+        self.put(self.ids.servo, step.t_ns, &record::servo_message(&servo))?;
+        let live = live_force_message(servo.t, step);
+        self.put(self.ids.live_force, step.t_ns, &live)
     }
 }

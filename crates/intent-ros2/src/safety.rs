@@ -16,7 +16,8 @@
 //!   zero at `force_limit / ramp_s` per second: zero at most
 //!   `timeout_s + ramp_s` (45 ms by default, plus one poll period of 1 ms)
 //!   after the last good pose. When good poses return, the force ramps back
-//!   in from zero over `ramp_s`.
+//!   in from zero over `ramp_s` of stamps, starting at zero on the first
+//!   of them whatever the gap before it.
 
 use intent_core::assist::{ArbiterConfig, saturate};
 use intent_core::{Vec2, Vector};
@@ -103,10 +104,14 @@ impl Safety {
     /// after the previous pose (stamps), at wall time `now_ns`.
     pub fn on_pose(&mut self, force: Vec2, dt_s: f64, now_ns: i64) -> Vec2 {
         let dt = dt_s.max(MIN_RATE_DT_S);
-        if self.stale || self.timed_out(now_ns) {
-            self.scale = 0.0;
-        }
-        self.scale = (self.scale + dt / self.config.ramp_s).min(1.0);
+        // After the watchdog fired the ramp back in starts at zero on this
+        // pose: the stamp gap before it is no ramp time (a gap longer than
+        // the ramp would otherwise bring the full force back at once).
+        self.scale = if self.stale || self.timed_out(now_ns) {
+            0.0
+        } else {
+            (self.scale + dt / self.config.ramp_s).min(1.0)
+        };
         self.stale = false;
         self.last_pose_ns = Some(now_ns);
         self.last_tick_ns = now_ns;

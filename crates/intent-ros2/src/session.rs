@@ -240,7 +240,8 @@ fn wait_for_match(
     Ok(())
 }
 
-/// The force in the device frame for a planar force.
+/// The force in the frame of the pose read (the plane's axes) for a
+/// planar force, N.
 fn device_force(options: &SessionOptions, f: Vec2) -> [f64; 3] {
     options.frame.plane.lift([f.x, f.y])
 }
@@ -342,8 +343,11 @@ fn count(report: &mut Report, verdict: Verdict) {
     match verdict {
         Verdict::Used => report.used += 1,
         Verdict::Restarted => {
+            // The session's first segment is no restart.
+            if report.used > 0 {
+                report.restarts += 1;
+            }
             report.used += 1;
-            report.restarts += 1;
         }
         Verdict::NotNewer | Verdict::TooOld | Verdict::Jumped => report.ignored += 1,
     }

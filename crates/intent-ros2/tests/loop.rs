@@ -81,6 +81,42 @@ fn a_stale_pose_starts_the_ramp_at_once_and_good_poses_ramp_back_in() {
     assert_eq!(s.published(), f);
 }
 
+/// Regression: a pause in the poses longer than the ramp (here 41 ms of
+/// stamps and wall clock) brought the full force back on the first pose
+/// after it, because that pose's stamp step counted as ramp time.
+#[test]
+fn after_a_pause_longer_than_the_ramp_the_force_ramps_back_in_from_zero() {
+    let mut s = safety();
+    let f = Vec2::new(1.0, 0.5);
+    let mut now = 0;
+    for _ in 0..100 {
+        now += MS;
+        s.on_pose(f, 0.001, now);
+    }
+    for _ in 0..40 {
+        now += MS;
+        s.on_idle(now);
+    }
+    assert_eq!(s.published(), Vec2::ZERO, "not ramped down in the pause");
+    now += MS;
+    assert_eq!(
+        s.on_pose(f, 0.041, now),
+        Vec2::ZERO,
+        "the force came back at once"
+    );
+    let ramp = s.config().ramp_s;
+    for k in 1..=30 {
+        now += MS;
+        let out = s.on_pose(f, 0.001, now);
+        let expected = (f64::from(k) * 0.001 / ramp).min(1.0);
+        assert!(
+            (out.norm() - expected * f.norm()).abs() <= RAMP_SLACK_N,
+            "pose {k} after the pause: {out:?}"
+        );
+    }
+    assert_eq!(s.published(), f);
+}
+
 #[test]
 fn the_force_is_clamped_and_rate_limited() {
     let config = SafetyConfig::of(&ArbiterConfig::default());
@@ -221,7 +257,17 @@ fn the_decoders_round_trip_and_reject_garbage_without_panicking() {
         },
     };
     let bytes = input::encode_cdr(&m).expect("encode");
-    assert_eq!(input::decode_cdr::<PoseStamped>(&bytes), Ok(m));
+    assert_eq!(input::decode_cdr::<PoseStamped>(&bytes), Ok(m.clone()));
+    // rustdds' CDRDeserializerAdapter also takes PL_CDR_LE (read as
+    // little-endian CDR) and refuses PL_CDR_BE; the decoder does the same.
+    let mut pl = bytes.clone();
+    pl[1] = 0x03;
+    assert_eq!(input::decode_cdr::<PoseStamped>(&pl), Ok(m));
+    pl[1] = 0x02;
+    assert_eq!(
+        input::decode_cdr::<PoseStamped>(&pl),
+        Err(InputError::Decode)
+    );
     // Every truncation of a valid payload, and seeded random bytes.
     for n in 0..bytes.len() {
         let _ = input::decode_cdr::<PoseStamped>(&bytes[..n]);
@@ -241,5 +287,46 @@ fn the_decoders_round_trip_and_reject_garbage_without_panicking() {
         let _ = input::decode_cdr::<PoseStamped>(&buf);
         let _ = input::decode_cdr::<OmniState>(&buf);
         let _ = input::decode_cdr::<TwistStamped>(&buf);
+    }
+}
+
+/// The `omni_common` drivers' two axis mappings, from `omni_state_callback`
+/// in `omni_common/src/omni_state.cpp` (the Geomagic Touch ROS 2 ports and
+/// the ROS 1 driver they come from): the published position is
+/// `(T[3][0], −T[3][2], T[3][1])` of the OpenHaptics transform `T`, and the
+/// force received is set as `(f[0], f[2], −f[1])` in the device frame.
+mod omni_common {
+    /// A device-frame vector in the frame of the published pose.
+    pub fn pose_frame(device: [f64; 3]) -> [f64; 3] {
+        [device[0], -device[2], device[1]]
+    }
+
+    /// The device-frame force the driver sets for a received `force`.
+    pub fn device_force(force: [f64; 3]) -> [f64; 3] {
+        [force[0], force[2], -force[1]]
+    }
+}
+
+#[test]
+fn a_force_along_a_pose_axis_acts_along_that_axis_through_the_omni_common_driver() {
+    for plane in [Plane::Xy, Plane::Xz, Plane::Yz] {
+        for (planar, sign) in [([1.0, 0.0], 1.0), ([0.0, -2.0], -2.0)] {
+            let lifted = plane.lift(planar);
+            let axis = plane.axes()[usize::from(planar[0] == 0.0)];
+            let sent = intent_ros2::node::omni_feedback(lifted, [1.0, 2.0, 3.0]);
+            // The pose axis' own OmniFeedback component, with its sign.
+            let mut expected = [0.0; 3];
+            expected[axis] = sign;
+            assert_eq!(sent.force.to_array(), expected, "{plane:?} {planar:?}");
+            assert_eq!(sent.position.to_array(), [1.0, 2.0, 3.0]);
+            // What the stylus feels, seen in the frame of the pose read.
+            let felt = omni_common::pose_frame(omni_common::device_force(sent.force.to_array()));
+            assert_eq!(felt, expected, "{plane:?} {planar:?}");
+            assert_eq!(plane.project(felt), planar);
+        }
+    }
+    // The two mappings are inverse rotations, not one mapping to undo.
+    for e in [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]] {
+        assert_eq!(omni_common::device_force(omni_common::pose_frame(e)), e);
     }
 }
