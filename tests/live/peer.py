@@ -3,7 +3,9 @@
 Publishes geometry_msgs/PoseStamped at 1 kHz (positions in metres from a
 CSV of x,y rows), stamped t0 + k ms, and collects the geometry_msgs/
 WrenchStamped answers. Writes a JSON result: the stamps sent, every force
-received (stamp, force, receive time) and the round trip of each first answer.
+received (stamp, force, receive time) and the round trip of each first answer
+(write to the read that found it; the peer reads while it waits for the next
+pose's time, so the read is late by at most one read of the topics).
 
 With UNKNOWN_TOPIC it also collects the std_msgs/Float64MultiArray
 [statistic, threshold] messages published there.
@@ -185,8 +187,10 @@ def main():
                 pass
         stamp = t0 + k * PERIOD_NS + delay
         stamps.append(stamp)
+        # Reading while waiting times each answer to within one drain
+        # (tens of µs) instead of the 1 ms between poses.
         while time.time_ns() < stamp:
-            pass
+            drain()
         msg = PoseStamped(
             Header(Time(stamp // 1_000_000_000, stamp % 1_000_000_000), "world"),
             Pose(Point(x, y, 0.0), Quaternion(0.0, 0.0, 0.0, 1.0)),
