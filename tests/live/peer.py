@@ -3,14 +3,23 @@
 Publishes geometry_msgs/PoseStamped at 1 kHz (positions in metres from a
 CSV of x,y rows), stamped t0 + k ms, and collects the geometry_msgs/
 WrenchStamped answers. Writes a JSON result: the stamps sent, every force
-received (stamp, force, receive time) and the round trip of each first answer.
+received (stamp, force, receive time) and the round trip of each first answer
+(write to the read that found it; the peer reads while it waits for the next
+pose's time, so the read is late by at most one read of the topics).
 
 With UNKNOWN_TOPIC it also collects the std_msgs/Float64MultiArray
 [statistic, threshold] messages published there.
 
+With PEER_PAUSE=K:MS[,K:MS...] in the environment it stops publishing for
+MS milliseconds before pose K, and the stamps from pose K on are MS later
+(a driver that stalls, or a loaded machine): the live node's watchdog ramps
+the force down, and after a gap past 0.1 s its loop restarts.
+
 Usage: peer.py POSES.csv RESULT.json POSE_TOPIC FORCE_TOPIC [UNKNOWN_TOPIC]
 The caller sets CYCLONEDDS_URI (loopback only, no multicast).
 """
+
+import os
 
 import json
 import sys
@@ -161,11 +170,27 @@ def main():
             f = s.wrench.force
             forces.append([st, f.x, f.y, f.z, now])
 
+    pauses = {}
+    for item in filter(None, os.environ.get("PEER_PAUSE", "").split(",")):
+        at, ms = item.split(":")
+        pauses[int(at)] = int(ms) * 1_000_000
+    stamps = []
+    delay = 0
     t0 = (time.time_ns() // PERIOD_NS + 1) * PERIOD_NS
     for k, (x, y) in enumerate(rows):
-        stamp = t0 + k * PERIOD_NS
+        if k in pauses:
+            # The wall-clock pause is the full length even when the peer
+            # runs behind its schedule.
+            delay += pauses[k]
+            resume = time.time_ns() + pauses[k]
+            while time.time_ns() < resume:
+                pass
+        stamp = t0 + k * PERIOD_NS + delay
+        stamps.append(stamp)
+        # Reading while waiting times each answer to within one drain
+        # (tens of µs) instead of the 1 ms between poses.
         while time.time_ns() < stamp:
-            pass
+            drain()
         msg = PoseStamped(
             Header(Time(stamp // 1_000_000_000, stamp % 1_000_000_000), "world"),
             Pose(Point(x, y, 0.0), Quaternion(0.0, 0.0, 0.0, 1.0)),
@@ -189,6 +214,7 @@ def main():
             "t0": t0,
             "period_ns": PERIOD_NS,
             "sent": len(rows),
+            "stamps": stamps,
             "forces": forces,
             "rtt_us": rtt,
             "last_pose_ns": last_pose,
