@@ -41,12 +41,19 @@
 //!   arbiter runs at every recorded servo step, with that step's position,
 //!   velocity and length, and the pending goal its goals-acquired count
 //!   ([`advance_pending`] before the sample's recogniser push, the order of
-//!   the trial loop). A sample's force is that of the step at its time, so
-//!   a replayed `intent sim` log gives the recorded forces bit for bit. The
-//!   live arbiter blends and switches laws at 1 ms steps, which no 100 Hz
-//!   run can follow. A channel that ends early, has a hole inside a stream
-//!   segment or has no step at a sample's time (a damaged log) is used up to
-//!   there; the rest runs at the stream rate ([`ReplayReport::servo_note`]).
+//!   the trial loop). A sample's step is the first at or after its time and
+//!   before the next sample's (the pose that completed the sample in a live
+//!   loop, whose stamps need not fall on the grid): it runs after the
+//!   sample's decision, the steps before it on the class before. A sample
+//!   with no step of its own (the next step is at or after the next
+//!   sample's time: poses stopped, or came slower than the grid) keeps the
+//!   force of the last step; its step is the later sample's. So a replayed
+//!   `intent sim` log gives the recorded forces bit for bit, and so does a
+//!   recorded `intent live` session. The live arbiter blends and switches
+//!   laws at 1 ms steps, which no 100 Hz run can follow. A channel that ends
+//!   early or has a hole inside a stream segment (a damaged log) is used up
+//!   to there; the rest runs at the stream rate
+//!   ([`ReplayReport::servo_note`]).
 //! - **At the stream rate** otherwise: once per sample (dt = 1 / rate) with
 //!   the sample's position and velocity and the pending goal from the task
 //!   channel or the detected acquisitions; forces then approximate the
@@ -261,8 +268,8 @@ pub struct Step<'a> {
     /// frame, or a share 0 to 1); NaN without a rule or before the first
     /// scoring.
     pub unknown_statistic: f64,
-    /// The arbiter's force, N: of the servo step at this sample's time when
-    /// `servo_rate` is set.
+    /// The arbiter's force, N: with `servo_rate`, of the sample's own servo
+    /// step, or of the last step when it has none (module docs).
     pub force: Vec2,
     /// The force came from the arbiter run at the recorded servo steps
     /// (module docs), not once per sample.
@@ -677,6 +684,8 @@ struct ForceLoop<'g> {
     geometry: &'g AssistGeometry,
     pending: Option<usize>,
     faults: usize,
+    /// The force of the latest tick, N (zero before the first).
+    last: Vec2,
 }
 
 impl ForceLoop<'_> {
@@ -697,6 +706,7 @@ impl ForceLoop<'_> {
         if out.flags.fault.is_some() {
             self.faults += 1;
         }
+        self.last = out.force;
         out.force
     }
 
@@ -733,35 +743,41 @@ impl<'t> ServoCursor<'t> {
         self.last = None;
     }
 
-    /// For the sample at `t_ns` (`t_s` s since the stream start): hands
-    /// `between` the steps since the segment's previous sample (those in a
-    /// gap before the segment's first sample are skipped) and returns the
-    /// step at the sample's time. `None` ends the servo rate for the rest
-    /// of the replay: the track has no step at that time or lost one.
+    /// For the sample at `t_ns` (`t_s` s since the stream start; the next
+    /// sample of the segment at `next_ns`): hands `between` the steps
+    /// before the sample since the segment's previous one (those in a gap
+    /// before the segment's first sample are skipped) and returns the
+    /// sample's own step (module docs).
     fn at_sample(
         &mut self,
         t_ns: i64,
+        next_ns: i64,
         t_s: f64,
         mut between: impl FnMut(&ServoInput),
-    ) -> Option<ServoInput> {
+    ) -> AtSample {
         if self.ended.is_some() {
-            return None;
+            return AtSample::Off;
         }
         loop {
             let Some(&step) = self.track.steps.get(self.next) else {
                 return self.end(t_s, "the servo channel ends before this sample");
             };
-            if step.t_ns > t_ns {
-                return self.end(t_s, "the servo channel has no step at this sample's time");
+            if step.t_ns >= next_ns && self.last.is_some() {
+                return AtSample::Held;
+            }
+            if step.t_ns > t_ns && self.last.is_none() {
+                // A segment starts at a step (the live loop's grid starts
+                // at the segment's first pose).
+                return self.end(t_s, "the servo channel has no step at this segment's start");
             }
             if self.last.is_some() && !self.track.follows(self.next) {
                 return self.end(t_s, "the servo channel lost steps before this sample");
             }
             let i = self.next;
             self.next += 1;
-            if step.t_ns == t_ns {
+            if step.t_ns >= t_ns {
                 self.last = Some(i);
-                return Some(step);
+                return AtSample::Step(step);
             }
             if self.last.is_some() {
                 between(&step);
@@ -770,10 +786,20 @@ impl<'t> ServoCursor<'t> {
         }
     }
 
-    fn end(&mut self, t_s: f64, why: &str) -> Option<ServoInput> {
+    fn end(&mut self, t_s: f64, why: &str) -> AtSample {
         self.ended = Some((t_s, why.to_string()));
-        None
+        AtSample::Off
     }
+}
+
+/// What the servo track gives a sample ([`ServoCursor::at_sample`]).
+enum AtSample {
+    /// The sample's own step, to run after its decision.
+    Step(ServoInput),
+    /// No step of its own: the force of the last step holds.
+    Held,
+    /// The track is not (or no longer) in use: the stream rate.
+    Off,
 }
 
 /// One sample as [`Replayer::push`] takes it.
@@ -809,6 +835,10 @@ pub struct Replayer<'a> {
     origin_ns: i64,
     segment: Option<usize>,
     segments: usize,
+    /// Time of the current segment's first sample, ns, and the samples of
+    /// the segment so far: where its next sample falls on the grid.
+    segment_first_ns: i64,
+    segment_samples: u64,
     /// The class in force: the latest decision, as the trial hands it on.
     decided: Option<usize>,
     samples: usize,
@@ -848,6 +878,7 @@ impl<'a> Replayer<'a> {
             geometry,
             pending: None,
             faults: 0,
+            last: Vec2::ZERO,
         };
         // The servo steps carry the task progress the scene reference stands
         // for; with the heading reference there is none to act in.
@@ -867,6 +898,8 @@ impl<'a> Replayer<'a> {
             origin_ns,
             segment: None,
             segments: 0,
+            segment_first_ns: origin_ns,
+            segment_samples: 0,
             decided: None,
             samples: 0,
             rejected: 0,
@@ -893,13 +926,24 @@ impl<'a> Replayer<'a> {
         let t_s = (t_ns - self.origin_ns) as f64 * 1e-9;
         let initial = self.options.initial_label;
         let class_before = self.decided.unwrap_or(initial);
+        if segment_start {
+            self.segment_first_ns = t_ns;
+            self.segment_samples = 0;
+        }
+        let next_ns = resample::grid_point(
+            self.segment_first_ns,
+            self.segment_samples + 1,
+            self.rate_hz,
+        );
+        self.segment_samples += 1;
         let forces = &mut self.forces;
-        let at_sample = self.servo.as_mut().and_then(|c| {
-            c.at_sample(t_ns, t_s, |step| {
+        let at_sample = match self.servo.as_mut() {
+            Some(c) => c.at_sample(t_ns, next_ns, t_s, |step| {
                 forces.servo_tick(class_before, step);
-            })
-        });
-        if let Some(step) = &at_sample {
+            }),
+            None => AtSample::Off,
+        };
+        if let AtSample::Step(step) = &at_sample {
             forces.task_progress(Some(step.goals_acquired));
         }
         let reference = self.references.next(t_ns, t_s, position, velocity);
@@ -918,12 +962,16 @@ impl<'a> Replayer<'a> {
         }
         let class = self.decided.unwrap_or(initial);
         let force = match &at_sample {
-            Some(step) => {
+            AtSample::Step(step) => {
                 self.servo_samples += 1;
                 self.servo_rate_hz.get_or_insert(1.0 / step.dt);
                 forces.tick(class, step.position, step.velocity, step.dt)
             }
-            None => {
+            AtSample::Held => {
+                self.servo_samples += 1;
+                forces.last
+            }
+            AtSample::Off => {
                 forces.task_progress(self.references.pending());
                 let p = position.unwrap_or(Vec2::ZERO);
                 forces.tick(class, p, velocity, 1.0 / self.rate_hz)
@@ -944,7 +992,7 @@ impl<'a> Replayer<'a> {
             unknown_rule: self.recognizer.config().unknown,
             unknown_statistic: self.recognizer.unknown_statistic(),
             force,
-            servo_rate: at_sample.is_some(),
+            servo_rate: !matches!(at_sample, AtSample::Off),
             label: s.label,
         }
     }

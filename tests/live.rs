@@ -479,28 +479,41 @@ fn live_answers_a_cyclone_peer_as_replay_does() {
         (safety_acted as f64) < 0.01 * answered_poses as f64,
         "the safety layer changed {safety_acted} of {answered_poses} forces"
     );
-    let by_time: std::collections::HashMap<u64, ([f64; 2], [f64; 2])> =
+    let by_time: std::collections::BTreeMap<u64, ([f64; 2], [f64; 2])> =
         live_force.iter().map(|f| (f.0, (f.1, f.2))).collect();
     let replay_force = json_messages(&ann, intent::replay::REPLAY_FORCE.topic);
-    let mut compared = 0;
+    let warnings = s["warnings"].to_string();
+    assert!(
+        !warnings.contains("servo"),
+        "replay left the servo rate: {warnings}"
+    );
+    let (mut compared, mut held) = (0, 0);
+    let period_ns = (1e9 / model.recognizer.sample_rate_hz).round() as u64;
     for (t, m) in &replay_force {
-        // Replay runs the recorded servo steps only while every sample has
-        // a pose at its own time; a gap inside a segment (the short pause)
-        // leaves samples without one, and replay says so.
-        let Some(&(arbiter, published)) = by_time.get(t) else {
-            let warnings = s["warnings"].to_string();
-            assert!(
-                warnings.contains("no step at this sample's time"),
-                "replay left the servo rate at {t} without saying why: {warnings}"
-            );
-            break;
-        };
         let f = xy(&m["force"]);
+        // A sample's step is the pose that completed it: the first at or
+        // after its time, before the next sample's. A sample without one
+        // (inside the short pause) holds the force of the last pose before
+        // it.
+        let step = by_time
+            .range(*t..)
+            .next()
+            .filter(|(&tp, _)| tp < t + period_ns);
+        let Some((_, &(arbiter, published))) = step else {
+            let (_, &(before, _)) = by_time.range(..*t).next_back().expect("a pose before");
+            assert!(
+                close(before, f),
+                "force at {t}: replay {f:?}, live arbiter at the pose before {before:?}"
+            );
+            held += 1;
+            continue;
+        };
         assert!(
             close(arbiter, f),
             "force at {t}: live arbiter {arbiter:?}, replay {f:?}"
         );
-        match answer.get(&(*t as i64)) {
+        let pose_t = *step.map_or(t, |(tp, _)| tp);
+        match answer.get(&(pose_t as i64)) {
             Some(got) if published == arbiter => {
                 assert!(
                     close([got[0], got[1]], f),
@@ -511,9 +524,14 @@ fn live_answers_a_cyclone_peer_as_replay_does() {
         }
         compared += 1;
     }
-    assert!(compared > 0, "no force compared with replay");
+    assert_eq!(compared + held, replay_force.len());
+    assert!(held > 0, "the short pause left every sample a pose");
+    assert!(
+        held < replay_force.len() / 50,
+        "{held} samples without a pose at their time"
+    );
     println!(
-        "forces: {answered_poses} answered poses held against the reference loop ({safety_acted} changed by the safety layer); {compared} of {} samples held against replay at the servo rate",
+        "forces: {answered_poses} answered poses held against the reference loop ({safety_acted} changed by the safety layer); {compared} of {} samples held against replay at the servo rate, {held} (no pose until the next sample) holding the last pose's force",
         replay_force.len()
     );
     let nonzero = replay_force
@@ -756,11 +774,11 @@ fn replay_recording(dir: &Path, rec: &Path, model: &Path) -> (Value, PathBuf) {
 
 /// Recordings with pose stamps on and off the recognition grid, with and
 /// without a scene, replay to the live decisions and posteriors bit for
-/// bit. Forces replay at the servo rate, equal to the recorded ones, only
-/// with stamps on the grid and a scene: `intent replay` runs the recorded
-/// servo steps only with the scene reference and only while every sample
-/// has a step at its own time; otherwise it says it fell back to forces
-/// once per sample, which is checked here too.
+/// bit. With a scene, forces replay at the servo rate, equal to the
+/// recorded ones, on the grid and off it (a sample's step is the pose that
+/// completed it). Without a scene `intent replay` runs the heading
+/// reference, which has no servo steps to run, and says it computed the
+/// forces once per sample, which is checked here too.
 #[test]
 fn recordings_with_irregular_stamps_replay_to_the_same_decisions() {
     let dir = tempfile::tempdir().expect("tempdir");
@@ -835,7 +853,7 @@ fn recordings_with_irregular_stamps_replay_to_the_same_decisions() {
                 live.len(),
                 summary["force_rate_hz"]
             );
-            if jitter_ns == 0 && scene.is_some() {
+            if scene.is_some() {
                 assert!(warnings == "[]", "{label}: {warnings}");
                 assert!(worst <= FORCE_TOL_N, "{label}: forces differ by {worst} N");
             } else {
