@@ -24,9 +24,14 @@ const SEEDS: [u64; 4] = [3, 4, 5, 6];
 
 /// Unassisted trials of the paper's scene, one per subject.
 fn trials() -> Vec<(usize, TrialResult)> {
+    trials_of(&SEEDS)
+}
+
+/// An unassisted trial of the paper's scene per seed, the subjects in turn.
+fn trials_of(seeds: &[u64]) -> Vec<(usize, TrialResult)> {
     let scene = Scene::paper_default();
     let subjects = Subject::paper_subjects();
-    SEEDS
+    seeds
         .iter()
         .enumerate()
         .map(|(i, &seed)| {
@@ -931,22 +936,10 @@ fn recordings_training_calibrates_the_unknown_rule_on_held_out_windows() {
     );
 
     // Fresh known windows: tuning seeds the training did not see.
-    let scene = Scene::paper_default();
-    let subjects = Subject::paper_subjects();
     let spec = WindowSpec::for_recognizer(&model.recognizer);
-    let fresh: Vec<PoolTrial> = (7..11u64)
-        .map(|seed| {
-            let s = seed as usize % subjects.len();
-            let r = run_trial(
-                &scene,
-                &subjects[s],
-                &mut NoAssistance,
-                &TrialConfig::default(),
-                seed,
-            )
-            .unwrap();
-            PoolTrial::of(s, &r)
-        })
+    let fresh: Vec<PoolTrial> = trials_of(&[7, 8, 9, 10])
+        .iter()
+        .map(|(s, r)| PoolTrial::of(*s, r))
         .collect();
     let mut windows = Vec::new();
     let mut classes = Vec::new();

@@ -482,6 +482,14 @@ mod tests {
         (kept.training, kept.held_out)
     }
 
+    /// The labels of consecutive stretches of (class, samples).
+    fn labels_of(stretches: &[(usize, usize)]) -> Vec<usize> {
+        stretches
+            .iter()
+            .flat_map(|&(c, n)| std::iter::repeat_n(c, n))
+            .collect()
+    }
+
     proptest! {
         #![proptest_config(ProptestConfig::with_cases(48))]
 
@@ -493,10 +501,7 @@ mod tests {
             cap in 0usize..600,
             frames in 1usize..5,
         ) {
-            let labels: Vec<usize> = stretches
-                .iter()
-                .flat_map(|&(c, n)| std::iter::repeat_n(c, n))
-                .collect();
+            let labels = labels_of(&stretches);
             let spec = WindowSpec::paper(frames);
             let (training, held_out) = two_passes(&labels, &spec, cap, 0);
             prop_assert_eq!(training, cut_whole(&labels, &spec, cap));
@@ -512,10 +517,7 @@ mod tests {
             held_out_cap in 1usize..300,
             frames in 1usize..5,
         ) {
-            let labels: Vec<usize> = stretches
-                .iter()
-                .flat_map(|&(c, n)| std::iter::repeat_n(c, n))
-                .collect();
+            let labels = labels_of(&stretches);
             let spec = WindowSpec::paper(frames);
             let (training, held_out) = two_passes(&labels, &spec, cap, held_out_cap);
             let (want_training, want_held_out) = cut_whole_split(&labels, &spec, cap, held_out_cap);
