@@ -183,6 +183,42 @@ const CYCLONE_LO: &str = r#"<CycloneDDS><Domain id="any"><General><Interfaces><N
 
 /// Runs `intent live` with `model` and the peer in one private namespace;
 /// the live process is stopped with SIGINT after the peer exits.
+/// What the tests that run or record a session share, written to a folder.
+struct Fixture {
+    /// The paper scene's file.
+    scene_path: PathBuf,
+    scene: intent::sim::scene::Scene,
+    /// A simulated trial's poses in that scene, m.
+    poses: Vec<[f64; 2]>,
+    /// The built-in model with an unknown rule, so that the statistic's
+    /// topic and record are exercised (the rule changes no trained
+    /// parameter), and its file.
+    model: intent::sim::model::IntentModel,
+    model_path: PathBuf,
+}
+
+fn fixture(dir: &Path) -> Fixture {
+    let scene_path = dir.join("scene.json");
+    let scene = intent::sim::scene::Scene::paper_default();
+    std::fs::write(
+        &scene_path,
+        scene.to_json_string(intent::sim::scene::Units::Metres),
+    )
+    .expect("scene");
+    let poses = trial_poses(dir, &scene_path);
+    let mut model = intent::sim::builtin::builtin_model().expect("built-in model");
+    model.recognizer.unknown = Some(UNKNOWN_RULE);
+    let model_path = dir.join("model.json");
+    model.save(&model_path).expect("model");
+    Fixture {
+        scene_path,
+        scene,
+        poses,
+        model,
+        model_path,
+    }
+}
+
 fn run_session(dir: &Path, scene: &Path, model: &Path) {
     let script = r#"set -e
 ip link set lo up
@@ -250,20 +286,13 @@ fn live_answers_a_cyclone_peer_as_replay_does() {
         python()
     );
     let dir = tempfile::tempdir().expect("tempdir");
-    let scene = dir.path().join("scene.json");
-    let paper = intent::sim::scene::Scene::paper_default();
-    std::fs::write(
-        &scene,
-        paper.to_json_string(intent::sim::scene::Units::Metres),
-    )
-    .expect("scene");
-    let poses = trial_poses(dir.path(), &scene);
-    // The built-in model with an unknown rule, so that the statistic's
-    // topic and record are exercised (the rule changes no trained parameter).
-    let mut model = intent::sim::builtin::builtin_model().expect("built-in model");
-    model.recognizer.unknown = Some(UNKNOWN_RULE);
-    let model_path = dir.path().join("model.json");
-    model.save(&model_path).expect("model");
+    let Fixture {
+        scene_path: scene,
+        scene: paper,
+        poses,
+        model,
+        model_path,
+    } = fixture(dir.path());
     run_session(dir.path(), &scene, &model_path);
 
     let peer: Value = serde_json::from_str(
@@ -782,18 +811,13 @@ fn replay_recording(dir: &Path, rec: &Path, model: &Path) -> (Value, PathBuf) {
 #[test]
 fn recordings_with_irregular_stamps_replay_to_the_same_decisions() {
     let dir = tempfile::tempdir().expect("tempdir");
-    let scene_path = dir.path().join("scene.json");
-    let paper = intent::sim::scene::Scene::paper_default();
-    std::fs::write(
-        &scene_path,
-        paper.to_json_string(intent::sim::scene::Units::Metres),
-    )
-    .expect("scene");
-    let poses = trial_poses(dir.path(), &scene_path);
-    let mut model = intent::sim::builtin::builtin_model().expect("built-in model");
-    model.recognizer.unknown = Some(UNKNOWN_RULE);
-    let model_path = dir.path().join("model.json");
-    model.save(&model_path).expect("model");
+    let Fixture {
+        scene: paper,
+        poses,
+        model,
+        model_path,
+        ..
+    } = fixture(dir.path());
     let t0 = 1_700_000_000_000_000_000;
     for (name, jitter_ns) in [("grid", 0), ("jitter", 300_000)] {
         let stamps = jittered_stamps(t0, POSES, jitter_ns, 18);
