@@ -930,17 +930,16 @@ impl<'a> Replayer<'a> {
             self.segment_first_ns = t_ns;
             self.segment_samples = 0;
         }
-        let next_ns = resample::grid_point(
-            self.segment_first_ns,
-            self.segment_samples + 1,
-            self.rate_hz,
-        );
         self.segment_samples += 1;
         let forces = &mut self.forces;
         let at_sample = match self.servo.as_mut() {
-            Some(c) => c.at_sample(t_ns, next_ns, t_s, |step| {
-                forces.servo_tick(class_before, step);
-            }),
+            Some(c) => {
+                let next_ns =
+                    resample::grid_point(self.segment_first_ns, self.segment_samples, self.rate_hz);
+                c.at_sample(t_ns, next_ns, t_s, |step| {
+                    forces.servo_tick(class_before, step);
+                })
+            }
             None => AtSample::Off,
         };
         if let AtSample::Step(step) = &at_sample {
