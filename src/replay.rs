@@ -1177,6 +1177,7 @@ pub fn statistic_name(statistic: UnknownStatistic) -> &'static str {
         UnknownStatistic::BestLogLikelihoodPerFrame => "best_log_likelihood_per_frame",
         UnknownStatistic::PosteriorMargin => "posterior_margin",
         UnknownStatistic::PosteriorCertainty => "posterior_certainty",
+        UnknownStatistic::GoalProgress => "goal_progress",
     }
 }
 
@@ -1185,6 +1186,7 @@ pub fn statistic_unit(statistic: UnknownStatistic) -> &'static str {
     match statistic {
         UnknownStatistic::BestLogLikelihoodPerFrame => "nats per frame",
         UnknownStatistic::PosteriorMargin | UnknownStatistic::PosteriorCertainty => "share 0 to 1",
+        UnknownStatistic::GoalProgress => "share -1 to 1",
     }
 }
 

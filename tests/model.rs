@@ -270,7 +270,9 @@ fn a_class_that_cannot_occur_gets_prior_zero_and_is_never_decided() {
 #[test]
 fn the_unknown_threshold_rejects_its_target_share_of_known_windows() {
     use intent::core::recognizer::UnknownStatistic;
-    use intent::sim::unknown::{balanced_rejection_rate, calibrate, rejection_rate};
+    use intent::sim::unknown::{
+        balanced_rejection_rate, calibrate, goal_progress_after, rejection_rate, KnownWindow,
+    };
     let model = trained();
     let as_pairs = |d: &[(Vec<f64>, Vec<f64>, usize)]| -> Vec<(Vec<f64>, Vec<f64>)> {
         d.iter().map(|(p, o, _)| (p.clone(), o.clone())).collect()
@@ -287,31 +289,43 @@ fn the_unknown_threshold_rejects_its_target_share_of_known_windows() {
             (p, o)
         })
         .collect();
-    fn view(v: &[(Vec<f64>, Vec<f64>)]) -> Vec<(&[f64], &[f64])> {
+    fn view<'a>(model: &IntentModel, v: &'a [(Vec<f64>, Vec<f64>)]) -> Vec<KnownWindow<'a>> {
         v.iter()
-            .map(|(p, o)| (p.as_slice(), o.as_slice()))
+            .map(|(p, o)| KnownWindow {
+                parallel: p,
+                orthogonal: o,
+                goal_progress: goal_progress_after(model, p, o),
+            })
             .collect()
     }
     let rule = calibrate(
         &model,
         UnknownStatistic::BestLogLikelihoodPerFrame,
-        &view(&calibration),
+        &view(&model, &calibration),
         &classes,
         0.05,
     )
     .unwrap();
-    let own = balanced_rejection_rate(&model, &rule, &view(&calibration), &classes).unwrap();
+    let own =
+        balanced_rejection_rate(&model, &rule, &view(&model, &calibration), &classes).unwrap();
     assert!((0.03..=0.05).contains(&own), "{own}");
-    let held_out = rejection_rate(&model, &rule, &view(&fresh)).unwrap();
+    let held_out = rejection_rate(&model, &rule, &view(&model, &fresh)).unwrap();
     assert!(held_out < 0.12, "{held_out}");
-    let other = rejection_rate(&model, &rule, &view(&noise)).unwrap();
+    let other = rejection_rate(&model, &rule, &view(&model, &noise)).unwrap();
     assert!(other > 0.5, "{other}");
-    assert!(calibrate(&model, rule.statistic, &view(&calibration), &classes, 1.0).is_err());
+    assert!(calibrate(
+        &model,
+        rule.statistic,
+        &view(&model, &calibration),
+        &classes,
+        1.0
+    )
+    .is_err());
     assert!(calibrate(&model, rule.statistic, &[], &[], 0.02).is_err());
     assert!(calibrate(
         &model,
         rule.statistic,
-        &view(&calibration),
+        &view(&model, &calibration),
         &classes[1..],
         0.02
     )

@@ -5,7 +5,7 @@ use intent::core::hmm::{init_random, HmmView, Shape, Topology};
 use intent::core::psd::FrameConfig;
 use intent::core::recognizer::{Features, Recognizer, RecognizerConfig, RecognizerModel};
 use intent::core::vq::Codebook;
-use intent::core::{Error, Vec2};
+use intent::core::{Error, Vec2, Vector};
 use proptest::prelude::*;
 use rand::Rng;
 
@@ -390,6 +390,7 @@ proptest! {
             UnknownStatistic::BestLogLikelihoodPerFrame,
             UnknownStatistic::PosteriorMargin,
             UnknownStatistic::PosteriorCertainty,
+            UnknownStatistic::GoalProgress,
         ] {
             let (never, _) = run(rule(statistic, -1e300));
             prop_assert_eq!(&plain, &never);
@@ -413,23 +414,32 @@ fn unknown_statistics_are_the_documented_formulas() {
     use intent::core::recognizer::{UnknownRule, UnknownStatistic};
     let lls = [-12.0, -9.0, -30.0];
     let posts = [0.2, 0.7, 0.1];
-    let per_frame =
-        UnknownRule::statistic_of(UnknownStatistic::BestLogLikelihoodPerFrame, &lls, &posts, 3);
+    let per_frame = UnknownRule::statistic_of(
+        UnknownStatistic::BestLogLikelihoodPerFrame,
+        &lls,
+        &posts,
+        3,
+        0.5,
+    );
     assert_eq!(per_frame, -3.0);
-    let margin = UnknownRule::statistic_of(UnknownStatistic::PosteriorMargin, &lls, &posts, 3);
+    let margin = UnknownRule::statistic_of(UnknownStatistic::PosteriorMargin, &lls, &posts, 3, 0.5);
     assert!((margin - 0.5).abs() < 1e-15);
     let certainty =
-        UnknownRule::statistic_of(UnknownStatistic::PosteriorCertainty, &lls, &posts, 3);
+        UnknownRule::statistic_of(UnknownStatistic::PosteriorCertainty, &lls, &posts, 3, 0.5);
     let h: f64 = posts.iter().map(|p: &f64| -p * p.ln()).sum();
     assert!((certainty - (1.0 - h / 3f64.ln())).abs() < 1e-12);
     let uniform = [1.0 / 3.0; 3];
-    let flat = UnknownRule::statistic_of(UnknownStatistic::PosteriorCertainty, &lls, &uniform, 3);
+    let flat =
+        UnknownRule::statistic_of(UnknownStatistic::PosteriorCertainty, &lls, &uniform, 3, 0.5);
+    let progress = UnknownRule::statistic_of(UnknownStatistic::GoalProgress, &lls, &posts, 3, 0.25);
+    assert_eq!(progress, 0.25);
     assert!(flat.abs() < 1e-12);
     assert!(UnknownRule::statistic_of(
         UnknownStatistic::BestLogLikelihoodPerFrame,
         &lls,
         &posts,
-        0
+        0,
+        0.5
     )
     .is_nan());
     let bad = UnknownRule {
@@ -437,4 +447,63 @@ fn unknown_statistics_are_the_documented_formulas() {
         threshold: f64::NAN,
     };
     assert!(bad.validate().is_err());
+}
+
+/// With the goal-progress rule, the statistic at every scoring is a
+/// `GoalProgress` tracker's over the components against the reference
+/// the recogniser holds, and a reset starts it again.
+#[test]
+fn the_goal_progress_statistic_is_tracked_over_every_sample() {
+    use intent::core::decompose::decompose_planar;
+    use intent::core::progress::GoalProgress;
+    use intent::core::recognizer::{UnknownRule, UnknownStatistic};
+    with_random_model(7, |model| {
+        let config = RecognizerConfig {
+            window: 4,
+            min_frames: 2,
+            unknown: Some(UnknownRule {
+                statistic: UnknownStatistic::GoalProgress,
+                threshold: 0.3,
+            }),
+            ..RecognizerConfig::default()
+        };
+        let mut rec = Recognizer::new(config, model).unwrap();
+        let mut r = rng(70);
+        for round in 0..2 {
+            let mut tracker = GoalProgress::new(config.framing.hop(), config.sample_rate_hz);
+            let (mut scored, mut rejected) = (0, 0);
+            for i in 0..400 {
+                let v = Vec2::new(r.random_range(-0.2..0.2), r.random_range(-0.05..0.25));
+                // The reference turns halfway, and is missing now and then.
+                let d = match i % 50 {
+                    25 => Vec2::ZERO,
+                    _ if i < 200 => Vec2::new(0.0, 1.0),
+                    _ => Vec2::new(1.0, 0.0),
+                };
+                let o = rec.push(model, v, d).unwrap();
+                let held = if i < 200 {
+                    Vec2::new(0.0, 1.0)
+                } else {
+                    Vec2::new(1.0, 0.0)
+                };
+                let c = decompose_planar(v, held);
+                tracker.push(c.parallel, c.orthogonal);
+                if o.frame_completed && rec.frames_in_window() >= 2 {
+                    scored += 1;
+                    assert_eq!(rec.unknown_statistic().to_bits(), tracker.value().to_bits());
+                    rejected += usize::from(o.leader == Some(rec.unknown_class()));
+                    assert_eq!(
+                        o.leader == Some(rec.unknown_class()),
+                        tracker.value() < 0.3,
+                        "round {round}, sample {i}"
+                    );
+                }
+            }
+            assert!(
+                scored > 40 && rejected > 0 && rejected < scored,
+                "{rejected} of {scored}"
+            );
+            rec.reset();
+        }
+    });
 }

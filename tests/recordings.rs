@@ -941,20 +941,29 @@ fn recordings_training_calibrates_the_unknown_rule_on_held_out_windows() {
         .iter()
         .map(|(s, r)| PoolTrial::of(*s, r))
         .collect();
-    let mut windows = Vec::new();
+    let mut views = Vec::new();
     let mut classes = Vec::new();
+    let mut windows = Vec::new();
     for t in &fresh {
         for w in cut_windows(&t.parallel, &t.orthogonal, &t.labels, &spec).unwrap() {
             if !w.straddles {
                 classes.push(w.label);
-                windows.push(w);
+                windows.push((t, w));
             }
         }
     }
-    let views: Vec<(&[f64], &[f64])> = windows
-        .iter()
-        .map(|w| (w.parallel.as_slice(), w.orthogonal.as_slice()))
-        .collect();
+    for (t, w) in &windows {
+        let end = w.start + spec.samples();
+        views.push(intent::sim::unknown::KnownWindow {
+            parallel: &w.parallel,
+            orthogonal: &w.orthogonal,
+            goal_progress: intent::sim::unknown::goal_progress_after(
+                &model,
+                &t.parallel[..end],
+                &t.orthogonal[..end],
+            ),
+        });
+    }
     let frr =
         intent::sim::unknown::balanced_rejection_rate(&model, &rule, &views, &classes).unwrap();
     println!(

@@ -491,6 +491,7 @@ fn cap_per_class_spreads_evenly() {
         straddles: false,
         parallel: vec![],
         orthogonal: vec![],
+        goal_progress: None,
     };
     let all: Vec<_> = (0..10).map(|i| w(0, i)).chain([w(1, 100)]).collect();
     let kept = builtin::cap_per_class(all.clone(), Some(4));
@@ -521,6 +522,7 @@ proptest::proptest! {
                 straddles: false,
                 parallel: vec![],
                 orthogonal: vec![],
+                goal_progress: None,
             })
             .collect();
         let mut expected = Vec::new();
@@ -786,7 +788,8 @@ fn an_unknown_rule_is_counted_apart_and_its_statistic_reported() {
         if posts.iter().all(|&p| p == 0.0) {
             assert!(stat.is_nan(), "statistic before the first scoring at {i}");
         } else {
-            let want = UnknownRule::statistic_of(UnknownStatistic::PosteriorMargin, &[], posts, 0);
+            let want =
+                UnknownRule::statistic_of(UnknownStatistic::PosteriorMargin, &[], posts, 0, 1.0);
             assert_eq!(stat.to_bits(), want.to_bits(), "statistic at {i}");
         }
     }

@@ -15,6 +15,7 @@ mod log;
 mod model;
 mod pipeline;
 mod population;
+mod progress;
 mod psd;
 mod random_scene;
 mod reaches;

@@ -155,10 +155,11 @@ fn run(input: Input) {
         sample_rate_hz: input.sample_rate_hz,
         hysteresis_s: input.hysteresis_s,
         unknown: input.unknown.map(|(which, threshold)| UnknownRule {
-            statistic: match which % 3 {
+            statistic: match which % 4 {
                 0 => UnknownStatistic::BestLogLikelihoodPerFrame,
                 1 => UnknownStatistic::PosteriorMargin,
-                _ => UnknownStatistic::PosteriorCertainty,
+                2 => UnknownStatistic::PosteriorCertainty,
+                _ => UnknownStatistic::GoalProgress,
             },
             threshold,
         }),

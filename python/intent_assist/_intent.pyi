@@ -916,10 +916,11 @@ class Recognizer:
     @property
     def unknown_rule(self) -> Optional[dict[str, Union[str, float]]]:
         """The model's unknown rule: ``statistic``
-        (``"best_log_likelihood_per_frame"``, ``"posterior_margin"`` or
-        ``"posterior_certainty"``), ``threshold`` (windows whose statistic
-        is below it are unknown) and ``unit`` (``"nats per frame"`` or
-        ``"share 0 to 1"``); None when the model has none."""
+        (``"best_log_likelihood_per_frame"``, ``"posterior_margin"``,
+        ``"posterior_certainty"`` or ``"goal_progress"``), ``threshold``
+        (windows whose statistic is below it are unknown) and ``unit``
+        (``"nats per frame"``, ``"share 0 to 1"`` or ``"share -1 to 1"``);
+        None when the model has none."""
     @property
     def unknown_statistic(self) -> float:
         """The unknown rule's statistic at the latest scoring (its unit);

@@ -15,7 +15,8 @@
 //! beyond the training set ([`intent_sim::unknown::calibrate`]).
 
 use intent_core::decompose::{decompose_planar, Components};
-use intent_core::recognizer::UnknownRule;
+use intent_core::progress::GoalProgress;
+use intent_core::recognizer::{RecognizerConfig, UnknownRule};
 use intent_core::Vec2;
 use intent_sim::builtin::CapPerClass;
 use intent_sim::deploy::{ContextSamples, DeploySettings, UnknownCalibration};
@@ -23,7 +24,7 @@ use intent_sim::model::IntentModel;
 use intent_sim::model::{train_occurring, TrainingWindow};
 use intent_sim::operator::{AVOIDING, CLASS_NAMES, NUM_CLASSES};
 use intent_sim::scene::Scene;
-use intent_sim::unknown::calibrate;
+use intent_sim::unknown::{calibrate, KnownWindow};
 use intent_sim::windows::{cut_windows, LabelledWindow, WindowSpec};
 
 use super::score::scene_of;
@@ -63,6 +64,9 @@ struct Run {
     parallel: Vec<f64>,
     orthogonal: Vec<f64>,
     labels: Vec<usize>,
+    /// The recogniser's goal progress after each sample (its tracker runs
+    /// over every sample of the segment, labelled or not).
+    progress: Vec<f64>,
     /// Samples of the run already cut and dropped: window starts count
     /// from the run's first sample, as if it had been cut whole.
     dropped: usize,
@@ -74,7 +78,7 @@ impl Run {
 
     fn push(
         &mut self,
-        c: Components,
+        (c, progress): (Components, f64),
         label: usize,
         spec: &WindowSpec,
         out: &mut dyn FnMut(LabelledWindow),
@@ -82,6 +86,7 @@ impl Run {
         self.parallel.push(c.parallel);
         self.orthogonal.push(c.orthogonal);
         self.labels.push(label);
+        self.progress.push(progress);
         if self.labels.len() >= spec.samples() + Self::CHUNK {
             self.cut(spec, out)?;
         }
@@ -102,12 +107,14 @@ impl Run {
         // held.
         let next = (windows.len() * spec.stride).min(self.labels.len());
         for mut w in windows.into_iter().filter(|w| !w.straddles) {
+            w.goal_progress = self.progress.get(w.start + spec.samples() - 1).copied();
             w.start += self.dropped;
             out(w);
         }
         self.parallel.drain(..next);
         self.orthogonal.drain(..next);
         self.labels.drain(..next);
+        self.progress.drain(..next);
         self.dropped += next;
         Ok(())
     }
@@ -125,16 +132,19 @@ impl Run {
 }
 
 /// Walks `input` (its scene resolved): each window of its runs of labelled
-/// samples that does not straddle a label change goes to `window`, and each
-/// labelled sample's (class, position m, pending goal) to `sample`.
+/// samples that does not straddle a label change goes to `window` (with
+/// the goal progress a recogniser of `config` has at its end, reset where
+/// the recording's segments start), and each labelled sample's (class,
+/// position m, pending goal) to `sample`.
 fn walk_labelled(
     input: &Input,
-    o: &WalkOptions,
+    (o, config): (&WalkOptions, &RecognizerConfig),
     spec: &WindowSpec,
     window: &mut dyn FnMut(LabelledWindow),
     sample: &mut dyn FnMut(usize, Option<Vec2>, Option<usize>),
 ) -> Result<WalkInfo, RecordingError> {
     let mut run = Run::default();
+    let mut progress = GoalProgress::new(config.framing.hop(), config.sample_rate_hz);
     let info = walk(
         input,
         o,
@@ -149,10 +159,12 @@ fn walk_labelled(
             let (c, position, pending) = l.item;
             if l.segment_start {
                 run.flush(spec, window)?;
+                progress.reset();
             }
+            progress.push(c.parallel, c.orthogonal);
             match l.label.map(usize::from).filter(|&c| c < NUM_CLASSES) {
                 Some(label) => {
-                    run.push(c, label, spec, window)?;
+                    run.push((c, progress.value()), label, spec, window)?;
                     sample(label, position, pending);
                 }
                 None => run.flush(spec, window)?,
@@ -168,7 +180,7 @@ fn walk_labelled(
 /// labelled samples and surviving windows per class.
 fn survey(
     inputs: &[Input],
-    o: &WalkOptions,
+    (o, config): (&WalkOptions, &RecognizerConfig),
     spec: &WindowSpec,
     warn: &mut dyn FnMut(String),
 ) -> Result<Survey, RecordingError> {
@@ -186,7 +198,7 @@ fn survey(
         let (windows, labels) = (&mut s.windows, &mut s.label_counts);
         let info = walk_labelled(
             &input,
-            o,
+            (o, config),
             spec,
             &mut |w| windows[w.label] += 1,
             &mut |label, _, _| labels[label] += 1,
@@ -256,7 +268,7 @@ impl Split {
 /// a `held_out_cap` of 0), and the samples counted into `context`.
 fn keep(
     s: &Survey,
-    o: &WalkOptions,
+    (o, config): (&WalkOptions, &RecognizerConfig),
     spec: &WindowSpec,
     (cap, held_out_cap): (usize, usize),
     context: &mut ContextSamples,
@@ -265,7 +277,7 @@ fn keep(
     for input in &s.inputs {
         walk_labelled(
             input,
-            o,
+            (o, config),
             spec,
             &mut |w| split.offer(w),
             &mut |label, position, pending| {
@@ -297,9 +309,14 @@ fn calibrated_rule(
                 .into(),
         ));
     }
-    let views: Vec<(&[f64], &[f64])> = held_out
+    let views: Vec<KnownWindow<'_>> = held_out
         .iter()
-        .map(|w| (w.parallel.as_slice(), w.orthogonal.as_slice()))
+        .map(|w| KnownWindow {
+            parallel: &w.parallel,
+            orthogonal: &w.orthogonal,
+            // Every window of the second pass has it; NaN is left out.
+            goal_progress: w.goal_progress.unwrap_or(f64::NAN),
+        })
         .collect();
     let classes: Vec<usize> = held_out.iter().map(|w| w.label).collect();
     Ok(calibrate(
@@ -358,11 +375,18 @@ pub fn train_on_recordings(
     let mut o = o.clone();
     o.recording.rate_hz = settings.train.recognizer.sample_rate_hz;
     let spec = WindowSpec::for_recognizer(&settings.train.recognizer);
-    let s = survey(inputs, &o, &spec, warn)?;
+    let recognizer = &settings.train.recognizer;
+    let s = survey(inputs, (&o, recognizer), &spec, warn)?;
     let mut context = ContextSamples::new(settings.context, s.scene.as_ref());
     let cap = settings.windows_per_class;
     let held_out_cap = if settings.unknown.is_some() { cap } else { 0 };
-    let kept = keep(&s, &o, &spec, (cap, held_out_cap), &mut context)?;
+    let kept = keep(
+        &s,
+        (&o, recognizer),
+        &spec,
+        (cap, held_out_cap),
+        &mut context,
+    )?;
     let windows = kept.training;
     let (mut model, present) = train_present(&windows, settings, seed, s.avoiding_can_occur)?;
     // Priors: the classes' shares of the labelled samples, one
@@ -459,7 +483,9 @@ mod tests {
     }
 
     /// The same run through [`Run`] twice: counting, then keeping
-    /// (training windows, held-out windows).
+    /// (training windows, held-out windows). Each sample's goal progress
+    /// is its index, so every window must carry its last sample's (checked,
+    /// then cleared to compare with [`cut_windows`]).
     fn two_passes(
         labels: &[usize],
         spec: &WindowSpec,
@@ -467,11 +493,18 @@ mod tests {
         held_out_cap: usize,
     ) -> (Vec<LabelledWindow>, Vec<LabelledWindow>) {
         let feed = |out: &mut dyn FnMut(LabelledWindow)| {
+            let mut checked = |mut w: LabelledWindow| {
+                let last = w.start + spec.samples() - 1;
+                assert_eq!(w.goal_progress, Some(last as f64));
+                w.goal_progress = None;
+                out(w);
+            };
             let mut run = Run::default();
             for (i, &label) in labels.iter().enumerate() {
-                run.push(components(i), label, spec, out).unwrap();
+                run.push((components(i), i as f64), label, spec, &mut checked)
+                    .unwrap();
             }
-            run.flush(spec, out).unwrap();
+            run.flush(spec, &mut checked).unwrap();
         };
         let mut counts = [0; NUM_CLASSES];
         feed(&mut |w| counts[w.label] += 1);

@@ -18,9 +18,9 @@ use crate::status::INTENT_ERR_MODEL_INVALID;
 use crate::{
     IntentAssistSettings, IntentContextSettings, IntentRecognizerSettings,
     INTENT_FEATURES_LOG_POWER, INTENT_FEATURES_POWER, INTENT_TOPOLOGY_ERGODIC,
-    INTENT_UNKNOWN_BEST_LOG_LIKELIHOOD_PER_FRAME, INTENT_UNKNOWN_NONE,
-    INTENT_UNKNOWN_POSTERIOR_CERTAINTY, INTENT_UNKNOWN_POSTERIOR_MARGIN, INTENT_WINDOW_PERIODIC,
-    INTENT_WINDOW_SYMMETRIC,
+    INTENT_UNKNOWN_BEST_LOG_LIKELIHOOD_PER_FRAME, INTENT_UNKNOWN_GOAL_PROGRESS,
+    INTENT_UNKNOWN_NONE, INTENT_UNKNOWN_POSTERIOR_CERTAINTY, INTENT_UNKNOWN_POSTERIOR_MARGIN,
+    INTENT_WINDOW_PERIODIC, INTENT_WINDOW_SYMMETRIC,
 };
 
 /// One class model's arrays, read from the caller's pointers.
@@ -85,6 +85,7 @@ fn recognizer_config(r: &IntentRecognizerSettings) -> Result<RecognizerConfig, L
         }
         INTENT_UNKNOWN_POSTERIOR_MARGIN => Some(UnknownStatistic::PosteriorMargin),
         INTENT_UNKNOWN_POSTERIOR_CERTAINTY => Some(UnknownStatistic::PosteriorCertainty),
+        INTENT_UNKNOWN_GOAL_PROGRESS => Some(UnknownStatistic::GoalProgress),
         other => {
             return Err(invalid(format!(
                 "recognizer.unknown_statistic = {other} is none of INTENT_UNKNOWN_*"

@@ -247,6 +247,9 @@ pub const INTENT_UNKNOWN_BEST_LOG_LIKELIHOOD_PER_FRAME: i32 = 0;
 pub const INTENT_UNKNOWN_POSTERIOR_MARGIN: i32 = 1;
 /// `unknown_statistic`: 1 − H/ln C of the posteriors.
 pub const INTENT_UNKNOWN_POSTERIOR_CERTAINTY: i32 = 2;
+/// `unknown_statistic`: the share of the recent path that went toward the
+/// pending goal, −1 to 1.
+pub const INTENT_UNKNOWN_GOAL_PROGRESS: i32 = 3;
 
 /// One stream's codebook: `size` codewords of `dim` values (`dim` is the
 /// PSD bins, frame_len / 2 + 1), row-major, in feature units.

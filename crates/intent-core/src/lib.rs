@@ -23,6 +23,7 @@ mod error;
 pub mod geometry;
 pub mod hmm;
 pub mod math;
+pub mod progress;
 pub mod psd;
 pub mod recognizer;
 pub mod rng;

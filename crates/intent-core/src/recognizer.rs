@@ -45,6 +45,7 @@
 use crate::decompose::decompose_planar;
 use crate::geometry::{self, Vec2, Vector};
 use crate::hmm::{check_log_weights, posteriors_from_log_likelihoods, Classifier, HmmView, Window};
+use crate::progress::GoalProgress;
 use crate::psd::{FrameConfig, Framer, MAX_BINS};
 use crate::vq::{Codebook, Nearest, PreparedCodebook};
 use crate::Error;
@@ -126,6 +127,12 @@ pub enum UnknownStatistic {
     /// 1 − H/ln C of the posteriors (H their entropy, C the classes), 0 to
     /// 1: low when the posterior is spread over the classes.
     PosteriorCertainty,
+    /// The share of the hand's path over about the last second that went
+    /// toward the pending goal, −1 to 1 ([`GoalProgress`]): low when the
+    /// hand moves a lot without making progress along the task's reference
+    /// (circles, scribbles, jumps away from the goal). Not a function of the
+    /// window's scores: the recogniser tracks it over every sample.
+    GoalProgress,
 }
 
 /// When a window is `unknown`: its [`UnknownStatistic`] is below
@@ -144,15 +151,18 @@ pub struct UnknownRule {
 
 impl UnknownRule {
     /// The statistic of a scored window: `log_likelihoods` per class (nats),
-    /// `posteriors` per class, `frames` in the window. NaN when undefined
+    /// `posteriors` per class, `frames` in the window, and the
+    /// [`GoalProgress`] value when the window ended. NaN when undefined
     /// (no class, no frame).
     pub fn statistic_of(
         statistic: UnknownStatistic,
         log_likelihoods: &[f64],
         posteriors: &[f64],
         frames: usize,
+        goal_progress: f64,
     ) -> f64 {
         match statistic {
+            UnknownStatistic::GoalProgress => goal_progress,
             UnknownStatistic::BestLogLikelihoodPerFrame => {
                 let best = log_likelihoods
                     .iter()
@@ -515,6 +525,7 @@ pub struct Recognizer {
     reference: Option<Vec2>,
     /// The unknown rule's statistic at the latest scoring (NaN before).
     unknown_statistic: f64,
+    progress: GoalProgress,
     leader: Option<usize>,
     challenger: Option<usize>,
     challenger_frames: u32,
@@ -553,6 +564,7 @@ impl Recognizer {
             work: [0.0; 2 * MAX_STATES],
             reference: None,
             unknown_statistic: f64::NAN,
+            progress: GoalProgress::new(config.framing.hop(), config.sample_rate_hz),
             leader: None,
             challenger: None,
             challenger_frames: 0,
@@ -581,6 +593,7 @@ impl Recognizer {
         self.context = [0.0; MAX_CLASSES];
         self.reference = None;
         self.unknown_statistic = f64::NAN;
+        self.progress.reset();
         self.leader = None;
         self.challenger = None;
         self.challenger_frames = 0;
@@ -723,6 +736,7 @@ impl Recognizer {
         let completed_p = copy_frame(framer_p.push(along)?, &mut spectra[0]);
         let completed_o = copy_frame(framer_o.push(across)?, &mut spectra[1]);
         self.samples += 1;
+        self.progress.push(parts.parallel, parts.orthogonal);
         let mut output = Output {
             decision: self.decision,
             posterior: self.decided_posterior(),
@@ -844,7 +858,9 @@ impl Recognizer {
         let mut leader =
             posteriors_from_log_likelihoods(lls, priors.get(..c).unwrap_or(&[]), posts)?;
         if let (Some(rule), Some(_)) = (self.config.unknown, leader) {
-            let statistic = UnknownRule::statistic_of(rule.statistic, lls, posts, self.len);
+            let progress = self.progress.value();
+            let statistic =
+                UnknownRule::statistic_of(rule.statistic, lls, posts, self.len, progress);
             self.unknown_statistic = statistic;
             // NaN compares false: an undefined statistic is not unknown.
             if statistic < rule.threshold {

@@ -41,6 +41,7 @@ use crate::pool::{
     label_share, mix, Pool, PoolEnv, PURPOSE_DEPLOY, PURPOSE_MODEL, PURPOSE_SPLIT, PURPOSE_TRAIN,
 };
 use crate::scene::Scene;
+use crate::unknown::KnownWindow;
 use crate::windows::WindowSpec;
 use intent_core::Vec2;
 
@@ -340,16 +341,15 @@ pub struct Deployed {
 }
 
 impl Deployed {
-    /// The held-out windows' (parallel, orthogonal) velocities, m/s.
-    pub fn held_out_windows(&self) -> Vec<(&[f64], &[f64])> {
-        let len = self.held_out_len;
-        self.held_out
-            .iter()
-            .map(|&(_, t, s)| {
-                let trial = &self.unassisted.trials[t];
-                (&trial.parallel[s..s + len], &trial.orthogonal[s..s + len])
-            })
-            .collect()
+    /// The held-out windows, each with the goal progress its trial's
+    /// samples up to its end give.
+    pub fn held_out_windows(&self) -> Vec<KnownWindow<'_>> {
+        known_windows(
+            &self.model,
+            &self.unassisted,
+            &self.held_out,
+            self.held_out_len,
+        )
     }
 
     /// The held-out windows' classes.
@@ -374,6 +374,29 @@ impl Deployed {
             calibration.false_rejection,
         )
     }
+}
+
+/// The windows `chosen` (class, trial, first sample) of `len` samples of
+/// `pool`'s trials, each with the goal progress under `model` of its
+/// trial's samples up to its end.
+pub fn known_windows<'p>(
+    model: &IntentModel,
+    pool: &'p Pool,
+    chosen: &[(usize, usize, usize)],
+    len: usize,
+) -> Vec<KnownWindow<'p>> {
+    chosen
+        .iter()
+        .map(|&(_, t, s)| {
+            let trial = &pool.trials[t];
+            let (p, o) = (&trial.parallel[..s + len], &trial.orthogonal[..s + len]);
+            KnownWindow {
+                parallel: &p[s..],
+                orthogonal: &o[s..],
+                goal_progress: crate::unknown::goal_progress_after(model, p, o),
+            }
+        })
+        .collect()
 }
 
 /// Trains the deployed model of `settings` in `env` (module docs);

@@ -11,6 +11,7 @@
 //! priors (without scene context, which shifts the posteriors online but
 //! not the likelihoods).
 
+use intent_core::progress::GoalProgress;
 use intent_core::recognizer::{UnknownRule, UnknownStatistic};
 
 /// Name of the `unknown` decision (class index = the number of classes) in
@@ -30,20 +31,58 @@ pub fn decision_name(decision: usize) -> Option<&'static str> {
 
 use crate::model::{IntentModel, ModelError};
 
-/// The statistic of every window of (parallel, orthogonal) velocities
-/// (m/s) under `model`.
+/// A known window to calibrate on or to measure a rule with.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct KnownWindow<'a> {
+    /// v_p over the window, m/s.
+    pub parallel: &'a [f64],
+    /// v_o over the window, m/s.
+    pub orthogonal: &'a [f64],
+    /// The recogniser's goal progress at the window's last sample, with
+    /// every sample of its trial before it ([`goal_progress_after`]).
+    pub goal_progress: f64,
+}
+
+/// The recogniser's [`GoalProgress`] under `model`'s framing after the
+/// velocity components `parallel`, `orthogonal` (m/s): a trial's samples
+/// from its start (where the recogniser starts or resets) up to a window's
+/// last sample.
+pub fn goal_progress_after(model: &IntentModel, parallel: &[f64], orthogonal: &[f64]) -> f64 {
+    let config = &model.recognizer;
+    let mut progress = GoalProgress::new(config.framing.hop(), config.sample_rate_hz);
+    for (&p, &o) in parallel.iter().zip(orthogonal) {
+        progress.push(p, o);
+    }
+    progress.value()
+}
+
+/// The statistic of every window under `model`, as the online recogniser
+/// computes it at the window's last sample.
 ///
 /// # Errors
 /// As [`IntentModel::classify_windows`].
 pub fn statistics(
     model: &IntentModel,
     statistic: UnknownStatistic,
-    windows: &[(&[f64], &[f64])],
+    windows: &[KnownWindow<'_>],
 ) -> Result<Vec<f64>, ModelError> {
+    if statistic == UnknownStatistic::GoalProgress {
+        return Ok(windows.iter().map(|w| w.goal_progress).collect());
+    }
+    let pairs: Vec<(&[f64], &[f64])> = windows.iter().map(|w| (w.parallel, w.orthogonal)).collect();
     Ok(model
-        .classify_windows(windows)?
+        .classify_windows(&pairs)?
         .iter()
-        .map(|s| UnknownRule::statistic_of(statistic, &s.log_likelihoods, &s.posteriors, s.frames))
+        .zip(windows)
+        .map(|(s, w)| {
+            UnknownRule::statistic_of(
+                statistic,
+                &s.log_likelihoods,
+                &s.posteriors,
+                s.frames,
+                w.goal_progress,
+            )
+        })
         .collect())
 }
 
@@ -61,7 +100,7 @@ pub fn statistics(
 pub fn calibrate(
     model: &IntentModel,
     statistic: UnknownStatistic,
-    windows: &[(&[f64], &[f64])],
+    windows: &[KnownWindow<'_>],
     classes: &[usize],
     false_rejection: f64,
 ) -> Result<UnknownRule, ModelError> {
@@ -86,7 +125,7 @@ pub fn calibrate(
 }
 
 /// One class per window, or [`ModelError::Invalid`].
-fn check_classes(windows: &[(&[f64], &[f64])], classes: &[usize]) -> Result<(), ModelError> {
+fn check_classes(windows: &[KnownWindow<'_>], classes: &[usize]) -> Result<(), ModelError> {
     if classes.len() == windows.len() {
         Ok(())
     } else {
@@ -136,7 +175,7 @@ pub fn balanced_threshold(values: &[(f64, usize)], rate: f64) -> Option<f64> {
 pub fn balanced_rejection_rate(
     model: &IntentModel,
     rule: &UnknownRule,
-    windows: &[(&[f64], &[f64])],
+    windows: &[KnownWindow<'_>],
     classes: &[usize],
 ) -> Result<f64, ModelError> {
     check_classes(windows, classes)?;
@@ -161,7 +200,7 @@ pub fn balanced_rejection_rate(
 pub fn rejection_rate(
     model: &IntentModel,
     rule: &UnknownRule,
-    windows: &[(&[f64], &[f64])],
+    windows: &[KnownWindow<'_>],
 ) -> Result<f64, ModelError> {
     let values = statistics(model, rule.statistic, windows)?;
     let rejected = values.iter().filter(|&&v| v < rule.threshold).count();

@@ -95,6 +95,10 @@ pub struct LabelledWindow {
     pub parallel: Vec<f64>,
     /// v_o over the window, m/s.
     pub orthogonal: Vec<f64>,
+    /// The recogniser's goal progress at the window's last sample
+    /// ([`intent_core::progress::GoalProgress`]), when the cutter saw the
+    /// samples before the window ([`cut_windows`] did not: `None`).
+    pub goal_progress: Option<f64>,
 }
 
 /// Cuts windows from the per-sample components `parallel`, `orthogonal`
@@ -156,6 +160,7 @@ pub fn cut_windows(
             straddles: count < len,
             parallel: parallel[start..start + len].to_vec(),
             orthogonal: orthogonal[start..start + len].to_vec(),
+            goal_progress: None,
         });
         start += spec.stride;
     }

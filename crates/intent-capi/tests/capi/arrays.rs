@@ -19,9 +19,9 @@ use intent_capi::{
     IntentAssistSettings, IntentCodebookArrays, IntentContextSettings, IntentForce,
     IntentHmmArrays, IntentModelArrays, IntentRecognizerSettings, IntentSystem,
     INTENT_FEATURES_LOG_POWER, INTENT_FEATURES_POWER, INTENT_SYSTEM_SIZE, INTENT_TOPOLOGY_ERGODIC,
-    INTENT_UNKNOWN_BEST_LOG_LIKELIHOOD_PER_FRAME, INTENT_UNKNOWN_NONE,
-    INTENT_UNKNOWN_POSTERIOR_CERTAINTY, INTENT_UNKNOWN_POSTERIOR_MARGIN, INTENT_WINDOW_PERIODIC,
-    INTENT_WINDOW_SYMMETRIC,
+    INTENT_UNKNOWN_BEST_LOG_LIKELIHOOD_PER_FRAME, INTENT_UNKNOWN_GOAL_PROGRESS,
+    INTENT_UNKNOWN_NONE, INTENT_UNKNOWN_POSTERIOR_CERTAINTY, INTENT_UNKNOWN_POSTERIOR_MARGIN,
+    INTENT_WINDOW_PERIODIC, INTENT_WINDOW_SYMMETRIC,
 };
 use intent_core::hmm::Topology;
 use intent_core::psd::WindowKind;
@@ -65,6 +65,7 @@ fn arrays_of(
                 }
                 UnknownStatistic::PosteriorMargin => INTENT_UNKNOWN_POSTERIOR_MARGIN,
                 UnknownStatistic::PosteriorCertainty => INTENT_UNKNOWN_POSTERIOR_CERTAINTY,
+                UnknownStatistic::GoalProgress => INTENT_UNKNOWN_GOAL_PROGRESS,
             },
             u.threshold,
         ),

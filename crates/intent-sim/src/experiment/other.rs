@@ -477,6 +477,7 @@ pub fn tuning_candidates() -> Vec<UnknownCalibration> {
         S::BestLogLikelihoodPerFrame,
         S::PosteriorMargin,
         S::PosteriorCertainty,
+        S::GoalProgress,
     ]
     .into_iter()
     .flat_map(|statistic| {

@@ -286,11 +286,11 @@ pub(super) fn deployed_windows(
     let ci = window_accuracy_ci95(&chosen, &right, mix(&[config.seed, PURPOSE_SPLIT, 11]));
     let false_rejection = match &model.recognizer.unknown {
         Some(rule) => {
-            let pairs: Vec<(&[f64], &[f64])> =
-                windows.iter().map(|w| (w.parallel, w.orthogonal)).collect();
+            let known =
+                crate::deploy::known_windows(model, &table.test_pool, &chosen, spec.samples());
             let classes: Vec<usize> = windows.iter().map(|w| w.label).collect();
             Some(crate::unknown::balanced_rejection_rate(
-                model, rule, &pairs, &classes,
+                model, rule, &known, &classes,
             )?)
         }
         None => None,

@@ -157,6 +157,16 @@ fn filler_model(
     .expect("filler model")
 }
 
+/// One row per 100 Hz sample when `INTENT_SCAN_SAMPLES` names a file:
+/// seed, group, trial, label, parallel and orthogonal velocity (m/s).
+fn write_samples(out: &mut Option<impl Write>, head: (u64, &str, usize), r: &TrialResult) {
+    let Some(out) = out else { return };
+    let (p, o, l) = components(r);
+    for ((p, o), l) in p.iter().zip(&o).zip(&l) {
+        writeln!(out, "{},{},{},{l},{p},{o}", head.0, head.1, head.2).expect("write");
+    }
+}
+
 /// One row per window: seed, group, trial, window, label, the deployed
 /// model's 4 log-likelihoods and 4 posteriors, the filler model's 5
 /// log-likelihoods, frames.
@@ -197,6 +207,9 @@ fn unknown_scan() {
         "evaluation seeds are not for tuning"
     );
     let mut out = std::io::BufWriter::new(std::fs::File::create(&path).expect("output"));
+    let mut samples = std::env::var("INTENT_SCAN_SAMPLES")
+        .ok()
+        .map(|p| std::io::BufWriter::new(std::fs::File::create(p).expect("samples output")));
     for seed in seeds {
         let mut config = ExperimentOptions {
             seed,
@@ -218,6 +231,11 @@ fn unknown_scan() {
         for (k, t) in test.trials.iter().enumerate() {
             let w = windows(&t.parallel, &t.orthogonal, &t.labels, 0, len, hop);
             write_rows(&mut out, (seed, "test", k), &w, models);
+            if let Some(s) = samples.as_mut() {
+                for ((p, o), l) in t.parallel.iter().zip(&t.orthogonal).zip(&t.labels) {
+                    writeln!(s, "{seed},test,{k},{l},{p},{o}").expect("write");
+                }
+            }
         }
         let system = System::from_model(model, Some(&config.scene)).expect("system");
         let subjects = config.evaluated_subjects();
@@ -233,6 +251,7 @@ fn unknown_scan() {
                         let (run, _) =
                             assist_trial(&config, d, s, Condition::Assisted, seed_i, false)
                                 .expect("assisted trial");
+                        write_samples(&mut samples, (seed, "assisted", s * 100 + i), &run.result);
                         let (p, o, l) = components(&run.result);
                         let w = windows(&p, &o, &l, 0, len, hop);
                         write_rows(&mut out, (seed, "assisted", s * 100 + i), &w, models);
@@ -258,6 +277,7 @@ fn unknown_scan() {
                             let from = l.iter().position(|&x| x == OTHER).unwrap_or(l.len());
                             let w = windows(&p, &o, &l, from, len, hop);
                             let trial = s * 100 + k * 10 + i;
+                            write_samples(&mut samples, (seed, kind.name(), trial), &r);
                             write_rows(&mut out, (seed, kind.name(), trial), &w, models);
                         }
                     }

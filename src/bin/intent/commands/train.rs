@@ -44,6 +44,8 @@ pub enum UnknownStatisticArg {
     PosteriorMargin,
     /// 1 − entropy / ln C of the posteriors.
     PosteriorCertainty,
+    /// The share of the recent path that went toward the pending goal.
+    GoalProgress,
 }
 
 /// Scene context of the decision.
@@ -283,6 +285,7 @@ impl RecipeArgs {
                     Some(UnknownStatisticArg::PosteriorCertainty) => {
                         UnknownStatistic::PosteriorCertainty
                     }
+                    Some(UnknownStatisticArg::GoalProgress) => UnknownStatistic::GoalProgress,
                 },
                 false_rejection,
             });

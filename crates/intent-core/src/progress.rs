@@ -1,0 +1,129 @@
+//! Goal progress: how much of the hand's recent path went along the task's
+//! reference direction (toward the goal the task waits for, paper eq. 8).
+//!
+//! Task motion makes progress: following a path, moving to a target and
+//! going around an obstacle all carry the hand toward the pending goal, and
+//! a virtual fixture only straightens that path. Motion that is not the
+//! task does not: a circle, a figure-eight or a scribble covers a long path
+//! and returns to where it began, and a reposition jump goes in any
+//! direction. The velocity spectra the HMMs see cannot tell these apart
+//! (a power spectrum drops the sign of the along-reference velocity, so
+//! moving away from the goal looks like moving toward it); this statistic
+//! keeps the sign.
+//!
+//! # Definition
+//! The 100 Hz velocity components (v_p along the reference, v_o across
+//! it, m/s) are averaged over blocks of `block` samples (one frame hop, so
+//! the statistic is fresh at every scoring). A block's mean velocity
+//! (v̄_p, v̄_o) averages out physiological tremor (8–12 Hz: about one
+//! cycle per 0.08 s hop). Two exponential moving averages over the blocks,
+//! with time constant τ = [`GoalProgress::TIME_CONSTANT_S`], give the
+//! recent speed toward the goal A = EMA(v̄_p) and the recent speed along
+//! the path S = EMA(|v̄|), m/s. With the slack d₀ = [`GoalProgress::SLACK_M`]:
+//!
+//! ```text
+//! progress = (τ·A + d₀) / (τ·S + d₀)      (−1 ≤ progress ≤ 1)
+//! ```
+//!
+//! τ·A and τ·S are the exponentially weighted distance gained toward the
+//! goal and path length over about the last τ seconds, m. Moving straight
+//! at the goal gives 1; a closed curve gives about d₀ / (τ·S + d₀), near 0;
+//! moving away gives about −1. A hand at rest has τ·S ≪ d₀ and gives about
+//! 1: holding still is stopping, which is task motion (the paper: "when
+//! stopping, both velocity components are close to zero").
+//!
+//! τ and d₀ were chosen on the tuning seeds 0–1 (README, "Knowing when it
+//! does not know"); before the first block, progress is 1.
+
+use crate::math::{exp, hypot};
+
+/// The running goal-progress statistic (module docs). Fixed size, no
+/// allocation.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct GoalProgress {
+    block: usize,
+    decay: f64,
+    in_block: usize,
+    sum_parallel: f64,
+    sum_orthogonal: f64,
+    toward_goal: f64,
+    along_path: f64,
+}
+
+impl GoalProgress {
+    /// τ, the time constant of the moving averages, s.
+    pub const TIME_CONSTANT_S: f64 = 1.0;
+    /// d₀, the slack added to both distances, m: a path much shorter than
+    /// it counts as holding still.
+    pub const SLACK_M: f64 = 0.005;
+    /// Largest velocity component summed, m/s (larger ones saturate, so
+    /// sums stay finite): far above any hand.
+    const MAX_COMPONENT: f64 = 1e6;
+
+    /// A tracker over blocks of `block_samples` samples (0 counts as 1) at
+    /// `sample_rate_hz` (a non-finite or non-positive rate counts as 100 Hz).
+    pub fn new(block_samples: usize, sample_rate_hz: f64) -> Self {
+        let block = block_samples.max(1);
+        let rate = if sample_rate_hz.is_finite() && sample_rate_hz > 0.0 {
+            sample_rate_hz
+        } else {
+            100.0
+        };
+        Self {
+            block,
+            decay: exp(-(block as f64 / rate) / Self::TIME_CONSTANT_S),
+            in_block: 0,
+            sum_parallel: 0.0,
+            sum_orthogonal: 0.0,
+            toward_goal: 0.0,
+            along_path: 0.0,
+        }
+    }
+
+    /// Forgets everything pushed (progress 1 again).
+    pub fn reset(&mut self) {
+        *self = Self {
+            in_block: 0,
+            sum_parallel: 0.0,
+            sum_orthogonal: 0.0,
+            toward_goal: 0.0,
+            along_path: 0.0,
+            ..*self
+        };
+    }
+
+    /// Pushes one sample's components along (`parallel`) and across
+    /// (`orthogonal`) the reference, m/s. A non-finite component counts
+    /// as 0.
+    pub fn push(&mut self, parallel: f64, orthogonal: f64) {
+        self.sum_parallel += Self::saturate(parallel);
+        self.sum_orthogonal += Self::saturate(orthogonal);
+        self.in_block += 1;
+        if self.in_block < self.block {
+            return;
+        }
+        let n = self.block as f64;
+        let (p, o) = (self.sum_parallel / n, self.sum_orthogonal / n);
+        let speed = hypot(p, o);
+        let keep = self.decay;
+        self.toward_goal = keep * self.toward_goal + (1.0 - keep) * p;
+        self.along_path = keep * self.along_path + (1.0 - keep) * speed;
+        self.in_block = 0;
+        self.sum_parallel = 0.0;
+        self.sum_orthogonal = 0.0;
+    }
+
+    /// The statistic, −1 to 1 (module docs).
+    pub fn value(&self) -> f64 {
+        let tau = Self::TIME_CONSTANT_S;
+        (tau * self.toward_goal + Self::SLACK_M) / (tau * self.along_path + Self::SLACK_M)
+    }
+
+    fn saturate(x: f64) -> f64 {
+        if x.is_finite() {
+            x.clamp(-Self::MAX_COMPONENT, Self::MAX_COMPONENT)
+        } else {
+            0.0
+        }
+    }
+}
