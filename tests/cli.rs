@@ -1622,7 +1622,7 @@ fn train_unknown_rate_on_recordings_holds_out_the_windows_beyond_the_cap() {
     assert_eq!(code(&o), 0, "{}", stderr(&o));
     assert!(
         stdout(&o).contains("held out to calibrate the unknown rule")
-            && stdout(&o).contains("unknown: a window whose PosteriorCertainty is below"),
+            && stdout(&o).contains("unknown: a window whose goal_progress is below"),
         "{}",
         stdout(&o)
     );

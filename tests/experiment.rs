@@ -569,3 +569,50 @@ fn without_a_rule_the_section_reports_the_system_alone() {
     let all = intent::sim::experiment::SeedsSummary::of(&[s]);
     assert!(!all.spread.contains_key("other_unknown_share"));
 }
+
+/// The chosen rule (`DEFAULT_UNKNOWN`) on a quick run of evaluation seed
+/// 1000, with bands around what the full evaluation measured (README,
+/// "Measured on the evaluation seeds"): the moving kinds of other motion
+/// are decided unknown nearly throughout and the force during other
+/// motion falls to a fraction, while the costs on the known classes stay
+/// within the issue's bounds. Rest tremor is stopping for every statistic
+/// (README): no band on it.
+#[test]
+fn the_chosen_rule_on_an_evaluation_seed() {
+    use intent::sim::deploy::DEFAULT_UNKNOWN;
+    use intent::sim::other_motion::OtherKind;
+    let mut config = ExperimentConfig::quick();
+    config.seed = 1000;
+    config.deploy.unknown = Some(DEFAULT_UNKNOWN);
+    let s = run_experiment(&config, &|_| {}).unwrap().summary;
+    let other = s.other.as_ref().unwrap();
+    for k in &other.kinds {
+        let share = k.unknown_share.unwrap();
+        println!(
+            "{:?}: unknown {share:.3}, force {:.2} N (without the rule {:.2} N)",
+            k.kind,
+            k.rms_force_n.unwrap(),
+            k.rms_force_without_rule_n
+        );
+        if k.kind != OtherKind::RestTremor {
+            assert!(share > 0.8, "{:?}: {share}", k.kind);
+            assert!(k.rms_force_n.unwrap() < 0.4 * k.rms_force_without_rule_n);
+        }
+    }
+    let ratio = other.force_ratio.unwrap();
+    let drop = other.online_accuracy_drop_pts.unwrap();
+    let frr = s.online.unknown_false_rejection.unwrap();
+    let mean = |v: &[f64]| v.iter().sum::<f64>() / v.len() as f64;
+    let pe = mean(other.path_error_reduction_change_pts.as_ref().unwrap());
+    let time = mean(other.time_reduction_change_pts.as_ref().unwrap());
+    println!(
+        "unknown {:.3}, force ratio {ratio:.3}, accuracy fall {drop:.2}, path-error change {pe:.2}, \
+         time change {time:.2}, false rejection {frr:.4}",
+        other.unknown_share.unwrap()
+    );
+    assert!((0.6..0.95).contains(&other.unknown_share.unwrap()));
+    assert!(ratio < 0.35, "{ratio}");
+    assert!(drop <= 3.0, "{drop}");
+    assert!(pe.abs() <= 4.0 && time.abs() <= 3.0, "{pe} {time}");
+    assert!((0.0..=0.03).contains(&frr), "{frr}");
+}

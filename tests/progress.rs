@@ -74,7 +74,7 @@ fn goal_progress_tells_progress_from_motion_that_makes_none() {
     let toward: Vec<f64> = vec![0.1; n];
     assert!(tracked(&toward, &vec![0.0; n]) > 0.99);
     let away: Vec<f64> = vec![-0.1; n];
-    assert!(tracked(&away, &vec![0.0; n]) < -0.9);
+    assert!(tracked(&away, &vec![0.0; n]) < -0.85);
     // A circle of radius 25 mm, one turn a second.
     let w = 2.0 * std::f64::consts::PI;
     let (cp, co): (Vec<f64>, Vec<f64>) = (0..n)

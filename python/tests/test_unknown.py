@@ -137,3 +137,53 @@ def test_plot_replay_timeline_draws_bands_strip_and_threshold(models, recorded):
     assert plotting.plot_replay_timeline(plain, axes=axes) is axes
     assert axes[1].get_legend() is None and not axes[1].lines
     plt.close("all")
+
+
+def goal_progress(velocity, reference, hop=8, tau_s=1.0, slack_m=0.005):
+    """The documented formula (intent_core::progress) in numpy: the
+    components against the reference (the last non-zero one held), block
+    means over one hop, two exponential moving averages, the ratio; the
+    value after each sample."""
+    ref = np.array(reference, dtype=float)
+    norm = np.linalg.norm(ref, axis=1)
+    held = np.zeros_like(ref)
+    last = np.zeros(2)
+    for i, (r, n) in enumerate(zip(ref, norm)):
+        if n > 0:
+            last = r / n
+        held[i] = last
+    v = np.asarray(velocity, dtype=float)
+    par = np.sum(v * held, axis=1)
+    orth = held[:, 0] * v[:, 1] - held[:, 1] * v[:, 0]
+    # No direction yet: everything is across it.
+    none = ~held.any(axis=1)
+    orth[none] = np.linalg.norm(v[none], axis=1)
+    keep = np.exp(-(hop * DT_S) / tau_s)
+    toward = path = 0.0
+    value, out = 1.0, np.empty(len(v))
+    for i in range(len(v)):
+        if i % hop == hop - 1:
+            p, o = par[i - hop + 1 : i + 1].mean(), orth[i - hop + 1 : i + 1].mean()
+            toward = keep * toward + (1 - keep) * p
+            path = keep * path + (1 - keep) * np.hypot(p, o)
+            value = (tau_s * toward + slack_m) / (tau_s * path + slack_m)
+        out[i] = value
+    return out
+
+
+def test_goal_progress_is_the_documented_formula(recorded):
+    _, r = recorded
+    model = with_rule({"statistic": "goal_progress", "threshold": 0.3})
+    rec = ia.Recognizer(model)
+    assert rec.unknown_rule == {"statistic": "goal_progress", "threshold": 0.3, "unit": "share -1 to 1"}
+    want = goal_progress(r["velocity"], r["reference"])
+    got = []
+    for v, d in zip(r["velocity"], r["reference"]):
+        rec.push(v, d)
+        got.append(rec.unknown_statistic)
+    got = np.array(got)
+    scored = ~np.isnan(got)
+    assert scored.sum() > 100
+    # The statistic is read at each scoring: it is the formula's value there.
+    np.testing.assert_allclose(got[scored], want[scored], rtol=0, atol=1e-9)
+    assert ((got[scored] >= -1) & (got[scored] <= 1)).all()

@@ -123,38 +123,36 @@ impl Default for DeploySettings {
             windows_per_class: 500,
             context: DeployedContext::LearnedAndGate(ContextPrior::default()),
             assistance: default_assistance(),
-            // Not DEFAULT_UNKNOWN: on the tuning seeds it rejects about 3 %
-            // of other motion and costs about 1 point of online accuracy
-            // (README, "Knowing when it does not know").
+            // Not DEFAULT_UNKNOWN: it meets neither safety target (README,
+            // "Knowing when it does not know"), and every headline figure
+            // of the README is of the system without it.
             unknown: None,
         }
     }
 }
 
-/// The `unknown` rule chosen for the deployed system: the posterior
-/// certainty (1 − H/ln C), calibrated to reject 10 % of the held-out known
-/// training windows (`intent train --sim --unknown-rate 0.1`, whose
+/// The `unknown` rule chosen for the deployed system: the goal progress
+/// ([`intent_core::progress`]), calibrated to reject 1 % of the held-out
+/// known training windows (`intent train --sim --unknown-rate 0.01`, whose
 /// statistic defaults to this one's). Not [`DeploySettings::default`]'s:
 /// see there.
 ///
-/// Chosen on the tuning seeds 0–19 (`intent demo --unknown-tuning --seeds
-/// 0..19`: each statistic at 1, 2, 5 and 10 %, 48 held-out trials, 2
+/// Chosen on the tuning seeds 0–9 (`intent demo --unknown-tuning --seeds
+/// 0..9`: each statistic at 1, 2, 5 and 10 %, 48 held-out trials, 2
 /// other-motion trials per kind and subject, 10 assistance trials per
 /// subject) as the candidate that rejects the largest share of other motion
 /// among those whose mean costs stayed within the bounds (online
 /// accuracy on the known classes down by at most 3 points, each assisted
-/// reduction changed by at most 2 points). The best log-likelihood per
-/// frame was the only statistic that told other motion apart (19 % of it
-/// rejected at 1 %, 66 % at 10 %), but already at 1 % it lowered the
-/// assisted time reduction by 4.8 points (it rejects assisted following and
-/// fades the fixture), and 14 points at 10 %; the posterior margin and
-/// certainty cost at most 1.3 points of accuracy and 0.8 points of either
-/// reduction, and rejected under 4 % of other motion at 10 % (3.7 % the
-/// certainty, 3.6 % the margin: the HMMs' posteriors over a 0.24 s window
-/// are as confident on a circle as on following).
+/// reduction changed by at most 2 points): 78.5 % of other motion decided
+/// unknown, the force during it 19.7 % of the system's without a rule, at
+/// a cost of 1.5 points of accuracy and 1.6 and 0.7 points of the
+/// path-error and time reductions. At 2 % the path-error reduction falls
+/// by 3.4 points. The likelihood and posterior statistics of the scored
+/// window reject at most 21 % of other motion within those bounds (README,
+/// "Knowing when it does not know").
 pub const DEFAULT_UNKNOWN: UnknownCalibration = UnknownCalibration {
-    statistic: UnknownStatistic::PosteriorCertainty,
-    false_rejection: 0.10,
+    statistic: UnknownStatistic::GoalProgress,
+    false_rejection: 0.01,
 };
 
 /// The deployed system's arbiter: the paper's fixture (500 N/m, §4.1), a

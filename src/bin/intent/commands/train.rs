@@ -171,7 +171,7 @@ pub struct RecipeArgs {
     pub unknown_rate: Option<f64>,
     /// The statistic the `unknown` rule thresholds (with --unknown-rate;
     /// default: the deployed choice, `intent_sim::deploy::DEFAULT_UNKNOWN`,
-    /// the posterior certainty).
+    /// the goal progress).
     #[arg(long, value_enum, requires = "unknown_rate")]
     pub unknown_statistic: Option<UnknownStatisticArg>,
 }
@@ -484,8 +484,8 @@ pub fn run(args: &Args) -> Result<Outcome> {
     if let Some(rule) = recognizer.unknown {
         say!(
             o,
-            "  unknown: a window whose {:?} is below {} (calibrated to reject {} of held-out known windows)",
-            rule.statistic,
+            "  unknown: a window whose {} is below {} (calibrated to reject {} of held-out known windows)",
+            intent::replay::statistic_name(rule.statistic),
             rule.threshold,
             settings.unknown.map_or(f64::NAN, |c| c.false_rejection)
         );
