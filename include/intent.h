@@ -121,6 +121,10 @@
 // `unknown_statistic`: 1 − H/ln C of the posteriors.
 #define INTENT_UNKNOWN_POSTERIOR_CERTAINTY 2
 
+// `unknown_statistic`: the share of the recent path that went toward the
+// pending goal, −1 to 1.
+#define INTENT_UNKNOWN_GOAL_PROGRESS 3
+
 // Success.
 #define INTENT_OK 0
 
