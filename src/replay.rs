@@ -265,8 +265,8 @@ pub struct Step<'a> {
     /// number of classes (`posteriors.len()`) is then `unknown`.
     pub unknown_rule: Option<UnknownRule>,
     /// The rule's statistic at the latest scoring (its units: nats per
-    /// frame, or a share 0 to 1); NaN without a rule or before the first
-    /// scoring.
+    /// frame, a share 0 to 1, or −1 to 1 for the goal progress); NaN
+    /// without a rule or before the first scoring.
     pub unknown_statistic: f64,
     /// The arbiter's force, N: with `servo_rate`, of the sample's own servo
     /// step, or of the last step when it has none (module docs).

@@ -976,3 +976,40 @@ fn recordings_training_calibrates_the_unknown_rule_on_held_out_windows() {
         "false rejection {frr} against {rate}"
     );
 }
+
+/// The goal progress the calibration gives a window (its trial's pool
+/// components up to the window's end) is the recogniser's statistic at
+/// the scoring that ends there, over a whole simulated trial, to rounding
+/// (the recogniser normalises the reference before decomposing, the pool
+/// decomposes against it as given).
+#[test]
+fn calibration_goal_progress_is_the_recognisers_at_every_scoring() {
+    use intent::core::recognizer::{UnknownRule, UnknownStatistic};
+    let mut model = intent::sim::builtin::builtin_model().unwrap();
+    model.recognizer.unknown = Some(UnknownRule {
+        statistic: UnknownStatistic::GoalProgress,
+        threshold: 0.2,
+    });
+    let (s, r) = trials_of(&[11]).remove(0);
+    let pool = PoolTrial::of(s, &r);
+    let mut rec = model.recognizer().unwrap();
+    let mut scorings = 0;
+    model
+        .with_views(|views| {
+            for (i, sample) in r.trace.samples.iter().enumerate() {
+                let o = rec.push(views, sample.velocity, sample.reference).unwrap();
+                if o.frame_completed && rec.unknown_statistic().is_finite() {
+                    let want = intent::sim::unknown::goal_progress_after(
+                        &model,
+                        &pool.parallel[..=i],
+                        &pool.orthogonal[..=i],
+                    );
+                    let got = rec.unknown_statistic();
+                    assert!((got - want).abs() <= 1e-12, "sample {i}: {got} vs {want}");
+                    scorings += 1;
+                }
+            }
+        })
+        .unwrap();
+    assert!(scorings > 100, "{scorings}");
+}

@@ -133,8 +133,9 @@ impl Run {
 
 /// Walks `input` (its scene resolved): each window of its runs of labelled
 /// samples that does not straddle a label change goes to `window` (with
-/// the goal progress a recogniser of `config` has at its end, reset where
-/// the recording's segments start), and each labelled sample's (class,
+/// the goal progress a recogniser of `config` holds at its last sample:
+/// that of its latest whole block, counted from where the recording's
+/// segment starts), and each labelled sample's (class,
 /// position m, pending goal) to `sample`.
 fn walk_labelled(
     input: &Input,
@@ -144,7 +145,7 @@ fn walk_labelled(
     sample: &mut dyn FnMut(usize, Option<Vec2>, Option<usize>),
 ) -> Result<WalkInfo, RecordingError> {
     let mut run = Run::default();
-    let mut progress = GoalProgress::new(config.framing.hop(), config.sample_rate_hz);
+    let mut progress = GoalProgress::for_recognizer(config);
     let info = walk(
         input,
         o,

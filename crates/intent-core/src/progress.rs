@@ -15,8 +15,9 @@
 //! The 100 Hz velocity components (v_p along the reference, v_o across
 //! it, m/s) are averaged over blocks of `block` samples (one frame hop, so
 //! the statistic is fresh at every scoring). A block's mean velocity
-//! (v̄_p, v̄_o) averages out physiological tremor (8–12 Hz: about one
-//! cycle per 0.08 s hop). Two exponential moving averages over the blocks,
+//! (v̄_p, v̄_o) damps physiological tremor (8–12 Hz: a 0.08 s mean keeps
+//! about 45 % of an 8 Hz tremor's speed, 24 % at 10 Hz and none at
+//! 12.5 Hz). Two exponential moving averages over the blocks,
 //! with time constant τ = [`GoalProgress::TIME_CONSTANT_S`], give the
 //! recent speed toward the goal A = EMA(v̄_p) and the recent speed along
 //! the path S = EMA(|v̄|), m/s. With the slack d₀ = [`GoalProgress::SLACK_M`]:
@@ -28,14 +29,17 @@
 //! τ·A and τ·S are the exponentially weighted distance gained toward the
 //! goal and path length over about the last τ seconds, m. Moving straight
 //! at the goal gives 1; a closed curve gives about d₀ / (τ·S + d₀), near 0;
-//! moving away gives about −1. A hand at rest has τ·S ≪ d₀ and gives about
-//! 1: holding still is stopping, which is task motion (the paper: "when
-//! stopping, both velocity components are close to zero").
+//! moving away gives about −1. A hand at rest has τ·S of the order of d₀
+//! or below and stays well above 0 (about 0.6 with a 0.2 mm tremor at
+//! 10 Hz, closer to 1 with less): holding still is stopping, which is task
+//! motion (the paper: "when stopping, both velocity components are close
+//! to zero").
 //!
 //! τ and d₀ were chosen on the tuning seeds 0–1 (README, "Knowing when it
 //! does not know"); before the first block, progress is 1.
 
 use crate::math::{exp, hypot};
+use crate::recognizer::RecognizerConfig;
 
 /// The running goal-progress statistic (module docs). Fixed size, no
 /// allocation.
@@ -78,6 +82,12 @@ impl GoalProgress {
             toward_goal: 0.0,
             along_path: 0.0,
         }
+    }
+
+    /// The tracker a recogniser of `config` keeps: blocks of one frame hop
+    /// at its sample rate.
+    pub fn for_recognizer(config: &RecognizerConfig) -> Self {
+        Self::new(config.framing.hop(), config.sample_rate_hz)
     }
 
     /// Forgets everything pushed (progress 1 again).

@@ -111,9 +111,10 @@ impl Features {
     }
 }
 
-/// What the recogniser measures of a scored window to decide that it is
-/// none of the classes. Each is larger the better the window is explained;
-/// a window below the rule's threshold is `unknown`.
+/// What the recogniser measures at each scoring to decide that the motion
+/// is none of the classes: a statistic of the scored window's scores, or
+/// the goal progress over the samples up to it. Each is larger the better
+/// the motion is explained; below the rule's threshold it is `unknown`.
 #[derive(Clone, Copy, Debug, PartialEq)]
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 #[cfg_attr(feature = "serde", serde(rename_all = "snake_case"))]
@@ -145,7 +146,8 @@ pub struct UnknownRule {
     /// The statistic compared.
     pub statistic: UnknownStatistic,
     /// Windows whose statistic is below it are `unknown` (the statistic's
-    /// units: nats per frame, or a share 0 to 1).
+    /// units: nats per frame, a share 0 to 1, or −1 to 1 for the goal
+    /// progress).
     pub threshold: f64,
 }
 
@@ -564,7 +566,7 @@ impl Recognizer {
             work: [0.0; 2 * MAX_STATES],
             reference: None,
             unknown_statistic: f64::NAN,
-            progress: GoalProgress::new(config.framing.hop(), config.sample_rate_hz),
+            progress: GoalProgress::for_recognizer(&config),
             leader: None,
             challenger: None,
             challenger_frames: 0,
@@ -581,7 +583,8 @@ impl Recognizer {
     }
 
     /// Forgets everything heard so far (framers, ring, scores, decision,
-    /// held reference direction). Call it across a gap in the data.
+    /// held reference direction, goal progress). Call it across a gap in
+    /// the data.
     pub fn reset(&mut self) {
         for framer in &mut self.framers {
             framer.reset();

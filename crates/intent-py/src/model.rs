@@ -732,7 +732,8 @@ impl Recognizer {
     }
 
     /// The unknown rule's statistic at the latest scoring (nats per frame,
-    /// or a share 0 to 1); NaN without a rule or before the first scoring.
+    /// a share 0 to 1, or −1 to 1 for the goal progress); NaN without a
+    /// rule or before the first scoring.
     #[getter]
     fn unknown_statistic(&self) -> f64 {
         self.state.unknown_statistic()

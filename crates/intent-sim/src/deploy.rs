@@ -147,9 +147,10 @@ impl Default for DeploySettings {
 /// unknown, the force during it 19.7 % of the system's without a rule, at
 /// a cost of 1.5 points of accuracy and 1.6 and 0.7 points of the
 /// path-error and time reductions. At 2 % the path-error reduction falls
-/// by 3.4 points. The likelihood and posterior statistics of the scored
-/// window reject at most 21 % of other motion within those bounds (README,
-/// "Knowing when it does not know").
+/// by 3.4 points. Within those bounds the statistics of the scored window
+/// reject at most 3.5 % of other motion (the posterior certainty at 10 %);
+/// the best log-likelihood's 21 % at 1 % costs 4.6 points of the time
+/// reduction (README, "Knowing when it does not know").
 pub const DEFAULT_UNKNOWN: UnknownCalibration = UnknownCalibration {
     statistic: UnknownStatistic::GoalProgress,
     false_rejection: 0.01,

@@ -136,7 +136,7 @@ pub const RECOGNISER_OUTPUT: ChannelSpec = ChannelSpec {
     "decision_name": {"type": ["string", "null"]},
     "posterior": {"type": "array", "items": {"type": "number"}, "minItems": 4, "maxItems": 4, "description": "Posterior probability per class"},
     "log_likelihood": {"type": "array", "items": {"type": ["number", "null"]}, "minItems": 4, "maxItems": 4, "description": "Natural-log likelihood of the current window per class; null means -infinity (probability zero)"},
-    "unknown_statistic": {"type": ["number", "null"], "description": "Only with an unknown rule: the rule's statistic at the latest scoring (nats per frame, or a share 0 to 1); null before the first scoring"},
+    "unknown_statistic": {"type": ["number", "null"], "description": "Only with an unknown rule: the rule's statistic at the latest scoring (nats per frame, a share 0 to 1, or -1 to 1 for goal progress); null before the first scoring"},
     "unknown_threshold": {"type": "number", "description": "Only with an unknown rule: its threshold; a window whose statistic is below it is unknown"}
   },
   "required": ["t", "decision", "posterior", "log_likelihood"]

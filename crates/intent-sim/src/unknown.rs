@@ -6,10 +6,14 @@
 //! (the deployed model uses the training trials' windows beyond
 //! [`crate::deploy::DeploySettings::windows_per_class`]).
 //!
-//! The statistics are computed as the recogniser computes them, from the
+//! The statistics are computed as the recogniser computes them: from the
 //! window's class log-likelihoods and its posteriors under the model's
 //! priors (without scene context, which shifts the posteriors online but
-//! not the likelihoods).
+//! not the likelihoods), or, for the goal progress, from every sample of
+//! the window's trial up to its end ([`KnownWindow`]). The components are
+//! those of each sample against its own reference; the recogniser holds
+//! the last non-zero reference, which differs only where the reference
+//! vanishes (at a goal's centre).
 
 use intent_core::progress::GoalProgress;
 use intent_core::recognizer::{UnknownRule, UnknownStatistic};
@@ -48,8 +52,7 @@ pub struct KnownWindow<'a> {
 /// from its start (where the recogniser starts or resets) up to a window's
 /// last sample.
 pub fn goal_progress_after(model: &IntentModel, parallel: &[f64], orthogonal: &[f64]) -> f64 {
-    let config = &model.recognizer;
-    let mut progress = GoalProgress::new(config.framing.hop(), config.sample_rate_hz);
+    let mut progress = GoalProgress::for_recognizer(&model.recognizer);
     for (&p, &o) in parallel.iter().zip(orthogonal) {
         progress.push(p, o);
     }
