@@ -132,7 +132,8 @@ pub enum UnknownStatistic {
     /// toward the pending goal, −1 to 1 ([`GoalProgress`]): low when the
     /// hand moves a lot without making progress along the task's reference
     /// (circles, scribbles, jumps away from the goal). Not a function of the
-    /// window's scores: the recogniser tracks it over every sample.
+    /// window's scores: the recogniser tracks it over every sample (only
+    /// with a rule on it).
     GoalProgress,
 }
 
@@ -739,7 +740,9 @@ impl Recognizer {
         let completed_p = copy_frame(framer_p.push(along)?, &mut spectra[0]);
         let completed_o = copy_frame(framer_o.push(across)?, &mut spectra[1]);
         self.samples += 1;
-        self.progress.push(parts.parallel, parts.orthogonal);
+        if self.tracks_progress() {
+            self.progress.push(parts.parallel, parts.orthogonal);
+        }
         let mut output = Output {
             decision: self.decision,
             posterior: self.decided_posterior(),
@@ -804,6 +807,18 @@ impl Recognizer {
             *out = result.decision;
         }
         Ok(frames)
+    }
+
+    /// True when the unknown rule reads the goal progress (only then is it
+    /// tracked).
+    fn tracks_progress(&self) -> bool {
+        matches!(
+            self.config.unknown,
+            Some(UnknownRule {
+                statistic: UnknownStatistic::GoalProgress,
+                ..
+            })
+        )
     }
 
     fn decided_posterior(&self) -> f64 {

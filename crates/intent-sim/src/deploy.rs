@@ -376,24 +376,29 @@ impl Deployed {
 }
 
 /// The windows `chosen` (class, trial, first sample) of `len` samples of
-/// `pool`'s trials, each with the goal progress under `model` of its
-/// trial's samples up to its end.
+/// `pool`'s trials ([`crate::pool::windows_of`]), each with the goal
+/// progress under `model` of its trial's samples up to its end (one series
+/// per trial).
 pub fn known_windows<'p>(
     model: &IntentModel,
     pool: &'p Pool,
     chosen: &[(usize, usize, usize)],
     len: usize,
 ) -> Vec<KnownWindow<'p>> {
-    chosen
-        .iter()
-        .map(|&(_, t, s)| {
+    let mut series = std::collections::BTreeMap::<usize, Vec<f64>>::new();
+    for &(_, t, _) in chosen {
+        series.entry(t).or_insert_with(|| {
             let trial = &pool.trials[t];
-            let (p, o) = (&trial.parallel[..s + len], &trial.orthogonal[..s + len]);
-            KnownWindow {
-                parallel: &p[s..],
-                orthogonal: &o[s..],
-                goal_progress: crate::unknown::goal_progress_after(model, p, o),
-            }
+            crate::unknown::goal_progress_series(model, &trial.parallel, &trial.orthogonal)
+        });
+    }
+    crate::pool::windows_of(pool, chosen, len)
+        .into_iter()
+        .zip(chosen)
+        .map(|(w, &(_, t, s))| KnownWindow {
+            parallel: w.parallel,
+            orthogonal: w.orthogonal,
+            goal_progress: series[&t][s + len - 1],
         })
         .collect()
 }

@@ -47,16 +47,28 @@ pub struct KnownWindow<'a> {
     pub goal_progress: f64,
 }
 
-/// The recogniser's [`GoalProgress`] under `model`'s framing after the
-/// velocity components `parallel`, `orthogonal` (m/s): a trial's samples
-/// from its start (where the recogniser starts or resets) up to a window's
-/// last sample.
-pub fn goal_progress_after(model: &IntentModel, parallel: &[f64], orthogonal: &[f64]) -> f64 {
+/// The recogniser's [`GoalProgress`] under `model`'s framing after each
+/// sample of the velocity components `parallel`, `orthogonal` (m/s) of a
+/// trial from its start (where the recogniser starts or resets).
+pub fn goal_progress_series(model: &IntentModel, parallel: &[f64], orthogonal: &[f64]) -> Vec<f64> {
     let mut progress = GoalProgress::for_recognizer(&model.recognizer);
-    for (&p, &o) in parallel.iter().zip(orthogonal) {
-        progress.push(p, o);
-    }
-    progress.value()
+    parallel
+        .iter()
+        .zip(orthogonal)
+        .map(|(&p, &o)| {
+            progress.push(p, o);
+            progress.value()
+        })
+        .collect()
+}
+
+/// The last value of [`goal_progress_series`]: the goal progress at a
+/// window's last sample, given its trial's samples up to it (1 for none).
+pub fn goal_progress_after(model: &IntentModel, parallel: &[f64], orthogonal: &[f64]) -> f64 {
+    goal_progress_series(model, parallel, orthogonal)
+        .last()
+        .copied()
+        .unwrap_or(1.0)
 }
 
 /// The statistic of every window under `model`, as the online recogniser

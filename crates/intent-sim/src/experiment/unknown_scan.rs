@@ -159,10 +159,13 @@ fn filler_model(
 
 /// One row per 100 Hz sample when `INTENT_SCAN_SAMPLES` names a file:
 /// seed, group, trial, label, parallel and orthogonal velocity (m/s).
-fn write_samples(out: &mut Option<impl Write>, head: (u64, &str, usize), r: &TrialResult) {
+fn write_samples(
+    out: &mut Option<impl Write>,
+    head: (u64, &str, usize),
+    (p, o, l): (&[f64], &[f64], &[usize]),
+) {
     let Some(out) = out else { return };
-    let (p, o, l) = components(r);
-    for ((p, o), l) in p.iter().zip(&o).zip(&l) {
+    for ((p, o), l) in p.iter().zip(o).zip(l) {
         writeln!(out, "{},{},{},{l},{p},{o}", head.0, head.1, head.2).expect("write");
     }
 }
@@ -231,11 +234,8 @@ fn unknown_scan() {
         for (k, t) in test.trials.iter().enumerate() {
             let w = windows(&t.parallel, &t.orthogonal, &t.labels, 0, len, hop);
             write_rows(&mut out, (seed, "test", k), &w, models);
-            if let Some(s) = samples.as_mut() {
-                for ((p, o), l) in t.parallel.iter().zip(&t.orthogonal).zip(&t.labels) {
-                    writeln!(s, "{seed},test,{k},{l},{p},{o}").expect("write");
-                }
-            }
+            let trial = (&t.parallel[..], &t.orthogonal[..], &t.labels[..]);
+            write_samples(&mut samples, (seed, "test", k), trial);
         }
         let system = System::from_model(model, Some(&config.scene)).expect("system");
         let subjects = config.evaluated_subjects();
@@ -251,8 +251,8 @@ fn unknown_scan() {
                         let (run, _) =
                             assist_trial(&config, d, s, Condition::Assisted, seed_i, false)
                                 .expect("assisted trial");
-                        write_samples(&mut samples, (seed, "assisted", s * 100 + i), &run.result);
                         let (p, o, l) = components(&run.result);
+                        write_samples(&mut samples, (seed, "assisted", s * 100 + i), (&p, &o, &l));
                         let w = windows(&p, &o, &l, 0, len, hop);
                         write_rows(&mut out, (seed, "assisted", s * 100 + i), &w, models);
                     }
@@ -277,7 +277,7 @@ fn unknown_scan() {
                             let from = l.iter().position(|&x| x == OTHER).unwrap_or(l.len());
                             let w = windows(&p, &o, &l, from, len, hop);
                             let trial = s * 100 + k * 10 + i;
-                            write_samples(&mut samples, (seed, kind.name(), trial), &r);
+                            write_samples(&mut samples, (seed, kind.name(), trial), (&p, &o, &l));
                             write_rows(&mut out, (seed, kind.name(), trial), &w, models);
                         }
                     }
