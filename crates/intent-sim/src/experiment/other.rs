@@ -18,12 +18,16 @@
 //! - **Force during other motion**: the RMS assistance force over every
 //!   servo step of the motions (pooled: the root of the mean square over
 //!   trials of equal length) with the rule, as a share of the same without
-//!   it (95 % paired bootstrap interval over trials).
+//!   it (95 % paired bootstrap interval over trials). The same from one
+//!   deployed window after the start is reported beside it: the force
+//!   before a whole window of the motion has been seen is the decision's
+//!   latency, the force after it the decisions the rule misses.
 //!
 //! Trial `i` of kind `k` for subject `s` has the seed
 //! [`crate::other_motion::other_trial_seed`]; both systems see the same
 //! plan and the same operator noise (common random numbers).
 
+use intent_core::geometry::Vector;
 use intent_core::recognizer::UnknownRule;
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
@@ -35,7 +39,7 @@ use crate::operator::NUM_CLASSES;
 use crate::other_motion::{other_trial_seed, run_other_trial, OtherKind, OtherPlan, OTHER};
 use crate::pool::{mix, PoolTrial};
 use crate::system::System;
-use crate::trial::TrialResult;
+use crate::trial::{TrialConfig, TrialResult};
 
 use super::assistance::{condition_means, reduction, Condition};
 use super::stats::{bootstrap_ci95, pooled_ratio};
@@ -74,6 +78,11 @@ pub struct OtherKindSummary {
     pub rms_force_n: Option<f64>,
     /// The same without the rule, N.
     pub rms_force_without_rule_n: f64,
+    /// RMS assistance force from one window after the start, with the
+    /// rule, N.
+    pub rms_force_after_window_n: Option<f64>,
+    /// The same without the rule, N.
+    pub rms_force_after_window_without_rule_n: f64,
 }
 
 /// What the section measured (module docs).
@@ -103,6 +112,10 @@ pub struct OtherSummary {
     pub force_ratio: Option<f64>,
     /// Its 95 % paired bootstrap interval over trials.
     pub force_ratio_ci95: Option<[f64; 2]>,
+    /// The force ratio from one window after the start (module docs).
+    pub force_ratio_after_window: Option<f64>,
+    /// Its 95 % paired bootstrap interval over trials.
+    pub force_ratio_after_window_ci95: Option<[f64; 2]>,
     /// Online accuracy on the held-out known trials without the rule.
     pub online_accuracy_without_rule: f64,
     /// The online accuracy without the rule minus with it, points.
@@ -127,9 +140,12 @@ struct OtherRun {
     decided: [usize; NUM_CLASSES + 1],
     /// Mean square assistance force over the motion, N².
     force_sq: f64,
+    /// The same from one window after the start, N².
+    force_sq_after: f64,
 }
 
-/// The counts of one finished other-motion trial, from sample `from` on.
+/// The counts of one finished other-motion trial (its steps recorded),
+/// from sample `from` on.
 fn counts(kind: usize, result: &TrialResult, from: usize) -> OtherRun {
     let mut decided = [0; NUM_CLASSES + 1];
     let mut in_force: Option<usize> = None;
@@ -145,11 +161,24 @@ fn counts(kind: usize, result: &TrialResult, from: usize) -> OtherRun {
         }
     }
     let rms = result.metrics.rms_assistance_force;
+    let from_s = result
+        .trace
+        .samples
+        .get(from)
+        .map_or(f64::INFINITY, |s| s.t);
+    let after: Vec<f64> = result
+        .trace
+        .steps
+        .iter()
+        .filter(|s| s.t >= from_s)
+        .map(|s| s.assistance_force.norm_squared())
+        .collect();
     OtherRun {
         kind,
         counted,
         decided,
         force_sq: rms * rms,
+        force_sq_after: after.iter().sum::<f64>() / after.len().max(1) as f64,
     }
 }
 
@@ -169,6 +198,10 @@ fn other_runs(
         })
         .collect();
     let from = config.deploy.window_spec().samples();
+    let trial = TrialConfig {
+        record_steps: true,
+        ..config.trial.clone()
+    };
     let plans: Result<Vec<(OtherPlan, u64)>, ExperimentError> = tasks
         .par_iter()
         .map(|&(s, k, i)| {
@@ -199,7 +232,7 @@ fn other_runs(
                             &subjects[s],
                             plan,
                             &mut a,
-                            &config.trial,
+                            &trial,
                             *seed,
                         )?;
                         progress(Progress::Advance(1));
@@ -226,8 +259,15 @@ fn unknown_share(runs: &[OtherRun], idx: &[usize]) -> f64 {
     pooled_ratio(&hits, &totals, idx)
 }
 
+/// Pooled RMS force over `runs` (indices `idx`), N.
 fn rms(runs: &[OtherRun], idx: &[usize]) -> f64 {
     (idx.iter().map(|&i| runs[i].force_sq).sum::<f64>() / idx.len().max(1) as f64).sqrt()
+}
+
+/// Pooled RMS force from one window after the start over `runs`
+/// (indices `idx`), N.
+fn rms_after(runs: &[OtherRun], idx: &[usize]) -> f64 {
+    (idx.iter().map(|&i| runs[i].force_sq_after).sum::<f64>() / idx.len().max(1) as f64).sqrt()
 }
 
 /// The section (module docs): `model` is the deployed system, `test` the
@@ -288,6 +328,8 @@ pub(super) fn other_section(
                     .collect(),
                 rms_force_n: ruled.as_ref().map(|r| rms(r, &pick(r))),
                 rms_force_without_rule_n: rms(&unruled, &idx),
+                rms_force_after_window_n: ruled.as_ref().map(|r| rms_after(r, &pick(r))),
+                rms_force_after_window_without_rule_n: rms_after(&unruled, &idx),
             }
         })
         .collect();
@@ -353,6 +395,14 @@ pub(super) fn other_section(
         force_ratio_ci95: ruled
             .as_ref()
             .map(|r| bootstrap_ci95(r.len(), boot(1), |idx| rms(r, idx) / rms(&unruled, idx))),
+        force_ratio_after_window: ruled
+            .as_ref()
+            .map(|r| rms_after(r, &all) / rms_after(&unruled, &all)),
+        force_ratio_after_window_ci95: ruled.as_ref().map(|r| {
+            bootstrap_ci95(r.len(), boot(2), |idx| {
+                rms_after(r, idx) / rms_after(&unruled, idx)
+            })
+        }),
         online_accuracy_without_rule: online_without,
         online_accuracy_drop_pts: with_rule.then_some(100.0 * (online_without - online.accuracy)),
         path_error_reduction_change_pts: with_rule
@@ -545,4 +595,59 @@ pub fn tuning_report(rows: &[TuningRow]) -> String {
         );
     }
     o
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::operator::Subject;
+    use crate::scene::Scene;
+    use crate::trial::Assistance;
+    use intent_core::Vec2;
+
+    /// Pushes 3 N before `switch_s` and 1 N from it on; decides nothing.
+    struct StepForce {
+        switch_s: f64,
+    }
+
+    impl Assistance for StepForce {
+        fn reset(&mut self) {}
+        fn observe(&mut self, _: f64, _: Vec2, _: Vec2, _: Vec2) -> Option<usize> {
+            None
+        }
+        fn force(&mut self, t: f64, _: Vec2, _: Vec2, _: usize, _: f64) -> Vec2 {
+            let f = if t < self.switch_s { 3.0 } else { 1.0 };
+            Vec2::new(0.0, f)
+        }
+    }
+
+    #[test]
+    fn the_force_after_the_window_counts_only_the_steps_from_its_first_sample() {
+        let scene = Scene::paper_default();
+        let subject = &Subject::paper_subjects()[0];
+        let dt = 1e-3;
+        let plan = OtherPlan::draw(OtherKind::RestTremor, &scene, subject, dt, 3).unwrap();
+        let config = TrialConfig::default();
+        let from = 24;
+        let from_s = from as f64 * config.sample_every as f64 * dt;
+        let mut push = StepForce { switch_s: from_s };
+        let r = run_other_trial(&scene, subject, &plan, &mut push, &config, 3).unwrap();
+        let run = counts(2, &r, from);
+        let steps = r.trace.steps.len() as f64;
+        let before = r.trace.steps.iter().filter(|s| s.t < from_s).count() as f64;
+        assert_eq!(before, (from_s / dt).round());
+        assert!(
+            (run.force_sq_after - 1.0).abs() < 1e-12,
+            "{}",
+            run.force_sq_after
+        );
+        let whole = (9.0 * before + (steps - before)) / steps;
+        assert!(
+            (run.force_sq - whole).abs() < 1e-9,
+            "{} {whole}",
+            run.force_sq
+        );
+        assert_eq!(run.counted, r.trace.samples.len() - from);
+        assert_eq!(run.decided.iter().sum::<usize>(), 0);
+    }
 }

@@ -80,6 +80,30 @@ fn other_section(o: &mut String, summary: &Summary) {
             verdict(r <= other::TARGET_FORCE_RATIO)
         );
     }
+    if let (Some(r), Some(c)) = (x.force_ratio_after_window, x.force_ratio_after_window_ci95) {
+        let after = |f: &dyn Fn(&other::OtherKindSummary) -> Option<f64>| {
+            x.kinds
+                .iter()
+                .map(|k| {
+                    format!(
+                        "{} {}",
+                        k.kind.name(),
+                        f(k).map_or("-".into(), |v| format!("{v:.3}"))
+                    )
+                })
+                .collect::<Vec<_>>()
+                .join(", ")
+        };
+        let _ = writeln!(
+            o,
+            "  from {:.2} s after the start: {} {} of it (N with the rule: {}; without: {})",
+            x.counted_after_s,
+            pct(r),
+            ci(c),
+            after(&|k| k.rms_force_after_window_n),
+            after(&|k| Some(k.rms_force_after_window_without_rule_n)),
+        );
+    }
     if let Some(drop) = x.online_accuracy_drop_pts {
         let _ = writeln!(
             o,

@@ -45,6 +45,9 @@ pub struct SeedRow {
     /// of the system's without it.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub other_force_ratio: Option<f64>,
+    /// The same from one deployed window after each motion's start.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub other_force_ratio_after_window: Option<f64>,
     /// Online accuracy without the rule minus with it, points.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub online_accuracy_drop_pts: Option<f64>,
@@ -88,6 +91,10 @@ impl SeedRow {
             unknown_false_rejection: s.online.unknown_false_rejection,
             other_unknown_share: s.other.as_ref().and_then(|o| o.unknown_share),
             other_force_ratio: s.other.as_ref().and_then(|o| o.force_ratio),
+            other_force_ratio_after_window: s
+                .other
+                .as_ref()
+                .and_then(|o| o.force_ratio_after_window),
             online_accuracy_drop_pts: s.other.as_ref().and_then(|o| o.online_accuracy_drop_pts),
             path_error_reduction_change_pts: s
                 .other
@@ -216,10 +223,13 @@ impl SeedsSummary {
         });
         add("contacts_assisted".into(), &|r| r.contacts_assisted.clone());
         // The unknown rule's figures, when every run measured them.
-        let optional: [(&str, Figure); 4] = [
+        let optional: [(&str, Figure); 5] = [
             ("unknown_false_rejection", |r| r.unknown_false_rejection),
             ("other_unknown_share", |r| r.other_unknown_share),
             ("other_force_ratio", |r| r.other_force_ratio),
+            ("other_force_ratio_after_window", |r| {
+                r.other_force_ratio_after_window
+            }),
             ("online_accuracy_drop_pts", |r| r.online_accuracy_drop_pts),
         ];
         for (name, f) in optional {
