@@ -614,7 +614,10 @@ fn the_chosen_rule_on_an_evaluation_seed() {
     assert!(ratio < 0.35, "{ratio}");
     // The residual force is the decisions the rule misses, not its latency.
     let after = other.force_ratio_after_window.unwrap();
-    assert!(after < 0.35 && (after - ratio).abs() < 0.05, "{after} {ratio}");
+    assert!(
+        after < 0.35 && (after - ratio).abs() < 0.05,
+        "{after} {ratio}"
+    );
     assert!(drop <= 3.0, "{drop}");
     assert!(pe.abs() <= 4.0 && time.abs() <= 3.0, "{pe} {time}");
     assert!((0.0..=0.03).contains(&frr), "{frr}");
