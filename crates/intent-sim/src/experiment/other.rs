@@ -166,19 +166,20 @@ fn counts(kind: usize, result: &TrialResult, from: usize) -> OtherRun {
         .samples
         .get(from)
         .map_or(f64::INFINITY, |s| s.t);
-    let after: Vec<f64> = result
+    let (after_sq, after_steps) = result
         .trace
         .steps
         .iter()
         .filter(|s| s.t >= from_s)
-        .map(|s| s.assistance_force.norm_squared())
-        .collect();
+        .fold((0.0, 0usize), |(sum, n), s| {
+            (sum + s.assistance_force.norm_squared(), n + 1)
+        });
     OtherRun {
         kind,
         counted,
         decided,
         force_sq: rms * rms,
-        force_sq_after: after.iter().sum::<f64>() / after.len().max(1) as f64,
+        force_sq_after: after_sq / after_steps.max(1) as f64,
     }
 }
 
@@ -259,15 +260,20 @@ fn unknown_share(runs: &[OtherRun], idx: &[usize]) -> f64 {
     pooled_ratio(&hits, &totals, idx)
 }
 
-/// Pooled RMS force over `runs` (indices `idx`), N.
-fn rms(runs: &[OtherRun], idx: &[usize]) -> f64 {
-    (idx.iter().map(|&i| runs[i].force_sq).sum::<f64>() / idx.len().max(1) as f64).sqrt()
+/// Pooled RMS of one of the runs' mean square forces over `runs`
+/// (indices `idx`), N.
+fn pooled_rms(runs: &[OtherRun], idx: &[usize], mean_square: fn(&OtherRun) -> f64) -> f64 {
+    (idx.iter().map(|&i| mean_square(&runs[i])).sum::<f64>() / idx.len().max(1) as f64).sqrt()
 }
 
-/// Pooled RMS force from one window after the start over `runs`
-/// (indices `idx`), N.
+/// Pooled RMS force over the whole motion, N.
+fn rms(runs: &[OtherRun], idx: &[usize]) -> f64 {
+    pooled_rms(runs, idx, |r| r.force_sq)
+}
+
+/// Pooled RMS force from one window after the start, N.
 fn rms_after(runs: &[OtherRun], idx: &[usize]) -> f64 {
-    (idx.iter().map(|&i| runs[i].force_sq_after).sum::<f64>() / idx.len().max(1) as f64).sqrt()
+    pooled_rms(runs, idx, |r| r.force_sq_after)
 }
 
 /// The section (module docs): `model` is the deployed system, `test` the
