@@ -25,7 +25,7 @@ OTHER = ("circle", "figure_eight", "scribble", "rest_tremor", "reposition")
 RATE_HZ = 100.0
 BLOCK = 8
 WINDOW = 24
-TAUS = (0.5, 0.75, 1.0)
+TAUS = (0.5, 0.75, 1.0, 1.5, 2.0, 3.0)
 SLACKS = (0.005, 0.01)
 RATES = (0.01, 0.02, 0.05)
 

@@ -139,7 +139,7 @@ def test_plot_replay_timeline_draws_bands_strip_and_threshold(models, recorded):
     plt.close("all")
 
 
-def goal_progress(velocity, reference, hop=8, tau_s=1.0, slack_m=0.005):
+def goal_progress(velocity, reference, hop=8, tau_s=1.5, slack_m=0.005):
     """The documented formula (intent_core::progress) in numpy: the
     components against the reference (the last non-zero one held), block
     means over one hop, two exponential moving averages, the ratio; the

@@ -35,8 +35,9 @@
 //! motion (the paper: "when stopping, both velocity components are close
 //! to zero").
 //!
-//! τ and d₀ were chosen on the tuning seeds 0–1 (README, "Knowing when it
-//! does not know"); before the first block, progress is 1.
+//! d₀ was chosen on a scan of the tuning seeds 0–1, τ on closed-loop runs
+//! of the tuning seeds 0–9 (README, "Knowing when it does not know");
+//! before the first block, progress is 1.
 
 use crate::math::{exp, hypot};
 use crate::recognizer::RecognizerConfig;
@@ -56,7 +57,7 @@ pub struct GoalProgress {
 
 impl GoalProgress {
     /// τ, the time constant of the moving averages, s.
-    pub const TIME_CONSTANT_S: f64 = 1.0;
+    pub const TIME_CONSTANT_S: f64 = 1.5;
     /// d₀, the slack added to both distances, m: a path much shorter than
     /// it counts as holding still.
     pub const SLACK_M: f64 = 0.005;

@@ -143,11 +143,12 @@ impl Default for DeploySettings {
 /// subject) as the candidate that rejects the largest share of other motion
 /// among those whose mean costs stayed within the bounds (online
 /// accuracy on the known classes down by at most 3 points, each assisted
-/// reduction changed by at most 2 points): 78.5 % of other motion decided
-/// unknown, the force during it 19.7 % of the system's without a rule, at
-/// a cost of 1.5 points of accuracy and 1.6 and 0.7 points of the
-/// path-error and time reductions. At 2 % the path-error reduction falls
-/// by 3.4 points. Within those bounds the statistics of the scored window
+/// reduction changed by at most 2 points), the goal progress with its
+/// time constant of 1, 1.5 and 2 s: with 1.5 s, 80.5 % of other motion
+/// decided unknown, the force during it 16.8 % of the system's without a
+/// rule, at a cost of 1.5 points of accuracy and 1.8 and 0.8 points of
+/// the path-error and time reductions. At 2 % the path-error reduction
+/// falls by 3.3 points, with a 2 s time constant by 2.03. Within those bounds the statistics of the scored window
 /// reject at most 3.5 % of other motion (the posterior certainty at 10 %);
 /// the best log-likelihood's 21 % at 1 % costs 4.6 points of the time
 /// reduction (README, "Knowing when it does not know").
