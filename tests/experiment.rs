@@ -612,12 +612,10 @@ fn the_chosen_rule_on_an_evaluation_seed() {
     );
     assert!((0.6..0.95).contains(&other.unknown_share.unwrap()));
     assert!(ratio < 0.35, "{ratio}");
-    // The residual force is the decisions the rule misses, not its latency.
-    let after = other.force_ratio_after_window.unwrap();
-    assert!(
-        after < 0.35 && (after - ratio).abs() < 0.05,
-        "{after} {ratio}"
-    );
+    // Most of the force left is the rule's latency at a motion's start.
+    let before = other.force_share_before_unknown.unwrap();
+    println!("force before the first unknown decision: {before:.3}");
+    assert!((0.5..=1.0).contains(&before), "{before}");
     assert!(drop <= 3.0, "{drop}");
     assert!(pe.abs() <= 4.0 && time.abs() <= 3.0, "{pe} {time}");
     assert!((0.0..=0.03).contains(&frr), "{frr}");

@@ -30,7 +30,7 @@
 //! goal and path length over about the last τ seconds, m. Moving straight
 //! at the goal gives 1; a closed curve gives about d₀ / (τ·S + d₀), near 0;
 //! moving away gives about −1. A hand at rest has τ·S of the order of d₀
-//! or below and stays well above 0 (about 0.6 with a 0.2 mm tremor at
+//! or below and stays well above 0 (about 0.55 with a 0.2 mm tremor at
 //! 10 Hz, closer to 1 with less): holding still is stopping, which is task
 //! motion (the paper: "when stopping, both velocity components are close
 //! to zero").

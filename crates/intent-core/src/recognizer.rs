@@ -128,10 +128,11 @@ pub enum UnknownStatistic {
     /// 1 − H/ln C of the posteriors (H their entropy, C the classes), 0 to
     /// 1: low when the posterior is spread over the classes.
     PosteriorCertainty,
-    /// The share of the hand's path over about the last 1.5 s that went
-    /// toward the pending goal, −1 to 1 ([`GoalProgress`]): low when the
-    /// hand moves a lot without making progress along the task's reference
-    /// (circles, scribbles, jumps away from the goal). Not a function of the
+    /// The share of the hand's path over about the last
+    /// [`GoalProgress::TIME_CONSTANT_S`] seconds that went toward the
+    /// pending goal, −1 to 1 ([`GoalProgress`]): low when the hand moves a
+    /// lot without making progress along the task's reference (circles,
+    /// scribbles, jumps away from the goal). Not a function of the
     /// window's scores: the recogniser tracks it over every sample (only
     /// with a rule on it).
     GoalProgress,

@@ -148,10 +148,11 @@ impl Default for DeploySettings {
 /// decided unknown, the force during it 16.8 % of the system's without a
 /// rule, at a cost of 1.5 points of accuracy and 1.8 and 0.8 points of
 /// the path-error and time reductions. At 2 % the path-error reduction
-/// falls by 3.3 points, with a 2 s time constant by 2.03. Within those bounds the statistics of the scored window
-/// reject at most 3.5 % of other motion (the posterior certainty at 10 %);
-/// the best log-likelihood's 21 % at 1 % costs 4.6 points of the time
-/// reduction (README, "Knowing when it does not know").
+/// falls by 3.3 points; with a 2 s time constant at 1 %, by 2.03 points.
+/// Within those bounds the statistics of the scored window reject at most
+/// 3.5 % of other motion (the posterior certainty at 10 %); the best
+/// log-likelihood's 21 % at 1 % costs 4.6 points of the time reduction
+/// (README, "Knowing when it does not know").
 pub const DEFAULT_UNKNOWN: UnknownCalibration = UnknownCalibration {
     statistic: UnknownStatistic::GoalProgress,
     false_rejection: 0.01,

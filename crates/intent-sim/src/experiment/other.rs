@@ -18,10 +18,12 @@
 //! - **Force during other motion**: the RMS assistance force over every
 //!   servo step of the motions (pooled: the root of the mean square over
 //!   trials of equal length) with the rule, as a share of the same without
-//!   it (95 % paired bootstrap interval over trials). The same from one
-//!   deployed window after the start is reported beside it: the force
-//!   before a whole window of the motion has been seen is the decision's
-//!   latency, the force after it the decisions the rule misses.
+//!   it (95 % paired bootstrap interval over trials).
+//! - **Where that force comes from**, with the rule: the share of its mean
+//!   square that came before each trial's first `unknown` decision (the
+//!   rule's latency; the rest came after it, where the decision went back
+//!   to a known class), and the median and mean time from the motion's
+//!   start to that first decision.
 //!
 //! Trial `i` of kind `k` for subject `s` has the seed
 //! [`crate::other_motion::other_trial_seed`]; both systems see the same
@@ -78,11 +80,16 @@ pub struct OtherKindSummary {
     pub rms_force_n: Option<f64>,
     /// The same without the rule, N.
     pub rms_force_without_rule_n: f64,
-    /// RMS assistance force from one window after the start, with the
-    /// rule, N.
-    pub rms_force_after_window_n: Option<f64>,
-    /// The same without the rule, N.
-    pub rms_force_after_window_without_rule_n: f64,
+    /// With the rule: the share of the mean square assistance force that
+    /// came before each trial's first `unknown` decision (pooled over
+    /// trials), 0 to 1.
+    pub force_share_before_unknown: Option<f64>,
+    /// With the rule: the median over trials of the time from the motion's
+    /// start to its first `unknown` decision, s (a trial that never reached
+    /// one counts as the motion's duration).
+    pub median_time_to_unknown_s: Option<f64>,
+    /// The mean of the same times, s.
+    pub mean_time_to_unknown_s: Option<f64>,
 }
 
 /// What the section measured (module docs).
@@ -112,10 +119,10 @@ pub struct OtherSummary {
     pub force_ratio: Option<f64>,
     /// Its 95 % paired bootstrap interval over trials.
     pub force_ratio_ci95: Option<[f64; 2]>,
-    /// The force ratio from one window after the start (module docs).
-    pub force_ratio_after_window: Option<f64>,
-    /// Its 95 % paired bootstrap interval over trials.
-    pub force_ratio_after_window_ci95: Option<[f64; 2]>,
+    /// With the rule: the share of the mean square assistance force over
+    /// all kinds that came before each trial's first `unknown` decision,
+    /// 0 to 1.
+    pub force_share_before_unknown: Option<f64>,
     /// Online accuracy on the held-out known trials without the rule.
     pub online_accuracy_without_rule: f64,
     /// The online accuracy without the rule minus with it, points.
@@ -140,8 +147,12 @@ struct OtherRun {
     decided: [usize; NUM_CLASSES + 1],
     /// Mean square assistance force over the motion, N².
     force_sq: f64,
-    /// The same from one window after the start, N².
-    force_sq_after: f64,
+    /// The part of `force_sq` from the steps before the first `unknown`
+    /// decision, N².
+    force_sq_before_unknown: f64,
+    /// Time from the start to the first `unknown` decision (the motion's
+    /// duration when there was none), s.
+    time_to_unknown_s: f64,
 }
 
 /// The counts of one finished other-motion trial (its steps recorded),
@@ -161,25 +172,25 @@ fn counts(kind: usize, result: &TrialResult, from: usize) -> OtherRun {
         }
     }
     let rms = result.metrics.rms_assistance_force;
-    let from_s = result
+    let steps = &result.trace.steps;
+    let first_unknown = result
         .trace
         .samples
-        .get(from)
-        .map_or(f64::INFINITY, |s| s.t);
-    let (after_sq, after_steps) = result
-        .trace
-        .steps
         .iter()
-        .filter(|s| s.t >= from_s)
-        .fold((0.0, 0usize), |(sum, n), s| {
-            (sum + s.assistance_force.norm_squared(), n + 1)
-        });
+        .find(|s| s.decision == Some(NUM_CLASSES))
+        .map_or(f64::INFINITY, |s| s.t);
+    let before_sq: f64 = steps
+        .iter()
+        .take_while(|s| s.t < first_unknown)
+        .map(|s| s.assistance_force.norm_squared())
+        .sum();
     OtherRun {
         kind,
         counted,
         decided,
         force_sq: rms * rms,
-        force_sq_after: after_sq / after_steps.max(1) as f64,
+        force_sq_before_unknown: before_sq / steps.len().max(1) as f64,
+        time_to_unknown_s: first_unknown.min(result.metrics.execution_time),
     }
 }
 
@@ -260,20 +271,28 @@ fn unknown_share(runs: &[OtherRun], idx: &[usize]) -> f64 {
     pooled_ratio(&hits, &totals, idx)
 }
 
-/// Pooled RMS of one of the runs' mean square forces over `runs`
-/// (indices `idx`), N.
-fn pooled_rms(runs: &[OtherRun], idx: &[usize], mean_square: fn(&OtherRun) -> f64) -> f64 {
-    (idx.iter().map(|&i| mean_square(&runs[i])).sum::<f64>() / idx.len().max(1) as f64).sqrt()
-}
-
-/// Pooled RMS force over the whole motion, N.
+/// Pooled RMS force over `runs` (indices `idx`), N.
 fn rms(runs: &[OtherRun], idx: &[usize]) -> f64 {
-    pooled_rms(runs, idx, |r| r.force_sq)
+    (idx.iter().map(|&i| runs[i].force_sq).sum::<f64>() / idx.len().max(1) as f64).sqrt()
 }
 
-/// Pooled RMS force from one window after the start, N.
-fn rms_after(runs: &[OtherRun], idx: &[usize]) -> f64 {
-    pooled_rms(runs, idx, |r| r.force_sq_after)
+/// Share of the pooled mean square force over `runs` (indices `idx`) that
+/// came before each run's first `unknown` decision (0 without any force).
+fn share_before_unknown(runs: &[OtherRun], idx: &[usize]) -> f64 {
+    let before: f64 = idx.iter().map(|&i| runs[i].force_sq_before_unknown).sum();
+    let all: f64 = idx.iter().map(|&i| runs[i].force_sq).sum();
+    if all > 0.0 {
+        before / all
+    } else {
+        0.0
+    }
+}
+
+/// Median over `runs` (indices `idx`) of the time to the first `unknown`
+/// decision, s.
+fn median_time_to_unknown(runs: &[OtherRun], idx: &[usize]) -> f64 {
+    let times: Vec<f64> = idx.iter().map(|&i| runs[i].time_to_unknown_s).collect();
+    super::report::median(&times)
 }
 
 /// The section (module docs): `model` is the deployed system, `test` the
@@ -334,8 +353,17 @@ pub(super) fn other_section(
                     .collect(),
                 rms_force_n: ruled.as_ref().map(|r| rms(r, &pick(r))),
                 rms_force_without_rule_n: rms(&unruled, &idx),
-                rms_force_after_window_n: ruled.as_ref().map(|r| rms_after(r, &pick(r))),
-                rms_force_after_window_without_rule_n: rms_after(&unruled, &idx),
+                force_share_before_unknown: ruled
+                    .as_ref()
+                    .map(|r| share_before_unknown(r, &pick(r))),
+                median_time_to_unknown_s: ruled
+                    .as_ref()
+                    .map(|r| median_time_to_unknown(r, &pick(r))),
+                mean_time_to_unknown_s: ruled.as_ref().map(|r| {
+                    let idx = pick(r);
+                    idx.iter().map(|&i| r[i].time_to_unknown_s).sum::<f64>()
+                        / idx.len().max(1) as f64
+                }),
             }
         })
         .collect();
@@ -401,14 +429,7 @@ pub(super) fn other_section(
         force_ratio_ci95: ruled
             .as_ref()
             .map(|r| bootstrap_ci95(r.len(), boot(1), |idx| rms(r, idx) / rms(&unruled, idx))),
-        force_ratio_after_window: ruled
-            .as_ref()
-            .map(|r| rms_after(r, &all) / rms_after(&unruled, &all)),
-        force_ratio_after_window_ci95: ruled.as_ref().map(|r| {
-            bootstrap_ci95(r.len(), boot(2), |idx| {
-                rms_after(r, idx) / rms_after(&unruled, idx)
-            })
-        }),
+        force_share_before_unknown: ruled.as_ref().map(|r| share_before_unknown(r, &all)),
         online_accuracy_without_rule: online_without,
         online_accuracy_drop_pts: with_rule.then_some(100.0 * (online_without - online.accuracy)),
         path_error_reduction_change_pts: with_rule
@@ -611,49 +632,81 @@ mod tests {
     use crate::trial::Assistance;
     use intent_core::Vec2;
 
-    /// Pushes 3 N before `switch_s` and 1 N from it on; decides nothing.
-    struct StepForce {
-        switch_s: f64,
+    /// Decides following before `unknown_from_s` and `unknown` from it on;
+    /// pushes 3 N under a known class and 1 N under `unknown`.
+    struct SwitchesToUnknown {
+        unknown_from_s: f64,
     }
 
-    impl Assistance for StepForce {
+    impl Assistance for SwitchesToUnknown {
         fn reset(&mut self) {}
-        fn observe(&mut self, _: f64, _: Vec2, _: Vec2, _: Vec2) -> Option<usize> {
-            None
+        fn observe(&mut self, t: f64, _: Vec2, _: Vec2, _: Vec2) -> Option<usize> {
+            Some(if t >= self.unknown_from_s {
+                NUM_CLASSES
+            } else {
+                0
+            })
         }
-        fn force(&mut self, t: f64, _: Vec2, _: Vec2, _: usize, _: f64) -> Vec2 {
-            let f = if t < self.switch_s { 3.0 } else { 1.0 };
-            Vec2::new(0.0, f)
+        fn force(&mut self, _: f64, _: Vec2, _: Vec2, label: usize, _: f64) -> Vec2 {
+            Vec2::new(0.0, if label == NUM_CLASSES { 1.0 } else { 3.0 })
         }
     }
 
     #[test]
-    fn the_force_after_the_window_counts_only_the_steps_from_its_first_sample() {
+    fn the_force_before_the_first_unknown_decision_is_split_at_its_step() {
         let scene = Scene::paper_default();
         let subject = &Subject::paper_subjects()[0];
-        let dt = 1e-3;
-        let plan = OtherPlan::draw(OtherKind::RestTremor, &scene, subject, dt, 3).unwrap();
         let config = TrialConfig::default();
-        let from = 24;
-        let from_s = from as f64 * config.sample_every as f64 * dt;
-        let mut push = StepForce { switch_s: from_s };
-        let r = run_other_trial(&scene, subject, &plan, &mut push, &config, 3).unwrap();
-        let run = counts(2, &r, from);
-        let steps = r.trace.steps.len() as f64;
-        let before = r.trace.steps.iter().filter(|s| s.t < from_s).count() as f64;
-        assert_eq!(before, (from_s / dt).round());
-        assert!(
-            (run.force_sq_after - 1.0).abs() < 1e-12,
-            "{}",
-            run.force_sq_after
+        let dt = config.device.dt;
+        let plan = OtherPlan::draw(OtherKind::RestTremor, &scene, subject, dt, 3).unwrap();
+        let unknown_from_s = 1.0;
+        let mut a = SwitchesToUnknown { unknown_from_s };
+        let r = run_other_trial(&scene, subject, &plan, &mut a, &config, 3).unwrap();
+        let run = counts(2, &r, 24);
+        let steps = r.trace.steps.len();
+        // The decision at a sample is in force from that sample's own step.
+        let before = (unknown_from_s / dt).round() as usize;
+        assert_eq!(
+            r.trace.steps.iter().filter(|s| s.assist_label == 0).count(),
+            before
         );
-        let whole = (9.0 * before + (steps - before)) / steps;
+        let whole = (9.0 * before as f64 + (steps - before) as f64) / steps as f64;
         assert!(
             (run.force_sq - whole).abs() < 1e-9,
             "{} {whole}",
             run.force_sq
         );
-        assert_eq!(run.counted, r.trace.samples.len() - from);
-        assert_eq!(run.decided.iter().sum::<usize>(), 0);
+        let want = 9.0 * before as f64 / steps as f64;
+        assert!(
+            (run.force_sq_before_unknown - want).abs() < 1e-12,
+            "{} {want}",
+            run.force_sq_before_unknown
+        );
+        assert!((run.time_to_unknown_s - unknown_from_s).abs() < 1e-12);
+        // Counted samples (from 24 on) are following before 1 s, then unknown.
+        assert_eq!(run.counted, r.trace.samples.len() - 24);
+        assert_eq!(run.decided[0], 100 - 24);
+        assert_eq!(run.decided[NUM_CLASSES], run.counted - (100 - 24));
+        let runs = [run];
+        assert!((share_before_unknown(&runs, &[0]) - want / whole).abs() < 1e-9);
+        assert_eq!(median_time_to_unknown(&runs, &[0]), unknown_from_s);
+    }
+
+    #[test]
+    fn a_trial_that_never_reaches_unknown_counts_its_whole_force_and_duration() {
+        let scene = Scene::paper_default();
+        let subject = &Subject::paper_subjects()[0];
+        let config = TrialConfig::default();
+        let plan =
+            OtherPlan::draw(OtherKind::Circle, &scene, subject, config.device.dt, 4).unwrap();
+        let mut a = SwitchesToUnknown {
+            unknown_from_s: f64::INFINITY,
+        };
+        let r = run_other_trial(&scene, subject, &plan, &mut a, &config, 4).unwrap();
+        let run = counts(0, &r, 24);
+        assert!((run.force_sq - 9.0).abs() < 1e-9);
+        assert_eq!(run.force_sq_before_unknown, run.force_sq);
+        assert_eq!(run.time_to_unknown_s, r.metrics.execution_time);
+        assert_eq!(share_before_unknown(&[run], &[0]), 1.0);
     }
 }

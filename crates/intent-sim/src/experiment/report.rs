@@ -80,28 +80,26 @@ fn other_section(o: &mut String, summary: &Summary) {
             verdict(r <= other::TARGET_FORCE_RATIO)
         );
     }
-    if let (Some(r), Some(c)) = (x.force_ratio_after_window, x.force_ratio_after_window_ci95) {
-        let after = |f: &dyn Fn(&other::OtherKindSummary) -> Option<f64>| {
-            x.kinds
-                .iter()
-                .map(|k| {
-                    format!(
-                        "{} {}",
-                        k.kind.name(),
-                        f(k).map_or("-".into(), |v| format!("{v:.3}"))
-                    )
-                })
-                .collect::<Vec<_>>()
-                .join(", ")
-        };
+    if let Some(share) = x.force_share_before_unknown {
+        let per_kind = x
+            .kinds
+            .iter()
+            .map(|k| {
+                let before = k.force_share_before_unknown.map_or("-".into(), pct);
+                let time = |t: Option<f64>| t.map_or("-".into(), |t| format!("{t:.2} s"));
+                format!(
+                    "{} {before}, {} / {}",
+                    k.kind.name(),
+                    time(k.median_time_to_unknown_s),
+                    time(k.mean_time_to_unknown_s)
+                )
+            })
+            .collect::<Vec<_>>()
+            .join("; ");
         let _ = writeln!(
             o,
-            "  from {:.2} s after the start: {} {} of it (N with the rule: {}; without: {})",
-            x.counted_after_s,
-            pct(r),
-            ci(c),
-            after(&|k| k.rms_force_after_window_n),
-            after(&|k| Some(k.rms_force_after_window_without_rule_n)),
+            "  of the force with the rule, before each trial's first unknown decision: {} (per motion, with the median / mean time to that decision: {per_kind})",
+            pct(share)
         );
     }
     if let Some(drop) = x.online_accuracy_drop_pts {

@@ -45,9 +45,10 @@ pub struct SeedRow {
     /// of the system's without it.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub other_force_ratio: Option<f64>,
-    /// The same from one deployed window after each motion's start.
+    /// With the rule: the share of the mean square force during other
+    /// motion that came before each trial's first `unknown` decision.
     #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub other_force_ratio_after_window: Option<f64>,
+    pub other_force_share_before_unknown: Option<f64>,
     /// Online accuracy without the rule minus with it, points.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub online_accuracy_drop_pts: Option<f64>,
@@ -91,10 +92,10 @@ impl SeedRow {
             unknown_false_rejection: s.online.unknown_false_rejection,
             other_unknown_share: s.other.as_ref().and_then(|o| o.unknown_share),
             other_force_ratio: s.other.as_ref().and_then(|o| o.force_ratio),
-            other_force_ratio_after_window: s
+            other_force_share_before_unknown: s
                 .other
                 .as_ref()
-                .and_then(|o| o.force_ratio_after_window),
+                .and_then(|o| o.force_share_before_unknown),
             online_accuracy_drop_pts: s.other.as_ref().and_then(|o| o.online_accuracy_drop_pts),
             path_error_reduction_change_pts: s
                 .other
@@ -227,8 +228,8 @@ impl SeedsSummary {
             ("unknown_false_rejection", |r| r.unknown_false_rejection),
             ("other_unknown_share", |r| r.other_unknown_share),
             ("other_force_ratio", |r| r.other_force_ratio),
-            ("other_force_ratio_after_window", |r| {
-                r.other_force_ratio_after_window
+            ("other_force_share_before_unknown", |r| {
+                r.other_force_share_before_unknown
             }),
             ("online_accuracy_drop_pts", |r| r.online_accuracy_drop_pts),
         ];
