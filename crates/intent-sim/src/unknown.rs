@@ -50,24 +50,28 @@ pub struct KnownWindow<'a> {
 /// The recogniser's [`GoalProgress`] under `model`'s framing after each
 /// sample of the velocity components `parallel`, `orthogonal` (m/s) of a
 /// trial from its start (where the recogniser starts or resets).
-pub fn goal_progress_series(model: &IntentModel, parallel: &[f64], orthogonal: &[f64]) -> Vec<f64> {
+fn goal_progress_track<'a>(
+    model: &IntentModel,
+    parallel: &'a [f64],
+    orthogonal: &'a [f64],
+) -> impl Iterator<Item = f64> + 'a {
     let mut progress = GoalProgress::for_recognizer(&model.recognizer);
-    parallel
-        .iter()
-        .zip(orthogonal)
-        .map(|(&p, &o)| {
-            progress.push(p, o);
-            progress.value()
-        })
-        .collect()
+    parallel.iter().zip(orthogonal).map(move |(&p, &o)| {
+        progress.push(p, o);
+        progress.value()
+    })
+}
+
+/// [`goal_progress_track`] collected: the goal progress after each sample.
+pub fn goal_progress_series(model: &IntentModel, parallel: &[f64], orthogonal: &[f64]) -> Vec<f64> {
+    goal_progress_track(model, parallel, orthogonal).collect()
 }
 
 /// The last value of [`goal_progress_series`]: the goal progress at a
 /// window's last sample, given its trial's samples up to it (1 for none).
 pub fn goal_progress_after(model: &IntentModel, parallel: &[f64], orthogonal: &[f64]) -> f64 {
-    goal_progress_series(model, parallel, orthogonal)
+    goal_progress_track(model, parallel, orthogonal)
         .last()
-        .copied()
         .unwrap_or(1.0)
 }
 

@@ -288,11 +288,9 @@ fn share_before_unknown(runs: &[OtherRun], idx: &[usize]) -> f64 {
     }
 }
 
-/// Median over `runs` (indices `idx`) of the time to the first `unknown`
-/// decision, s.
-fn median_time_to_unknown(runs: &[OtherRun], idx: &[usize]) -> f64 {
-    let times: Vec<f64> = idx.iter().map(|&i| runs[i].time_to_unknown_s).collect();
-    super::report::median(&times)
+/// The times to the first `unknown` decision of `runs` (indices `idx`), s.
+fn times_to_unknown(runs: &[OtherRun], idx: &[usize]) -> Vec<f64> {
+    idx.iter().map(|&i| runs[i].time_to_unknown_s).collect()
 }
 
 /// The section (module docs): `model` is the deployed system, `test` the
@@ -340,30 +338,26 @@ pub(super) fn other_section(
             };
             let idx = pick(&unruled);
             let samples: usize = idx.iter().map(|&i| unruled[i].counted).sum();
+            let ruled = ruled.as_ref().map(|r| (r, pick(r)));
+            let times = ruled.as_ref().map(|(r, i)| times_to_unknown(r, i));
             OtherKindSummary {
                 kind,
                 trials: idx.len(),
                 samples,
-                unknown_share: ruled.as_ref().map(|r| unknown_share(r, &pick(r))),
+                unknown_share: ruled.as_ref().map(|(r, i)| unknown_share(r, i)),
                 decisions_without_rule: (0..NUM_CLASSES)
                     .map(|c| {
                         idx.iter().map(|&i| unruled[i].decided[c]).sum::<usize>() as f64
                             / samples.max(1) as f64
                     })
                     .collect(),
-                rms_force_n: ruled.as_ref().map(|r| rms(r, &pick(r))),
+                rms_force_n: ruled.as_ref().map(|(r, i)| rms(r, i)),
                 rms_force_without_rule_n: rms(&unruled, &idx),
-                force_share_before_unknown: ruled
-                    .as_ref()
-                    .map(|r| share_before_unknown(r, &pick(r))),
-                median_time_to_unknown_s: ruled
-                    .as_ref()
-                    .map(|r| median_time_to_unknown(r, &pick(r))),
-                mean_time_to_unknown_s: ruled.as_ref().map(|r| {
-                    let idx = pick(r);
-                    idx.iter().map(|&i| r[i].time_to_unknown_s).sum::<f64>()
-                        / idx.len().max(1) as f64
-                }),
+                force_share_before_unknown: ruled.as_ref().map(|(r, i)| share_before_unknown(r, i)),
+                median_time_to_unknown_s: times.as_deref().map(super::report::median),
+                mean_time_to_unknown_s: times
+                    .as_deref()
+                    .map(|t| t.iter().sum::<f64>() / t.len().max(1) as f64),
             }
         })
         .collect();
@@ -689,7 +683,8 @@ mod tests {
         assert_eq!(run.decided[NUM_CLASSES], run.counted - (100 - 24));
         let runs = [run];
         assert!((share_before_unknown(&runs, &[0]) - want / whole).abs() < 1e-9);
-        assert_eq!(median_time_to_unknown(&runs, &[0]), unknown_from_s);
+        let times = times_to_unknown(&runs, &[0]);
+        assert_eq!(super::super::report::median(&times), unknown_from_s);
     }
 
     #[test]
