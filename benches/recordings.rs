@@ -60,6 +60,7 @@ pub fn benches(c: &mut Criterion) {
                 &[],
                 &WalkOptions::default(),
                 0,
+                &mut |_, _, _| {},
             )
             .unwrap();
             e.pooled.decided

@@ -434,8 +434,9 @@ fn sim_inspect_replay_round_trip_gives_the_live_decisions() {
         "--out",
         model.to_str().unwrap(),
     ]);
-    // One trial may hold no window of some class: then training says so.
-    if code(&o) == 0 {
+    // One trial may hold no window of some class: then training says so
+    // and leaves it out.
+    if code(&o) == 0 || code(&o) == 3 {
         let o = intent(&[
             "replay",
             trial.to_str().unwrap(),
@@ -446,7 +447,7 @@ fn sim_inspect_replay_round_trip_gives_the_live_decisions() {
     } else {
         assert_eq!(code(&o), 1);
         assert!(
-            stderr(&o).contains("has no training window"),
+            stderr(&o).contains("at least two classes"),
             "{}",
             stderr(&o)
         );
@@ -1022,12 +1023,13 @@ fn cli_5_train_bad_logs_or_output_exits_with_the_reason_and_leaves_nothing() {
         &train(&[&text], &["--out", model_s]),
         &["notes.mcap", "not an MCAP file"],
     );
-    // Too few windows: a class with none is an error (one window is enough).
+    // Too few classes: the start of a trial holds fewer than two classes'
+    // windows, which is refused (one class left cannot be recognised).
     let bytes = std::fs::read(&trial).unwrap();
     let start = d.join("start.mcap");
-    std::fs::write(&start, &bytes[..bytes.len() / 12]).unwrap();
+    std::fs::write(&start, &bytes[..bytes.len() / 40]).unwrap();
     let o = train(&[&start], &["--out", model_s]);
-    assert_error(&o, &["training: class", "has no training window"]);
+    assert_error(&o, &["training needs windows of at least two classes"]);
     assert!(stderr(&o).contains("intent: warning: ") && stderr(&o).contains("truncated after"));
     assert!(!model.exists());
     // A truncated log is used up to its fault: exit 3, warning, model written.

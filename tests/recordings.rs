@@ -84,7 +84,15 @@ fn eval_of_simulated_logs_with_true_labels_is_the_experiments_online_evaluation(
             scene: None,
         })
         .collect();
-    let eval = evaluate_model(&model, &inputs, &[], &WalkOptions::default(), 0).unwrap();
+    let eval = evaluate_model(
+        &model,
+        &inputs,
+        &[],
+        &WalkOptions::default(),
+        0,
+        &mut |_, _, _| {},
+    )
+    .unwrap();
     let p = &eval.pooled;
     let confusion: Vec<Vec<usize>> = p
         .confusion
@@ -196,7 +204,15 @@ fn a_trial_exported_as_csv_with_intervals_reads_back_and_scores() {
         scene: Some(Scene::paper_default()),
     };
     let model = builtin::builtin_model().unwrap();
-    let eval = evaluate_model(&model, &[input], &[], &WalkOptions::default(), 0).unwrap();
+    let eval = evaluate_model(
+        &model,
+        &[input],
+        &[],
+        &WalkOptions::default(),
+        0,
+        &mut |_, _, _| {},
+    )
+    .unwrap();
     assert_eq!(eval.pooled.labelled as usize, labels.len());
     assert!(eval.pooled.accuracy.value.unwrap() > 0.5);
 }
@@ -583,7 +599,15 @@ fn ten_hours_at_1khz_are_evaluated_in_bounded_memory() {
         scene: None,
     };
     let start = std::time::Instant::now();
-    let e = evaluate_model(&model, &[input], &[], &WalkOptions::default(), 0).unwrap();
+    let e = evaluate_model(
+        &model,
+        &[input],
+        &[],
+        &WalkOptions::default(),
+        0,
+        &mut |_, _, _| {},
+    )
+    .unwrap();
     let peak = peak_rss_bytes().unwrap();
     println!(
         "10 h at 1 kHz ({} MB of CSV): {} samples at 100 Hz, accuracy {:?}, {:.1} s, peak RSS {:.1} MB",
@@ -751,7 +775,7 @@ fn three_d_recordings_score_against_the_3d_heading() {
         assert!((v.x - speed).abs() < 1e-12 && v.y.abs() < 1e-12, "{v:?}");
     }
     let model = builtin::builtin_model().unwrap();
-    let e = evaluate_model(&model, &[input], &[], &o, 0).unwrap();
+    let e = evaluate_model(&model, &[input], &[], &o, 0, &mut |_, _, _| {}).unwrap();
     assert_eq!(e.pooled.labelled, 300);
 }
 
@@ -866,7 +890,7 @@ fn three_d_ros2_poses_score_against_the_3d_heading() {
         assert!((v.x - speed).abs() < 1e-9 && v.y.abs() < 1e-9, "{v:?}");
     }
     let model = builtin::builtin_model().unwrap();
-    let e = evaluate_model(&model, &[input], &[], &o, 0).unwrap();
+    let e = evaluate_model(&model, &[input], &[], &o, 0, &mut |_, _, _| {}).unwrap();
     assert_eq!(e.pooled.labelled, 300);
     let p = |p: &Path| p.to_str().unwrap().to_string();
     let eval = super::cli::intent(&["eval", &p(&bag), "--dims", "3", "--labels", &p(&intervals)]);
@@ -1012,4 +1036,146 @@ fn calibration_goal_progress_is_the_recognisers_at_every_scoring() {
         })
         .unwrap();
     assert!(scorings > 100, "{scorings}");
+}
+
+/// Recordings labelled with two classes only train a model of every
+/// class: the missing ones get a placeholder of prior 0 (never decided)
+/// and a warning naming each; labels of one class are refused.
+#[test]
+fn training_on_recordings_that_lack_a_class_leaves_it_out_and_says_so() {
+    use intent::recordings::train::train_on_recordings;
+    use intent::sim::deploy::DeploySettings;
+
+    let dir = tempfile::tempdir().unwrap();
+    let (csv, labels) = (
+        dir.path().join("rest.csv"),
+        dir.path().join("rest.labels.csv"),
+    );
+    recording_fixture::write_recording(&csv, 60_000);
+    recording_fixture::write_labels(&labels, 60);
+    let classes: Vec<String> = CLASS_NAMES.iter().map(|c| c.to_string()).collect();
+    let input = |labels: &Path| Input {
+        path: csv.clone(),
+        labels: LabelSource::Intervals(intent::labels::Intervals::load(labels, &classes).unwrap()),
+        scene: None,
+    };
+    let settings = DeploySettings {
+        windows_per_class: 60,
+        context: intent::sim::deploy::DeployedContext::None,
+        ..DeploySettings::default()
+    };
+    let mut warnings = Vec::new();
+    let (model, info) = train_on_recordings(
+        &[input(&labels)],
+        &settings,
+        &WalkOptions::default(),
+        0,
+        &mut |w| warnings.push(w),
+    )
+    .unwrap();
+    model.validate().unwrap();
+    let (following, stopping) = (0, NUM_CLASSES - 1);
+    for (c, name) in CLASS_NAMES.iter().enumerate() {
+        let trained = c == following || c == stopping;
+        assert_eq!(model.priors[c] > 0.0, trained, "{name}: {:?}", model.priors);
+        let named = warnings
+            .iter()
+            .any(|w| w.contains(name) && w.contains("no training window"));
+        assert_eq!(named, !trained, "{name}: {warnings:?}");
+    }
+    assert!(info.label_counts[following] > 0 && info.label_counts[stopping] > 0);
+    // The left-out classes are never decided.
+    let eval = evaluate_model(
+        &model,
+        &[input(&labels)],
+        &[],
+        &WalkOptions::default(),
+        0,
+        &mut |_, _, _| {},
+    )
+    .unwrap();
+    for c in (0..NUM_CLASSES).filter(|&c| c != following && c != stopping) {
+        assert_eq!(eval.pooled.decided_time_s[c], 0.0, "{}", CLASS_NAMES[c]);
+    }
+
+    let one = dir.path().join("one.labels.csv");
+    std::fs::write(&one, "start_s,end_s,label\n0,60,following\n").unwrap();
+    let e = train_on_recordings(
+        &[input(&one)],
+        &settings,
+        &WalkOptions::default(),
+        0,
+        &mut |_| {},
+    )
+    .unwrap_err()
+    .to_string();
+    assert!(
+        e.contains("at least two classes") && e.contains("following"),
+        "{e}"
+    );
+}
+
+/// `intent eval --samples` writes one row per scored sample, each
+/// recording once, with the label and decision of every sample: the
+/// accuracy and confusion counted from the rows are the `--json`'s.
+#[test]
+fn eval_samples_file_holds_every_scored_sample_with_its_label_and_decision() {
+    let dir = tempfile::tempdir().unwrap();
+    let (csv, labels) = (
+        dir.path().join("p1-a.csv"),
+        dir.path().join("p1-a.labels.csv"),
+    );
+    recording_fixture::write_recording(&csv, 30_000);
+    recording_fixture::write_labels(&labels, 30);
+    let (json, samples) = (dir.path().join("e.json"), dir.path().join("s.csv"));
+    let o = super::cli::intent(&[
+        "eval",
+        csv.to_str().unwrap(),
+        "--labels",
+        labels.to_str().unwrap(),
+        "--group-by",
+        r"(p\d+)-a\.csv$",
+        "--json",
+        json.to_str().unwrap(),
+        "--samples",
+        samples.to_str().unwrap(),
+    ]);
+    assert!(
+        matches!(super::cli::code(&o), 0 | 3),
+        "{}",
+        super::cli::stderr(&o)
+    );
+    let e: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&json).unwrap()).unwrap();
+    let text = std::fs::read_to_string(&samples).unwrap();
+    let mut lines = text.lines();
+    assert_eq!(
+        lines.next().unwrap(),
+        "recording,group,t_s,segment_start,x_m,y_m,vx_mps,vy_mps,ref_x,ref_y,goal_distance_m,label,decision"
+    );
+    let rows: Vec<Vec<&str>> = lines.map(|l| l.split(',').collect()).collect();
+    assert_eq!(rows.len() as u64, e["samples"].as_u64().unwrap());
+    let classes: Vec<&str> = CLASS_NAMES.to_vec();
+    let mut confusion = vec![vec![0u64; classes.len()]; classes.len()];
+    for (i, r) in rows.iter().enumerate() {
+        assert_eq!(r.len(), 13);
+        assert_eq!((r[0], r[1]), (csv.to_str().unwrap(), "p1"));
+        let t: f64 = r[2].parse().unwrap();
+        assert!((t - i as f64 * 0.01).abs() < 1e-9, "row {i}: t {t}");
+        assert_eq!(r[3], if i == 0 { "1" } else { "0" });
+        let v = intent::core::Vec2::new(r[6].parse().unwrap(), r[7].parse().unwrap());
+        assert!(v.x.is_finite() && v.y.is_finite());
+        assert_eq!(r[10], "", "no scene: no goal distance");
+        let label = classes.iter().position(|c| *c == r[11]);
+        let decision = classes.iter().position(|c| *c == r[12]);
+        if let (Some(l), Some(d)) = (label, decision) {
+            confusion[l][d] += 1;
+        }
+    }
+    let expected: Vec<Vec<u64>> = serde_json::from_value(e["confusion"]["counts"].clone()).unwrap();
+    assert_eq!(confusion, expected);
+    let hits: u64 = (0..classes.len()).map(|c| confusion[c][c]).sum();
+    let decided: u64 = confusion.iter().flatten().sum();
+    let accuracy = e["accuracy"]["value"].as_f64().unwrap();
+    assert!((hits as f64 / decided as f64 - accuracy).abs() < 1e-12);
 }

@@ -10,7 +10,7 @@ use intent_sim::model::IntentModel;
 use regex::Regex;
 use serde::Serialize;
 
-use super::score::{self, Pooled, RecordingScore};
+use super::score::{self, Pooled, RecordingScore, ScoredSample};
 use super::train::train_on_recordings;
 use super::{Input, RecordingError, WalkOptions};
 
@@ -69,7 +69,10 @@ impl Evaluation {
     }
 }
 
-/// Scores `model` on every input.
+/// Where each scored sample goes: with its recording and its group.
+pub type SampleSink<'a> = &'a mut dyn FnMut(&Input, &str, &ScoredSample);
+
+/// Scores `model` on every input; `samples` gets every scored sample.
 ///
 /// # Errors
 /// As [`score::score_recording`].
@@ -79,13 +82,14 @@ pub fn evaluate_model(
     groups: &[String],
     o: &WalkOptions,
     seed: u64,
+    samples: SampleSink<'_>,
 ) -> Result<Evaluation, RecordingError> {
     let mut recordings = Vec::with_capacity(inputs.len());
     for (input, group) in inputs
         .iter()
         .zip(groups.iter().chain(std::iter::repeat(&String::new())))
     {
-        let mut s = score::score_recording(input, model, o)?;
+        let mut s = score::score_recording(input, model, o, &mut |x| samples(input, group, x))?;
         s.group.clone_from(group);
         recordings.push(s);
     }
@@ -97,7 +101,8 @@ pub fn evaluate_model(
 }
 
 /// Leave-one-group-out cross-validation of the recipe `settings`
-/// (`seed` for training and the bootstrap); `groups[i]` is input i's.
+/// (`seed` for training and the bootstrap); `groups[i]` is input i's;
+/// `samples` gets every sample as scored in its held-out fold.
 ///
 /// # Errors
 /// [`RecordingError::Invalid`] for fewer than two groups; training and
@@ -109,6 +114,7 @@ pub fn leave_one_group_out(
     o: &WalkOptions,
     seed: u64,
     mut progress: impl FnMut(&str, usize, usize),
+    samples: SampleSink<'_>,
 ) -> Result<Evaluation, RecordingError> {
     let mut distinct: Vec<&String> = groups.iter().collect();
     distinct.sort();
@@ -137,7 +143,8 @@ pub fn leave_one_group_out(
             })?;
         let mut scores = Vec::with_capacity(test.len());
         for (input, group) in &test {
-            let mut s = score::score_recording(input, &model, o)?;
+            let mut s =
+                score::score_recording(input, &model, o, &mut |x| samples(input, group, x))?;
             s.group.clone_from(group);
             scores.push(s);
         }

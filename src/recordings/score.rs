@@ -15,6 +15,7 @@
 
 use std::path::PathBuf;
 
+use intent_core::{Vec2, Vector};
 use intent_sim::assisted::apply_context;
 use intent_sim::experiment::stats::{bootstrap_ci95, pooled_ratio};
 use intent_sim::experiment::{LatencySummary, LatencyTally};
@@ -143,7 +144,33 @@ pub fn scene_of(input: &Input) -> Result<Option<Scene>, RecordingError> {
     }
 }
 
-/// Scores `model` on one labelled recording.
+/// One scored sample as the recogniser saw it, with its label and the
+/// decision (what `intent eval --samples` writes, so that another
+/// classifier can be scored on the same samples).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ScoredSample {
+    /// Time since the recording's first sample, s.
+    pub t_s: f64,
+    /// First sample of a segment.
+    pub segment_start: bool,
+    /// Position in the working plane, m (none for velocity-only sources).
+    pub position: Option<Vec2>,
+    /// Velocity fed to the recogniser, m/s.
+    pub velocity: Vec2,
+    /// Unit reference direction fed to the recogniser.
+    pub reference: Vec2,
+    /// Distance from the position to the pending goal's centre, m (none
+    /// without a scene or positions).
+    pub goal_distance_m: Option<f64>,
+    /// The label's class index (none: unlabelled).
+    pub label: Option<usize>,
+    /// The decision's class index, the unknown index for `unknown`, or
+    /// none (undecided).
+    pub decision: Option<usize>,
+}
+
+/// Scores `model` on one labelled recording; `sample` gets every sample
+/// in order.
 ///
 /// # Errors
 /// As [`walk`]; the model's system cannot be built.
@@ -151,8 +178,10 @@ pub fn score_recording(
     input: &Input,
     model: &IntentModel,
     o: &WalkOptions,
+    sample: &mut dyn FnMut(&ScoredSample),
 ) -> Result<RecordingScore, RecordingError> {
     let scene = scene_of(input)?;
+    let goals = scene.as_ref().map(Scene::goals).unwrap_or_default();
     let system = System::from_model(model, scene.as_ref())?;
     let n = model.classes.len();
     let dt = 1.0 / o.recording.rate_hz;
@@ -190,13 +219,24 @@ pub fn score_recording(
                 if let (Some(ctx), Some(p)) = (context, w.position) {
                     apply_context(&mut recognizer, ctx, p, w.pending);
                 }
-                Ok(match recognizer.push(rm, w.velocity, w.reference) {
+                let decision = match recognizer.push(rm, w.velocity, w.reference) {
                     Ok(out) => out.decision,
                     Err(_) => recognizer.decision(),
+                };
+                let goal = w.pending.and_then(|k| goals.get(k));
+                Ok(ScoredSample {
+                    t_s: w.t_s,
+                    segment_start: w.segment_start,
+                    position: w.position,
+                    velocity: w.velocity,
+                    reference: w.reference,
+                    goal_distance_m: w.position.zip(goal).map(|(p, g)| (g.center - p).norm()),
+                    label: None,
+                    decision,
                 })
             },
             |l| {
-                let d = l.item.filter(|&d| d < n);
+                let d = l.item.decision.filter(|&d| d < n);
                 match d {
                     Some(d) => s.decided_time_s[d] += dt,
                     None => s.undecided_time_s += dt,
@@ -212,6 +252,7 @@ pub fn score_recording(
                     }
                 }
                 feed.push(&mut tally, label, d, l.segment_start, dt);
+                sample(&ScoredSample { label, ..l.item });
                 Ok(())
             },
         )

@@ -25,7 +25,7 @@ use intent_sim::model::{train_occurring, TrainingWindow};
 use intent_sim::operator::{AVOIDING, CLASS_NAMES, NUM_CLASSES};
 use intent_sim::scene::Scene;
 use intent_sim::unknown::{calibrate, KnownWindow};
-use intent_sim::windows::{cut_windows, LabelledWindow, WindowSpec};
+use intent_sim::windows::{cut_windows, LabelledWindow, WindowLabels, WindowSpec};
 
 use super::score::scene_of;
 use super::{walk, Input, RecordingError, WalkInfo, WalkOptions};
@@ -70,6 +70,8 @@ struct Run {
     /// Samples of the run already cut and dropped: window starts count
     /// from the run's first sample, as if it had been cut whole.
     dropped: usize,
+    /// Which windows are handed out, with which label.
+    labelling: WindowLabels,
 }
 
 impl Run {
@@ -102,11 +104,16 @@ impl Run {
     ) -> Result<(), RecordingError> {
         let windows = cut_windows(&self.parallel, &self.orthogonal, &self.labels, spec)
             .map_err(|e| RecordingError::Invalid(format!("cutting windows: {e}")))?;
+        let labelling = self.labelling;
         // The next window starts one stride after the last cut; a stride
         // (the hop) is at most a frame, so that start is among the samples
         // held.
         let next = (windows.len() * spec.stride).min(self.labels.len());
-        for mut w in windows.into_iter().filter(|w| !w.straddles) {
+        for mut w in windows {
+            let Some(label) = labelling.label_of(&w, &self.labels) else {
+                continue;
+            };
+            w.label = label;
             w.goal_progress = self.progress.get(w.start + spec.samples() - 1).copied();
             w.start += self.dropped;
             out(w);
@@ -126,7 +133,10 @@ impl Run {
         out: &mut dyn FnMut(LabelledWindow),
     ) -> Result<(), RecordingError> {
         self.cut(spec, out)?;
-        *self = Self::default();
+        *self = Self {
+            labelling: self.labelling,
+            ..Self::default()
+        };
         Ok(())
     }
 }
@@ -140,11 +150,14 @@ impl Run {
 fn walk_labelled(
     input: &Input,
     (o, config): (&WalkOptions, &RecognizerConfig),
-    spec: &WindowSpec,
+    (spec, labelling): (&WindowSpec, WindowLabels),
     window: &mut dyn FnMut(LabelledWindow),
     sample: &mut dyn FnMut(usize, Option<Vec2>, Option<usize>),
 ) -> Result<WalkInfo, RecordingError> {
-    let mut run = Run::default();
+    let mut run = Run {
+        labelling,
+        ..Run::default()
+    };
     let mut progress = GoalProgress::for_recognizer(config);
     let info = walk(
         input,
@@ -182,7 +195,7 @@ fn walk_labelled(
 fn survey(
     inputs: &[Input],
     (o, config): (&WalkOptions, &RecognizerConfig),
-    spec: &WindowSpec,
+    spec: (&WindowSpec, WindowLabels),
     warn: &mut dyn FnMut(String),
 ) -> Result<Survey, RecordingError> {
     let mut s = Survey::default();
@@ -270,7 +283,7 @@ impl Split {
 fn keep(
     s: &Survey,
     (o, config): (&WalkOptions, &RecognizerConfig),
-    spec: &WindowSpec,
+    spec: (&WindowSpec, WindowLabels),
     (cap, held_out_cap): (usize, usize),
     context: &mut ContextSamples,
 ) -> Result<Kept, RecordingError> {
@@ -329,19 +342,54 @@ fn calibrated_rule(
     )?)
 }
 
-/// The class models of `windows`, and which classes can occur: every
-/// class but avoiding always, avoiding when `avoiding_can_occur` (some
-/// recording has an obstacle in its scene, or no scene). A class that can
-/// occur must have a window; one that cannot gets the placeholder of
-/// [`intent_sim::model::train_occurring`] and prior 0 (never decided).
+/// Which classes are trained: those with a window, avoiding only where it
+/// can occur (`avoiding_can_occur`: some recording has an obstacle in its
+/// scene, or no scene). Every other class gets the placeholder of
+/// [`intent_sim::model::train_occurring`] and prior 0 (never decided); one
+/// that could occur but has no window is named to `warn`.
+///
+/// # Errors
+/// [`RecordingError::Invalid`] when fewer than two classes have a window.
+fn trained_classes(
+    windows: &[usize; NUM_CLASSES],
+    avoiding_can_occur: bool,
+    warn: &mut dyn FnMut(String),
+) -> Result<[bool; NUM_CLASSES], RecordingError> {
+    let mut present = [false; NUM_CLASSES];
+    for (c, name) in CLASS_NAMES.iter().enumerate() {
+        let can_occur = c != AVOIDING || avoiding_can_occur;
+        present[c] = can_occur && windows[c] > 0;
+        if can_occur && !present[c] {
+            warn(format!(
+                "class {c} ({name}) has no training window: it is left out (a placeholder of prior 0, never decided)"
+            ));
+        }
+    }
+    let trained: Vec<&str> = (0..NUM_CLASSES)
+        .filter(|&c| present[c])
+        .map(|c| CLASS_NAMES[c])
+        .collect();
+    if trained.len() < 2 {
+        return Err(RecordingError::Invalid(format!(
+            "training needs windows of at least two classes; the labels give {} ({})",
+            trained.len(),
+            if trained.is_empty() {
+                "none".to_string()
+            } else {
+                trained.join(", ")
+            }
+        )));
+    }
+    Ok(present)
+}
+
+/// The class models of `windows` over the classes `present`.
 fn train_present(
     windows: &[LabelledWindow],
     settings: &DeploySettings,
     seed: u64,
-    avoiding_can_occur: bool,
-) -> Result<(IntentModel, [bool; NUM_CLASSES]), RecordingError> {
-    let mut present = [true; NUM_CLASSES];
-    present[AVOIDING] = avoiding_can_occur;
+    present: &[bool; NUM_CLASSES],
+) -> Result<IntentModel, RecordingError> {
     let views: Vec<TrainingWindow<'_>> = windows
         .iter()
         .map(|w| TrainingWindow {
@@ -350,13 +398,12 @@ fn train_present(
             label: w.label,
         })
         .collect();
-    let model = train_occurring(
+    Ok(train_occurring(
         &views,
         &CLASS_NAMES,
-        &present,
+        present,
         &settings.train_settings(seed),
-    )?;
-    Ok((model, present))
+    )?)
 }
 
 /// Trains the deployed system of `settings` on labelled `inputs` (module
@@ -364,8 +411,8 @@ fn train_present(
 /// recording's warnings (prefixed with its path) as it is read.
 ///
 /// # Errors
-/// Reading or labelling errors naming the recording; no window for a
-/// class; the model's own checks.
+/// Reading or labelling errors naming the recording; fewer than two
+/// classes with a window; the model's own checks.
 pub fn train_on_recordings(
     inputs: &[Input],
     settings: &DeploySettings,
@@ -377,19 +424,21 @@ pub fn train_on_recordings(
     o.recording.rate_hz = settings.train.recognizer.sample_rate_hz;
     let spec = WindowSpec::for_recognizer(&settings.train.recognizer);
     let recognizer = &settings.train.recognizer;
-    let s = survey(inputs, (&o, recognizer), &spec, warn)?;
+    let spec = (&spec, settings.window_labels);
+    let s = survey(inputs, (&o, recognizer), spec, warn)?;
+    let present = trained_classes(&s.windows, s.avoiding_can_occur, warn)?;
     let mut context = ContextSamples::new(settings.context, s.scene.as_ref());
     let cap = settings.windows_per_class;
     let held_out_cap = if settings.unknown.is_some() { cap } else { 0 };
     let kept = keep(
         &s,
         (&o, recognizer),
-        &spec,
+        spec,
         (cap, held_out_cap),
         &mut context,
     )?;
     let windows = kept.training;
-    let (mut model, present) = train_present(&windows, settings, seed, s.avoiding_can_occur)?;
+    let mut model = train_present(&windows, settings, seed, &present)?;
     // Priors: the classes' shares of the labelled samples, one
     // pseudo-sample each; 0 for a class that cannot occur (never decided).
     let share = |c: usize| {

@@ -274,8 +274,18 @@ pub fn recordings_evaluate(
             ..WalkOptions::default()
         };
         let e = match &model {
-            Some(m) => cv::evaluate_model(m, &inputs, &groups, &o, bootstrap_seed),
-            None => cv::leave_one_group_out(&inputs, &groups, &settings, &o, seed, |_, _, _| {}),
+            Some(m) => {
+                cv::evaluate_model(m, &inputs, &groups, &o, bootstrap_seed, &mut |_, _, _| {})
+            }
+            None => cv::leave_one_group_out(
+                &inputs,
+                &groups,
+                &settings,
+                &o,
+                seed,
+                |_, _, _| {},
+                &mut |_, _, _| {},
+            ),
         }
         .map_err(|e| fail(&e))?;
         let warnings = e.warnings();

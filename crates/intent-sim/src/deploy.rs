@@ -80,6 +80,10 @@ pub struct DeploySettings {
     pub assisted_trials: usize,
     /// Training windows per class (at most; all there are if fewer).
     pub windows_per_class: usize,
+    /// Which windows train the class models, and with which label
+    /// (training on recordings; the simulated pool trains on pure windows).
+    #[serde(default)]
+    pub window_labels: crate::windows::WindowLabels,
     /// Scene context of the decision.
     pub context: DeployedContext,
     /// The arbiter (stored in the model file's `assistance`).
@@ -121,6 +125,7 @@ impl Default for DeploySettings {
             unassisted_trials: 256,
             assisted_trials: 32,
             windows_per_class: 500,
+            window_labels: crate::windows::WindowLabels::Pure,
             context: DeployedContext::LearnedAndGate(ContextPrior::default()),
             assistance: default_assistance(),
             // Not DEFAULT_UNKNOWN: it meets neither safety target (README,

@@ -54,6 +54,35 @@ impl WindowSpec {
     }
 }
 
+/// Which windows train the class models, and the label each trains.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum WindowLabels {
+    /// Only windows of one class, with that class (SPEC §4: the balanced
+    /// training set of the paper's table; straddling windows are left out).
+    #[default]
+    Pure,
+    /// Every window, with the label of its last sample: the label the
+    /// online decision at that sample is scored against. A window that
+    /// straddles a change trains the class being entered, so the models
+    /// learn how the start of a phase looks behind the end of the last one.
+    Last,
+}
+
+impl WindowLabels {
+    /// The training label of window `w` cut from `labels` (the labels of
+    /// the samples it was cut from, indexed as `w.start`), or `None` when
+    /// it is not trained on.
+    pub fn label_of(self, w: &LabelledWindow, labels: &[usize]) -> Option<usize> {
+        match self {
+            WindowLabels::Pure => (!w.straddles).then_some(w.label),
+            WindowLabels::Last => labels
+                .get(w.start + w.parallel.len().checked_sub(1)?)
+                .copied(),
+        }
+    }
+}
+
 /// Why windows could not be cut.
 #[derive(Debug, thiserror::Error, PartialEq, Eq)]
 pub enum WindowError {
@@ -165,4 +194,67 @@ pub fn cut_windows(
         start += spec.stride;
     }
     Ok(out)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Following for 20 samples, then aligning for 20, cut into windows of
+    /// 10 samples every 2.
+    fn cut() -> (Vec<usize>, Vec<LabelledWindow>) {
+        let labels: Vec<usize> = (0..40).map(|i| usize::from(i >= 20)).collect();
+        let v: Vec<f64> = (0..40).map(f64::from).collect();
+        let spec = WindowSpec {
+            frame_len: 8,
+            frame_hop: 2,
+            frames: 2,
+            stride: 2,
+        };
+        let windows = cut_windows(&v, &v, &labels, &spec).unwrap();
+        (labels, windows)
+    }
+
+    #[test]
+    fn pure_windows_leave_out_those_that_straddle_a_change() {
+        let (labels, windows) = cut();
+        let kept: Vec<(usize, usize)> = windows
+            .iter()
+            .filter_map(|w| {
+                WindowLabels::Pure
+                    .label_of(w, &labels)
+                    .map(|l| (w.start, l))
+            })
+            .collect();
+        // Starts 0..=10 lie in following, 20..=30 in aligning.
+        let expected: Vec<(usize, usize)> = (0..=10)
+            .step_by(2)
+            .map(|s| (s, 0))
+            .chain((20..=30).step_by(2).map(|s| (s, 1)))
+            .collect();
+        assert_eq!(kept, expected);
+    }
+
+    #[test]
+    fn last_sample_labels_keep_every_window_with_the_class_it_ends_in() {
+        let (labels, windows) = cut();
+        let kept: Vec<(usize, usize)> = windows
+            .iter()
+            .filter_map(|w| {
+                WindowLabels::Last
+                    .label_of(w, &labels)
+                    .map(|l| (w.start, l))
+            })
+            .collect();
+        assert_eq!(kept.len(), windows.len());
+        for (start, label) in kept {
+            // The last sample is start + 9: aligning from sample 20 on.
+            assert_eq!(label, usize::from(start + 9 >= 20), "window at {start}");
+        }
+        // A straddling window ending in aligning trains aligning, where its
+        // majority is following.
+        let w = windows.iter().find(|w| w.start == 12).unwrap();
+        assert!(w.straddles && w.label == 0);
+        assert_eq!(WindowLabels::Last.label_of(w, &labels), Some(1));
+    }
 }

@@ -13,6 +13,7 @@ use std::path::{Path, PathBuf};
 
 use anyhow::{anyhow, bail, Result};
 use intent::recordings::cv::{self, Evaluation};
+use intent::recordings::score::ScoredSample;
 use intent::replay::ReferenceMode;
 
 use super::common::{self, say};
@@ -63,6 +64,11 @@ pub struct Args {
     /// Write the results as JSON (atomic; stable keys, docs/recordings.md).
     #[arg(long, value_name = "FILE")]
     pub json: Option<PathBuf>,
+    /// Write every scored sample as CSV (atomic; columns in
+    /// docs/recordings.md): what another classifier needs to be scored on
+    /// the same samples, labels and folds.
+    #[arg(long, value_name = "FILE.csv")]
+    pub samples: Option<PathBuf>,
 }
 
 fn pct(v: Option<f64>) -> String {
@@ -156,6 +162,60 @@ fn table(args: &Args, model_name: &str, e: &Evaluation) -> String {
     o
 }
 
+/// The `--samples` CSV, a row per scored sample (docs/recordings.md).
+struct SampleRows<'c> {
+    classes: &'c [String],
+    text: String,
+}
+
+impl<'c> SampleRows<'c> {
+    const HEADER: &'static str = "recording,group,t_s,segment_start,x_m,y_m,vx_mps,vy_mps,ref_x,ref_y,goal_distance_m,label,decision\n";
+
+    fn new(classes: &'c [String]) -> Self {
+        Self {
+            classes,
+            text: Self::HEADER.to_string(),
+        }
+    }
+
+    fn name(&self, class: Option<usize>) -> &str {
+        match class {
+            Some(c) if c < self.classes.len() => &self.classes[c],
+            Some(_) => "unknown",
+            None => "",
+        }
+    }
+
+    fn push(&mut self, recording: &Path, group: &str, x: &ScoredSample) {
+        let opt = |v: Option<f64>| v.map_or_else(String::new, |v| v.to_string());
+        let (px, py) = (opt(x.position.map(|p| p.x)), opt(x.position.map(|p| p.y)));
+        let row = format!(
+            "{},{},{},{},{px},{py},{},{},{},{},{},{},{}\n",
+            csv_field(&recording.to_string_lossy()),
+            csv_field(group),
+            x.t_s,
+            u8::from(x.segment_start),
+            x.velocity.x,
+            x.velocity.y,
+            x.reference.x,
+            x.reference.y,
+            opt(x.goal_distance_m),
+            self.name(x.label),
+            self.name(x.decision),
+        );
+        self.text.push_str(&row);
+    }
+}
+
+/// `text` as one CSV field: quoted when it holds a comma, a quote or a line end.
+fn csv_field(text: &str) -> String {
+    if text.contains([',', '"', '\n', '\r']) {
+        format!("\"{}\"", text.replace('"', "\"\""))
+    } else {
+        text.to_string()
+    }
+}
+
 /// Runs `intent eval`.
 pub fn run(args: &Args) -> Result<Outcome> {
     let paths = common::expand_globs(&args.recordings)?;
@@ -164,9 +224,11 @@ pub fn run(args: &Args) -> Result<Outcome> {
     if let Some(m) = &args.model {
         reads.push(("the --model file", m.as_path()));
     }
-    if let Some(j) = &args.json {
-        common::refuse_overwriting(&[("--json", j)], &reads)?;
-    }
+    let outputs: Vec<(&str, &Path)> = [("--json", &args.json), ("--samples", &args.samples)]
+        .into_iter()
+        .filter_map(|(flag, p)| p.as_deref().map(|p| (flag, p)))
+        .collect();
+    common::refuse_overwriting(&outputs, &reads)?;
     let groups = match &args.group_by {
         Some(r) => {
             let re = regex::Regex::new(r)
@@ -206,8 +268,14 @@ pub fn run(args: &Args) -> Result<Outcome> {
     });
     let inputs = inputs(&paths, args.scene.as_deref(), &args.labels, &classes)?;
     let bar = common::bar(if args.cv { groups.len() as u64 } else { 0 }, "folds");
+    let mut rows = args.samples.as_ref().map(|_| SampleRows::new(&classes));
+    let mut sink = |input: &intent::recordings::Input, group: &str, x: &ScoredSample| {
+        if let Some(rows) = rows.as_mut() {
+            rows.push(&input.path, group, x);
+        }
+    };
     let evaluation = match &model {
-        Some(m) => cv::evaluate_model(m, &inputs, &groups, &o, args.bootstrap_seed),
+        Some(m) => cv::evaluate_model(m, &inputs, &groups, &o, args.bootstrap_seed, &mut sink),
         None => cv::leave_one_group_out(
             &inputs,
             &groups,
@@ -215,6 +283,7 @@ pub fn run(args: &Args) -> Result<Outcome> {
             &o,
             args.recipe.seed,
             |_, k, _| bar.set_position(k as u64),
+            &mut sink,
         ),
     };
     bar.finish_and_clear();
@@ -232,6 +301,9 @@ pub fn run(args: &Args) -> Result<Outcome> {
             &warnings,
         );
         common::write_atomic(path, &(serde_json::to_string_pretty(&value)? + "\n"))?;
+    }
+    if let (Some(path), Some(rows)) = (&args.samples, rows) {
+        common::write_atomic(path, &rows.text)?;
     }
     for w in &warnings {
         eprintln!("intent: warning: {w}");

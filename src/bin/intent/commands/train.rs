@@ -11,6 +11,7 @@ use std::path::{Path, PathBuf};
 
 use anyhow::{Context, Result};
 use intent::core::assist::{ArbiterConfig, ContextPrior};
+use intent::core::psd::{FrameConfig, WindowKind};
 use intent::core::recognizer::{Features, UnknownStatistic};
 use intent::recordings::train::{train_on_recordings, TrainInfo};
 use intent::recordings::{Input, WalkOptions};
@@ -22,6 +23,7 @@ use intent::sim::model::IntentModel;
 use intent::sim::operator::CLASS_NAMES;
 use intent::sim::scene::Scene;
 use intent::sim::system::System;
+use intent::sim::windows::WindowLabels;
 
 use super::common::{self, say};
 use super::Outcome;
@@ -61,6 +63,23 @@ pub enum ContextArg {
     LearnedAndGate,
 }
 
+/// Which windows train the class models ([`WindowLabels`]).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum WindowLabelsArg {
+    /// Windows of one class only (the paper's balanced training set).
+    Pure,
+    /// Every window, labelled by its last sample (what the online
+    /// decision at that sample is scored against).
+    Last,
+}
+
+fn default_window_labels() -> WindowLabelsArg {
+    match defaults().window_labels {
+        WindowLabels::Pure => WindowLabelsArg::Pure,
+        WindowLabels::Last => WindowLabelsArg::Last,
+    }
+}
+
 /// The defaults every flag shows: the deployed system of `intent demo`.
 fn defaults() -> DeploySettings {
     DeploySettings::default()
@@ -94,6 +113,10 @@ fn default_context() -> ContextArg {
 /// units: N/m, m, s, N, N·s/m.
 #[derive(Debug, Clone, clap::Args)]
 pub struct RecipeArgs {
+    /// Which windows train the class models on recordings, and with which
+    /// label (simulated training uses pure windows).
+    #[arg(long, value_enum, default_value_t = default_window_labels())]
+    pub window_labels: WindowLabelsArg,
     /// Keep at most N training windows per class.
     #[arg(long, value_name = "N", default_value_t = defaults().windows_per_class)]
     pub windows_per_class: usize,
@@ -109,7 +132,14 @@ pub struct RecipeArgs {
     #[arg(long, value_name = "N", default_value_t = defaults().train.n_states as u16,
           value_parser = clap::value_parser!(u16).range(1..=64))]
     pub states: u16,
-    /// W: PSD frames per scored window (16 + (W-1)·8 samples at 100 Hz).
+    /// k: samples per PSD frame (8, 16, 32, 64, 128 or 256).
+    #[arg(long, value_name = "K", default_value_t = defaults().train.recognizer.framing.frame_len() as u16)]
+    pub frame_len: u16,
+    /// Samples between the starts of consecutive PSD frames (1..=k): the
+    /// recogniser decides once per hop.
+    #[arg(long, value_name = "H", default_value_t = defaults().train.recognizer.framing.hop() as u16)]
+    pub hop: u16,
+    /// W: PSD frames per scored window (k + (W-1)·hop samples).
     #[arg(long, value_name = "W", default_value_t = defaults().train.recognizer.window as u16,
           value_parser = clap::value_parser!(u16).range(1..))]
     pub window: u16,
@@ -242,6 +272,10 @@ impl RecipeArgs {
         r.window = window;
         r.min_frames = window;
         r.hysteresis_s = args.hysteresis;
+        // An unsupported framing keeps the default here; `checked` refuses it.
+        if let Ok(f) = self.framing(r.framing.window()) {
+            r.framing = f;
+        }
         r.features = match args.features {
             FeatureArg::Power => Features::Power,
             FeatureArg::LogPower => Features::LogPower {
@@ -251,6 +285,10 @@ impl RecipeArgs {
         s.train.codebook_size = usize::from(args.codebook);
         s.train.n_states = usize::from(args.states);
         s.windows_per_class = args.windows_per_class;
+        s.window_labels = match args.window_labels {
+            WindowLabelsArg::Pure => WindowLabels::Pure,
+            WindowLabelsArg::Last => WindowLabels::Last,
+        };
         let gate = match defaults().context {
             DeployedContext::FieldGate(p) | DeployedContext::LearnedAndGate(p) => p,
             _ => ContextPrior::default(),
@@ -293,8 +331,16 @@ impl RecipeArgs {
         s
     }
 
+    /// The PSD framing of `--frame-len` and `--hop` with `window`'s taper.
+    fn framing(&self, window: WindowKind) -> Result<FrameConfig, intent::core::Error> {
+        FrameConfig::new(usize::from(self.frame_len), usize::from(self.hop), window)
+    }
+
     /// Checks the settings before any work.
     pub fn checked(&self) -> Result<DeploySettings> {
+        self.framing(WindowKind::default()).map_err(|e| {
+            anyhow::anyhow!("--frame-len {} --hop {}: {e}", self.frame_len, self.hop)
+        })?;
         let s = self.settings();
         s.assistance.validate().context("assistance settings")?;
         s.train

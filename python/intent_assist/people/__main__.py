@@ -1,0 +1,76 @@
+"""``python -m intent_assist.people``: import the real people's data sets, or
+run the benchmark (see :mod:`intent_assist.people` and
+:mod:`intent_assist.people.bench`)::
+
+    python -m intent_assist.people import mousetrap SRC OUT [--subjects 1-30] [--px-size M]
+    python -m intent_assist.people import gofitts SRC OUT
+    python -m intent_assist.people bench --data DIR --out OUT [--subjects 1-30|31-60|all] [--intent BIN]
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from pathlib import Path
+from typing import List, Optional, Sequence
+
+from .bench import format_table, parse_subjects, run_bench
+from .gofitts import import_gofitts
+from .mousetrap import PX_SIZE_M, import_mousetrap
+
+
+def _subjects(spec: str) -> List[int]:
+    """``--subjects`` as subject numbers (an argparse type)."""
+    try:
+        return parse_subjects(spec)
+    except ValueError as e:
+        raise argparse.ArgumentTypeError(str(e)) from e
+
+
+def _parser() -> argparse.ArgumentParser:
+    """The command line."""
+    p = argparse.ArgumentParser(prog="python -m intent_assist.people", description=(__doc__ or "").split("\n\n")[0])
+    sub = p.add_subparsers(dest="command", required=True)
+    imp = sub.add_parser("import", help="import a data set into the files of `intent eval`")
+    imp.add_argument("data_set", choices=["mousetrap", "gofitts"])
+    imp.add_argument("source", type=Path, help="the data set's folder (shared/data/human/NAME)")
+    imp.add_argument("out", type=Path, help="output folder")
+    imp.add_argument("--subjects", type=_subjects, default="all", help="mousetrap people: 1-30 (tuning), 31-60, all, or a list")
+    imp.add_argument("--px-size", type=float, default=None, metavar="M", help="metres per pixel")
+    b = sub.add_parser("bench", help="HMM vs the reference classifier vs majority on real people")
+    b.add_argument("--data", type=Path, required=True, help="folder holding mousetrap/ and gofitts/")
+    b.add_argument("--out", type=Path, required=True, help="output folder (imports, runs, bench.json)")
+    b.add_argument("--subjects", type=_subjects, default="1-30", help="mousetrap people (default 1-30, the tuning people)")
+    b.add_argument("--intent", default=None, metavar="BIN", help="the intent binary (default $INTENT_BIN, PATH)")
+    b.add_argument("--seed", type=int, default=0, help="recipe, classifier and bootstrap seed")
+    b.add_argument("--resamples", type=int, default=1000, help="bootstrap resamples over people")
+    b.add_argument("--no-gofitts", action="store_true", help="leave out the GoFitts smoke test")
+    return p
+
+
+def main(argv: Optional[Sequence[str]] = None) -> int:
+    """Runs the command line; returns the exit code."""
+    a = _parser().parse_args(argv)
+    if a.command == "import":
+        if a.data_set == "mousetrap":
+            summary = import_mousetrap(a.source, a.out, subjects=a.subjects,
+                                       px_size_m=a.px_size or PX_SIZE_M)
+        else:
+            summary = import_gofitts(a.source, a.out, **({"px_size_m": a.px_size} if a.px_size else {}))
+        print(json.dumps(summary, indent=2))
+        return 0
+    subjects = a.subjects
+    if any(s > 30 for s in subjects):
+        print("note: subjects 31-60 are evaluation people: tune nothing on these figures", file=sys.stderr)
+    bench = run_bench(a.data, a.out, subjects=subjects, intent=a.intent, seed=a.seed, resamples=a.resamples,
+                      gofitts_too=not a.no_gofitts)
+    for name, data in bench["data_sets"].items():
+        print()
+        print(format_table(name, data))
+    print(f"\nwritten: {a.out / 'bench.json'}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
