@@ -1,6 +1,7 @@
 //! Allocation-free checks of the hmm module: scoring (ring window and
-//! slice), posteriors, Baum–Welch, Viterbi and the classifier run with
-//! allocation forbidden.
+//! slice), posteriors, Baum–Welch, Viterbi, the classifier and the
+//! adaptation's expected counts and MAP estimate run with allocation
+//! forbidden.
 
 use super::count_allocations;
 use intent::core::hmm::*;
@@ -71,6 +72,29 @@ fn scoring_posteriors_and_viterbi_are_allocation_free() {
     });
     assert!(sum.is_finite());
     assert_eq!(allocations, 0);
+}
+
+#[test]
+fn adaptation_counts_and_map_estimate_are_allocation_free() {
+    let shape = Shape::new(N, &MS).unwrap();
+    let m = model(4, Topology::default());
+    let obs = symbols(5, T);
+    let mut work = vec![0.0; emission_counts_workspace_len(N, T)];
+    let mut counts = vec![0.0; shape.emission_len()];
+    let mut out = vec![0.0; shape.emission_len()];
+    let (sum, allocations) = count_allocations(|| {
+        let view = HmmView::new(shape, &m.start, &m.trans, &m.emis).unwrap();
+        let mut sum = 0.0;
+        for piece in obs.chunks(2 * 4) {
+            let w = Window::new(piece, 2).unwrap();
+            sum += accumulate_emission_counts(&view, &w, 0.5, &mut work, &mut counts).unwrap();
+        }
+        map_emissions(&view, &counts, 20.0, &mut out).unwrap();
+        sum
+    });
+    assert!(sum.is_finite());
+    assert_eq!(allocations, 0);
+    assert!(out.iter().all(|&p| p > 0.0));
 }
 
 #[test]

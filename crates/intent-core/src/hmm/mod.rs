@@ -14,6 +14,8 @@
 //! - [`forward_scaled`], [`backward_scaled`], [`posteriors`]: the scaled
 //!   lattices and state posteriors.
 //! - [`baum_welch`]: training over many sequences of different lengths.
+//! - [`accumulate_emission_counts`], [`map_emissions`]: MAP re-estimation
+//!   of the emissions against a population model (adaptation to a person).
 //! - [`viterbi`]: the most likely state path.
 //! - [`Classifier`]: C class models, priors, posteriors, argmax;
 //!   [`confusion_matrix`], [`accuracy`].
@@ -44,6 +46,7 @@
 //! assert!(ll.is_finite() && ll < 0.0);
 //! ```
 
+pub mod adapt;
 pub mod backward;
 pub mod baum_welch;
 pub mod classifier;
@@ -53,6 +56,7 @@ pub mod viterbi;
 pub mod window;
 pub mod workspace;
 
+pub use adapt::{accumulate_emission_counts, map_emissions};
 pub use backward::{backward_scaled, forward_scaled, posteriors};
 pub use baum_welch::{
     baum_welch, BaumWelchReport, BaumWelchSettings, Sequences, DEFAULT_EMISSION_PSEUDO_COUNT,
@@ -67,6 +71,7 @@ pub use model::{init_random, HmmMut, HmmView, Shape, Topology, MAX_SYMBOLS, STOC
 pub use viterbi::viterbi;
 pub use window::{SymbolRing, Window};
 pub use workspace::{
-    backward_workspace_len, baum_welch_workspace_len, forward_workspace_len,
-    posteriors_workspace_len, viterbi_backpointers_len, viterbi_workspace_len,
+    backward_workspace_len, baum_welch_workspace_len, emission_counts_workspace_len,
+    forward_workspace_len, posteriors_workspace_len, viterbi_backpointers_len,
+    viterbi_workspace_len,
 };

@@ -19,6 +19,13 @@ pub fn posteriors_workspace_len(n_states: usize, len: usize) -> usize {
     len + 3 * n_states
 }
 
+/// Workspace of [`crate::hmm::accumulate_emission_counts`] for a window of
+/// `len` tuples: the posteriors (`len` · N) and the workspace of
+/// [`crate::hmm::posteriors`] (`len` + 3·N).
+pub fn emission_counts_workspace_len(n_states: usize, len: usize) -> usize {
+    len * n_states + posteriors_workspace_len(n_states, len)
+}
+
 /// Workspace of [`crate::hmm::backward_scaled`]: N.
 pub fn backward_workspace_len(n_states: usize) -> usize {
     n_states
