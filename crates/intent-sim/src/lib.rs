@@ -14,6 +14,8 @@
 //! - [`system`]: the one constructor of the deployed system (recogniser,
 //!   scene context, arbiter) from a model file.
 //! - [`deploy`]: how the deployed model is trained, with its defaults.
+//! - [`adapt`]: a trained model adapted to one person (MAP re-estimation of
+//!   the emissions against the population model).
 //! - [`pool`]: pools of simulated trials and their labelled windows.
 //! - [`trial`]: one closed loop operator → device ← assistance, its trace and
 //!   metrics, and the pluggable [`trial::Assistance`] hook.
@@ -26,6 +28,7 @@
 #![forbid(unsafe_code)]
 #![deny(missing_docs)]
 
+pub mod adapt;
 pub mod assisted;
 pub mod builtin;
 pub mod context;

@@ -165,6 +165,27 @@ pub struct TrainingInfo {
     pub converged: Vec<bool>,
 }
 
+/// One adaptation of the model's emissions to a person (stored in the
+/// model, informational; [`crate::adapt`]).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct AdaptationInfo {
+    /// τ, the population model's weight in frames of evidence (finite, > 0).
+    pub prior_weight: f64,
+    /// MAP-EM iterations (E-step + MAP M-step).
+    pub iterations: usize,
+    /// Windows with a label: each counted for its class's model only.
+    pub labelled_windows: usize,
+    /// Windows without a label: each counted for every class, weighted by
+    /// its class posterior under the model (soft EM).
+    pub unlabelled_windows: usize,
+    /// Windows per class (labelled ones plus the class posteriors of the
+    /// unlabelled ones, in the last iteration's E-step), one per class.
+    pub windows_per_class: Vec<f64>,
+    /// Expected frames of evidence per class (Σ over its states of N_j),
+    /// one per class, in the last iteration's E-step.
+    pub frames_per_class: Vec<f64>,
+}
+
 /// What the recogniser's decision reads besides the velocity: per-class
 /// log-prior offsets from where the hand is ([`crate::system`]).
 #[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
@@ -213,6 +234,11 @@ pub struct IntentModel {
     pub assistance: ArbiterConfig,
     /// Training record, if the model was trained by this crate.
     pub training: Option<TrainingInfo>,
+    /// Adaptations of the emissions to a person, oldest first
+    /// ([`crate::adapt`]); empty for a model as trained, and then absent
+    /// from the file (files without the key load with none).
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub adaptations: Vec<AdaptationInfo>,
 }
 
 /// A version-1 file: a version-2 model without context and assistance.
@@ -239,6 +265,7 @@ impl From<ModelV1> for IntentModel {
             context: ContextSettings::NONE,
             assistance: ArbiterConfig::default(),
             training: m.training,
+            adaptations: Vec::new(),
         }
     }
 }
@@ -469,6 +496,7 @@ pub fn train(
             iterations,
             converged,
         }),
+        adaptations: Vec::new(),
     };
     model.validate()?;
     Ok(model)
@@ -634,6 +662,9 @@ impl IntentModel {
             .map_err(|e| ModelError::Invalid(format!("recognizer: {e}")))?;
         check_assistance(&self.assistance)?;
         check_context(&self.context)?;
+        for (i, a) in self.adaptations.iter().enumerate() {
+            check_adaptation(i, a, self.hmms.len())?;
+        }
         self.with_views(|_| ())
     }
 
@@ -738,24 +769,8 @@ impl IntentModel {
             let mut work = vec![0.0; classifier.workspace_len()];
             let mut out = Vec::with_capacity(windows.len());
             for (i, (p, o)) in windows.iter().enumerate() {
-                let fp = feature_frames_with(&estimator, config.features, p)
-                    .map_err(|e| ModelError::Invalid(format!("window {i}: {e}")))?;
-                let fo = feature_frames_with(&estimator, config.features, o)
-                    .map_err(|e| ModelError::Invalid(format!("window {i}: {e}")))?;
-                let bins = config.framing.n_bins();
-                let n = fp.len().min(fo.len()) / bins;
-                if n == 0 {
-                    return Err(ModelError::Invalid(format!(
-                        "window {i} is shorter than one frame"
-                    )));
-                }
-                let mut symbols = Vec::with_capacity(2 * n);
-                for t in 0..n {
-                    let pair = model
-                        .encode(&fp[t * bins..(t + 1) * bins], &fo[t * bins..(t + 1) * bins])
-                        .map_err(core_err("encoding"))?;
-                    symbols.extend_from_slice(&pair);
-                }
+                let symbols = encode_window(model, &estimator, config.features, (p, o), i)?;
+                let n = symbols.len() / 2;
                 let window = Window::new(&symbols, 2).map_err(core_err("window"))?;
                 let mut lls = vec![0.0; c];
                 let mut posts = vec![0.0; c];
@@ -770,6 +785,28 @@ impl IntentModel {
                 });
             }
             Ok(out)
+        })?
+    }
+
+    /// The symbol pairs (parallel, orthogonal; W × 2 row-major) the
+    /// recogniser reads from whole windows of velocity components (each a
+    /// pair of equally long signals, m/s), as [`IntentModel::classify_windows`]
+    /// encodes them.
+    ///
+    /// # Errors
+    /// As [`IntentModel::classify_windows`].
+    pub fn encode_windows(
+        &self,
+        windows: &[(&[f64], &[f64])],
+    ) -> Result<Vec<Vec<u16>>, ModelError> {
+        let config = self.recognizer;
+        let estimator = PsdEstimator::new(config.framing);
+        self.with_views(|model| {
+            windows
+                .iter()
+                .enumerate()
+                .map(|(i, (p, o))| encode_window(model, &estimator, config.features, (p, o), i))
+                .collect()
         })?
     }
 
@@ -858,6 +895,36 @@ impl IntentModel {
             other => other,
         })
     }
+}
+
+/// The symbol pairs of window `i`, the components `(p, o)` (module docs,
+/// training step 3).
+fn encode_window(
+    model: &RecognizerModel<'_>,
+    estimator: &PsdEstimator,
+    features: Features,
+    (p, o): (&[f64], &[f64]),
+    i: usize,
+) -> Result<Vec<u16>, ModelError> {
+    let fp = feature_frames_with(estimator, features, p)
+        .map_err(|e| ModelError::Invalid(format!("window {i}: {e}")))?;
+    let fo = feature_frames_with(estimator, features, o)
+        .map_err(|e| ModelError::Invalid(format!("window {i}: {e}")))?;
+    let bins = estimator.config().n_bins();
+    let n = fp.len().min(fo.len()) / bins;
+    if n == 0 {
+        return Err(ModelError::Invalid(format!(
+            "window {i} is shorter than one frame"
+        )));
+    }
+    let mut symbols = Vec::with_capacity(2 * n);
+    for t in 0..n {
+        let pair = model
+            .encode(&fp[t * bins..(t + 1) * bins], &fo[t * bins..(t + 1) * bins])
+            .map_err(core_err("encoding"))?;
+        symbols.extend_from_slice(&pair);
+    }
+    Ok(symbols)
 }
 
 /// A probability vector: every entry finite and ≥ 0, sum 1 within
@@ -979,6 +1046,34 @@ pub(crate) fn check_assistance(a: &ArbiterConfig) -> Result<(), ModelError> {
     // Anything the field checks above do not cover.
     a.validate()
         .map_err(|e| ModelError::Invalid(format!("assistance: {e}")))
+}
+
+/// One adaptation record: τ finite and positive, one entry per class.
+fn check_adaptation(i: usize, a: &AdaptationInfo, n_classes: usize) -> Result<(), ModelError> {
+    check_setting(
+        &format!("adaptations[{i}].prior_weight"),
+        a.prior_weight,
+        0.0,
+        true,
+    )?;
+    for (field, v) in [
+        ("windows_per_class", &a.windows_per_class),
+        ("frames_per_class", &a.frames_per_class),
+    ] {
+        if v.len() != n_classes {
+            return Err(ModelError::Invalid(format!(
+                "adaptations[{i}].{field}: {} entries for {n_classes} classes",
+                v.len()
+            )));
+        }
+        if let Some(k) = v.iter().position(|x| !(x.is_finite() && *x >= 0.0)) {
+            return Err(ModelError::Invalid(format!(
+                "adaptations[{i}].{field}[{k}] = {} must be finite and >= 0",
+                v[k]
+            )));
+        }
+    }
+    Ok(())
 }
 
 /// The context section, field by field.
