@@ -2,6 +2,7 @@
 
 mod util;
 
+mod adapt;
 mod assist;
 mod cli;
 mod context;

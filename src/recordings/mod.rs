@@ -11,6 +11,7 @@
 //! [`intent_core::decompose::decompose_spatial`]), and the labels
 //! ([`crate::labels`]).
 
+pub mod adapt;
 pub mod cv;
 pub mod report;
 pub mod score;

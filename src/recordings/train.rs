@@ -137,7 +137,7 @@ impl Run {
 /// that of its latest whole block, counted from where the recording's
 /// segment starts), and each labelled sample's (class,
 /// position m, pending goal) to `sample`.
-fn walk_labelled(
+pub(super) fn walk_labelled(
     input: &Input,
     (o, config): (&WalkOptions, &RecognizerConfig),
     spec: &WindowSpec,

@@ -44,6 +44,11 @@ pub enum Command {
     /// accuracy with 95 % intervals, confusion matrix, latency, time per
     /// class (docs/recordings.md).
     Eval(commands::eval::Args),
+    /// Adapt a trained model to one person from a few of their recordings:
+    /// MAP re-estimation of the class models' emissions with the model as
+    /// the prior, from labelled windows or, with --unlabelled, by soft EM
+    /// over the class posteriors (docs/recordings.md).
+    Adapt(commands::adapt::Args),
     /// Run an experiment grid (seeds × scenes × subjects × deploy settings)
     /// on a Dask cluster into one resumable Parquet table with figures:
     /// launches `python -m intent_assist.study` ($INTENT_PYTHON, else

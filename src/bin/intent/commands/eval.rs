@@ -3,7 +3,10 @@
 //! cross-validation (`--cv --group-by REGEX`), on labelled recordings:
 //! per-class accuracy with 95 % bootstrap intervals, the confusion matrix,
 //! decision latency and the time per class; a table, and `--json` with
-//! the stable keys of docs/recordings.md.
+//! the stable keys of docs/recordings.md. With `--adapt-first N
+//! --group-by REGEX`, the adaptation experiment instead: per group, the
+//! recipe trained on the others, adapted on the group's first N
+//! recordings, both scored on its other recordings.
 //!
 //! Exit codes: 0 ok, 1 error (a bad recording names its line and column;
 //! nothing is written), 2 usage, 3 finished with warnings.
@@ -12,6 +15,7 @@ use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 
 use anyhow::{anyhow, bail, Result};
+use intent::recordings::adapt::{adaptation_gain, gain_to_json, AdaptationGain, GainOptions};
 use intent::recordings::cv::{self, Evaluation};
 use intent::replay::ReferenceMode;
 
@@ -57,6 +61,21 @@ pub struct Args {
     /// Where labels come from (default: an MCAP log's intent.Label channel).
     #[command(flatten)]
     pub labels: common::LabelArgs,
+    /// Measure adaptation to a person instead (docs/recordings.md,
+    /// "Adapting to a person"): for each group, train the recipe on the
+    /// other groups, adapt that model on the group's first N recordings
+    /// (sorted by path; --prior-weight, --adapt-iterations) and score both
+    /// models on the group's other recordings.
+    #[arg(long, value_name = "N", requires = "group_by", conflicts_with_all = ["model", "cv"],
+          value_parser = clap::builder::RangedU64ValueParser::<usize>::new().range(1..))]
+    pub adapt_first: Option<usize>,
+    /// With --adapt-first: the adaptation's settings.
+    #[command(flatten)]
+    pub adapt: super::adapt::AdaptArgs,
+    /// With --adapt-first: adapt without the labels of the first
+    /// recordings (soft EM over the class posteriors).
+    #[arg(long, requires = "adapt_first")]
+    pub adapt_unlabelled: bool,
     /// Seed of the bootstrap intervals.
     #[arg(long, value_name = "N", default_value_t = 0)]
     pub bootstrap_seed: u64,
@@ -179,6 +198,9 @@ pub fn run(args: &Args) -> Result<Outcome> {
         None => Vec::new(),
     };
     let settings = args.recipe.checked()?;
+    if let Some(first) = args.adapt_first {
+        return run_gain(args, first, &paths, &groups, &settings);
+    }
     let (model, model_name) = if args.cv {
         (None, String::new())
     } else {
@@ -237,4 +259,140 @@ pub fn run(args: &Args) -> Result<Outcome> {
         eprintln!("intent: warning: {w}");
     }
     Ok(Outcome::from_warnings(!warnings.is_empty()))
+}
+
+fn signed_points(v: Option<f64>) -> String {
+    v.map_or_else(|| "-".into(), |v| format!("{:+.1}", 100.0 * v))
+}
+
+/// The table of `eval --adapt-first`.
+fn gain_table(g: &AdaptationGain, group_by: &str) -> String {
+    let o = &g.options;
+    let mut out = String::new();
+    say!(
+        out,
+        "adaptation: the recipe trained on every other group (--group-by {group_by}), adapted on each group's first {} recordings ({}, prior weight {} frames, {} iteration{}), both scored on the group's other recordings",
+        o.first,
+        if o.unlabelled { "unlabelled: soft EM" } else { "labelled" },
+        o.adapt.prior_weight,
+        o.adapt.iterations,
+        if o.adapt.iterations == 1 { "" } else { "s" }
+    );
+    let w = g
+        .groups
+        .iter()
+        .map(|x| x.group.len())
+        .max()
+        .unwrap_or(5)
+        .max(5);
+    say!(
+        out,
+        "  {:<w$} {:>9} {:>16} {:>8} {:>11} {:>9} {:>7}",
+        "group",
+        "trained",
+        "adapted (win.)",
+        "scored",
+        "population",
+        "adapted",
+        "gain"
+    );
+    for x in &g.groups {
+        say!(
+            out,
+            "  {:<w$} {:>9} {:>16} {:>8} {:>11} {:>9} {:>7}",
+            x.group,
+            x.train_recordings,
+            format!("{} ({})", x.adapt_recordings, x.adapt_windows),
+            x.test_recordings,
+            pct(x.population_accuracy),
+            pct(x.adapted_accuracy),
+            signed_points(x.gain)
+        );
+    }
+    let ci = match g.mean_gain.ci95 {
+        Some([a, b]) => format!(" [{:+.1}, {:+.1}]", 100.0 * a, 100.0 * b),
+        None => String::new(),
+    };
+    say!(
+        out,
+        "mean gain:  {} points{ci} (95 % bootstrap interval over groups)",
+        signed_points(g.mean_gain.value)
+    );
+    say!(
+        out,
+        "pooled:     population {}, adapted {} (95 % bootstrap intervals over recordings)",
+        interval(&g.population.pooled.accuracy),
+        interval(&g.adapted.pooled.accuracy)
+    );
+    for (k, name) in g.population.pooled.classes.iter().enumerate() {
+        say!(
+            out,
+            "  {name:<10} population {:>22}, adapted {:>22}",
+            interval(&g.population.pooled.accuracy_by_class[k]),
+            interval(&g.adapted.pooled.accuracy_by_class[k])
+        );
+    }
+    out
+}
+
+/// Runs `intent eval --adapt-first N`.
+fn run_gain(
+    args: &Args,
+    first: usize,
+    paths: &[PathBuf],
+    groups: &[String],
+    settings: &intent::sim::deploy::DeploySettings,
+) -> Result<Outcome> {
+    let adapt = args.adapt.checked()?;
+    let classes: Vec<String> = intent::sim::operator::CLASS_NAMES
+        .iter()
+        .map(|c| c.to_string())
+        .collect();
+    let mut o = walk_options(
+        &args.recording,
+        args.topic.as_deref(),
+        settings.train.recognizer.sample_rate_hz,
+    )?;
+    o.reference = args.reference.map(|r| match r {
+        ReferenceArg::Scene => ReferenceMode::Scene,
+        ReferenceArg::Heading => ReferenceMode::Heading,
+    });
+    let inputs = inputs(paths, args.scene.as_deref(), &args.labels, &classes)?;
+    let options = GainOptions {
+        first,
+        adapt,
+        unlabelled: args.adapt_unlabelled,
+    };
+    let n_groups = {
+        let mut d: Vec<&String> = groups.iter().collect();
+        d.sort();
+        d.dedup();
+        d.len()
+    };
+    let bar = common::bar(n_groups as u64, "groups");
+    let gain = adaptation_gain(
+        &inputs,
+        groups,
+        settings,
+        &o,
+        args.recipe.seed,
+        &options,
+        args.bootstrap_seed,
+        |_, k, _| bar.set_position(k as u64),
+    );
+    bar.finish_and_clear();
+    let gain = gain.map_err(|e| anyhow!("{e}"))?;
+    if gain.population.pooled.labelled == 0 {
+        bail!("no recording left to score has a labelled sample: give --labels FILE or --label-from-scene");
+    }
+    let group_by = args.group_by.as_deref().unwrap_or("");
+    common::emit(&gain_table(&gain, group_by))?;
+    if let Some(path) = &args.json {
+        let value = gain_to_json(&gain, args.group_by.as_deref());
+        common::write_atomic(path, &(serde_json::to_string_pretty(&value)? + "\n"))?;
+    }
+    for w in &gain.warnings {
+        eprintln!("intent: warning: {w}");
+    }
+    Ok(Outcome::from_warnings(!gain.warnings.is_empty()))
 }
