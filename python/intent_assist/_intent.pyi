@@ -52,6 +52,8 @@ __all__ = [
     "mcap_inspect",
     "mcap_replay",
     "LiveSession",
+    "recordings_adapt",
+    "recordings_adaptation_gain",
     "recordings_evaluate",
     "recordings_read_csv",
     "run_experiment",
@@ -60,6 +62,7 @@ __all__ = [
     "Scene",
     "__version__",
     "ACTIVE_LAWS",
+    "DEFAULT_PRIOR_WEIGHT",
     "INTENTS",
 ]
 
@@ -68,6 +71,11 @@ __version__: Final[str]
 INTENTS: Final[list[str]]
 """The intent classes in index order (paper Table 2):
 ``["following", "aligning", "avoiding", "stopping"]``."""
+
+DEFAULT_PRIOR_WEIGHT: Final[float]
+"""τ of ``intent adapt --prior-weight`` and of
+:func:`intent_assist.eval.adapt`: the population model's weight against a
+person's data, in frames of evidence per state (20)."""
 
 ACTIVE_LAWS: Final[list[str]]
 """Names of the arbiter's active-law codes, in code order: ``"none"``,
@@ -860,6 +868,13 @@ class IntentModel:
         :attr:`Arbiter.config` (SI units); :meth:`Arbiter.from_model` builds
         that arbiter."""
     @property
+    def adaptations(self) -> list[dict[str, Any]]:
+        """The adaptations of the emissions to a person, oldest first (the
+        model file's ``adaptations``, docs/model.md): per adaptation
+        ``prior_weight``, ``iterations``, ``labelled_windows``,
+        ``unlabelled_windows``, ``windows_per_class``,
+        ``frames_per_class``; empty for a model as trained."""
+    @property
     def codebooks(self) -> list[Codebook]:
         """The two codebooks (parallel stream, then orthogonal), as copies."""
     @property
@@ -1410,3 +1425,59 @@ def recordings_evaluate(
     or with ``group_by`` and no model cross-validates the training recipe
     leaving one group out; the JSON text of ``intent eval --json``. Used by
     ``intent_assist.eval``."""
+
+def recordings_adapt(
+    paths: Sequence[str],
+    *,
+    model: Optional["IntentModel"] = None,
+    prior_weight: Optional[float] = None,
+    iterations: Optional[int] = None,
+    unlabelled: bool = False,
+    labels: Optional[str] = None,
+    label_from_scene: bool = False,
+    scene: Optional[str] = None,
+    v_rest: Optional[float] = None,
+    t_rest: Optional[float] = None,
+    time: Literal["s", "ms", "ns"] = "s",
+    units: Literal["m", "mm", "px"] = "m",
+    px_size: Optional[float] = None,
+    plane: Literal["xy", "yz", "xz", "fit"] = "xy",
+    max_gap: float = 0.1,
+) -> "IntentModel":
+    """``model`` (default: the built-in one) adapted to the person of the
+    recordings, as ``intent adapt`` does: MAP re-estimation of the
+    emissions with the model as the prior (``prior_weight`` τ, default
+    :data:`DEFAULT_PRIOR_WEIGHT`; ``iterations``, default 1), from labelled
+    windows or, with ``unlabelled``, by soft EM over the class posteriors.
+    Exposed as ``intent_assist.eval.adapt``."""
+
+def recordings_adaptation_gain(
+    paths: Sequence[str],
+    *,
+    group_by: str,
+    first: int = 5,
+    prior_weight: Optional[float] = None,
+    iterations: Optional[int] = None,
+    unlabelled: bool = False,
+    labels: Optional[str] = None,
+    label_from_scene: bool = False,
+    scene: Optional[str] = None,
+    v_rest: Optional[float] = None,
+    t_rest: Optional[float] = None,
+    codebook: Optional[int] = None,
+    states: Optional[int] = None,
+    window: Optional[int] = None,
+    windows_per_class: Optional[int] = None,
+    seed: int = 0,
+    bootstrap_seed: int = 0,
+    time: Literal["s", "ms", "ns"] = "s",
+    units: Literal["m", "mm", "px"] = "m",
+    px_size: Optional[float] = None,
+    plane: Literal["xy", "yz", "xz", "fit"] = "xy",
+    max_gap: float = 0.1,
+) -> str:
+    """The adaptation experiment of ``intent eval --adapt-first``: per
+    ``group_by`` group, the recipe trained on the other groups, adapted on
+    the group's ``first`` recordings (sorted by path), both models scored on
+    its other recordings; the JSON text (keys in docs/recordings.md).
+    Exposed as ``intent_assist.eval.adaptation_gain``."""

@@ -4,7 +4,11 @@ the held-out group, for every group (a person or a session, taken from each
 path by a regular expression); :func:`evaluate` scores one model. Both
 return the dict of ``intent eval --json`` (keys in docs/recordings.md):
 per-class accuracy with 95 % bootstrap intervals, the confusion matrix,
-latency and the time per class.
+latency and the time per class. :func:`adapt` adapts a model to one person
+from a few of their recordings (``intent adapt``), and
+:func:`adaptation_gain` measures what that gains, person by person
+(``intent eval --adapt-first``; docs/recordings.md, "Adapting to a
+person").
 
     from intent_assist import eval as ev
     r = ev.cross_validate(["p1-a.csv", "p2-a.csv"], group_by=r"(p\\d+)",
@@ -16,9 +20,15 @@ import json
 from os import PathLike
 from typing import Any, Dict, Optional, Sequence, Union
 
-from ._intent import recordings_evaluate
+from ._intent import (
+    DEFAULT_PRIOR_WEIGHT,
+    IntentModel,
+    recordings_adapt,
+    recordings_adaptation_gain,
+    recordings_evaluate,
+)
 
-__all__ = ["cross_validate", "evaluate"]
+__all__ = ["DEFAULT_PRIOR_WEIGHT", "adapt", "adaptation_gain", "cross_validate", "evaluate"]
 
 _Path = Union[str, "PathLike[str]"]
 
@@ -45,9 +55,48 @@ def evaluate(recordings: Sequence[_Path], *, model: Optional[Any] = None, group_
     labelled recordings; ``group_by`` only labels each recording's group.
     Options as :func:`cross_validate`."""
     if model is None:
-        from ._intent import IntentModel
-
         model = IntentModel.builtin()
     return json.loads(
         recordings_evaluate([str(p) for p in recordings], model=model, group_by=group_by, **options)
     )
+
+
+def adapt(model: Optional[IntentModel], recordings: Sequence[_Path], *,
+          prior_weight: float = DEFAULT_PRIOR_WEIGHT, unlabelled: bool = False,
+          **options: Any) -> IntentModel:
+    """``model`` (an ``IntentModel``; None: the built-in one) adapted to the
+    person of ``recordings``, as ``intent adapt`` does: every class model's
+    emissions re-estimated by MAP with the model as the prior,
+    b = (τ·b_model + n) / (τ + N), n the person's expected symbol counts per
+    state, N the state's expected frames, τ = ``prior_weight`` (frames of
+    evidence; ``float("inf")`` returns the model unchanged). Labelled
+    windows (an MCAP log's labels, ``labels``, ``label_from_scene``) count
+    for their class; with ``unlabelled=True`` every window counts for every
+    class by its class posterior (soft EM). ``options``: ``iterations``
+    (MAP-EM iterations, default 1), ``scene``, ``v_rest``, ``t_rest`` and
+    the CSV units (``time``, ``units``, ``px_size``, ``plane``,
+    ``max_gap``). The result's ``adaptations`` records what it was adapted
+    on. Raises ``InputError`` naming the file (and line) of a bad recording
+    or label file."""
+    return recordings_adapt([str(p) for p in recordings], model=model, prior_weight=prior_weight,
+                            unlabelled=unlabelled, **options)
+
+
+def adaptation_gain(recordings: Sequence[_Path], *, group_by: str, first: int = 5,
+                    prior_weight: float = DEFAULT_PRIOR_WEIGHT, unlabelled: bool = False,
+                    **options: Any) -> Dict[str, Any]:
+    """What adapting to a person gains, person by person (``intent eval
+    --adapt-first``): for each ``group_by`` group, the training recipe is
+    trained on every other group (leave one group out), adapted on the
+    group's ``first`` recordings (sorted by path; :func:`adapt`'s
+    ``prior_weight``, ``unlabelled``, ``iterations``), and both models score
+    the group's other recordings. Returns a dict: ``groups`` (per group
+    ``population_accuracy``, ``adapted_accuracy``, ``gain``, the recordings
+    and windows used), ``mean_gain`` (``value`` and ``ci95``, a bootstrap
+    interval over groups), ``population`` and ``adapted`` (the keys of
+    :func:`cross_validate` over the scored recordings), ``skipped`` (groups
+    with no recording left to score) and ``warnings``. ``options`` as
+    :func:`cross_validate`."""
+    return json.loads(recordings_adaptation_gain(
+        [str(p) for p in recordings], group_by=group_by, first=first, prior_weight=prior_weight,
+        unlabelled=unlabelled, **options))

@@ -60,3 +60,53 @@ def test_bad_inputs_raise_naming_the_problem(tmp_path):
     bad.write_text("0,1,walking\n")
     with pytest.raises(ia.InputError, match=r"bad.csv:1: unknown label `walking`"):
         ev.evaluate(paths, labels=str(bad), scene=scene)
+
+
+def test_adapt_a_model_to_a_person(tmp_path):
+    paths, labels, scene = simulated_recordings(tmp_path, 2)
+    builtin = ia.IntentModel.builtin()
+    adapted = ev.adapt(None, paths, labels=labels, scene=scene)
+    assert isinstance(adapted, ia.IntentModel)
+    (record,) = adapted.adaptations
+    assert record["prior_weight"] == ev.DEFAULT_PRIOR_WEIGHT == 20.0
+    assert record["labelled_windows"] > 0 and record["unlabelled_windows"] == 0
+    assert record["iterations"] == 1 and len(record["windows_per_class"]) == 4
+    assert adapted.to_json() == ev.adapt(builtin, paths, labels=labels, scene=scene).to_json()
+    assert adapted.to_json() != builtin.to_json()
+    np.testing.assert_array_equal(adapted.priors, builtin.priors)
+    for a, b in zip(adapted.hmms, builtin.hmms):
+        assert all((e > 0).all() for e in a.emissionprob_)
+        np.testing.assert_array_equal(a.transmat_, b.transmat_)
+        np.testing.assert_array_equal(a.startprob_, b.startprob_)
+    assert builtin.adaptations == []
+    same = ev.adapt(builtin, paths, labels=labels, scene=scene, prior_weight=float("inf"))
+    assert same.to_json() == builtin.to_json()
+    soft = ev.adapt(builtin, paths, unlabelled=True, scene=scene, iterations=2)
+    assert soft.adaptations[0]["unlabelled_windows"] > 0 and soft.adaptations[0]["iterations"] == 2
+    path = tmp_path / "adapted.json"
+    adapted.save(path)
+    assert ia.IntentModel.load(path).adaptations == adapted.adaptations
+    with pytest.raises(ia.InputError, match="unlabelled"):
+        ev.adapt(builtin, paths, scene=scene)
+    with pytest.raises(ia.InputError, match="unlabelled"):
+        ev.adapt(builtin, paths, labels=labels, unlabelled=True)
+    with pytest.raises(ia.InputError, match="prior"):
+        ev.adapt(builtin, paths, labels=labels, prior_weight=0.0)
+
+
+def test_adaptation_gain_person_by_person(tmp_path):
+    paths, labels, scene = simulated_recordings(tmp_path, 4)
+    g = ev.adaptation_gain(paths, group_by=r"(person\d)", first=1, labels=labels, scene=scene,
+                           codebook=8, windows_per_class=60)
+    assert g["mode"] == "adaptation_gain" and g["first"] == 1 and g["labelled"]
+    assert [x["group"] for x in g["groups"]] == ["person0", "person1"]
+    for x in g["groups"]:
+        assert x["adapt_recordings"] == 1 and x["test_recordings"] == 1
+        assert x["gain"] == pytest.approx(x["adapted_accuracy"] - x["population_accuracy"])
+    gains = [x["gain"] for x in g["groups"]]
+    assert g["mean_gain"]["value"] == pytest.approx(sum(gains) / 2)
+    assert set(g["population"]) == KEYS and set(g["adapted"]) == KEYS
+    assert g["population"]["labelled"] == g["adapted"]["labelled"] > 0
+    assert g["skipped"] == []
+    with pytest.raises(ia.InputError, match="none is left to score"):
+        ev.adaptation_gain(paths, group_by=r"(person\d)", first=2, labels=labels, scene=scene)

@@ -56,13 +56,19 @@ mod _intent {
     use crate::live::LiveSession;
 
     #[pymodule_export]
-    use crate::recordings::{recordings_evaluate, recordings_read_csv};
+    use crate::recordings::{
+        recordings_adapt, recordings_adaptation_gain, recordings_evaluate, recordings_read_csv,
+    };
 
     #[pymodule_init]
     fn init(m: &Bound<'_, PyModule>) -> PyResult<()> {
         errors::register(m)?;
         m.add("__version__", env!("CARGO_PKG_VERSION"))?;
         m.add("ACTIVE_LAWS", assist::ACTIVE_LAWS.to_vec())?;
+        m.add(
+            "DEFAULT_PRIOR_WEIGHT",
+            intent_sim::adapt::DEFAULT_PRIOR_WEIGHT,
+        )?;
         m.add(
             "INTENTS",
             intent_core::Intent::ALL

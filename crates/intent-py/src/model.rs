@@ -519,6 +519,27 @@ impl PyIntentModel {
         crate::assist::config_dict(py, &self.model.assistance)
     }
 
+    /// The adaptations of the emissions to a person, oldest first (the
+    /// model file's `adaptations`, docs/model.md): per adaptation a dict of
+    /// `prior_weight`, `iterations`, `labelled_windows`,
+    /// `unlabelled_windows`, `windows_per_class`, `frames_per_class`;
+    /// empty for a model as trained.
+    #[getter]
+    fn adaptations<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyList>> {
+        let list = PyList::empty(py);
+        for a in &self.model.adaptations {
+            let d = PyDict::new(py);
+            d.set_item("prior_weight", a.prior_weight)?;
+            d.set_item("iterations", a.iterations)?;
+            d.set_item("labelled_windows", a.labelled_windows)?;
+            d.set_item("unlabelled_windows", a.unlabelled_windows)?;
+            d.set_item("windows_per_class", a.windows_per_class.clone())?;
+            d.set_item("frames_per_class", a.frames_per_class.clone())?;
+            list.append(d)?;
+        }
+        Ok(list)
+    }
+
     /// The two codebooks (parallel stream, then orthogonal), as Codebooks.
     #[getter]
     fn codebooks<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyList>> {

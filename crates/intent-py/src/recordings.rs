@@ -1,7 +1,8 @@
 //! Users' own recordings (the root package's `recordings` module): read a
-//! CSV recording into arrays, and score a model or cross-validate a
-//! training recipe on labelled recordings, with the keys of `intent eval
-//! --json` (docs/recordings.md).
+//! CSV recording into arrays, score a model or cross-validate a training
+//! recipe on labelled recordings, with the keys of `intent eval --json`
+//! (docs/recordings.md), and adapt a model to a person and measure what
+//! that gains (`intent adapt`, `intent eval --adapt-first`).
 
 use std::path::PathBuf;
 
@@ -9,7 +10,9 @@ use intent::labels::{Intervals, LabelRules, LabelSource};
 use intent::log::csv::{Column, CsvOptions, LengthUnit, TimeUnit};
 use intent::log::plane::Plane;
 use intent::log::{Dims, RecordingOptions};
+use intent::recordings::adapt::{adapt_on_recordings, adaptation_gain, gain_to_json, GainOptions};
 use intent::recordings::{self as rec, cv, Input, WalkOptions};
+use intent_sim::adapt::AdaptSettings;
 use intent_sim::deploy::DeploySettings;
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
@@ -165,6 +168,82 @@ pub fn recordings_read_csv<'py>(
     Ok(d)
 }
 
+/// Where each recording's labels come from, and its scene (`scene`: a
+/// file pattern with `{stem}`), as the command line's flags say.
+struct LabelOptions<'a> {
+    labels: Option<&'a str>,
+    label_from_scene: bool,
+    rules: LabelRules,
+    scene: Option<&'a str>,
+}
+
+impl LabelOptions<'_> {
+    /// The recordings of `paths` with their label source (for `classes`,
+    /// the model's class names) and scene.
+    fn inputs(&self, paths: &[PathBuf], classes: &[String]) -> Result<Vec<Input>, Failure> {
+        let fail = |e: &dyn std::fmt::Display| Failure::input(e.to_string());
+        let mut inputs = Vec::with_capacity(paths.len());
+        for p in paths {
+            let labels = match (self.labels, self.label_from_scene) {
+                (Some(pattern), _) => LabelSource::Intervals(
+                    Intervals::load(&rec::per_recording(pattern, p), classes)
+                        .map_err(|e| fail(&e))?,
+                ),
+                (None, true) => LabelSource::Scene(self.rules),
+                (None, false) => match rec::Format::of(p) {
+                    rec::Format::Csv => LabelSource::None,
+                    rec::Format::Mcap => LabelSource::Log,
+                },
+            };
+            let scene = self
+                .scene
+                .map(|s| intent_sim::scene::Scene::from_json_file(rec::per_recording(s, p)))
+                .transpose()
+                .map_err(|e| fail(&e))?;
+            inputs.push(Input {
+                path: p.clone(),
+                labels,
+                scene,
+            });
+        }
+        Ok(inputs)
+    }
+}
+
+/// The rules of the scene labeller with `v_rest` and `t_rest` (default:
+/// the command line's).
+fn label_rules(v_rest: Option<f64>, t_rest: Option<f64>) -> LabelRules {
+    LabelRules {
+        v_rest: v_rest.unwrap_or(intent::labels::rule::DEFAULT_V_REST),
+        t_rest: t_rest.unwrap_or(intent::labels::rule::DEFAULT_T_REST),
+        ..LabelRules::default()
+    }
+}
+
+/// The groups of `paths` under the regular expression `group_by`.
+fn groups_of(paths: &[PathBuf], group_by: &str) -> Result<Vec<String>, Failure> {
+    let fail = |e: &dyn std::fmt::Display| Failure::input(e.to_string());
+    let re = regex::Regex::new(group_by).map_err(|e| fail(&e))?;
+    paths
+        .iter()
+        .map(|p| cv::group_of(&re, p))
+        .collect::<Result<Vec<_>, _>>()
+        .map_err(|e| fail(&e))
+}
+
+/// The adaptation's settings from the Python keywords (defaults: the
+/// command line's, `intent_sim::adapt::AdaptSettings::default`).
+fn adapt_settings(prior_weight: Option<f64>, iterations: Option<usize>) -> PyResult<AdaptSettings> {
+    let d = AdaptSettings::default();
+    let s = AdaptSettings {
+        prior_weight: prior_weight.unwrap_or(d.prior_weight),
+        iterations: iterations.unwrap_or(d.iterations),
+    };
+    s.validate()
+        .map_err(|e| input_error(format!("`prior_weight`/`iterations`: {e}")))?;
+    Ok(s)
+}
+
 /// Scores a model (`model`, or the built-in one without `group_by`), or
 /// cross-validates the training recipe leaving one `group_by` group out,
 /// on labelled recordings; the JSON text of `intent eval --json`.
@@ -227,46 +306,17 @@ pub fn recordings_evaluate(
         },
         |m| m.classes.clone(),
     );
-    let rules = LabelRules {
-        v_rest: v_rest.unwrap_or(intent::labels::rule::DEFAULT_V_REST),
-        t_rest: t_rest.unwrap_or(intent::labels::rule::DEFAULT_T_REST),
-        ..LabelRules::default()
+    let label_options = LabelOptions {
+        labels: labels.as_deref(),
+        label_from_scene,
+        rules: label_rules(v_rest, t_rest),
+        scene: scene.as_deref(),
     };
     let run = py.detach(|| -> Result<String, Failure> {
         let fail = |e: &dyn std::fmt::Display| Failure::input(e.to_string());
-        let mut inputs = Vec::with_capacity(paths.len());
-        for p in &paths {
-            let labels = match (&labels, label_from_scene) {
-                (Some(pattern), _) => LabelSource::Intervals(
-                    Intervals::load(&rec::per_recording(pattern, p), &classes)
-                        .map_err(|e| fail(&e))?,
-                ),
-                (None, true) => LabelSource::Scene(rules),
-                (None, false) => match rec::Format::of(p) {
-                    rec::Format::Csv => LabelSource::None,
-                    rec::Format::Mcap => LabelSource::Log,
-                },
-            };
-            let scene = scene
-                .as_ref()
-                .map(|s| intent_sim::scene::Scene::from_json_file(rec::per_recording(s, p)))
-                .transpose()
-                .map_err(|e| fail(&e))?;
-            inputs.push(Input {
-                path: p.clone(),
-                labels,
-                scene,
-            });
-        }
+        let inputs = label_options.inputs(&paths, &classes)?;
         let groups = match &group_by {
-            Some(r) => {
-                let re = regex::Regex::new(r).map_err(|e| fail(&e))?;
-                paths
-                    .iter()
-                    .map(|p| cv::group_of(&re, p))
-                    .collect::<Result<Vec<_>, _>>()
-                    .map_err(|e| fail(&e))?
-            }
+            Some(r) => groups_of(&paths, r)?,
             None => Vec::new(),
         };
         let o = WalkOptions {
@@ -282,6 +332,175 @@ pub fn recordings_evaluate(
         let name = model.as_ref().map(|_| name);
         let value = rec::report::to_json(&e, name, group_by.as_deref(), &warnings);
         serde_json::to_string(&value).map_err(|e| fail(&e))
+    });
+    run.map_err(PyErr::from)
+}
+
+/// `model` (default: the built-in one) adapted to the person of the
+/// recordings (`intent adapt`): MAP re-estimation of the emissions with
+/// the model as the prior, from labelled windows or, with `unlabelled`, by
+/// soft EM over the class posteriors.
+#[pyfunction]
+#[pyo3(signature = (paths, *, model = None, prior_weight = None, iterations = None, unlabelled = false, labels = None, label_from_scene = false, scene = None, v_rest = None, t_rest = None, time = "s", units = "m", px_size = None, plane = "xy", max_gap = 0.1))]
+#[allow(clippy::too_many_arguments)]
+pub fn recordings_adapt(
+    py: Python<'_>,
+    paths: Vec<PathBuf>,
+    model: Option<&Bound<'_, crate::model::PyIntentModel>>,
+    prior_weight: Option<f64>,
+    iterations: Option<usize>,
+    unlabelled: bool,
+    labels: Option<String>,
+    label_from_scene: bool,
+    scene: Option<String>,
+    v_rest: Option<f64>,
+    t_rest: Option<f64>,
+    time: &str,
+    units: &str,
+    px_size: Option<f64>,
+    plane: &str,
+    max_gap: f64,
+) -> PyResult<crate::model::PyIntentModel> {
+    if unlabelled && (labels.is_some() || label_from_scene) {
+        return Err(input_error(
+            "`unlabelled` adapts without labels: leave out `labels` and `label_from_scene`",
+        ));
+    }
+    let settings = adapt_settings(prior_weight, iterations)?;
+    let model = crate::model::model_or_builtin(model)?;
+    let recording = options(
+        None,
+        true,
+        ",",
+        time,
+        units,
+        px_size,
+        plane,
+        2,
+        model.recognizer.sample_rate_hz,
+        max_gap,
+    )?;
+    let label_options = LabelOptions {
+        labels: labels.as_deref(),
+        label_from_scene,
+        rules: label_rules(v_rest, t_rest),
+        scene: scene.as_deref(),
+    };
+    let run = py.detach(|| -> Result<_, Failure> {
+        let fail = |e: &dyn std::fmt::Display| Failure::input(e.to_string());
+        let inputs = label_options.inputs(&paths, &model.classes)?;
+        if !unlabelled {
+            if let Some(i) = inputs
+                .iter()
+                .find(|i| matches!(i.labels, LabelSource::None))
+            {
+                return Err(Failure::input(format!(
+                    "{}: a CSV recording has no labels: give `labels` or `label_from_scene`, \
+                     or adapt without labels (`unlabelled=True`)",
+                    i.path.display()
+                )));
+            }
+        }
+        let o = WalkOptions {
+            recording,
+            ..WalkOptions::default()
+        };
+        let (adapted, _) =
+            adapt_on_recordings(&model, &inputs, &o, &settings, unlabelled, &mut |_| {})
+                .map_err(|e| fail(&e))?;
+        Ok(adapted)
+    });
+    Ok(crate::model::PyIntentModel::from_model(run?))
+}
+
+/// The adaptation experiment of `intent eval --adapt-first` (docs/recordings.md,
+/// "Adapting to a person"): per `group_by` group, the recipe trained on
+/// the other groups, adapted on the group's `first` recordings (sorted by
+/// path), both scored on its other recordings; JSON text.
+#[pyfunction]
+#[pyo3(signature = (paths, *, group_by, first = 5, prior_weight = None, iterations = None, unlabelled = false, labels = None, label_from_scene = false, scene = None, v_rest = None, t_rest = None, codebook = None, states = None, window = None, windows_per_class = None, seed = 0, bootstrap_seed = 0, time = "s", units = "m", px_size = None, plane = "xy", max_gap = 0.1))]
+#[allow(clippy::too_many_arguments)]
+pub fn recordings_adaptation_gain(
+    py: Python<'_>,
+    paths: Vec<PathBuf>,
+    group_by: String,
+    first: usize,
+    prior_weight: Option<f64>,
+    iterations: Option<usize>,
+    unlabelled: bool,
+    labels: Option<String>,
+    label_from_scene: bool,
+    scene: Option<String>,
+    v_rest: Option<f64>,
+    t_rest: Option<f64>,
+    codebook: Option<usize>,
+    states: Option<usize>,
+    window: Option<usize>,
+    windows_per_class: Option<usize>,
+    seed: u64,
+    bootstrap_seed: u64,
+    time: &str,
+    units: &str,
+    px_size: Option<f64>,
+    plane: &str,
+    max_gap: f64,
+) -> PyResult<String> {
+    let adapt = adapt_settings(prior_weight, iterations)?;
+    let mut settings = DeploySettings::default();
+    settings.train.codebook_size = codebook.unwrap_or(settings.train.codebook_size);
+    settings.train.n_states = states.unwrap_or(settings.train.n_states);
+    if let Some(w) = window {
+        settings.train.recognizer.window = w;
+        settings.train.recognizer.min_frames = w;
+    }
+    settings.windows_per_class = windows_per_class.unwrap_or(settings.windows_per_class);
+    let recording = options(
+        None,
+        true,
+        ",",
+        time,
+        units,
+        px_size,
+        plane,
+        2,
+        settings.train.recognizer.sample_rate_hz,
+        max_gap,
+    )?;
+    let classes: Vec<String> = intent_sim::operator::CLASS_NAMES
+        .iter()
+        .map(|c| c.to_string())
+        .collect();
+    let label_options = LabelOptions {
+        labels: labels.as_deref(),
+        label_from_scene,
+        rules: label_rules(v_rest, t_rest),
+        scene: scene.as_deref(),
+    };
+    let gain = GainOptions {
+        first,
+        adapt,
+        unlabelled,
+    };
+    let run = py.detach(|| -> Result<String, Failure> {
+        let fail = |e: &dyn std::fmt::Display| Failure::input(e.to_string());
+        let inputs = label_options.inputs(&paths, &classes)?;
+        let groups = groups_of(&paths, &group_by)?;
+        let o = WalkOptions {
+            recording,
+            ..WalkOptions::default()
+        };
+        let g = adaptation_gain(
+            &inputs,
+            &groups,
+            &settings,
+            &o,
+            seed,
+            &gain,
+            bootstrap_seed,
+            |_, _, _| {},
+        )
+        .map_err(|e| fail(&e))?;
+        serde_json::to_string(&gain_to_json(&g, Some(&group_by))).map_err(|e| fail(&e))
     });
     run.map_err(PyErr::from)
 }
