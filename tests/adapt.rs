@@ -1049,7 +1049,7 @@ fn adapt_prior_weight_scan_on_new_simulated_people() {
         let (adapt_set, test) = inputs.split_at(5);
         let o = WalkOptions::default();
         let accuracy = |m: &IntentModel| {
-            evaluate_model(m, test, &[], &o, 0)
+            evaluate_model(m, test, &[], &o, 0, &mut |_, _, _| {})
                 .unwrap()
                 .pooled
                 .accuracy

@@ -30,7 +30,7 @@ use intent_sim::adapt::{adapt, AdaptSettings, AdaptWindow};
 use intent_sim::deploy::DeploySettings;
 use intent_sim::experiment::stats::bootstrap_ci95;
 use intent_sim::model::{AdaptationInfo, IntentModel};
-use intent_sim::windows::{LabelledWindow, WindowSpec};
+use intent_sim::windows::{LabelledWindow, WindowLabels, WindowSpec};
 use serde::Serialize;
 use serde_json::{json, Value};
 
@@ -163,7 +163,9 @@ pub fn person_windows(
             false => walk_labelled(
                 &input,
                 (&o, config),
-                &spec,
+                // Each window is evidence for one class: a window that
+                // straddles a change holds frames of two.
+                (&spec, WindowLabels::Pure),
                 &mut |w: LabelledWindow| cut.push((w.parallel, w.orthogonal, Some(w.label))),
                 &mut |_, _, _| {},
             )?,
@@ -412,7 +414,7 @@ pub fn adaptation_gain(
         let mut scores: [Vec<RecordingScore>; 2] = [Vec::new(), Vec::new()];
         for input in test {
             for (model, s) in [&population, &adapted].into_iter().zip(scores.iter_mut()) {
-                let mut r = score::score_recording(input, model, o)?;
+                let mut r = score::score_recording(input, model, o, &mut |_| {})?;
                 r.group.clone_from(held_out);
                 s.push(r);
             }
