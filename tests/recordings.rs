@@ -1179,3 +1179,36 @@ fn eval_samples_file_holds_every_scored_sample_with_its_label_and_decision() {
     let accuracy = e["accuracy"]["value"].as_f64().unwrap();
     assert!((hits as f64 / decided as f64 - accuracy).abs() < 1e-12);
 }
+
+/// `intent eval --reference-classifier` without a Python that can run the
+/// reference exits 2 saying what to install, and writes nothing.
+#[test]
+fn eval_reference_classifier_without_python_exits_2_saying_what_to_install() {
+    let dir = tempfile::tempdir().unwrap();
+    let (csv, labels) = (
+        dir.path().join("p1-a.csv"),
+        dir.path().join("p1-a.labels.csv"),
+    );
+    recording_fixture::write_recording(&csv, 20_000);
+    recording_fixture::write_labels(&labels, 20);
+    let json = dir.path().join("e.json");
+    let o = std::process::Command::new(env!("CARGO_BIN_EXE_intent"))
+        .args([
+            "eval",
+            csv.to_str().unwrap(),
+            "--labels",
+            labels.to_str().unwrap(),
+        ])
+        .args(["--group-by", r"(p\d+)-a\.csv$", "--reference-classifier"])
+        .args(["--json", json.to_str().unwrap()])
+        .env("INTENT_PYTHON", dir.path().join("no-such-python"))
+        .output()
+        .unwrap();
+    let stderr = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(2), "{stderr}");
+    assert!(
+        stderr.contains("--reference-classifier") && stderr.contains("intent-assist[reference]"),
+        "{stderr}"
+    );
+    assert!(!json.exists());
+}

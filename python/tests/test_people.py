@@ -11,6 +11,7 @@ import json
 import math
 import os
 import subprocess
+import sys
 from pathlib import Path
 
 import numpy as np
@@ -269,3 +270,30 @@ def test_bench_end_to_end_on_three_tuning_people(tmp_path):
         assert [f["group"] for f in e["folds"]] == ["s01", "s02", "s03"]
     assert settings["goal-known"]["features"][-1] == "goal_distance_m"
     assert "goal_distance_m" not in settings["goal-free"]["features"]
+
+
+def test_eval_reference_classifier_is_the_modules_on_the_same_samples(tmp_path, mt):
+    """`intent eval --reference-classifier` reports what
+    `intent_assist.reference.cross_validate` gives on its `--samples` rows:
+    the same samples, labels and groups, in the text and in `--json`."""
+    binary = intent_binary()
+    out, _ = mt
+    stems = [r["stem"] for r in read_index(out)]
+    js, rows = tmp_path / "e.json", tmp_path / "s.csv"
+    r = subprocess.run([binary, "eval", *[str(out / "recordings" / f"{s}.csv") for s in stems], "--cv",
+                        "--group-by", r"(s\d+)-", "--labels", str(out / "labels" / "{stem}.csv"),
+                        "--scene", str(out / "scenes" / "{stem}.json"), "--max-gap", "0.5",
+                        "--reference-classifier", "--json", str(js), "--samples", str(rows)],
+                       capture_output=True, text=True, env={**os.environ, "INTENT_PYTHON": sys.executable})
+    assert r.returncode in (0, 3), r.stderr
+    assert "reference classifier" in r.stdout
+    got = json.loads(js.read_text())["reference_classifier"]
+    from intent_assist import reference
+    want = reference.cross_validate(read_samples(rows), goal=True, seed=0)
+    assert got["goal"] is True and got["features"][-1] == "goal_distance_m"
+    for key in ("reference", "majority", "recogniser"):
+        assert got[key]["accuracy"]["value"] == pytest.approx(want[key]["accuracy"]["value"]), key
+        assert got[key]["accuracy"]["ci95"] == pytest.approx(want[key]["accuracy"]["ci95"]), key
+        assert got[key]["confusion"] == want[key]["confusion"], key
+    # the recogniser's row is the eval's own figure
+    assert got["recogniser"]["accuracy"]["value"] == pytest.approx(json.loads(js.read_text())["accuracy"]["value"])

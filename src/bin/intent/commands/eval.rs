@@ -88,6 +88,13 @@ pub struct Args {
     /// the same samples, labels and folds.
     #[arg(long, value_name = "FILE.csv")]
     pub samples: Option<PathBuf>,
+    /// Cross-validate a general-purpose classifier (scikit-learn's
+    /// HistGradientBoostingClassifier, `python -m intent_assist.reference`
+    /// from $INTENT_PYTHON, else python3) leaving one --group-by group out,
+    /// on the same samples and labels, and report it beside the recogniser
+    /// (with the goal's distance as a feature when there is a scene).
+    #[arg(long, requires = "group_by")]
+    pub reference_classifier: bool,
 }
 
 fn pct(v: Option<f64>) -> String {
@@ -185,6 +192,8 @@ fn table(args: &Args, model_name: &str, e: &Evaluation) -> String {
 struct SampleRows<'c> {
     classes: &'c [String],
     text: String,
+    /// Some sample has a goal distance (a scene).
+    has_goal: bool,
 }
 
 impl<'c> SampleRows<'c> {
@@ -194,6 +203,7 @@ impl<'c> SampleRows<'c> {
         Self {
             classes,
             text: Self::HEADER.to_string(),
+            has_goal: false,
         }
     }
 
@@ -206,6 +216,7 @@ impl<'c> SampleRows<'c> {
     }
 
     fn push(&mut self, recording: &Path, group: &str, x: &ScoredSample) {
+        self.has_goal |= x.goal_distance_m.is_some();
         let opt = |v: Option<f64>| v.map_or_else(String::new, |v| v.to_string());
         let (px, py) = (opt(x.position.map(|p| p.x)), opt(x.position.map(|p| p.y)));
         let row = format!(
@@ -290,7 +301,8 @@ pub fn run(args: &Args) -> Result<Outcome> {
     });
     let inputs = inputs(&paths, args.scene.as_deref(), &args.labels, &classes)?;
     let bar = common::bar(if args.cv { groups.len() as u64 } else { 0 }, "folds");
-    let mut rows = args.samples.as_ref().map(|_| SampleRows::new(&classes));
+    let wants_rows = args.samples.is_some() || args.reference_classifier;
+    let mut rows = wants_rows.then(|| SampleRows::new(&classes));
     let mut sink = |input: &intent::recordings::Input, group: &str, x: &ScoredSample| {
         if let Some(rows) = rows.as_mut() {
             rows.push(&input.path, group, x);
@@ -314,17 +326,32 @@ pub fn run(args: &Args) -> Result<Outcome> {
         bail!("no recording has a labelled sample: give --labels FILE or --label-from-scene");
     }
     let warnings = evaluation.warnings();
-    common::emit(&table(args, &model_name, &evaluation))?;
+    let reference = match (&rows, args.reference_classifier) {
+        (Some(r), true) => Some(super::reference::cross_validate(
+            &r.text,
+            r.has_goal,
+            args.recipe.seed,
+        )?),
+        _ => None,
+    };
+    let mut text = table(args, &model_name, &evaluation);
+    if let Some(r) = &reference {
+        text.push_str(&super::reference::table(r, &classes));
+    }
+    common::emit(&text)?;
     if let Some(path) = &args.json {
-        let value = intent::recordings::report::to_json(
+        let mut value = intent::recordings::report::to_json(
             &evaluation,
             (!args.cv).then_some(model_name.as_str()),
             args.group_by.as_deref(),
             &warnings,
         );
+        if let Some(r) = reference {
+            value["reference_classifier"] = r;
+        }
         common::write_atomic(path, &(serde_json::to_string_pretty(&value)? + "\n"))?;
     }
-    if let (Some(path), Some(rows)) = (&args.samples, rows) {
+    if let (Some(path), Some(rows)) = (&args.samples, &rows) {
         common::write_atomic(path, &rows.text)?;
     }
     for w in &warnings {

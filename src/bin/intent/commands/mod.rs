@@ -7,6 +7,7 @@ pub mod eval;
 pub mod inspect;
 #[cfg(feature = "live")]
 pub mod live;
+mod reference;
 pub mod replay;
 pub mod sim;
 pub mod study;

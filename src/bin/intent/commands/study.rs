@@ -53,7 +53,7 @@ pub struct Args {
 }
 
 /// The interpreter: `$INTENT_PYTHON`, else `python3`.
-fn interpreter() -> OsString {
+pub(super) fn interpreter() -> OsString {
     std::env::var_os("INTENT_PYTHON")
         .filter(|p| !p.is_empty())
         .unwrap_or_else(|| "python3".into())
