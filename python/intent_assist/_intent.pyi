@@ -26,7 +26,7 @@ Units are SI throughout: m, m/s, N, N/m, N·s/m, s.
 """
 
 import os
-from typing import Any, Final, Iterable, Literal, Optional, Sequence, TypedDict, Union, final, overload
+from typing import Any, Final, Iterable, Literal, Mapping, Optional, Sequence, TypedDict, Union, final, overload
 
 import numpy as np
 import numpy.typing as npt
@@ -1413,6 +1413,8 @@ def recordings_evaluate(
     states: Optional[int] = None,
     window: Optional[int] = None,
     windows_per_class: Optional[int] = None,
+    deploy: Optional[Union[Mapping[str, Any], str]] = None,
+    reference: Optional[Literal["scene", "heading"]] = None,
     seed: int = 0,
     bootstrap_seed: int = 0,
     time: Literal["s", "ms", "ns"] = "s",

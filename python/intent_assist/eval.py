@@ -28,9 +28,21 @@ from ._intent import (
     recordings_evaluate,
 )
 
-__all__ = ["DEFAULT_PRIOR_WEIGHT", "adapt", "adaptation_gain", "cross_validate", "evaluate"]
+__all__ = ["DEFAULT_PRIOR_WEIGHT", "PEOPLE_RECIPE", "adapt", "adaptation_gain", "cross_validate", "evaluate"]
 
 _Path = Union[str, "PathLike[str]"]
+
+
+PEOPLE_RECIPE: Dict[str, Any] = {
+    "train.recognizer.framing": {"frame_len": 8, "hop": 2, "window": "symmetric"},
+    "train.recognizer.window": 2,
+    "train.recognizer.min_frames": 2,
+    "train.recognizer.hysteresis_s": 0.0,
+    "window_labels": "last",
+}
+"""The training recipe chosen on the tuning people (docs/people.md) as
+``deploy`` overrides: ``intent eval --frame-len 8 --hop 2 --window 2
+--hysteresis 0 --window-labels last``."""
 
 
 def cross_validate(recordings: Sequence[_Path], *, group_by: str, **options: Any) -> Dict[str, Any]:
@@ -41,7 +53,10 @@ def cross_validate(recordings: Sequence[_Path], *, group_by: str, **options: Any
     (interval file, ``{stem}`` for each recording's file stem),
     ``label_from_scene``, ``scene`` (scene file, ``{stem}`` allowed),
     ``v_rest``, ``t_rest``, the recipe (``codebook``, ``states``,
-    ``window``, ``windows_per_class``, ``seed``), ``bootstrap_seed`` and
+    ``window``, ``windows_per_class``, ``seed``; ``deploy``: any other
+    setting as overrides by field path, as ``sim.run_experiment`` takes
+    them, e.g. :data:`PEOPLE_RECIPE`), ``reference`` (``"scene"`` or
+    ``"heading"``; default the scene's when there is one), ``bootstrap_seed`` and
     the CSV units (``time``, ``units``, ``px_size``, ``plane``,
     ``max_gap``). Raises ``InputError`` naming the file (and line) of a bad
     recording, label file or pattern.

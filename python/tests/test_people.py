@@ -297,3 +297,25 @@ def test_eval_reference_classifier_is_the_modules_on_the_same_samples(tmp_path, 
         assert got[key]["confusion"] == want[key]["confusion"], key
     # the recogniser's row is the eval's own figure
     assert got["recogniser"]["accuracy"]["value"] == pytest.approx(json.loads(js.read_text())["accuracy"]["value"])
+
+
+def test_the_people_recipe_from_python_is_the_benchs_cli_recipe(tmp_path, mt):
+    """`eval.PEOPLE_RECIPE` (deploy overrides) and the bench's
+    `RECIPES["people"]` (CLI flags) are one recipe: the same figures."""
+    from intent_assist import eval as ev
+    from intent_assist.people.bench import RECIPES
+    binary = intent_binary()
+    out, _ = mt
+    recs = [str(out / "recordings" / f"{r['stem']}.csv") for r in read_index(out)]
+    common = dict(group_by=r"(s\d+)-", labels=str(out / "labels" / "{stem}.csv"), max_gap=0.5)
+    py = ev.cross_validate(recs, deploy={**ev.PEOPLE_RECIPE, "context": "none"}, reference="heading", **common)
+    js = tmp_path / "cli.json"
+    r = subprocess.run([binary, "eval", *recs, "--cv", "--group-by", r"(s\d+)-", "--labels",
+                        str(out / "labels" / "{stem}.csv"), "--max-gap", "0.5", "--reference", "heading",
+                        "--context", "none", *RECIPES["people"], "--json", str(js)], capture_output=True, text=True)
+    assert r.returncode in (0, 3), r.stderr
+    cli = json.loads(js.read_text())
+    assert py["confusion"] == cli["confusion"] and py["accuracy"] == cli["accuracy"]
+    # and it is not the deployed recipe
+    deployed = ev.cross_validate(recs, reference="heading", deploy={"context": "none"}, **common)
+    assert deployed["confusion"] != py["confusion"]

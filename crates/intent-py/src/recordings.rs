@@ -248,7 +248,7 @@ fn adapt_settings(prior_weight: Option<f64>, iterations: Option<usize>) -> PyRes
 /// cross-validates the training recipe leaving one `group_by` group out,
 /// on labelled recordings; the JSON text of `intent eval --json`.
 #[pyfunction]
-#[pyo3(signature = (paths, *, group_by = None, model = None, labels = None, label_from_scene = false, scene = None, v_rest = None, t_rest = None, codebook = None, states = None, window = None, windows_per_class = None, seed = 0, bootstrap_seed = 0, time = "s", units = "m", px_size = None, plane = "xy", max_gap = 0.1))]
+#[pyo3(signature = (paths, *, group_by = None, model = None, labels = None, label_from_scene = false, scene = None, v_rest = None, t_rest = None, codebook = None, states = None, window = None, windows_per_class = None, deploy = None, reference = None, seed = 0, bootstrap_seed = 0, time = "s", units = "m", px_size = None, plane = "xy", max_gap = 0.1))]
 #[allow(clippy::too_many_arguments)]
 pub fn recordings_evaluate(
     py: Python<'_>,
@@ -264,6 +264,8 @@ pub fn recordings_evaluate(
     states: Option<usize>,
     window: Option<usize>,
     windows_per_class: Option<usize>,
+    deploy: Option<&Bound<'_, PyAny>>,
+    reference: Option<&str>,
     seed: u64,
     bootstrap_seed: u64,
     time: &str,
@@ -273,6 +275,16 @@ pub fn recordings_evaluate(
     max_gap: f64,
 ) -> PyResult<String> {
     let cross = model.is_none() && group_by.is_some();
+    let reference = match reference {
+        None => None,
+        Some("scene") => Some(intent::replay::ReferenceMode::Scene),
+        Some("heading") => Some(intent::replay::ReferenceMode::Heading),
+        Some(other) => {
+            return Err(crate::errors::input_error(format!(
+                "reference must be \"scene\" or \"heading\", not {other:?}"
+            )))
+        }
+    };
     let name = if model.is_some() {
         "the given model"
     } else {
@@ -281,7 +293,12 @@ pub fn recordings_evaluate(
     let model = (!cross)
         .then(|| crate::model::model_or_builtin(model))
         .transpose()?;
-    let mut settings = DeploySettings::default();
+    let mut settings = match crate::sim::deploy_arg(deploy)? {
+        Some(o) => DeploySettings::default()
+            .with_overrides(&o)
+            .map_err(|e| crate::errors::input_error(e.to_string()))?,
+        None => DeploySettings::default(),
+    };
     settings.train.codebook_size = codebook.unwrap_or(settings.train.codebook_size);
     settings.train.n_states = states.unwrap_or(settings.train.n_states);
     if let Some(w) = window {
@@ -321,6 +338,7 @@ pub fn recordings_evaluate(
         };
         let o = WalkOptions {
             recording,
+            reference,
             ..WalkOptions::default()
         };
         let e = match &model {

@@ -356,7 +356,7 @@ fn subjects_arg(obj: &Bound<'_, PyAny>) -> PyResult<Vec<Subject>> {
 
 /// The deploy overrides of `run_experiment` / `deploy_settings` (a dict or
 /// its JSON text) as JSON; `None` for none.
-fn deploy_arg(obj: Option<&Bound<'_, PyAny>>) -> PyResult<Option<serde_json::Value>> {
+pub(crate) fn deploy_arg(obj: Option<&Bound<'_, PyAny>>) -> PyResult<Option<serde_json::Value>> {
     let Some(obj) = obj.filter(|o| !o.is_none()) else {
         return Ok(None);
     };
