@@ -24,8 +24,23 @@ from intent_assist.people.bench import find_intent, parse_subjects, run_bench
 from intent_assist.people.resample import intervals_text, resample, time_ns
 from intent_assist.scoring import read_samples
 
-# the shared data folder beside the repository (as tests/gofitts.rs finds it), or INTENT_HUMAN_DATA
-HUMAN = Path(os.environ.get("INTENT_HUMAN_DATA") or Path(__file__).resolve().parents[3] / "shared" / "data" / "human")
+
+
+def _human_data() -> Path:
+    """The shared real-people folder, looked for where the Rust tests look
+    for the shared data (tests/log.rs `data_dir`): $INTENT_HUMAN_DATA,
+    $INTENT_SHARED_DATA/.., beside the repository, one level up, and
+    /work/shared."""
+    root = Path(__file__).resolve().parents[2]
+    candidates = [Path(p) for p in (os.environ.get("INTENT_HUMAN_DATA"),) if p]
+    if os.environ.get("INTENT_SHARED_DATA"):
+        candidates.append(Path(os.environ["INTENT_SHARED_DATA"]).parent / "human")
+    candidates += [root / ".." / "shared" / "data" / "human", root / ".." / ".." / "shared" / "data" / "human",
+                   Path("/work/shared/data/human")]
+    return next((c for c in candidates if (c / "mousetrap" / "KH2017_trials.csv").is_file()), candidates[0])
+
+
+HUMAN = _human_data()
 MOUSETRAP, GOFITTS = HUMAN / "mousetrap", HUMAN / "gofitts"
 TUNING = [1, 2, 3]  # tuning people only (subjects 1-30 are for tuning)
 PX = 0.27e-3
