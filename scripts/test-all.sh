@@ -6,11 +6,12 @@ set -euo pipefail
 cd "$(dirname "$0")/.."
 
 # The C ABI's tests (crates/intent-capi) compile C and C++ programs with
-# the system's cc and c++: install them rather than skip those tests.
+# the system's cc and c++: stop, saying how to install them, rather than
+# skip those tests (this script never needs root).
 if ! command -v cc >/dev/null 2>&1 || ! command -v c++ >/dev/null 2>&1; then
-    echo "== installing gcc and g++ for the C ABI's tests =="
-    apt-get install -y gcc g++ >/dev/null ||
-        { apt-get update >/dev/null && apt-get install -y gcc g++ >/dev/null; }
+    echo "test-all: the C ABI's tests need a C and a C++ compiler (cc, c++); install them, e.g." >&2
+    echo "    sudo apt-get install -y gcc g++" >&2
+    exit 1
 fi
 
 echo "== Rust: cargo test (workspace) =="
