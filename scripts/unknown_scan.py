@@ -1,4 +1,4 @@
-"""The README's horizon-and-filler table from the scan that
+"""docs/unknown.md's horizon-and-filler table from the scan that
 crates/intent-sim/src/experiment/unknown_scan.rs writes (tuning seeds only).
 
 For each statistic and evidence horizon H (the mean of the statistic over

@@ -36,7 +36,7 @@
 //! to zero").
 //!
 //! d₀ was chosen on a scan of the tuning seeds 0–1, τ on closed-loop runs
-//! of the tuning seeds 0–9 (README, "Knowing when it does not know");
+//! of the tuning seeds 0–9 (docs/unknown.md);
 //! before the first block, progress is 1.
 
 use crate::math::{exp, hypot};

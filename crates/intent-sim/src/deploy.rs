@@ -128,7 +128,7 @@ impl Default for DeploySettings {
             window_labels: crate::windows::WindowLabels::Pure,
             context: DeployedContext::LearnedAndGate(ContextPrior::default()),
             assistance: default_assistance(),
-            // Not DEFAULT_UNKNOWN: it meets neither safety target (README,
+            // Not DEFAULT_UNKNOWN: it meets neither safety target (docs/unknown.md,
             // "Knowing when it does not know"), and every headline figure
             // of the README is of the system without it.
             unknown: None,
@@ -157,7 +157,7 @@ impl Default for DeploySettings {
 /// Within those bounds the statistics of the scored window reject at most
 /// 3.5 % of other motion (the posterior certainty at 10 %); the best
 /// log-likelihood's 21 % at 1 % costs 4.6 points of the time reduction
-/// (README, "Knowing when it does not know").
+/// (docs/unknown.md).
 pub const DEFAULT_UNKNOWN: UnknownCalibration = UnknownCalibration {
     statistic: UnknownStatistic::GoalProgress,
     false_rejection: 0.01,

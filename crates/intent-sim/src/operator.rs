@@ -275,7 +275,7 @@ impl Subject {
     /// & Bizzi 1985), which are an upper bound. The wander (drift_noise
     /// 0.15 √s, drift_time 4 s, smoothed over [`DRIFT_SMOOTHING`]) and the
     /// Fitts slope (0.675 s/bit) were set in the experiment's tuning
-    /// (README): a rougher, faster-leaking wander made following windows look
+    /// (docs/evidence.md): a rougher, faster-leaking wander made following windows look
     /// like detours and held recognition near 80 %.
     ///
     /// The governor averages the perceived deviation over 3 s, about one
@@ -703,7 +703,7 @@ struct Resonator {
 /// the leak) hardly depends on τ: unassisted path error differs by under
 /// 0.5 mm between 0.15 s and 0.4 s, while held-out window accuracy is
 /// 89–92 % at 0.15 s and 93–98 % at 0.4 s over tuning seeds 0–9 (the
-/// README's tuning notes).
+/// docs/evidence.md's tuning notes).
 const DRIFT_SMOOTHING: f64 = 0.4;
 
 /// Time constant, s, of the smoothing of the felt hand-spring stretch

@@ -136,7 +136,7 @@ fn other_section(o: &mut String, summary: &Summary) {
 }
 
 /// The error target (−40 % or better) and the time target (−25 % or
-/// better) of the README, as reductions in %.
+/// better) of docs/evidence.md, as reductions in %.
 pub const TARGET_REDUCTIONS_PCT: (f64, f64) = (40.0, 25.0);
 
 /// Median of `values` (NaN when empty); the mean of the two middle values

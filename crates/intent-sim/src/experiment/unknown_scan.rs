@@ -1,4 +1,4 @@
-//! The evidence behind the README's "what a longer horizon or a filler
+//! The evidence behind docs/unknown.md's "what a longer horizon or a filler
 //! model would buy" table: an ignored test that writes, for tuning seeds,
 //! the statistics of every window (one per hop) of held-out known trials
 //! (unassisted), of the deployed system's assisted trials and of the
@@ -197,7 +197,7 @@ fn write_rows(
 }
 
 #[test]
-#[ignore = "writes the scan of the README's horizon and filler table (minutes)"]
+#[ignore = "writes the scan of docs/unknown.md's horizon and filler table (minutes)"]
 fn unknown_scan() {
     let path = std::env::var("INTENT_SCAN_OUT").unwrap_or_else(|_| "unknown_scan.csv".into());
     let seeds: Vec<u64> = std::env::var("INTENT_SCAN_SEEDS")
