@@ -37,7 +37,7 @@ if [ -d python/tests ] && ls python/tests/test_*.py >/dev/null 2>&1; then
     if [ -x "$TARGET_DIR/debug/intent" ]; then
         export INTENT_BIN="$TARGET_DIR/debug/intent"
     fi
-    "$VENV/bin/python" -m pytest -q python/tests
+    "$VENV/bin/python" -m pytest -q -rs python/tests
     # `intent live` (feature `live`) against a Cyclone DDS peer from the
     # venv (cyclonedds is in requirements-test.txt), in a private network
     # namespace; the test says so and skips when unshare is not permitted.

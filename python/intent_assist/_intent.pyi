@@ -1470,6 +1470,8 @@ def recordings_adaptation_gain(
     states: Optional[int] = None,
     window: Optional[int] = None,
     windows_per_class: Optional[int] = None,
+    deploy: Optional[Union[Mapping[str, Any], str]] = None,
+    reference: Optional[Literal["scene", "heading"]] = None,
     seed: int = 0,
     bootstrap_seed: int = 0,
     time: Literal["s", "ms", "ns"] = "s",

@@ -244,6 +244,47 @@ fn adapt_settings(prior_weight: Option<f64>, iterations: Option<usize>) -> PyRes
     Ok(s)
 }
 
+/// The training recipe of the recordings functions: the deployed system's
+/// defaults with the `deploy` overrides by field path (as
+/// `sim.run_experiment` takes them), then the named arguments (codebook
+/// size, states, W, windows per class).
+fn recipe(
+    deploy: Option<&Bound<'_, PyAny>>,
+    (codebook, states, window, windows_per_class): (
+        Option<usize>,
+        Option<usize>,
+        Option<usize>,
+        Option<usize>,
+    ),
+) -> PyResult<DeploySettings> {
+    let mut settings = match crate::sim::deploy_arg(deploy)? {
+        Some(o) => DeploySettings::default()
+            .with_overrides(&o)
+            .map_err(|e| crate::errors::input_error(e.to_string()))?,
+        None => DeploySettings::default(),
+    };
+    settings.train.codebook_size = codebook.unwrap_or(settings.train.codebook_size);
+    settings.train.n_states = states.unwrap_or(settings.train.n_states);
+    if let Some(w) = window {
+        settings.train.recognizer.window = w;
+        settings.train.recognizer.min_frames = w;
+    }
+    settings.windows_per_class = windows_per_class.unwrap_or(settings.windows_per_class);
+    Ok(settings)
+}
+
+/// The reference direction by its name (`None`: the scene's when there is
+/// one, else the heading).
+fn reference_mode(name: Option<&str>) -> PyResult<Option<intent::replay::ReferenceMode>> {
+    match name {
+        None => Ok(None),
+        Some("scene") => Ok(Some(intent::replay::ReferenceMode::Scene)),
+        Some("heading") => Ok(Some(intent::replay::ReferenceMode::Heading)),
+        Some(other) => Err(crate::errors::input_error(format!(
+            "reference must be \"scene\" or \"heading\", not {other:?}"
+        ))),
+    }
+}
 /// Scores a model (`model`, or the built-in one without `group_by`), or
 /// cross-validates the training recipe leaving one `group_by` group out,
 /// on labelled recordings; the JSON text of `intent eval --json`.
@@ -275,16 +316,7 @@ pub fn recordings_evaluate(
     max_gap: f64,
 ) -> PyResult<String> {
     let cross = model.is_none() && group_by.is_some();
-    let reference = match reference {
-        None => None,
-        Some("scene") => Some(intent::replay::ReferenceMode::Scene),
-        Some("heading") => Some(intent::replay::ReferenceMode::Heading),
-        Some(other) => {
-            return Err(crate::errors::input_error(format!(
-                "reference must be \"scene\" or \"heading\", not {other:?}"
-            )))
-        }
-    };
+    let reference = reference_mode(reference)?;
     let name = if model.is_some() {
         "the given model"
     } else {
@@ -293,19 +325,7 @@ pub fn recordings_evaluate(
     let model = (!cross)
         .then(|| crate::model::model_or_builtin(model))
         .transpose()?;
-    let mut settings = match crate::sim::deploy_arg(deploy)? {
-        Some(o) => DeploySettings::default()
-            .with_overrides(&o)
-            .map_err(|e| crate::errors::input_error(e.to_string()))?,
-        None => DeploySettings::default(),
-    };
-    settings.train.codebook_size = codebook.unwrap_or(settings.train.codebook_size);
-    settings.train.n_states = states.unwrap_or(settings.train.n_states);
-    if let Some(w) = window {
-        settings.train.recognizer.window = w;
-        settings.train.recognizer.min_frames = w;
-    }
-    settings.windows_per_class = windows_per_class.unwrap_or(settings.windows_per_class);
+    let settings = recipe(deploy, (codebook, states, window, windows_per_class))?;
     let rate = model
         .as_ref()
         .map_or(settings.train.recognizer.sample_rate_hz, |m| {
@@ -446,7 +466,7 @@ pub fn recordings_adapt(
 /// the other groups, adapted on the group's `first` recordings (sorted by
 /// path), both scored on its other recordings; JSON text.
 #[pyfunction]
-#[pyo3(signature = (paths, *, group_by, first = 5, prior_weight = None, iterations = None, unlabelled = false, labels = None, label_from_scene = false, scene = None, v_rest = None, t_rest = None, codebook = None, states = None, window = None, windows_per_class = None, seed = 0, bootstrap_seed = 0, time = "s", units = "m", px_size = None, plane = "xy", max_gap = 0.1))]
+#[pyo3(signature = (paths, *, group_by, first = 5, prior_weight = None, iterations = None, unlabelled = false, labels = None, label_from_scene = false, scene = None, v_rest = None, t_rest = None, codebook = None, states = None, window = None, windows_per_class = None, deploy = None, reference = None, seed = 0, bootstrap_seed = 0, time = "s", units = "m", px_size = None, plane = "xy", max_gap = 0.1))]
 #[allow(clippy::too_many_arguments)]
 pub fn recordings_adaptation_gain(
     py: Python<'_>,
@@ -465,6 +485,8 @@ pub fn recordings_adaptation_gain(
     states: Option<usize>,
     window: Option<usize>,
     windows_per_class: Option<usize>,
+    deploy: Option<&Bound<'_, PyAny>>,
+    reference: Option<&str>,
     seed: u64,
     bootstrap_seed: u64,
     time: &str,
@@ -474,14 +496,8 @@ pub fn recordings_adaptation_gain(
     max_gap: f64,
 ) -> PyResult<String> {
     let adapt = adapt_settings(prior_weight, iterations)?;
-    let mut settings = DeploySettings::default();
-    settings.train.codebook_size = codebook.unwrap_or(settings.train.codebook_size);
-    settings.train.n_states = states.unwrap_or(settings.train.n_states);
-    if let Some(w) = window {
-        settings.train.recognizer.window = w;
-        settings.train.recognizer.min_frames = w;
-    }
-    settings.windows_per_class = windows_per_class.unwrap_or(settings.windows_per_class);
+    let settings = recipe(deploy, (codebook, states, window, windows_per_class))?;
+    let reference = reference_mode(reference)?;
     let recording = options(
         None,
         true,
@@ -515,6 +531,7 @@ pub fn recordings_adaptation_gain(
         let groups = groups_of(&paths, &group_by)?;
         let o = WalkOptions {
             recording,
+            reference,
             ..WalkOptions::default()
         };
         let g = adaptation_gain(

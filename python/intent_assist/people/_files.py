@@ -15,7 +15,7 @@ import numpy.typing as npt
 
 from .resample import seconds_text
 
-__all__ = ["prepare", "write_recording", "write_scene", "write_index", "write_provenance"]
+__all__ = ["prepare", "write_recording", "write_scene", "write_index", "write_provenance", "summary"]
 
 SUBDIRS = ("recordings", "scenes", "labels")
 
@@ -70,3 +70,25 @@ def write_provenance(source_dir: Path, out_dir: Path, paragraphs: Iterable[str])
     body = "\n\n".join(p.strip("\n") for p in paragraphs)
     (out_dir / "SOURCES.md").write_text(f"{text}\n\n## What the importer did\n\n{body}\n")
     shutil.copyfile(source_dir / "LICENSE", out_dir / "LICENSE")
+
+
+def summary(data_set: str, out_dir: Path, index: Sequence[Mapping[str, Any]], *, px_size_m: float,
+            max_gap_s: float, rate_hz: float) -> Dict[str, Any]:
+    """The import summary every importer returns, from its ``trials.csv``
+    rows: trials, source rows and rows written, repeats dropped, the
+    largest step (s), trials split by gaps, grid samples, label counts and
+    the settings (m per pixel, gap limit s, rate Hz); an importer adds its
+    own keys."""
+    return {
+        "data_set": data_set,
+        "out_dir": str(out_dir),
+        "trials": len(index),
+        "rows_source": sum(r["samples"] for r in index),
+        "rows_written": sum(r["rows"] for r in index),
+        "repeated_stamps_dropped": sum(r["repeated_dropped"] for r in index),
+        "largest_step_s": max(r["largest_step_s"] for r in index),
+        "trials_split_by_gaps": sum(1 for r in index if r["segments"] > 1),
+        "grid_samples": sum(r["grid_samples"] for r in index),
+        "labels": {c: sum(r[f"n_{c}"] for r in index) for c in ("following", "aligning", "stopping")},
+        "px_size_m": px_size_m, "max_gap_s": max_gap_s, "rate_hz": rate_hz,
+    }

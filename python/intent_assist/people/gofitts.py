@@ -168,20 +168,8 @@ def import_gofitts(source_dir: _Path, out_dir: _Path, *, px_size_m: float = PX_S
     trials = read_trace(Path(source_dir) / TRACE_FILE)
     index = [_import_trial(tr, out, px_size_m) for tr in trials]
     _files.write_index(out / "trials.csv", index)
-    summary: Dict[str, Any] = {
-        "data_set": "gofitts",
-        "out_dir": str(out),
-        "trials": len(index),
-        "conditions": sorted({r["condition"] for r in index}),
-        "rows_source": sum(r["samples"] for r in index),
-        "rows_written": sum(r["rows"] for r in index),
-        "repeated_stamps_dropped": sum(r["repeated_dropped"] for r in index),
-        "largest_step_s": max(r["largest_step_s"] for r in index),
-        "trials_split_by_gaps": sum(1 for r in index if r["segments"] > 1),
-        "grid_samples": sum(r["grid_samples"] for r in index),
-        "labels": {c: sum(r[f"n_{c}"] for r in index) for c in ("following", "aligning", "stopping")},
-        "px_size_m": px_size_m, "max_gap_s": MAX_GAP_S, "rate_hz": RATE_HZ,
-    }
+    summary = _files.summary("gofitts", out, index, px_size_m=px_size_m, max_gap_s=MAX_GAP_S, rate_hz=RATE_HZ)
+    summary["conditions"] = sorted({r["condition"] for r in index})
     _files.write_provenance(Path(source_dir), out, [
         "Written by `python -m intent_assist.people import gofitts` (module "
         "`intent_assist.people.gofitts`, a port of the repository's `tests/gofitts.rs`). Per "

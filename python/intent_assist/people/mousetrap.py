@@ -201,21 +201,9 @@ def import_mousetrap(source_dir: _Path, out_dir: _Path, *, subjects: Optional[It
         raise ValueError(f"no trial of subjects {subjects} in {source_dir}")
     index = [_import_trial(meta, rows, out, px_size_m) for meta, rows in trials]
     _files.write_index(out / "trials.csv", index)
-    summary: Dict[str, Any] = {
-        "data_set": "mousetrap",
-        "out_dir": str(out),
-        "trials": len(index),
-        "subjects": sorted({r["subject"] for r in index}),
-        "rows_source": sum(r["samples"] for r in index),
-        "rows_written": sum(r["rows"] for r in index),
-        "repeated_stamps_dropped": sum(r["repeated_dropped"] for r in index),
-        "repeated_stamps_moved": sum(r["repeated_moved"] for r in index),
-        "trials_with_repeats": sum(1 for r in index if r["repeated_dropped"]),
-        "largest_step_s": max(r["largest_step_s"] for r in index),
-        "trials_split_by_gaps": sum(1 for r in index if r["segments"] > 1),
-        "grid_samples": sum(r["grid_samples"] for r in index),
-        "labels": {c: sum(r[f"n_{c}"] for r in index) for c in ("following", "aligning", "stopping")},
-        "px_size_m": px_size_m, "max_gap_s": MAX_GAP_S, "rate_hz": RATE_HZ,
-    }
+    summary = _files.summary("mousetrap", out, index, px_size_m=px_size_m, max_gap_s=MAX_GAP_S, rate_hz=RATE_HZ)
+    summary.update(subjects=sorted({r["subject"] for r in index}),
+                   repeated_stamps_moved=sum(r["repeated_moved"] for r in index),
+                   trials_with_repeats=sum(1 for r in index if r["repeated_dropped"]))
     _files.write_provenance(Path(source_dir), out, _provenance(px_size_m, summary))
     return summary
