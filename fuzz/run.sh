@@ -12,7 +12,7 @@ set -euo pipefail
 cd "$(dirname "$0")"
 SECONDS_PER_TARGET="${1:-60}"
 shift || true
-ALL=(model_json scene_json mcap_read cdr_decode recognizer arbiter live_decode)
+ALL=(model_json scene_json mcap_read cdr_decode recognizer arbiter live_decode servo_step)
 TARGETS=("${@:-${ALL[@]}}")
 [ ${#TARGETS[@]} -eq 0 ] && TARGETS=("${ALL[@]}")
 JOBS="${JOBS:-1}"

@@ -3,11 +3,12 @@
  * assistance) for 1 kHz servo loops. SI units: m, m/s, N, s; time stamps
  * in ns.
  *
- * Build and link: `cargo build --release -p intent-capi` gives
- * target/release/libintent_capi.a; link it with the system libraries that
- * `cargo rustc --release -p intent-capi --lib --crate-type staticlib --
- * --print native-static-libs` prints (on Linux: -lgcc_s -lutil -lrt
- * -lpthread -lm -ldl -lc).
+ * Build and link: `cargo build --profile servo -p intent-capi` gives
+ * target/servo/libintent_capi.a (whole-program optimisation, the build for
+ * a servo loop; --release works, about half again as slow); link it with
+ * the system libraries that `cargo rustc --profile servo -p intent-capi
+ * --lib --crate-type staticlib -- --print native-static-libs` prints (on
+ * Linux: -lgcc_s -lutil -lrt -lpthread -lm -ldl -lc).
  *
  * Memory: a system lives in caller storage, `IntentSystem` (or any buffer
  * of intent_system_size() bytes aligned to intent_system_align()).
@@ -16,7 +17,8 @@
  * it. intent_servo_step, intent_decision and intent_reset never allocate,
  * lock or block. A handle is used by one thread at a time; never copy one.
  *
- * The servo step runs the simulator's 1 kHz loop in its order:
+ * The servo step runs the one servo loop, the simulator's 1 kHz loop in
+ * its order:
  *  1. with a scene: goal acquisition at the call's time (stay in the
  *     pending goal for its dwell), and the pending goal to the arbiter;
  *  2. when the recogniser's next sample falls due by the time stamps
@@ -38,10 +40,21 @@
  * change over the last recognition period (10 ms at 100 Hz; zero on the
  * first step). A device's own velocity is better filtered: pass it.
  * Task plane: x-y; z is ignored (but checked) and the force's z is 0.
+ * Decisions: class indices INTENT_CLASS_*; with the model's unknown rule a
+ * window may be decided unknown, the index one past the last class (4 for
+ * a four-class model), and the arbiter then fades its laws out.
+ *
+ * Safety: every force is clamped to the model's force_limit (lowered by
+ * intent_set_max_force, the operator's cap) and its change rate limited.
+ * A rejected sample (NaN, repeated or backward stamp) leaves the system
+ * unchanged; its force is the last one, held for 3 rejected steps in a
+ * row, then ramping to zero over 25 ms, and good samples bring it back
+ * over 25 ms: never a one-step drop. There is no enable (deadman) input:
+ * cap the force at 0 while the stylus is released.
  *
  * Errors: every function returns an int32_t status (INTENT_OK = 0,
- * negative errors; intent_status_str describes one); on any error the
- * step's force is zero, and a rejected sample leaves the system unchanged.
+ * negative errors; intent_status_str describes one); on errors other than
+ * a rejected sample the step's force is zero.
  */
 
 #ifndef INTENT_H
@@ -159,21 +172,29 @@
 
 // A sample holds a NaN or infinite position or (flagged) velocity, or the
 // velocity estimated from the positions overflows; the sample was
-// rejected and the system is unchanged.
+// rejected and the system is unchanged. The force written is the last
+// one, held for 3 rejected steps in a row, then ramping to zero over
+// 25 ms (never a one-step drop).
 #define INTENT_ERR_NON_FINITE -9
 
 // A sample's time stamp is not later than the previous step's (or lies
 // more than 2^63 ns from the first); the sample was rejected and the system
-// is unchanged.
+// is unchanged. The force written is held, then ramps, as for
+// `INTENT_ERR_NON_FINITE`.
 #define INTENT_ERR_TIME -10
 
 // The step ran but the arbiter reported a fault (a law's force was not
-// finite): zero force this step, and the force ramps in again.
+// finite): the force falls toward zero at the rate limit, and ramps in
+// again after.
 #define INTENT_ERR_ARBITER_FAULT -11
 
 // A panic inside the library was caught at the boundary (a bug): zero
 // force; the system refuses steps until `intent_reset`.
 #define INTENT_ERR_PANIC -12
+
+// An argument is out of its range (`intent_set_max_force`: NaN or
+// negative); nothing changed.
+#define INTENT_ERR_ARGUMENT -13
 
 // Caller storage for one system: an opaque block of
 // `INTENT_SYSTEM_SIZE` bytes aligned to 8. Initialise it with
@@ -501,6 +522,16 @@ int32_t intent_decision(const struct IntentSystem *sys, struct IntentDecision *o
 // `sys` must be NULL or a handle given to `intent_system_init` (or zeroed
 // storage), used by no other thread during the call.
 int32_t intent_reset(struct IntentSystem *sys);
+
+// The operator's force cap, N: the force norm never exceeds the smaller
+// of `max_force_n` and the model's `force_limit` (a cap can only lower
+// it). `INFINITY` removes the cap. It stays through `intent_reset`.
+// Allocation-free; call it from the servo thread (or between steps).
+//
+// # Safety
+// `sys` must be NULL or a handle given to `intent_system_init` (or zeroed
+// storage), used by no other thread during the call.
+int32_t intent_set_max_force(struct IntentSystem *sys, double max_force_n);
 
 #ifdef __cplusplus
 }  // extern "C"

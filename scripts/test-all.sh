@@ -29,7 +29,10 @@ if [ -d python/tests ] && ls python/tests/test_*.py >/dev/null 2>&1; then
     # executable from PATH: put the venv's (from requirements-test.txt) first.
     PATH="$(cd "$VENV/bin" && pwd):$PATH"
     export PATH
-    "$VENV/bin/python" -m pip install --quiet --no-build-isolation --force-reinstall --no-deps .
+    # With the ROS 2 loop (feature `live`), so test_live.py has a session to
+    # run; a default wheel leaves it out (python/intent_assist/live.py).
+    MATURIN_PEP517_ARGS="--features live" \
+        "$VENV/bin/python" -m pip install --quiet --no-build-isolation --force-reinstall --no-deps .
     # test_sim.py compares sim.run_experiment with the summary.json of
     # `intent demo`: the binary `cargo test` built above.
     TARGET_DIR="$(cargo metadata --format-version 1 --no-deps |

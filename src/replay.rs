@@ -84,8 +84,7 @@ use crate::log::own::{ServoMsg, TaskMsg};
 use crate::log::resample;
 use crate::log::{LogError, VelocityStream};
 
-/// Default time over which the heading reference averages the velocity, s.
-pub const DEFAULT_HEADING_WINDOW_S: f64 = 0.25;
+pub use intent_system::heading::DEFAULT_HEADING_WINDOW_S;
 
 /// Where the reference direction comes from (module docs).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
@@ -525,42 +524,7 @@ pub struct ReplayReport {
     pub timeline: TimelineSummary,
 }
 
-/// Mean of the last `n` velocities (the heading reference), planar or 3-D.
-#[derive(Debug, Clone)]
-pub struct Heading<V = Vec2> {
-    ring: Vec<V>,
-    next: usize,
-    filled: usize,
-}
-
-impl<V: Vector> Heading<V> {
-    /// The mean over the last `n` (at least 1) velocities.
-    pub fn new(n: usize) -> Self {
-        Self {
-            ring: vec![V::ZERO; n.max(1)],
-            next: 0,
-            filled: 0,
-        }
-    }
-
-    /// Forgets every velocity (a gap).
-    pub fn reset(&mut self) {
-        self.next = 0;
-        self.filled = 0;
-    }
-
-    /// Adds `v` (m/s; a non-finite one is skipped) and returns the unit
-    /// direction of the mean, zero when the mean is zero.
-    pub fn push(&mut self, v: V) -> V {
-        if v.is_finite() {
-            self.ring[self.next] = v;
-            self.next = (self.next + 1) % self.ring.len();
-            self.filled = (self.filled + 1).min(self.ring.len());
-        }
-        let sum = self.ring[..self.filled].iter().fold(V::ZERO, |a, &b| a + b);
-        intent_core::geometry::normalize(sum).unwrap_or(V::ZERO)
-    }
-}
+pub use intent_system::heading::Heading;
 
 /// The reference direction per sample (module docs), shared by [`replay`]
 /// and training from logs.
@@ -605,7 +569,7 @@ impl<'s> References<'s> {
             ReferenceMode::Heading
         };
         let scene = scene.filter(|_| mode == ReferenceMode::Scene);
-        let heading_n = (heading_window_s * rate_hz).round().max(1.0) as usize;
+        let heading_n = intent_system::heading::heading_samples(heading_window_s, rate_hz);
         Ok(Self {
             mode,
             tracker: scene.map(|s| ProgressTracker::new(&s.scene)),

@@ -541,7 +541,8 @@ fn adapt_without_windows_or_with_infinite_tau_returns_the_model_bit_for_bit() {
     assert_eq!(
         same.to_json(),
         std::fs::read_to_string(
-            Path::new(env!("CARGO_MANIFEST_DIR")).join("crates/intent-sim/data/builtin_model.json")
+            Path::new(env!("CARGO_MANIFEST_DIR"))
+                .join("crates/intent-system/data/builtin_model.json")
         )
         .unwrap()
     );
@@ -730,7 +731,7 @@ fn adapt_unlabelled_soft_em_gives_a_weak_class_its_posterior_share() {
 fn model_file(dir: &Path) -> PathBuf {
     let path = dir.join("model.json");
     std::fs::copy(
-        Path::new(env!("CARGO_MANIFEST_DIR")).join("crates/intent-sim/data/builtin_model.json"),
+        Path::new(env!("CARGO_MANIFEST_DIR")).join("crates/intent-system/data/builtin_model.json"),
         &path,
     )
     .unwrap();

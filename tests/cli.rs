@@ -847,7 +847,7 @@ fn scene_file(dir: &Path) -> std::path::PathBuf {
 fn model_file(dir: &Path) -> std::path::PathBuf {
     let path = dir.join("model.json");
     std::fs::copy(
-        Path::new(env!("CARGO_MANIFEST_DIR")).join("crates/intent-sim/data/builtin_model.json"),
+        Path::new(env!("CARGO_MANIFEST_DIR")).join("crates/intent-system/data/builtin_model.json"),
         &path,
     )
     .unwrap();
@@ -1641,7 +1641,7 @@ fn train_unknown_rate_on_recordings_holds_out_the_windows_beyond_the_cap() {
 /// model file; `None` removes any rule).
 fn model_with_rule(dir: &Path, name: &str, rule: Option<serde_json::Value>) -> std::path::PathBuf {
     let text = std::fs::read_to_string(
-        Path::new(env!("CARGO_MANIFEST_DIR")).join("crates/intent-sim/data/builtin_model.json"),
+        Path::new(env!("CARGO_MANIFEST_DIR")).join("crates/intent-system/data/builtin_model.json"),
     )
     .unwrap();
     let mut model: serde_json::Value = serde_json::from_str(&text).unwrap();

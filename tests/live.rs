@@ -21,8 +21,8 @@ use std::process::Command;
 use intent::log::resample;
 use intent::replay::{ReferenceMode, References};
 use intent::sim::record;
+use intent::system::heading::{heading_samples, Heading};
 use intent_ros2::grid::Grid;
-use intent_ros2::heading::Heading;
 use rand::{Rng, SeedableRng};
 use serde_json::Value;
 
@@ -134,7 +134,10 @@ fn the_grid_is_replays_grid() {
 fn the_heading_is_replays_heading() {
     let mut rng = rand::rngs::StdRng::seed_from_u64(7);
     let rate = 100.0;
-    let mut ours = Heading::new(intent::replay::DEFAULT_HEADING_WINDOW_S, rate);
+    let mut ours = Heading::new(heading_samples(
+        intent::replay::DEFAULT_HEADING_WINDOW_S,
+        rate,
+    ));
     let mut theirs = References::new(
         ReferenceMode::Heading,
         None,
@@ -458,7 +461,7 @@ fn live_answers_a_cyclone_peer_as_replay_does() {
     // replay ran at the servo rate it is replay's; so wherever the safety
     // layer left the arbiter's force alone, the peer's force is replay's.
     let live_force: Vec<(u64, [f64; 2], [f64; 2], bool)> =
-        json_messages(&rec, intent_ros2::record::LIVE_FORCE.topic)
+        json_messages(&rec, intent::live_record::LIVE_FORCE.topic)
             .into_iter()
             .map(|(t, m)| {
                 let start = m["segment_start"].as_bool().expect("segment_start");
@@ -578,8 +581,22 @@ fn live_answers_a_cyclone_peer_as_replay_does() {
 /// came too late), else directly, since every case here is refused before
 /// a DDS entity exists.
 fn live_refusal(args: &[&str]) -> (Option<i32>, String) {
+    live_refusal_in(args, "")
+}
+
+/// [`live_refusal`] with `ROS_DOMAIN_ID` set to `domain` (empty: unset).
+fn live_refusal_in(args: &[&str], domain: &str) -> (Option<i32>, String) {
+    let command = |program: &std::ffi::OsStr| {
+        let mut c = Command::new(program);
+        if domain.is_empty() {
+            c.env_remove("ROS_DOMAIN_ID");
+        } else {
+            c.env("ROS_DOMAIN_ID", domain);
+        }
+        c
+    };
     let out = if unshare_works().is_ok() {
-        Command::new("unshare")
+        command("unshare".as_ref())
             .args([
                 "-rn",
                 "sh",
@@ -591,7 +608,7 @@ fn live_refusal(args: &[&str]) -> (Option<i32>, String) {
             .env("BIN", bin())
             .output()
     } else {
-        Command::new(bin()).arg("live").args(args).output()
+        command(bin().as_os_str()).arg("live").args(args).output()
     }
     .expect("spawn intent live");
     (
@@ -615,30 +632,60 @@ fn bad_options_are_refused_before_the_network() {
     let scene = scene.to_str().expect("utf-8 path");
     let unwritable = dir.path().join("no/such/dir/rec.mcap");
     let unwritable = unwritable.to_str().expect("utf-8 path");
-    let cases: [(&[&str], &str); 7] = [
+    let cases: [(&[&str], &str); 11] = [
         (
             &["--scene", scene, "--pose-msg", "twist"],
             "a scene needs positions: TwistStamped carries velocities only",
         ),
-        (&["--max-pose-age", "0"], "--max-pose-age must be positive"),
         (
-            &["--max-pose-age", "NaN"],
+            &[],
+            "no --scene: assistance would have no path, targets or obstacles",
+        ),
+        (
+            &["--no-scene", "--max-pose-age", "0"],
             "--max-pose-age must be positive",
         ),
-        (&["--match-timeout=-1"], "--match-timeout must be a finite"),
-        (&["--match-timeout=inf"], "--match-timeout must be a finite"),
         (
-            &["--pose-topic", "x y"],
+            &["--no-scene", "--max-pose-age", "NaN"],
+            "--max-pose-age must be positive",
+        ),
+        (
+            &["--no-scene", "--match-timeout=-1"],
+            "--match-timeout must be a finite",
+        ),
+        (
+            &["--no-scene", "--match-timeout=inf"],
+            "--match-timeout must be a finite",
+        ),
+        (
+            &["--no-scene", "--max-force=-1"],
+            "--max-force must be a finite",
+        ),
+        (
+            &["--no-scene", "--max-force", "NaN"],
+            "--max-force must be a finite",
+        ),
+        (
+            &["--no-scene", "--pose-topic", "x y"],
             "`x y` is not a valid ROS 2 topic name (e.g. /phantom/pose)",
         ),
-        (&["--record", unwritable], "rec.mcap"),
+        (&["--no-scene", "--record", unwritable], "rec.mcap"),
+        (
+            &["--scene", scene],
+            "ROS_DOMAIN_ID=\"x\" is not a domain id",
+        ),
     ];
     for (args, reason) in cases {
         let mut with_timeout = args.to_vec();
         if !args.iter().any(|a| a.starts_with("--match-timeout")) {
             with_timeout.extend(["--match-timeout", "0"]);
         }
-        let (code, stderr) = live_refusal(&with_timeout);
+        let domain = if reason.starts_with("ROS_DOMAIN_ID") {
+            "x"
+        } else {
+            ""
+        };
+        let (code, stderr) = live_refusal_in(&with_timeout, domain);
         assert_eq!(code, Some(1), "{args:?}: {stderr}");
         assert!(stderr.contains(reason), "{args:?}: {stderr}");
         assert!(
@@ -657,7 +704,7 @@ fn no_match_within_the_timeout_exits_1_naming_the_topics() {
         eprintln!("SKIPPED no_match_within_the_timeout_exits_1_naming_the_topics: {why}");
         return;
     }
-    let (code, stderr) = live_refusal(&["--match-timeout", "0.5", "--domain", "7"]);
+    let (code, stderr) = live_refusal(&["--no-scene", "--match-timeout", "0.5", "--domain", "7"]);
     assert_eq!(code, Some(1), "{stderr}");
     assert!(
         stderr.contains(
@@ -682,7 +729,7 @@ fn reference_forces(
     let system = intent::sim::system::System::from_model(model, Some(scene)).expect("system");
     let mut arbiter = Arbiter::new(system.arbiter).expect("arbiter");
     let decisions = json_messages(rec, record::RECOGNISER_OUTPUT.topic);
-    let starts = json_messages(rec, intent_ros2::record::LIVE_FORCE.topic);
+    let starts = json_messages(rec, intent::live_record::LIVE_FORCE.topic);
     let mut next = 0;
     let mut decided: Option<usize> = None;
     let mut pending = None;
@@ -754,7 +801,7 @@ fn record_in_process(
     model
         .with_views(|views| {
             let mut live = LiveLoop::new(views, system, scene, config).expect("loop");
-            let mut rec = intent_ros2::record::Recorder::create(
+            let mut rec = intent::live_record::Recorder::create(
                 path,
                 scene.map(intent::sim::to_log::trial_scene),
             )

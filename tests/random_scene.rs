@@ -3,7 +3,7 @@
 
 use intent::core::geometry::{Vec2, Vector};
 use intent::sim::operator::Subject;
-use intent::sim::random_scene::{RandomSceneError, SceneRanges};
+use intent::sim::random_scene::{random_scene, RandomSceneError, SceneRanges};
 use intent::sim::scene::{distance_to_polyline, Obstacle, Scene, Units};
 use intent::sim::trial::{run_trial, NoAssistance, TrialConfig};
 
@@ -18,10 +18,10 @@ const UNIT_ROUNDING: f64 = 1e-12;
 #[test]
 fn a_seed_gives_the_same_scene_and_seeds_differ() {
     for seed in 0..20 {
-        assert_eq!(Scene::random(seed).unwrap(), Scene::random(seed).unwrap());
+        assert_eq!(random_scene(seed).unwrap(), random_scene(seed).unwrap());
     }
-    let a = Scene::random(1).unwrap();
-    let b = Scene::random(2).unwrap();
+    let a = random_scene(1).unwrap();
+    let b = random_scene(2).unwrap();
     assert_ne!(a.targets[0].center, b.targets[0].center);
 }
 
@@ -31,7 +31,7 @@ fn many_draws_are_valid_and_within_the_documented_ranges() {
     let mut combos = std::collections::BTreeSet::new();
     let (mut obstacles, mut on_path) = (0usize, 0usize);
     for seed in 0..MANY {
-        let s = Scene::random(seed).unwrap_or_else(|e| panic!("seed {seed}: {e}"));
+        let s = random_scene(seed).unwrap_or_else(|e| panic!("seed {seed}: {e}"));
         s.validate().unwrap();
         r.check(&s).unwrap();
         let (nt, no) = (s.targets.len(), s.obstacles.len());
@@ -96,7 +96,7 @@ fn many_draws_are_valid_and_within_the_documented_ranges() {
 #[test]
 fn random_scenes_round_trip_through_scene_files() {
     for seed in 0..10 {
-        let s = Scene::random(seed).unwrap();
+        let s = random_scene(seed).unwrap();
         let back = Scene::from_json_str(&s.to_json_string(Units::Metres)).unwrap();
         assert_eq!(back, s, "seed {seed}");
         let mm = Scene::from_json_str(&s.to_json_string(Units::Millimetres)).unwrap();
@@ -129,7 +129,7 @@ fn the_first_subject_completes_random_scenes_unassisted() {
     };
     let mut failed = Vec::new();
     for seed in 0..COMPLETION_SEEDS {
-        let scene = Scene::random(seed).unwrap();
+        let scene = random_scene(seed).unwrap();
         let r = run_trial(&scene, subject, &mut NoAssistance, &config, 7).unwrap();
         if !(r.metrics.completed && r.metrics.simulated_time < config.time_cap) {
             failed.push(seed);

@@ -476,7 +476,7 @@ fn builtin_model_regenerates_identically() {
     let text = model.to_json();
     assert!(
         text == BUILTIN_MODEL_JSON,
-        "crates/intent-sim/data/builtin_model.json is stale: regenerate it with `{}`",
+        "crates/intent-system/data/builtin_model.json is stale: regenerate it with `{}`",
         builtin::BUILTIN_MODEL_COMMAND
     );
     assert_eq!(builtin::builtin_model().unwrap(), model);

@@ -949,7 +949,7 @@ fn the_experiments_obstacle_field_keeps_the_hand_off_the_obstacle() {
 /// sample's and every step's position and velocity, and every task event).
 #[test]
 fn zero_force_assistance_gives_the_unassisted_trajectory_bit_for_bit() {
-    use intent::sim::assisted::ObserveOnly;
+    use intent::sim::assisted::{IntentAssistance, ObserveOnly};
     use intent::sim::system::System;
     let scene = Scene::paper_default();
     let model = intent::sim::builtin::builtin_model().unwrap();
@@ -970,7 +970,7 @@ fn zero_force_assistance_gives_the_unassisted_trajectory_bit_for_bit() {
         let free = run_trial(&scene, subj, &mut NoAssistance, &config, seed).unwrap();
         let observed = model
             .with_views(|views| {
-                let mut a = ObserveOnly(system.clone().assistance(views).unwrap());
+                let mut a = ObserveOnly(IntentAssistance::new(views, system.clone()).unwrap());
                 let r = run_trial(&scene, subj, &mut a, &config, seed).unwrap();
                 assert!(a.0.log.iter().any(|s| s.decision.is_some()));
                 r

@@ -8,6 +8,7 @@ mod cli;
 mod context;
 mod damaged;
 mod decompose;
+mod deps;
 mod errors;
 mod experiment;
 mod gofitts;

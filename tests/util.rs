@@ -47,7 +47,7 @@ pub fn with_assistance_of<R>(
     system.arbiter = arbiter;
     model
         .with_views(|rm| {
-            let mut a = system.assistance(rm).unwrap();
+            let mut a = IntentAssistance::new(rm, system).unwrap();
             f(&mut a)
         })
         .unwrap()

@@ -71,7 +71,8 @@ static HDCallbackCode HDCALLBACK servo_callback(void *user_data) {
         in.velocity[i] = velocity_mm[i] / 1000.0; /* mm/s -> m/s */
     }
     in.has_velocity = data->has_velocity;
-    /* On any error out.force is zero: commanding it is always safe. */
+    /* On a rejected sample out.force is the last force, held, then ramping
+     * to zero; on any other error it is zero: commanding it is always safe. */
     status = intent_servo_step(data->sys, &in, &out);
     hdSetDoublev(HD_CURRENT_FORCE, out.force); /* N */
     hdEndFrame(hdGetCurrentDevice());

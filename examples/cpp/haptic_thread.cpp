@@ -56,7 +56,8 @@ void updateHaptics() {
         }
         in.has_velocity = 1;
         IntentForce out;
-        // On any error out.force is zero: setting it is always safe.
+        // On a rejected sample out.force is the last force, held, then ramping
+        // to zero; on any other error it is zero: setting it is always safe.
         if (intent_servo_step(&intentSystem, &in, &out) != INTENT_OK) {
             errors++;
         }

@@ -63,6 +63,7 @@ __all__ = [
     "__version__",
     "ACTIVE_LAWS",
     "DEFAULT_PRIOR_WEIGHT",
+    "HAS_LIVE",
     "INTENTS",
 ]
 
@@ -71,6 +72,11 @@ __version__: Final[str]
 INTENTS: Final[list[str]]
 """The intent classes in index order (paper Table 2):
 ``["following", "aligning", "avoiding", "stopping"]``."""
+
+HAS_LIVE: Final[bool]
+"""Whether this wheel holds the ROS 2 loop (:class:`LiveSession`, built with
+``MATURIN_PEP517_ARGS="--features live" pip install .``); a default wheel
+has no DDS."""
 
 DEFAULT_PRIOR_WEIGHT: Final[float]
 """τ of ``intent adapt --prior-weight`` and of
@@ -1327,10 +1333,14 @@ class LiveSession:
             (default ``/intent/unknown``).
         units: ``"m"`` or ``"mm"`` (default: m, mm for OmniState).
         plane: ``"xy"``, ``"xz"`` or ``"yz"``: the device axes of the model's plane.
-        domain: DDS domain id. networks: extra local addresses for DDS.
-        max_pose_age: oldest stamp accepted, s behind this clock.
+        domain: DDS domain id (default: ``ROS_DOMAIN_ID``, else 0).
+        networks: extra local addresses for DDS.
+        max_pose_age: oldest stamp accepted, s behind the freshest offset
+            between the driver's stamps and this host's monotonic clock.
         match_timeout: longest wait for the driver, s.
         record: path of an MCAP recording (replays with ``intent replay``).
+        max_force: the operator's force cap, N; lowers the model's
+            ``force_limit``, never raises it.
 
     Raises:
         InputError: an unknown option value.
@@ -1350,11 +1360,12 @@ class LiveSession:
         unknown_topic: Optional[str] = None,
         units: Optional[str] = None,
         plane: str = "xy",
-        domain: int = 0,
+        domain: Optional[int] = None,
         networks: Optional[Sequence[str]] = None,
         max_pose_age: float = 0.05,
         match_timeout: float = 60.0,
         record: Optional[str] = None,
+        max_force: Optional[float] = None,
     ) -> "LiveSession":
         """Starts the session thread (arguments as for the class)."""
     @property
@@ -1365,7 +1376,8 @@ class LiveSession:
         """Whether the session thread is still running."""
     def stop(self) -> dict[str, object]:
         """Stops the session (final zero force); its report: ``poses``,
-        ``used``, ``ignored``, ``restarts``, ``forces``, ``samples``,
+        ``used``, ``ignored``, ``ahead`` (of the ignored, stamped ahead of
+        the driver's clock offset), ``restarts``, ``forces``, ``samples``,
         ``latency_p50_us``, ``latency_p99_us``, ``latency_max_us``,
         ``recorded``, ``exit``.
 

@@ -10,6 +10,11 @@ thread that never holds the GIL; Python only starts and stops it::
         ...                      # Python is free to do other work here
     print(live.report)           # poses, forces, latency percentiles (µs)
 
+The loop is in the wheel only when it was built with the feature ``live``
+(a default wheel has no DDS)::
+
+    MATURIN_PEP517_ARGS="--features live" pip install .
+
 DDS talks on 127.0.0.1 only unless ``networks=[...]`` names other local
 addresses. Options are those of ``intent live`` (README: "Live with a
 Geomagic Touch"); lengths in the driver's unit (``units``), forces in N.
@@ -19,7 +24,14 @@ from __future__ import annotations
 
 from typing import Any, Dict, Optional
 
-from ._intent import LiveSession
+from . import _intent
+
+if not _intent.HAS_LIVE:
+    raise ImportError(
+        "intent_assist.live: this wheel was built without the ROS 2 loop; "
+        'rebuild it with MATURIN_PEP517_ARGS="--features live" pip install .'
+    )
+LiveSession = _intent.LiveSession
 
 __all__ = ["Live", "LiveSession"]
 

@@ -17,7 +17,7 @@ import intent_assist as ia
 from intent_assist import mcap
 
 ROOT = Path(__file__).resolve().parents[2]
-BUILTIN_MODEL = ROOT / "crates/intent-sim/data/builtin_model.json"
+BUILTIN_MODEL = ROOT / "crates/intent-system/data/builtin_model.json"
 SCENE_MM = ROOT / "fuzz/seeds/scene/paper_mm.json"
 
 

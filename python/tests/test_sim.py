@@ -18,7 +18,7 @@ import pytest
 
 import intent_assist as ia
 
-BUILTIN_MODEL = Path(__file__).resolve().parents[2] / "crates/intent-sim/data/builtin_model.json"
+BUILTIN_MODEL = Path(__file__).resolve().parents[2] / "crates/intent-system/data/builtin_model.json"
 # Unit tolerance of the arbiter's force: the output clamp keeps the norm
 # at most force_limit, up to the last bits of a rescaled vector.
 FORCE_SLACK = 1e-9

@@ -399,7 +399,7 @@ fn walker<'s, T, F, G>(
         }
         _ => None,
     };
-    let heading_n = (o.heading_window_s * rate).round().max(1.0) as usize;
+    let heading_n = intent_system::heading::heading_samples(o.heading_window_s, rate);
     Ok(Walker {
         refs,
         heading3: three.then(|| Heading::new(heading_n)),

@@ -7,11 +7,11 @@ use intent_core::assist::{ArbiterConfig, ContextPrior, FieldParams};
 use intent_core::hmm::Topology;
 use intent_core::psd::{FrameConfig, WindowKind};
 use intent_core::recognizer::{Features, RecognizerConfig, UnknownRule, UnknownStatistic};
-use intent_sim::context::LearnedTable;
-use intent_sim::model::{
+use intent_system::classes::{CLASS_NAMES, NUM_CLASSES};
+use intent_system::context::LearnedTable;
+use intent_system::model::{
     CodebookData, ContextSettings, HmmData, IntentModel, MODEL_FORMAT, MODEL_VERSION,
 };
-use intent_sim::operator::{CLASS_NAMES, NUM_CLASSES};
 
 use crate::load::LoadError;
 use crate::status::INTENT_ERR_MODEL_INVALID;

@@ -13,16 +13,17 @@ use std::ptr::{self, NonNull};
 use std::sync::OnceLock;
 
 use intent_core::recognizer::RecognizerModel;
-use intent_sim::model::{IntentModel, ModelError, ViewBuffers};
+use intent_system::model::{IntentModel, ModelError, ViewBuffers};
 
 use crate::arrays::{model_from_slices, product, HmmSlices, ModelSlices};
 use crate::load::{load, load_model, LoadError};
 use crate::servo::ServoSystem;
 use crate::status::{
-    describe, INTENT_ERR_MODEL_INVALID, INTENT_ERR_NOT_INITIALISED, INTENT_ERR_NULL,
-    INTENT_ERR_PANIC, INTENT_ERR_STORAGE_ALIGN, INTENT_ERR_STORAGE_SIZE, INTENT_OK,
+    describe, INTENT_ERR_ARGUMENT, INTENT_ERR_MODEL_INVALID, INTENT_ERR_NOT_INITIALISED,
+    INTENT_ERR_NULL, INTENT_ERR_PANIC, INTENT_ERR_STORAGE_ALIGN, INTENT_ERR_STORAGE_SIZE,
+    INTENT_OK,
 };
-use intent_sim::operator::NUM_CLASSES;
+use intent_system::classes::NUM_CLASSES;
 
 use crate::{
     IntentDecision, IntentForce, IntentModelArrays, IntentSample, IntentSystem, INTENT_ABI_VERSION,
@@ -185,7 +186,9 @@ fn c_text(cell: &'static OnceLock<Option<CString>>, make: fn() -> String) -> *co
 #[no_mangle]
 pub extern "C" fn intent_builtin_model_json() -> *const c_char {
     static TEXT: OnceLock<Option<CString>> = OnceLock::new();
-    c_text(&TEXT, || intent_sim::builtin::BUILTIN_MODEL_JSON.to_owned())
+    c_text(&TEXT, || {
+        intent_system::builtin::BUILTIN_MODEL_JSON.to_owned()
+    })
 }
 
 /// The paper's scene (Yu, Dubey & Pernalete 2005, §5.1) as a scene file's
@@ -195,8 +198,8 @@ pub extern "C" fn intent_builtin_model_json() -> *const c_char {
 pub extern "C" fn intent_paper_scene_json() -> *const c_char {
     static TEXT: OnceLock<Option<CString>> = OnceLock::new();
     c_text(&TEXT, || {
-        intent_sim::scene::Scene::paper_default()
-            .to_json_string(intent_sim::scene::Units::Millimetres)
+        intent_system::scene::Scene::paper_default()
+            .to_json_string(intent_system::scene::Units::Millimetres)
     })
 }
 
@@ -613,14 +616,10 @@ pub unsafe extern "C" fn intent_servo_step(
         // SAFETY: as above; this is the only reference to the state while
         // the step runs.
         let state = unsafe { &mut *state };
-        match state.servo.step(state.model.views(), &sample) {
-            Ok(step) => {
-                // SAFETY: as for the zero force above.
-                unsafe { out.write(step.force) };
-                step.status
-            }
-            Err(status) => status,
-        }
+        let step = state.servo.step(state.model.views(), &sample);
+        // SAFETY: as for the zero force above.
+        unsafe { out.write(step.force) };
+        step.status
     }));
     match result {
         Ok(status) => status,
@@ -683,6 +682,33 @@ pub unsafe extern "C" fn intent_reset(sys: *mut IntentSystem) -> i32 {
         let state = unsafe { &mut *state };
         state.servo.reset();
         state.poisoned = false;
+        INTENT_OK
+    })
+}
+
+/// The operator's force cap, N: the force norm never exceeds the smaller
+/// of `max_force_n` and the model's `force_limit` (a cap can only lower
+/// it). `INFINITY` removes the cap. It stays through `intent_reset`.
+/// Allocation-free; call it from the servo thread (or between steps).
+///
+/// # Safety
+/// `sys` must be NULL or a handle given to `intent_system_init` (or zeroed
+/// storage), used by no other thread during the call.
+#[no_mangle]
+pub unsafe extern "C" fn intent_set_max_force(sys: *mut IntentSystem, max_force_n: f64) -> i32 {
+    if max_force_n.is_nan() || max_force_n < 0.0 {
+        return INTENT_ERR_ARGUMENT;
+    }
+    // SAFETY: the caller's contract.
+    let state = match unsafe { state(sys) } {
+        Ok(s) => s,
+        Err(status) => return status,
+    };
+    guarded(|| {
+        // SAFETY: a live `State` (tag checked), used by this thread alone.
+        let state = unsafe { &mut *state };
+        let cap = max_force_n.is_finite().then_some(max_force_n);
+        state.servo.set_max_force(cap);
         INTENT_OK
     })
 }

@@ -7,15 +7,15 @@
 //! [`intent_system_init`] parses a model file's JSON text (`docs/model.md`)
 //! and, optionally, a scene file's (the simulator's scene format), and
 //! builds the deployed system with
-//! [`intent_sim::system::System::from_model`], the one constructor every
+//! [`intent_system::system::System::from_model`], the one constructor every
 //! front end uses: the recogniser and its scene context, the arbiter's
 //! settings and the scene's geometry. The core views the recogniser scores
 //! with are built once there too and kept in the handle, so the servo step
 //! never rebuilds them.
 //!
 //! The crate links the standard library: the one constructor of the
-//! deployed system lives in `intent-sim`, which parses JSON and owns the
-//! scene's geometry. What the servo path needs of it is allocation-free
+//! deployed system lives in `intent-system`, which parses JSON and owns the
+//! scene's geometry (and not the simulator: no physics, plotting or MCAP). What the servo path needs of it is allocation-free
 //! (the core, the scene context, the task rule), so the entry points a
 //! servo loop calls behave as `no_std` code would: no allocation and no
 //! lock.
@@ -36,12 +36,12 @@
 //! [`intent_servo_step`] takes a time stamp (ns, any epoch, strictly
 //! increasing), the end-effector position (m; the task plane is x–y, z is
 //! ignored) and optionally the velocity (m/s), and writes the force (N,
-//! z = 0). It runs the simulator's 1 kHz loop
-//! ([`intent_sim::trial::run_trial`]) in the same order:
+//! z = 0). It is the one servo loop ([`intent_system::servo::ServoLoop`]),
+//! the simulator's 1 kHz trial loop in the same order:
 //! 1. with a scene, goal acquisition at the call's time by the trial's rule
-//!    ([`intent_sim::trial::TaskProgress`]: stay in the pending goal for its
+//!    ([`intent_system::task::TaskProgress`]: stay in the pending goal for its
 //!    dwell) and the pending goal handed to the arbiter
-//!    ([`intent_sim::assisted::advance_pending`]);
+//!    ([`intent_system::assist::advance_pending`]);
 //! 2. when the recogniser's next sample falls due by the time stamps (every
 //!    1 / `sample_rate_hz` of the model, 10 ms at 100 Hz, counted from the
 //!    first step; a late call takes the sample and later ones are not made
@@ -59,7 +59,7 @@
 //! [`INTENT_NOMINAL_PERIOD_NS`] (the simulator's 1 ms).
 //!
 //! **Reference direction.** With a scene: the simulator's task-progress
-//! tracker ([`intent_sim::trial::ProgressTracker`]: toward the end of the
+//! tracker ([`intent_system::task::ProgressTracker`]: toward the end of the
 //! path segment of the pending goal). Without one: the heading, as `intent
 //! replay --reference heading`: the direction of the sum of the last
 //! [`INTENT_HEADING_WINDOW_S`] of recognition-sample velocities (zero, so
@@ -76,9 +76,24 @@
 //! simulator's forces bit for bit.
 //!
 //! **Errors.** Every entry point returns an `int32_t` status
-//! ([`status`]); on any error of the step the force is zero. A rejected
-//! sample (NaN or infinite values, time not increasing) leaves the system
-//! as it was. No Rust enum or `bool` crosses the ABI.
+//! ([`status`]). A rejected sample (NaN or infinite values, time not
+//! increasing) leaves the system as it was, and its force is the last one
+//! held for 3 rejected steps in a row, then ramping to zero over 25 ms
+//! (each rejected step counted as long as the last accepted one): never
+//! the one-step drop a device's repeated or damaged sample would otherwise
+//! make the hand feel. A good sample after rejections brings the force back
+//! from where it is, over 25 ms. On any other error (NULL, misaligned or
+//! uninitialised storage, a caught panic) the force is zero. No Rust enum
+//! or `bool` crosses the ABI.
+//!
+//! **Limits.** Every force goes through the safety layer
+//! ([`intent_system::safety`]): its norm is clamped to the model's
+//! `force_limit`, lowered by the operator's cap ([`intent_set_max_force`]),
+//! and its change limited to the model's `rate_limit` (full scale in 10 ms
+//! when the model sets none); within the limits the arbiter's force goes
+//! out bit for bit. There is no enable (deadman) input: a host that has one
+//! (a stylus button) must stop calling, or cap the force at 0, while it is
+//! released.
 //!
 //! **Panics.** None by construction: inputs are checked before use, the
 //! code indexes with `get`, time arithmetic is checked, and the crate
@@ -102,9 +117,9 @@ mod servo;
 
 pub use ffi::{
     intent_abi_version, intent_builtin_model_json, intent_decision, intent_paper_scene_json,
-    intent_reset, intent_servo_step, intent_status_str, intent_system_align, intent_system_check,
-    intent_system_check_arrays, intent_system_free, intent_system_init, intent_system_init_arrays,
-    intent_system_size,
+    intent_reset, intent_servo_step, intent_set_max_force, intent_status_str, intent_system_align,
+    intent_system_check, intent_system_check_arrays, intent_system_free, intent_system_init,
+    intent_system_init_arrays, intent_system_size,
 };
 
 /// Version of this ABI: a change to a function's signature or to a
@@ -143,8 +158,9 @@ pub const INTENT_CLASS_AVOIDING: i32 = 2;
 pub const INTENT_CLASS_STOPPING: i32 = 3;
 
 const _: () = assert!(INTENT_MAX_CLASSES == intent_core::recognizer::MAX_CLASSES);
-const _: () = assert!(INTENT_CLASS_STOPPING as usize == intent_sim::operator::STOPPING);
+const _: () = assert!(INTENT_CLASS_STOPPING as usize == intent_system::classes::STOPPING);
 const _: () = assert!(INTENT_SYSTEM_SIZE % 8 == 0);
+const _: () = assert!(INTENT_NOMINAL_PERIOD_NS == intent_system::servo::FIRST_STEP_NS);
 
 /// 8-byte words of the storage (`INTENT_SYSTEM_SIZE / 8`).
 pub const INTENT_SYSTEM_WORDS: usize = INTENT_SYSTEM_SIZE / 8;

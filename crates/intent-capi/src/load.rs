@@ -2,9 +2,9 @@
 //! checked, and the deployed system built by
 //! [`System::from_model`] (the one constructor of every front end).
 
-use intent_sim::model::{IntentModel, ModelError};
-use intent_sim::scene::Scene;
-use intent_sim::system::System;
+use intent_system::model::{IntentModel, ModelError};
+use intent_system::scene::Scene;
+use intent_system::system::System;
 
 use crate::servo::ServoSystem;
 use crate::status::{

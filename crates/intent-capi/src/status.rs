@@ -28,21 +28,28 @@ pub const INTENT_ERR_MODEL_INVALID: i32 = -7;
 pub const INTENT_ERR_SCENE: i32 = -8;
 /// A sample holds a NaN or infinite position or (flagged) velocity, or the
 /// velocity estimated from the positions overflows; the sample was
-/// rejected and the system is unchanged.
+/// rejected and the system is unchanged. The force written is the last
+/// one, held for 3 rejected steps in a row, then ramping to zero over
+/// 25 ms (never a one-step drop).
 pub const INTENT_ERR_NON_FINITE: i32 = -9;
 /// A sample's time stamp is not later than the previous step's (or lies
 /// more than 2^63 ns from the first); the sample was rejected and the system
-/// is unchanged.
+/// is unchanged. The force written is held, then ramps, as for
+/// `INTENT_ERR_NON_FINITE`.
 pub const INTENT_ERR_TIME: i32 = -10;
 /// The step ran but the arbiter reported a fault (a law's force was not
-/// finite): zero force this step, and the force ramps in again.
+/// finite): the force falls toward zero at the rate limit, and ramps in
+/// again after.
 pub const INTENT_ERR_ARBITER_FAULT: i32 = -11;
 /// A panic inside the library was caught at the boundary (a bug): zero
 /// force; the system refuses steps until `intent_reset`.
 pub const INTENT_ERR_PANIC: i32 = -12;
+/// An argument is out of its range (`intent_set_max_force`: NaN or
+/// negative); nothing changed.
+pub const INTENT_ERR_ARGUMENT: i32 = -13;
 
 /// Every status with its description, for `intent_status_str`.
-pub(crate) const DESCRIPTIONS: [(i32, &str); 13] = [
+pub(crate) const DESCRIPTIONS: [(i32, &str); 14] = [
     (INTENT_OK, "ok\0"),
     (INTENT_ERR_NULL, "a required pointer argument is NULL\0"),
     (
@@ -75,19 +82,23 @@ pub(crate) const DESCRIPTIONS: [(i32, &str); 13] = [
     ),
     (
         INTENT_ERR_NON_FINITE,
-        "the sample has a NaN or infinite position or velocity\0",
+        "the sample has a NaN or infinite position or velocity; the last force is held, then ramps\0",
     ),
     (
         INTENT_ERR_TIME,
-        "the sample's time stamp is not later than the previous step's\0",
+        "the sample's time stamp is not later than the previous step's; the last force is held, then ramps\0",
     ),
     (
         INTENT_ERR_ARBITER_FAULT,
-        "the arbiter reported a fault; the force is zero this step\0",
+        "the arbiter reported a fault; the force falls toward zero\0",
     ),
     (
         INTENT_ERR_PANIC,
         "internal error (a panic was caught); call intent_reset\0",
+    ),
+    (
+        INTENT_ERR_ARGUMENT,
+        "an argument is out of its range\0",
     ),
 ];
 

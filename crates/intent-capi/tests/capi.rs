@@ -18,5 +18,7 @@ mod common;
 mod errors;
 #[path = "capi/header.rs"]
 mod header;
+#[path = "capi/safety.rs"]
+mod safety;
 #[path = "capi/sim.rs"]
 mod sim;

@@ -12,6 +12,7 @@ mod assist;
 mod convert;
 mod errors;
 mod hmm;
+#[cfg(feature = "live")]
 mod live;
 mod mcap;
 mod model;
@@ -53,9 +54,6 @@ mod _intent {
     use crate::mcap::{mcap_inspect, mcap_replay};
 
     #[pymodule_export]
-    use crate::live::LiveSession;
-
-    #[pymodule_export]
     use crate::recordings::{
         recordings_adapt, recordings_adaptation_gain, recordings_evaluate, recordings_read_csv,
     };
@@ -63,6 +61,9 @@ mod _intent {
     #[pymodule_init]
     fn init(m: &Bound<'_, PyModule>) -> PyResult<()> {
         errors::register(m)?;
+        #[cfg(feature = "live")]
+        m.add_class::<crate::live::LiveSession>()?;
+        m.add("HAS_LIVE", cfg!(feature = "live"))?;
         m.add("__version__", env!("CARGO_PKG_VERSION"))?;
         m.add("ACTIVE_LAWS", assist::ACTIVE_LAWS.to_vec())?;
         m.add(

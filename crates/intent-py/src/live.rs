@@ -75,6 +75,7 @@ fn report_dict<'py>(py: Python<'py>, r: &Report) -> PyResult<Bound<'py, PyDict>>
     d.set_item("poses", r.poses)?;
     d.set_item("used", r.used)?;
     d.set_item("ignored", r.ignored)?;
+    d.set_item("ahead", r.ahead)?;
     d.set_item("restarts", r.restarts)?;
     d.set_item("forces", r.forces)?;
     d.set_item("samples", r.samples)?;
@@ -99,8 +100,8 @@ impl LiveSession {
     #[pyo3(signature = (model=None, scene=None, *, pose_topic="/phantom/pose",
         pose_msg="pose", force_topic="/phantom/force_feedback",
         force_msg="omni-feedback", decision_topic="/intent/decision",
-        posterior_topic="/intent/posterior", unknown_topic=None, units=None, plane="xy", domain=0,
-        networks=None, max_pose_age=0.05, match_timeout=60.0, record=None))]
+        posterior_topic="/intent/posterior", unknown_topic=None, units=None, plane="xy", domain=None,
+        networks=None, max_pose_age=0.05, match_timeout=60.0, record=None, max_force=None))]
     #[allow(clippy::too_many_arguments)]
     fn new(
         model: Option<&Bound<'_, PyIntentModel>>,
@@ -114,12 +115,21 @@ impl LiveSession {
         unknown_topic: Option<&str>,
         units: Option<&str>,
         plane: &str,
-        domain: u16,
+        domain: Option<u16>,
         networks: Option<Vec<IpAddr>>,
         max_pose_age: f64,
         match_timeout: f64,
         record: Option<PathBuf>,
+        max_force: Option<f64>,
     ) -> PyResult<Self> {
+        if max_force.is_some_and(|f| !(f.is_finite() && f >= 0.0)) {
+            return Err(input_error(
+                "max_force must be a finite number of newtons >= 0",
+            ));
+        }
+        let domain =
+            intent_ros2::node::domain_id(domain, std::env::var("ROS_DOMAIN_ID").ok().as_deref())
+                .map_err(input_error)?;
         if max_pose_age.is_nan()
             || max_pose_age <= 0.0
             || !(match_timeout.is_finite() && match_timeout >= 0.0)
@@ -148,13 +158,15 @@ impl LiveSession {
             frame: intent_ros2::session::frame_for(kind, self::units(units)?, self::plane(plane)?),
             config: LiveConfig {
                 max_age_s: max_pose_age,
+                max_force,
                 ..LiveConfig::default()
             },
             match_timeout_s: match_timeout,
-            record,
         };
         let model = model_or_builtin(model).map_err(PyErr::from)?;
         let scene = scene.map(|s| s.get().scene_value());
+        let recording = intent::live_record::recording(record.as_deref(), scene.as_ref())
+            .map_err(|e| PyErr::from(Failure::input(e.to_string())))?;
         let stop = Arc::new(AtomicBool::new(false));
         let status = Arc::new(Mutex::new(String::from("starting")));
         let (flag, said) = (Arc::clone(&stop), Arc::clone(&status));
@@ -166,8 +178,15 @@ impl LiveSession {
                         *g = s.to_string();
                     }
                 };
-                intent_ros2::run(&model, scene.as_ref(), &options, &flag, &mut tell)
-                    .map_err(|e| e.to_string())
+                intent_ros2::run(
+                    &model,
+                    scene.as_ref(),
+                    &options,
+                    recording,
+                    &flag,
+                    &mut tell,
+                )
+                .map_err(|e| e.to_string())
             })
             .map_err(|e| PyErr::from(Failure::input(format!("cannot start the thread: {e}"))))?;
         Ok(Self {
@@ -216,7 +235,13 @@ impl LiveSession {
 }
 
 impl Drop for LiveSession {
+    /// A session dropped without `stop()` still ends with its final zero
+    /// force before the object is gone: stop, then join (the thread never
+    /// touches Python, so joining with the GIL held cannot deadlock).
     fn drop(&mut self) {
         self.stop.store(true, Ordering::Relaxed);
+        if let Some(handle) = self.thread.get_mut().ok().and_then(Option::take) {
+            let _ = handle.join();
+        }
     }
 }

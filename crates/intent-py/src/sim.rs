@@ -6,7 +6,7 @@ use std::path::PathBuf;
 use std::sync::Arc;
 
 use intent_core::{Intent, Vec2};
-use intent_sim::assisted::{ObserveOnly, RecognitionSample};
+use intent_sim::assisted::{IntentAssistance, ObserveOnly, RecognitionSample};
 use intent_sim::experiment::{self, ExperimentOptions};
 use intent_sim::operator::Subject;
 use intent_sim::record::{self, RecordError};
@@ -283,8 +283,7 @@ pub fn run_trial<'py>(
     let (result, recognition) = py.detach(move || -> Outcome<_> {
         let (result, recognition) = model
             .with_views(|views| -> Outcome<(TrialResult, Vec<RecognitionSample>)> {
-                let assistance = system
-                    .assistance(views)
+                let assistance = IntentAssistance::new(views, system)
                     .map_err(|e| Failure::core("assistance", e))?;
                 if mode == Assist::Off {
                     let mut a = ObserveOnly(assistance);

@@ -14,8 +14,8 @@ use criterion::{Criterion, criterion_group};
 use intent_ros2::engine::{Discard, LiveConfig, LiveLoop};
 use intent_ros2::input::{self, Frame, Plane};
 use intent_ros2::msg::{Header, Pose, PoseStamped, Time, Vector3, Wrench, WrenchStamped};
-use intent_sim::scene::Scene;
-use intent_sim::system::System;
+use intent_system::scene::Scene;
+use intent_system::system::System;
 
 const MS: i64 = 1_000_000;
 const T0: i64 = 1_700_000_000_000_000_000;
@@ -60,7 +60,7 @@ fn one(l: &mut LiveLoop<'_, '_>, bytes: &[u8], frame: &Frame) -> Vec<u8> {
 }
 
 fn percentiles() {
-    let Ok(model) = intent_sim::builtin::builtin_model() else {
+    let Ok(model) = intent_system::builtin::builtin_model() else {
         return;
     };
     let scene = Scene::paper_default();
@@ -95,7 +95,7 @@ fn percentiles() {
 }
 
 fn bench(c: &mut Criterion) {
-    let Ok(model) = intent_sim::builtin::builtin_model() else {
+    let Ok(model) = intent_system::builtin::builtin_model() else {
         return;
     };
     let scene = Scene::paper_default();

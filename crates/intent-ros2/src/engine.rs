@@ -14,7 +14,8 @@
 //!    push;
 //! 3. the arbiter for the pose, on the latest decision (stopping before
 //!    the first), with the pose's position and velocity and the stamp step;
-//! 4. the safety layer ([`crate::safety`]).
+//! 4. the safety layer ([`intent_system::safety`]), on this host's
+//!    monotonic clock.
 //!
 //! A pose whose stamp is more than [`LiveConfig::max_gap_s`] after the
 //! previous good one starts a new segment: recogniser, arbiter, heading and
@@ -25,25 +26,22 @@
 //! the poses keep jumping until the gap restarts the loop there. Nothing
 //! here allocates after construction.
 
-use std::sync::Arc;
+use intent_core::recognizer::{RecognizerModel, UnknownRule};
+use intent_core::{Vec2, Vector};
+use intent_system::heading::DEFAULT_HEADING_WINDOW_S;
+use intent_system::scene::Scene;
+use intent_system::servo::{FIRST_STEP_NS, ServoLoop, seconds};
+use intent_system::system::System;
 
-use intent_core::assist::{Arbiter, EffectorState};
-use intent_core::recognizer::{Recognizer, RecognizerModel, UnknownRule};
-use intent_core::{Intent, Vec2, Vector};
-use intent_sim::assisted::{AssistGeometry, SceneContext, advance_pending, apply_context};
-use intent_sim::operator::STOPPING;
-use intent_sim::scene::Scene;
-use intent_sim::system::System;
-use intent_sim::trial::{ProgressTracker, TaskProgress};
+use intent_system::safety::{Safety, SafetyConfig};
 
+use crate::clock::{StampCheck, StampClock};
 use crate::grid::{Grid, lerp};
-use crate::heading::Heading;
 use crate::input::PoseSample;
-use crate::safety::{Safety, SafetyConfig};
 
 /// Step length given to the arbiter for a segment's first pose, s (the
-/// simulator's servo period).
-pub const FIRST_STEP_S: f64 = 0.001;
+/// simulator's servo period, as the servo loop's first step).
+pub const FIRST_STEP_S: f64 = FIRST_STEP_NS as f64 * 1e-9;
 
 /// Settings of the loop (the model gives the rest).
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -54,18 +52,26 @@ pub struct LiveConfig {
     pub max_gap_s: f64,
     /// Fastest believable stylus speed, m/s: a faster step is a jump.
     pub max_speed: f64,
-    /// Oldest stamp accepted, s behind the wall clock (`f64::INFINITY`:
-    /// any age, for drivers whose clock is not this machine's).
+    /// Oldest stamp accepted, s behind the freshest stamp-to-receive
+    /// offset of the session ([`crate::clock`]; `f64::INFINITY`: any age).
     pub max_age_s: f64,
+    /// Furthest a stamp may run ahead of that offset, s: a pose stamped
+    /// further in the future is refused ([`Verdict::Ahead`]).
+    pub max_lead_s: f64,
+    /// The operator's force cap, N: lowers the model's limit, never raises
+    /// it (`None`: the model's limit).
+    pub max_force: Option<f64>,
 }
 
 impl Default for LiveConfig {
     fn default() -> Self {
         Self {
-            heading_window_s: 0.25,
+            heading_window_s: DEFAULT_HEADING_WINDOW_S,
             max_gap_s: 0.1,
             max_speed: 3.0,
             max_age_s: 0.05,
+            max_lead_s: 0.05,
+            max_force: None,
         }
     }
 }
@@ -81,6 +87,9 @@ pub enum Verdict {
     NotNewer,
     /// Stamp older than [`LiveConfig::max_age_s`]: ignored, watchdog ramps.
     TooOld,
+    /// Stamp further ahead than [`LiveConfig::max_lead_s`]: ignored,
+    /// watchdog ramps.
+    Ahead,
     /// Moved faster than [`LiveConfig::max_speed`]: ignored, watchdog ramps.
     Jumped,
 }
@@ -146,11 +155,6 @@ pub trait Observer {
 pub struct Discard;
 impl Observer for Discard {}
 
-struct SceneTask {
-    task: TaskProgress,
-    tracker: ProgressTracker,
-}
-
 /// The running segment.
 #[derive(Clone, Copy)]
 struct Segment {
@@ -167,19 +171,13 @@ struct Segment {
 /// The deployed system run pose by pose (module docs).
 pub struct LiveLoop<'v, 'm> {
     views: &'v RecognizerModel<'m>,
-    recognizer: Recognizer,
-    context: Option<Arc<dyn SceneContext>>,
-    arbiter: Arbiter,
-    geometry: AssistGeometry,
-    scene: Option<SceneTask>,
-    pending: Option<usize>,
-    decided: Option<usize>,
+    servo: ServoLoop,
     first_ns: Option<i64>,
     segment: Option<Segment>,
-    heading: Heading,
     config: LiveConfig,
     rate_hz: f64,
     safety: Safety,
+    clock: StampClock,
 }
 
 /// Why a loop cannot be built.
@@ -203,25 +201,17 @@ impl<'v, 'm> LiveLoop<'v, 'm> {
         config: LiveConfig,
     ) -> Result<Self, EngineError> {
         let rate_hz = system.recognizer.config().sample_rate_hz;
-        let safety = Safety::new(SafetyConfig::of(&system.arbiter));
+        let safety = Safety::new(SafetyConfig::of(&system.arbiter).capped(config.max_force));
         Ok(Self {
             views,
-            arbiter: Arbiter::new(system.arbiter).map_err(EngineError::Core)?,
-            recognizer: system.recognizer,
-            context: system.context,
-            geometry: system.geometry,
-            scene: scene.map(|s| SceneTask {
-                task: TaskProgress::new(s),
-                tracker: ProgressTracker::new(s),
-            }),
-            pending: None,
-            decided: None,
+            servo: ServoLoop::with_heading_window(system, scene, config.heading_window_s)
+                .map_err(EngineError::Core)?,
             first_ns: None,
             segment: None,
-            heading: Heading::new(config.heading_window_s, rate_hz),
             config,
             rate_hz,
             safety,
+            clock: StampClock::new(),
         })
     }
 
@@ -237,14 +227,22 @@ impl<'v, 'm> LiveLoop<'v, 'm> {
 
     /// The decision in force (the latest), if any.
     pub fn decided(&self) -> Option<usize> {
-        self.decided
+        self.servo.decided()
     }
 
-    /// Classifies a pose against the running segment.
-    fn verdict(&self, pose: &PoseSample, now_ns: i64) -> Verdict {
-        let age_s = now_ns.saturating_sub(pose.stamp_ns) as f64 * 1e-9;
-        if age_s > self.config.max_age_s {
-            return Verdict::TooOld;
+    /// Classifies a pose received at `now_ns` (monotonic) against the
+    /// stamp clock and the running segment.
+    fn verdict(&mut self, pose: &PoseSample, now_ns: i64) -> Verdict {
+        let check = self.clock.check(
+            pose.stamp_ns,
+            now_ns,
+            self.config.max_age_s,
+            self.config.max_lead_s,
+        );
+        match check {
+            StampCheck::Old => return Verdict::TooOld,
+            StampCheck::Ahead => return Verdict::Ahead,
+            StampCheck::Fresh => {}
         }
         let Some(seg) = &self.segment else {
             return Verdict::Restarted;
@@ -269,8 +267,9 @@ impl<'v, 'm> LiveLoop<'v, 'm> {
         }
     }
 
-    /// One pose at wall time `now_ns` (ns since the epoch): its verdict
-    /// and the force to publish (for an ignored pose, the watchdog's).
+    /// One pose received at `now_ns` (ns on this host's monotonic clock,
+    /// any epoch): its verdict and the force to publish (for an ignored
+    /// pose, the safety layer's hold or ramp).
     pub fn on_pose(
         &mut self,
         pose: &PoseSample,
@@ -279,10 +278,8 @@ impl<'v, 'm> LiveLoop<'v, 'm> {
     ) -> (Verdict, Vec2) {
         let verdict = self.verdict(pose, now_ns);
         match verdict {
-            Verdict::NotNewer | Verdict::TooOld | Verdict::Jumped => {
-                self.safety.on_stale();
-                let f = self.safety.on_idle(now_ns);
-                return (verdict, f.unwrap_or_else(|| self.safety.published()));
+            Verdict::NotNewer | Verdict::TooOld | Verdict::Ahead | Verdict::Jumped => {
+                return (verdict, self.safety.on_missed(now_ns));
             }
             Verdict::Restarted => self.restart(pose),
             Verdict::Used => {}
@@ -292,25 +289,21 @@ impl<'v, 'm> LiveLoop<'v, 'm> {
             return (verdict, self.safety.published());
         };
         let position = pose.position.map_or(Vec2::ZERO, |p| Vec2::new(p[0], p[1]));
-        let before = self.scene.as_ref().map_or(0, |s| s.task.acquired());
-        let after = self.task_progress(pose, first_ns, position);
+        let before = self.servo.task().map_or(0, |(acquired, _)| acquired);
+        let t = seconds(pose.stamp_ns.saturating_sub(first_ns));
+        let after = self.servo.task_update(t, position);
         self.recognise(&mut seg, pose, before, after, observer);
         let dt = if seg.stamp_ns < pose.stamp_ns {
-            (pose.stamp_ns - seg.stamp_ns) as f64 / 1e9
+            seconds(pose.stamp_ns - seg.stamp_ns)
         } else {
             FIRST_STEP_S
         };
         let velocity = pose
             .velocity
             .map_or(seg.grid_velocity, |v| Vec2::new(v[0], v[1]));
-        let label = self.decided.unwrap_or(STOPPING);
-        let out = self.arbiter.update(
-            Intent::from_index(label),
-            &EffectorState { position, velocity },
-            &self.geometry.pending_view(self.pending),
-            dt,
-        );
-        let force = self.safety.on_pose(out.force, dt, now_ns);
+        let label = self.servo.label();
+        let out = self.servo.arbitrate(position, velocity, dt);
+        let force = self.safety.on_good(out.force, dt, now_ns);
         seg.stamp_ns = pose.stamp_ns;
         seg.position = pose.position;
         seg.velocity = pose.velocity;
@@ -332,10 +325,7 @@ impl<'v, 'm> LiveLoop<'v, 'm> {
     /// A new segment starting at `pose`.
     fn restart(&mut self, pose: &PoseSample) {
         if self.segment.is_some() {
-            self.recognizer.reset();
-            self.arbiter.reset();
-            self.heading.reset();
-            self.decided = None;
+            self.servo.restart();
         }
         self.segment = Some(Segment {
             grid: Grid::new(pose.stamp_ns, self.rate_hz),
@@ -345,19 +335,6 @@ impl<'v, 'm> LiveLoop<'v, 'm> {
             grid_position: None,
             grid_velocity: Vec2::ZERO,
         });
-    }
-
-    /// Goal acquisition at the pose and the pending goal to the arbiter;
-    /// the goals acquired after it (0 without a scene).
-    fn task_progress(&mut self, pose: &PoseSample, first_ns: i64, position: Vec2) -> usize {
-        let Some(s) = self.scene.as_mut() else {
-            return 0;
-        };
-        let t = pose.stamp_ns.saturating_sub(first_ns) as f64 / 1e9;
-        s.task.update(t, position);
-        let acquired = s.task.acquired();
-        advance_pending(&mut self.pending, Some(acquired), &mut self.arbiter);
-        acquired
     }
 
     /// The grid points up to the pose (module docs, step 2).
@@ -388,38 +365,23 @@ impl<'v, 'm> LiveLoop<'v, 'm> {
             seg.grid_position = Some(p);
             seg.grid_velocity = v;
             let acquired = if point.at_pose { after } else { before };
-            let (reference, task) = match self.scene.as_mut() {
-                Some(s) => {
-                    let r = s.tracker.update(p, acquired);
-                    (r, Some((acquired, s.tracker.progress())))
-                }
-                None => (self.heading.push(v), None),
-            };
-            if let Some(context) = &self.context {
-                apply_context(&mut self.recognizer, context.as_ref(), p, Some(acquired));
-            }
-            // A rejected sample keeps the decision, as replay does.
-            let decision = match self.recognizer.push(self.views, v, reference) {
-                Ok(out) => out.decision,
-                Err(_) => self.recognizer.decision(),
-            };
-            if decision.is_some() {
-                self.decided = decision;
-            }
+            let recognition = self.servo.recognise(self.views, p, v, acquired);
+            let (reference, decision) = (recognition.reference, recognition.decision);
+            let task = self.servo.task().map(|(_, progress)| (acquired, progress));
+            let recognizer = self.servo.recognizer();
             observer.sample(&Sample {
                 t_ns: point.t_ns,
                 position: p,
                 velocity: v,
                 reference,
                 decision,
-                posteriors: self.recognizer.posteriors(),
-                log_likelihoods: self.recognizer.log_likelihoods(),
+                posteriors: recognizer.posteriors(),
+                log_likelihoods: recognizer.log_likelihoods(),
                 task,
-                unknown: self
-                    .recognizer
+                unknown: recognizer
                     .config()
                     .unknown
-                    .map(|rule| (rule, self.recognizer.unknown_statistic())),
+                    .map(|rule| (rule, recognizer.unknown_statistic())),
             });
         }
     }

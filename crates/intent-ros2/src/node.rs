@@ -480,3 +480,41 @@ impl Drop for LiveNode {
         self.node.stop_spinner();
     }
 }
+
+/// The DDS domain of a session: `flag` (`--domain`), else the
+/// `ROS_DOMAIN_ID` environment variable's value `env`, else 0, as the ROS 2
+/// tools choose it.
+///
+/// # Errors
+/// `ROS_DOMAIN_ID` is set to something other than a domain id (0–232).
+pub fn domain_id(flag: Option<u16>, env: Option<&str>) -> Result<u16, String> {
+    match (flag, env.map(str::trim).filter(|v| !v.is_empty())) {
+        (Some(d), _) => Ok(d),
+        (None, Some(v)) => match v.parse::<u16>() {
+            Ok(d) if d <= MAX_DOMAIN_ID => Ok(d),
+            _ => Err(format!(
+                "ROS_DOMAIN_ID={v:?} is not a domain id (0-{MAX_DOMAIN_ID})"
+            )),
+        },
+        (None, None) => Ok(0),
+    }
+}
+
+/// Largest DDS domain id (RTPS port mapping with the default parameters).
+pub const MAX_DOMAIN_ID: u16 = 232;
+
+#[cfg(test)]
+mod domain_tests {
+    use super::*;
+
+    #[test]
+    fn the_flag_wins_then_ros_domain_id_then_zero() {
+        assert_eq!(domain_id(Some(7), Some("3")), Ok(7));
+        assert_eq!(domain_id(None, Some("3")), Ok(3));
+        assert_eq!(domain_id(None, Some(" 12 ")), Ok(12));
+        assert_eq!(domain_id(None, Some("")), Ok(0));
+        assert_eq!(domain_id(None, None), Ok(0));
+        assert!(domain_id(None, Some("x")).is_err());
+        assert!(domain_id(None, Some("233")).is_err());
+    }
+}

@@ -2,21 +2,20 @@
 //! the match, then poses in and forces out until stopped or a bad message;
 //! a final zero force in every case once the force topic exists.
 
-use std::path::PathBuf;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::{Duration, Instant, SystemTime, UNIX_EPOCH};
 
 use intent_core::Vec2;
-use intent_sim::model::IntentModel;
-use intent_sim::record::CLASSES;
-use intent_sim::scene::Scene;
-use intent_sim::system::System;
+use intent_core::recognizer::MAX_CLASSES;
+use intent_system::model::IntentModel;
+use intent_system::scene::Scene;
+use intent_system::system::System;
 use ros2_client::dds::rustdds::mio1::{Events, Poll, Token};
 
 use crate::engine::{EngineError, LiveConfig, LiveLoop, Observer, Sample, Step, Verdict};
+use crate::final_zero::with_final_zero;
 use crate::input::{Frame, InputError, PoseKind, PoseSample};
 use crate::node::{LiveNode, NodeError, Topics};
-use crate::record::{RecordError, Recorder};
 
 /// Poll period of the loop when no pose arrives: the watchdog's tick, s.
 pub const POLL_PERIOD: Duration = Duration::from_millis(1);
@@ -36,8 +35,18 @@ pub struct SessionOptions {
     pub config: LiveConfig,
     /// Longest wait for the driver (pose publisher and force subscriber), s.
     pub match_timeout_s: f64,
-    /// Record the session to this MCAP file.
-    pub record: Option<PathBuf>,
+}
+
+/// Where a session's recognition samples and arbiter steps go as it runs
+/// (`intent live --record FILE.mcap` writes them as an `intent sim` log;
+/// the writer lives with the MCAP code, outside this crate). It must only
+/// copy a few numbers on the force path.
+pub trait Recording: Observer + Send {
+    /// Writes what is left and closes it: the number of messages written.
+    ///
+    /// # Errors
+    /// What failed, said for the person running the session.
+    fn finish(self: Box<Self>) -> Result<u64, String>;
 }
 
 /// Why a session failed.
@@ -53,8 +62,8 @@ pub enum LiveError {
     #[error(transparent)]
     Node(#[from] NodeError),
     /// The recording failed.
-    #[error(transparent)]
-    Record(#[from] RecordError),
+    #[error("the recording failed: {0}")]
+    Record(String),
     /// The options do not fit together.
     #[error("{0}")]
     Options(String),
@@ -103,8 +112,11 @@ pub struct Report {
     pub poses: u64,
     /// Of those, used by the loop.
     pub used: u64,
-    /// Of those, ignored as stale, too old or jumping.
+    /// Of those, ignored as stale, too old, stamped ahead or jumping.
     pub ignored: u64,
+    /// Of the ignored, stamped further ahead of the driver's clock offset
+    /// than [`LiveConfig::max_lead_s`] (a driver clock that jumped).
+    pub ahead: u64,
     /// New segments after gaps.
     pub restarts: u64,
     /// Force messages published (the final zero included).
@@ -119,6 +131,8 @@ pub struct Report {
     pub exit: Exit,
 }
 
+/// The wall clock, ns since the epoch: the header stamp of the final zero
+/// force only (ROS stamps are wall time), never a watchdog's time.
 fn wall_ns() -> i64 {
     SystemTime::now()
         .duration_since(UNIX_EPOCH)
@@ -127,10 +141,10 @@ fn wall_ns() -> i64 {
 
 /// Records, and remembers the latest sample for the decision topics.
 struct Tap {
-    recorder: Option<Recorder>,
+    recorder: Option<Box<dyn Recording>>,
     new_sample: bool,
     decision: Option<usize>,
-    posteriors: [f64; CLASSES],
+    posteriors: [f64; MAX_CLASSES],
     n_classes: usize,
     /// With the model's unknown rule: (statistic, threshold).
     unknown: Option<(f64, f64)>,
@@ -145,7 +159,7 @@ impl Observer for Tap {
         self.unknown = s
             .unknown
             .map(|(rule, statistic)| (statistic, rule.threshold));
-        self.n_classes = s.posteriors.len().min(CLASSES);
+        self.n_classes = s.posteriors.len().min(MAX_CLASSES);
         for (d, v) in self.posteriors.iter_mut().zip(s.posteriors) {
             *d = *v;
         }
@@ -162,7 +176,8 @@ impl Observer for Tap {
 }
 
 /// Runs a session of `model` in `scene` until `stop` is set or a bad
-/// message arrives; `status` hears what the session is doing.
+/// message arrives; `recording` gets every sample and step; `status` hears
+/// what the session is doing.
 ///
 /// # Errors
 /// [`LiveError`] when the session cannot start; once running, a bad message
@@ -171,6 +186,7 @@ pub fn run(
     model: &IntentModel,
     scene: Option<&Scene>,
     options: &SessionOptions,
+    recording: Option<Box<dyn Recording>>,
     stop: &AtomicBool,
     status: &mut dyn FnMut(&str),
 ) -> Result<Report, LiveError> {
@@ -183,13 +199,6 @@ pub fn run(
     let system = System::from_model(model, scene).map_err(|e| LiveError::Model(e.to_string()))?;
     let result = model.with_views(|views| -> Result<Report, LiveError> {
         let mut engine = LiveLoop::new(views, system, scene, options.config)?;
-        let recorder = match &options.record {
-            Some(path) => Some(Recorder::create(
-                path,
-                scene.map(intent_sim::to_log::trial_scene),
-            )?),
-            None => None,
-        };
         let mut node = LiveNode::create(&options.topics)?;
         status(&format!(
             "waiting for {} (publisher) and {} (subscriber) on domain {}",
@@ -198,18 +207,26 @@ pub fn run(
         wait_for_match(&node, options, stop)?;
         status("matched; running");
         let mut tap = Tap {
-            recorder,
+            recorder: recording,
             new_sample: false,
             decision: None,
-            posteriors: [0.0; CLASSES],
+            posteriors: [0.0; MAX_CLASSES],
             n_classes: 0,
             unknown: None,
             samples: 0,
         };
-        let mut report = serve(&mut engine, &mut node, &mut tap, model, options, stop)?;
+        let mut report = serve(
+            &mut engine,
+            &mut node,
+            &mut tap,
+            model,
+            options,
+            stop,
+            status,
+        )?;
         report.samples = tap.samples;
         report.recorded = match tap.recorder.take() {
-            Some(r) => Some(r.finish()?),
+            Some(r) => Some(r.finish().map_err(LiveError::Record)?),
             None => None,
         };
         Ok(report)
@@ -246,7 +263,9 @@ fn device_force(options: &SessionOptions, f: Vec2) -> [f64; 3] {
     options.frame.plane.lift([f.x, f.y])
 }
 
-/// The loop proper: until stopped or a bad message.
+/// The loop proper: until stopped or a bad message. The safety layer runs
+/// on this host's monotonic clock (ns since the loop started).
+#[allow(clippy::too_many_arguments)]
 fn serve(
     engine: &mut LiveLoop<'_, '_>,
     node: &mut LiveNode,
@@ -254,7 +273,10 @@ fn serve(
     model: &IntentModel,
     options: &SessionOptions,
     stop: &AtomicBool,
+    status: &mut dyn FnMut(&str),
 ) -> Result<Report, LiveError> {
+    let epoch = Instant::now();
+    let monotonic_ns = || i64::try_from(epoch.elapsed().as_nanos()).unwrap_or(i64::MAX);
     let mut poll = Poll::new().map_err(|e| NodeError::Read(e.to_string()))?;
     node.pose
         .register(poll.registry(), Token(0))
@@ -265,6 +287,7 @@ fn serve(
         poses: 0,
         used: 0,
         ignored: 0,
+        ahead: 0,
         restarts: 0,
         forces: 0,
         samples: 0,
@@ -272,31 +295,94 @@ fn serve(
         recorded: None,
         exit: Exit::Stopped,
     };
-    let mut last: (i64, String, [f64; 3]) = (0, String::new(), [0.0; 3]);
+    let mut serving = Serving {
+        engine,
+        node,
+        poll: &mut poll,
+        events: &mut events,
+        latencies: &mut latencies,
+        report: &mut report,
+        last: (0, String::new(), [0.0; 3]),
+        monotonic_ns: &monotonic_ns,
+    };
+    let served = with_final_zero(
+        &mut serving,
+        |s| serve_poses(s, tap, model, options, stop, status),
+        Serving::final_zero,
+    );
+    served?;
+    report.latency = latency(&mut latencies);
+    Ok(report)
+}
+
+/// The loop's state, borrowed for [`serve_poses`] and the final zero.
+struct Serving<'a, 'v, 'm> {
+    engine: &'a mut LiveLoop<'v, 'm>,
+    node: &'a LiveNode,
+    poll: &'a mut Poll,
+    events: &'a mut Events,
+    latencies: &'a mut Vec<u32>,
+    report: &'a mut Report,
+    /// Stamp, frame id and raw position of the last pose (the header of
+    /// watchdog and final forces).
+    last: (i64, String, [f64; 3]),
+    monotonic_ns: &'a dyn Fn() -> i64,
+}
+
+impl Serving<'_, '_, '_> {
+    /// The final zero force, given time to reach the driver.
+    fn final_zero(&mut self) {
+        self.engine.safety_mut().zero();
+        if self
+            .node
+            .force
+            .publish([0.0; 3], wall_ns(), &self.last.1, self.last.2)
+            .is_ok()
+        {
+            self.report.forces += 1;
+        }
+        std::thread::sleep(FINAL_FLUSH);
+    }
+}
+
+/// Poses in, forces out, until stopped, a bad message or a reader error.
+#[allow(clippy::too_many_arguments)]
+fn serve_poses(
+    s: &mut Serving<'_, '_, '_>,
+    tap: &mut Tap,
+    model: &IntentModel,
+    options: &SessionOptions,
+    stop: &AtomicBool,
+    status: &mut dyn FnMut(&str),
+) -> Result<(), LiveError> {
+    let node = s.node;
     'session: while !stop.load(Ordering::Relaxed) {
         // Edge-triggered: a timeout or an event, then take everything.
-        let _ = poll.poll(&mut events, Some(POLL_PERIOD));
-        loop {
-            let taken = node.pose.take(&options.frame)?;
-            let Some((sample, frame_id)) = taken else {
-                break;
-            };
+        let _ = s.poll.poll(s.events, Some(POLL_PERIOD));
+        while let Some((sample, frame_id)) = node.pose.take(&options.frame)? {
             let received = Instant::now();
-            report.poses += 1;
+            s.report.poses += 1;
             let pose = match sample {
                 Ok(p) => p,
                 Err(e) => {
-                    report.exit = Exit::BadMessage(bad_message(e, &options.topics.pose));
+                    s.report.exit = Exit::BadMessage(bad_message(e, &options.topics.pose));
                     break 'session;
                 }
             };
-            let (verdict, force) = engine.on_pose(&pose, wall_ns(), tap);
-            count(&mut report, verdict);
-            publish(node, options, force, &pose, &frame_id, &mut report);
-            if latencies.len() < latencies.capacity() {
-                latencies.push(u32::try_from(received.elapsed().as_nanos()).unwrap_or(u32::MAX));
+            let (verdict, force) = s.engine.on_pose(&pose, (s.monotonic_ns)(), tap);
+            count(s.report, verdict);
+            if verdict == Verdict::Ahead && s.report.ahead == 1 {
+                status(&format!(
+                    "a pose stamped more than {} s ahead of the driver's clock offset was ignored (counted in the report)",
+                    options.config.max_lead_s
+                ));
             }
-            last = (pose.stamp_ns, frame_id, pose.raw_position);
+            publish(node, options, force, &pose, &frame_id, s.report);
+            if s.latencies.len() < s.latencies.capacity() {
+                s.latencies
+                    .push(u32::try_from(received.elapsed().as_nanos()).unwrap_or(u32::MAX));
+            }
+            s.last = (pose.stamp_ns, frame_id, pose.raw_position);
             if std::mem::take(&mut tap.new_sample) {
                 let name = tap.decision.map(|d| decision_name(&model.classes, d));
                 node.publish_decision(
@@ -306,24 +392,14 @@ fn serve(
                 );
             }
         }
-        if let Some(force) = engine.safety_mut().on_idle(wall_ns()) {
+        if let Some(force) = s.engine.safety_mut().on_idle((s.monotonic_ns)()) {
             let f = device_force(options, force);
-            if node.force.publish(f, last.0, &last.1, last.2).is_ok() {
-                report.forces += 1;
+            if node.force.publish(f, s.last.0, &s.last.1, s.last.2).is_ok() {
+                s.report.forces += 1;
             }
         }
     }
-    engine.safety_mut().zero();
-    if node
-        .force
-        .publish([0.0; 3], wall_ns(), &last.1, last.2)
-        .is_ok()
-    {
-        report.forces += 1;
-    }
-    std::thread::sleep(FINAL_FLUSH);
-    report.latency = latency(&mut latencies);
-    Ok(report)
+    Ok(())
 }
 
 /// The decision topic's name of decision `index` among `classes`: any
@@ -332,7 +408,7 @@ fn serve(
 fn decision_name(classes: &[String], index: usize) -> &str {
     classes
         .get(index)
-        .map_or(intent_sim::unknown::UNKNOWN_NAME, String::as_str)
+        .map_or(intent_system::unknown::UNKNOWN_NAME, String::as_str)
 }
 
 fn bad_message(e: InputError, topic: &str) -> String {
@@ -348,6 +424,10 @@ fn count(report: &mut Report, verdict: Verdict) {
                 report.restarts += 1;
             }
             report.used += 1;
+        }
+        Verdict::Ahead => {
+            report.ignored += 1;
+            report.ahead += 1;
         }
         Verdict::NotNewer | Verdict::TooOld | Verdict::Jumped => report.ignored += 1,
     }

@@ -1,149 +1,15 @@
-//! The live loop without the network: the watchdog's ramp, the clamp and
-//! the rate limit, the verdicts on stale, old, jumping and gapped poses,
-//! and decoders that reject what the network may send without panicking.
+//! The live loop without the network: the verdicts on stale, old,
+//! future, jumping and gapped poses, the operator's cap, and decoders that
+//! reject what the network may send without panicking. The safety layer's
+//! own rules are tested in `intent-system` (`safety`).
 
-use intent_core::assist::ArbiterConfig;
 use intent_core::{Vec2, Vector};
 use intent_ros2::engine::{Discard, LiveConfig, LiveLoop, Verdict};
 use intent_ros2::input::{self, Frame, InputError, Plane, PoseSample};
 use intent_ros2::msg::{Header, OmniState, Pose, PoseStamped, Time, TwistStamped, Vector3};
-use intent_ros2::safety::{Safety, SafetyConfig};
-use intent_sim::system::System;
+use intent_system::system::System;
 
 const MS: i64 = 1_000_000;
-
-/// Float slack of the ramp's arithmetic, N.
-const RAMP_SLACK_N: f64 = 1e-12;
-
-fn safety() -> Safety {
-    Safety::new(SafetyConfig::of(&ArbiterConfig::default()))
-}
-
-#[test]
-fn the_watchdog_ramps_to_zero_within_50_ms_of_the_last_pose() {
-    let mut s = safety();
-    let f = Vec2::new(2.0, -1.0);
-    let mut now = 0;
-    for _ in 0..200 {
-        now += MS;
-        s.on_pose(f, 0.001, now);
-    }
-    assert_eq!(s.published(), f, "full force before the poses stop");
-    let last = now;
-    let mut previous = f.norm();
-    let mut zero_at = None;
-    while now < last + 100 * MS {
-        now += MS;
-        let out = s.on_idle(now).unwrap_or(s.published());
-        assert!(
-            out.norm() <= previous + RAMP_SLACK_N,
-            "the force grew while ramping down"
-        );
-        if now - last <= 20 * MS {
-            assert_eq!(out, f, "ramping before the 20 ms timeout");
-        }
-        previous = out.norm();
-        if out == Vec2::ZERO && zero_at.is_none() {
-            zero_at = Some(now - last);
-        }
-    }
-    let zero_at = zero_at.expect("never reached zero");
-    assert!(zero_at <= 50 * MS, "zero only after {} ms", zero_at / MS);
-    assert!(s.config().zero_within_s() <= 0.05);
-}
-
-#[test]
-fn a_stale_pose_starts_the_ramp_at_once_and_good_poses_ramp_back_in() {
-    let mut s = safety();
-    let f = Vec2::new(3.0, 0.0);
-    let mut now = 0;
-    for _ in 0..100 {
-        now += MS;
-        s.on_pose(f, 0.001, now);
-    }
-    s.on_stale();
-    let start = now;
-    while s.published() != Vec2::ZERO {
-        now += MS;
-        s.on_idle(now);
-        assert!(
-            now - start <= 26 * MS,
-            "a stale pose ramped for more than the 25 ms ramp"
-        );
-    }
-    now += MS;
-    let first = s.on_pose(f, 0.001, now);
-    assert!(first.norm() < 0.1 * f.norm(), "no ramp back in: {first:?}");
-    for _ in 0..30 {
-        now += MS;
-        s.on_pose(f, 0.001, now);
-    }
-    assert_eq!(s.published(), f);
-}
-
-/// Regression: a pause in the poses longer than the ramp (here 41 ms of
-/// stamps and wall clock) brought the full force back on the first pose
-/// after it, because that pose's stamp step counted as ramp time.
-#[test]
-fn after_a_pause_longer_than_the_ramp_the_force_ramps_back_in_from_zero() {
-    let mut s = safety();
-    let f = Vec2::new(1.0, 0.5);
-    let mut now = 0;
-    for _ in 0..100 {
-        now += MS;
-        s.on_pose(f, 0.001, now);
-    }
-    for _ in 0..40 {
-        now += MS;
-        s.on_idle(now);
-    }
-    assert_eq!(s.published(), Vec2::ZERO, "not ramped down in the pause");
-    now += MS;
-    assert_eq!(
-        s.on_pose(f, 0.041, now),
-        Vec2::ZERO,
-        "the force came back at once"
-    );
-    let ramp = s.config().ramp_s;
-    for k in 1..=30 {
-        now += MS;
-        let out = s.on_pose(f, 0.001, now);
-        let expected = (f64::from(k) * 0.001 / ramp).min(1.0);
-        assert!(
-            (out.norm() - expected * f.norm()).abs() <= RAMP_SLACK_N,
-            "pose {k} after the pause: {out:?}"
-        );
-    }
-    assert_eq!(s.published(), f);
-}
-
-#[test]
-fn the_force_is_clamped_and_rate_limited() {
-    let config = SafetyConfig::of(&ArbiterConfig::default());
-    let mut s = Safety::new(config);
-    let mut now = 0;
-    let mut before = Vec2::ZERO;
-    for _ in 0..50 {
-        now += MS;
-        let out = s.on_pose(Vec2::new(30.0, 40.0), 0.001, now);
-        assert!(out.norm() <= config.force_limit + RAMP_SLACK_N, "{out:?}");
-        assert!(
-            (out - before).norm() <= config.rate_limit * 0.001 + RAMP_SLACK_N,
-            "step {:?}",
-            out - before
-        );
-        before = out;
-    }
-    assert!(
-        (before.norm() - config.force_limit).abs() < 1e-6,
-        "{before:?}"
-    );
-    assert!(
-        s.on_pose(Vec2::new(f64::NAN, 0.0), 0.001, now + MS)
-            .is_finite()
-    );
-    assert_eq!(s.zero(), Vec2::ZERO);
-}
 
 fn pose(stamp_ns: i64, x: f64) -> PoseSample {
     PoseSample {
@@ -156,7 +22,7 @@ fn pose(stamp_ns: i64, x: f64) -> PoseSample {
 
 #[test]
 fn stale_old_jumping_and_gapped_poses_get_their_verdicts() {
-    let model = intent_sim::builtin::builtin_model().expect("model");
+    let model = intent_system::builtin::builtin_model().expect("model");
     let system = System::from_model(&model, None).expect("system");
     model
         .with_views(|views| {
@@ -174,6 +40,11 @@ fn stale_old_jumping_and_gapped_poses_get_their_verdicts() {
             assert_eq!(
                 v(&mut l, &pose(t0 + 2 * MS, 0.0002), t0 + 200 * MS),
                 Verdict::TooOld
+            );
+            // Stamped half a second ahead of the driver's clock offset.
+            assert_eq!(
+                v(&mut l, &pose(t0 + 500 * MS, 0.0002), t0 + 2 * MS),
+                Verdict::Ahead
             );
             // 3 m/s allows 3 mm per ms: 10 mm is a jump.
             assert_eq!(
@@ -329,4 +200,92 @@ fn a_force_along_a_pose_axis_acts_along_that_axis_through_the_omni_common_driver
     for e in [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]] {
         assert_eq!(omni_common::device_force(omni_common::pose_frame(e)), e);
     }
+}
+
+/// Poses at 1 kHz from `from` (ms) to `to`, moving along x at 0.1 m/s,
+/// received when stamped (plus `skew_ns`); the published forces.
+fn feed(l: &mut LiveLoop<'_, '_>, from: i64, to: i64, skew_ns: i64) -> Vec<(Verdict, Vec2)> {
+    (from..to)
+        .map(|k| {
+            l.on_pose(
+                &pose(k * MS, 1e-4 * k as f64),
+                k * MS + skew_ns,
+                &mut Discard,
+            )
+        })
+        .collect()
+}
+
+/// Regression: a pose stamped in the future was accepted; every real pose
+/// after it was "not newer" and the session sat at zero force, silently.
+#[test]
+fn a_pose_stamped_in_the_future_is_refused_and_the_real_ones_go_on() {
+    let model = intent_system::builtin::builtin_model().expect("model");
+    let scene = intent_system::scene::Scene::paper_default();
+    let system = System::from_model(&model, Some(&scene)).expect("system");
+    model
+        .with_views(|views| {
+            let mut l =
+                LiveLoop::new(views, system, Some(&scene), LiveConfig::default()).expect("loop");
+            feed(&mut l, 1, 300, 0);
+            let future = pose(3_600_000 * MS, 0.03);
+            assert_eq!(l.on_pose(&future, 300 * MS, &mut Discard).0, Verdict::Ahead);
+            let after = feed(&mut l, 301, 400, 0);
+            assert!(
+                after.iter().all(|(v, _)| *v == Verdict::Used),
+                "{:?}",
+                after.iter().map(|(v, _)| *v).collect::<Vec<_>>()
+            );
+        })
+        .expect("views");
+}
+
+/// A driver on another host whose clock is an hour off this one's: its
+/// poses are used (the offset is tracked), where a comparison with this
+/// host's clock refused every one of them.
+#[test]
+fn a_driver_clock_far_from_this_hosts_is_followed_by_its_offset() {
+    let model = intent_system::builtin::builtin_model().expect("model");
+    let system = System::from_model(&model, None).expect("system");
+    model
+        .with_views(|views| {
+            let mut l = LiveLoop::new(views, system, None, LiveConfig::default()).expect("loop");
+            let verdicts = feed(&mut l, 1, 200, -3_600_000 * MS);
+            assert_eq!(verdicts[0].0, Verdict::Restarted);
+            assert!(verdicts[1..].iter().all(|(v, _)| *v == Verdict::Used));
+        })
+        .expect("views");
+}
+
+#[test]
+fn the_operators_cap_bounds_every_published_force() {
+    let model = intent_system::builtin::builtin_model().expect("model");
+    let scene = intent_system::scene::Scene::paper_default();
+    let run = |config: LiveConfig| {
+        let system = System::from_model(&model, Some(&scene)).expect("system");
+        model
+            .with_views(|views| {
+                let mut l = LiveLoop::new(views, system, Some(&scene), config).expect("loop");
+                feed(&mut l, 1, 2000, 0)
+                    .iter()
+                    .map(|(_, f)| f.norm())
+                    .fold(0.0, f64::max)
+            })
+            .expect("views")
+    };
+    let free = run(LiveConfig::default());
+    assert!(free > 0.0, "the loop never pushed");
+    let cap = free / 2.0;
+    let capped = run(LiveConfig {
+        max_force: Some(cap),
+        ..LiveConfig::default()
+    });
+    assert!(capped <= cap + 1e-12, "{capped} N over the cap {cap} N");
+    assert!(capped > 0.9 * cap, "the cap did not bind: {capped} N");
+    // A cap above the model's limit changes nothing.
+    let loose = LiveConfig {
+        max_force: Some(1e3),
+        ..LiveConfig::default()
+    };
+    assert_eq!(run(loose), free);
 }

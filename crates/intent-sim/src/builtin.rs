@@ -2,7 +2,7 @@
 //!
 //! # The built-in model
 //! `intent replay`, `intent sim` and Python use the model in
-//! `crates/intent-sim/data/builtin_model.json` when no model is given. It
+//! `crates/intent-system/data/builtin_model.json` when no model is given. It
 //! is the deployed system of `intent demo` for seed 0
 //! (`demo-out/model.json` of the default run), made by
 //! [`BUILTIN_MODEL_COMMAND`] ([`crate::deploy::train_deployed`] with
@@ -13,20 +13,7 @@ use crate::model::{train, IntentModel, ModelError, TrainSettings, TrainingWindow
 use crate::operator::{CLASS_NAMES, NUM_CLASSES};
 use crate::windows::LabelledWindow;
 
-/// The command that regenerates the built-in model file, from the repository root.
-pub const BUILTIN_MODEL_COMMAND: &str =
-    "cargo run --release -- train --sim --out crates/intent-sim/data/builtin_model.json";
-
-/// The built-in model file's text.
-pub const BUILTIN_MODEL_JSON: &str = include_str!("../data/builtin_model.json");
-
-/// The built-in model (see the module docs).
-///
-/// # Errors
-/// Only if the embedded file were invalid ([`ModelError`]); a test reads it.
-pub fn builtin_model() -> Result<IntentModel, ModelError> {
-    IntentModel::from_json(BUILTIN_MODEL_JSON)
-}
+pub use intent_system::builtin::{builtin_model, BUILTIN_MODEL_COMMAND, BUILTIN_MODEL_JSON};
 
 /// At most `cap` windows per class, spread evenly over each class's windows
 /// in order (deterministic, as [`EvenSpread`] picks them), class by class;

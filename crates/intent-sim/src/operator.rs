@@ -178,18 +178,9 @@ use rand_distr::{Distribution, StandardNormal};
 use crate::other_motion::{OtherPlan, OTHER};
 use crate::scene::{Goal, Scene};
 
-/// Class index: reaching along a path segment.
-pub const FOLLOWING: usize = 0;
-/// Class index: the final corrective approach into a goal.
-pub const ALIGNING: usize = 1;
-/// Class index: the detour around an obstacle.
-pub const AVOIDING: usize = 2;
-/// Class index: dwell and stop phases.
-pub const STOPPING: usize = 3;
-/// Number of intent classes.
-pub const NUM_CLASSES: usize = 4;
-/// Class names in index order.
-pub const CLASS_NAMES: [&str; NUM_CLASSES] = ["following", "aligning", "avoiding", "stopping"];
+pub use intent_system::classes::{
+    ALIGNING, AVOIDING, CLASS_NAMES, FOLLOWING, NUM_CLASSES, STOPPING,
+};
 
 /// Parameters of one synthetic subject. SI units; see the module docs for
 /// what each mechanism is and where it comes from.

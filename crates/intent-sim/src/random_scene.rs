@@ -500,14 +500,12 @@ impl SceneRanges {
     }
 }
 
-impl Scene {
-    /// The random scene of `seed` from the default [`SceneRanges`]
-    /// (module docs of [`crate::random_scene`]).
-    ///
-    /// # Errors
-    /// [`RandomSceneError::Exhausted`] when no layout is kept within the
-    /// default attempts (not seen for seeds 0–199, tested).
-    pub fn random(seed: u64) -> Result<Scene, RandomSceneError> {
-        SceneRanges::default().draw(seed)
-    }
+/// The random scene of `seed` from the default [`SceneRanges`] (module
+/// docs).
+///
+/// # Errors
+/// [`RandomSceneError::Exhausted`] when no layout is kept within the
+/// default attempts (not seen for seeds 0–199, tested).
+pub fn random_scene(seed: u64) -> Result<Scene, RandomSceneError> {
+    SceneRanges::default().draw(seed)
 }

@@ -87,6 +87,21 @@ static IntentSample motion(long k) {
     return s;
 }
 
+/* A rejected sample's force: `held`'s vector (the last force handed to the
+ * device), no class and no recognition. */
+static int is_held_force(const IntentForce *f, const double held[3]) {
+    return memcmp(f->force, held, 3 * sizeof held[0]) == 0 && f->label == -1 &&
+           f->recognised == 0;
+}
+
+/* A rejected sample's force once the hold is over: no larger than
+ * `previous`, finite, in the plane. */
+static int is_ramping_force(const IntentForce *f, const double previous[3]) {
+    double n = hypot(f->force[0], f->force[1]);
+    return isfinite(n) && n <= hypot(previous[0], previous[1]) && f->force[2] == 0.0 &&
+           f->label == -1 && f->recognised == 0;
+}
+
 static int same_force(const IntentForce *a, const IntentForce *b) {
     return memcmp(a->force, b->force, sizeof a->force) == 0 && a->label == b->label &&
            a->recognised == b->recognised;
@@ -340,48 +355,58 @@ int main(void) {
     }
 
     /* capi-9 and capi-10: rejected samples leave the system unchanged. `a`
-     * also gets every bad sample, `b` only the good ones: they must agree
-     * bit for bit throughout. */
+     * also gets every bad sample, `b` only the good ones: their decisions
+     * agree throughout. A rejected sample's force is the last force, held
+     * for three rejections in a row, then ramping down (eight rejections
+     * here); after them `a`'s force ramps back in over 25 ms, and from then
+     * on the two agree bit for bit. */
     CHECK("capi-9", intent_system_init(&a, sizeof a, model, scene) == INTENT_OK, "init a");
     CHECK("capi-9", intent_system_init(&b, sizeof b, model, scene) == INTENT_OK, "init b");
-    for (k = 0; k < 3000; k++) {
-        IntentSample good = motion(k);
-        if (k % 97 == 5) {
-            IntentSample bad = good;
-            int j;
-            for (j = 0; j < 6; j++) {
-                bad = good;
-                if (j < 3) {
-                    bad.position[j] = j == 1 ? INFINITY : NAN;
-                } else {
-                    bad.velocity[j - 3] = j == 4 ? -INFINITY : NAN;
+    {
+        double last[3] = {0.0, 0.0, 0.0};
+        for (k = 0; k < 3000; k++) {
+            IntentSample good = motion(k);
+            long phase = k % 97;
+            if (phase == 5) {
+                IntentSample bad = good;
+                int j, rejected = 0;
+                for (j = 0; j < 8; j++) {
+                    int status;
+                    bad = good;
+                    if (j < 3) {
+                        bad.position[j] = j == 1 ? INFINITY : NAN;
+                    } else if (j < 6) {
+                        bad.velocity[j - 3] = j == 4 ? -INFINITY : NAN;
+                    } else {
+                        /* the previous step's time, then backwards */
+                        bad.time_ns = motion(k - 1).time_ns - (j == 7 ? 5000000 : 0);
+                    }
+                    poison(&out);
+                    status = intent_servo_step(&a, &bad, &out);
+                    CHECK(j < 6 ? "capi-9" : "capi-10",
+                          status == (j < 6 ? INTENT_ERR_NON_FINITE : INTENT_ERR_TIME),
+                          "step %ld, bad sample %d: status %d", k, j, (int)status);
+                    rejected++;
+                    CHECK(j < 6 ? "capi-9" : "capi-10",
+                          rejected <= 3 ? is_held_force(&out, last) : is_ramping_force(&out, last),
+                          "step %ld, bad sample %d: force (%g, %g) after (%g, %g)", k, j,
+                          out.force[0], out.force[1], last[0], last[1]);
+                    memcpy(last, out.force, sizeof last);
                 }
-                poison(&out);
-                CHECK("capi-9",
-                      intent_servo_step(&a, &bad, &out) == INTENT_ERR_NON_FINITE &&
-                          is_zero_force(&out),
-                      "step %ld, bad component %d", k, j);
             }
-            if (k > 0) {
-                IntentSample late = good;
-                late.time_ns = motion(k - 1).time_ns; /* the previous step's time */
-                poison(&out);
-                CHECK("capi-10",
-                      intent_servo_step(&a, &late, &out) == INTENT_ERR_TIME && is_zero_force(&out),
-                      "step %ld repeated time", k);
-                late.time_ns -= 5000000; /* backwards */
-                poison(&out);
-                CHECK("capi-10",
-                      intent_servo_step(&a, &late, &out) == INTENT_ERR_TIME && is_zero_force(&out),
-                      "step %ld backwards", k);
+            CHECK("capi-9",
+                  intent_servo_step(&a, &good, &fa) == INTENT_OK &&
+                      intent_servo_step(&b, &good, &fb) == INTENT_OK,
+                  "step %ld: a good sample refused after a rejected one", k);
+            /* 25 ms of ramp back in, 5 more for the rate limit to settle. */
+            if (phase < 5 || phase > 35) {
+                CHECK("capi-9", same_force(&fa, &fb),
+                      "step %ld: the forces differ long after a rejected sample", k);
             }
-        }
-        CHECK("capi-9",
-              intent_servo_step(&a, &good, &fa) == INTENT_OK &&
-                  intent_servo_step(&b, &good, &fb) == INTENT_OK && same_force(&fa, &fb),
-              "step %ld: the forces differ after a rejected sample", k);
-        if (k % 97 == 6) {
-            CHECK("capi-9", same_decision(&a, &b), "step %ld: decisions differ", k);
+            memcpy(last, fa.force, sizeof last);
+            if (phase == 6) {
+                CHECK("capi-9", same_decision(&a, &b), "step %ld: decisions differ", k);
+            }
         }
     }
     /* A velocity estimated from finite positions can overflow. */
@@ -395,18 +420,19 @@ int main(void) {
     s.position[0] = -1e308;
     poison(&out);
     CHECK("capi-9",
-          intent_servo_step(&other, &s, &out) == INTENT_ERR_NON_FINITE && is_zero_force(&out),
+          intent_servo_step(&other, &s, &out) == INTENT_ERR_NON_FINITE &&
+              isfinite(out.force[0]) && isfinite(out.force[1]) && out.label == -1,
           "an estimate that overflows");
     intent_system_free(&other);
     /* Time stamps more than 2^63 ns apart. */
     CHECK("capi-10", intent_system_init(&other, sizeof other, model, scene) == INTENT_OK, "init");
     s = motion(0);
     s.time_ns = INT64_MIN;
-    CHECK("capi-10", intent_servo_step(&other, &s, &out) == INTENT_OK, "the first step");
+    CHECK("capi-10", intent_servo_step(&other, &s, &fa) == INTENT_OK, "the first step");
     s.time_ns = INT64_MAX;
     poison(&out);
     CHECK("capi-10",
-          intent_servo_step(&other, &s, &out) == INTENT_ERR_TIME && is_zero_force(&out),
+          intent_servo_step(&other, &s, &out) == INTENT_ERR_TIME && is_held_force(&out, fa.force),
           "2^64 ns later");
     intent_system_free(&other);
     /* An unflagged velocity is not read, NaN or not. */

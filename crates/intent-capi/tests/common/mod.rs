@@ -11,6 +11,7 @@ use intent_capi::{
     intent_system_init, IntentDecision, IntentForce, IntentSample, IntentSystem,
     INTENT_SYSTEM_SIZE,
 };
+use intent_sim::assisted::IntentAssistance;
 use intent_sim::builtin::{builtin_model, BUILTIN_MODEL_JSON};
 use intent_sim::operator::Subject;
 use intent_sim::scene::Scene;
@@ -75,6 +76,12 @@ impl Handle {
         out
     }
 
+    /// Sets the operator's force cap (N): the status.
+    pub fn set_max_force(&mut self, newtons: f64) -> i32 {
+        // SAFETY: a live handle.
+        unsafe { intent_capi::intent_set_max_force(self.raw(), newtons) }
+    }
+
     /// Starts over.
     pub fn reset(&mut self) {
         // SAFETY: a live handle.
@@ -116,7 +123,7 @@ pub fn assisted_trial(scene_json: &str, subject: usize, seed: u64) -> TrialResul
     let subjects = Subject::paper_subjects();
     model
         .with_views(|views| {
-            let mut assistance = system.assistance(views).expect("assistance");
+            let mut assistance = IntentAssistance::new(views, system).expect("assistance");
             run_trial(&scene, &subjects[subject], &mut assistance, &config, seed)
         })
         .expect("views")

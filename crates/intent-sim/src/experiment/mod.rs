@@ -42,7 +42,7 @@
 //!
 //! # Any scene
 //! [`ExperimentConfig::scene`] may be any valid scene (`intent demo --scene
-//! FILE`, or [`Scene::random`] for `--random-scenes`). Two rules adapt the
+//! FILE`, or [`crate::random_scene::random_scene`] for `--random-scenes`). Two rules adapt the
 //! experiment to it, both decided before any result is seen:
 //! - **Classes.** [`crate::operator::classes_that_occur`] reads the
 //!   operator's plan of every segment: following, aligning and stopping

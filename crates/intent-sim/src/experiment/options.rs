@@ -4,6 +4,7 @@
 
 use super::{ExperimentConfig, ExperimentError};
 use crate::population::Population;
+use crate::random_scene::random_scene;
 use crate::scene::Scene;
 
 /// What a front end can choose about an experiment run.
@@ -17,7 +18,7 @@ pub struct ExperimentOptions {
     pub paper: bool,
     /// A scene instead of the paper's.
     pub scene: Option<Scene>,
-    /// The random scene of this scene seed ([`Scene::random`]) instead of
+    /// The random scene of this scene seed ([`crate::random_scene::random_scene`]) instead of
     /// the paper's (not together with `scene`).
     pub random_scene: Option<u64>,
     /// New subjects for the held-out and assistance trials
@@ -61,7 +62,7 @@ impl ExperimentOptions {
             }
             (Some(scene), None) => config.scene = scene.clone(),
             (None, Some(seed)) => {
-                config.scene = Scene::random(seed).map_err(|e| {
+                config.scene = random_scene(seed).map_err(|e| {
                     ExperimentError::Config(format!("random scene of seed {seed}: {e}"))
                 })?;
             }

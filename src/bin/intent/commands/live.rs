@@ -60,10 +60,15 @@ pub struct Args {
     /// Model file from `intent train`; default: the built-in model.
     #[arg(long, value_name = "MODEL.json")]
     pub model: Option<PathBuf>,
-    /// Scene file (JSON, as for `intent sim`); default: none (the heading
-    /// reference, no assistance geometry).
-    #[arg(long, value_name = "FILE")]
+    /// Scene file (JSON, as for `intent sim`). Without one assistance has no
+    /// geometry (only the stopping law's damping acts): refused unless
+    /// `--no-scene` says so.
+    #[arg(long, value_name = "FILE", conflicts_with = "no_scene")]
     pub scene: Option<PathBuf>,
+    /// Run without a scene on purpose: the heading reference, no path,
+    /// targets or obstacles, so only damping acts.
+    #[arg(long)]
+    pub no_scene: bool,
     /// Pose topic.
     #[arg(long, value_name = "T", default_value = "/phantom/pose")]
     pub pose_topic: String,
@@ -94,9 +99,9 @@ pub struct Args {
     /// The two device axes that are the model's plane.
     #[arg(long, value_enum, default_value_t = PlaneArg::Xy)]
     pub plane: PlaneArg,
-    /// DDS domain id (ROS_DOMAIN_ID).
-    #[arg(long, value_name = "N", default_value_t = 0)]
-    pub domain: u16,
+    /// DDS domain id; default: the ROS_DOMAIN_ID environment variable, else 0.
+    #[arg(long, value_name = "N")]
+    pub domain: Option<u16>,
     /// Talk DDS on 127.0.0.1 only (the default; kept for explicitness).
     #[arg(long, conflicts_with = "network")]
     pub localhost: bool,
@@ -104,10 +109,14 @@ pub struct Args {
     /// repeat for more. Without it nothing leaves this host.
     #[arg(long, value_name = "IP")]
     pub network: Vec<IpAddr>,
-    /// Oldest pose stamp accepted, s behind this machine's clock; `inf`
-    /// for a driver whose clock is not this machine's.
+    /// Oldest pose stamp accepted, s behind the freshest offset between the
+    /// driver's stamps and this host's monotonic clock (`inf`: any age).
     #[arg(long, value_name = "S", default_value_t = LiveConfig::default().max_age_s)]
     pub max_pose_age: f64,
+    /// The operator's force cap, N: lowers the model's `force_limit`, never
+    /// raises it.
+    #[arg(long, value_name = "N")]
+    pub max_force: Option<f64>,
     /// Longest wait for the driver (pose publisher and force subscriber), s.
     #[arg(long, value_name = "S", default_value_t = 60.0)]
     pub match_timeout: f64,
@@ -124,6 +133,15 @@ impl Args {
         }
         if !(self.match_timeout.is_finite() && self.match_timeout >= 0.0) {
             bail!("--match-timeout must be a finite number of seconds ≥ 0");
+        }
+        if self.max_force.is_some_and(|f| !(f.is_finite() && f >= 0.0)) {
+            bail!("--max-force must be a finite number of newtons ≥ 0");
+        }
+        if self.scene.is_none() && !self.no_scene {
+            bail!(
+                "no --scene: assistance would have no path, targets or obstacles, and only \
+                 damping would act; give --scene FILE, or --no-scene to run so on purpose"
+            );
         }
         let pose_kind = match self.pose_msg {
             PoseMsgArg::Pose => PoseKind::PoseStamped,
@@ -153,16 +171,20 @@ impl Args {
                 decision: self.decision_topic.clone(),
                 posterior: self.posterior_topic.clone(),
                 unknown: self.unknown_topic.clone(),
-                domain: self.domain,
+                domain: intent_ros2::node::domain_id(
+                    self.domain,
+                    std::env::var("ROS_DOMAIN_ID").ok().as_deref(),
+                )
+                .map_err(anyhow::Error::msg)?,
                 networks,
             },
             frame: intent_ros2::session::frame_for(pose_kind, units, plane),
             config: LiveConfig {
                 max_age_s: self.max_pose_age,
+                max_force: self.max_force,
                 ..LiveConfig::default()
             },
             match_timeout_s: self.match_timeout,
-            record: self.record.clone(),
         })
     }
 }
@@ -178,13 +200,25 @@ pub fn run(args: &Args) -> Result<Outcome> {
         .transpose()?;
     let stop = intent_ros2::session::stop_on_interrupt()?;
     eprintln!("intent live: model {model_name}");
-    let report = intent_ros2::run(&model, scene.as_ref(), &options, &stop, &mut |s| {
-        eprintln!("intent live: {s}");
-    })?;
+    let recording = intent::live_record::recording(args.record.as_deref(), scene.as_ref())?;
+    let report = intent_ros2::run(
+        &model,
+        scene.as_ref(),
+        &options,
+        recording,
+        &stop,
+        &mut |s| eprintln!("intent live: {s}"),
+    )?;
     let l = report.latency;
     println!(
-        "poses {} (used {}, ignored {}, restarts {}), samples {}, forces {}",
-        report.poses, report.used, report.ignored, report.restarts, report.samples, report.forces
+        "poses {} (used {}, ignored {} of which {} stamped ahead, restarts {}), samples {}, forces {}",
+        report.poses,
+        report.used,
+        report.ignored,
+        report.ahead,
+        report.restarts,
+        report.samples,
+        report.forces
     );
     println!(
         "latency pose->force (in process): p50 {:.1} us, p99 {:.1} us, max {:.1} us over {} poses",

@@ -46,7 +46,7 @@ pub struct Args {
     #[arg(value_name = "LOG.mcap|REC.csv")]
     pub log: PathBuf,
     /// Model file from `intent train`; default: the built-in model, trained
-    /// on the default simulation (crates/intent-sim/data/builtin_model.json).
+    /// on the default simulation (crates/intent-system/data/builtin_model.json).
     #[arg(long, value_name = "MODEL.json")]
     pub model: Option<PathBuf>,
     /// Scene file (JSON, as for `intent sim`); default: the log's own

@@ -5,7 +5,7 @@
 use std::path::PathBuf;
 
 use anyhow::{bail, Context, Result};
-use intent::sim::assisted::ObserveOnly;
+use intent::sim::assisted::{IntentAssistance, ObserveOnly};
 use intent::sim::operator::Subject;
 use intent::sim::record;
 use intent::sim::scene::Scene;
@@ -103,7 +103,7 @@ pub fn run(args: &Args) -> Result<Outcome> {
         "velocity alone"
     };
     let (result, recognition) = model.with_views(|rm| -> Result<_> {
-        let assistance = system.assistance(rm)?;
+        let assistance = IntentAssistance::new(rm, system)?;
         Ok(if args.assist == Assist::Off {
             let mut a = ObserveOnly(assistance);
             let r = run_trial(&scene, subject, &mut a, &config, args.seed)?;

@@ -26,8 +26,8 @@ use intent_core::Vec2;
 use intent_core::Vector;
 use serde::{Deserialize, Serialize};
 
-use crate::assisted::{AssistGeometry, SceneContext};
-use crate::operator::NUM_CLASSES;
+use crate::assist::{AssistGeometry, SceneContext};
+use crate::classes::NUM_CLASSES;
 
 /// The learned table (see the module docs), as the model file stores it:
 /// SI units, no scene (the distances are measured in whatever scene

@@ -1020,9 +1020,9 @@ fn check_field(name: &str, f: &FieldParams) -> Result<(), ModelError> {
     )
 }
 
-/// The assistance section, field by field (units in `docs/model.md`);
-/// also the deployed settings' check ([`crate::deploy::DeploySettings::with_overrides`]).
-pub(crate) fn check_assistance(a: &ArbiterConfig) -> Result<(), ModelError> {
+/// Checks the assistance section, field by field (units in `docs/model.md`);
+/// also the deployed settings' check (`intent_sim::deploy::DeploySettings::with_overrides`).
+pub fn check_assistance(a: &ArbiterConfig) -> Result<(), ModelError> {
     check_setting(
         "assistance.fixture_stiffness",
         a.fixture_stiffness,

@@ -23,13 +23,13 @@
 use std::sync::Arc;
 
 use intent_core::assist::ArbiterConfig;
-use intent_core::recognizer::{Recognizer, RecognizerModel};
+use intent_core::recognizer::Recognizer;
 use intent_core::Vec2;
 
-use crate::assisted::{AssistGeometry, FieldGate, IntentAssistance, SceneContext};
+use crate::assist::{AssistGeometry, FieldGate, SceneContext};
+use crate::classes::NUM_CLASSES;
 use crate::context::{LearnedContext, LearnedTable};
 use crate::model::{ContextSettings, IntentModel, ModelError};
-use crate::operator::NUM_CLASSES;
 use crate::scene::Scene;
 
 /// The deployed system of one model file in one scene.
@@ -71,18 +71,6 @@ impl System {
             arbiter,
             geometry,
         })
-    }
-
-    /// The system as a trial assistance whose recogniser scores with
-    /// `views` (the same model's [`IntentModel::with_views`]).
-    ///
-    /// # Errors
-    /// The arbiter's settings errors (checked in [`System::from_model`]).
-    pub fn assistance<'r, 'm>(
-        self,
-        views: &'r RecognizerModel<'m>,
-    ) -> Result<IntentAssistance<'r, 'm>, intent_core::Error> {
-        IntentAssistance::new(views, self)
     }
 }
 

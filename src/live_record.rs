@@ -1,4 +1,4 @@
-//! `--record FILE.mcap`: the session written as it runs, in the channels of
+//! `intent live --record FILE.mcap`: the session written as it runs, in the channels of
 //! an `intent sim` log (`intent_sim::record`), so `intent replay FILE.mcap`
 //! replays it:
 //! - `/intent/device` (`intent.DeviceState`) and `/device/pose` at every
@@ -31,9 +31,9 @@ use std::sync::mpsc;
 use std::thread::JoinHandle;
 
 use intent_core::recognizer::UnknownRule;
-use intent_sim::record::{self, CLASSES, ServoStep, TaskSample, TrialScene};
-
-use crate::engine::{Observer, Sample, Step};
+use intent_ros2::engine::{Observer, Sample, Step};
+use intent_ros2::Recording;
+use intent_sim::record::{self, ServoStep, TaskSample, TrialScene, CLASSES};
 
 /// What the safety layer made of the arbiter's force at one pose: time (s),
 /// the arbiter's force and the published force (N, the model's plane), and
@@ -168,6 +168,12 @@ impl Recorder {
     }
 }
 
+impl Recording for Recorder {
+    fn finish(self: Box<Self>) -> Result<u64, String> {
+        Recorder::finish(*self).map_err(|e| e.to_string())
+    }
+}
+
 impl Observer for Recorder {
     fn sample(&mut self, s: &Sample<'_>) {
         let mut posterior = [0.0; CLASSES];
@@ -193,6 +199,25 @@ impl Observer for Recorder {
 
     fn step(&mut self, step: &Step) {
         self.send(Event::Step(*step));
+    }
+}
+
+/// The recording of a session to `path` (`None`: no recording), with
+/// `scene` written first when given: what `intent live --record` and
+/// Python's `LiveSession(record=...)` hand the session.
+///
+/// # Errors
+/// [`RecordError::Write`] when the file or its header cannot be written.
+pub fn recording(
+    path: Option<&Path>,
+    scene: Option<&intent_sim::scene::Scene>,
+) -> Result<Option<Box<dyn Recording>>, RecordError> {
+    match path {
+        Some(path) => Ok(Some(Box::new(Recorder::create(
+            path,
+            scene.map(intent_sim::to_log::trial_scene),
+        )?))),
+        None => Ok(None),
     }
 }
 

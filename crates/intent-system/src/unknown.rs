@@ -4,7 +4,7 @@
 //! rate, so that share of the calibration windows (known motion) is
 //! rejected. The windows must be held out of the model's own training
 //! (the deployed model uses the training trials' windows beyond
-//! [`crate::deploy::DeploySettings::windows_per_class`]).
+//! `intent_sim::deploy::DeploySettings::windows_per_class`).
 //!
 //! The statistics are computed as the recogniser computes them: from the
 //! window's class log-likelihoods and its posteriors under the model's
@@ -26,7 +26,7 @@ pub const UNKNOWN_NAME: &str = "unknown";
 /// The name of decision `decision` of the four-class system: the class's
 /// name, [`UNKNOWN_NAME`] for index C, `None` beyond.
 pub fn decision_name(decision: usize) -> Option<&'static str> {
-    use crate::operator::{CLASS_NAMES, NUM_CLASSES};
+    use crate::classes::{CLASS_NAMES, NUM_CLASSES};
     match decision {
         NUM_CLASSES => Some(UNKNOWN_NAME),
         d => CLASS_NAMES.get(d).copied(),
