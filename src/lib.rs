@@ -13,3 +13,8 @@ pub mod live_record;
 pub mod log;
 pub mod recordings;
 pub mod replay;
+
+/// The README's Rust example, compiled and run as a doc test.
+#[cfg(doctest)]
+#[doc = include_str!("../README.md")]
+pub struct ReadmeExample;
