@@ -49,8 +49,10 @@
  * A rejected sample (NaN, repeated or backward stamp) leaves the system
  * unchanged; its force is the last one, held for 3 rejected steps in a
  * row, then ramping to zero over 25 ms, and good samples bring it back
- * over 25 ms: never a one-step drop. There is no enable (deadman) input:
- * cap the force at 0 while the stylus is released.
+ * over 25 ms: never a one-step drop. The sample's enable (deadman) input:
+ * INTENT_ENABLE_RELEASED gives zero force at once (ramping back in over 25
+ * ms once INTENT_ENABLE_HELD); INTENT_ENABLE_NONE (0) means no enable
+ * source, and assistance acts throughout.
  *
  * Errors: every function returns an int32_t status (INTENT_OK = 0,
  * negative errors; intent_status_str describes one); on errors other than
@@ -68,7 +70,7 @@
 // Version of this ABI: a change to a function's signature or to a
 // struct's layout increments it. Compare with `intent_abi_version` at run
 // time when the library may be newer than the header.
-#define INTENT_ABI_VERSION 1
+#define INTENT_ABI_VERSION 2
 
 // Bytes of storage one system takes (`IntentSystem`). It has room to
 // spare, so the layout can grow without changing the ABI (a compile-time
@@ -105,6 +107,15 @@
 
 // 8-byte words of the storage (`INTENT_SYSTEM_SIZE / 8`).
 #define INTENT_SYSTEM_WORDS (INTENT_SYSTEM_SIZE / 8)
+
+// `IntentSample::enable`: no enable source; assistance acts throughout.
+#define INTENT_ENABLE_NONE 0
+
+// `IntentSample::enable`: the person holds the stylus.
+#define INTENT_ENABLE_HELD 1
+
+// `IntentSample::enable`: the stylus is released: zero force.
+#define INTENT_ENABLE_RELEASED 2
 
 // `IntentHmmArrays::max_jump` of an ergodic class model (every transition
 // allowed); a value ≥ 0 is a left-right model with that largest jump.
@@ -348,6 +359,12 @@ typedef struct IntentSample {
     // Nonzero: `velocity` holds the device's velocity. Zero: the step
     // estimates it from the positions (the opening comment of intent.h).
     int32_t has_velocity;
+    // The enable (deadman) input: `INTENT_ENABLE_NONE` (0, no enable
+    // source: assistance acts), `INTENT_ENABLE_HELD` (the person holds the
+    // stylus, e.g. its button is down) or `INTENT_ENABLE_RELEASED` (any
+    // other value too): the force is zero at once, and ramps back in over
+    // 25 ms once held again.
+    int32_t enable;
 } IntentSample;
 
 // What one servo step gives the device.

@@ -31,6 +31,7 @@ typedef unsigned int HDCallbackCode;
 typedef unsigned long HDSchedulerHandle;
 typedef unsigned short HDushort;
 typedef unsigned int HDboolean;
+typedef int HDint;
 typedef HDCallbackCode (*HDSchedulerCallback)(void *user_data);
 
 #define HDCALLBACK
@@ -39,6 +40,8 @@ typedef HDCallbackCode (*HDSchedulerCallback)(void *user_data);
 #define HD_DEFAULT_DEVICE NULL
 #define HD_CURRENT_POSITION 0x2050u
 #define HD_CURRENT_VELOCITY 0x2051u
+#define HD_CURRENT_BUTTONS 0x2000u
+#define HD_DEVICE_BUTTON_1 (1 << 0)
 #define HD_CURRENT_FORCE 0x2700u
 #define HD_FORCE_OUTPUT 0x4000u
 #define HD_MAX_SCHEDULER_PRIORITY ((HDushort)0xffff)
@@ -184,6 +187,15 @@ static void hdGetDoublev(HDenum name, HDdouble *value) {
         hd_shim_fail("hdGetDoublev: a parameter the shim does not imitate");
     }
     memcpy(value, from, 3 * sizeof *value);
+}
+
+/* The stylus buttons: button 1 held throughout the recorded trial (the
+ * person held the stylus). */
+static void hdGetIntegerv(HDenum name, HDint *value) {
+    if (name != HD_CURRENT_BUTTONS) {
+        hd_shim_fail("hdGetIntegerv: a parameter the shim does not imitate");
+    }
+    *value = HD_DEVICE_BUTTON_1;
 }
 
 static void hdSetDoublev(HDenum name, const HDdouble *value) {

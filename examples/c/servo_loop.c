@@ -57,6 +57,7 @@ static int64_t tick_time_ns(void) {
 static HDCallbackCode HDCALLBACK servo_callback(void *user_data) {
     ServoData *data = (ServoData *)user_data;
     HDdouble position_mm[3], velocity_mm[3];
+    HDint buttons;
     IntentSample in;
     IntentForce out;
     int32_t status;
@@ -65,12 +66,15 @@ static HDCallbackCode HDCALLBACK servo_callback(void *user_data) {
     hdBeginFrame(hdGetCurrentDevice());
     hdGetDoublev(HD_CURRENT_POSITION, position_mm);
     hdGetDoublev(HD_CURRENT_VELOCITY, velocity_mm);
+    hdGetIntegerv(HD_CURRENT_BUTTONS, &buttons);
     in.time_ns = tick_time_ns();
     for (i = 0; i < 3; i++) {
         in.position[i] = position_mm[i] / 1000.0; /* mm -> m */
         in.velocity[i] = velocity_mm[i] / 1000.0; /* mm/s -> m/s */
     }
     in.has_velocity = data->has_velocity;
+    /* The deadman: assistance only while the stylus's first button is held. */
+    in.enable = (buttons & HD_DEVICE_BUTTON_1) ? INTENT_ENABLE_HELD : INTENT_ENABLE_RELEASED;
     /* On a rejected sample out.force is the last force, held, then ramping
      * to zero; on any other error it is zero: commanding it is always safe. */
     status = intent_servo_step(data->sys, &in, &out);

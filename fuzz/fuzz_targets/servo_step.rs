@@ -7,7 +7,7 @@
 //! one the step documents; the force is finite, in the plane, and its norm
 //! ≤ the smaller of the model's limit and the operator's cap; a rejected
 //! sample's force is never larger than the force before it (held, then
-//! ramping).
+//! ramping); a released stylus gets zero force.
 #![no_main]
 
 use intent_capi::status::{
@@ -16,7 +16,7 @@ use intent_capi::status::{
 use intent_capi::{
     intent_builtin_model_json, intent_paper_scene_json, intent_reset, intent_servo_step,
     intent_set_max_force, intent_system_free, intent_system_init, IntentForce, IntentSample,
-    IntentSystem, INTENT_SYSTEM_SIZE,
+    IntentSystem, INTENT_ENABLE_HELD, INTENT_ENABLE_NONE, INTENT_SYSTEM_SIZE,
 };
 use libfuzzer_sys::arbitrary::{self, Arbitrary};
 use libfuzzer_sys::fuzz_target;
@@ -47,6 +47,7 @@ enum Op {
         dt_us: i16,
         position: [Value; 3],
         velocity: Option<[Value; 3]>,
+        enable: i32,
     },
     Reset,
     Cap(f64),
@@ -88,6 +89,7 @@ fuzz_target!(|ops: Vec<Op>| {
                 dt_us,
                 position,
                 velocity,
+                enable,
             } => {
                 t_ns = t_ns.saturating_add(i64::from(dt_us) * 1000);
                 let sample = IntentSample {
@@ -95,6 +97,7 @@ fuzz_target!(|ops: Vec<Op>| {
                     position: position.map(Value::get),
                     velocity: velocity.map_or([0.0; 3], |v| v.map(Value::get)),
                     has_velocity: i32::from(velocity.is_some()),
+                    enable,
                 };
                 let mut out = IntentForce::default();
                 // SAFETY: a live handle and whole structs.
@@ -107,6 +110,9 @@ fuzz_target!(|ops: Vec<Op>| {
                 let n = out.force[0].hypot(out.force[1]);
                 assert!(n.is_finite() && out.force[2] == 0.0, "{out:?}");
                 assert!(n <= limit + 1e-9, "{n} N over {limit} N");
+                if enable != INTENT_ENABLE_NONE && enable != INTENT_ENABLE_HELD {
+                    assert_eq!(n, 0.0, "a released stylus felt {n} N");
+                }
                 if status == INTENT_ERR_NON_FINITE || status == INTENT_ERR_TIME {
                     assert!(n <= last + 1e-12, "a rejected sample raised the force: {n} after {last}");
                 }

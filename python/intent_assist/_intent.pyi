@@ -1341,6 +1341,11 @@ class LiveSession:
         record: path of an MCAP recording (replays with ``intent replay``).
         max_force: the operator's force cap, N; lowers the model's
             ``force_limit``, never raises it.
+        enable: the enable (deadman) input: ``None`` (no enable source:
+            assistance acts throughout) or ``"button"``: assistance only
+            while a stylus button is held (``button_topic``,
+            omni_msgs/OmniButtonEvent), zero force before the first event
+            and whenever released.
 
     Raises:
         InputError: an unknown option value.
@@ -1366,6 +1371,8 @@ class LiveSession:
         match_timeout: float = 60.0,
         record: Optional[str] = None,
         max_force: Optional[float] = None,
+        enable: Optional[str] = None,
+        button_topic: str = "/phantom/button",
     ) -> "LiveSession":
         """Starts the session thread (arguments as for the class)."""
     @property

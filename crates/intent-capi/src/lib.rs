@@ -91,9 +91,9 @@
 //! `force_limit`, lowered by the operator's cap ([`intent_set_max_force`]),
 //! and its change limited to the model's `rate_limit` (full scale in 10 ms
 //! when the model sets none); within the limits the arbiter's force goes
-//! out bit for bit. There is no enable (deadman) input: a host that has one
-//! (a stylus button) must stop calling, or cap the force at 0, while it is
-//! released.
+//! out bit for bit. The sample's `enable` is the deadman input: released,
+//! the force is zero at once (ramping back in over 25 ms once held again);
+//! `INTENT_ENABLE_NONE` (0) means there is no enable source.
 //!
 //! **Panics.** None by construction: inputs are checked before use, the
 //! code indexes with `get`, time arithmetic is checked, and the crate
@@ -125,7 +125,7 @@ pub use ffi::{
 /// Version of this ABI: a change to a function's signature or to a
 /// struct's layout increments it. Compare with `intent_abi_version` at run
 /// time when the library may be newer than the header.
-pub const INTENT_ABI_VERSION: u32 = 1;
+pub const INTENT_ABI_VERSION: u32 = 2;
 
 /// Bytes of storage one system takes (`IntentSystem`). It has room to
 /// spare, so the layout can grow without changing the ABI (a compile-time
@@ -200,7 +200,20 @@ pub struct IntentSample {
     /// Nonzero: `velocity` holds the device's velocity. Zero: the step
     /// estimates it from the positions (the opening comment of intent.h).
     pub has_velocity: i32,
+    /// The enable (deadman) input: `INTENT_ENABLE_NONE` (0, no enable
+    /// source: assistance acts), `INTENT_ENABLE_HELD` (the person holds the
+    /// stylus, e.g. its button is down) or `INTENT_ENABLE_RELEASED` (any
+    /// other value too): the force is zero at once, and ramps back in over
+    /// 25 ms once held again.
+    pub enable: i32,
 }
+
+/// `IntentSample::enable`: no enable source; assistance acts throughout.
+pub const INTENT_ENABLE_NONE: i32 = 0;
+/// `IntentSample::enable`: the person holds the stylus.
+pub const INTENT_ENABLE_HELD: i32 = 1;
+/// `IntentSample::enable`: the stylus is released: zero force.
+pub const INTENT_ENABLE_RELEASED: i32 = 2;
 
 /// What one servo step gives the device.
 #[repr(C)]

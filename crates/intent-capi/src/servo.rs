@@ -16,7 +16,8 @@ use intent_system::system::System;
 
 use crate::status::{INTENT_ERR_ARBITER_FAULT, INTENT_ERR_NON_FINITE, INTENT_ERR_TIME};
 use crate::{
-    IntentDecision, IntentForce, IntentSample, INTENT_HEADING_WINDOW_S, INTENT_MAX_CLASSES,
+    IntentDecision, IntentForce, IntentSample, INTENT_ENABLE_HELD, INTENT_ENABLE_NONE,
+    INTENT_HEADING_WINDOW_S, INTENT_MAX_CLASSES,
 };
 
 /// One system's servo loop and its safety layer.
@@ -83,6 +84,12 @@ impl ServoSystem {
         views: &RecognizerModel<'_>,
         sample: &IntentSample,
     ) -> StepOutput {
+        // The deadman first: a released stylus gets no force, whatever the
+        // sample (a rejected one included).
+        let enabled = matches!(sample.enable, INTENT_ENABLE_NONE | INTENT_ENABLE_HELD);
+        if enabled != self.safety.enabled() {
+            self.safety.set_enabled(enabled);
+        }
         match self.accept(views, sample) {
             Ok(out) => out,
             Err(status) => {

@@ -101,7 +101,8 @@ impl LiveSession {
         pose_msg="pose", force_topic="/phantom/force_feedback",
         force_msg="omni-feedback", decision_topic="/intent/decision",
         posterior_topic="/intent/posterior", unknown_topic=None, units=None, plane="xy", domain=None,
-        networks=None, max_pose_age=0.05, match_timeout=60.0, record=None, max_force=None))]
+        networks=None, max_pose_age=0.05, match_timeout=60.0, record=None, max_force=None,
+        enable=None, button_topic="/phantom/button"))]
     #[allow(clippy::too_many_arguments)]
     fn new(
         model: Option<&Bound<'_, PyIntentModel>>,
@@ -121,7 +122,18 @@ impl LiveSession {
         match_timeout: f64,
         record: Option<PathBuf>,
         max_force: Option<f64>,
+        enable: Option<&str>,
+        button_topic: &str,
     ) -> PyResult<Self> {
+        let enable = match enable {
+            None | Some("none") => None,
+            Some("button") => Some(button_topic.to_string()),
+            Some(other) => {
+                return Err(input_error(format!(
+                    "enable must be None, 'none' or 'button', not {other:?}"
+                )))
+            }
+        };
         if max_force.is_some_and(|f| !(f.is_finite() && f >= 0.0)) {
             return Err(input_error(
                 "max_force must be a finite number of newtons >= 0",
@@ -152,6 +164,7 @@ impl LiveSession {
                 unknown: unknown_topic
                     .unwrap_or(intent_ros2::node::UNKNOWN_TOPIC)
                     .to_string(),
+                enable,
                 domain,
                 networks: nets,
             },

@@ -215,6 +215,15 @@ impl<'v, 'm> LiveLoop<'v, 'm> {
         })
     }
 
+    /// The enable (deadman) input: `false` (released) zeroes the force at
+    /// once and keeps it zero; `true` lets it ramp back in
+    /// ([`Safety::set_enabled`]). The recogniser runs on either way.
+    pub fn set_enabled(&mut self, enabled: bool) {
+        if enabled != self.safety.enabled() {
+            self.safety.set_enabled(enabled);
+        }
+    }
+
     /// The safety layer (watchdog ticks, the final zero).
     pub fn safety_mut(&mut self) -> &mut Safety {
         &mut self.safety

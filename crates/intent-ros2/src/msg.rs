@@ -187,6 +187,23 @@ pub struct OmniFeedback {
     pub position: Vector3,
 }
 
+/// `omni_msgs/msg/OmniButtonEvent` of the `omni_common` drivers (their
+/// `<name>/button` topic, published when a stylus button changes).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+pub struct OmniButtonEvent {
+    /// The grey (front) button: 1 held, 0 released.
+    pub grey_button: i32,
+    /// The white (rear) button: 1 held, 0 released.
+    pub white_button: i32,
+}
+
+impl OmniButtonEvent {
+    /// Whether either stylus button is held: the enable (deadman) input.
+    pub fn held(&self) -> bool {
+        self.grey_button != 0 || self.white_button != 0
+    }
+}
+
 /// `std_msgs/msg/String`.
 #[derive(Debug, Clone, PartialEq, Eq, Default, Serialize, Deserialize)]
 pub struct StringMsg {
@@ -256,6 +273,11 @@ pub const WRENCH_STAMPED: TypeName = TypeName {
 pub const OMNI_FEEDBACK: TypeName = TypeName {
     package: "omni_msgs",
     name: "OmniFeedback",
+};
+/// `omni_msgs/msg/OmniButtonEvent`.
+pub const OMNI_BUTTON_EVENT: TypeName = TypeName {
+    package: "omni_msgs",
+    name: "OmniButtonEvent",
 };
 /// `std_msgs/msg/String`.
 pub const STRING: TypeName = TypeName {

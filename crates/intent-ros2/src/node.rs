@@ -30,8 +30,8 @@ use ros2_client::{
 
 use crate::input::{Frame, InputError, PoseKind, PoseSample};
 use crate::msg::{
-    self, Float64MultiArray, Header, MultiArrayDimension, MultiArrayLayout, OmniFeedback,
-    OmniState, PoseStamped, StringMsg, Time, TwistStamped, TypeName, Vector3, Wrench,
+    self, Float64MultiArray, Header, MultiArrayDimension, MultiArrayLayout, OmniButtonEvent,
+    OmniFeedback, OmniState, PoseStamped, StringMsg, Time, TwistStamped, TypeName, Vector3, Wrench,
     WrenchStamped,
 };
 
@@ -112,6 +112,12 @@ const FORCE_QOS: QosProfile = QosProfile::publisher_default()
     .reliability_reliable(WhenFull::DEFAULT)
     .durability(Durability::Volatile)
     .history(History::KeepLast { depth: 1 });
+
+/// Button events come once per change: none may be lost.
+const BUTTON_QOS: QosProfile = QosProfile::subscription_default()
+    .reliability_reliable(WhenFull::DEFAULT)
+    .durability(Durability::Volatile)
+    .history(History::KeepLast { depth: 10 });
 
 const DECISION_QOS: QosProfile = QosProfile::publisher_default()
     .reliability_reliable(WhenFull::DEFAULT)
@@ -280,6 +286,10 @@ pub struct Topics {
     /// threshold), published only with the model's unknown rule (default
     /// [`UNKNOWN_TOPIC`]).
     pub unknown: String,
+    /// The enable (deadman) input's topic (`omni_msgs/OmniButtonEvent`,
+    /// the drivers' `/phantom/button`): assistance acts only while a
+    /// stylus button is held. `None`: no enable source.
+    pub enable: Option<String>,
     /// DDS domain id.
     pub domain: u16,
     /// Addresses DDS may use (`[127.0.0.1]`: loopback only).
@@ -299,7 +309,10 @@ impl Topics {
             &self.decision,
             &self.posterior,
             &self.unknown,
-        ] {
+        ]
+        .into_iter()
+        .chain(&self.enable)
+        {
             topic_name(topic)?;
         }
         Ok(())
@@ -339,6 +352,8 @@ pub struct LiveNode {
     pub posterior: Publisher<Float64MultiArray>,
     /// The unknown-statistic publisher.
     pub unknown: Publisher<Float64MultiArray>,
+    /// The button subscription of the enable input, if there is one.
+    pub enable: Option<Subscription<OmniButtonEvent>>,
 }
 
 impl LiveNode {
@@ -426,6 +441,22 @@ impl LiveNode {
             msg::FLOAT64_MULTI_ARRAY,
             "unknown",
         )?;
+        let enable = match &topics.enable {
+            Some(topic) => {
+                let topic = node
+                    .create_topic(
+                        &topic_name(topic)?,
+                        type_name(msg::OMNI_BUTTON_EVENT),
+                        &BUTTON_QOS,
+                    )
+                    .map_err(create_err("button topic"))?;
+                Some(
+                    node.create_subscription(&topic, None)
+                        .map_err(create_err("button subscription"))?,
+                )
+            }
+            None => None,
+        };
         let spinner = node.spinner().map_err(create_err("spinner"))?;
         std::thread::Builder::new()
             .name("intent-ros2-spin".into())
@@ -444,7 +475,30 @@ impl LiveNode {
             decision,
             posterior,
             unknown,
+            enable,
         })
+    }
+
+    /// The enable input's latest state among the button events waiting
+    /// (`None`: no enable source, or no new event).
+    ///
+    /// # Errors
+    /// [`NodeError::Read`] when the reader itself fails.
+    pub fn take_enable(&self) -> Result<Option<bool>, NodeError> {
+        let Some(sub) = &self.enable else {
+            return Ok(None);
+        };
+        let mut held = None;
+        loop {
+            match sub.take() {
+                Ok(Some((event, _))) => held = Some(event.held()),
+                Ok(None) => return Ok(held),
+                // A payload that does not decode cannot say the stylus is
+                // held: released, the safe reading.
+                Err(ros2_client::ReadError::Deserialization { .. }) => held = Some(false),
+                Err(e) => return Err(NodeError::Read(e.to_string())),
+            }
+        }
     }
 
     /// Whether the pose topic has a publisher and the force topic a

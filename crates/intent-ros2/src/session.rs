@@ -356,9 +356,16 @@ fn serve_poses(
     status: &mut dyn FnMut(&str),
 ) -> Result<(), LiveError> {
     let node = s.node;
+    if options.topics.enable.is_some() {
+        // No button event yet: the stylus counts as released.
+        s.engine.set_enabled(false);
+    }
     'session: while !stop.load(Ordering::Relaxed) {
         // Edge-triggered: a timeout or an event, then take everything.
         let _ = s.poll.poll(s.events, Some(POLL_PERIOD));
+        if let Some(held) = node.take_enable()? {
+            s.engine.set_enabled(held);
+        }
         while let Some((sample, frame_id)) = node.pose.take(&options.frame)? {
             let received = Instant::now();
             s.report.poses += 1;

@@ -289,3 +289,54 @@ fn the_operators_cap_bounds_every_published_force() {
     };
     assert_eq!(run(loose), free);
 }
+
+#[test]
+fn a_released_stylus_gets_no_force_from_the_live_loop() {
+    let model = intent_system::builtin::builtin_model().expect("model");
+    let scene = intent_system::scene::Scene::paper_default();
+    let system = System::from_model(&model, Some(&scene)).expect("system");
+    model
+        .with_views(|views| {
+            let mut l =
+                LiveLoop::new(views, system, Some(&scene), LiveConfig::default()).expect("loop");
+            let pushed = feed(&mut l, 1, 1000, 0);
+            assert!(
+                pushed.iter().any(|(_, f)| f.norm() > 0.0),
+                "nothing to hold back"
+            );
+            l.set_enabled(false);
+            let released = feed(&mut l, 1000, 1500, 0);
+            assert!(released.iter().all(|(_, f)| *f == Vec2::ZERO));
+            l.set_enabled(true);
+            let held = feed(&mut l, 1500, 1600, 0);
+            // Back from zero, never faster than the 25 ms ramp allows.
+            let step = 3.3 * 0.001 / 0.025 + 1e-9;
+            let mut last = 0.0;
+            for (_, f) in &held {
+                assert!(f.norm() <= last + step, "{} after {last}", f.norm());
+                last = f.norm();
+            }
+        })
+        .expect("views");
+}
+
+#[test]
+fn a_button_event_reads_as_held_when_either_button_is_down() {
+    use intent_ros2::msg::OmniButtonEvent;
+    let held = OmniButtonEvent {
+        grey_button: 1,
+        white_button: 0,
+    };
+    let bytes = input::encode_cdr(&held).expect("encode");
+    let back: OmniButtonEvent = input::decode_cdr(&bytes).expect("decode");
+    assert_eq!(back, held);
+    assert!(back.held());
+    assert!(
+        OmniButtonEvent {
+            grey_button: 0,
+            white_button: 1
+        }
+        .held()
+    );
+    assert!(!OmniButtonEvent::default().held());
+}

@@ -24,6 +24,12 @@
 //!   `force_limit / ramp_s` per second: zero at most `timeout_s + ramp_s`
 //!   (45 ms by default) after the last good sample. When good samples
 //!   return, the force ramps back in from where it is, over `ramp_s`.
+//! - **Enable** (deadman): while the person does not hold the stylus
+//!   ([`Safety::set_enabled`] with `false`: an enable source says released)
+//!   the force is zero at once, whatever the arbiter asks: a released
+//!   stylus is never dragged toward a goal. Held again, the force ramps
+//!   back in from zero over `ramp_s`. Without an enable source nothing
+//!   says released, and assistance acts throughout.
 
 use intent_core::assist::{saturate, ArbiterConfig};
 use intent_core::{Vec2, Vector};
@@ -102,6 +108,8 @@ pub struct Safety {
     last_tick_ns: i64,
     /// Missed samples since the last good one.
     missed: u32,
+    /// The person holds the stylus (or nothing says otherwise).
+    enabled: bool,
 }
 
 impl Safety {
@@ -114,6 +122,7 @@ impl Safety {
             last_good_ns: None,
             last_tick_ns: 0,
             missed: 0,
+            enabled: true,
         }
     }
 
@@ -139,6 +148,21 @@ impl Safety {
         self.missed
     }
 
+    /// The enable input: `false` (released) zeroes the force at once and
+    /// keeps it zero; `true` (held) lets it ramp back in from zero.
+    pub fn set_enabled(&mut self, enabled: bool) {
+        if !enabled {
+            self.published = Vec2::ZERO;
+            self.scale = 0.0;
+        }
+        self.enabled = enabled;
+    }
+
+    /// Whether assistance may act (the enable input's last state).
+    pub fn enabled(&self) -> bool {
+        self.enabled
+    }
+
     /// The force for a good sample whose arbiter force is `force` (N),
     /// `stamp_dt_s` after the previous one by the stamps, at clock time
     /// `now_ns`.
@@ -148,6 +172,12 @@ impl Safety {
             None => stamp_dt_s,
         };
         let dt = stamp_dt_s.min(clock_dt_s).max(MIN_RATE_DT_S);
+        if !self.enabled {
+            self.missed = 0;
+            self.last_good_ns = Some(now_ns);
+            self.last_tick_ns = now_ns;
+            return self.published;
+        }
         let wanted = if force.is_finite() {
             saturate(force, self.config.force_limit).0
         } else {
@@ -223,8 +253,12 @@ impl Safety {
     fn tick(&mut self, now_ns: i64) -> Vec2 {
         let dt = now_ns.saturating_sub(self.last_tick_ns).max(0) as f64 * 1e-9;
         self.last_tick_ns = self.last_tick_ns.max(now_ns);
-        // A limit lowered since the last good sample binds the hold too.
+        // A limit lowered since the last good sample binds the hold too
+        // (and a released stylus has none).
         self.published = saturate(self.published, self.config.force_limit).0;
+        if !self.enabled {
+            self.published = Vec2::ZERO;
+        }
         if !self.ramping(now_ns) {
             return self.published;
         }
@@ -375,6 +409,29 @@ mod tests {
         run_good(&mut s, 1, 5, Vec2::ZERO);
         let out = s.on_good(Vec2::new(3.0, 0.0), 0.001, 5_000 * MS);
         assert!(out.x <= config.rate_limit * 0.001 + 1e-12, "{out:?}");
+    }
+
+    #[test]
+    fn a_released_stylus_gets_no_force_and_held_again_the_force_ramps_in() {
+        let mut s = safety();
+        let f = Vec2::new(2.0, 0.0);
+        run_good(&mut s, 1, 50, f);
+        s.set_enabled(false);
+        assert_eq!(s.published(), Vec2::ZERO);
+        for k in 51..=100 {
+            assert_eq!(s.on_good(f, 0.001, k * MS), Vec2::ZERO, "dragged at {k} ms");
+        }
+        assert_eq!(s.on_missed(101 * MS), Vec2::ZERO);
+        s.set_enabled(true);
+        let ramp = s.config().ramp_s;
+        let mut last = 0.0;
+        for k in 1..=40 {
+            let out = s.on_good(f, 0.001, (101 + k) * MS).norm();
+            let expected = (k as f64 * 0.001 / ramp).min(1.0) * f.norm();
+            assert!((out - expected).abs() < 1e-12, "{k}: {out} vs {expected}");
+            assert!(out >= last);
+            last = out;
+        }
     }
 
     #[test]

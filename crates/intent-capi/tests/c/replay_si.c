@@ -72,6 +72,7 @@ int main(int argc, char **argv) {
             in.velocity[i] = from_hex(hex[3 + i]);
         }
         in.has_velocity = 1;
+        in.enable = INTENT_ENABLE_NONE;
         printf("%d", (int)intent_servo_step(&sys, &in, &out));
         for (i = 0; i < 3; i++) {
             put_hex(out.force[i]);

@@ -199,6 +199,7 @@ impl Recording {
                     position: self.position_mm[k].map(|x| x / 1000.0),
                     velocity: self.velocity_mm[k].map(|x| x / 1000.0),
                     has_velocity: i32::from(with_velocity),
+                    enable: intent_capi::INTENT_ENABLE_NONE,
                 };
                 let (status, out) = handle.step(&sample);
                 assert_eq!(status, INTENT_OK, "step {k}");

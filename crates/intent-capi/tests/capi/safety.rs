@@ -154,3 +154,45 @@ fn the_operators_cap_only_lowers_the_models_limit() {
     handle.reset();
     assert_eq!(trial_forces(&mut handle, &samples), free);
 }
+
+#[test]
+fn a_released_stylus_gets_no_force_and_held_again_the_force_ramps_in() {
+    use intent_capi::{INTENT_ENABLE_HELD, INTENT_ENABLE_RELEASED};
+    let samples = trial_samples();
+    let free = trial_forces(&mut Handle::builtin_in_paper_scene(), &samples);
+    let k0 = strong_step(&free, 100, 0.5);
+    let mut handle = Handle::builtin_in_paper_scene();
+    trial_forces(&mut handle, &samples[..k0]);
+    // Released for 200 ms while the arbiter pushes: nothing reaches the hand.
+    for sample in &samples[k0..k0 + 200] {
+        let released = IntentSample {
+            enable: INTENT_ENABLE_RELEASED,
+            ..*sample
+        };
+        let (status, o) = handle.step(&released);
+        assert_eq!(status, INTENT_OK);
+        assert_eq!(o.force, [0.0; 3], "a released stylus was pushed");
+    }
+    // Any value but none and held reads as released, the safe reading.
+    let odd = IntentSample {
+        enable: 77,
+        ..samples[k0 + 200]
+    };
+    assert_eq!(handle.step(&odd).1.force, [0.0; 3]);
+    // Held again: from zero, rising by at most a 25 ms ramp's share.
+    let limit = ArbiterConfig::default().force_limit;
+    let mut last = 0.0;
+    for (j, sample) in samples[k0 + 201..k0 + 260].iter().enumerate() {
+        let held = IntentSample {
+            enable: INTENT_ENABLE_HELD,
+            ..*sample
+        };
+        let n = norm(handle.step(&held).1.force);
+        assert!(
+            n <= last + limit * 0.001 / 0.025 + 1e-9,
+            "step {j}: {n} after {last}"
+        );
+        last = n;
+    }
+    assert!(last > 0.0, "the force never came back");
+}

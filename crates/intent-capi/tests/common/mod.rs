@@ -138,5 +138,6 @@ pub fn sample_of(k: usize, step: &StepRecord, with_velocity: bool) -> IntentSamp
         position: [step.position.x, step.position.y, 0.0],
         velocity: [step.velocity.x, step.velocity.y, 0.0],
         has_velocity: i32::from(with_velocity),
+        enable: intent_capi::INTENT_ENABLE_NONE,
     }
 }

@@ -34,6 +34,16 @@ pub enum ForceMsgArg {
     OmniFeedback,
 }
 
+/// Where the enable (deadman) input comes from.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum EnableArg {
+    /// No enable source: assistance acts whether or not the stylus is held.
+    None,
+    /// The stylus buttons (`--button-topic`, omni_msgs/OmniButtonEvent):
+    /// assistance only while one is held; zero force before the first event.
+    Button,
+}
+
 /// Length unit of the driver.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
 pub enum UnitsArg {
@@ -117,6 +127,13 @@ pub struct Args {
     /// raises it.
     #[arg(long, value_name = "N")]
     pub max_force: Option<f64>,
+    /// The enable (deadman) input: with `button`, assistance acts only
+    /// while a stylus button is held, and a released stylus gets no force.
+    #[arg(long, value_enum, default_value_t = EnableArg::None)]
+    pub enable: EnableArg,
+    /// The button topic of `--enable button` (the omni_common drivers').
+    #[arg(long, value_name = "T", default_value = "/phantom/button")]
+    pub button_topic: String,
     /// Longest wait for the driver (pose publisher and force subscriber), s.
     #[arg(long, value_name = "S", default_value_t = 60.0)]
     pub match_timeout: f64,
@@ -171,6 +188,7 @@ impl Args {
                 decision: self.decision_topic.clone(),
                 posterior: self.posterior_topic.clone(),
                 unknown: self.unknown_topic.clone(),
+                enable: (self.enable == EnableArg::Button).then(|| self.button_topic.clone()),
                 domain: intent_ros2::node::domain_id(
                     self.domain,
                     std::env::var("ROS_DOMAIN_ID").ok().as_deref(),
