@@ -540,6 +540,21 @@ int32_t intent_decision(const struct IntentSystem *sys, struct IntentDecision *o
 // storage), used by no other thread during the call.
 int32_t intent_reset(struct IntentSystem *sys);
 
+// The device's force rating, N: the force norm never exceeds
+// `peak_force_n`, and falls toward `continuous_force_n` under sustained
+// force (the heat estimate of docs/capi.md, time constant 10 s). The
+// Touch's (3.3 N, 0.88 N) by default; `INFINITY` for both removes the
+// clamp; otherwise 0 < continuous ≤ peak < ∞ or `INTENT_ERR_ARGUMENT`.
+// It stays through `intent_reset`, and so does the heat.
+// Allocation-free; call it from the servo thread (or between steps).
+//
+// # Safety
+// `sys` must be NULL or a handle given to `intent_system_init` (or zeroed
+// storage), used by no other thread during the call.
+int32_t intent_set_device_rating(struct IntentSystem *sys,
+                                 double peak_force_n,
+                                 double continuous_force_n);
+
 // The operator's force cap, N: the force norm never exceeds the smaller
 // of `max_force_n` and the model's `force_limit` (a cap can only lower
 // it). `INFINITY` removes the cap. It stays through `intent_reset`.

@@ -40,7 +40,7 @@
 //!   (`/intent/servo`, [`ServoTrack`]) and the scene reference is in use: the
 //!   arbiter runs at every recorded servo step, with that step's position,
 //!   velocity and length, and the pending goal its goals-acquired count
-//!   ([`advance_pending`] before the sample's recogniser push, the order of
+//!   ([`ServoLoop::set_goals_acquired`] before the sample's recogniser push, the order of
 //!   the trial loop). A sample's step is the first at or after its time and
 //!   before the next sample's (the pose that completed the sample in a live
 //!   loop, whose stamps need not fall on the grid): it runs after the
@@ -71,13 +71,13 @@
 //! At every segment start the recogniser, the arbiter and the heading are
 //! reset; task progress is kept.
 
-use intent_core::assist::{Arbiter, EffectorState};
 use intent_core::recognizer::{RecognizerModel, UnknownRule, UnknownStatistic};
-use intent_core::{Intent, Vec2, Vector};
-use intent_sim::assisted::{advance_pending, apply_context, AssistGeometry};
+use intent_core::{Vec2, Vector};
+use intent_sim::assisted::AssistGeometry;
 use intent_sim::scene::Scene;
 use intent_sim::system::System;
 use intent_sim::trial::{ProgressTracker, TaskProgress};
+use intent_system::servo::ServoLoop;
 use serde::Serialize;
 
 use crate::log::own::{ServoMsg, TaskMsg};
@@ -642,31 +642,26 @@ impl<'s> References<'s> {
     }
 }
 
-/// The arbiter and the task state it acts in.
-struct ForceLoop<'g> {
-    arbiter: Arbiter,
-    geometry: &'g AssistGeometry,
-    pending: Option<usize>,
+/// The deployed servo loop, stepped part by part with the recording's
+/// reference and task progress, with the replay's fault count.
+struct ForceLoop {
+    servo: ServoLoop,
     faults: usize,
     /// The force of the latest tick, N (zero before the first).
     last: Vec2,
 }
 
-impl ForceLoop<'_> {
+impl ForceLoop {
     /// The task's progress before a tick (`None`: unknown), as the trial
-    /// reports it to its assistance ([`advance_pending`]).
+    /// reports it to its assistance.
     fn task_progress(&mut self, goals_acquired: Option<usize>) {
-        advance_pending(&mut self.pending, goals_acquired, &mut self.arbiter);
+        self.servo.set_goals_acquired(goals_acquired);
     }
 
     /// One arbiter tick of length `dt` (s) for the decided `class` at
     /// `position` (m) and `velocity` (m/s); the force, N.
     fn tick(&mut self, class: usize, position: Vec2, velocity: Vec2, dt: f64) -> Vec2 {
-        let state = EffectorState { position, velocity };
-        let view = self.geometry.pending_view(self.pending);
-        let out = self
-            .arbiter
-            .update(Intent::from_index(class), &state, &view, dt);
+        let out = self.servo.arbitrate_on(class, position, velocity, dt);
         if out.flags.fault.is_some() {
             self.faults += 1;
         }
@@ -790,11 +785,9 @@ pub struct Replayer<'a> {
     model: &'a RecognizerModel<'a>,
     options: ReplayOptions,
     references: References<'a>,
-    recognizer: intent_core::recognizer::Recognizer,
-    forces: ForceLoop<'a>,
+    forces: ForceLoop,
     servo: Option<ServoCursor<'a>>,
     servo_rate_hz: Option<f64>,
-    context: Option<&'a dyn intent_sim::assisted::SceneContext>,
     rate_hz: f64,
     origin_ns: i64,
     segment: Option<usize>,
@@ -803,8 +796,6 @@ pub struct Replayer<'a> {
     /// the segment so far: where its next sample falls on the grid.
     segment_first_ns: i64,
     segment_samples: u64,
-    /// The class in force: the latest decision, as the trial hands it on.
-    decided: Option<usize>,
     samples: usize,
     rejected: usize,
     servo_samples: usize,
@@ -832,15 +823,15 @@ impl<'a> Replayer<'a> {
             rate_hz,
             options.heading_window_s,
         )?;
-        let geometry = if scene.is_some() && has_positions {
-            &system.geometry
-        } else {
-            no_geometry()
-        };
+        let mut system = system.clone();
+        if !has_positions {
+            system.context = None;
+        }
+        if scene.is_none() || !has_positions {
+            system.geometry = AssistGeometry::empty();
+        }
         let forces = ForceLoop {
-            arbiter: Arbiter::new(system.arbiter).map_err(ReplayError::Core)?,
-            geometry,
-            pending: None,
+            servo: ServoLoop::new(system, None).map_err(ReplayError::Core)?,
             faults: 0,
             last: Vec2::ZERO,
         };
@@ -853,18 +844,15 @@ impl<'a> Replayer<'a> {
             model,
             options: *options,
             references,
-            recognizer: system.recognizer.clone(),
             forces,
             servo: track.map(ServoCursor::new),
             servo_rate_hz: None,
-            context: system.context.as_deref().filter(|_| has_positions),
             rate_hz,
             origin_ns,
             segment: None,
             segments: 0,
             segment_first_ns: origin_ns,
             segment_samples: 0,
-            decided: None,
             samples: 0,
             rejected: 0,
             servo_samples: 0,
@@ -878,18 +866,16 @@ impl<'a> Replayer<'a> {
         if segment_start {
             self.segment = Some(s.segment);
             self.segments += 1;
-            self.recognizer.reset();
-            self.forces.arbiter.reset();
+            self.forces.servo.restart();
             self.references.segment_start();
             if let Some(c) = self.servo.as_mut() {
                 c.segment_start();
             }
-            self.decided = None;
         }
         let (t_ns, velocity, position) = (s.t_ns, s.velocity, s.position);
         let t_s = (t_ns - self.origin_ns) as f64 * 1e-9;
         let initial = self.options.initial_label;
-        let class_before = self.decided.unwrap_or(initial);
+        let class_before = self.forces.servo.decided().unwrap_or(initial);
         if segment_start {
             self.segment_first_ns = t_ns;
             self.segment_samples = 0;
@@ -910,20 +896,13 @@ impl<'a> Replayer<'a> {
             forces.task_progress(Some(step.goals_acquired));
         }
         let reference = self.references.next(t_ns, t_s, position, velocity);
-        if let (Some(ctx), Some(p)) = (self.context, position) {
-            apply_context(&mut self.recognizer, ctx, p, self.references.pending());
-        }
-        let decision = match self.recognizer.push(self.model, velocity, reference) {
-            Ok(out) => out.decision,
-            Err(_) => {
-                self.rejected += 1;
-                self.recognizer.decision()
-            }
-        };
-        if decision.is_some() {
-            self.decided = decision;
-        }
-        let class = self.decided.unwrap_or(initial);
+        let pending = self.references.pending();
+        let recognition = forces
+            .servo
+            .recognise_with(self.model, position, velocity, reference, pending);
+        self.rejected += usize::from(recognition.rejected);
+        let decision = recognition.decision;
+        let class = forces.servo.decided().unwrap_or(initial);
         let force = match &at_sample {
             AtSample::Step(step) => {
                 self.servo_samples += 1;
@@ -950,10 +929,10 @@ impl<'a> Replayer<'a> {
             position,
             reference,
             decision,
-            posteriors: self.recognizer.posteriors(),
-            log_likelihoods: self.recognizer.log_likelihoods(),
-            unknown_rule: self.recognizer.config().unknown,
-            unknown_statistic: self.recognizer.unknown_statistic(),
+            posteriors: self.forces.servo.recognizer().posteriors(),
+            log_likelihoods: self.forces.servo.recognizer().log_likelihoods(),
+            unknown_rule: self.forces.servo.recognizer().config().unknown,
+            unknown_statistic: self.forces.servo.recognizer().unknown_statistic(),
             force,
             servo_rate: !matches!(at_sample, AtSample::Off),
             label: s.label,
@@ -979,12 +958,6 @@ impl<'a> Replayer<'a> {
             timeline,
         }
     }
-}
-
-/// The geometry of a replay without a scene or without positions.
-fn no_geometry() -> &'static AssistGeometry {
-    static EMPTY: std::sync::OnceLock<AssistGeometry> = std::sync::OnceLock::new();
-    EMPTY.get_or_init(AssistGeometry::empty)
 }
 
 /// Replays `stream` through `system` (built by [`System::from_model`] from

@@ -1796,3 +1796,22 @@ fn replay_reports_the_unknown_decision_in_text_json_mcap_and_figure() {
     assert!(!bad.exists());
     assert!(hidden_files(dir.path()).is_empty());
 }
+
+/// A build without the feature `live` says how to get `intent live`,
+/// whatever the arguments, instead of "unrecognized subcommand".
+#[cfg(not(feature = "live"))]
+#[test]
+fn live_without_the_feature_says_how_to_build_it() {
+    for args in [
+        &["live"][..],
+        &["live", "--scene", "s.json", "--max-force", "1"],
+    ] {
+        let o = intent(args);
+        assert_eq!(code(&o), 2, "{}", stderr(&o));
+        assert!(
+            stderr(&o).contains("cargo build --release --features live"),
+            "{}",
+            stderr(&o)
+        );
+    }
+}

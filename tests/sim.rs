@@ -970,7 +970,8 @@ fn zero_force_assistance_gives_the_unassisted_trajectory_bit_for_bit() {
         let free = run_trial(&scene, subj, &mut NoAssistance, &config, seed).unwrap();
         let observed = model
             .with_views(|views| {
-                let mut a = ObserveOnly(IntentAssistance::new(views, system.clone()).unwrap());
+                let mut a =
+                    ObserveOnly(IntentAssistance::new(views, system.clone(), &scene).unwrap());
                 let r = run_trial(&scene, subj, &mut a, &config, seed).unwrap();
                 assert!(a.0.log.iter().any(|s| s.decision.is_some()));
                 r

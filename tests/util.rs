@@ -47,7 +47,7 @@ pub fn with_assistance_of<R>(
     system.arbiter = arbiter;
     model
         .with_views(|rm| {
-            let mut a = IntentAssistance::new(rm, system).unwrap();
+            let mut a = IntentAssistance::new(rm, system, scene).unwrap();
             f(&mut a)
         })
         .unwrap()

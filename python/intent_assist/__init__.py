@@ -15,7 +15,9 @@ numpy in, numpy out, over the Rust core ``intent-core``:
   trains it as ``intent demo`` does, :meth:`IntentModel.builtin` is the
   built-in one); :class:`Recognizer`, :meth:`Arbiter.from_model`,
   :func:`run_trial` and :func:`mcap.replay <intent_assist.mcap.replay>`
-  build theirs from it;
+  build theirs from it; :class:`ServoLoop` is the deployed system's one
+  servo loop with its safety layer (the C ABI's step), for a device driven
+  from Python;
 - the simulator: :func:`run_trial` of the synthetic operator in a
   :class:`Scene` (:func:`default_scene` is the paper's), :func:`subjects`,
   and the paper's whole experiment, :func:`run_experiment` (the
@@ -44,6 +46,7 @@ from ._intent import (
     PsdFramer,
     Recognizer,
     Scene,
+    ServoLoop,
     __version__,
     attractive_field,
     damping_force,
@@ -74,6 +77,7 @@ __all__ = [
     "PsdFramer",
     "Recognizer",
     "Scene",
+    "ServoLoop",
     "__version__",
     "attractive_field",
     "mcap",

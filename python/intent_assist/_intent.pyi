@@ -47,6 +47,7 @@ __all__ = [
     "velocity_components",
     "IntentModel",
     "Recognizer",
+    "ServoLoop",
     "default_scene",
     "deploy_settings",
     "mcap_inspect",
@@ -895,6 +896,88 @@ class IntentModel:
         (-1 when the window is impossible under every class)."""
 
 @final
+class ServoLoop:
+    """The deployed system's one servo loop with its safety layer: what the
+    C ABI's ``intent_servo_step`` does, per sample at the caller's stamps.
+
+    Per step: goal acquisition and the pending goal (with a scene), the
+    100 Hz recogniser when its sample falls due by the stamps, the arbiter
+    on the decision in force; then the safety layer: the force clamped to
+    the model's ``force_limit`` (lowered by ``max_force``) and rate
+    limited, then held under the device's rating (the Touch's 3.3 N peak,
+    falling toward its 0.88 N continuous rating under sustained force); a
+    rejected sample (NaN, a repeated or backward stamp) leaves the loop
+    unchanged and holds the last force for 3 steps, then ramps it to zero
+    over 25 ms; ``enable="released"`` gives zero force at once.
+
+    Args:
+        model: the deployed system (default: :meth:`IntentModel.builtin`).
+        scene: the task scene (default: none, the heading reference, no
+            assistance geometry).
+        max_force: the operator's force cap, N (it only lowers the model's
+            limit; None or inf: the model's).
+        device: the device's force rating: None or ``"touch"`` (the
+            default), ``"none"`` (no device clamp: an ideal device, as the
+            simulator's), or ``(peak N, continuous N)``.
+
+    Raises:
+        InputError: a negative or NaN ``max_force``; a device rating
+            outside 0 < continuous <= peak < inf; a model the loop cannot
+            run.
+    """
+
+    def __new__(
+        cls,
+        model: Optional[IntentModel] = None,
+        scene: Optional[Scene] = None,
+        *,
+        max_force: Optional[float] = None,
+        device: Union[None, str, tuple[float, float]] = None,
+    ) -> "ServoLoop":
+        """Builds the loop (arguments as for the class)."""
+    def run(
+        self,
+        times_ns: _ArrayLike,
+        positions: _ArrayLike,
+        velocities: Optional[_ArrayLike] = None,
+        enable: Optional[str] = None,
+    ) -> dict[str, np.ndarray]:
+        """Steps the loop at every row: ``times_ns`` (int, strictly
+        increasing, any epoch), ``positions`` (m, (n, 2)), optionally
+        ``velocities`` (m/s, (n, 2); default: estimated from the positions
+        over one recognition period) and ``enable`` (None or ``"none"``: no
+        enable source; ``"held"``; ``"released"``) for every row. Returns
+        ``force`` (N, (n, 2): what the device gets), ``label`` (the class
+        the arbiter acted on, -1 for a rejected row), ``recognised`` (a
+        recognition sample was taken) and ``status`` (0 ran, 1 rejected as
+        non-finite, 2 rejected as not after the previous stamp). Releases
+        the GIL."""
+    def step(
+        self,
+        time_ns: int,
+        position: _ArrayLike,
+        velocity: Optional[_ArrayLike] = None,
+        enable: Optional[str] = None,
+    ) -> tuple[tuple[float, float], int]:
+        """One step (arguments as one row of :meth:`run`): the force (fx,
+        fy) in N and the status."""
+    def set_max_force(self, max_force: Optional[float]) -> None:
+        """Sets the operator's force cap, N (None or inf: the model's limit)."""
+    def reset(self) -> None:
+        """Back to the state after construction (the cap kept)."""
+    @property
+    def decision(self) -> Optional[str]:
+        """The latest decision's class name (None before the first,
+        ``"unknown"`` past the model's classes)."""
+    @property
+    def pending_goal(self) -> Optional[int]:
+        """The goal the arbiter acts for (index into the scene's goals; None
+        without a scene or before the first step)."""
+    @property
+    def posteriors(self) -> np.ndarray:
+        """Posteriors of the latest scored window, in model class order."""
+
+@final
 class Recognizer:
     """The online recogniser of a model's deployed system (SPEC §3.5): push
     one velocity sample with its reference direction at the model's sample
@@ -1346,6 +1429,9 @@ class LiveSession:
             while a stylus button is held (``button_topic``,
             omni_msgs/OmniButtonEvent), zero force before the first event
             and whenever released.
+        device: the device's force rating, as for :class:`ServoLoop`
+            (None or ``"touch"``, the default; ``"none"``; or
+            ``(peak N, continuous N)``).
 
     Raises:
         InputError: an unknown option value.
@@ -1373,6 +1459,7 @@ class LiveSession:
         max_force: Optional[float] = None,
         enable: Optional[str] = None,
         button_topic: str = "/phantom/button",
+        device: Union[None, str, tuple[float, float]] = None,
     ) -> "LiveSession":
         """Starts the session thread (arguments as for the class)."""
     @property

@@ -16,12 +16,12 @@
 use std::path::PathBuf;
 
 use intent_core::{Vec2, Vector};
-use intent_sim::assisted::apply_context;
 use intent_sim::experiment::stats::{bootstrap_ci95, pooled_ratio};
 use intent_sim::experiment::{LatencySummary, LatencyTally};
 use intent_sim::model::IntentModel;
 use intent_sim::scene::Scene;
 use intent_sim::system::System;
+use intent_system::servo::recognise_sample;
 use serde::Serialize;
 
 use super::{walk, Format, Input, RecordingError, WalkOptions};
@@ -216,10 +216,15 @@ pub fn score_recording(
                 if w.segment_start {
                     recognizer.reset();
                 }
-                if let (Some(ctx), Some(p)) = (context, w.position) {
-                    apply_context(&mut recognizer, ctx, p, w.pending);
-                }
-                let decision = match recognizer.push(rm, w.velocity, w.reference) {
+                let decision = match recognise_sample(
+                    &mut recognizer,
+                    context,
+                    rm,
+                    w.position,
+                    w.pending,
+                    w.velocity,
+                    w.reference,
+                ) {
                     Ok(out) => out.decision,
                     Err(_) => recognizer.decision(),
                 };

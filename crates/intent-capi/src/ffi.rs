@@ -14,6 +14,7 @@ use std::sync::OnceLock;
 
 use intent_core::recognizer::RecognizerModel;
 use intent_system::model::{IntentModel, ModelError, ViewBuffers};
+use intent_system::rating::DeviceRating;
 
 use crate::arrays::{model_from_slices, product, HmmSlices, ModelSlices};
 use crate::load::{load, load_model, LoadError};
@@ -682,6 +683,49 @@ pub unsafe extern "C" fn intent_reset(sys: *mut IntentSystem) -> i32 {
         let state = unsafe { &mut *state };
         state.servo.reset();
         state.poisoned = false;
+        INTENT_OK
+    })
+}
+
+/// The device's force rating, N: the force norm never exceeds
+/// `peak_force_n`, and falls toward `continuous_force_n` under sustained
+/// force (the heat estimate of docs/capi.md, time constant 10 s). The
+/// Touch's (3.3 N, 0.88 N) by default; `INFINITY` for both removes the
+/// clamp; otherwise 0 < continuous ≤ peak < ∞ or `INTENT_ERR_ARGUMENT`.
+/// It stays through `intent_reset`, and so does the heat.
+/// Allocation-free; call it from the servo thread (or between steps).
+///
+/// # Safety
+/// `sys` must be NULL or a handle given to `intent_system_init` (or zeroed
+/// storage), used by no other thread during the call.
+#[no_mangle]
+pub unsafe extern "C" fn intent_set_device_rating(
+    sys: *mut IntentSystem,
+    peak_force_n: f64,
+    continuous_force_n: f64,
+) -> i32 {
+    let rating = if peak_force_n == f64::INFINITY && continuous_force_n == f64::INFINITY {
+        None
+    } else {
+        let rating = DeviceRating {
+            peak_force_n,
+            continuous_force_n,
+            ..DeviceRating::TOUCH
+        };
+        if !rating.is_valid() {
+            return INTENT_ERR_ARGUMENT;
+        }
+        Some(rating)
+    };
+    // SAFETY: the caller's contract.
+    let state = match unsafe { state(sys) } {
+        Ok(s) => s,
+        Err(status) => return status,
+    };
+    guarded(|| {
+        // SAFETY: a live `State` (tag checked), used by this thread alone.
+        let state = unsafe { &mut *state };
+        state.servo.set_device(rating);
         INTENT_OK
     })
 }

@@ -90,8 +90,10 @@
 //! ([`intent_system::safety`]): its norm is clamped to the model's
 //! `force_limit`, lowered by the operator's cap ([`intent_set_max_force`]),
 //! and its change limited to the model's `rate_limit` (full scale in 10 ms
-//! when the model sets none); within the limits the arbiter's force goes
-//! out bit for bit. The sample's `enable` is the deadman input: released,
+//! when the model sets none), then held under the device's rating
+//! ([`intent_set_device_rating`]; the Touch's 3.3 N peak falling toward its
+//! 0.88 N continuous rating under sustained force, by default); within the
+//! limits the arbiter's force goes out bit for bit. The sample's `enable` is the deadman input: released,
 //! the force is zero at once (ramping back in over 25 ms once held again);
 //! `INTENT_ENABLE_NONE` (0) means there is no enable source.
 //!
@@ -117,9 +119,9 @@ mod servo;
 
 pub use ffi::{
     intent_abi_version, intent_builtin_model_json, intent_decision, intent_paper_scene_json,
-    intent_reset, intent_servo_step, intent_set_max_force, intent_status_str, intent_system_align,
-    intent_system_check, intent_system_check_arrays, intent_system_free, intent_system_init,
-    intent_system_init_arrays, intent_system_size,
+    intent_reset, intent_servo_step, intent_set_device_rating, intent_set_max_force,
+    intent_status_str, intent_system_align, intent_system_check, intent_system_check_arrays,
+    intent_system_free, intent_system_init, intent_system_init_arrays, intent_system_size,
 };
 
 /// Version of this ABI: a change to a function's signature or to a

@@ -1,39 +1,27 @@
-//! The servo step of the C ABI: the one servo loop
-//! ([`intent_system::servo::ServoLoop`]) and the safety layer
-//! ([`intent_system::safety::Safety`] on the caller's stamps: clamp to the
-//! model's limit under the operator's cap, rate limit, and the hold then
-//! ramp of a rejected sample), with the ABI's sample, force and status
-//! types.
+//! The servo step of the C ABI: the device loop of `intent-system`
+//! ([`intent_system::device::DeviceLoop`]: the one servo loop and the
+//! safety layer on the caller's stamps) with the ABI's sample, force and
+//! status types.
 //!
 //! Nothing here allocates after [`ServoSystem::new`].
 
 use intent_core::recognizer::RecognizerModel;
 use intent_core::Vec2;
-use intent_system::safety::{Safety, SafetyConfig};
+use intent_system::device::{DeviceLoop, Enable};
+use intent_system::rating::DeviceRating;
 use intent_system::scene::Scene;
-use intent_system::servo::{ServoError, ServoLoop, ServoSample, FIRST_STEP_NS};
+use intent_system::servo::{ServoError, ServoSample};
 use intent_system::system::System;
 
-use crate::status::{INTENT_ERR_ARBITER_FAULT, INTENT_ERR_NON_FINITE, INTENT_ERR_TIME};
+use crate::status::{INTENT_ERR_ARBITER_FAULT, INTENT_ERR_NON_FINITE, INTENT_ERR_TIME, INTENT_OK};
 use crate::{
     IntentDecision, IntentForce, IntentSample, INTENT_ENABLE_HELD, INTENT_ENABLE_NONE,
     INTENT_HEADING_WINDOW_S, INTENT_MAX_CLASSES,
 };
 
-/// One system's servo loop and its safety layer.
+/// One system's device loop.
 pub(crate) struct ServoSystem {
-    servo: ServoLoop,
-    safety: Safety,
-    /// The model's limits, before the operator's cap.
-    limits: SafetyConfig,
-    /// The operator's cap, N (`None`: the model's limit).
-    max_force: Option<f64>,
-    /// Time of the latest tick (accepted, or a rejected one counted a
-    /// servo period on), ns on the caller's clock.
-    tick_ns: Option<i64>,
-    /// The latest accepted step's length, ns: the period a rejected tick
-    /// is taken to last.
-    period_ns: i64,
+    device: DeviceLoop,
 }
 
 /// What one step produced.
@@ -46,35 +34,37 @@ pub(crate) struct StepOutput {
     pub status: i32,
 }
 
+/// The sample's enable input (any value but none and held: released).
+fn enable_of(sample: &IntentSample) -> Enable {
+    match sample.enable {
+        INTENT_ENABLE_NONE => Enable::None,
+        INTENT_ENABLE_HELD => Enable::Held,
+        _ => Enable::Released,
+    }
+}
+
 impl ServoSystem {
     /// The loop of `system` (built by [`System::from_model`] in `scene`).
     pub(crate) fn new(system: System, scene: Option<&Scene>) -> Result<Self, intent_core::Error> {
-        let limits = SafetyConfig::of(&system.arbiter);
         Ok(Self {
-            servo: ServoLoop::with_heading_window(system, scene, INTENT_HEADING_WINDOW_S)?,
-            safety: Safety::new(limits),
-            limits,
-            max_force: None,
-            tick_ns: None,
-            period_ns: FIRST_STEP_NS,
+            device: DeviceLoop::new(system, scene, INTENT_HEADING_WINDOW_S)?,
         })
     }
 
     /// Back to the state after construction, the operator's cap kept (no
     /// allocation).
     pub(crate) fn reset(&mut self) {
-        self.servo.reset();
-        self.safety = Safety::new(self.limits.capped(self.max_force));
-        self.tick_ns = None;
-        self.period_ns = FIRST_STEP_NS;
+        self.device.reset();
     }
 
-    /// Sets the operator's force cap (N; `None`: the model's limit). The
-    /// force in flight is not touched: the next step's clamp brings it
-    /// under the cap.
+    /// Sets the device's force rating (`None`: no device clamp).
+    pub(crate) fn set_device(&mut self, rating: Option<DeviceRating>) {
+        self.device.set_device(rating);
+    }
+
+    /// Sets the operator's force cap (N; `None`: the model's limit).
     pub(crate) fn set_max_force(&mut self, max_force: Option<f64>) {
-        self.max_force = max_force;
-        self.safety.set_config(self.limits.capped(max_force));
+        self.device.set_max_force(max_force);
     }
 
     /// One servo step (crate docs). A rejected sample leaves the loop as
@@ -84,40 +74,14 @@ impl ServoSystem {
         views: &RecognizerModel<'_>,
         sample: &IntentSample,
     ) -> StepOutput {
-        // The deadman first: a released stylus gets no force, whatever the
-        // sample (a rejected one included).
-        let enabled = matches!(sample.enable, INTENT_ENABLE_NONE | INTENT_ENABLE_HELD);
-        if enabled != self.safety.enabled() {
-            self.safety.set_enabled(enabled);
-        }
-        match self.accept(views, sample) {
-            Ok(out) => out,
-            Err(status) => {
-                let now = self.tick_ns.map_or(0, |t| t.saturating_add(self.period_ns));
-                self.tick_ns = Some(now);
-                let f = self.safety.on_missed(now);
-                StepOutput {
-                    force: IntentForce {
-                        force: [f.x, f.y, 0.0],
-                        label: -1,
-                        recognised: 0,
-                    },
-                    status,
-                }
-            }
-        }
-    }
-
-    fn accept(
-        &mut self,
-        views: &RecognizerModel<'_>,
-        sample: &IntentSample,
-    ) -> Result<StepOutput, i32> {
+        let enable = enable_of(sample);
         // z is ignored but must be finite (the ABI's contract).
         if !(sample.position[2].is_finite()
             && (sample.has_velocity == 0 || sample.velocity[2].is_finite()))
         {
-            return Err(INTENT_ERR_NON_FINITE);
+            self.device.set_enable(enable);
+            let f = self.device.missed();
+            return rejected(f, INTENT_ERR_NON_FINITE);
         }
         let [px, py, _] = sample.position;
         let [vx, vy, _] = sample.velocity;
@@ -126,28 +90,23 @@ impl ServoSystem {
             position: Vec2::new(px, py),
             velocity: (sample.has_velocity != 0).then(|| Vec2::new(vx, vy)),
         };
-        let step = self.servo.step(views, &input).map_err(|e| match e {
-            ServoError::NonFinite => INTENT_ERR_NON_FINITE,
-            ServoError::Time => INTENT_ERR_TIME,
-        })?;
-        let status = if step.fault {
-            INTENT_ERR_ARBITER_FAULT
-        } else {
-            crate::status::INTENT_OK
-        };
-        // The stamp step of the loop (ns, exact below 2^53): the length a
-        // rejected tick is taken to have.
-        self.period_ns = (step.dt * 1e9).round() as i64;
-        self.tick_ns = Some(sample.time_ns);
-        let force = self.safety.on_good(step.force, step.dt, sample.time_ns);
-        Ok(StepOutput {
-            force: IntentForce {
-                force: [force.x, force.y, 0.0],
-                label: index_i32(Some(step.label)),
-                recognised: i32::from(step.recognised),
+        let out = self.device.step(views, &input, enable);
+        match out.step {
+            Ok(step) => StepOutput {
+                force: IntentForce {
+                    force: [out.force.x, out.force.y, 0.0],
+                    label: index_i32(Some(step.label)),
+                    recognised: i32::from(step.recognised),
+                },
+                status: if step.fault {
+                    INTENT_ERR_ARBITER_FAULT
+                } else {
+                    INTENT_OK
+                },
             },
-            status,
-        })
+            Err(ServoError::NonFinite) => rejected(out.force, INTENT_ERR_NON_FINITE),
+            Err(ServoError::Time) => rejected(out.force, INTENT_ERR_TIME),
+        }
     }
 
     /// The recogniser's state for [`crate::intent_decision`].
@@ -156,26 +115,38 @@ impl ServoSystem {
         let mut log_likelihoods = [0.0; INTENT_MAX_CLASSES];
         for (slot, &p) in posteriors
             .iter_mut()
-            .zip(self.servo.recognizer().posteriors())
+            .zip(self.device.servo().recognizer().posteriors())
         {
             *slot = p;
         }
         for (slot, &l) in log_likelihoods
             .iter_mut()
-            .zip(self.servo.recognizer().log_likelihoods())
+            .zip(self.device.servo().recognizer().log_likelihoods())
         {
             *slot = l;
         }
         IntentDecision {
-            decision: index_i32(self.servo.recognizer().decision()),
-            label: index_i32(Some(self.servo.label())),
-            pending_goal: index_i32(self.servo.pending()),
-            n_classes: index_i32(Some(self.servo.recognizer().posteriors().len())),
-            samples: self.servo.recognizer().samples(),
-            frames: self.servo.recognizer().frames(),
+            decision: index_i32(self.device.servo().recognizer().decision()),
+            label: index_i32(Some(self.device.servo().label())),
+            pending_goal: index_i32(self.device.servo().pending()),
+            n_classes: index_i32(Some(self.device.servo().recognizer().posteriors().len())),
+            samples: self.device.servo().recognizer().samples(),
+            frames: self.device.servo().recognizer().frames(),
             posteriors,
             log_likelihoods,
         }
+    }
+}
+
+/// A rejected sample's output: the held (then ramping) force, no class.
+fn rejected(force: Vec2, status: i32) -> StepOutput {
+    StepOutput {
+        force: IntentForce {
+            force: [force.x, force.y, 0.0],
+            label: -1,
+            recognised: 0,
+        },
+        status,
     }
 }
 

@@ -18,6 +18,7 @@ mod mcap;
 mod model;
 mod psd;
 mod recordings;
+mod servo;
 mod sim;
 mod vq;
 
@@ -49,6 +50,9 @@ mod _intent {
     use crate::sim::{
         default_scene, deploy_settings, run_experiment, run_trial, subjects, PyScene,
     };
+
+    #[pymodule_export]
+    use crate::servo::ServoLoop;
 
     #[pymodule_export]
     use crate::mcap::{mcap_inspect, mcap_replay};

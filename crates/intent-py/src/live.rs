@@ -102,7 +102,7 @@ impl LiveSession {
         force_msg="omni-feedback", decision_topic="/intent/decision",
         posterior_topic="/intent/posterior", unknown_topic=None, units=None, plane="xy", domain=None,
         networks=None, max_pose_age=0.05, match_timeout=60.0, record=None, max_force=None,
-        enable=None, button_topic="/phantom/button"))]
+        enable=None, button_topic="/phantom/button", device=None))]
     #[allow(clippy::too_many_arguments)]
     fn new(
         model: Option<&Bound<'_, PyIntentModel>>,
@@ -124,7 +124,9 @@ impl LiveSession {
         max_force: Option<f64>,
         enable: Option<&str>,
         button_topic: &str,
+        device: Option<&Bound<'_, PyAny>>,
     ) -> PyResult<Self> {
+        let device = crate::servo::device_arg(device)?;
         let enable = match enable {
             None | Some("none") => None,
             Some("button") => Some(button_topic.to_string()),
@@ -172,6 +174,7 @@ impl LiveSession {
             config: LiveConfig {
                 max_age_s: max_pose_age,
                 max_force,
+                device,
                 ..LiveConfig::default()
             },
             match_timeout_s: match_timeout,

@@ -18,7 +18,7 @@ use intent_core::recognizer::{
 };
 use intent_core::vq::LbgParams;
 use intent_core::Vec2;
-use intent_sim::assisted::{apply_context, SceneContext};
+use intent_sim::assisted::SceneContext;
 use intent_sim::deploy::{self, DeploySettings, DeployedContext};
 use intent_sim::experiment::ExperimentConfig;
 use intent_sim::model::{
@@ -26,6 +26,7 @@ use intent_sim::model::{
 };
 use intent_sim::scene::Scene as SimScene;
 use intent_sim::system::System;
+use intent_system::servo::recognise_sample;
 use numpy::{PyArray1, PyArray2};
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyList};
@@ -831,13 +832,15 @@ impl Recognizer {
             None => None,
         };
         let velocity = Vec2::new(v[0], v[1]);
-        if let Some((context, p)) = at {
-            apply_context(&mut self.state, context.as_ref(), p, pending);
-        }
+        let (context, position) = at.unzip();
         let state = &mut self.state;
         let out = self
             .model
-            .with_views(|m| state.push(m, velocity, Vec2::new(d[0], d[1])))
+            .with_views(|m| {
+                let reference = Vec2::new(d[0], d[1]);
+                let context = context.as_deref();
+                recognise_sample(state, context, m, position, pending, velocity, reference)
+            })
             .map_err(|e| model_error(e, false))?
             .map_err(|e| Failure::core("push", e))?;
         Ok((self.class_name(out.decision), out.posterior))
@@ -922,13 +925,18 @@ impl Recognizer {
                         .zip(references.chunks_exact(2))
                         .enumerate()
                     {
-                        if let Some((context, p, goals)) = &located {
-                            let at = Vec2::new(p[2 * i], p[2 * i + 1]);
-                            apply_context(state, context.as_ref(), at, goals[i]);
-                        }
-                        let out = state
-                            .push(m, Vec2::new(u[0], u[1]), Vec2::new(r[0], r[1]))
-                            .map_err(|e| Failure::core("push_many", e))?;
+                        let (context, at, goal) = match &located {
+                            Some((context, p, goals)) => (
+                                Some(context.as_ref()),
+                                Some(Vec2::new(p[2 * i], p[2 * i + 1])),
+                                goals[i],
+                            ),
+                            None => (None, None, None),
+                        };
+                        let (velocity, reference) = (Vec2::new(u[0], u[1]), Vec2::new(r[0], r[1]));
+                        let out =
+                            recognise_sample(state, context, m, at, goal, velocity, reference)
+                                .map_err(|e| Failure::core("push_many", e))?;
                         decisions.push(out.decision.map_or(-1, |c| c as i64));
                         posteriors.push(out.posterior);
                     }

@@ -283,7 +283,7 @@ pub fn run_trial<'py>(
     let (result, recognition) = py.detach(move || -> Outcome<_> {
         let (result, recognition) = model
             .with_views(|views| -> Outcome<(TrialResult, Vec<RecognitionSample>)> {
-                let assistance = IntentAssistance::new(views, system)
+                let assistance = IntentAssistance::new(views, system, &scene)
                     .map_err(|e| Failure::core("assistance", e))?;
                 if mode == Assist::Off {
                     let mut a = ObserveOnly(assistance);

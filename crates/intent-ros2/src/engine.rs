@@ -29,6 +29,7 @@
 use intent_core::recognizer::{RecognizerModel, UnknownRule};
 use intent_core::{Vec2, Vector};
 use intent_system::heading::DEFAULT_HEADING_WINDOW_S;
+use intent_system::rating::{DEFAULT_DEVICE, DeviceRating};
 use intent_system::scene::Scene;
 use intent_system::servo::{FIRST_STEP_NS, ServoLoop, seconds};
 use intent_system::system::System;
@@ -61,6 +62,9 @@ pub struct LiveConfig {
     /// The operator's force cap, N: lowers the model's limit, never raises
     /// it (`None`: the model's limit).
     pub max_force: Option<f64>,
+    /// The device's force rating (`None`: no device clamp); the Touch's by
+    /// default ([`DEFAULT_DEVICE`]).
+    pub device: Option<DeviceRating>,
 }
 
 impl Default for LiveConfig {
@@ -72,6 +76,7 @@ impl Default for LiveConfig {
             max_age_s: 0.05,
             max_lead_s: 0.05,
             max_force: None,
+            device: DEFAULT_DEVICE,
         }
     }
 }
@@ -201,7 +206,11 @@ impl<'v, 'm> LiveLoop<'v, 'm> {
         config: LiveConfig,
     ) -> Result<Self, EngineError> {
         let rate_hz = system.recognizer.config().sample_rate_hz;
-        let safety = Safety::new(SafetyConfig::of(&system.arbiter).capped(config.max_force));
+        let safety = Safety::new(
+            SafetyConfig::of(&system.arbiter)
+                .capped(config.max_force)
+                .rated(config.device),
+        );
         Ok(Self {
             views,
             servo: ServoLoop::with_heading_window(system, scene, config.heading_window_s)

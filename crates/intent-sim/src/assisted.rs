@@ -5,11 +5,12 @@
 use intent_core::assist::{Arbiter, ArbiterConfig, EffectorState};
 use intent_core::recognizer::{Recognizer, RecognizerModel};
 use intent_core::{Intent, Vec2, Vector};
-use std::sync::Arc;
 
 pub use intent_system::assist::{
     advance_pending, apply_context, AssistGeometry, FieldGate, SceneContext,
 };
+
+use intent_system::servo::ServoLoop;
 
 use crate::scene::Scene;
 use crate::system::System;
@@ -102,54 +103,64 @@ impl Assistance for ArbiterAssistance {
     }
 }
 
-/// The deployed system ([`System`]) as a trial [`Assistance`]: its
-/// recogniser decides at 100 Hz, with its scene context at the hand's
-/// position, and its arbiter turns the decision into a force at 1 kHz.
+/// The deployed system ([`System`]) as a trial [`Assistance`]: the one
+/// servo loop ([`ServoLoop`]) on the trial's task, its recogniser deciding
+/// at 100 Hz with its scene context at the hand's position, and its arbiter
+/// turning the decision into a force at 1 kHz.
 pub struct IntentAssistance<'r, 'm> {
     model: &'r RecognizerModel<'m>,
-    recognizer: Recognizer,
-    context: Option<Arc<dyn SceneContext>>,
-    arbiter: ArbiterAssistance,
+    servo: ServoLoop,
+    /// Goals of the task the trial reports done.
+    acquired: usize,
+    /// Arbiter ticks that reported a fault (zero force was applied).
+    faults: usize,
     /// Every recognition sample since the last reset.
     pub log: Vec<RecognitionSample>,
 }
 
 impl<'r, 'm> IntentAssistance<'r, 'm> {
-    /// The assistance of `system`, whose recogniser scores with `model`
-    /// (the views of the same model file).
+    /// The assistance of `system` in `scene` (the scene `system` was built
+    /// in), whose recogniser scores with `model` (the views of the same
+    /// model file).
     ///
     /// # Errors
     /// The arbiter's settings errors.
-    pub fn new(model: &'r RecognizerModel<'m>, system: System) -> Result<Self, intent_core::Error> {
+    pub fn new(
+        model: &'r RecognizerModel<'m>,
+        system: System,
+        scene: &Scene,
+    ) -> Result<Self, intent_core::Error> {
         Ok(Self {
             model,
-            recognizer: system.recognizer,
-            context: system.context,
-            arbiter: ArbiterAssistance::over(system.arbiter, system.geometry)?,
+            servo: ServoLoop::new(system, Some(scene))?,
+            acquired: 0,
+            faults: 0,
             log: Vec::new(),
         })
     }
 
     /// The recogniser's state.
     pub fn recognizer(&self) -> &Recognizer {
-        &self.recognizer
+        self.servo.recognizer()
     }
 
     /// Arbiter ticks that reported a fault (zero force was applied).
     pub fn faults(&self) -> usize {
-        self.arbiter.faults
+        self.faults
     }
 }
 
 impl Assistance for IntentAssistance<'_, '_> {
     fn reset(&mut self) {
-        self.recognizer.reset();
-        self.arbiter.reset();
+        self.servo.reset();
+        self.acquired = 0;
+        self.faults = 0;
         self.log.clear();
     }
 
     fn task_progress(&mut self, goals_acquired: usize) {
-        self.arbiter.task_progress(goals_acquired);
+        self.acquired = goals_acquired;
+        self.servo.set_goals_acquired(Some(goals_acquired));
     }
 
     fn observe(
@@ -159,30 +170,29 @@ impl Assistance for IntentAssistance<'_, '_> {
         velocity: Vec2,
         reference: Vec2,
     ) -> Option<usize> {
-        if let Some(context) = &self.context {
-            apply_context(
-                &mut self.recognizer,
-                context.as_ref(),
-                position,
-                self.arbiter.pending(),
-            );
-        }
-        let (decision, rejected) = match self.recognizer.push(self.model, velocity, reference) {
-            Ok(out) => (out.decision, false),
-            Err(_) => (self.recognizer.decision(), true),
-        };
+        let r = self
+            .servo
+            .recognise(self.model, position, velocity, self.acquired);
+        // The loop's tracker follows the trial's: the same path, positions
+        // and goals, so the same reference.
+        debug_assert_eq!(r.reference, reference);
+        let recognizer = self.servo.recognizer();
         self.log.push(RecognitionSample {
             t,
-            decision,
-            posteriors: self.recognizer.posteriors().to_vec(),
-            log_likelihoods: self.recognizer.log_likelihoods().to_vec(),
-            rejected,
+            decision: r.decision,
+            posteriors: recognizer.posteriors().to_vec(),
+            log_likelihoods: recognizer.log_likelihoods().to_vec(),
+            rejected: r.rejected,
         });
-        decision
+        r.decision
     }
 
-    fn force(&mut self, t: f64, position: Vec2, velocity: Vec2, label: usize, dt: f64) -> Vec2 {
-        self.arbiter.force(t, position, velocity, label, dt)
+    fn force(&mut self, _t: f64, position: Vec2, velocity: Vec2, label: usize, dt: f64) -> Vec2 {
+        let out = self.servo.arbitrate_on(label, position, velocity, dt);
+        if out.flags.fault.is_some() {
+            self.faults += 1;
+        }
+        out.force
     }
 }
 

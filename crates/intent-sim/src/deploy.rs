@@ -34,12 +34,12 @@ use serde::{Deserialize, Serialize};
 
 use crate::assisted::AssistGeometry;
 use crate::context::ContextCounts;
-use crate::experiment::{ExperimentError, Progress};
 use crate::model::{train_occurring, ContextSettings, IntentModel, TrainSettings, TrainingWindow};
 use crate::operator::{CLASS_NAMES, NUM_CLASSES};
 use crate::pool::{
     label_share, mix, Pool, PoolEnv, PURPOSE_DEPLOY, PURPOSE_MODEL, PURPOSE_SPLIT, PURPOSE_TRAIN,
 };
+use crate::run::{ExperimentError, Progress};
 use crate::scene::Scene;
 use crate::unknown::KnownWindow;
 use crate::windows::WindowSpec;

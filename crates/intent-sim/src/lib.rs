@@ -22,6 +22,7 @@
 //! - [`experiment`]: the paper's experiment (recognition tables, online
 //!   accuracy and latency, assistance trials, window-length curve).
 //! - [`plots`]: the figures (PNG and SVG).
+//! - [`run`]: progress reports and errors of long runs.
 #![forbid(unsafe_code)]
 #![deny(missing_docs)]
 
@@ -40,6 +41,7 @@ pub mod population;
 pub mod random_scene;
 /// MCAP recording of trials (JSON channels, Foxglove scene and pose).
 pub mod record;
+pub mod run;
 pub mod to_log;
 pub mod trial;
 pub mod windows;

@@ -12,9 +12,9 @@ use rand_chacha::ChaCha8Rng;
 use rayon::prelude::*;
 
 use crate::assisted::ArbiterAssistance;
-use crate::experiment::{ExperimentError, Progress};
 use crate::model::TrainingWindow;
 use crate::operator::{Subject, CLASS_NAMES, NUM_CLASSES};
+use crate::run::{ExperimentError, Progress};
 use crate::scene::Scene;
 use crate::trial::{run_trial, NoAssistance, TrialConfig, TrialError, TrialResult};
 use crate::windows::{cut_windows, WindowSpec};

@@ -17,7 +17,9 @@
 //! - [`adapt`]: a trained model adapted to one person.
 //! - [`servo`]: the one servo loop every front end steps.
 //! - [`safety`]: what stands between the arbiter and the device (clamp,
-//!   rate limit, hold, watchdog).
+//!   rate limit, hold, watchdog, enable).
+//! - [`device`]: the servo loop and the safety layer on the caller's
+//!   clock, as a device front end (C, Python) steps them.
 #![forbid(unsafe_code)]
 #![deny(missing_docs)]
 
@@ -26,8 +28,10 @@ pub mod assist;
 pub mod builtin;
 pub mod classes;
 pub mod context;
+pub mod device;
 pub mod heading;
 pub mod model;
+pub mod rating;
 pub mod safety;
 pub mod scene;
 pub mod servo;

@@ -24,6 +24,10 @@
 //!   `force_limit / ramp_s` per second: zero at most `timeout_s + ramp_s`
 //!   (45 ms by default) after the last good sample. When good samples
 //!   return, the force ramps back in from where it is, over `ramp_s`.
+//! - **Device rating** (applied last, on every force handed out): the
+//!   device's peak force, falling toward its continuous rating as the
+//!   squared force it has exerted builds up ([`crate::rating`]; the Touch's
+//!   3.3 N and 0.88 N by default, [`SafetyConfig::device`]).
 //! - **Enable** (deadman): while the person does not hold the stylus
 //!   ([`Safety::set_enabled`] with `false`: an enable source says released)
 //!   the force is zero at once, whatever the arbiter asks: a released
@@ -33,6 +37,8 @@
 
 use intent_core::assist::{saturate, ArbiterConfig};
 use intent_core::{Vec2, Vector};
+
+use crate::rating::{DeviceClamp, DeviceRating, DEFAULT_DEVICE};
 
 /// Time in which the default rate limit allows a full-scale change, s.
 pub const FULL_SCALE_S: f64 = 0.01;
@@ -57,11 +63,15 @@ pub struct SafetyConfig {
     pub rate_limit: f64,
     /// Missed samples in a row that hold the last force before it ramps.
     pub hold_ticks: u32,
+    /// The device's force rating (`None`: no device clamp, the force
+    /// limit alone).
+    pub device: Option<DeviceRating>,
 }
 
 impl SafetyConfig {
-    /// Default timings (20 ms timeout, 25 ms ramp, a 3-tick hold) and the
-    /// limits of `arbiter`.
+    /// Default timings (20 ms timeout, 25 ms ramp, a 3-tick hold), the
+    /// limits of `arbiter` and the default device rating ([`DEFAULT_DEVICE`]:
+    /// the Touch's).
     pub fn of(arbiter: &ArbiterConfig) -> Self {
         Self {
             timeout_s: 0.02,
@@ -71,6 +81,15 @@ impl SafetyConfig {
                 .rate_limit
                 .unwrap_or(arbiter.force_limit / FULL_SCALE_S),
             hold_ticks: HOLD_TICKS,
+            device: DEFAULT_DEVICE,
+        }
+    }
+
+    /// These settings for a device of `rating` (`None`: no device clamp).
+    pub fn rated(self, rating: Option<DeviceRating>) -> Self {
+        Self {
+            device: rating,
+            ..self
         }
     }
 
@@ -110,6 +129,8 @@ pub struct Safety {
     missed: u32,
     /// The person holds the stylus (or nothing says otherwise).
     enabled: bool,
+    /// The device clamp and the clock time its heat estimate is at, ns.
+    device: Option<(DeviceClamp, Option<i64>)>,
 }
 
 impl Safety {
@@ -123,7 +144,19 @@ impl Safety {
             last_tick_ns: 0,
             missed: 0,
             enabled: true,
+            device: config.device.map(|r| (DeviceClamp::new(r), None)),
         }
+    }
+
+    /// A watchdog that has seen no sample, as [`Safety::new`], on the same
+    /// device: the heat it has exerted is kept (a reset between trials does
+    /// not cool the motors), its clock starts again.
+    pub fn renewed(&self, config: SafetyConfig) -> Self {
+        let mut fresh = Self::new(config);
+        if let (Some((clamp, _)), Some((old, _))) = (fresh.device.as_mut(), self.device.as_ref()) {
+            *clamp = old.rerated(*clamp.rating());
+        }
+        fresh
     }
 
     /// The settings.
@@ -134,8 +167,40 @@ impl Safety {
     /// New settings (an operator's cap set while running); the force in
     /// flight is brought under the new limit by the next good sample's
     /// clamp and rate limit.
+    /// A new device rating keeps the heat the device has.
     pub fn set_config(&mut self, config: SafetyConfig) {
+        self.device = match (config.device, self.device.take()) {
+            (None, _) => None,
+            (Some(r), Some((clamp, at))) => Some((clamp.rerated(r), at)),
+            (Some(r), None) => Some((DeviceClamp::new(r), None)),
+        };
         self.config = config;
+    }
+
+    /// The device clamp's force norm limit now, N (`None`: no clamp).
+    pub fn device_limit(&self) -> Option<f64> {
+        self.device.as_ref().map(|(clamp, _)| clamp.limit())
+    }
+
+    /// The device has exerted the published force until `now_ns`.
+    fn warm(&mut self, now_ns: i64) {
+        let published = self.published;
+        if let Some((clamp, at)) = self.device.as_mut() {
+            if let Some(t) = *at {
+                clamp.exert(published, now_ns.saturating_sub(t) as f64 * 1e-9);
+            }
+            // A clock that starts again (stamps from zero after a reset)
+            // counts no time, heating or cooling, and is followed from here.
+            *at = Some(now_ns);
+        }
+    }
+
+    /// `force` under the device clamp's limit now.
+    fn rate_for_device(&self, force: Vec2) -> Vec2 {
+        match &self.device {
+            Some((clamp, _)) => clamp.clamp(force),
+            None => force,
+        }
     }
 
     /// The force last handed to the device, N.
@@ -167,6 +232,7 @@ impl Safety {
     /// `stamp_dt_s` after the previous one by the stamps, at clock time
     /// `now_ns`.
     pub fn on_good(&mut self, force: Vec2, stamp_dt_s: f64, now_ns: i64) -> Vec2 {
+        self.warm(now_ns);
         let clock_dt_s = match self.last_good_ns {
             Some(t) => now_ns.saturating_sub(t).max(0) as f64 * 1e-9,
             None => stamp_dt_s,
@@ -211,6 +277,7 @@ impl Safety {
             // cap) binds at once: the rate limit never holds a force over it.
             (limited, true) => saturate(self.published + limited, self.config.force_limit).0,
         };
+        self.published = self.rate_for_device(self.published);
         self.published
     }
 
@@ -225,6 +292,7 @@ impl Safety {
     /// ramped-down force when the watchdog is active and the force is not
     /// yet zero (to be published), else `None`.
     pub fn on_idle(&mut self, now_ns: i64) -> Option<Vec2> {
+        self.warm(now_ns);
         if !self.ramping(now_ns) || self.published == Vec2::ZERO {
             self.last_tick_ns = self.last_tick_ns.max(now_ns);
             return None;
@@ -251,11 +319,12 @@ impl Safety {
     /// Lowers the published force by the ramp over the time since the last
     /// tick, when the watchdog is active; holds it otherwise.
     fn tick(&mut self, now_ns: i64) -> Vec2 {
+        self.warm(now_ns);
         let dt = now_ns.saturating_sub(self.last_tick_ns).max(0) as f64 * 1e-9;
         self.last_tick_ns = self.last_tick_ns.max(now_ns);
         // A limit lowered since the last good sample binds the hold too
         // (and a released stylus has none).
-        self.published = saturate(self.published, self.config.force_limit).0;
+        self.published = self.rate_for_device(saturate(self.published, self.config.force_limit).0);
         if !self.enabled {
             self.published = Vec2::ZERO;
         }
@@ -455,5 +524,66 @@ mod tests {
             out.x <= 1.0 && out.x > 1.0 - 1e-12 && out.y == 0.0,
             "{out:?}"
         );
+    }
+
+    #[test]
+    fn sustained_force_falls_to_the_devices_continuous_rating() {
+        let config = SafetyConfig::of(&ArbiterConfig::default());
+        let rating = config.device.expect("the Touch by default");
+        let f = Vec2::new(3.0, 0.0);
+        let mut s = Safety::new(config);
+        // 30 s of a 3 N request at 1 kHz: under the force limit (3.3 N),
+        // over what the device sustains.
+        let out = run_good(&mut s, 1, 30_000, f);
+        assert!(out.norm() <= rating.continuous_force_n + 0.01, "{out:?}");
+        assert!(s.device_limit().is_some_and(|l| l < 1.0));
+        // The clamp never steps: from one tick to the next the force falls
+        // by a few mN (the rate limit would allow 330 mN).
+        let mut s = Safety::new(config);
+        let mut last = run_good(&mut s, 1, 1, f).norm();
+        for k in 2..=30_000 {
+            let now = s.on_good(f, 0.001, k * MS).norm();
+            assert!(last - now < 0.005, "{k} ms: {last} -> {now}");
+            last = now;
+        }
+        // Without a rating, the force limit alone.
+        let mut s = Safety::new(config.rated(None));
+        assert_eq!(run_good(&mut s, 1, 30_000, f), f);
+        assert_eq!(s.device_limit(), None);
+    }
+
+    #[test]
+    fn the_held_force_is_under_the_device_limit_too() {
+        let config = SafetyConfig::of(&ArbiterConfig::default());
+        let mut s = Safety::new(config);
+        run_good(&mut s, 1, 30_000, Vec2::new(3.0, 0.0));
+        let held = s.on_missed(30_001 * MS);
+        assert!(held.norm() <= s.device_limit().unwrap_or(0.0) + 1e-12);
+        // A new rating keeps the heat: lowering the continuous rating
+        // binds on the next tick.
+        let lower = crate::rating::DeviceRating {
+            continuous_force_n: 0.5,
+            ..crate::rating::DeviceRating::TOUCH
+        };
+        s.set_config(config.rated(Some(lower)));
+        let out = s.on_good(Vec2::new(3.0, 0.0), 0.001, 30_002 * MS);
+        assert!(out.norm() <= 0.5 + 1e-9, "{out:?}");
+    }
+
+    #[test]
+    fn a_renewed_watchdog_keeps_the_heat_and_follows_a_new_clock() {
+        let config = SafetyConfig::of(&ArbiterConfig::default());
+        let mut s = Safety::new(config);
+        run_good(&mut s, 1, 30_000, Vec2::new(3.0, 0.0));
+        let hot = s.device_limit().unwrap_or(f64::NAN);
+        // Stamps from zero again after the reset.
+        let mut r = s.renewed(config);
+        assert_eq!(r.device_limit(), Some(hot));
+        let out = run_good(&mut r, 1, 100, Vec2::new(3.0, 0.0));
+        assert!(out.norm() < 1.0, "{out:?}");
+        // The heat follows the new clock (a frozen clock would keep the
+        // limit exactly), staying near the continuous rating.
+        let now = r.device_limit().unwrap_or(f64::NAN);
+        assert!(now != hot && now < 1.0, "{hot} -> {now}");
     }
 }

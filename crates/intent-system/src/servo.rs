@@ -22,7 +22,7 @@
 use std::sync::Arc;
 
 use intent_core::assist::{Arbiter, ArbiterOutput, EffectorState};
-use intent_core::recognizer::{Recognizer, RecognizerModel};
+use intent_core::recognizer::{Output, Recognizer, RecognizerModel};
 use intent_core::{Intent, Vec2, Vector};
 
 use crate::assist::{advance_pending, apply_context, AssistGeometry, SceneContext};
@@ -325,11 +325,33 @@ impl ServoLoop {
             Some(s) => s.tracker.update(position, acquired),
             None => self.heading.push(velocity),
         };
-        if let Some(context) = &self.context {
-            let pending = self.scene.as_ref().map(|_| acquired);
-            apply_context(&mut self.recognizer, context.as_ref(), position, pending);
-        }
-        let (decision, rejected) = match self.recognizer.push(views, velocity, reference) {
+        let pending = self.scene.as_ref().map(|_| acquired);
+        self.recognise_with(views, Some(position), velocity, reference, pending)
+    }
+
+    /// Step 2 with the reference and the pending goal given by the caller
+    /// (a replay takes them from the recording): the scene context at
+    /// `position` (m; none without one) for goal `pending`, then one
+    /// recogniser push of `velocity` (m/s) against `reference` (unit or
+    /// zero). A decision replaces the one in force.
+    pub fn recognise_with(
+        &mut self,
+        views: &RecognizerModel<'_>,
+        position: Option<Vec2>,
+        velocity: Vec2,
+        reference: Vec2,
+        pending: Option<usize>,
+    ) -> Recognition {
+        let context = self.context.as_deref();
+        let (decision, rejected) = match recognise_sample(
+            &mut self.recognizer,
+            context,
+            views,
+            position,
+            pending,
+            velocity,
+            reference,
+        ) {
             Ok(out) => (out.decision, false),
             Err(_) => (self.recognizer.decision(), true),
         };
@@ -343,11 +365,31 @@ impl ServoLoop {
         }
     }
 
+    /// Step 1 for a front end that runs the task itself (the simulator's
+    /// trial, a replay of a recorded task): `acquired` goals are done, so
+    /// goal `acquired` is pending for the arbiter ([`advance_pending`]);
+    /// `None`: the task's progress is unknown (no goal is pending).
+    pub fn set_goals_acquired(&mut self, acquired: Option<usize>) {
+        advance_pending(&mut self.pending, acquired, &mut self.arbiter);
+    }
+
     /// Step 3: the arbiter on the decision in force, at `position` (m) with
     /// `velocity` (m/s), over `dt` s, in the pending goal's view.
     pub fn arbitrate(&mut self, position: Vec2, velocity: Vec2, dt: f64) -> ArbiterOutput {
+        self.arbitrate_on(self.label(), position, velocity, dt)
+    }
+
+    /// Step 3 on class `label` instead of the decision in force (the
+    /// simulator's oracle condition hands the true label).
+    pub fn arbitrate_on(
+        &mut self,
+        label: usize,
+        position: Vec2,
+        velocity: Vec2,
+        dt: f64,
+    ) -> ArbiterOutput {
         self.arbiter.update(
-            Intent::from_index(self.label()),
+            Intent::from_index(label),
             &EffectorState { position, velocity },
             &self.geometry.pending_view(self.pending),
             dt,
@@ -389,6 +431,31 @@ impl ServoLoop {
     pub fn sample_period_ns(&self) -> i64 {
         self.sample_period_ns
     }
+}
+
+/// One recognition sample in the deployed order, for every front end that
+/// recognises without the arbiter (scoring, the experiment's online
+/// evaluation, Python's recogniser) and for [`ServoLoop`]: the scene
+/// `context` at `position` (m) for goal `pending` when both a context and a
+/// position are given, then the push of `velocity` (m/s) against
+/// `reference` (unit or zero).
+///
+/// # Errors
+/// The core's refusal of the sample (a non-finite input; the recogniser's
+/// state is kept): [`ServoLoop`] and a replay keep the decision in force.
+pub fn recognise_sample(
+    recognizer: &mut Recognizer,
+    context: Option<&dyn SceneContext>,
+    views: &RecognizerModel<'_>,
+    position: Option<Vec2>,
+    pending: Option<usize>,
+    velocity: Vec2,
+    reference: Vec2,
+) -> Result<Output, intent_core::Error> {
+    if let (Some(context), Some(position)) = (context, position) {
+        apply_context(recognizer, context, position, pending);
+    }
+    recognizer.push(views, velocity, reference)
 }
 
 /// Position samples for the velocity estimate (module docs).

@@ -59,6 +59,10 @@ pub enum Command {
     /// Geomagic Touch).
     #[cfg(feature = "live")]
     Live(commands::live::Args),
+    /// Run the model's system live over ROS 2 (not in this build: `cargo
+    /// build --release --features live`).
+    #[cfg(not(feature = "live"))]
+    Live(commands::live_missing::Args),
 }
 
 #[cfg(test)]

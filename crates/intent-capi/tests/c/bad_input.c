@@ -362,6 +362,12 @@ int main(void) {
      * on the two agree bit for bit. */
     CHECK("capi-9", intent_system_init(&a, sizeof a, model, scene) == INTENT_OK, "init a");
     CHECK("capi-9", intent_system_init(&b, sizeof b, model, scene) == INTENT_OK, "init b");
+    /* The device rating (tested apart) would tell the two apart by the heat
+     * each has exerted; the rule under test here is the hold. */
+    CHECK("capi-9",
+          intent_set_device_rating(&a, INFINITY, INFINITY) == INTENT_OK &&
+              intent_set_device_rating(&b, INFINITY, INFINITY) == INTENT_OK,
+          "no device rating");
     {
         double last[3] = {0.0, 0.0, 0.0};
         for (k = 0; k < 3000; k++) {

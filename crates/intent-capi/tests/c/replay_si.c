@@ -10,6 +10,7 @@
  * m/s). Output: one line per step, "status fx fy fz" (N, hex bits).
  */
 #include <inttypes.h>
+#include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -56,6 +57,12 @@ int main(int argc, char **argv) {
     }
     if (intent_system_init(&sys, sizeof sys, intent_builtin_model_json(), scene) != INTENT_OK) {
         fprintf(stderr, "init failed\n");
+        return 1;
+    }
+    /* The simulator's device is ideal: no device rating, so the forces are
+     * the arbiter's bit for bit. */
+    if (intent_set_device_rating(&sys, INFINITY, INFINITY) != INTENT_OK) {
+        fprintf(stderr, "set_device_rating failed\n");
         return 1;
     }
     while (fgets(line, sizeof line, trial)) {

@@ -1,7 +1,8 @@
 //! The safety rules of the C step: a rejected or repeated sample holds the
 //! last force, then ramps it to zero (never a one-step drop), a good sample
-//! after brings it back without a step, and the operator's cap only lowers
-//! the model's limit.
+//! after brings it back without a step, the operator's cap only lowers
+//! the model's limit, and the device's rating holds sustained force to its
+//! continuous rating.
 
 use super::common::{assisted_trial, paper_scene_json, sample_of, Handle};
 use intent_capi::status::{INTENT_ERR_ARGUMENT, INTENT_ERR_NON_FINITE, INTENT_ERR_TIME, INTENT_OK};
@@ -195,4 +196,50 @@ fn a_released_stylus_gets_no_force_and_held_again_the_force_ramps_in() {
         last = n;
     }
     assert!(last > 0.0, "the force never came back");
+}
+
+#[test]
+fn the_touchs_rating_holds_sustained_force_to_its_continuous_rating() {
+    let samples = trial_samples();
+    let ideal = trial_forces(&mut Handle::builtin_in_paper_scene(), &samples);
+    let touch = trial_forces(&mut Handle::touch_in_paper_scene(), &samples);
+    // The same trial asks more than the Touch sustains: by its end the
+    // device clamp has lowered the force, and never above its peak.
+    let lowered = ideal
+        .iter()
+        .zip(&touch)
+        .filter(|(i, t)| norm(**t) < norm(**i) - 1e-9)
+        .count();
+    assert!(lowered > 0, "the rating never bound");
+    assert!(touch.iter().all(|f| norm(*f) <= 3.3 + 1e-12));
+    assert!(touch
+        .iter()
+        .zip(&ideal)
+        .all(|(t, i)| norm(*t) <= norm(*i) + 1e-9));
+    // A lower continuous rating lowers the late forces of the trial more;
+    // figures outside the rating are refused.
+    let mut handle = Handle::touch_in_paper_scene();
+    let mut handle_bad = Handle::touch_in_paper_scene();
+    assert_eq!(handle_bad.set_device_rating(1.0, 2.0), INTENT_ERR_ARGUMENT);
+    assert_eq!(
+        handle_bad.set_device_rating(f64::NAN, 0.5),
+        INTENT_ERR_ARGUMENT
+    );
+    assert_eq!(handle_bad.set_device_rating(1.0, 0.0), INTENT_ERR_ARGUMENT);
+    assert_eq!(
+        handle_bad.set_device_rating(f64::INFINITY, 0.5),
+        INTENT_ERR_ARGUMENT
+    );
+    assert_eq!(handle.set_device_rating(3.3, 0.5), INTENT_OK);
+    let last = trial_forces(&mut handle, &samples);
+    let tail = &last[last.len() * 3 / 4..];
+    let ideal_tail = &ideal[ideal.len() * 3 / 4..];
+    let rms =
+        |f: &[[f64; 3]]| (f.iter().map(|x| norm(*x).powi(2)).sum::<f64>() / f.len() as f64).sqrt();
+    assert!(
+        rms(tail) < rms(ideal_tail),
+        "{} vs {}",
+        rms(tail),
+        rms(ideal_tail)
+    );
 }

@@ -49,9 +49,25 @@ impl Handle {
         }
     }
 
-    /// The built-in model in the paper's scene.
+    /// The built-in model in the paper's scene, on an ideal device as the
+    /// simulator's (no device rating, so the forces are the arbiter's; the
+    /// rating has its own test).
     pub fn builtin_in_paper_scene() -> Self {
+        let mut handle = Self::touch_in_paper_scene();
+        assert_eq!(handle.set_device_rating(f64::INFINITY, f64::INFINITY), 0);
+        handle
+    }
+
+    /// The built-in model in the paper's scene with the default device
+    /// rating (the Touch's).
+    pub fn touch_in_paper_scene() -> Self {
         Self::new(BUILTIN_MODEL_JSON, Some(&paper_scene_json())).expect("the built-in system loads")
+    }
+
+    /// Sets the device's rating (N): the status.
+    pub fn set_device_rating(&mut self, peak: f64, continuous: f64) -> i32 {
+        // SAFETY: a live handle.
+        unsafe { intent_capi::intent_set_device_rating(self.raw(), peak, continuous) }
     }
 
     /// The raw handle.
@@ -123,7 +139,7 @@ pub fn assisted_trial(scene_json: &str, subject: usize, seed: u64) -> TrialResul
     let subjects = Subject::paper_subjects();
     model
         .with_views(|views| {
-            let mut assistance = IntentAssistance::new(views, system).expect("assistance");
+            let mut assistance = IntentAssistance::new(views, system, &scene).expect("assistance");
             run_trial(&scene, &subjects[subject], &mut assistance, &config, seed)
         })
         .expect("views")

@@ -77,7 +77,7 @@ pub(super) fn assist_trial(
         ));
     }
     trial.oracle_labels = condition == Condition::Oracle;
-    let mut a = IntentAssistance::new(deployed.views, deployed.system.clone())?;
+    let mut a = IntentAssistance::new(deployed.views, deployed.system.clone(), &config.scene)?;
     let result = run_trial(&config.scene, subj, &mut a, &trial, seed)?;
     let mut confusion = [[0; NUM_CLASSES]; NUM_CLASSES];
     let mut unknown = 0;

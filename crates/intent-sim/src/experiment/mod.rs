@@ -169,8 +169,7 @@ use crate::model::{IntentModel, ModelError, TrainSettings};
 use crate::operator::{Subject, CLASS_NAMES, NUM_CLASSES};
 use crate::pool::{label_share, mix, Pool, PoolEnv, PURPOSE_SPLIT, PURPOSE_TRAIN};
 use crate::scene::Scene;
-use crate::trial::{TrialConfig, TrialError};
-use crate::windows::WindowError;
+use crate::trial::TrialConfig;
 
 pub mod ablation;
 mod assistance;
@@ -188,6 +187,7 @@ mod table;
 mod unknown_scan;
 
 pub use crate::deploy::DeployedContext;
+pub use crate::run::{ExperimentError, Progress, Stage};
 pub use assistance::assist_trial_seed;
 use assistance::assistance_trials;
 use curve::window_curve;
@@ -197,40 +197,6 @@ pub use report::report;
 pub use seeds::{SeedRow, SeedsSummary, Spread, TargetsMet};
 pub use summary::*;
 use table::{recognition_table, Table};
-
-/// Why the experiment could not run.
-#[derive(Debug, thiserror::Error)]
-pub enum ExperimentError {
-    /// A trial failed to run.
-    #[error("trial: {0}")]
-    Trial(#[from] TrialError),
-    /// Windows could not be cut.
-    #[error("windows: {0}")]
-    Window(#[from] WindowError),
-    /// Training or using a model failed.
-    #[error(transparent)]
-    Model(#[from] ModelError),
-    /// A class did not get enough windows within the trial budget.
-    #[error("class {class} has {have} windows of {frames} frames after {trials} trials; {need} needed (raise max_pool_trials or lower the window)")]
-    NotEnoughWindows {
-        /// Class name.
-        class: &'static str,
-        /// Windows found.
-        have: usize,
-        /// Windows needed.
-        need: usize,
-        /// Window length, frames.
-        frames: usize,
-        /// Trials simulated.
-        trials: usize,
-    },
-    /// A setting is out of range.
-    #[error("experiment config: {0}")]
-    Config(String),
-    /// The core rejected a setting.
-    #[error("core: {0}")]
-    Core(#[from] intent_core::Error),
-}
 
 /// Settings of the experiment. [`ExperimentConfig::default`] is the full
 /// run of `intent demo`; [`ExperimentConfig::quick`] a small one for tests.
@@ -493,61 +459,6 @@ pub fn bulk_trial() -> TrialConfig {
         record_steps: false,
         ..TrialConfig::default()
     }
-}
-
-/// A stage of the experiment, for progress display.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum Stage {
-    /// Simulating unassisted training and test trials.
-    Pool,
-    /// Training the models of the recognition table.
-    Training,
-    /// Oracle-assisted trials and the deployed model's training.
-    Deploy,
-    /// Running the recogniser over held-out trials.
-    Online,
-    /// Assistance trials (three conditions per seed).
-    Assistance,
-    /// The window-length curve.
-    Curve,
-    /// Motions that are none of the four, with and without the `unknown` rule.
-    Other,
-}
-
-impl Stage {
-    /// A short human-readable name.
-    pub fn name(self) -> &'static str {
-        match self {
-            Stage::Pool => "unassisted trials for training and test",
-            Stage::Training => "training models",
-            Stage::Deploy => "deployed model (unassisted + oracle-assisted windows)",
-            Stage::Online => "online recognition",
-            Stage::Assistance => "assistance trials",
-            Stage::Curve => "window-length curve",
-            Stage::Other => "motions that are none of the four",
-        }
-    }
-}
-
-/// A progress report; the callback may be called from several threads.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum Progress {
-    /// A stage begins with `total` units of work (a lower bound for the pool).
-    Begin {
-        /// The stage.
-        stage: Stage,
-        /// Units of work expected.
-        total: u64,
-    },
-    /// The expected total of the current stage grew to `total`.
-    Grow {
-        /// New total.
-        total: u64,
-    },
-    /// `n` more units are done.
-    Advance(u64),
-    /// The current stage is done.
-    End,
 }
 
 /// The paper mode's deployed model: the table's largest model of the

@@ -3,13 +3,14 @@
 
 use rayon::prelude::*;
 
-use crate::assisted::{apply_context, RecognitionSample};
+use crate::assisted::RecognitionSample;
 use crate::model::IntentModel;
 use crate::operator::NUM_CLASSES;
 use crate::pool::PoolTrial;
 use crate::scene::Scene;
 use crate::system::System;
 use crate::trial::TrialResult;
+use intent_system::servo::recognise_sample;
 
 use super::stats::{bootstrap_ci95, pooled_ratio};
 use super::*;
@@ -23,27 +24,21 @@ pub(super) fn online_decisions(
     trial: &PoolTrial,
 ) -> Result<Vec<Option<usize>>, ExperimentError> {
     let mut recognizer = system.recognizer.clone();
-    let out = model.with_views(|rm| {
-        let mut decisions = vec![None; trial.velocity.len()];
-        let Some(ctx) = system.context.as_deref() else {
-            return recognizer
-                .push_slice(rm, &trial.velocity, &trial.reference, &mut decisions)
-                .map(|_| decisions);
-        };
-        for ((((&p, &k), &v), &r), out) in trial
+    let context = system.context.as_deref();
+    let decisions = model.with_views(|rm| {
+        trial
             .position
             .iter()
             .zip(&trial.pending)
             .zip(&trial.velocity)
             .zip(&trial.reference)
-            .zip(decisions.iter_mut())
-        {
-            apply_context(&mut recognizer, ctx, p, Some(k));
-            *out = recognizer.push(rm, v, r)?.decision;
-        }
-        Ok(decisions)
+            .map(|(((&p, &k), &v), &r)| {
+                recognise_sample(&mut recognizer, context, rm, Some(p), Some(k), v, r)
+                    .map(|out| out.decision)
+            })
+            .collect::<Result<Vec<_>, _>>()
     })??;
-    Ok(out)
+    Ok(decisions)
 }
 
 /// Per-change latencies (s) and misses, per class of the new label.
@@ -213,11 +208,16 @@ pub fn replay_log(
             .samples
             .iter()
             .map(|s| {
-                if let Some(c) = context {
-                    apply_context(&mut recognizer, c, s.position, Some(s.segment));
-                }
-                let (decision, rejected) = match recognizer.push(rm, s.velocity, s.reference) {
-                    Ok(o) => (o.decision, false),
+                let (decision, rejected) = match recognise_sample(
+                    &mut recognizer,
+                    context,
+                    rm,
+                    Some(s.position),
+                    Some(s.segment),
+                    s.velocity,
+                    s.reference,
+                ) {
+                    Ok(out) => (out.decision, false),
                     Err(_) => (recognizer.decision(), true),
                 };
                 RecognitionSample {

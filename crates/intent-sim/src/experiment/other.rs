@@ -238,7 +238,7 @@ fn other_runs(
                     .par_iter()
                     .zip(&plans)
                     .map(|(&(s, k, _), (plan, seed))| {
-                        let mut a = IntentAssistance::new(views, system.clone())?;
+                        let mut a = IntentAssistance::new(views, system.clone(), &config.scene)?;
                         let r = run_other_trial(
                             &config.scene,
                             &subjects[s],

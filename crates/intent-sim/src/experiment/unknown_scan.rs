@@ -263,7 +263,8 @@ fn unknown_scan() {
                             let plan =
                                 OtherPlan::draw(*kind, &config.scene, subject, dt, mix(&[ts, 0]))
                                     .expect("plan");
-                            let mut a = IntentAssistance::new(views, system.clone()).expect("a");
+                            let mut a = IntentAssistance::new(views, system.clone(), &config.scene)
+                                .expect("a");
                             let r = run_other_trial(
                                 &config.scene,
                                 subject,

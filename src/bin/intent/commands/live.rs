@@ -10,6 +10,7 @@ use std::path::PathBuf;
 use anyhow::{bail, Result};
 use intent_ros2::input::{Plane, PoseKind, Units};
 use intent_ros2::{Exit, ForceKind, LiveConfig, SessionOptions, Topics};
+use intent_system::rating::{DeviceRating, DEFAULT_DEVICE};
 
 use super::common;
 use super::Outcome;
@@ -42,6 +43,33 @@ pub enum EnableArg {
     /// The stylus buttons (`--button-topic`, omni_msgs/OmniButtonEvent):
     /// assistance only while one is held; zero force before the first event.
     Button,
+}
+
+/// The device's force rating.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum DeviceArg {
+    /// The Geomagic (3D Systems) Touch: 3.3 N peak, 0.88 N continuous.
+    Touch,
+    /// No device clamp: the model's limit and the operator's cap alone.
+    None,
+}
+
+impl DeviceArg {
+    /// The choice that is the library's default ([`DEFAULT_DEVICE`]).
+    fn default_choice() -> Self {
+        if DEFAULT_DEVICE == Some(DeviceRating::TOUCH) {
+            Self::Touch
+        } else {
+            Self::None
+        }
+    }
+
+    fn rating(self) -> Option<DeviceRating> {
+        match self {
+            Self::Touch => Some(DeviceRating::TOUCH),
+            Self::None => None,
+        }
+    }
 }
 
 /// Length unit of the driver.
@@ -127,6 +155,12 @@ pub struct Args {
     /// raises it.
     #[arg(long, value_name = "N")]
     pub max_force: Option<f64>,
+    /// The device's force rating: `touch` holds the force under the Touch's
+    /// 3.3 N peak, falling toward its 0.88 N continuous rating under
+    /// sustained force; `none` leaves the model's limit alone (a device
+    /// rated above it).
+    #[arg(long, value_enum, default_value_t = DeviceArg::default_choice())]
+    pub device: DeviceArg,
     /// The enable (deadman) input: with `button`, assistance acts only
     /// while a stylus button is held, and a released stylus gets no force.
     #[arg(long, value_enum, default_value_t = EnableArg::None)]
@@ -200,6 +234,7 @@ impl Args {
             config: LiveConfig {
                 max_age_s: self.max_pose_age,
                 max_force: self.max_force,
+                device: self.device.rating(),
                 ..LiveConfig::default()
             },
             match_timeout_s: self.match_timeout,

@@ -7,6 +7,8 @@ pub mod eval;
 pub mod inspect;
 #[cfg(feature = "live")]
 pub mod live;
+#[cfg(not(feature = "live"))]
+pub mod live_missing;
 mod reference;
 pub mod replay;
 pub mod sim;
@@ -57,5 +59,7 @@ pub fn run(cli: Cli) -> anyhow::Result<Outcome> {
         Command::Study(args) => study::run(&args),
         #[cfg(feature = "live")]
         Command::Live(args) => live::run(&args),
+        #[cfg(not(feature = "live"))]
+        Command::Live(args) => live_missing::run(&args),
     }
 }

@@ -103,7 +103,7 @@ pub fn run(args: &Args) -> Result<Outcome> {
         "velocity alone"
     };
     let (result, recognition) = model.with_views(|rm| -> Result<_> {
-        let assistance = IntentAssistance::new(rm, system)?;
+        let assistance = IntentAssistance::new(rm, system, &scene)?;
         Ok(if args.assist == Assist::Off {
             let mut a = ObserveOnly(assistance);
             let r = run_trial(&scene, subject, &mut a, &config, args.seed)?;
