@@ -29,8 +29,8 @@ use std::path::Path;
 
 use intent_core::assist::{ArbiterConfig, ContextPrior, FieldParams};
 use intent_core::hmm::{
-    baum_welch, baum_welch_workspace_len, init_random, BaumWelchSettings, Classifier, HmmMut,
-    HmmView, Sequences, Shape, Topology, Window, STOCHASTIC_TOLERANCE,
+    baum_welch, baum_welch_workspace_len, init_random, BaumWelchReport, BaumWelchSettings,
+    Classifier, HmmMut, HmmView, Sequences, Shape, Topology, Window, STOCHASTIC_TOLERANCE,
 };
 use intent_core::psd::{FrameConfig, PsdEstimator};
 use intent_core::recognizer::{Features, Recognizer, RecognizerConfig, RecognizerModel};
@@ -326,159 +326,42 @@ pub fn train(
     if n_classes == 0 {
         return Err(ModelError::Training("no classes".into()));
     }
-    let bins = config.framing.n_bins();
-    let estimator = PsdEstimator::new(config.framing);
-    let mut per_class = vec![0usize; n_classes];
-    let mut frames: [Vec<f32>; 2] = [Vec::new(), Vec::new()];
-    let mut frame_counts = Vec::with_capacity(windows.len());
-    for (i, w) in windows.iter().enumerate() {
-        if w.label >= n_classes {
-            return Err(ModelError::Training(format!(
-                "window {i} has label {} but there are {n_classes} classes",
-                w.label
-            )));
-        }
-        if w.parallel.len() != w.orthogonal.len() {
-            return Err(ModelError::Training(format!(
-                "window {i}: parallel has {} samples, orthogonal {}",
-                w.parallel.len(),
-                w.orthogonal.len()
-            )));
-        }
-        let p = feature_frames_with(&estimator, config.features, w.parallel)
-            .map_err(|e| ModelError::Training(format!("window {i}: {e}")))?;
-        let o = feature_frames_with(&estimator, config.features, w.orthogonal)
-            .map_err(|e| ModelError::Training(format!("window {i}: {e}")))?;
-        let n = p.len() / bins;
-        if n == 0 {
-            return Err(ModelError::Training(format!(
-                "window {i} has {} samples, shorter than one frame of {}",
-                w.parallel.len(),
-                config.framing.frame_len()
-            )));
-        }
-        frames[0].extend_from_slice(&p);
-        frames[1].extend_from_slice(&o);
-        frame_counts.push(n);
-        per_class[w.label] += 1;
-    }
-    if let Some(c) = per_class.iter().position(|&n| n == 0) {
+    let framed = WindowFrames::of(windows, n_classes, &config)?;
+    if let Some(c) = framed.per_class.iter().position(|&n| n == 0) {
         return Err(ModelError::Training(format!(
             "class {c} ({}) has no training window",
             class_names[c]
         )));
     }
-
-    // Codebooks.
-    let mut codebooks = Vec::with_capacity(2);
-    let mut distortion = Vec::with_capacity(2);
+    let bins = config.framing.n_bins();
     let params = LbgParams {
         size: settings.codebook_size,
         seed: settings.seed,
         ..settings.lbg
     };
-    for (s, vectors) in frames.iter().enumerate() {
-        let n_vectors = vectors.len() / bins;
-        let len = LbgWorkspace::required_len(n_vectors, bins, params.size);
-        let (mut f64s, mut f32s, mut u16s) = (
-            vec![0.0; len.f64s],
-            vec![0.0f32; len.f32s],
-            vec![0u16; len.u16s],
-        );
-        let mut codebook = vec![0.0f32; params.size * bins];
-        let mut history = vec![lbg::LbgStep::default(); lbg::required_history_len(&params)];
-        let report = lbg::train(
-            vectors,
-            bins,
-            &params,
-            &mut codebook,
-            LbgWorkspace {
-                f64s: &mut f64s,
-                f32s: &mut f32s,
-                u16s: &mut u16s,
-            },
-            &mut history,
-        )
-        .map_err(|e| ModelError::Training(format!("codebook of stream {s}: {e}")))?;
-        distortion.push(report.distortion);
-        codebooks.push(CodebookData {
-            dim: bins,
-            codewords: codebook,
-        });
+    let mut codebooks = Vec::with_capacity(2);
+    let mut distortion = Vec::with_capacity(2);
+    for (s, vectors) in framed.frames.iter().enumerate() {
+        let (codebook, d) = train_codebook(vectors, bins, &params)
+            .map_err(|e| ModelError::Training(format!("codebook of stream {s}: {e}")))?;
+        codebooks.push(codebook);
+        distortion.push(d);
     }
-
-    // Symbol sequences, interleaved per frame (parallel, orthogonal).
-    let books = [
-        Codebook::new(&codebooks[0].codewords, bins).map_err(core_err("codebook 0"))?,
-        Codebook::new(&codebooks[1].codewords, bins).map_err(core_err("codebook 1"))?,
-    ];
-    let mut symbols_p = vec![0u16; frames[0].len() / bins];
-    let mut symbols_o = vec![0u16; frames[1].len() / bins];
-    books[0]
-        .encode(&frames[0], &mut symbols_p)
-        .map_err(core_err("encoding"))?;
-    books[1]
-        .encode(&frames[1], &mut symbols_o)
-        .map_err(core_err("encoding"))?;
-    let mut class_symbols: Vec<Vec<u16>> = vec![Vec::new(); n_classes];
-    let mut class_lengths: Vec<Vec<usize>> = vec![Vec::new(); n_classes];
-    let mut offset = 0;
-    for (w, &n) in windows.iter().zip(&frame_counts) {
-        for t in offset..offset + n {
-            class_symbols[w.label].push(symbols_p[t]);
-            class_symbols[w.label].push(symbols_o[t]);
-        }
-        class_lengths[w.label].push(n);
-        offset += n;
-    }
-
-    // One HMM per class.
+    let (class_symbols, class_lengths) = framed.class_sequences(windows, &codebooks, n_classes)?;
     let n_symbols = vec![settings.codebook_size, settings.codebook_size];
     let shape = Shape::new(settings.n_states, &n_symbols).map_err(core_err("model shape"))?;
     let mut hmms = Vec::with_capacity(n_classes);
     let mut iterations = Vec::with_capacity(n_classes);
     let mut converged = Vec::with_capacity(n_classes);
     for c in 0..n_classes {
-        let mut start = vec![0.0; shape.start_len()];
-        let mut transition = vec![0.0; shape.transition_len()];
-        let mut emission = vec![0.0; shape.emission_len()];
-        init_random(
-            &shape,
-            settings.topology,
-            settings.seed.wrapping_add(1 + c as u64),
-            &mut start,
-            &mut transition,
-            &mut emission,
-        )
-        .map_err(core_err("initialisation"))?;
         let data = Sequences::new(&class_symbols[c], &class_lengths[c], 2)
             .map_err(core_err("training sequences"))?;
-        let mut work = vec![0.0; baum_welch_workspace_len(&shape, data.max_len())];
-        let mut history = vec![0.0; settings.baum_welch.max_iterations + 1];
-        let report = {
-            let mut model = HmmMut::new(shape, &mut start, &mut transition, &mut emission)
-                .map_err(core_err("initial model"))?;
-            baum_welch(
-                &mut model,
-                &data,
-                &settings.baum_welch,
-                &mut work,
-                &mut history,
-            )
-            .map_err(|e| ModelError::Training(format!("class {}: {e}", class_names[c])))?
-        };
+        let (hmm, report) = train_class_hmm(&shape, settings, c, &data)
+            .map_err(|e| ModelError::Training(format!("class {}: {e}", class_names[c])))?;
         iterations.push(report.iterations);
         converged.push(report.converged);
-        hmms.push(HmmData {
-            n_states: settings.n_states,
-            n_symbols: n_symbols.clone(),
-            topology: settings.topology,
-            start,
-            transition,
-            emission,
-        });
+        hmms.push(hmm);
     }
-
     let model = IntentModel {
         format: MODEL_FORMAT.into(),
         version: MODEL_VERSION,
@@ -491,7 +374,7 @@ pub fn train(
         assistance: ArbiterConfig::default(),
         training: Some(TrainingInfo {
             settings: *settings,
-            windows_per_class: per_class,
+            windows_per_class: framed.per_class,
             codebook_distortion: distortion,
             iterations,
             converged,
@@ -500,6 +383,184 @@ pub fn train(
     };
     model.validate()?;
     Ok(model)
+}
+
+/// The feature frames of every training window, per stream (parallel,
+/// orthogonal; n_frames × bins, row-major, window after window).
+struct WindowFrames {
+    frames: [Vec<f32>; 2],
+    /// Frames of each window.
+    frame_counts: Vec<usize>,
+    /// Windows of each class.
+    per_class: Vec<usize>,
+    bins: usize,
+}
+
+impl WindowFrames {
+    /// Frames `windows` of `n_classes` classes with the recogniser's
+    /// framing and features.
+    fn of(
+        windows: &[TrainingWindow<'_>],
+        n_classes: usize,
+        config: &RecognizerConfig,
+    ) -> Result<Self, ModelError> {
+        let bins = config.framing.n_bins();
+        let estimator = PsdEstimator::new(config.framing);
+        let mut out = Self {
+            frames: [Vec::new(), Vec::new()],
+            frame_counts: Vec::with_capacity(windows.len()),
+            per_class: vec![0; n_classes],
+            bins,
+        };
+        for (i, w) in windows.iter().enumerate() {
+            if w.label >= n_classes {
+                return Err(ModelError::Training(format!(
+                    "window {i} has label {} but there are {n_classes} classes",
+                    w.label
+                )));
+            }
+            if w.parallel.len() != w.orthogonal.len() {
+                return Err(ModelError::Training(format!(
+                    "window {i}: parallel has {} samples, orthogonal {}",
+                    w.parallel.len(),
+                    w.orthogonal.len()
+                )));
+            }
+            let frames_of = |signal| {
+                feature_frames_with(&estimator, config.features, signal)
+                    .map_err(|e| ModelError::Training(format!("window {i}: {e}")))
+            };
+            let (p, o) = (frames_of(w.parallel)?, frames_of(w.orthogonal)?);
+            let n = p.len() / bins;
+            if n == 0 {
+                return Err(ModelError::Training(format!(
+                    "window {i} has {} samples, shorter than one frame of {}",
+                    w.parallel.len(),
+                    config.framing.frame_len()
+                )));
+            }
+            out.frames[0].extend_from_slice(&p);
+            out.frames[1].extend_from_slice(&o);
+            out.frame_counts.push(n);
+            out.per_class[w.label] += 1;
+        }
+        Ok(out)
+    }
+
+    /// Each class's symbol sequences under `codebooks` (one per stream),
+    /// interleaved per frame (parallel, orthogonal), and their lengths in
+    /// frames.
+    #[allow(clippy::type_complexity)]
+    fn class_sequences(
+        &self,
+        windows: &[TrainingWindow<'_>],
+        codebooks: &[CodebookData],
+        n_classes: usize,
+    ) -> Result<(Vec<Vec<u16>>, Vec<Vec<usize>>), ModelError> {
+        let bins = self.bins;
+        let mut symbols = [
+            vec![0u16; self.frames[0].len() / bins],
+            vec![0u16; self.frames[1].len() / bins],
+        ];
+        for (s, (book, out)) in codebooks.iter().zip(symbols.iter_mut()).enumerate() {
+            Codebook::new(&book.codewords, bins)
+                .map_err(core_err(if s == 0 { "codebook 0" } else { "codebook 1" }))?
+                .encode(&self.frames[s], out)
+                .map_err(core_err("encoding"))?;
+        }
+        let mut class_symbols: Vec<Vec<u16>> = vec![Vec::new(); n_classes];
+        let mut class_lengths: Vec<Vec<usize>> = vec![Vec::new(); n_classes];
+        let mut offset = 0;
+        for (w, &n) in windows.iter().zip(&self.frame_counts) {
+            let (p, o) = (
+                &symbols[0][offset..offset + n],
+                &symbols[1][offset..offset + n],
+            );
+            class_symbols[w.label].extend(p.iter().zip(o).flat_map(|(&p, &o)| [p, o]));
+            class_lengths[w.label].push(n);
+            offset += n;
+        }
+        Ok((class_symbols, class_lengths))
+    }
+}
+
+/// An LBG codebook of `params.size` codewords over `vectors` (rows of
+/// `bins`), and its final distortion.
+fn train_codebook(
+    vectors: &[f32],
+    bins: usize,
+    params: &LbgParams,
+) -> Result<(CodebookData, f64), intent_core::Error> {
+    let n_vectors = vectors.len() / bins;
+    let len = LbgWorkspace::required_len(n_vectors, bins, params.size);
+    let (mut f64s, mut f32s, mut u16s) = (
+        vec![0.0; len.f64s],
+        vec![0.0f32; len.f32s],
+        vec![0u16; len.u16s],
+    );
+    let mut codebook = vec![0.0f32; params.size * bins];
+    let mut history = vec![lbg::LbgStep::default(); lbg::required_history_len(params)];
+    let workspace = LbgWorkspace {
+        f64s: &mut f64s,
+        f32s: &mut f32s,
+        u16s: &mut u16s,
+    };
+    let report = lbg::train(
+        vectors,
+        bins,
+        params,
+        &mut codebook,
+        workspace,
+        &mut history,
+    )?;
+    let data = CodebookData {
+        dim: bins,
+        codewords: codebook,
+    };
+    Ok((data, report.distortion))
+}
+
+/// Class `c`'s HMM of `shape`, initialised from the settings' seed and
+/// trained by Baum–Welch on `data`.
+fn train_class_hmm(
+    shape: &Shape<'_>,
+    settings: &TrainSettings,
+    c: usize,
+    data: &Sequences<'_>,
+) -> Result<(HmmData, BaumWelchReport), intent_core::Error> {
+    let mut start = vec![0.0; shape.start_len()];
+    let mut transition = vec![0.0; shape.transition_len()];
+    let mut emission = vec![0.0; shape.emission_len()];
+    let seed = settings.seed.wrapping_add(1 + c as u64);
+    init_random(
+        shape,
+        settings.topology,
+        seed,
+        &mut start,
+        &mut transition,
+        &mut emission,
+    )?;
+    let mut work = vec![0.0; baum_welch_workspace_len(shape, data.max_len())];
+    let mut history = vec![0.0; settings.baum_welch.max_iterations + 1];
+    let report = {
+        let mut model = HmmMut::new(*shape, &mut start, &mut transition, &mut emission)?;
+        baum_welch(
+            &mut model,
+            data,
+            &settings.baum_welch,
+            &mut work,
+            &mut history,
+        )?
+    };
+    let hmm = HmmData {
+        n_states: settings.n_states,
+        n_symbols: vec![settings.codebook_size, settings.codebook_size],
+        topology: settings.topology,
+        start,
+        transition,
+        emission,
+    };
+    Ok((hmm, report))
 }
 
 /// Trains a model of `class_names.len()` classes of which only those with

@@ -20,6 +20,7 @@ use intent::recordings::Format;
 use intent::replay::{
     self, ReferenceMode, ReplayOptions, ReplayReport, SceneSource, REPLAY_FORCE, REPLAY_RECOGNISER,
 };
+use intent::sim::model::IntentModel;
 use intent::sim::plots;
 use intent::sim::record::{self, CLASSES};
 use intent::sim::system::System;
@@ -531,10 +532,9 @@ fn csv_report(path: &Path) -> log::ReadReport {
     }
 }
 
-/// Runs `intent replay`: the log is streamed (a scan, then the samples one
-/// at a time through the recogniser, the arbiter, the labels and the
-/// annotated copy), so memory does not grow with its length.
-pub fn run(args: &Args) -> Result<Outcome> {
+/// Refuses outputs that would overwrite an input, and flags that cannot
+/// go together, before anything is read.
+fn check_args(args: &Args) -> Result<()> {
     let mut inputs = vec![("the log", args.log.as_path())];
     if let Some(p) = &args.scene {
         inputs.push(("the --scene file", p.as_path()));
@@ -557,60 +557,313 @@ pub fn run(args: &Args) -> Result<Outcome> {
     if let Some(p) = &args.timeline_figure {
         figure_kind(p)?;
     }
-    let (model, model_name) = common::load_model(args.model.as_deref())?;
-    let unknown = model.recognizer.unknown;
-    let file_scene = args
-        .scene
-        .as_ref()
-        .map(|p| common::load_scene(p))
-        .transpose()?;
-    if (args.out.is_some() || args.timeline_figure.is_some()) && model.classes.len() != CLASSES {
-        bail!(
-            "the model has {} classes; the annotated channels and the timeline figure hold {CLASSES}",
-            model.classes.len()
-        );
+    Ok(())
+}
+
+/// The first pass over a log (not a CSV file): its velocity source, scene
+/// and task channels, with a progress bar over its `len` bytes.
+fn scan_input(
+    args: &Args,
+    recording: &log::RecordingOptions,
+    rate_hz: f64,
+    len: u64,
+) -> Result<log::LogScan> {
+    let options = StreamOptions {
+        topic: args.topic.clone(),
+        rate_hz,
+        max_gap_s: args.recording.max_gap,
+        scale: args.recording.mcap_scale()?,
+        plane: recording.plane,
+        dims: log::Dims::Two,
+    };
+    let bar = common::byte_bar(len, "reading");
+    let s = log::scan_log(&args.log, &options, &mut |done, total| {
+        bar.set_length(total);
+        bar.set_position(done);
+    });
+    bar.finish_and_clear();
+    s.inspect_err(|e| report_faults_of_unusable(&args.log, e))
+        .map_err(Into::into)
+}
+
+/// The reference the replay uses and how the report names the scene's
+/// source, from `--reference` and the scene found (if any).
+fn reference_mode(
+    args: &Args,
+    scene: Option<SceneSource>,
+) -> Result<(ReferenceMode, &'static str)> {
+    Ok(match (args.reference, scene) {
+        (Some(ReferenceArg::Scene), None) => {
+            bail!(
+                "{}: --reference scene needs a scene: give --scene FILE (the log has no intent.Scene channel)",
+                args.log.display()
+            )
+        }
+        (Some(ReferenceArg::Heading), Some(src)) => (
+            ReferenceMode::Heading,
+            match src {
+                SceneSource::File => "scene from the file used for the forces only",
+                SceneSource::Log => "the log's scene used for the forces only",
+            },
+        ),
+        (_, Some(src)) => (
+            ReferenceMode::Scene,
+            match src {
+                SceneSource::File => "from the scene file",
+                SceneSource::Log => "from the log's intent.Scene channel",
+            },
+        ),
+        (_, None) => (ReferenceMode::Heading, "no scene"),
+    })
+}
+
+/// The annotated copy's channels: the recogniser's and the force always,
+/// the labels when they come from intervals or the scene, the device state
+/// for a CSV source (which has none of its own).
+fn open_channels(
+    writer: Option<&mut AnnotatedWriter>,
+    write_labels: bool,
+    csv: bool,
+    unknown: Option<UnknownRule>,
+) -> Result<Option<Channels>> {
+    let Some(w) = writer else {
+        return Ok(None);
+    };
+    Ok(Some(Channels {
+        recogniser: w.add_json_channel(&REPLAY_RECOGNISER)?,
+        force: w.add_json_channel(&REPLAY_FORCE)?,
+        label: write_labels
+            .then(|| w.add_json_channel(&REPLAY_LABEL))
+            .transpose()?,
+        state: csv
+            .then(|| w.add_json_channel(&record::DEVICE_STATE))
+            .transpose()?,
+        unknown,
+    }))
+}
+
+/// What the replay reads: the model, the annotated copy's writer, the
+/// log's first pass (none for a CSV file) and the scene.
+struct Input {
+    model: IntentModel,
+    model_name: String,
+    csv: bool,
+    writer: Option<AnnotatedWriter>,
+    recording: log::RecordingOptions,
+    /// Size of the log, bytes.
+    len: u64,
+    scan: Option<log::LogScan>,
+    scene: Option<(replay::ReplayScene, SceneSource)>,
+}
+
+impl Input {
+    fn open(args: &Args) -> Result<Self> {
+        let (model, model_name) = common::load_model(args.model.as_deref())?;
+        let file_scene = args
+            .scene
+            .as_ref()
+            .map(|p| common::load_scene(p))
+            .transpose()?;
+        check_classes(args, model.classes.len())?;
+        let csv = Format::of(&args.log) == Format::Csv;
+        // Created first so an output that is the input is refused at once;
+        // an error below drops it, which removes its temporary file.
+        let writer = open_writer(args, csv)?;
+        let rate = model.recognizer.sample_rate_hz;
+        let recording = args.recording.options(rate)?;
+        let len = std::fs::metadata(&args.log).map(|m| m.len()).unwrap_or(0);
+        let scan = if csv {
+            None
+        } else {
+            Some(scan_input(args, &recording, rate, len)?)
+        };
+        let scene = scene_of(args, scan.as_ref(), file_scene)?;
+        Ok(Self {
+            model,
+            model_name,
+            csv,
+            writer,
+            recording,
+            len,
+            scan,
+            scene,
+        })
     }
-    let csv = Format::of(&args.log) == Format::Csv;
-    // Created first so an output that is the input is refused at once; an
-    // error below drops it, which removes its temporary file.
-    let mut writer = match &args.out {
+}
+
+/// The scene reference needs positions; a source of velocities alone
+/// falls back to the heading, and this says so.
+fn velocity_only_warning(scan: Option<&log::LogScan>) -> String {
+    format!(
+        "topic {} carries velocities only: the scene reference needs positions, the heading is used",
+        scan.map_or("", |s| s.source.topic.as_str())
+    )
+}
+
+/// The annotated copy's writer, if `--out` asks for one.
+fn open_writer(args: &Args, csv: bool) -> Result<Option<AnnotatedWriter>> {
+    Ok(match &args.out {
         Some(out) if csv => Some(AnnotatedWriter::create_new(out, csv_report(&args.log))?),
         Some(out) => Some(AnnotatedWriter::create(&args.log, out)?),
         None => None,
-    };
-    let rate = model.recognizer.sample_rate_hz;
-    let recording = args.recording.options(rate)?;
-    let len = std::fs::metadata(&args.log).map(|m| m.len()).unwrap_or(0);
-    let scan = if csv {
-        None
-    } else {
-        let options = StreamOptions {
-            topic: args.topic.clone(),
-            rate_hz: rate,
-            max_gap_s: args.recording.max_gap,
-            scale: args.recording.mcap_scale()?,
-            plane: recording.plane,
-            dims: log::Dims::Two,
-        };
-        let bar = common::byte_bar(len, "reading");
-        let s = log::scan_log(&args.log, &options, &mut |done, total| {
-            bar.set_length(total);
-            bar.set_position(done);
-        });
-        bar.finish_and_clear();
-        match s {
-            Ok(s) => Some(s),
-            Err(e) => {
-                report_faults_of_unusable(&args.log, &e);
-                return Err(e.into());
+    })
+}
+
+/// The annotated channels and the timeline figure hold the four classes.
+fn check_classes(args: &Args, classes: usize) -> Result<()> {
+    if (args.out.is_some() || args.timeline_figure.is_some()) && classes != CLASSES {
+        bail!(
+            "the model has {classes} classes; the annotated channels and the timeline figure hold {CLASSES}"
+        );
+    }
+    Ok(())
+}
+
+/// What the replay's report asks to be said as warnings.
+fn report_warnings(report: &ReplayReport) -> Vec<String> {
+    let mut warnings: Vec<String> = report.servo_note.iter().cloned().collect();
+    if report.rejected > 0 {
+        warnings.push(format!(
+            "{} samples had a non-finite velocity and were not recognised",
+            report.rejected
+        ));
+    }
+    warnings
+}
+
+/// Where each replayed, labelled sample goes: the timeline, the figure's
+/// series and the annotated copy (whose first write error is kept).
+struct Sinks {
+    timeline: replay::Timeline,
+    figure: Option<FigureSeries>,
+    writer: Option<AnnotatedWriter>,
+    channels: Option<Channels>,
+    failed: Option<log::LogError>,
+}
+
+impl Sinks {
+    fn new(
+        timeline: replay::Timeline,
+        figure: Option<FigureSeries>,
+        writer: Option<AnnotatedWriter>,
+        channels: Option<Channels>,
+    ) -> Self {
+        Self {
+            timeline,
+            figure,
+            writer,
+            channels,
+            failed: None,
+        }
+    }
+
+    fn push(&mut self, r: Replayed, label: Option<u8>) {
+        if r.segment_start {
+            self.timeline.segment_start();
+        }
+        self.timeline.push(r.t_ns, r.decision, label);
+        if let Some(f) = self.figure.as_mut() {
+            f.push(&r, label);
+        }
+        if let (Some(w), Some(c), None) = (self.writer.as_mut(), self.channels, &self.failed) {
+            if let Err(e) = annotate(w, c, &r, label) {
+                self.failed = Some(e);
             }
         }
-    };
-    let mut warnings = scan.as_ref().map_or_else(Vec::new, |s| s.warnings.clone());
-    // The second pass's warnings (gaps) follow the scan's, as in the log's summary.
-    let scan_warnings = warnings.len();
+    }
+}
 
-    let scene = match &scan {
+/// Hands a replayed sample (at `t_ns` since the stream's origin, with the
+/// log's own label) to the labeller, which passes it on to `sinks` once
+/// its label is known.
+fn label_and_sink(
+    labeller: &mut intent::labels::StreamLabeller<'_, Replayed>,
+    sinks: &mut Sinks,
+    r: Replayed,
+    t_ns: i64,
+    log_label: Option<u8>,
+) {
+    labeller.push(
+        r.segment_start,
+        t_ns,
+        r.position,
+        r.velocity,
+        log_label,
+        r,
+        &mut |r, l| sinks.push(r, l),
+    );
+}
+
+/// Streams the samples of the log (its `scan`) or of the CSV file to
+/// `feed` (sample, the log's own label), with a progress bar: what was
+/// read, and the warnings of this second pass.
+fn read_samples(
+    args: &Args,
+    scan: Option<&log::LogScan>,
+    recording: &log::RecordingOptions,
+    bar: &indicatif::ProgressBar,
+    mut feed: impl FnMut(replay::ReplaySample, Option<u8>),
+) -> Result<(Read, Vec<String>)> {
+    let v2 = |v: [f64; 3]| intent::core::Vec2::new(v[0], v[1]);
+    let sample = |segment, t_ns, velocity, position| replay::ReplaySample {
+        segment,
+        t_ns,
+        velocity,
+        position,
+        label: None,
+    };
+    let Some(scan) = scan else {
+        let info = log::stream_csv(&args.log, recording, |s| {
+            feed(
+                sample(s.segment, s.t_ns, v2(s.velocity), Some(v2(s.position))),
+                None,
+            );
+            Ok(())
+        })?;
+        let read = Read {
+            topic: args.log.display().to_string(),
+            kind: log::SourceKind::Csv,
+            messages_used: info.csv.rows,
+            messages_read: info.csv.rows,
+            rate_hz: info.rate_hz,
+            time_base: log::TimeBase::LogTime,
+            truncated: false,
+        };
+        return Ok((read, info.warnings.clone()));
+    };
+    let end = scan.for_each(
+        &mut |done, total| {
+            bar.set_length(total);
+            bar.set_position(done);
+        },
+        |s| {
+            feed(
+                sample(s.segment, s.t_ns, v2(s.velocity), s.position.map(v2)),
+                s.label,
+            );
+            Ok(())
+        },
+    )?;
+    let read = Read {
+        topic: scan.source.topic.clone(),
+        kind: scan.source.kind,
+        messages_used: scan.messages_used,
+        messages_read: scan.report.messages,
+        rate_hz: scan.rate_hz,
+        time_base: scan.time_base,
+        truncated: scan.report.truncated(),
+    };
+    Ok((read, end.warnings))
+}
+
+/// The scene of the replay and where it came from: the file's for a CSV
+/// source, else the log's own (or the file's in its place).
+fn scene_of(
+    args: &Args,
+    scan: Option<&log::LogScan>,
+    file_scene: Option<intent::sim::scene::Scene>,
+) -> Result<Option<(replay::ReplayScene, SceneSource)>> {
+    Ok(match scan {
         None => file_scene.map(|scene| {
             let replay_scene = replay::ReplayScene {
                 scene,
@@ -620,7 +873,26 @@ pub fn run(args: &Args) -> Result<Outcome> {
             (replay_scene, SceneSource::File)
         }),
         Some(s) => replay::scene_for_log(&args.log, &s.report, file_scene)?,
-    };
+    })
+}
+
+/// Runs `intent replay`: the log is streamed (a scan, then the samples one
+/// at a time through the recogniser, the arbiter, the labels and the
+/// annotated copy), so memory does not grow with its length.
+pub fn run(args: &Args) -> Result<Outcome> {
+    check_args(args)?;
+    let Input {
+        model,
+        model_name,
+        csv,
+        mut writer,
+        recording,
+        len,
+        scan,
+        scene,
+    } = Input::open(args)?;
+    let (unknown, rate) = (model.recognizer.unknown, model.recognizer.sample_rate_hz);
+    let mut warnings = scan.as_ref().map_or_else(Vec::new, |s| s.warnings.clone());
     let has_positions = scan.as_ref().is_none_or(|s| s.has_positions());
     let label_source = args.labels.source(&args.log, &model.classes)?;
     let mut labeller = intent::labels::StreamLabeller::new(
@@ -630,69 +902,28 @@ pub fn run(args: &Args) -> Result<Outcome> {
     )
     .map_err(|e| anyhow::anyhow!("{}: {e}", args.log.display()))?;
     let has_labels = labeller.has_labels(scan.as_ref().is_some_and(|s| s.has_labels));
-    let write_labels = matches!(
-        label_source,
-        LabelSource::Intervals(_) | LabelSource::Scene(_)
-    );
-    let (mode, scene_note) = match (args.reference, &scene) {
-        (Some(ReferenceArg::Scene), None) => {
-            bail!(
-                "{}: --reference scene needs a scene: give --scene FILE (the log has no intent.Scene channel)",
-                args.log.display()
-            )
-        }
-        (Some(ReferenceArg::Heading), Some((_, src))) => (
-            ReferenceMode::Heading,
-            match src {
-                SceneSource::File => "scene from the file used for the forces only",
-                SceneSource::Log => "the log's scene used for the forces only",
-            },
-        ),
-        (_, Some((_, src))) => (
-            ReferenceMode::Scene,
-            match src {
-                SceneSource::File => "from the scene file",
-                SceneSource::Log => "from the log's intent.Scene channel",
-            },
-        ),
-        (_, None) => (ReferenceMode::Heading, "no scene"),
-    };
+    let (mode, scene_note) = reference_mode(args, scene.as_ref().map(|s| s.1))?;
     if mode == ReferenceMode::Scene && !has_positions {
-        warnings.push(format!(
-            "topic {} carries velocities only: the scene reference needs positions, the heading is used",
-            scan.as_ref().map_or("", |s| s.source.topic.as_str())
-        ));
+        warnings.push(velocity_only_warning(scan.as_ref()));
     }
     let replay_options = ReplayOptions {
         reference: mode,
         heading_window_s: args.heading_window,
         ..ReplayOptions::default()
     };
-
-    let channels = match writer.as_mut() {
-        Some(w) => Some(Channels {
-            recogniser: w.add_json_channel(&REPLAY_RECOGNISER)?,
-            force: w.add_json_channel(&REPLAY_FORCE)?,
-            label: write_labels
-                .then(|| w.add_json_channel(&REPLAY_LABEL))
-                .transpose()?,
-            state: csv
-                .then(|| w.add_json_channel(&record::DEVICE_STATE))
-                .transpose()?,
-            unknown,
-        }),
-        None => None,
-    };
+    let write_labels = matches!(
+        label_source,
+        LabelSource::Intervals(_) | LabelSource::Scene(_)
+    );
+    let channels = open_channels(writer.as_mut(), write_labels, csv, unknown)?;
     let system = System::from_model(&model, scene.as_ref().map(|s| &s.0.scene))?;
     let origin_ns = match &scan {
         Some(s) => s.origin_ns,
         None => log::recording::first_row_ns(&args.log, &recording.csv)?.unwrap_or(0),
     };
-    let mut timeline = replay::Timeline::new(model.classes.len(), rate, has_labels);
-    let mut figure = args
-        .timeline_figure
-        .as_ref()
-        .map(|_| FigureSeries::new(has_labels, unknown));
+    let timeline = replay::Timeline::new(model.classes.len(), rate, has_labels);
+    let figure = (args.timeline_figure.is_some()).then(|| FigureSeries::new(has_labels, unknown));
+    let mut sinks = Sinks::new(timeline, figure, writer.take(), channels);
     let bar = common::byte_bar(len, "replaying");
     let (report, read) = model.with_views(|rm| -> Result<(ReplayReport, Read)> {
         let mut replayer = replay::Replayer::new(
@@ -704,118 +935,71 @@ pub fn run(args: &Args) -> Result<Outcome> {
             origin_ns,
             has_positions,
         )?;
-        let mut failed: Option<log::LogError> = None;
-        let mut out = |r: Replayed, label: Option<u8>| {
-            if r.segment_start {
-                timeline.segment_start();
-            }
-            timeline.push(r.t_ns, r.decision, label);
-            if let Some(f) = figure.as_mut() {
-                f.push(&r, label);
-            }
-            if let (Some(w), Some(c), None) = (writer.as_mut(), channels, &failed) {
-                if let Err(e) = annotate(w, c, &r, label) {
-                    failed = Some(e);
-                }
-            }
+        let feed = |s: replay::ReplaySample, log_label: Option<u8>| {
+            let r = Replayed::of(&replayer.push(&s));
+            label_and_sink(&mut labeller, &mut sinks, r, r.t_ns - origin_ns, log_label);
         };
-        let mut feed = |s: replay::ReplaySample, log_label: Option<u8>| {
-            let step = replayer.push(&s);
-            let r = Replayed::of(&step);
-            labeller.push(
-                r.segment_start,
-                r.t_ns - origin_ns,
-                r.position,
-                r.velocity,
-                log_label,
-                r,
-                &mut out,
-            );
-        };
-        let v2 = |v: [f64; 3]| intent::core::Vec2::new(v[0], v[1]);
-        let read = match &scan {
-            Some(scan) => {
-                let end = scan.for_each(
-                    &mut |done, total| {
-                        bar.set_length(total);
-                        bar.set_position(done);
-                    },
-                    |s| {
-                        let sample = replay::ReplaySample {
-                            segment: s.segment,
-                            t_ns: s.t_ns,
-                            velocity: v2(s.velocity),
-                            position: s.position.map(v2),
-                            label: None,
-                        };
-                        feed(sample, s.label);
-                        Ok(())
-                    },
-                )?;
-                warnings.splice(scan_warnings..scan_warnings, end.warnings);
-                Read {
-                    topic: scan.source.topic.clone(),
-                    kind: scan.source.kind,
-                    messages_used: scan.messages_used,
-                    messages_read: scan.report.messages,
-                    rate_hz: scan.rate_hz,
-                    time_base: scan.time_base,
-                    truncated: scan.report.truncated(),
-                }
-            }
-            None => {
-                let info = log::stream_csv(&args.log, &recording, |s| {
-                    let sample = replay::ReplaySample {
-                        segment: s.segment,
-                        t_ns: s.t_ns,
-                        velocity: v2(s.velocity),
-                        position: Some(v2(s.position)),
-                        label: None,
-                    };
-                    feed(sample, None);
-                    Ok(())
-                })?;
-                warnings.extend(info.warnings.iter().cloned());
-                Read {
-                    topic: args.log.display().to_string(),
-                    kind: log::SourceKind::Csv,
-                    messages_used: info.csv.rows,
-                    messages_read: info.csv.rows,
-                    rate_hz: info.rate_hz,
-                    time_base: log::TimeBase::LogTime,
-                    truncated: false,
-                }
-            }
-        };
-        labeller.finish(&mut out);
-        if let Some(e) = failed {
+        let (read, second_pass) = read_samples(args, scan.as_ref(), &recording, &bar, feed)?;
+        // The second pass's warnings (gaps) follow the scan's, as in the log's summary.
+        let at = scan.as_ref().map_or(0, |s| s.warnings.len());
+        warnings.splice(at..at, second_pass);
+        labeller.finish(&mut |r, l| sinks.push(r, l));
+        if let Some(e) = sinks.failed.take() {
             return Err(e.into());
         }
-        Ok((replayer.finish(timeline.summary()), read))
+        Ok((replayer.finish(sinks.timeline.summary()), read))
     })??;
     bar.finish_and_clear();
-    if let Some(note) = &report.servo_note {
-        warnings.push(note.clone());
-    }
-    if report.rejected > 0 {
-        warnings.push(format!(
-            "{} samples had a non-finite velocity and were not recognised",
-            report.rejected
-        ));
-    }
-    if let Some(w) = writer {
+    let (done, named) = ((&report, &read), (&model, model_name.as_str()));
+    conclude(args, named, scene_note, done, sinks, warnings)
+}
+
+/// After the replay: the warnings of its report, the annotated copy
+/// committed, the text report and what was written, the JSON summary and
+/// the warnings said.
+fn conclude(
+    args: &Args,
+    (model, model_name): (&IntentModel, &str),
+    scene_note: &str,
+    (report, read): (&ReplayReport, &Read),
+    mut sinks: Sinks,
+    mut warnings: Vec<String>,
+) -> Result<Outcome> {
+    let unknown = model.recognizer.unknown;
+    warnings.extend(report_warnings(report));
+    if let Some(w) = sinks.writer.take() {
         w.commit()?;
     }
-
-    let mut o = print_text(
+    let o = print_text(
         args,
-        &read,
-        &report,
+        read,
+        report,
         &model.classes,
-        &model_name,
+        model_name,
         scene_note,
         unknown,
     );
+    let o = report_outputs(args, o, report.samples, sinks.figure.take(), unknown)?;
+    common::emit(&o)?;
+    if let Some(path) = &args.json {
+        let value = summary_json(args, read, report, &model.classes, &warnings);
+        common::write_atomic(path, &(serde_json::to_string_pretty(&value)? + "\n"))?;
+    }
+    for w in &warnings {
+        common::warn(&args.log, w);
+    }
+    Ok(Outcome::from_warnings(!warnings.is_empty()))
+}
+
+/// Says what was written beside the report (`o`): the annotated copy of
+/// `samples` messages per channel, and the timeline figure (drawn here).
+fn report_outputs(
+    args: &Args,
+    mut o: String,
+    samples: usize,
+    figure: Option<FigureSeries>,
+    unknown: Option<UnknownRule>,
+) -> Result<String> {
     if let Some(out) = &args.out {
         say!(
             o,
@@ -823,7 +1007,7 @@ pub fn run(args: &Args) -> Result<Outcome> {
             out.display(),
             REPLAY_RECOGNISER.topic,
             REPLAY_FORCE.topic,
-            report.samples
+            samples
         );
     }
     if let (Some(path), Some(series)) = (&args.timeline_figure, figure) {
@@ -846,13 +1030,5 @@ pub fn run(args: &Args) -> Result<Outcome> {
             }
         );
     }
-    common::emit(&o)?;
-    if let Some(path) = &args.json {
-        let value = summary_json(args, &read, &report, &model.classes, &warnings);
-        common::write_atomic(path, &(serde_json::to_string_pretty(&value)? + "\n"))?;
-    }
-    for w in &warnings {
-        common::warn(&args.log, w);
-    }
-    Ok(Outcome::from_warnings(!warnings.is_empty()))
+    Ok(o)
 }
