@@ -75,12 +75,20 @@ pub struct DeviceClamp {
     rating: DeviceRating,
     /// Exponentially weighted mean square force, N².
     heat: f64,
+    /// The last step (s) and its decay factor exp(−Δt/τ): a servo loop's
+    /// steps are nearly all equal, and the exponential is most of the
+    /// clamp's cost per step.
+    decay: (f64, f64),
 }
 
 impl DeviceClamp {
     /// A cold device of `rating` (peak force available).
     pub fn new(rating: DeviceRating) -> Self {
-        Self { rating, heat: 0.0 }
+        Self {
+            rating,
+            heat: 0.0,
+            decay: (0.0, 1.0),
+        }
     }
 
     /// The rating.
@@ -112,7 +120,10 @@ impl DeviceClamp {
             return;
         }
         let square = force.norm_squared();
-        let keep = (-dt_s / self.rating.thermal_time_constant_s).exp();
+        if self.decay.0 != dt_s {
+            self.decay = (dt_s, (-dt_s / self.rating.thermal_time_constant_s).exp());
+        }
+        let keep = self.decay.1;
         let heat = square + (self.heat - square) * keep;
         // A non-finite force (never published) must not poison the state.
         if heat.is_finite() {
@@ -128,7 +139,11 @@ impl DeviceClamp {
     /// The same heat on a device of `rating` (a rating changed while
     /// running keeps what the device has exerted).
     pub fn rerated(self, rating: DeviceRating) -> Self {
-        Self { rating, ..self }
+        Self {
+            rating,
+            heat: self.heat,
+            decay: (0.0, 1.0),
+        }
     }
 
     /// Back to a cold device.
