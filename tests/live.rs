@@ -229,6 +229,9 @@ ip link set lo up
   --force-topic /phantom/force_command --force-msg wrench --max-pose-age 1 \
   --match-timeout 60 --record "$DIR/rec.mcap" >"$DIR/live.out" 2>"$DIR/live.err" &
 LIVE=$!
+# While the session runs: its open files and the namespace's socket tables.
+( sleep 1.5; ls -l /proc/$LIVE/fd >"$DIR/live.fds" 2>&1
+  cat /proc/net/udp /proc/net/udp6 /proc/net/tcp /proc/net/tcp6 >"$DIR/sockets.txt" 2>/dev/null ) &
 status=0
 "$PY" "$PEER" "$DIR/poses.csv" "$DIR/peer.json" /phantom/pose /phantom/force_command /intent/unknown || status=$?
 kill -INT $LIVE
@@ -270,6 +273,57 @@ exit $status
     println!("intent live: {}", log("live.out"));
 }
 
+/// The local addresses of `intent live`'s sockets, from the snapshot the
+/// session script takes (its fds and the namespace's /proc/net tables):
+/// each `address:port` as the kernel lists it, decoded.
+fn live_socket_addresses(dir: &Path) -> Vec<String> {
+    let fds = std::fs::read_to_string(dir.join("live.fds")).expect("live.fds");
+    let inodes: Vec<&str> = fds
+        .lines()
+        .filter_map(|l| l.split("socket:[").nth(1))
+        .filter_map(|rest| rest.strip_suffix(']'))
+        .collect();
+    assert!(!inodes.is_empty(), "intent live had no socket open:\n{fds}");
+    let tables = std::fs::read_to_string(dir.join("sockets.txt")).expect("sockets.txt");
+    let mut addresses = Vec::new();
+    for row in tables.lines() {
+        let f: Vec<&str> = row.split_whitespace().collect();
+        // sl, local_address, rem_address, st, tx:rx, tr:tm, retrnsmt, uid, timeout, inode
+        if f.len() < 10 || !inodes.contains(&f[9]) {
+            continue;
+        }
+        let (ip, port) = f[1].split_once(':').expect("address:port");
+        let port = u16::from_str_radix(port, 16).expect("port");
+        let ip = match ip.len() {
+            // IPv4 in the kernel's byte order (little-endian on x86 and arm).
+            8 => {
+                let n = u32::from_str_radix(ip, 16).expect("ipv4");
+                std::net::Ipv4Addr::from(n.swap_bytes()).to_string()
+            }
+            _ => format!("[{ip}]"),
+        };
+        addresses.push(format!("{ip}:{port}"));
+    }
+    addresses
+}
+
+/// `intent live` on loopback only (its default) binds every socket to
+/// 127.0.0.1, or to the DDS multicast group it listens to (joined on
+/// loopback only): nothing listens on the other interfaces.
+fn assert_sockets_on_loopback(dir: &Path) {
+    let addresses = live_socket_addresses(dir);
+    assert!(addresses.len() >= 3, "too few sockets found: {addresses:?}");
+    let beyond: Vec<&String> = addresses
+        .iter()
+        .filter(|a| !(a.starts_with("127.0.0.1:") || a.starts_with("239.255.0.1:")))
+        .collect();
+    assert!(
+        beyond.is_empty(),
+        "intent live --localhost bound sockets beyond loopback: {beyond:?} (all: {addresses:?})"
+    );
+    println!("intent live's sockets: {addresses:?}");
+}
+
 fn percentile(sorted: &[f64], q: f64) -> f64 {
     sorted[((sorted.len() - 1) as f64 * q).round() as usize]
 }
@@ -297,6 +351,7 @@ fn live_answers_a_cyclone_peer_as_replay_does() {
         model_path,
     } = fixture(dir.path());
     run_session(dir.path(), &scene, &model_path);
+    assert_sockets_on_loopback(dir.path());
 
     let peer: Value = serde_json::from_str(
         &std::fs::read_to_string(dir.path().join("peer.json")).expect("peer.json"),
