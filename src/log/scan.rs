@@ -407,17 +407,7 @@ pub fn scan_log(
     progress: &mut dyn FnMut(u64, u64),
 ) -> Result<LogScan, LogError> {
     check_options(options)?;
-    let mut scanner = Scanner {
-        progress,
-        topic: options.topic.as_deref(),
-        scale: options.scale,
-        schemas: HashMap::new(),
-        route: HashMap::new(),
-        by_topic: Vec::new(),
-        label_channels: Vec::new(),
-        labels: LabelRuns::new(),
-        label_errors: 0,
-    };
+    let mut scanner = Scanner::new(progress, options);
     let report = read_log(path, &mut scanner)?;
     let source = source::choose(path, &report, options.topic.as_deref())?;
     let scan = scanner
@@ -426,21 +416,7 @@ pub fn scan_log(
         .position(|(t, _)| *t == source.topic)
         .map(|i| scanner.by_topic.swap_remove(i).1)
         .unwrap_or_default();
-    let mut warnings: Vec<String> = report.faults.iter().map(|f| f.to_string()).collect();
-    if scan.decode_errors > 0 {
-        warnings.push(format!(
-            "{} messages on {} could not be decoded and were skipped (first: {})",
-            scan.decode_errors,
-            source.topic,
-            scan.first_error.as_deref().unwrap_or("?")
-        ));
-    }
-    if scanner.label_errors > 0 {
-        warnings.push(format!(
-            "{} label messages could not be decoded and were skipped",
-            scanner.label_errors
-        ));
-    }
+    let mut warnings = first_pass_warnings(&report, &scan, &source.topic, scanner.label_errors);
     let kind = source.kind;
     let own = kind == SourceKind::DeviceState;
     let n = scan.n;
@@ -484,25 +460,12 @@ pub fn scan_log(
             TimeBase::HeaderStamp => r.stamp_ns,
             TimeBase::LogTime => r.log_ns,
         };
-        if order.backwards > 0 {
-            warnings.push(format!(
-                "{} messages on {} were out of time order and were sorted",
-                order.backwards, source.topic
-            ));
-            raw.sort_by_key(time);
-        }
-        // Keep the last of messages with equal times.
-        let before = raw.len();
-        raw.reverse();
-        raw.dedup_by_key(|r| time(r));
-        raw.reverse();
-        if raw.len() < before {
-            warnings.push(format!(
-                "{} messages on {} repeated an earlier timestamp; the last of each was kept",
-                before - raw.len(),
-                source.topic
-            ));
-        }
+        warnings.extend(into_time_order(
+            &mut raw,
+            time,
+            order.backwards,
+            &source.topic,
+        ));
         moments = Moments::default();
         raw.iter()
             .for_each(|r| moments.push(r.a.map(|c| c * options.scale)));
@@ -520,19 +483,7 @@ pub fn scan_log(
             plane => moments.fit.report_fixed(plane),
         })
     };
-    if let Some([lo, hi]) =
-        z_range.filter(|_| options.plane == Plane::Xy && options.dims == Dims::Two)
-    {
-        let extent = |k: usize| moments.xy[k][1] - moments.xy[k][0];
-        let xy = extent(0).max(extent(1));
-        if hi - lo > 0.1 * xy && hi > lo {
-            warnings.push(format!(
-                "z varies by {:.3} (x-y extent {:.3}); only x and y are used (--plane yz|xz|fit chooses another plane, --dims 3 keeps all three)",
-                hi - lo,
-                xy
-            ));
-        }
-    }
+    warnings.extend(z_range.and_then(|z| flat_z_warning(z, &moments, options)));
     let has_labels = own && !labels.is_empty();
     Ok(LogScan {
         report,
@@ -552,6 +503,96 @@ pub fn scan_log(
         options: options.clone(),
         labels,
         messages,
+    })
+}
+
+impl<'o> Scanner<'o> {
+    fn new(progress: &'o mut dyn FnMut(u64, u64), options: &'o StreamOptions) -> Self {
+        Self {
+            progress,
+            topic: options.topic.as_deref(),
+            scale: options.scale,
+            schemas: HashMap::new(),
+            route: HashMap::new(),
+            by_topic: Vec::new(),
+            label_channels: Vec::new(),
+            labels: LabelRuns::new(),
+            label_errors: 0,
+        }
+    }
+}
+
+/// The first pass's warnings: the file's faults, the source's messages
+/// that did not decode, the label messages that did not.
+fn first_pass_warnings(
+    report: &ReadReport,
+    scan: &TopicScan,
+    topic: &str,
+    label_errors: u64,
+) -> Vec<String> {
+    let mut warnings: Vec<String> = report.faults.iter().map(|f| f.to_string()).collect();
+    if scan.decode_errors > 0 {
+        warnings.push(format!(
+            "{} messages on {topic} could not be decoded and were skipped (first: {})",
+            scan.decode_errors,
+            scan.first_error.as_deref().unwrap_or("?")
+        ));
+    }
+    if label_errors > 0 {
+        warnings.push(format!(
+            "{label_errors} label messages could not be decoded and were skipped"
+        ));
+    }
+    warnings
+}
+
+/// Puts held messages in time order (`time` of each; sorted when
+/// `backwards` of them ran back in time) and keeps the last of messages
+/// with equal times; what was done, as warnings.
+fn into_time_order(
+    raw: &mut Vec<Raw>,
+    time: impl Fn(&Raw) -> i64,
+    backwards: u64,
+    topic: &str,
+) -> Vec<String> {
+    let mut warnings = Vec::new();
+    if backwards > 0 {
+        warnings.push(format!(
+            "{backwards} messages on {topic} were out of time order and were sorted"
+        ));
+        raw.sort_by_key(&time);
+    }
+    let before = raw.len();
+    raw.reverse();
+    raw.dedup_by_key(|r| time(r));
+    raw.reverse();
+    if raw.len() < before {
+        warnings.push(format!(
+            "{} messages on {topic} repeated an earlier timestamp; the last of each was kept",
+            before - raw.len()
+        ));
+    }
+    warnings
+}
+
+/// With the x-y plane of 2-D positions, a warning when z varies by more
+/// than a tenth of the x-y extent (another plane may be the working one).
+fn flat_z_warning(
+    [lo, hi]: [f64; 2],
+    moments: &Moments,
+    options: &StreamOptions,
+) -> Option<String> {
+    if options.plane != Plane::Xy || options.dims != Dims::Two {
+        return None;
+    }
+    let extent = |k: usize| moments.xy[k][1] - moments.xy[k][0];
+    let xy = extent(0).max(extent(1));
+    (hi - lo > 0.1 * xy && hi > lo).then(|| {
+        format!(
+            "z varies by {:.3} (x-y extent {:.3}); only x and y are used (--plane yz|xz|fit chooses another plane, --dims 3 keeps all three)",
+            hi - lo,
+            xy
+        )
     })
 }
 

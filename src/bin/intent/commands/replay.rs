@@ -177,6 +177,26 @@ fn print_text(
         }
     );
     say!(o, "model:      {model_name}");
+    say_reference(&mut o, args, report, scene_note);
+    say!(o, "forces:     {}", forces_line(report, stream.rate_hz));
+    say_decisions(&mut o, report, classes, duration, unknown);
+    if let Some(l) = &report.timeline.labels {
+        say_labels(&mut o, l, classes, unknown);
+    } else {
+        say!(o, "labels:     none in the log (no accuracy)");
+    }
+    if report.rejected > 0 {
+        say!(
+            o,
+            "rejected:   {} samples (non-finite velocity)",
+            report.rejected
+        );
+    }
+    o
+}
+
+/// The reference line of the report.
+fn say_reference(o: &mut String, args: &Args, report: &ReplayReport, scene_note: &str) {
     match report.reference {
         ReferenceMode::Scene => say!(
             o,
@@ -198,7 +218,12 @@ fn print_text(
             }
         ),
     }
-    let forces = if report.servo_samples == 0 {
+}
+
+/// How the forces were computed: at the stream rate, over the recorded
+/// servo steps, or over them and then at the stream rate.
+fn forces_line(report: &ReplayReport, stream_rate_hz: f64) -> String {
+    if report.servo_samples == 0 {
         format!(
             "arbiter once per sample at {} Hz (no recorded servo steps used)",
             report.force_rate_hz
@@ -215,10 +240,20 @@ fn print_text(
             report.force_rate_hz,
             record::SERVO.topic,
             report.servo_samples,
-            stream.rate_hz
+            stream_rate_hz
         )
-    };
-    say!(o, "forces:     {forces}");
+    }
+}
+
+/// The time per decision, the unknown decision's share and rule, and the
+/// switches.
+fn say_decisions(
+    o: &mut String,
+    report: &ReplayReport,
+    classes: &[String],
+    duration: f64,
+    unknown: Option<UnknownRule>,
+) {
     let t = &report.timeline;
     let mut parts: Vec<String> = classes
         .iter()
@@ -243,41 +278,47 @@ fn print_text(
         );
     }
     say!(o, "switches:   {}", t.switches);
-    match &t.labels {
-        None => say!(o, "labels:     none in the log (no accuracy)"),
-        Some(l) => {
-            match l.accuracy {
-                Some(a) => say!(
-                    o,
-                    "accuracy:   {:.1} % of {} labelled samples with a decision ({} without)",
-                    100.0 * a,
-                    l.decided,
-                    l.labelled - l.decided
-                ),
-                None => say!(o, "accuracy:   no decision on a labelled sample"),
-            }
-            let w = classes.iter().map(|c| c.len()).max().unwrap_or(8).max(9);
-            say!(o, "confusion:  rows true class, columns decision (samples)");
-            let _ = write!(o, "  {:<w$}", "");
-            for c in classes {
-                let _ = write!(o, " {c:>w$}");
-            }
-            if unknown.is_some() {
-                let _ = write!(o, " {:>w$}", replay::UNKNOWN_NAME);
-            }
-            say!(o, " {:>w$}", "undecided");
-            for (i, c) in classes.iter().enumerate() {
-                let _ = write!(o, "  {c:<w$}");
-                for n in &l.confusion[i] {
-                    let _ = write!(o, " {n:>w$}");
-                }
-                if unknown.is_some() {
-                    let _ = write!(o, " {:>w$}", l.unknown[i]);
-                }
-                say!(o, " {:>w$}", l.undecided[i]);
-            }
-            let lat = &l.latency;
-            match (lat.mean_s, lat.median_s, lat.max_s) {
+}
+
+/// Accuracy, the confusion matrix and the latency against the labels.
+fn say_labels(
+    o: &mut String,
+    l: &replay::LabelScores,
+    classes: &[String],
+    unknown: Option<UnknownRule>,
+) {
+    match l.accuracy {
+        Some(a) => say!(
+            o,
+            "accuracy:   {:.1} % of {} labelled samples with a decision ({} without)",
+            100.0 * a,
+            l.decided,
+            l.labelled - l.decided
+        ),
+        None => say!(o, "accuracy:   no decision on a labelled sample"),
+    }
+    let w = classes.iter().map(|c| c.len()).max().unwrap_or(8).max(9);
+    say!(o, "confusion:  rows true class, columns decision (samples)");
+    let _ = write!(o, "  {:<w$}", "");
+    for c in classes {
+        let _ = write!(o, " {c:>w$}");
+    }
+    if unknown.is_some() {
+        let _ = write!(o, " {:>w$}", replay::UNKNOWN_NAME);
+    }
+    say!(o, " {:>w$}", "undecided");
+    for (i, c) in classes.iter().enumerate() {
+        let _ = write!(o, "  {c:<w$}");
+        for n in &l.confusion[i] {
+            let _ = write!(o, " {n:>w$}");
+        }
+        if unknown.is_some() {
+            let _ = write!(o, " {:>w$}", l.unknown[i]);
+        }
+        say!(o, " {:>w$}", l.undecided[i]);
+    }
+    let lat = &l.latency;
+    match (lat.mean_s, lat.median_s, lat.max_s) {
                 (Some(mean), Some(median), Some(max)) => say!(o,
                     "latency:    {} of {} intent changes recognised; mean {mean:.3} s, median {median:.3} s, max {max:.3} s",
                     lat.recognised, lat.onsets
@@ -287,16 +328,6 @@ fn print_text(
                     lat.onsets
                 ),
             }
-        }
-    }
-    if report.rejected > 0 {
-        say!(
-            o,
-            "rejected:   {} samples (non-finite velocity)",
-            report.rejected
-        );
-    }
-    o
 }
 
 /// When a log cannot be replayed (no usable topic), a damaged file's faults
