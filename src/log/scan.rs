@@ -420,18 +420,8 @@ pub fn scan_log(
     let kind = source.kind;
     let own = kind == SourceKind::DeviceState;
     let n = scan.n;
-    let zero_stamps = scan.zero_stamps;
-    let time_base = if own || n == 0 || zero_stamps > 0 {
-        TimeBase::LogTime
-    } else {
-        TimeBase::HeaderStamp
-    };
-    if !own && zero_stamps > 0 && zero_stamps < n {
-        warnings.push(format!(
-            "{zero_stamps} of {n} messages on {} have a zero header stamp: log time used for all",
-            source.topic
-        ));
-    }
+    let (time_base, stamp_warning) = time_base_of(&scan, own, &source.topic);
+    warnings.extend(stamp_warning);
     let order = match time_base {
         TimeBase::HeaderStamp => scan.stamp,
         TimeBase::LogTime => scan.log,
@@ -452,36 +442,23 @@ pub fn scan_log(
             labels: Vec::new(),
         };
         read_log(path, &mut holder)?;
-        let mut raw = holder.raw;
         if labels_unordered {
-            labels = LabelRuns::from_all(holder.labels);
+            labels = LabelRuns::from_all(std::mem::take(&mut holder.labels));
         }
-        let time = |r: &Raw| match time_base {
-            TimeBase::HeaderStamp => r.stamp_ns,
-            TimeBase::LogTime => r.log_ns,
-        };
-        warnings.extend(into_time_order(
-            &mut raw,
-            time,
-            order.backwards,
-            &source.topic,
-        ));
+        let (raw, first_ns, ordering) =
+            held_in_order(holder.raw, time_base, order.backwards, &source.topic);
+        warnings.extend(ordering);
         moments = Moments::default();
         raw.iter()
             .for_each(|r| moments.push(r.a.map(|c| c * options.scale)));
-        origin_ns = raw.first().map_or(0, time);
+        origin_ns = first_ns;
         Messages::Held(raw)
     };
     let z_range = (!own && n > 0).then_some(moments.z);
     let projection = if own || options.dims == Dims::Three {
         None
     } else {
-        Some(match options.plane {
-            Plane::Fit => moments.fit.finish().map_err(|e| {
-                LogError::InvalidOptions(format!("{}: --plane fit: {e}", report.path.display()))
-            })?,
-            plane => moments.fit.report_fixed(plane),
-        })
+        Some(projection_of(&moments, options.plane, &report.path)?)
     };
     warnings.extend(z_range.and_then(|z| flat_z_warning(z, &moments, options)));
     let has_labels = own && !labels.is_empty();
@@ -503,6 +480,51 @@ pub fn scan_log(
         options: options.clone(),
         labels,
         messages,
+    })
+}
+
+/// The held messages in time order ([`into_time_order`] on the
+/// `time_base`'s times), with the first one's time (0 for none) and the
+/// warnings.
+fn held_in_order(
+    mut raw: Vec<Raw>,
+    time_base: TimeBase,
+    backwards: u64,
+    topic: &str,
+) -> (Vec<Raw>, i64, Vec<String>) {
+    let time = |r: &Raw| match time_base {
+        TimeBase::HeaderStamp => r.stamp_ns,
+        TimeBase::LogTime => r.log_ns,
+    };
+    let warnings = into_time_order(&mut raw, time, backwards, topic);
+    let first = raw.first().map_or(0, time);
+    (raw, first, warnings)
+}
+
+/// The time base of the source's samples: header stamps unless the
+/// source is the project's own device state, empty, or has messages with a
+/// zero stamp (then log time, with a warning when only some are zero).
+fn time_base_of(scan: &TopicScan, own: bool, topic: &str) -> (TimeBase, Option<String>) {
+    let (n, zero_stamps) = (scan.n, scan.zero_stamps);
+    let time_base = if own || n == 0 || zero_stamps > 0 {
+        TimeBase::LogTime
+    } else {
+        TimeBase::HeaderStamp
+    };
+    let warning = (!own && zero_stamps > 0 && zero_stamps < n).then(|| {
+        format!("{zero_stamps} of {n} messages on {topic} have a zero header stamp: log time used for all")
+    });
+    (time_base, warning)
+}
+
+/// The projection onto the working `plane` (fitted to the positions'
+/// moments for `--plane fit`).
+fn projection_of(moments: &Moments, plane: Plane, path: &Path) -> Result<Projection, LogError> {
+    Ok(match plane {
+        Plane::Fit => moments.fit.finish().map_err(|e| {
+            LogError::InvalidOptions(format!("{}: --plane fit: {e}", path.display()))
+        })?,
+        plane => moments.fit.report_fixed(plane),
     })
 }
 
