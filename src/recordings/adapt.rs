@@ -339,6 +339,148 @@ pub fn adaptation_gain(
     bootstrap_seed: u64,
     mut progress: impl FnMut(&str, usize, usize),
 ) -> Result<AdaptationGain, RecordingError> {
+    let distinct = distinct_groups(inputs, groups, options)?;
+    let mut out = AdaptationGain {
+        options: *options,
+        groups: Vec::new(),
+        mean_gain: WithCi {
+            value: None,
+            ci95: None,
+        },
+        population: empty_evaluation(),
+        adapted: empty_evaluation(),
+        skipped: Vec::new(),
+        warnings: Vec::new(),
+    };
+    let run = GainRun {
+        settings,
+        o,
+        seed,
+        options,
+        bootstrap_seed,
+    };
+    let mut classes = Vec::new();
+    for (k, held_out) in distinct.iter().enumerate() {
+        progress(held_out, k, distinct.len());
+        if let Some(c) = run.group(held_out, inputs, groups, &mut out)? {
+            classes = c;
+        }
+    }
+    if out.groups.is_empty() {
+        return Err(RecordingError::Invalid(format!(
+            "adaptation gain: no group has more than {} recordings, so none is left to score",
+            options.first
+        )));
+    }
+    for e in [&mut out.population, &mut out.adapted] {
+        e.pooled = score::pool(&classes, &e.recordings, bootstrap_seed);
+    }
+    let gains: Vec<f64> = out.groups.iter().filter_map(|g| g.gain).collect();
+    out.mean_gain = mean_with_ci(&gains, bootstrap_seed);
+    let recording_warnings = out.population.warnings();
+    out.warnings.extend(recording_warnings);
+    Ok(out)
+}
+
+/// The settings of one adaptation-gain experiment.
+struct GainRun<'a> {
+    settings: &'a DeploySettings,
+    o: &'a WalkOptions,
+    seed: u64,
+    options: &'a GainOptions,
+    bootstrap_seed: u64,
+}
+
+impl GainRun<'_> {
+    /// Group `held_out`: trains on the other groups, adapts on its first
+    /// recordings, scores both models on the rest, and adds the results to
+    /// `out`; the model's classes, or `None` when the group has no
+    /// recording left to score (left out with a warning).
+    fn group(
+        &self,
+        held_out: &String,
+        inputs: &[Input],
+        groups: &[String],
+        out: &mut AdaptationGain,
+    ) -> Result<Option<Vec<String>>, RecordingError> {
+        let (options, o) = (self.options, self.o);
+        let mut own: Vec<&Input> = Vec::new();
+        let mut train = Vec::new();
+        for (input, g) in inputs.iter().zip(groups) {
+            match g == held_out {
+                true => own.push(input),
+                false => train.push(input.clone()),
+            }
+        }
+        own.sort_by(|a, b| a.path.cmp(&b.path));
+        if own.len() <= options.first {
+            out.skipped.push(held_out.clone());
+            out.warnings.push(format!(
+                "group `{held_out}`: {} recordings, none left to score after the first {}: left out",
+                own.len(),
+                options.first
+            ));
+            return Ok(None);
+        }
+        let (adapt_set, test) = own.split_at(options.first);
+        let adapt_set: Vec<Input> = adapt_set.iter().map(|i| (*i).clone()).collect();
+        let in_group = |what: &str, e: &dyn std::fmt::Display| {
+            RecordingError::Invalid(format!("group `{held_out}`: {what}: {e}"))
+        };
+        let (population, info) =
+            train_on_recordings(&train, self.settings, o, self.seed, &mut |_| {})
+                .map_err(|e| in_group("training on the other groups", &e))?;
+        let warnings = &mut out.warnings;
+        let (adapted, report) = adapt_on_recordings(
+            &population,
+            &adapt_set,
+            o,
+            &options.adapt,
+            options.unlabelled,
+            &mut |w| warnings.push(w),
+        )
+        .map_err(|e| in_group("adapting", &e))?;
+        let [pop_scores, adapted_scores] = score_both(test, [&population, &adapted], o, held_out)?;
+        let accuracy = |classes: &[String], scores: &[RecordingScore]| {
+            score::pool(classes, scores, self.bootstrap_seed)
+                .accuracy
+                .value
+        };
+        let pop_acc = accuracy(&population.classes, &pop_scores);
+        let adapted_acc = accuracy(&adapted.classes, &adapted_scores);
+        let fold = |accuracy| Fold {
+            group: held_out.clone(),
+            train_recordings: train.len(),
+            test_recordings: test.len(),
+            train_windows: info.windows,
+            accuracy,
+        };
+        out.population.folds.push(fold(pop_acc));
+        out.adapted.folds.push(fold(adapted_acc));
+        out.population.recordings.extend(pop_scores);
+        out.adapted.recordings.extend(adapted_scores);
+        out.groups.push(GroupGain {
+            group: held_out.clone(),
+            train_recordings: train.len(),
+            train_windows: info.windows,
+            adapt_recordings: adapt_set.len(),
+            adapt_windows: report.windows(),
+            test_recordings: test.len(),
+            population_accuracy: pop_acc,
+            adapted_accuracy: adapted_acc,
+            gain: pop_acc.zip(adapted_acc).map(|(p, a)| a - p),
+        });
+        Ok(Some(population.classes))
+    }
+}
+
+/// The distinct groups, sorted, after checking the experiment's settings
+/// and that there are at least two groups.
+fn distinct_groups<'g>(
+    inputs: &[Input],
+    groups: &'g [String],
+    options: &GainOptions,
+) -> Result<Vec<&'g String>, RecordingError> {
     options.adapt.validate()?;
     if options.first == 0 {
         return Err(RecordingError::Invalid(
@@ -361,117 +503,44 @@ pub fn adaptation_gain(
             distinct.len()
         )));
     }
-    let mut out = AdaptationGain {
-        options: *options,
-        groups: Vec::new(),
-        mean_gain: WithCi {
+    Ok(distinct)
+}
+
+/// Scores every `test` recording under both `models` (population,
+/// adapted), each score marked as of `group`.
+fn score_both(
+    test: &[&Input],
+    models: [&IntentModel; 2],
+    o: &WalkOptions,
+    group: &str,
+) -> Result<[Vec<RecordingScore>; 2], RecordingError> {
+    let mut scores: [Vec<RecordingScore>; 2] = [Vec::new(), Vec::new()];
+    for input in test {
+        for (model, s) in models.into_iter().zip(scores.iter_mut()) {
+            let mut r = score::score_recording(input, model, o, &mut |_| {})?;
+            r.group = group.to_string();
+            s.push(r);
+        }
+    }
+    Ok(scores)
+}
+
+/// The mean of `gains` with its 95 % bootstrap interval over them (none
+/// without gains; no interval when it is not finite).
+fn mean_with_ci(gains: &[f64], bootstrap_seed: u64) -> WithCi {
+    if gains.is_empty() {
+        return WithCi {
             value: None,
             ci95: None,
-        },
-        population: empty_evaluation(),
-        adapted: empty_evaluation(),
-        skipped: Vec::new(),
-        warnings: Vec::new(),
-    };
-    let mut classes = Vec::new();
-    for (k, held_out) in distinct.iter().enumerate() {
-        progress(held_out, k, distinct.len());
-        let mut own: Vec<&Input> = Vec::new();
-        let mut train = Vec::new();
-        for (input, g) in inputs.iter().zip(groups) {
-            match g == *held_out {
-                true => own.push(input),
-                false => train.push(input.clone()),
-            }
-        }
-        own.sort_by(|a, b| a.path.cmp(&b.path));
-        if own.len() <= options.first {
-            out.skipped.push((*held_out).clone());
-            out.warnings.push(format!(
-                "group `{held_out}`: {} recordings, none left to score after the first {}: left out",
-                own.len(),
-                options.first
-            ));
-            continue;
-        }
-        let (adapt_set, test) = own.split_at(options.first);
-        let adapt_set: Vec<Input> = adapt_set.iter().map(|i| (*i).clone()).collect();
-        let in_group = |what: &str, e: &dyn std::fmt::Display| {
-            RecordingError::Invalid(format!("group `{held_out}`: {what}: {e}"))
-        };
-        let (population, info) = train_on_recordings(&train, settings, o, seed, &mut |_| {})
-            .map_err(|e| in_group("training on the other groups", &e))?;
-        let warnings = &mut out.warnings;
-        let (adapted, report) = adapt_on_recordings(
-            &population,
-            &adapt_set,
-            o,
-            &options.adapt,
-            options.unlabelled,
-            &mut |w| warnings.push(w),
-        )
-        .map_err(|e| in_group("adapting", &e))?;
-        let mut scores: [Vec<RecordingScore>; 2] = [Vec::new(), Vec::new()];
-        for input in test {
-            for (model, s) in [&population, &adapted].into_iter().zip(scores.iter_mut()) {
-                let mut r = score::score_recording(input, model, o, &mut |_| {})?;
-                r.group.clone_from(held_out);
-                s.push(r);
-            }
-        }
-        let [pop_scores, adapted_scores] = scores;
-        let pop_acc = score::pool(&population.classes, &pop_scores, bootstrap_seed)
-            .accuracy
-            .value;
-        let adapted_acc = score::pool(&adapted.classes, &adapted_scores, bootstrap_seed)
-            .accuracy
-            .value;
-        let fold = |accuracy| Fold {
-            group: (*held_out).clone(),
-            train_recordings: train.len(),
-            test_recordings: test.len(),
-            train_windows: info.windows,
-            accuracy,
-        };
-        out.population.folds.push(fold(pop_acc));
-        out.adapted.folds.push(fold(adapted_acc));
-        out.population.recordings.extend(pop_scores);
-        out.adapted.recordings.extend(adapted_scores);
-        out.groups.push(GroupGain {
-            group: (*held_out).clone(),
-            train_recordings: train.len(),
-            train_windows: info.windows,
-            adapt_recordings: adapt_set.len(),
-            adapt_windows: report.windows(),
-            test_recordings: test.len(),
-            population_accuracy: pop_acc,
-            adapted_accuracy: adapted_acc,
-            gain: pop_acc.zip(adapted_acc).map(|(p, a)| a - p),
-        });
-        classes.clone_from(&population.classes);
-    }
-    if out.groups.is_empty() {
-        return Err(RecordingError::Invalid(format!(
-            "adaptation gain: no group has more than {} recordings, so none is left to score",
-            options.first
-        )));
-    }
-    for e in [&mut out.population, &mut out.adapted] {
-        e.pooled = score::pool(&classes, &e.recordings, bootstrap_seed);
-    }
-    let gains: Vec<f64> = out.groups.iter().filter_map(|g| g.gain).collect();
-    if !gains.is_empty() {
-        let mean = |idx: &[usize]| idx.iter().map(|&i| gains[i]).sum::<f64>() / idx.len() as f64;
-        let all: Vec<usize> = (0..gains.len()).collect();
-        let ci = bootstrap_ci95(gains.len(), bootstrap_seed, mean);
-        out.mean_gain = WithCi {
-            value: Some(mean(&all)),
-            ci95: ci.iter().all(|v| v.is_finite()).then_some(ci),
         };
     }
-    let recording_warnings = out.population.warnings();
-    out.warnings.extend(recording_warnings);
-    Ok(out)
+    let mean = |idx: &[usize]| idx.iter().map(|&i| gains[i]).sum::<f64>() / idx.len() as f64;
+    let all: Vec<usize> = (0..gains.len()).collect();
+    let ci = bootstrap_ci95(gains.len(), bootstrap_seed, mean);
+    WithCi {
+        value: Some(mean(&all)),
+        ci95: ci.iter().all(|v| v.is_finite()).then_some(ci),
+    }
 }
 
 fn empty_evaluation() -> Evaluation {
