@@ -14,7 +14,7 @@
 use std::path::{Path, PathBuf};
 
 use anyhow::{bail, Context, Result};
-use intent::recordings::adapt::adapt_on_recordings;
+use intent::recordings::adapt::{adapt_on_recordings, AdaptReport};
 use intent::recordings::Format;
 use intent::replay::ReferenceMode;
 use intent::sim::adapt::{AdaptSettings, DEFAULT_ITERATIONS, DEFAULT_PRIOR_WEIGHT};
@@ -101,53 +101,30 @@ fn largest_change(before: &IntentModel, after: &IntentModel, c: usize) -> f64 {
         .fold(0.0, f64::max)
 }
 
-/// Runs `intent adapt`.
-pub fn run(args: &Args) -> Result<Outcome> {
-    let paths = common::expand_globs(&args.recordings)?;
-    let mut reads: Vec<(&str, &Path)> =
-        paths.iter().map(|p| ("a recording", p.as_path())).collect();
-    if let Some(m) = &args.model {
-        reads.push(("the --model file", m.as_path()));
+/// Labelled adaptation of a CSV recording needs a label source.
+fn check_labelled(args: &Args, paths: &[PathBuf]) -> Result<()> {
+    if args.unlabelled || args.labels.labels.is_some() || args.labels.label_from_scene {
+        return Ok(());
     }
-    if let Some(s) = &args.scene {
-        reads.push(("the --scene file", Path::new(s)));
+    if let Some(csv) = paths.iter().find(|p| Format::of(p) == Format::Csv) {
+        bail!(
+            "{}: a CSV recording has no labels: give --labels FILE or --label-from-scene, \
+             or adapt without labels (--unlabelled)",
+            csv.display()
+        );
     }
-    common::refuse_overwriting(&[("--out", &args.out)], &reads)?;
-    let settings = args.adapt.checked()?;
-    let (model, model_name) = common::load_model(args.model.as_deref())?;
-    let mut o = walk_options(
-        &args.recording,
-        args.topic.as_deref(),
-        model.recognizer.sample_rate_hz,
-    )?;
-    o.reference = args.reference.map(|r| match r {
-        ReferenceArg::Scene => ReferenceMode::Scene,
-        ReferenceArg::Heading => ReferenceMode::Heading,
-    });
-    let inputs = inputs(&paths, args.scene.as_deref(), &args.labels, &model.classes)?;
-    if !args.unlabelled {
-        if let Some(csv) = paths.iter().find(|p| Format::of(p) == Format::Csv) {
-            if args.labels.labels.is_none() && !args.labels.label_from_scene {
-                bail!(
-                    "{}: a CSV recording has no labels: give --labels FILE or --label-from-scene, \
-                     or adapt without labels (--unlabelled)",
-                    csv.display()
-                );
-            }
-        }
-    }
-    let mut warnings = Vec::new();
-    let spinner = common::spinner("adapting");
-    let adapted = adapt_on_recordings(&model, &inputs, &o, &settings, args.unlabelled, &mut |w| {
-        warnings.push(w)
-    });
-    spinner.finish_and_clear();
-    let (adapted, report) = adapted.map_err(|e| anyhow::anyhow!("{e}"))?;
-    if report.windows() == 0 {
-        warnings.push("no window to adapt on: the model is written unchanged".into());
-    }
-    // The error names the file (atomic write: nothing is left behind).
-    adapted.save(&args.out).context("cannot write the model")?;
+    Ok(())
+}
+
+/// The text report: what was adapted on, per class how much, and where
+/// the model was written.
+fn report_text(
+    args: &Args,
+    (model, model_name): (&IntentModel, &str),
+    adapted: &IntentModel,
+    report: &AdaptReport,
+    settings: &AdaptSettings,
+) -> String {
     let mut out = String::new();
     say!(out, "model:      {model_name}");
     say!(
@@ -181,7 +158,7 @@ pub fn run(args: &Args) -> Result<Outcome> {
                     "  {name:<10} {:>9.1} {:>9.1} {:>14.4}",
                     record.windows_per_class.get(c).copied().unwrap_or(0.0),
                     record.frames_per_class.get(c).copied().unwrap_or(0.0),
-                    largest_change(&model, &adapted, c)
+                    largest_change(model, adapted, c)
                 );
             }
         }
@@ -194,6 +171,47 @@ pub fn run(args: &Args) -> Result<Outcome> {
         adapted.format,
         adapted.version
     );
+    out
+}
+
+/// Runs `intent adapt`.
+pub fn run(args: &Args) -> Result<Outcome> {
+    let paths = common::expand_globs(&args.recordings)?;
+    let mut reads: Vec<(&str, &Path)> =
+        paths.iter().map(|p| ("a recording", p.as_path())).collect();
+    if let Some(m) = &args.model {
+        reads.push(("the --model file", m.as_path()));
+    }
+    if let Some(s) = &args.scene {
+        reads.push(("the --scene file", Path::new(s)));
+    }
+    common::refuse_overwriting(&[("--out", &args.out)], &reads)?;
+    let settings = args.adapt.checked()?;
+    let (model, model_name) = common::load_model(args.model.as_deref())?;
+    let mut o = walk_options(
+        &args.recording,
+        args.topic.as_deref(),
+        model.recognizer.sample_rate_hz,
+    )?;
+    o.reference = args.reference.map(|r| match r {
+        ReferenceArg::Scene => ReferenceMode::Scene,
+        ReferenceArg::Heading => ReferenceMode::Heading,
+    });
+    let inputs = inputs(&paths, args.scene.as_deref(), &args.labels, &model.classes)?;
+    check_labelled(args, &paths)?;
+    let mut warnings = Vec::new();
+    let spinner = common::spinner("adapting");
+    let adapted = adapt_on_recordings(&model, &inputs, &o, &settings, args.unlabelled, &mut |w| {
+        warnings.push(w)
+    });
+    spinner.finish_and_clear();
+    let (adapted, report) = adapted.map_err(|e| anyhow::anyhow!("{e}"))?;
+    if report.windows() == 0 {
+        warnings.push("no window to adapt on: the model is written unchanged".into());
+    }
+    // The error names the file (atomic write: nothing is left behind).
+    adapted.save(&args.out).context("cannot write the model")?;
+    let out = report_text(args, (&model, &model_name), &adapted, &report, &settings);
     common::emit(&out)?;
     for w in &warnings {
         eprintln!("intent: warning: {w}");
