@@ -416,70 +416,69 @@ fn train_on_logs(
     trained.map_err(|e| anyhow::anyhow!("{e}"))
 }
 
-/// Runs `intent train`.
-pub fn run(args: &Args) -> Result<Outcome> {
-    let mut inputs: Vec<(&str, &Path)> = args
-        .logs
-        .iter()
-        .map(|p| ("a training log", p.as_path()))
-        .collect();
-    if let Some(p) = &args.scene {
-        inputs.push(("the --scene file", Path::new(p)));
+/// The deployed model trained on simulated trials in the scene (the
+/// paper's by default): the model, its windows and where they came from.
+fn train_in_simulation(
+    args: &Args,
+    settings: &DeploySettings,
+    file_scene: Option<Scene>,
+) -> Result<(IntentModel, usize, String)> {
+    let scene = file_scene.unwrap_or_else(Scene::paper_default);
+    let env = ExperimentConfig {
+        seed: args.recipe.seed,
+        scene,
+        ..ExperimentConfig::default()
     }
-    common::refuse_overwriting(&[("--out", &args.out)], &inputs)?;
-    args.recipe.checked()?;
-    let settings = settings(args);
-    let file_scene = match (&args.scene, args.sim) {
-        (Some(p), true) => Some(common::load_scene(Path::new(p))?),
-        _ => None,
-    };
-    let mut warned = false;
-    let (model, n_windows, source) = if args.sim {
-        let scene = file_scene.clone().unwrap_or_else(Scene::paper_default);
-        let env = ExperimentConfig {
-            seed: args.recipe.seed,
-            scene,
-            ..ExperimentConfig::default()
+    .pool_env();
+    let bar = common::bar(
+        (settings.unassisted_trials + settings.assisted_trials) as u64,
+        "simulating",
+    );
+    let deployed = deploy::train_deployed(settings, &env, &|p| {
+        if let Progress::Advance(n) = p {
+            bar.inc(n);
         }
-        .pool_env();
-        let bar = common::bar(
-            (settings.unassisted_trials + settings.assisted_trials) as u64,
-            "simulating",
-        );
-        let deployed = deploy::train_deployed(&settings, &env, &|p| {
-            if let Progress::Advance(n) = p {
-                bar.inc(n);
-            }
-        })?;
-        bar.finish_and_clear();
-        let n: usize = deployed.windows_per_class.iter().sum();
-        let source = format!(
-            "{} unassisted and {} oracle-assisted simulated trials (seed {})",
-            settings.unassisted_trials, settings.assisted_trials, args.recipe.seed
-        );
-        (deployed.model, n, source)
+    })?;
+    bar.finish_and_clear();
+    let n: usize = deployed.windows_per_class.iter().sum();
+    let source = format!(
+        "{} unassisted and {} oracle-assisted simulated trials (seed {})",
+        settings.unassisted_trials, settings.assisted_trials, args.recipe.seed
+    );
+    Ok((deployed.model, n, source))
+}
+
+/// The model trained on the recordings: the model, its windows and where
+/// they came from.
+fn train_on_recordings_of(
+    args: &Args,
+    settings: &DeploySettings,
+    warned: &mut bool,
+) -> Result<(IntentModel, usize, String)> {
+    let (model, info) = train_on_logs(args, settings, warned)?;
+    let held_out: usize = info.held_out.iter().sum();
+    let calibration = if model.recognizer.unknown.is_some() {
+        format!(" ({held_out} windows beyond --windows-per-class held out to calibrate the unknown rule)")
     } else {
-        let (model, info) = train_on_logs(args, &settings, &mut warned)?;
-        let held_out: usize = info.held_out.iter().sum();
-        let calibration = if model.recognizer.unknown.is_some() {
-            format!(" ({held_out} windows beyond --windows-per-class held out to calibrate the unknown rule)")
-        } else {
-            String::new()
-        };
-        (
-            model,
-            info.windows,
-            format!(
-                "{} recordings{calibration}",
-                common::expand_globs(&args.logs)?.len()
-            ),
-        )
+        String::new()
     };
-    // The check: the file describes a system the one constructor builds.
-    let check_scene = file_scene.unwrap_or_else(Scene::paper_default);
-    let system = System::from_model(&model, Some(&check_scene))?;
-    // The error names the file (atomic write: nothing is left behind).
-    model.save(&args.out).context("cannot write the model")?;
+    let recordings = common::expand_globs(&args.logs)?.len();
+    Ok((
+        model,
+        info.windows,
+        format!("{recordings} recordings{calibration}"),
+    ))
+}
+
+/// The text report of the model trained on `n_windows` windows from
+/// `source`.
+fn report_text(
+    args: &Args,
+    settings: &DeploySettings,
+    model: &IntentModel,
+    system: &System,
+    (n_windows, source): (usize, &str),
+) -> String {
     let mut o = String::new();
     let recognizer = model.recognizer;
     say!(
@@ -543,6 +542,38 @@ pub fn run(args: &Args) -> Result<Outcome> {
         model.format,
         model.version
     );
+    o
+}
+
+/// Runs `intent train`.
+pub fn run(args: &Args) -> Result<Outcome> {
+    let mut inputs: Vec<(&str, &Path)> = args
+        .logs
+        .iter()
+        .map(|p| ("a training log", p.as_path()))
+        .collect();
+    if let Some(p) = &args.scene {
+        inputs.push(("the --scene file", Path::new(p)));
+    }
+    common::refuse_overwriting(&[("--out", &args.out)], &inputs)?;
+    args.recipe.checked()?;
+    let settings = settings(args);
+    let file_scene = match (&args.scene, args.sim) {
+        (Some(p), true) => Some(common::load_scene(Path::new(p))?),
+        _ => None,
+    };
+    let mut warned = false;
+    let (model, n_windows, source) = if args.sim {
+        train_in_simulation(args, &settings, file_scene.clone())?
+    } else {
+        train_on_recordings_of(args, &settings, &mut warned)?
+    };
+    // The check: the file describes a system the one constructor builds.
+    let check_scene = file_scene.unwrap_or_else(Scene::paper_default);
+    let system = System::from_model(&model, Some(&check_scene))?;
+    // The error names the file (atomic write: nothing is left behind).
+    model.save(&args.out).context("cannot write the model")?;
+    let o = report_text(args, &settings, &model, &system, (n_windows, &source));
     common::emit(&o)?;
     Ok(Outcome::from_warnings(warned))
 }
