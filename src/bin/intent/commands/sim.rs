@@ -6,12 +6,14 @@ use std::path::PathBuf;
 
 use anyhow::{bail, Context, Result};
 use intent::sim::assisted::{IntentAssistance, ObserveOnly};
+use intent::sim::model::IntentModel;
 use intent::sim::operator::Subject;
 use intent::sim::record;
+use intent::sim::record::TrialLog;
 use intent::sim::scene::Scene;
 use intent::sim::system::System;
 use intent::sim::to_log;
-use intent::sim::trial::{run_trial, TrialConfig};
+use intent::sim::trial::{run_trial, TrialConfig, TrialResult};
 
 use super::common::{self, say};
 use super::Outcome;
@@ -60,28 +62,9 @@ pub struct Args {
     pub out: PathBuf,
 }
 
-/// Runs `intent sim`.
-pub fn run(args: &Args) -> Result<Outcome> {
-    let mut inputs = Vec::new();
-    if let Some(p) = &args.scene {
-        inputs.push(("the --scene file", p.as_path()));
-    }
-    if let Some(p) = &args.model {
-        inputs.push(("the --model file", p.as_path()));
-    }
-    common::refuse_overwriting(&[("--out", &args.out)], &inputs)?;
-    let scene = match &args.scene {
-        Some(p) => common::load_scene(p)?,
-        None => Scene::paper_default(),
-    };
-    let (model, model_name) = common::load_model(args.model.as_deref())?;
-    // The experiment's trial settings, with the per-step trace recorded.
-    let config = TrialConfig {
-        oracle_labels: args.assist == Assist::Oracle,
-        record_steps: true,
-        ..TrialConfig::default()
-    };
-    let trial_rate = 1.0 / (config.device.dt * config.sample_every as f64);
+/// The model must take the simulator's sample rate and have the classes a
+/// trial log records.
+fn check_model(model: &IntentModel, trial_rate: f64) -> Result<()> {
     let model_rate = model.recognizer.sample_rate_hz;
     if (trial_rate - model_rate).abs() > 1e-9 * trial_rate {
         bail!("the model expects {model_rate} Hz samples, the simulator gives {trial_rate} Hz");
@@ -93,39 +76,18 @@ pub fn run(args: &Args) -> Result<Outcome> {
             record::CLASSES
         );
     }
-    let subjects = Subject::paper_subjects();
-    let subject = &subjects[usize::from(args.subject - 1)];
-    let spinner = common::spinner("simulating");
-    let system = System::from_model(&model, Some(&scene))?;
-    let context = if system.context.is_some() {
-        "the model's scene context"
-    } else {
-        "velocity alone"
-    };
-    let (result, recognition) = model.with_views(|rm| -> Result<_> {
-        let assistance = IntentAssistance::new(rm, system, &scene)?;
-        Ok(if args.assist == Assist::Off {
-            let mut a = ObserveOnly(assistance);
-            let r = run_trial(&scene, subject, &mut a, &config, args.seed)?;
-            (r, a.0.log)
-        } else {
-            let mut a = assistance;
-            let r = run_trial(&scene, subject, &mut a, &config, args.seed)?;
-            (r, a.log)
-        })
-    })??;
-    spinner.finish_and_clear();
-    let log = to_log::trial_log(
-        &scene,
-        &result.trace,
-        Some(&recognition),
-        config.sample_every,
-    )?;
-    let task = to_log::task_samples(&result.trace);
-    // The error names the file (atomic write: nothing is left behind).
-    record::write_trial_file_with_task(&args.out, &log, &task)
-        .context("cannot write the trial log")?;
+    Ok(())
+}
 
+/// The text report of the trial: its metrics, the recogniser's agreement
+/// with the true intent, and where the log was written.
+fn report_text(
+    args: &Args,
+    (subject, model_name, context): (&Subject, &str, &str),
+    result: &TrialResult,
+    log: &TrialLog,
+    trial_rate: f64,
+) -> String {
     let m = &result.metrics;
     let labelled = log.samples.iter().filter(|s| s.decision.is_some()).count();
     let correct = log
@@ -171,6 +133,72 @@ pub fn run(args: &Args) -> Result<Outcome> {
         "log:              {} ({} samples at {trial_rate} Hz)",
         args.out.display(),
         log.samples.len()
+    );
+    o
+}
+
+/// Runs `intent sim`.
+pub fn run(args: &Args) -> Result<Outcome> {
+    let mut inputs = Vec::new();
+    if let Some(p) = &args.scene {
+        inputs.push(("the --scene file", p.as_path()));
+    }
+    if let Some(p) = &args.model {
+        inputs.push(("the --model file", p.as_path()));
+    }
+    common::refuse_overwriting(&[("--out", &args.out)], &inputs)?;
+    let scene = match &args.scene {
+        Some(p) => common::load_scene(p)?,
+        None => Scene::paper_default(),
+    };
+    let (model, model_name) = common::load_model(args.model.as_deref())?;
+    // The experiment's trial settings, with the per-step trace recorded.
+    let config = TrialConfig {
+        oracle_labels: args.assist == Assist::Oracle,
+        record_steps: true,
+        ..TrialConfig::default()
+    };
+    let trial_rate = 1.0 / (config.device.dt * config.sample_every as f64);
+    check_model(&model, trial_rate)?;
+    let subjects = Subject::paper_subjects();
+    let subject = &subjects[usize::from(args.subject - 1)];
+    let spinner = common::spinner("simulating");
+    let system = System::from_model(&model, Some(&scene))?;
+    let context = if system.context.is_some() {
+        "the model's scene context"
+    } else {
+        "velocity alone"
+    };
+    let (result, recognition) = model.with_views(|rm| -> Result<_> {
+        let assistance = IntentAssistance::new(rm, system, &scene)?;
+        Ok(if args.assist == Assist::Off {
+            let mut a = ObserveOnly(assistance);
+            let r = run_trial(&scene, subject, &mut a, &config, args.seed)?;
+            (r, a.0.log)
+        } else {
+            let mut a = assistance;
+            let r = run_trial(&scene, subject, &mut a, &config, args.seed)?;
+            (r, a.log)
+        })
+    })??;
+    spinner.finish_and_clear();
+    let log = to_log::trial_log(
+        &scene,
+        &result.trace,
+        Some(&recognition),
+        config.sample_every,
+    )?;
+    let task = to_log::task_samples(&result.trace);
+    // The error names the file (atomic write: nothing is left behind).
+    record::write_trial_file_with_task(&args.out, &log, &task)
+        .context("cannot write the trial log")?;
+
+    let o = report_text(
+        args,
+        (subject, &model_name, context),
+        &result,
+        &log,
+        trial_rate,
     );
     common::emit(&o)?;
     Ok(Outcome::Success)
