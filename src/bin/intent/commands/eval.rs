@@ -19,6 +19,7 @@ use intent::recordings::adapt::{adaptation_gain, gain_to_json, AdaptationGain, G
 use intent::recordings::cv::{self, Evaluation};
 use intent::recordings::score::ScoredSample;
 use intent::replay::ReferenceMode;
+use intent::sim::operator::CLASS_NAMES;
 
 use super::common::{self, say};
 use super::replay::ReferenceArg;
@@ -246,9 +247,8 @@ fn csv_field(text: &str) -> String {
     }
 }
 
-/// Runs `intent eval`.
-pub fn run(args: &Args) -> Result<Outcome> {
-    let paths = common::expand_globs(&args.recordings)?;
+/// The outputs must not be the recordings or the model.
+fn refuse_overwriting(args: &Args, paths: &[PathBuf]) -> Result<()> {
     let mut reads: Vec<(&str, &Path)> =
         paths.iter().map(|p| ("a recording", p.as_path())).collect();
     if let Some(m) = &args.model {
@@ -258,18 +258,57 @@ pub fn run(args: &Args) -> Result<Outcome> {
         .into_iter()
         .filter_map(|(flag, p)| p.as_deref().map(|p| (flag, p)))
         .collect();
-    common::refuse_overwriting(&outputs, &reads)?;
-    let groups = match &args.group_by {
-        Some(r) => {
-            let re = regex::Regex::new(r)
-                .map_err(|e| anyhow!("--group-by: not a regular expression: {e}"))?;
-            paths
-                .iter()
-                .map(|p| cv::group_of(&re, p))
-                .collect::<Result<Vec<_>, _>>()?
-        }
-        None => Vec::new(),
+    common::refuse_overwriting(&outputs, &reads)
+}
+
+/// The group of every recording by `--group-by` (none without it).
+fn groups_of(args: &Args, paths: &[PathBuf]) -> Result<Vec<String>> {
+    let Some(r) = &args.group_by else {
+        return Ok(Vec::new());
     };
+    let re =
+        regex::Regex::new(r).map_err(|e| anyhow!("--group-by: not a regular expression: {e}"))?;
+    Ok(paths
+        .iter()
+        .map(|p| cv::group_of(&re, p))
+        .collect::<Result<Vec<_>, _>>()?)
+}
+
+/// The table (with the reference classifier's beside it) and the JSON
+/// report.
+fn write_reports(
+    args: &Args,
+    model_name: &str,
+    evaluation: &Evaluation,
+    reference: Option<serde_json::Value>,
+    classes: &[String],
+) -> Result<()> {
+    let warnings = evaluation.warnings();
+    let mut text = table(args, model_name, evaluation);
+    if let Some(r) = &reference {
+        text.push_str(&super::reference::table(r, classes));
+    }
+    common::emit(&text)?;
+    if let Some(path) = &args.json {
+        let mut value = intent::recordings::report::to_json(
+            evaluation,
+            (!args.cv).then_some(model_name),
+            args.group_by.as_deref(),
+            &warnings,
+        );
+        if let Some(r) = reference {
+            value["reference_classifier"] = r;
+        }
+        common::write_atomic(path, &(serde_json::to_string_pretty(&value)? + "\n"))?;
+    }
+    Ok(())
+}
+
+/// Runs `intent eval`.
+pub fn run(args: &Args) -> Result<Outcome> {
+    let paths = common::expand_globs(&args.recordings)?;
+    refuse_overwriting(args, &paths)?;
+    let groups = groups_of(args, &paths)?;
     let settings = args.recipe.checked()?;
     if let Some(first) = args.adapt_first {
         return run_gain(args, first, &paths, &groups, &settings);
@@ -281,12 +320,7 @@ pub fn run(args: &Args) -> Result<Outcome> {
         (Some(m), n)
     };
     let classes = model.as_ref().map_or_else(
-        || {
-            intent::sim::operator::CLASS_NAMES
-                .iter()
-                .map(|c| c.to_string())
-                .collect()
-        },
+        || CLASS_NAMES.iter().map(|c| c.to_string()).collect(),
         |m| m.classes.clone(),
     );
     let rate = model
@@ -325,7 +359,6 @@ pub fn run(args: &Args) -> Result<Outcome> {
     if evaluation.pooled.labelled == 0 {
         bail!("no recording has a labelled sample: give --labels FILE or --label-from-scene");
     }
-    let warnings = evaluation.warnings();
     let reference = match (&rows, args.reference_classifier) {
         (Some(r), true) => Some(super::reference::cross_validate(
             &r.text,
@@ -334,23 +367,8 @@ pub fn run(args: &Args) -> Result<Outcome> {
         )?),
         _ => None,
     };
-    let mut text = table(args, &model_name, &evaluation);
-    if let Some(r) = &reference {
-        text.push_str(&super::reference::table(r, &classes));
-    }
-    common::emit(&text)?;
-    if let Some(path) = &args.json {
-        let mut value = intent::recordings::report::to_json(
-            &evaluation,
-            (!args.cv).then_some(model_name.as_str()),
-            args.group_by.as_deref(),
-            &warnings,
-        );
-        if let Some(r) = reference {
-            value["reference_classifier"] = r;
-        }
-        common::write_atomic(path, &(serde_json::to_string_pretty(&value)? + "\n"))?;
-    }
+    let warnings = evaluation.warnings();
+    write_reports(args, &model_name, &evaluation, reference, &classes)?;
     if let (Some(path), Some(rows)) = (&args.samples, &rows) {
         common::write_atomic(path, &rows.text)?;
     }
