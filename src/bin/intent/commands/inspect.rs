@@ -207,6 +207,13 @@ fn print_text(report: &ReadReport, value: &Value) -> String {
         ),
         None => say!(out, "messages:  0"),
     }
+    say_channels(&mut out, report);
+    say_replay_and_summary(&mut out, value);
+    out
+}
+
+/// The channel table: id, topic, messages, encoding and schema.
+fn say_channels(out: &mut String, report: &ReadReport) {
     say!(out, "channels:");
     let topic_w = report
         .channels
@@ -237,6 +244,11 @@ fn print_text(report: &ReadReport, value: &Value) -> String {
             c.message_encoding
         );
     }
+}
+
+/// Which source a replay would use, and whether the file's summary agrees
+/// with the linear read.
+fn say_replay_and_summary(out: &mut String, value: &Value) {
     let replay = &value["replay"];
     let candidates = replay["candidates"]
         .as_array()
@@ -291,7 +303,6 @@ fn print_text(report: &ReadReport, value: &Value) -> String {
             }
         ),
     }
-    out
 }
 
 /// Runs `intent inspect`.
