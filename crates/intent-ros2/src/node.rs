@@ -82,6 +82,94 @@ fn type_name(t: TypeName) -> MessageTypeName {
     MessageTypeName::new(t.package, t.name)
 }
 
+/// The participant (restricted to `topics.networks`) and the node
+/// `intent_live` on it.
+fn new_node(topics: &Topics) -> Result<Node, NodeError> {
+    let participant = DomainParticipantBuilder::new(topics.domain)
+        .with_only_networks(topics.networks.iter().copied())
+        .build()
+        .map_err(|e| NodeError::Create {
+            what: "participant",
+            detail: e.to_string(),
+        })?;
+    let context = Context::from_domain_participant(participant).map_err(create_err("context"))?;
+    let name = NodeName::new("/", "intent_live")
+        .map_err(|_| NodeError::TopicName("intent_live".into()))?;
+    // No parameter services: the node has no parameters, and each
+    // service would decode requests from anyone on the domain.
+    let options = NodeOptions::new().start_parameter_services(false);
+    context
+        .new_node(name, options)
+        .map_err(|e| NodeError::Create {
+            what: "node",
+            detail: e.to_string(),
+        })
+}
+
+/// The pose subscription of the driver's message kind, with [`POSE_QOS`].
+fn pose_subscription(node: &mut Node, topics: &Topics) -> Result<PoseSubscription, NodeError> {
+    let pose_type = match topics.pose_kind {
+        PoseKind::PoseStamped => msg::POSE_STAMPED,
+        PoseKind::TwistStamped => msg::TWIST_STAMPED,
+        PoseKind::OmniState => msg::OMNI_STATE,
+    };
+    let topic = node
+        .create_topic(&topic_name(&topics.pose)?, type_name(pose_type), &POSE_QOS)
+        .map_err(create_err("pose topic"))?;
+    let err = create_err("pose subscription");
+    Ok(match topics.pose_kind {
+        PoseKind::PoseStamped => {
+            PoseSubscription::Pose(node.create_subscription(&topic, None).map_err(err)?)
+        }
+        PoseKind::TwistStamped => {
+            PoseSubscription::Twist(node.create_subscription(&topic, None).map_err(err)?)
+        }
+        PoseKind::OmniState => {
+            PoseSubscription::Omni(node.create_subscription(&topic, None).map_err(err)?)
+        }
+    })
+}
+
+/// The force publisher of the driver's message kind, with [`FORCE_QOS`].
+fn force_publisher(node: &mut Node, topics: &Topics) -> Result<ForcePublisher, NodeError> {
+    let force_type = match topics.force_kind {
+        ForceKind::WrenchStamped => msg::WRENCH_STAMPED,
+        ForceKind::OmniFeedback => msg::OMNI_FEEDBACK,
+    };
+    let topic = node
+        .create_topic(
+            &topic_name(&topics.force)?,
+            type_name(force_type),
+            &FORCE_QOS,
+        )
+        .map_err(create_err("force topic"))?;
+    let err = create_err("force publisher");
+    Ok(match topics.force_kind {
+        ForceKind::WrenchStamped => {
+            ForcePublisher::Wrench(node.create_publisher(&topic, None).map_err(err)?)
+        }
+        ForceKind::OmniFeedback => {
+            ForcePublisher::Omni(node.create_publisher(&topic, None).map_err(err)?)
+        }
+    })
+}
+
+/// The stylus button subscription of the enable input, with [`BUTTON_QOS`].
+fn button_subscription(
+    node: &mut Node,
+    topic: &str,
+) -> Result<Subscription<OmniButtonEvent>, NodeError> {
+    let topic = node
+        .create_topic(
+            &topic_name(topic)?,
+            type_name(msg::OMNI_BUTTON_EVENT),
+            &BUTTON_QOS,
+        )
+        .map_err(create_err("button topic"))?;
+    node.create_subscription(&topic, None)
+        .map_err(create_err("button subscription"))
+}
+
 /// A publisher of one of the decision topics (`what`: its name in errors),
 /// with [`DECISION_QOS`].
 fn decision_publisher<M: serde::Serialize>(
@@ -365,69 +453,9 @@ impl LiveNode {
     /// [`NodeError`] for bad names or a refused entity.
     pub fn create(topics: &Topics) -> Result<Self, NodeError> {
         topics.check_names()?;
-        let participant = DomainParticipantBuilder::new(topics.domain)
-            .with_only_networks(topics.networks.iter().copied())
-            .build()
-            .map_err(|e| NodeError::Create {
-                what: "participant",
-                detail: e.to_string(),
-            })?;
-        let context =
-            Context::from_domain_participant(participant).map_err(create_err("context"))?;
-        let name = NodeName::new("/", "intent_live")
-            .map_err(|_| NodeError::TopicName("intent_live".into()))?;
-        // No parameter services: the node has no parameters, and each
-        // service would decode requests from anyone on the domain.
-        let options = NodeOptions::new().start_parameter_services(false);
-        let mut node = context
-            .new_node(name, options)
-            .map_err(|e| NodeError::Create {
-                what: "node",
-                detail: e.to_string(),
-            })?;
-        let pose_type = match topics.pose_kind {
-            PoseKind::PoseStamped => msg::POSE_STAMPED,
-            PoseKind::TwistStamped => msg::TWIST_STAMPED,
-            PoseKind::OmniState => msg::OMNI_STATE,
-        };
-        let pose_topic = node
-            .create_topic(&topic_name(&topics.pose)?, type_name(pose_type), &POSE_QOS)
-            .map_err(create_err("pose topic"))?;
-        let pose = match topics.pose_kind {
-            PoseKind::PoseStamped => PoseSubscription::Pose(
-                node.create_subscription(&pose_topic, None)
-                    .map_err(create_err("pose subscription"))?,
-            ),
-            PoseKind::TwistStamped => PoseSubscription::Twist(
-                node.create_subscription(&pose_topic, None)
-                    .map_err(create_err("pose subscription"))?,
-            ),
-            PoseKind::OmniState => PoseSubscription::Omni(
-                node.create_subscription(&pose_topic, None)
-                    .map_err(create_err("pose subscription"))?,
-            ),
-        };
-        let force_type = match topics.force_kind {
-            ForceKind::WrenchStamped => msg::WRENCH_STAMPED,
-            ForceKind::OmniFeedback => msg::OMNI_FEEDBACK,
-        };
-        let force_topic = node
-            .create_topic(
-                &topic_name(&topics.force)?,
-                type_name(force_type),
-                &FORCE_QOS,
-            )
-            .map_err(create_err("force topic"))?;
-        let force = match topics.force_kind {
-            ForceKind::WrenchStamped => ForcePublisher::Wrench(
-                node.create_publisher(&force_topic, None)
-                    .map_err(create_err("force publisher"))?,
-            ),
-            ForceKind::OmniFeedback => ForcePublisher::Omni(
-                node.create_publisher(&force_topic, None)
-                    .map_err(create_err("force publisher"))?,
-            ),
-        };
+        let mut node = new_node(topics)?;
+        let pose = pose_subscription(&mut node, topics)?;
+        let force = force_publisher(&mut node, topics)?;
         let decision = decision_publisher(&mut node, &topics.decision, msg::STRING, "decision")?;
         let posterior = decision_publisher(
             &mut node,
@@ -442,19 +470,7 @@ impl LiveNode {
             "unknown",
         )?;
         let enable = match &topics.enable {
-            Some(topic) => {
-                let topic = node
-                    .create_topic(
-                        &topic_name(topic)?,
-                        type_name(msg::OMNI_BUTTON_EVENT),
-                        &BUTTON_QOS,
-                    )
-                    .map_err(create_err("button topic"))?;
-                Some(
-                    node.create_subscription(&topic, None)
-                        .map_err(create_err("button subscription"))?,
-                )
-            }
+            Some(topic) => Some(button_subscription(&mut node, topic)?),
             None => None,
         };
         let spinner = node.spinner().map_err(create_err("spinner"))?;
