@@ -35,6 +35,60 @@ pub fn saturate<V: Vector>(force: V, limit: f64) -> (V, bool) {
     }
 }
 
+/// The step's inputs are usable: `dt` > 0, a finite position and
+/// velocity, a valid scene.
+#[inline]
+fn check_inputs<V: Vector>(
+    state: &EffectorState<V>,
+    scene: &Scene<'_, V>,
+    dt: f64,
+) -> Result<(), Error> {
+    check_positive("dt", dt)?;
+    if !state.position.is_finite() {
+        return Err(Error::NonFinite {
+            what: "position",
+            index: 0,
+        });
+    }
+    if !state.velocity.is_finite() {
+        return Err(Error::NonFinite {
+            what: "velocity",
+            index: 0,
+        });
+    }
+    scene.validate()
+}
+
+/// `wanted` (N) moved from `last` by at most `max_step` N; whether the
+/// limit acted. Always inlined, as [`saturate_finite`] is.
+#[inline(always)]
+fn rate_limit<V: Vector>(last: V, wanted: V, max_step: f64) -> (V, bool) {
+    let delta = wanted - last;
+    let n2 = delta.norm_squared();
+    // As in `saturate_finite`: the squares decide only for a normal
+    // bound; otherwise (and when limiting) the overflow-safe norm.
+    let max2 = max_step * max_step;
+    if n2 <= max2 && max2.is_normal() {
+        return (wanted, false);
+    }
+    let n = delta.norm();
+    if !n.is_finite() {
+        // The change overflowed (a limit near f64::MAX): halve it.
+        let half = wanted * 0.5 - last * 0.5;
+        return (last + half * (max_step / half.norm()), true);
+    }
+    if n <= max_step {
+        return (wanted, false);
+    }
+    let mut total = last + delta * (max_step / n);
+    // Steps below ~1e-154 N round coarsely (subnormal products): if the
+    // rounded step still exceeds the bound there, hold the force.
+    if !max2.is_normal() && (total - last).norm() > max_step {
+        total = last;
+    }
+    (total, true)
+}
+
 /// [`saturate`] for a valid `limit`; `None` when the norm of `force` is not
 /// finite. The common case (inside the limit) costs one dot product.
 /// Always inlined: called out of line, its (vector, flag) result goes back
@@ -471,20 +525,7 @@ impl<V: Vector> Arbiter<V> {
     where
         E: FnOnce(&ArbiterConfig, &EffectorState<V>, &Scene<'_, V>) -> Result<LawOutput<V>, Error>,
     {
-        check_positive("dt", dt)?;
-        if !state.position.is_finite() {
-            return Err(Error::NonFinite {
-                what: "position",
-                index: 0,
-            });
-        }
-        if !state.velocity.is_finite() {
-            return Err(Error::NonFinite {
-                what: "velocity",
-                index: 0,
-            });
-        }
-        scene.validate()?;
+        check_inputs(state, scene, dt)?;
         let law = evaluate(&self.config, state, scene)?;
         if !law.force.is_finite() {
             return Err(Error::NonFinite {
@@ -495,8 +536,43 @@ impl<V: Vector> Arbiter<V> {
         let limit = self.config.force_limit;
         let (law_force, law_saturated) = saturate(law.force, limit);
 
-        if self.active != Some(law.active) {
-            self.active = Some(law.active);
+        let blended = self.blend(law.active, law_force, dt);
+
+        let mut total = blended;
+        if self.config.damping > 0.0 {
+            total -= state.velocity * self.config.damping;
+        }
+        let Some((mut total, total_saturated)) = saturate_finite(total, limit) else {
+            return Err(Error::NonFinite {
+                what: "force",
+                index: 0,
+            });
+        };
+
+        let mut rate_limited = false;
+        if let Some(rate) = self.config.rate_limit {
+            (total, rate_limited) = rate_limit(self.output, total, rate * dt);
+        }
+        self.output = total;
+        Ok(ArbiterOutput {
+            force: total,
+            active: law.active,
+            blend: self.progress,
+            flags: Flags {
+                fault: None,
+                saturated: law_saturated || total_saturated,
+                rate_limited,
+                blending: self.progress < 1.0,
+            },
+        })
+    }
+
+    /// The blend toward `law_force` of the `active` law over `dt` s: a
+    /// change of law restarts it from the force in force.
+    #[inline(always)]
+    fn blend(&mut self, active: ActiveLaw, law_force: V, dt: f64) -> V {
+        if self.active != Some(active) {
+            self.active = Some(active);
             self.from = self.blended;
             self.progress = 0.0;
         }
@@ -512,59 +588,7 @@ impl<V: Vector> Arbiter<V> {
             self.from + (law_force - self.from) * self.progress
         };
         self.blended = blended;
-
-        let mut total = blended;
-        if self.config.damping > 0.0 {
-            total -= state.velocity * self.config.damping;
-        }
-        let Some((mut total, total_saturated)) = saturate_finite(total, limit) else {
-            return Err(Error::NonFinite {
-                what: "force",
-                index: 0,
-            });
-        };
-
-        let mut rate_limited = false;
-        if let Some(rate) = self.config.rate_limit {
-            let max_step = rate * dt;
-            let delta = total - self.output;
-            let n2 = delta.norm_squared();
-            // As in `saturate_finite`: the squares decide only for a normal
-            // bound; otherwise (and when limiting) the overflow-safe norm.
-            let max2 = max_step * max_step;
-            if !(n2 <= max2 && max2.is_normal()) {
-                let n = delta.norm();
-                if n.is_finite() {
-                    if n > max_step {
-                        total = self.output + delta * (max_step / n);
-                        rate_limited = true;
-                        // Steps below ~1e-154 N round coarsely (subnormal
-                        // products): if the rounded step still exceeds the
-                        // bound there, hold the force.
-                        if !max2.is_normal() && (total - self.output).norm() > max_step {
-                            total = self.output;
-                        }
-                    }
-                } else {
-                    // The change overflowed (a limit near f64::MAX): halve it.
-                    let half = total * 0.5 - self.output * 0.5;
-                    total = self.output + half * (max_step / half.norm());
-                    rate_limited = true;
-                }
-            }
-        }
-        self.output = total;
-        Ok(ArbiterOutput {
-            force: total,
-            active: law.active,
-            blend: self.progress,
-            flags: Flags {
-                fault: None,
-                saturated: law_saturated || total_saturated,
-                rate_limited,
-                blending: self.progress < 1.0,
-            },
-        })
+        blended
     }
 
     fn fault(&mut self, error: Error) -> ArbiterOutput<V> {
