@@ -2,10 +2,15 @@
 //! file, `replay` it through a model's deployed system (its recogniser,
 //! scene context and arbiter, built by `System::from_model`).
 
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 
 use intent::log::{self, CountOnly, LogError, ReadReport, StreamOptions};
-use intent::replay::{self as engine, ReferenceMode, ReplayError, ReplayOptions, SceneSource};
+use intent::replay::{
+    self as engine, LabelScores, ReferenceMode, ReplayError, ReplayOptions, ReplayReport,
+    SceneSource,
+};
+use intent::sim::model::IntentModel as SimModel;
+use intent::sim::scene::Scene;
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyList};
 
@@ -103,25 +108,8 @@ pub fn mcap_replay<'py>(
     units: &str,
 ) -> PyResult<Bound<'py, PyDict>> {
     let model = crate::model::model_or_builtin(model)?;
-    let scale = match units {
-        "m" => 1.0,
-        "mm" => 1e-3,
-        other => {
-            return Err(input_error(format!(
-                "`units` must be \"m\" or \"mm\", got {other:?}"
-            )))
-        }
-    };
-    let wanted = match reference {
-        None => None,
-        Some("scene") => Some(ReferenceMode::Scene),
-        Some("heading") => Some(ReferenceMode::Heading),
-        Some(other) => {
-            return Err(input_error(format!(
-                "`reference` must be \"scene\", \"heading\" or None, got {other:?}"
-            )))
-        }
-    };
+    let scale = units_scale(units)?;
+    let wanted = reference_arg(reference)?;
     let file_scene = scene.map(|s| s.get().scene_value());
     let options = StreamOptions {
         topic,
@@ -131,57 +119,8 @@ pub fn mcap_replay<'py>(
         ..StreamOptions::default()
     };
     let n_classes = model.n_classes();
-    let run = py.detach(|| -> Outcome<_> {
-        let stream = log::read_stream(&path, &options).map_err(log_error)?;
-        let mut warnings = stream.warnings.clone();
-        let scene = engine::scene_for_log(&path, &stream.report, file_scene).map_err(log_error)?;
-        let has_positions = stream.segments.iter().all(|s| s.position.is_some());
-        let mode = match (wanted, &scene) {
-            (Some(ReferenceMode::Scene), None) => return Err(replay_error(ReplayError::NoScene)),
-            (Some(ReferenceMode::Heading), _) | (None, None) => ReferenceMode::Heading,
-            (_, Some(_)) => ReferenceMode::Scene,
-        };
-        if mode == ReferenceMode::Scene && !has_positions {
-            warnings.push(format!(
-                "topic {} carries velocities only: the scene reference needs positions, the heading is used",
-                stream.source.topic
-            ));
-        }
-        let scene_source = scene.as_ref().map(|(_, src)| match src {
-            SceneSource::File => "file",
-            SceneSource::Log => "log",
-        });
-        let replay_options = ReplayOptions {
-            reference: mode,
-            heading_window_s: heading_window,
-            ..ReplayOptions::default()
-        };
-        let system = crate::model::system_of(&model, scene.as_ref().map(|s| &s.0.scene))?;
-        let mut arrays = Arrays::default();
-        let report = model
-            .with_views(|rm| {
-                engine::replay(
-                    &stream,
-                    rm,
-                    &system,
-                    scene.as_ref().map(|s| &s.0),
-                    &replay_options,
-                    |step| {
-                        arrays.push(step, n_classes);
-                        Ok(())
-                    },
-                )
-            })
-            .map_err(|e| Failure::input(e.to_string()))?
-            .map_err(replay_error)?;
-        if report.rejected > 0 {
-            warnings.push(format!(
-                "{} samples had a non-finite velocity and were not recognised",
-                report.rejected
-            ));
-        }
-        Ok((stream, report, arrays, warnings, scene_source))
-    })?;
+    let run =
+        py.detach(|| replay_stream(&path, &options, &model, file_scene, wanted, heading_window))?;
     let (stream, report, arrays, warnings, scene_source) = run;
     let d = PyDict::new(py);
     // The summary keys of `intent replay --json` (docs/mcap.md).
@@ -199,29 +138,7 @@ pub fn mcap_replay<'py>(
     per_class.set_item(engine::UNKNOWN_NAME, t.unknown_s)?;
     d.set_item("time_per_class_s", per_class)?;
     d.set_item("switches", t.switches)?;
-    match &t.labels {
-        Some(l) => {
-            d.set_item("accuracy", l.accuracy)?;
-            let confusion = PyDict::new(py);
-            confusion.set_item("classes", model.classes.clone())?;
-            confusion.set_item("counts", l.confusion.clone())?;
-            confusion.set_item("undecided", l.undecided.clone())?;
-            confusion.set_item(engine::UNKNOWN_NAME, l.unknown.clone())?;
-            d.set_item("confusion", confusion)?;
-            let latency = PyDict::new(py);
-            latency.set_item("onsets", l.latency.onsets)?;
-            latency.set_item("recognised", l.latency.recognised)?;
-            latency.set_item("mean_s", l.latency.mean_s)?;
-            latency.set_item("median_s", l.latency.median_s)?;
-            latency.set_item("max_s", l.latency.max_s)?;
-            d.set_item("latency", latency)?;
-        }
-        None => {
-            d.set_item("accuracy", py.None())?;
-            d.set_item("confusion", py.None())?;
-            d.set_item("latency", py.None())?;
-        }
-    }
+    labels_into(&d, t.labels.as_ref(), &model.classes)?;
     d.set_item("warnings", warnings)?;
     d.set_item("truncated", stream.report.truncated())?;
     d.set_item(
@@ -234,25 +151,139 @@ pub fn mcap_replay<'py>(
     d.set_item("scene_source", scene_source)?;
     d.set_item("segments", report.segments)?;
     d.set_item("classes", model.classes.clone())?;
-    let n = arrays.time.len();
-    d.set_item("time", array1(py, arrays.time))?;
-    d.set_item("segment", array1(py, arrays.segment))?;
-    d.set_item("velocity", array2(py, arrays.velocity, n, 2)?)?;
-    d.set_item("position", array2(py, arrays.position, n, 2)?)?;
-    d.set_item("reference_direction", array2(py, arrays.reference, n, 2)?)?;
-    d.set_item("decision", array1(py, arrays.decision))?;
-    d.set_item("posteriors", array2(py, arrays.posteriors, n, n_classes)?)?;
     let rule = model.recognizer.unknown;
     d.set_item(
         "unknown_rule",
         crate::model::unknown_rule_dict(py, rule.as_ref())?,
     )?;
     d.set_item("unknown_threshold", rule.map(|r| r.threshold))?;
-    d.set_item("unknown_statistic", array1(py, arrays.unknown_statistic))?;
-    d.set_item("force", array2(py, arrays.force, n, 2)?)?;
-    d.set_item("label", array1(py, arrays.label))?;
+    arrays.into_dict(&d, n_classes)?;
     d.set_item("log", report_dict(py, &stream.report)?)?;
     Ok(d)
+}
+
+/// Metres per unit of the log's lengths.
+fn units_scale(units: &str) -> PyResult<f64> {
+    match units {
+        "m" => Ok(1.0),
+        "mm" => Ok(1e-3),
+        other => Err(input_error(format!(
+            "`units` must be \"m\" or \"mm\", got {other:?}"
+        ))),
+    }
+}
+
+/// The reference asked for (`None`: the scene's when there is one).
+fn reference_arg(reference: Option<&str>) -> PyResult<Option<ReferenceMode>> {
+    match reference {
+        None => Ok(None),
+        Some("scene") => Ok(Some(ReferenceMode::Scene)),
+        Some("heading") => Ok(Some(ReferenceMode::Heading)),
+        Some(other) => Err(input_error(format!(
+            "`reference` must be \"scene\", \"heading\" or None, got {other:?}"
+        ))),
+    }
+}
+
+/// What a replay gives back: the stream, the report, the per-sample
+/// arrays, the warnings and where the scene came from.
+type Replayed = (
+    log::VelocityStream,
+    ReplayReport,
+    Arrays,
+    Vec<String>,
+    Option<&'static str>,
+);
+
+/// Reads the log at `path` and replays it through `model`'s system (run
+/// without the GIL).
+fn replay_stream(
+    path: &Path,
+    options: &StreamOptions,
+    model: &SimModel,
+    file_scene: Option<Scene>,
+    wanted: Option<ReferenceMode>,
+    heading_window: f64,
+) -> Outcome<Replayed> {
+    let n_classes = model.n_classes();
+    let stream = log::read_stream(path, options).map_err(log_error)?;
+    let mut warnings = stream.warnings.clone();
+    let scene = engine::scene_for_log(path, &stream.report, file_scene).map_err(log_error)?;
+    let has_positions = stream.segments.iter().all(|s| s.position.is_some());
+    let mode = match (wanted, &scene) {
+        (Some(ReferenceMode::Scene), None) => return Err(replay_error(ReplayError::NoScene)),
+        (Some(ReferenceMode::Heading), _) | (None, None) => ReferenceMode::Heading,
+        (_, Some(_)) => ReferenceMode::Scene,
+    };
+    if mode == ReferenceMode::Scene && !has_positions {
+        warnings.push(format!(
+                "topic {} carries velocities only: the scene reference needs positions, the heading is used",
+                stream.source.topic
+            ));
+    }
+    let scene_source = scene.as_ref().map(|(_, src)| match src {
+        SceneSource::File => "file",
+        SceneSource::Log => "log",
+    });
+    let replay_options = ReplayOptions {
+        reference: mode,
+        heading_window_s: heading_window,
+        ..ReplayOptions::default()
+    };
+    let system = crate::model::system_of(model, scene.as_ref().map(|s| &s.0.scene))?;
+    let mut arrays = Arrays::default();
+    let report = model
+        .with_views(|rm| {
+            engine::replay(
+                &stream,
+                rm,
+                &system,
+                scene.as_ref().map(|s| &s.0),
+                &replay_options,
+                |step| {
+                    arrays.push(step, n_classes);
+                    Ok(())
+                },
+            )
+        })
+        .map_err(|e| Failure::input(e.to_string()))?
+        .map_err(replay_error)?;
+    if report.rejected > 0 {
+        warnings.push(format!(
+            "{} samples had a non-finite velocity and were not recognised",
+            report.rejected
+        ));
+    }
+    Ok((stream, report, arrays, warnings, scene_source))
+}
+
+/// The label scores of a replay (None without labels) into `d`.
+fn labels_into(
+    d: &Bound<'_, PyDict>,
+    labels: Option<&LabelScores>,
+    classes: &[String],
+) -> PyResult<()> {
+    let py = d.py();
+    let Some(l) = labels else {
+        d.set_item("accuracy", py.None())?;
+        d.set_item("confusion", py.None())?;
+        d.set_item("latency", py.None())?;
+        return Ok(());
+    };
+    d.set_item("accuracy", l.accuracy)?;
+    let confusion = PyDict::new(py);
+    confusion.set_item("classes", classes.to_vec())?;
+    confusion.set_item("counts", l.confusion.clone())?;
+    confusion.set_item("undecided", l.undecided.clone())?;
+    confusion.set_item(engine::UNKNOWN_NAME, l.unknown.clone())?;
+    d.set_item("confusion", confusion)?;
+    let latency = PyDict::new(py);
+    latency.set_item("onsets", l.latency.onsets)?;
+    latency.set_item("recognised", l.latency.recognised)?;
+    latency.set_item("mean_s", l.latency.mean_s)?;
+    latency.set_item("median_s", l.latency.median_s)?;
+    latency.set_item("max_s", l.latency.max_s)?;
+    d.set_item("latency", latency)
 }
 
 /// The per-sample arrays of a replay.
@@ -271,6 +302,22 @@ struct Arrays {
 }
 
 impl Arrays {
+    /// The arrays into `d`, under the keys of docs/mcap.md.
+    fn into_dict(self, d: &Bound<'_, PyDict>, n_classes: usize) -> PyResult<()> {
+        let py = d.py();
+        let n = self.time.len();
+        d.set_item("time", array1(py, self.time))?;
+        d.set_item("segment", array1(py, self.segment))?;
+        d.set_item("velocity", array2(py, self.velocity, n, 2)?)?;
+        d.set_item("position", array2(py, self.position, n, 2)?)?;
+        d.set_item("reference_direction", array2(py, self.reference, n, 2)?)?;
+        d.set_item("decision", array1(py, self.decision))?;
+        d.set_item("posteriors", array2(py, self.posteriors, n, n_classes)?)?;
+        d.set_item("unknown_statistic", array1(py, self.unknown_statistic))?;
+        d.set_item("force", array2(py, self.force, n, 2)?)?;
+        d.set_item("label", array1(py, self.label))
+    }
+
     fn push(&mut self, step: &engine::Step<'_>, n_classes: usize) {
         self.time.push(step.t_s);
         self.segment.push(step.segment as i64);
