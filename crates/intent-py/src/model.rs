@@ -246,76 +246,31 @@ impl PyIntentModel {
         context: &str,
         assistance: Option<&Bound<'_, PyAny>>,
     ) -> PyResult<Self> {
-        let gate = match context {
-            "none" => None,
-            "gate" => Some(ContextPrior::default()),
-            "learned" | "learned_and_gate" => {
-                return Err(input_error(format!(
-                "`context` {context:?} is learned from positions in a scene, which windows do not \
-                     carry; use IntentModel.train_sim, or \"none\" or \"gate\" here"
-            )))
-            }
-            other => {
-                return Err(input_error(format!(
-                    "`context` must be \"none\" or \"gate\", got {other:?}"
-                )))
-            }
-        };
+        let gate = window_context(context)?;
         let assistance = match assistance.filter(|a| !a.is_none()) {
             Some(a) => crate::assist::config_with(ArbiterConfig::default(), a, "assistance")?,
             None => ArbiterConfig::default(),
         };
-        let framing = FrameConfig::new(
-            size_arg("k", k)?,
-            size_arg("hop", hop)?,
-            WindowKind::Symmetric,
-        )
-        .map_err(|e| Failure::core("framing", e))?;
+        let features = self::features(features, log_floor as f32)?;
         let window = size_arg("window", window)?;
-        let recognizer = RecognizerConfig {
-            framing,
-            features: self::features(features, log_floor as f32)?,
-            window,
-            min_frames: window,
-            sample_rate_hz: sample_rate,
-            hysteresis_s: hysteresis,
-            unknown: None,
-        };
-        recognizer
-            .validate()
-            .map_err(|e| Failure::core("recogniser settings", e))?;
-        let topology = match topology {
-            "left-right" => Topology::LeftRight {
-                max_jump: size_arg("max_jump", max_jump)?,
-            },
-            "ergodic" => Topology::Ergodic,
-            other => {
-                return Err(input_error(format!(
-                    "`topology` must be \"left-right\" or \"ergodic\", got {other:?}"
-                )))
-            }
-        };
+        let recognizer = window_recognizer((k, hop), features, window, sample_rate, hysteresis)?;
+        let topology = topology_arg(topology, max_jump)?;
         let codebook_size = size_arg("codebook_size", codebook_size)?;
-        let settings = TrainSettings {
-            recognizer,
-            codebook_size,
-            lbg: LbgParams {
-                size: codebook_size,
-                max_iter: size_arg("lbg_max_iter", lbg_max_iter)?,
-                tol: lbg_tol,
-                seed,
-                ..LbgParams::default()
-            },
-            n_states: size_arg("n_states", n_states)?,
-            topology,
-            baum_welch: BaumWelchSettings {
-                max_iterations: size_arg("n_iter", n_iter)?,
-                tol,
-                emission_pseudo_count: emission_floor,
-                fixed_start: matches!(topology, Topology::LeftRight { .. }).then_some(0),
-            },
+        let lbg = LbgParams {
+            size: codebook_size,
+            max_iter: size_arg("lbg_max_iter", lbg_max_iter)?,
+            tol: lbg_tol,
             seed,
+            ..LbgParams::default()
         };
+        let baum_welch = BaumWelchSettings {
+            max_iterations: size_arg("n_iter", n_iter)?,
+            tol,
+            emission_pseudo_count: emission_floor,
+            fixed_start: matches!(topology, Topology::LeftRight { .. }).then_some(0),
+        };
+        let (n_states, hmm) = (size_arg("n_states", n_states)?, (topology, baum_welch));
+        let settings = window_train_settings(recognizer, lbg, n_states, hmm, seed);
         if classes.is_empty() {
             return Err(input_error("`classes` is empty"));
         }
@@ -324,48 +279,18 @@ impl PyIntentModel {
         let label_values = labels
             .as_slice()
             .map_err(|_| input_error("`labels` is not contiguous"))?;
-        if label_values.len() != w.arrays.len() {
-            return Err(input_error(format!(
-                "`labels` has {} entries for {} windows",
-                label_values.len(),
-                w.arrays.len()
-            )));
-        }
-        if let Some(i) = label_values
-            .iter()
-            .position(|&l| l < 0 || l as usize >= classes.len())
-        {
-            return Err(input_error(format!(
-                "`labels[{i}]` = {} is not a class index (0..{})",
-                label_values[i],
-                classes.len()
-            )));
-        }
+        check_window_labels(label_values, w.arrays.len(), classes.len())?;
         let views = window_views(&w, "windows")?;
-        let model = py.detach(|| -> Outcome<SimModel> {
-            let columns = views
-                .iter()
-                .map(|(name, view, shape)| split_columns(name, *view, shape))
-                .collect::<Outcome<Vec<_>>>()?;
-            let training: Vec<TrainingWindow<'_>> = columns
-                .iter()
-                .zip(label_values)
-                .map(|((p, o), &label)| TrainingWindow {
-                    parallel: p,
-                    orthogonal: o,
-                    label: label as usize,
-                })
-                .collect();
-            let names: Vec<&str> = classes.iter().map(String::as_str).collect();
-            let mut model =
-                model::train(&training, &names, &settings).map_err(|e| model_error(e, false))?;
-            model.context = ContextSettings {
-                gate,
-                learned: None,
-            };
+        let context = ContextSettings {
+            gate,
+            learned: None,
+        };
+        let model = py.detach(|| {
+            let mut model = train_on_windows(&views, label_values, &classes, &settings)?;
+            model.context = context;
             model.assistance = assistance;
             model.validate().map_err(|e| model_error(e, false))?;
-            Ok(model)
+            Ok::<_, Failure>(model)
         })?;
         Ok(Self {
             model: Arc::new(model),
@@ -949,5 +874,126 @@ impl Recognizer {
 
     fn __repr__(&self) -> String {
         format!("Recognizer(classes={:?})", self.model.classes)
+    }
+}
+
+/// The scene context of a model trained on windows: none or the field gate
+/// (a learned table needs positions in a scene, which windows lack).
+fn window_context(context: &str) -> PyResult<Option<ContextPrior>> {
+    match context {
+        "none" => Ok(None),
+        "gate" => Ok(Some(ContextPrior::default())),
+        "learned" | "learned_and_gate" => Err(input_error(format!(
+            "`context` {context:?} is learned from positions in a scene, which windows do not \
+             carry; use IntentModel.train_sim, or \"none\" or \"gate\" here"
+        ))),
+        other => Err(input_error(format!(
+            "`context` must be \"none\" or \"gate\", got {other:?}"
+        ))),
+    }
+}
+
+/// The HMM topology by name (left-right with jumps of at most `max_jump`
+/// states, or ergodic).
+fn topology_arg(topology: &str, max_jump: i64) -> PyResult<Topology> {
+    match topology {
+        "left-right" => Ok(Topology::LeftRight {
+            max_jump: size_arg("max_jump", max_jump)?,
+        }),
+        "ergodic" => Ok(Topology::Ergodic),
+        other => Err(input_error(format!(
+            "`topology` must be \"left-right\" or \"ergodic\", got {other:?}"
+        ))),
+    }
+}
+
+/// One label per window, each a class index.
+fn check_window_labels(labels: &[i64], windows: usize, classes: usize) -> PyResult<()> {
+    if labels.len() != windows {
+        return Err(input_error(format!(
+            "`labels` has {} entries for {windows} windows",
+            labels.len()
+        )));
+    }
+    if let Some(i) = labels.iter().position(|&l| l < 0 || l as usize >= classes) {
+        return Err(input_error(format!(
+            "`labels[{i}]` = {} is not a class index (0..{classes})",
+            labels[i]
+        )));
+    }
+    Ok(())
+}
+
+/// The recogniser settings of a model trained on windows (frames of `k`
+/// samples every `hop`), checked.
+fn window_recognizer(
+    (k, hop): (i64, i64),
+    features: Features,
+    window: usize,
+    sample_rate_hz: f64,
+    hysteresis_s: f64,
+) -> PyResult<RecognizerConfig> {
+    let framing = FrameConfig::new(
+        size_arg("k", k)?,
+        size_arg("hop", hop)?,
+        WindowKind::Symmetric,
+    )
+    .map_err(|e| Failure::core("framing", e))?;
+    let recognizer = RecognizerConfig {
+        framing,
+        features,
+        window,
+        min_frames: window,
+        sample_rate_hz,
+        hysteresis_s,
+        unknown: None,
+    };
+    recognizer
+        .validate()
+        .map_err(|e| Failure::core("recogniser settings", e))?;
+    Ok(recognizer)
+}
+
+/// Trains on the windows' component columns (`views`, one per window)
+/// with their `labels` (run without the GIL).
+fn train_on_windows(
+    views: &[(String, FloatView<'_>, Vec<usize>)],
+    labels: &[i64],
+    classes: &[String],
+    settings: &TrainSettings,
+) -> Outcome<SimModel> {
+    let columns = views
+        .iter()
+        .map(|(name, view, shape)| split_columns(name, *view, shape))
+        .collect::<Outcome<Vec<_>>>()?;
+    let training: Vec<TrainingWindow<'_>> = columns
+        .iter()
+        .zip(labels)
+        .map(|((p, o), &label)| TrainingWindow {
+            parallel: p,
+            orthogonal: o,
+            label: label as usize,
+        })
+        .collect();
+    let names: Vec<&str> = classes.iter().map(String::as_str).collect();
+    model::train(&training, &names, settings).map_err(|e| model_error(e, false))
+}
+
+/// The training settings of a model trained on windows.
+fn window_train_settings(
+    recognizer: RecognizerConfig,
+    lbg: LbgParams,
+    n_states: usize,
+    (topology, baum_welch): (Topology, BaumWelchSettings),
+    seed: u64,
+) -> TrainSettings {
+    TrainSettings {
+        recognizer,
+        codebook_size: lbg.size,
+        lbg,
+        n_states,
+        topology,
+        baum_welch,
+        seed,
     }
 }
