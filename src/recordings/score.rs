@@ -169,6 +169,45 @@ pub struct ScoredSample {
     pub decision: Option<usize>,
 }
 
+impl RecordingScore {
+    /// Nothing counted yet for the recording at `path`, of `n` classes.
+    fn empty(path: PathBuf, n: usize) -> Self {
+        Self {
+            path,
+            group: String::new(),
+            samples: 0,
+            labelled: 0,
+            confusion: vec![vec![0; n]; n],
+            undecided: vec![0; n],
+            decided_time_s: vec![0.0; n],
+            undecided_time_s: 0.0,
+            label_time_s: vec![0.0; n],
+            latencies: Vec::new(),
+            missed: 0,
+            reference: ReferenceMode::Heading,
+            warnings: Vec::new(),
+        }
+    }
+
+    /// Counts one sample of `dt` s, with its class `label` and `decision`
+    /// (both `None` when absent or out of range).
+    fn count(&mut self, label: Option<usize>, decision: Option<usize>, dt: f64) {
+        match decision {
+            Some(d) => self.decided_time_s[d] += dt,
+            None => self.undecided_time_s += dt,
+        }
+        self.samples += 1;
+        if let Some(c) = label {
+            self.labelled += 1;
+            self.label_time_s[c] += dt;
+            match decision {
+                Some(d) => self.confusion[c][d] += 1,
+                None => self.undecided[c] += 1,
+            }
+        }
+    }
+}
+
 /// Scores `model` on one labelled recording; `sample` gets every sample
 /// in order.
 ///
@@ -187,21 +226,7 @@ pub fn score_recording(
     let dt = 1.0 / o.recording.rate_hz;
     let mut recognizer = system.recognizer.clone();
     let context = system.context.as_deref();
-    let mut s = RecordingScore {
-        path: input.path.clone(),
-        group: String::new(),
-        samples: 0,
-        labelled: 0,
-        confusion: vec![vec![0; n]; n],
-        undecided: vec![0; n],
-        decided_time_s: vec![0.0; n],
-        undecided_time_s: 0.0,
-        label_time_s: vec![0.0; n],
-        latencies: Vec::new(),
-        missed: 0,
-        reference: ReferenceMode::Heading,
-        warnings: Vec::new(),
-    };
+    let mut s = RecordingScore::empty(input.path.clone(), n);
     let mut tally = LatencyTally::default();
     let mut feed = LatencyFeed::default();
     let input = Input {
@@ -242,20 +267,8 @@ pub fn score_recording(
             },
             |l| {
                 let d = l.item.decision.filter(|&d| d < n);
-                match d {
-                    Some(d) => s.decided_time_s[d] += dt,
-                    None => s.undecided_time_s += dt,
-                }
-                s.samples += 1;
                 let label = l.label.map(usize::from).filter(|&c| c < n);
-                if let Some(c) = label {
-                    s.labelled += 1;
-                    s.label_time_s[c] += dt;
-                    match d {
-                        Some(d) => s.confusion[c][d] += 1,
-                        None => s.undecided[c] += 1,
-                    }
-                }
+                s.count(label, d, dt);
                 feed.push(&mut tally, label, d, l.segment_start, dt);
                 sample(&ScoredSample { label, ..l.item });
                 Ok(())
