@@ -222,11 +222,15 @@ fn fixture(dir: &Path) -> Fixture {
     }
 }
 
+/// One session against the peer. On an ideal device (`--device none`, as
+/// the simulator's): the Touch's rating would lower sustained forces on
+/// the receive clock's timing, and what is compared here is the loop and
+/// the watchdog (the rating has its own tests).
 fn run_session(dir: &Path, scene: &Path, model: &Path) {
     let script = r#"set -e
 ip link set lo up
 "$BIN" live --model "$MODEL" --scene "$SCENE" --pose-topic /phantom/pose --pose-msg pose \
-  --force-topic /phantom/force_command --force-msg wrench --max-pose-age 1 \
+  --force-topic /phantom/force_command --force-msg wrench --max-pose-age 1 --device none \
   --match-timeout 60 --record "$DIR/rec.mcap" >"$DIR/live.out" 2>"$DIR/live.err" &
 LIVE=$!
 # While the session runs: its open files and the namespace's socket tables.

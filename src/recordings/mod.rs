@@ -196,6 +196,35 @@ where
         }
     }
 
+    /// The velocity fed to the recogniser at `t_ns` (stream time; `t_s`
+    /// since the start), its reference and the pending goal: in 3-D the
+    /// components against the 3-D heading (reference +x), in the plane the
+    /// velocity against the replay's reference.
+    fn components(
+        (refs, heading3): (&mut References<'_>, &mut Option<Heading<Vec3>>),
+        t_ns: i64,
+        t_s: f64,
+        position: Option<Vec2>,
+        v: [f64; 3],
+    ) -> (Vec2, Vec2, Option<usize>) {
+        match heading3.as_mut() {
+            Some(h) => {
+                let v3 = Vec3::new(v[0], v[1], v[2]);
+                let c = decompose_spatial(v3, h.push(v3));
+                (
+                    Vec2::new(c.parallel, c.orthogonal),
+                    Vec2::new(1.0, 0.0),
+                    None,
+                )
+            }
+            None => {
+                let v2 = Vec2::new(v[0], v[1]);
+                let r = refs.next(t_ns, t_s, position, v2);
+                (v2, r, refs.pending())
+            }
+        }
+    }
+
     fn sample(&mut self, raw: Raw) {
         if self.failed.is_some() {
             return;
@@ -225,22 +254,8 @@ where
         let t_s = t_ns as f64 * 1e-9;
         let v = raw.velocity;
         let position = raw.position.map(|p| Vec2::new(p[0], p[1]));
-        let (velocity, reference, pending) = match self.heading3.as_mut() {
-            Some(h) => {
-                let v3 = Vec3::new(v[0], v[1], v[2]);
-                let c = decompose_spatial(v3, h.push(v3));
-                (
-                    Vec2::new(c.parallel, c.orthogonal),
-                    Vec2::new(1.0, 0.0),
-                    None,
-                )
-            }
-            None => {
-                let v2 = Vec2::new(v[0], v[1]);
-                let r = self.refs.next(raw.t_ns, t_s, position, v2);
-                (v2, r, self.refs.pending())
-            }
-        };
+        let refs = (&mut self.refs, &mut self.heading3);
+        let (velocity, reference, pending) = Self::components(refs, raw.t_ns, t_s, position, v);
         let walked = Walked {
             t_ns,
             t_s,
