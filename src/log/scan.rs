@@ -410,12 +410,7 @@ pub fn scan_log(
     let mut scanner = Scanner::new(progress, options);
     let report = read_log(path, &mut scanner)?;
     let source = source::choose(path, &report, options.topic.as_deref())?;
-    let scan = scanner
-        .by_topic
-        .iter()
-        .position(|(t, _)| *t == source.topic)
-        .map(|i| scanner.by_topic.swap_remove(i).1)
-        .unwrap_or_default();
+    let scan = scanner.take_topic(&source.topic);
     let mut warnings = first_pass_warnings(&report, &scan, &source.topic, scanner.label_errors);
     let kind = source.kind;
     let own = kind == SourceKind::DeviceState;
@@ -483,6 +478,25 @@ pub fn scan_log(
     })
 }
 
+/// The second pass's warnings: the gaps that split the stream, and the
+/// segments too short for a velocity.
+fn second_pass_warnings(gaps: &[Gap], max_gap_s: f64, dropped: usize) -> Vec<String> {
+    let mut warnings = Vec::new();
+    if let Some(first) = gaps.first() {
+        warnings.push(format!(
+            "{} gaps longer than {max_gap_s} s split the stream into segments (first at {:.3} s)",
+            gaps.len(),
+            first.start_s
+        ));
+    }
+    if dropped > 0 {
+        warnings.push(format!(
+            "{dropped} segments were too short to give a velocity and were dropped"
+        ));
+    }
+    warnings
+}
+
 /// The held messages in time order ([`into_time_order`] on the
 /// `time_base`'s times), with the first one's time (0 for none) and the
 /// warnings.
@@ -529,6 +543,16 @@ fn projection_of(moments: &Moments, plane: Plane, path: &Path) -> Result<Project
 }
 
 impl<'o> Scanner<'o> {
+    /// What the first pass gathered of `topic` (nothing when it has no
+    /// message).
+    fn take_topic(&mut self, topic: &str) -> TopicScan {
+        self.by_topic
+            .iter()
+            .position(|(t, _)| t == topic)
+            .map(|i| self.by_topic.swap_remove(i).1)
+            .unwrap_or_default()
+    }
+
     fn new(progress: &'o mut dyn FnMut(u64, u64), options: &'o StreamOptions) -> Self {
         Self {
             progress,
@@ -842,20 +866,7 @@ impl LogScan {
             })
             .collect();
         let dropped = pipeline.diff.dropped;
-        let mut warnings = Vec::new();
-        if !gaps.is_empty() {
-            warnings.push(format!(
-                "{} gaps longer than {} s split the stream into segments (first at {:.3} s)",
-                gaps.len(),
-                o.max_gap_s,
-                gaps[0].start_s
-            ));
-        }
-        if dropped > 0 {
-            warnings.push(format!(
-                "{dropped} segments were too short to give a velocity and were dropped"
-            ));
-        }
+        let warnings = second_pass_warnings(&gaps, o.max_gap_s, dropped);
         Ok(StreamEnd {
             samples: pipeline.samples,
             segments: pipeline.segments,
