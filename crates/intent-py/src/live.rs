@@ -127,31 +127,11 @@ impl LiveSession {
         device: Option<&Bound<'_, PyAny>>,
     ) -> PyResult<Self> {
         let device = crate::servo::device_arg(device)?;
-        let enable = match enable {
-            None | Some("none") => None,
-            Some("button") => Some(button_topic.to_string()),
-            Some(other) => {
-                return Err(input_error(format!(
-                    "enable must be None, 'none' or 'button', not {other:?}"
-                )))
-            }
-        };
-        if max_force.is_some_and(|f| !(f.is_finite() && f >= 0.0)) {
-            return Err(input_error(
-                "max_force must be a finite number of newtons >= 0",
-            ));
-        }
+        let enable = enable_topic(enable, button_topic)?;
+        check_limits(max_force, max_pose_age, match_timeout)?;
         let domain =
             intent_ros2::node::domain_id(domain, std::env::var("ROS_DOMAIN_ID").ok().as_deref())
                 .map_err(input_error)?;
-        if max_pose_age.is_nan()
-            || max_pose_age <= 0.0
-            || !(match_timeout.is_finite() && match_timeout >= 0.0)
-        {
-            return Err(input_error(
-                "max_pose_age must be positive and match_timeout finite and >= 0 (seconds)",
-            ));
-        }
         let kind = pose_kind(pose_msg)?;
         let mut nets = vec![IpAddr::V4(Ipv4Addr::LOCALHOST)];
         nets.extend(networks.unwrap_or_default());
@@ -183,33 +163,7 @@ impl LiveSession {
         let scene = scene.map(|s| s.get().scene_value());
         let recording = intent::live_record::recording(record.as_deref(), scene.as_ref())
             .map_err(|e| PyErr::from(Failure::input(e.to_string())))?;
-        let stop = Arc::new(AtomicBool::new(false));
-        let status = Arc::new(Mutex::new(String::from("starting")));
-        let (flag, said) = (Arc::clone(&stop), Arc::clone(&status));
-        let thread = std::thread::Builder::new()
-            .name("intent-live".into())
-            .spawn(move || {
-                let mut tell = |s: &str| {
-                    if let Ok(mut g) = said.lock() {
-                        *g = s.to_string();
-                    }
-                };
-                intent_ros2::run(
-                    &model,
-                    scene.as_ref(),
-                    &options,
-                    recording,
-                    &flag,
-                    &mut tell,
-                )
-                .map_err(|e| e.to_string())
-            })
-            .map_err(|e| PyErr::from(Failure::input(format!("cannot start the thread: {e}"))))?;
-        Ok(Self {
-            stop,
-            thread: Mutex::new(Some(thread)),
-            status,
-        })
+        Self::start(model, scene, options, recording)
     }
 
     /// What the session is doing ("waiting for ...", "matched; running").
@@ -260,4 +214,72 @@ impl Drop for LiveSession {
             let _ = handle.join();
         }
     }
+}
+
+impl LiveSession {
+    /// Starts the session thread.
+    fn start(
+        model: Arc<intent_sim::model::IntentModel>,
+        scene: Option<intent_sim::scene::Scene>,
+        options: SessionOptions,
+        recording: Option<Box<dyn intent_ros2::Recording>>,
+    ) -> PyResult<Self> {
+        let stop = Arc::new(AtomicBool::new(false));
+        let status = Arc::new(Mutex::new(String::from("starting")));
+        let (flag, said) = (Arc::clone(&stop), Arc::clone(&status));
+        let thread = std::thread::Builder::new()
+            .name("intent-live".into())
+            .spawn(move || {
+                let mut tell = |s: &str| {
+                    if let Ok(mut g) = said.lock() {
+                        *g = s.to_string();
+                    }
+                };
+                intent_ros2::run(
+                    &model,
+                    scene.as_ref(),
+                    &options,
+                    recording,
+                    &flag,
+                    &mut tell,
+                )
+                .map_err(|e| e.to_string())
+            })
+            .map_err(|e| PyErr::from(Failure::input(format!("cannot start the thread: {e}"))))?;
+        Ok(Self {
+            stop,
+            thread: Mutex::new(Some(thread)),
+            status,
+        })
+    }
+}
+
+/// The button topic of the enable input (`None`: no enable source).
+fn enable_topic(enable: Option<&str>, button_topic: &str) -> PyResult<Option<String>> {
+    match enable {
+        None | Some("none") => Ok(None),
+        Some("button") => Ok(Some(button_topic.to_string())),
+        Some(other) => Err(input_error(format!(
+            "enable must be None, 'none' or 'button', not {other:?}"
+        ))),
+    }
+}
+
+/// The operator's cap (N), the oldest pose accepted and the wait for the
+/// driver (s) must be usable.
+fn check_limits(max_force: Option<f64>, max_pose_age: f64, match_timeout: f64) -> PyResult<()> {
+    if max_force.is_some_and(|f| !(f.is_finite() && f >= 0.0)) {
+        return Err(input_error(
+            "max_force must be a finite number of newtons >= 0",
+        ));
+    }
+    if max_pose_age.is_nan()
+        || max_pose_age <= 0.0
+        || !(match_timeout.is_finite() && match_timeout >= 0.0)
+    {
+        return Err(input_error(
+            "max_pose_age must be positive and match_timeout finite and >= 0 (seconds)",
+        ));
+    }
+    Ok(())
 }
