@@ -819,63 +819,18 @@ pub fn read_log<V: LogVisitor>(path: &Path, visitor: &mut V) -> Result<ReadRepor
         .with_record_length_limit(usize::try_from(file_len).unwrap_or(usize::MAX));
     let mut reader = LinearReader::new_with_options(options);
     let mut walk = Walk {
-        report: ReadReport {
-            path: path.to_path_buf(),
-            file_len,
-            profile: String::new(),
-            library: String::new(),
-            schemas: BTreeMap::new(),
-            channels: BTreeMap::new(),
-            messages: 0,
-            chunks: 0,
-            compressions: BTreeSet::new(),
-            attachments: 0,
-            metadata: 0,
-            log_time_range: None,
-            faults: Vec::new(),
-        },
+        report: ReadReport::empty(path, file_len),
         visitor,
         past_data_end: false,
     };
     let mut offset = MAGIC_LEN;
-    let mut bytes_read = 0u64;
-    let mut next_progress = 0u64;
-    const PROGRESS_STEP: u64 = 1 << 22;
+    let mut read = ReadProgress::default();
     loop {
         let event = match reader.next_event() {
             None => break,
             Some(Ok(event)) => event,
             Some(Err(e)) => {
-                let kind = match &e {
-                    McapError::UnexpectedEof | McapError::RecordTooLarge { .. } => {
-                        FaultKind::Truncated
-                    }
-                    McapError::BadMagic => FaultKind::BadEndMagic,
-                    McapError::BadDataCrc { saved, calculated } => FaultKind::BadDataCrc {
-                        saved: *saved,
-                        calculated: *calculated,
-                    },
-                    McapError::BadSummaryCrc { saved, calculated } => FaultKind::BadSummaryCrc {
-                        saved: *saved,
-                        calculated: *calculated,
-                    },
-                    e => FaultKind::Malformed {
-                        detail: e.to_string(),
-                    },
-                };
-                // A record that claims more bytes than the file has is a
-                // truncation only if it runs past the end.
-                let kind = match (kind, &e) {
-                    (FaultKind::Truncated, McapError::RecordTooLarge { len, .. })
-                        if offset.saturating_add(RECORD_PREFIX).saturating_add(*len)
-                            <= file_len =>
-                    {
-                        FaultKind::Malformed {
-                            detail: e.to_string(),
-                        }
-                    }
-                    (kind, _) => kind,
-                };
+                let kind = fault_of(&e, offset, file_len);
                 let at = match kind {
                     FaultKind::BadEndMagic => file_len.saturating_sub(MAGIC_LEN),
                     _ => offset,
@@ -894,21 +849,11 @@ pub fn read_log<V: LogVisitor>(path: &Path, visitor: &mut V) -> Result<ReadRepor
                 match read_full(&mut file, buf) {
                     Ok(n) => {
                         reader.notify_read(n);
-                        bytes_read += n as u64;
-                        if bytes_read >= next_progress {
-                            walk.visitor.progress(bytes_read, file_len);
-                            next_progress = bytes_read + PROGRESS_STEP;
-                        }
+                        read.advance(n, walk.visitor, file_len);
                     }
                     Err(e) => {
-                        walk.add_fault(
-                            FaultKind::Io {
-                                detail: e.to_string(),
-                            },
-                            offset,
-                            None,
-                            true,
-                        );
+                        let detail = e.to_string();
+                        walk.add_fault(FaultKind::Io { detail }, offset, None, true);
                         break;
                     }
                 }
@@ -929,6 +874,75 @@ pub fn read_log<V: LogVisitor>(path: &Path, visitor: &mut V) -> Result<ReadRepor
     }
     walk.visitor.progress(file_len, file_len);
     Ok(walk.report)
+}
+
+/// Bytes read so far, and when the visitor next hears of it (every 4 MiB).
+#[derive(Default)]
+struct ReadProgress {
+    bytes: u64,
+    next: u64,
+}
+
+impl ReadProgress {
+    const STEP: u64 = 1 << 22;
+
+    fn advance<V: LogVisitor>(&mut self, n: usize, visitor: &mut V, file_len: u64) {
+        self.bytes += n as u64;
+        if self.bytes >= self.next {
+            visitor.progress(self.bytes, file_len);
+            self.next = self.bytes + Self::STEP;
+        }
+    }
+}
+
+/// The fault a reader error at `offset` of a file of `file_len` bytes
+/// stands for.
+fn fault_of(e: &McapError, offset: u64, file_len: u64) -> FaultKind {
+    match e {
+        // A record that claims more bytes than the file has is a
+        // truncation only if it runs past the end.
+        McapError::RecordTooLarge { len, .. }
+            if offset.saturating_add(RECORD_PREFIX).saturating_add(*len) <= file_len =>
+        {
+            FaultKind::Malformed {
+                detail: e.to_string(),
+            }
+        }
+        McapError::UnexpectedEof | McapError::RecordTooLarge { .. } => FaultKind::Truncated,
+        McapError::BadMagic => FaultKind::BadEndMagic,
+        McapError::BadDataCrc { saved, calculated } => FaultKind::BadDataCrc {
+            saved: *saved,
+            calculated: *calculated,
+        },
+        McapError::BadSummaryCrc { saved, calculated } => FaultKind::BadSummaryCrc {
+            saved: *saved,
+            calculated: *calculated,
+        },
+        e => FaultKind::Malformed {
+            detail: e.to_string(),
+        },
+    }
+}
+
+impl ReadReport {
+    /// Nothing read yet of the file at `path` of `file_len` bytes.
+    fn empty(path: &Path, file_len: u64) -> Self {
+        Self {
+            path: path.to_path_buf(),
+            file_len,
+            profile: String::new(),
+            library: String::new(),
+            schemas: BTreeMap::new(),
+            channels: BTreeMap::new(),
+            messages: 0,
+            chunks: 0,
+            compressions: BTreeSet::new(),
+            attachments: 0,
+            metadata: 0,
+            log_time_range: None,
+            faults: Vec::new(),
+        }
+    }
 }
 
 /// After a truncation at `offset`: if the unfinished record is an
