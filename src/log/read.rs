@@ -362,25 +362,12 @@ impl<V: LogVisitor> Walk<'_, V> {
                 if header.id == 0 {
                     return Err(Self::malformed("schema with id 0"));
                 }
-                let info = SchemaInfo {
+                self.schema(SchemaInfo {
                     id: header.id,
                     name: header.name,
                     encoding: header.encoding,
                     data: data.into_owned(),
-                };
-                match self.report.schemas.get(&info.id) {
-                    Some(old) if *old == info => {}
-                    Some(_) => {
-                        return Err(Self::malformed(format!(
-                            "schema {} redefined with different content",
-                            info.id
-                        )))
-                    }
-                    None => {
-                        self.visitor.schema(&info).map_err(Stop::Visitor)?;
-                        self.report.schemas.insert(info.id, info);
-                    }
-                }
+                })?;
             }
             Record::Channel(c) => {
                 if c.schema_id != 0 && !self.report.schemas.contains_key(&c.schema_id) {
@@ -389,7 +376,7 @@ impl<V: LogVisitor> Walk<'_, V> {
                         c.id, c.topic, c.schema_id
                     )));
                 }
-                let info = ChannelInfo {
+                self.channel(ChannelInfo {
                     id: c.id,
                     topic: c.topic,
                     message_encoding: c.message_encoding,
@@ -398,50 +385,9 @@ impl<V: LogVisitor> Walk<'_, V> {
                     messages: 0,
                     first_log_time: None,
                     last_log_time: None,
-                };
-                match self.report.channels.get(&info.id) {
-                    Some(old)
-                        if old.topic == info.topic
-                            && old.message_encoding == info.message_encoding
-                            && old.schema_id == info.schema_id
-                            && old.metadata == info.metadata => {}
-                    Some(_) => {
-                        return Err(Self::malformed(format!(
-                            "channel {} redefined with different content",
-                            info.id
-                        )))
-                    }
-                    None => {
-                        self.visitor.channel(&info).map_err(Stop::Visitor)?;
-                        self.report.channels.insert(info.id, info);
-                    }
-                }
+                })?;
             }
-            Record::Message { header, data } => {
-                let Some(channel) = self.report.channels.get_mut(&header.channel_id) else {
-                    return Err(Self::malformed(format!(
-                        "message {} on unknown channel {}",
-                        header.sequence, header.channel_id
-                    )));
-                };
-                let t = header.log_time;
-                channel.messages += 1;
-                channel.first_log_time = Some(channel.first_log_time.map_or(t, |v| v.min(t)));
-                channel.last_log_time = Some(channel.last_log_time.map_or(t, |v| v.max(t)));
-                self.report.messages += 1;
-                self.report.log_time_range = Some(match self.report.log_time_range {
-                    None => (t, t),
-                    Some((a, b)) => (a.min(t), b.max(t)),
-                });
-                let channel = &self.report.channels[&header.channel_id];
-                self.visitor
-                    .message(MessageRef {
-                        header,
-                        data: &data,
-                        channel,
-                    })
-                    .map_err(Stop::Visitor)?;
-            }
+            Record::Message { header, data } => self.message(header, &data)?,
             r @ (Record::Attachment { .. } | Record::Metadata(_)) => {
                 if matches!(r, Record::Attachment { .. }) {
                     self.report.attachments += 1;
@@ -454,6 +400,75 @@ impl<V: LogVisitor> Walk<'_, V> {
             _ => {}
         }
         Ok(())
+    }
+
+    /// A schema: new ones go to the visitor; one redefined with other
+    /// content is malformed.
+    fn schema(&mut self, info: SchemaInfo) -> Result<(), Stop> {
+        match self.report.schemas.get(&info.id) {
+            Some(old) if *old == info => Ok(()),
+            Some(_) => Err(Self::malformed(format!(
+                "schema {} redefined with different content",
+                info.id
+            ))),
+            None => {
+                self.visitor.schema(&info).map_err(Stop::Visitor)?;
+                self.report.schemas.insert(info.id, info);
+                Ok(())
+            }
+        }
+    }
+
+    /// A channel: new ones go to the visitor; one redefined with other
+    /// content is malformed.
+    fn channel(&mut self, info: ChannelInfo) -> Result<(), Stop> {
+        match self.report.channels.get(&info.id) {
+            Some(old)
+                if old.topic == info.topic
+                    && old.message_encoding == info.message_encoding
+                    && old.schema_id == info.schema_id
+                    && old.metadata == info.metadata =>
+            {
+                Ok(())
+            }
+            Some(_) => Err(Self::malformed(format!(
+                "channel {} redefined with different content",
+                info.id
+            ))),
+            None => {
+                self.visitor.channel(&info).map_err(Stop::Visitor)?;
+                self.report.channels.insert(info.id, info);
+                Ok(())
+            }
+        }
+    }
+
+    /// A message: counted on its channel and in the log's time range, then
+    /// handed to the visitor; one on an unknown channel is malformed.
+    fn message(&mut self, header: MessageHeader, data: &[u8]) -> Result<(), Stop> {
+        let Some(channel) = self.report.channels.get_mut(&header.channel_id) else {
+            return Err(Self::malformed(format!(
+                "message {} on unknown channel {}",
+                header.sequence, header.channel_id
+            )));
+        };
+        let t = header.log_time;
+        channel.messages += 1;
+        channel.first_log_time = Some(channel.first_log_time.map_or(t, |v| v.min(t)));
+        channel.last_log_time = Some(channel.last_log_time.map_or(t, |v| v.max(t)));
+        self.report.messages += 1;
+        self.report.log_time_range = Some(match self.report.log_time_range {
+            None => (t, t),
+            Some((a, b)) => (a.min(t), b.max(t)),
+        });
+        let channel = &self.report.channels[&header.channel_id];
+        self.visitor
+            .message(MessageRef {
+                header,
+                data,
+                channel,
+            })
+            .map_err(Stop::Visitor)
     }
 
     /// Handles one top-level record at `offset`. A bad chunk is recorded as
