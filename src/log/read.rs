@@ -609,52 +609,55 @@ pub(super) fn parse_record(opcode: u8, body: &[u8]) -> Result<Record<'_>, String
     mcap::parse_record(opcode, body).map_err(|e| e.to_string())
 }
 
+/// A record body and the offset read up to.
+struct Cur<'a>(&'a [u8], usize);
+
+impl Cur<'_> {
+    fn skip(&mut self, n: usize) -> Result<(), String> {
+        match self.1.checked_add(n) {
+            Some(end) if end <= self.0.len() => {
+                self.1 = end;
+                Ok(())
+            }
+            _ => Err(format!(
+                "a field of {n} bytes at record byte {} runs past the record's {} bytes",
+                self.1,
+                self.0.len()
+            )),
+        }
+    }
+    fn len<const N: usize>(&mut self) -> Result<usize, String> {
+        let at = self.1;
+        self.skip(N)?;
+        let mut b = [0u8; 8];
+        b[..N].copy_from_slice(&self.0[at..at + N]);
+        usize::try_from(u64::from_le_bytes(b)).map_err(|e| e.to_string())
+    }
+    /// A u32-length-prefixed string or byte array.
+    fn string(&mut self) -> Result<(), String> {
+        let n = self.len::<4>()?;
+        self.skip(n)
+    }
+    /// A u32 byte-length-prefixed map of string pairs.
+    fn map(&mut self) -> Result<(), String> {
+        let n = self.len::<4>()?;
+        let end = self.1.checked_add(n).filter(|e| *e <= self.0.len());
+        let Some(end) = end else {
+            return Err(format!("a map of {n} bytes runs past the record"));
+        };
+        let mut inner = Cur(&self.0[..end], self.1);
+        while inner.1 < end {
+            inner.string()?;
+            inner.string()?;
+        }
+        self.1 = end;
+        Ok(())
+    }
+}
+
 /// Walks the fixed layout of the records that hold strings, maps or byte
 /// arrays (MCAP spec), checking each declared length against what is left.
 fn check_lengths(opcode: u8, body: &[u8]) -> Result<(), String> {
-    struct Cur<'a>(&'a [u8], usize);
-    impl Cur<'_> {
-        fn skip(&mut self, n: usize) -> Result<(), String> {
-            match self.1.checked_add(n) {
-                Some(end) if end <= self.0.len() => {
-                    self.1 = end;
-                    Ok(())
-                }
-                _ => Err(format!(
-                    "a field of {n} bytes at record byte {} runs past the record's {} bytes",
-                    self.1,
-                    self.0.len()
-                )),
-            }
-        }
-        fn len<const N: usize>(&mut self) -> Result<usize, String> {
-            let at = self.1;
-            self.skip(N)?;
-            let mut b = [0u8; 8];
-            b[..N].copy_from_slice(&self.0[at..at + N]);
-            usize::try_from(u64::from_le_bytes(b)).map_err(|e| e.to_string())
-        }
-        /// A u32-length-prefixed string or byte array.
-        fn string(&mut self) -> Result<(), String> {
-            let n = self.len::<4>()?;
-            self.skip(n)
-        }
-        /// A u32 byte-length-prefixed map of string pairs.
-        fn map(&mut self) -> Result<(), String> {
-            let n = self.len::<4>()?;
-            let end = self.1.checked_add(n).filter(|e| *e <= self.0.len());
-            let Some(end) = end else {
-                return Err(format!("a map of {n} bytes runs past the record"));
-            };
-            let mut inner = Cur(&self.0[..end], self.1);
-            while inner.1 < end {
-                inner.string()?;
-                inner.string()?;
-            }
-            self.1 = end;
-            Ok(())
-        }
-    }
     let mut c = Cur(body, 0);
     match opcode {
         op::HEADER => {
