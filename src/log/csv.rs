@@ -283,6 +283,46 @@ struct Layout {
 }
 
 impl Layout {
+    /// The columns a row gives.
+    fn columns(&self) -> usize {
+        if self.has_z {
+            4
+        } else {
+            3
+        }
+    }
+
+    /// One row: its time (ns, and the value as written) and its position
+    /// (m, scaled by `scale`; z zero without one); an error names the
+    /// column (by its index into `names`) when it is one column's.
+    #[allow(clippy::type_complexity)]
+    fn parse(
+        &self,
+        record: &csv::ByteRecord,
+        time: TimeUnit,
+        scale: f64,
+    ) -> Result<(i64, f64, [f64; 3]), (Option<usize>, CsvProblem)> {
+        let field = |k: usize| {
+            record.get(self.index[k]).ok_or((
+                Some(k),
+                CsvProblem::MissingField {
+                    index: self.index[k],
+                    fields: record.len(),
+                },
+            ))
+        };
+        let (t_ns, t_value) = time_ns(field(0)?, time).map_err(|p| (Some(0), p))?;
+        let mut p = [0.0; 3];
+        for k in 1..self.columns() {
+            let v = number(field(k)?).map_err(|pr| (Some(k), pr))? * scale;
+            if v.abs() > MAX_COORDINATE_M {
+                return Err((Some(k), CsvProblem::WrongUnits { value_m: v }));
+            }
+            p[k - 1] = v;
+        }
+        Ok((t_ns, t_value, p))
+    }
+
     fn resolve(opts: &CsvOptions, header: Option<&csv::ByteRecord>) -> Result<Self, CsvProblem> {
         let fields: Vec<String> = header
             .map(|h| {
@@ -431,6 +471,23 @@ fn time_ns(field: &[u8], unit: TimeUnit) -> Result<(i64, f64), CsvProblem> {
     Ok((ns.round() as i64, v))
 }
 
+/// A CSV reader of `file` (fields split by `delimiter`, `#` comments, rows
+/// of any length) whose lines are limited in length ([`LineLimit`]).
+fn reader_of(file: File, delimiter: u8) -> csv::Reader<LineLimit<BufReader<File>>> {
+    let limited = LineLimit {
+        inner: BufReader::with_capacity(1 << 16, file),
+        since_newline: 0,
+        newlines: 0,
+    };
+    csv::ReaderBuilder::new()
+        .has_headers(false)
+        .flexible(true)
+        .comment(Some(b'#'))
+        .delimiter(delimiter)
+        .buffer_capacity(1 << 16)
+        .from_reader(limited)
+}
+
 /// Reads the CSV file at `path`, calling `each` for every row in order.
 ///
 /// # Errors
@@ -451,26 +508,11 @@ pub fn for_each_row<E: From<CsvError>>(
     };
     let scale = opts.length.scale();
     if !(scale.is_finite() && scale > 0.0) {
-        return Err(err(
-            0,
-            None,
-            CsvProblem::Options(format!("pixel size {scale} m must be positive")),
-        )
-        .into());
+        let problem = CsvProblem::Options(format!("pixel size {scale} m must be positive"));
+        return Err(err(0, None, problem).into());
     }
     let file = File::open(path).map_err(|e| err(0, None, CsvProblem::Io(e.to_string())))?;
-    let limited = LineLimit {
-        inner: BufReader::with_capacity(1 << 16, file),
-        since_newline: 0,
-        newlines: 0,
-    };
-    let mut reader = csv::ReaderBuilder::new()
-        .has_headers(false)
-        .flexible(true)
-        .comment(Some(b'#'))
-        .delimiter(opts.delimiter)
-        .buffer_capacity(1 << 16)
-        .from_reader(limited);
+    let mut reader = reader_of(file, opts.delimiter);
     let mut record = csv::ByteRecord::new();
     let read_err = |e: csv::Error, line: u64| match e.kind() {
         csv::ErrorKind::Io(io) => match io.get_ref().and_then(|i| i.downcast_ref::<TooLong>()) {
@@ -492,7 +534,7 @@ pub fn for_each_row<E: From<CsvError>>(
     let header_line = header.as_ref().map_or(0, line_of);
     let layout =
         Layout::resolve(opts, header.as_ref()).map_err(|p| err(header_line.max(1), None, p))?;
-    let n_cols = if layout.has_z { 4 } else { 3 };
+    let n_cols = layout.columns();
     let (mut rows, mut first_ns, mut last) = (0u64, 0i64, None::<(i64, f64)>);
     loop {
         match reader.read_byte_record(&mut record) {
@@ -501,20 +543,9 @@ pub fn for_each_row<E: From<CsvError>>(
             Err(e) => return Err(read_err(e, header_line + rows + 1).into()),
         }
         let line = line_of(&record);
-        let field = |k: usize| {
-            record.get(layout.index[k]).ok_or_else(|| {
-                err(
-                    line,
-                    Some(&layout.names[k]),
-                    CsvProblem::MissingField {
-                        index: layout.index[k],
-                        fields: record.len(),
-                    },
-                )
-            })
-        };
-        let (t_ns, t_value) =
-            time_ns(field(0)?, opts.time).map_err(|p| err(line, Some(&layout.names[0]), p))?;
+        let (t_ns, t_value, p) = layout
+            .parse(&record, opts.time, scale)
+            .map_err(|(k, problem)| err(line, k.map(|k| layout.names[k].as_str()), problem))?;
         if let Some((prev_ns, prev)) = last {
             if t_ns <= prev_ns {
                 let problem = CsvProblem::TimeNotIncreasing {
@@ -527,15 +558,6 @@ pub fn for_each_row<E: From<CsvError>>(
             first_ns = t_ns;
         }
         last = Some((t_ns, t_value));
-        let mut p = [0.0; 3];
-        for k in 1..n_cols {
-            let name = Some(layout.names[k].as_str());
-            let v = number(field(k)?).map_err(|pr| err(line, name, pr))? * scale;
-            if v.abs() > MAX_COORDINATE_M {
-                return Err(err(line, name, CsvProblem::WrongUnits { value_m: v }).into());
-            }
-            p[k - 1] = v;
-        }
         rows += 1;
         each(&Row { line, t_ns, p })?;
     }
