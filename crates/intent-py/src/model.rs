@@ -807,26 +807,7 @@ impl Recognizer {
                     &[Some(n), Some(2)],
                     &format!("({n}, 2) like velocities"),
                 )?;
-                let goals: Vec<Option<usize>> = match pending {
-                    Some(g) => {
-                        let g = i64_array(g, "pending")?;
-                        let values = g
-                            .as_slice()
-                            .map_err(|_| input_error("`pending` is not contiguous"))?;
-                        if values.len() != n {
-                            return Err(input_error(format!(
-                                "`pending` has {} entries, expected {n} (one per row of velocities)",
-                                values.len()
-                            )));
-                        }
-                        values
-                            .iter()
-                            .enumerate()
-                            .map(|(i, &k)| pending_arg(Some(k), &format!("pending[{i}]")))
-                            .collect::<PyResult<_>>()?
-                    }
-                    None => vec![None; n],
-                };
+                let goals = pending_goals(pending, n)?;
                 Some((context, p, goals))
             }
             None if pending.is_some() => {
@@ -996,4 +977,26 @@ fn window_train_settings(
         baum_welch,
         seed,
     }
+}
+
+/// The pending goal of each of `n` rows (-1 or none: unknown).
+fn pending_goals(pending: Option<&Bound<'_, PyAny>>, n: usize) -> PyResult<Vec<Option<usize>>> {
+    let Some(g) = pending else {
+        return Ok(vec![None; n]);
+    };
+    let g = i64_array(g, "pending")?;
+    let values = g
+        .as_slice()
+        .map_err(|_| input_error("`pending` is not contiguous"))?;
+    if values.len() != n {
+        return Err(input_error(format!(
+            "`pending` has {} entries, expected {n} (one per row of velocities)",
+            values.len()
+        )));
+    }
+    values
+        .iter()
+        .enumerate()
+        .map(|(i, &k)| pending_arg(Some(k), &format!("pending[{i}]")))
+        .collect()
 }

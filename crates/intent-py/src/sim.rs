@@ -231,16 +231,7 @@ pub fn run_trial<'py>(
         Some(s) if !s.is_none() => subject_arg(s)?,
         _ => Subject::paper_subjects().swap_remove(0),
     };
-    let mode = match assist {
-        "off" => Assist::Off,
-        "on" => Assist::On,
-        "oracle" => Assist::Oracle,
-        other => {
-            return Err(input_error(format!(
-                "`assist` must be \"off\", \"on\" or \"oracle\", got {other:?}"
-            )))
-        }
-    };
+    let mode = assist_arg(assist)?;
     let model = model_or_builtin(model)?;
     // The experiment's trial settings (`intent sim`), with the caller's cap
     // and step recording.
@@ -250,34 +241,7 @@ pub fn run_trial<'py>(
         time_cap,
         ..intent_sim::experiment::bulk_trial()
     };
-    let trial_rate = 1.0 / (config.device.dt * config.sample_every as f64);
-    let model_rate = model.recognizer.sample_rate_hz;
-    if (trial_rate - model_rate).abs() > 1e-9 * trial_rate {
-        return Err(input_error(format!(
-            "the model's `sample_rate` is {model_rate} Hz; the simulator samples at {trial_rate} Hz"
-        )));
-    }
-    if mode == Assist::On {
-        let in_order = model.classes.len() <= Intent::COUNT
-            && model.classes.iter().enumerate().all(|(i, name)| {
-                Intent::from_index(i).is_some_and(|intent| intent.name() == name)
-                    || *name == i.to_string()
-            });
-        if !in_order {
-            return Err(input_error(format!(
-                "assist=\"on\": the model's classes {:?} must be the intents in the paper's order \
-                 (following, aligning, avoiding, stopping), since class k drives the law of intent k",
-                model.classes
-            )));
-        }
-    }
-    if record.is_some() && model.classes.len() != record::CLASSES {
-        return Err(input_error(format!(
-            "`record`: the model has {} classes; a trial log records {}",
-            model.classes.len(),
-            record::CLASSES
-        )));
-    }
+    check_trial_model(&model, &config, mode, record.is_some())?;
     let system = system_of(&model, Some(&scene))?;
     let n_classes = model.n_classes();
     let (result, recognition) = py.detach(move || -> Outcome<_> {
@@ -324,6 +288,58 @@ pub fn run_trial<'py>(
         })
         .collect();
     trial_dict(py, &result, posteriors, n_classes)
+}
+
+/// The assistance condition by name.
+fn assist_arg(assist: &str) -> PyResult<Assist> {
+    match assist {
+        "off" => Ok(Assist::Off),
+        "on" => Ok(Assist::On),
+        "oracle" => Ok(Assist::Oracle),
+        other => Err(input_error(format!(
+            "`assist` must be \"off\", \"on\" or \"oracle\", got {other:?}"
+        ))),
+    }
+}
+
+/// The model fits the trial: the simulator's sample rate, the intents in
+/// the paper's order when it drives the assistance, and the classes a
+/// trial log records when the trial is recorded.
+fn check_trial_model(
+    model: &intent_sim::model::IntentModel,
+    config: &TrialConfig,
+    mode: Assist,
+    recorded: bool,
+) -> PyResult<()> {
+    let trial_rate = 1.0 / (config.device.dt * config.sample_every as f64);
+    let model_rate = model.recognizer.sample_rate_hz;
+    if (trial_rate - model_rate).abs() > 1e-9 * trial_rate {
+        return Err(input_error(format!(
+            "the model's `sample_rate` is {model_rate} Hz; the simulator samples at {trial_rate} Hz"
+        )));
+    }
+    if mode == Assist::On {
+        let in_order = model.classes.len() <= Intent::COUNT
+            && model.classes.iter().enumerate().all(|(i, name)| {
+                Intent::from_index(i).is_some_and(|intent| intent.name() == name)
+                    || *name == i.to_string()
+            });
+        if !in_order {
+            return Err(input_error(format!(
+                "assist=\"on\": the model's classes {:?} must be the intents in the paper's order \
+                 (following, aligning, avoiding, stopping), since class k drives the law of intent k",
+                model.classes
+            )));
+        }
+    }
+    if recorded && model.classes.len() != record::CLASSES {
+        return Err(input_error(format!(
+            "`record`: the model has {} classes; a trial log records {}",
+            model.classes.len(),
+            record::CLASSES
+        )));
+    }
+    Ok(())
 }
 
 /// The subjects of `run_experiment`: a sequence of indices or names.

@@ -588,28 +588,17 @@ fn thinned(n: usize) -> Vec<usize> {
     idx
 }
 
-impl Figure for TimelineFigure {
-    fn size(&self) -> (u32, u32) {
-        (1000, if self.unknown.is_some() { 750 } else { 500 })
-    }
-
-    fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> Result<(), String> {
-        root.fill(&WHITE).map_err(s)?;
-        let n = self
-            .t
-            .len()
-            .min(self.posteriors.len())
-            .min(self.decisions.len());
-        let t = &self.t[..n];
-        let t_max = t.last().copied().unwrap_or(1.0).max(1e-3);
-        let idx = thinned(n);
-        let (upper, lower) = match &self.unknown {
-            Some(_) => {
-                let (a, b) = root.split_vertically(UPPER_PANEL_PX);
-                (a, Some(b))
-            }
-            None => (root.clone(), None),
-        };
+impl TimelineFigure {
+    /// The upper panel: the posteriors as stacked bands, the decision (and
+    /// label) strips, the legend and the note, over the samples `idx` of
+    /// times `t` (s) up to `t_max`.
+    fn draw_upper<DB: DrawingBackend>(
+        &self,
+        upper: &DrawingArea<DB, Shift>,
+        (t, idx): (&[f64], &[usize]),
+        t_max: f64,
+    ) -> Result<(), String> {
+        let n = t.len();
         let strip_h = 0.1;
         let rows: Vec<(&str, &[Option<usize>])> =
             std::iter::once(("decision", &self.decisions[..n]))
@@ -620,7 +609,7 @@ impl Figure for TimelineFigure {
                 )
                 .collect();
         let bottom = -(rows.len() as f64) * strip_h * 1.3 - 0.02;
-        let mut chart = ChartBuilder::on(&upper)
+        let mut chart = ChartBuilder::on(upper)
             .caption(&self.title, (FONT, 22))
             .margin(12)
             .margin_bottom(30)
@@ -643,25 +632,7 @@ impl Figure for TimelineFigure {
             .axis_desc_style((FONT, 16))
             .draw()
             .map_err(s)?;
-        // Stacked bands: class c fills between the sum of the classes
-        // before it and that sum plus its own posterior.
-        let cumulative = |i: usize, upto: usize| -> f64 { self.posteriors[i][..upto].iter().sum() };
-        for (c, name) in CLASS_NAMES.iter().enumerate() {
-            let color = DECISION_COLORS[c];
-            let mut outline: Vec<(f64, f64)> =
-                idx.iter().map(|&i| (t[i], cumulative(i, c + 1))).collect();
-            outline.extend(idx.iter().rev().map(|&i| (t[i], cumulative(i, c))));
-            chart
-                .draw_series(std::iter::once(Polygon::new(
-                    outline,
-                    color.mix(0.55).filled(),
-                )))
-                .map_err(s)?
-                .label(format!("posterior {name}"))
-                .legend(move |(x, y)| {
-                    Rectangle::new([(x, y - 5), (x + 20, y + 5)], color.mix(0.55).filled())
-                });
-        }
+        self.draw_bands(&mut chart, t, idx)?;
         for (row, (_, classes)) in rows.iter().enumerate() {
             let top = -0.02 - row as f64 * strip_h * 1.3;
             chart
@@ -684,6 +655,11 @@ impl Figure for TimelineFigure {
             .position(SeriesLabelPosition::UpperRight)
             .draw()
             .map_err(s)?;
+        self.draw_note(upper)
+    }
+
+    /// The note under the upper panel: what the strips show.
+    fn draw_note<DB: DrawingBackend>(&self, upper: &DrawingArea<DB, Shift>) -> Result<(), String> {
         let strips = if self.labels.is_some() {
             "strips: recogniser decision (upper), ground-truth label (lower); grey: unknown"
         } else {
@@ -700,68 +676,135 @@ impl Figure for TimelineFigure {
                 (FONT, 13).into_font(),
             ))
             .map_err(s)?;
+        Ok(())
+    }
+
+    /// The posteriors as stacked bands: class c fills between the sum of
+    /// the classes before it and that sum plus its own posterior.
+    fn draw_bands<DB: DrawingBackend>(
+        &self,
+        chart: &mut ChartContext<'_, DB, Cartesian2d<RangedCoordf64, RangedCoordf64>>,
+        t: &[f64],
+        idx: &[usize],
+    ) -> Result<(), String> {
+        let cumulative = |i: usize, upto: usize| -> f64 { self.posteriors[i][..upto].iter().sum() };
+        for (c, name) in CLASS_NAMES.iter().enumerate() {
+            let color = DECISION_COLORS[c];
+            let mut outline: Vec<(f64, f64)> =
+                idx.iter().map(|&i| (t[i], cumulative(i, c + 1))).collect();
+            outline.extend(idx.iter().rev().map(|&i| (t[i], cumulative(i, c))));
+            chart
+                .draw_series(std::iter::once(Polygon::new(
+                    outline,
+                    color.mix(0.55).filled(),
+                )))
+                .map_err(s)?
+                .label(format!("posterior {name}"))
+                .legend(move |(x, y)| {
+                    Rectangle::new([(x, y - 5), (x + 20, y + 5)], color.mix(0.55).filled())
+                });
+        }
+        Ok(())
+    }
+}
+
+impl Figure for TimelineFigure {
+    fn size(&self) -> (u32, u32) {
+        (1000, if self.unknown.is_some() { 750 } else { 500 })
+    }
+
+    fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> Result<(), String> {
+        root.fill(&WHITE).map_err(s)?;
+        let n = self
+            .t
+            .len()
+            .min(self.posteriors.len())
+            .min(self.decisions.len());
+        let t = &self.t[..n];
+        let t_max = t.last().copied().unwrap_or(1.0).max(1e-3);
+        let idx = thinned(n);
+        let (upper, lower) = match &self.unknown {
+            Some(_) => {
+                let (a, b) = root.split_vertically(UPPER_PANEL_PX);
+                (a, Some(b))
+            }
+            None => (root.clone(), None),
+        };
+        self.draw_upper(&upper, (t, &idx), t_max)?;
         let (Some(trace), Some(lower)) = (&self.unknown, lower) else {
             return Ok(());
         };
-        let values = &trace.values[..trace.values.len().min(n)];
-        let finite = values.iter().copied().filter(|v| v.is_finite());
-        let lo = finite.clone().fold(trace.threshold, f64::min);
-        let hi = finite.fold(trace.threshold, f64::max);
-        let pad = 0.05 * (hi - lo).max(1e-3);
-        let mut stat = ChartBuilder::on(&lower)
-            .margin(12)
-            .x_label_area_size(40)
-            .y_label_area_size(60)
-            .build_cartesian_2d(0.0..t_max, lo - pad..hi + pad)
-            .map_err(s)?;
-        stat.configure_mesh()
-            .x_desc("time (s)")
-            .y_desc(trace.unit.as_str())
-            .label_style((FONT, 14))
-            .axis_desc_style((FONT, 16))
-            .draw()
-            .map_err(s)?;
-        // A NaN (no scoring yet, or a reset at a gap) breaks the line.
-        let mut pieces: Vec<Vec<(f64, f64)>> = vec![Vec::new()];
-        for &i in idx.iter().filter(|&&i| i < values.len()) {
-            let open = pieces.last().is_some_and(|p| !p.is_empty());
-            if values[i].is_finite() {
-                if let Some(p) = pieces.last_mut() {
-                    p.push((t[i], values[i]));
-                }
-            } else if open {
-                pieces.push(Vec::new());
-            }
-        }
-        let line = RGBColor(31, 119, 180);
-        for (k, piece) in pieces.into_iter().enumerate() {
-            let series = stat
-                .draw_series(LineSeries::new(piece, line.stroke_width(1)))
-                .map_err(s)?;
-            if k == 0 {
-                series
-                    .label(format!("unknown statistic: {}", trace.statistic_name))
-                    .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], line));
-            }
-        }
-        stat.draw_series(DashedLineSeries::new(
-            [(0.0, trace.threshold), (t_max, trace.threshold)],
-            6,
-            4,
-            BLACK.stroke_width(1),
-        ))
-        .map_err(s)?
-        .label(format!("threshold {:.4} (below: unknown)", trace.threshold))
-        .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], BLACK));
-        stat.configure_series_labels()
-            .label_font((FONT, 13))
-            .background_style(WHITE.mix(0.85))
-            .border_style(BLACK)
-            .position(SeriesLabelPosition::UpperRight)
-            .draw()
-            .map_err(s)?;
-        Ok(())
+        draw_unknown_panel(&lower, trace, (&t[..n], &idx), t_max)
     }
+}
+
+/// The lower panel of the timeline: the unknown rule's statistic against
+/// its threshold, over the samples `idx` of times `t` (s) up to `t_max`.
+fn draw_unknown_panel<DB: DrawingBackend>(
+    lower: &DrawingArea<DB, Shift>,
+    trace: &UnknownTrace,
+    (t, idx): (&[f64], &[usize]),
+    t_max: f64,
+) -> Result<(), String> {
+    let n = t.len();
+    let values = &trace.values[..trace.values.len().min(n)];
+    let finite = values.iter().copied().filter(|v| v.is_finite());
+    let lo = finite.clone().fold(trace.threshold, f64::min);
+    let hi = finite.fold(trace.threshold, f64::max);
+    let pad = 0.05 * (hi - lo).max(1e-3);
+    let mut stat = ChartBuilder::on(lower)
+        .margin(12)
+        .x_label_area_size(40)
+        .y_label_area_size(60)
+        .build_cartesian_2d(0.0..t_max, lo - pad..hi + pad)
+        .map_err(s)?;
+    stat.configure_mesh()
+        .x_desc("time (s)")
+        .y_desc(trace.unit.as_str())
+        .label_style((FONT, 14))
+        .axis_desc_style((FONT, 16))
+        .draw()
+        .map_err(s)?;
+    // A NaN (no scoring yet, or a reset at a gap) breaks the line.
+    let mut pieces: Vec<Vec<(f64, f64)>> = vec![Vec::new()];
+    for &i in idx.iter().filter(|&&i| i < values.len()) {
+        let open = pieces.last().is_some_and(|p| !p.is_empty());
+        if values[i].is_finite() {
+            if let Some(p) = pieces.last_mut() {
+                p.push((t[i], values[i]));
+            }
+        } else if open {
+            pieces.push(Vec::new());
+        }
+    }
+    let line = RGBColor(31, 119, 180);
+    for (k, piece) in pieces.into_iter().enumerate() {
+        let series = stat
+            .draw_series(LineSeries::new(piece, line.stroke_width(1)))
+            .map_err(s)?;
+        if k == 0 {
+            series
+                .label(format!("unknown statistic: {}", trace.statistic_name))
+                .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], line));
+        }
+    }
+    stat.draw_series(DashedLineSeries::new(
+        [(0.0, trace.threshold), (t_max, trace.threshold)],
+        6,
+        4,
+        BLACK.stroke_width(1),
+    ))
+    .map_err(s)?
+    .label(format!("threshold {:.4} (below: unknown)", trace.threshold))
+    .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], BLACK));
+    stat.configure_series_labels()
+        .label_font((FONT, 13))
+        .background_style(WHITE.mix(0.85))
+        .border_style(BLACK)
+        .position(SeriesLabelPosition::UpperRight)
+        .draw()
+        .map_err(s)?;
+    Ok(())
 }
 
 /// Writes `figure` to `path`, as SVG or PNG by the extension (`.svg`,
