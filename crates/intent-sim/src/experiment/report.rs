@@ -37,26 +37,7 @@ fn other_section(o: &mut String, summary: &Summary) {
         "  {:<13} {:>8} {:>9} {:>11} {:>11}   without the rule: {:>6} {:>6} {:>6} {:>6}",
         "motion", "samples", "unknown", "RMS force", "without", "follow", "align", "avoid", "stop"
     );
-    for k in &x.kinds {
-        let d = &k.decisions_without_rule;
-        let at = |i: usize| {
-            d.get(i)
-                .map_or(String::new(), |v| format!("{:5.1}%", 100.0 * v))
-        };
-        let _ = writeln!(
-            o,
-            "  {:<13} {:>8} {:>9} {:>9} N {:>9.3} N                     {:>6} {:>6} {:>6} {:>6}",
-            k.kind.name(),
-            k.samples,
-            k.unknown_share.map_or("-".into(), pct),
-            k.rms_force_n.map_or("-".into(), |f| format!("{f:.3}")),
-            k.rms_force_without_rule_n,
-            at(0),
-            at(1),
-            at(2),
-            at(3)
-        );
-    }
+    other_kinds_table(o, x);
     let verdict = |ok: bool| if ok { "met" } else { "NOT met" };
     if let (Some(share), Some(c)) = (x.unknown_share, x.unknown_share_ci95) {
         let _ = writeln!(
@@ -80,6 +61,38 @@ fn other_section(o: &mut String, summary: &Summary) {
             verdict(r <= other::TARGET_FORCE_RATIO)
         );
     }
+    other_costs(o, summary, x);
+}
+
+/// Per kind of motion: samples, share decided unknown, the RMS force with
+/// and without the rule, and the decisions without it.
+fn other_kinds_table(o: &mut String, x: &other::OtherSummary) {
+    for k in &x.kinds {
+        let d = &k.decisions_without_rule;
+        let at = |i: usize| {
+            d.get(i)
+                .map_or(String::new(), |v| format!("{:5.1}%", 100.0 * v))
+        };
+        let _ = writeln!(
+            o,
+            "  {:<13} {:>8} {:>9} {:>9} N {:>9.3} N                     {:>6} {:>6} {:>6} {:>6}",
+            k.kind.name(),
+            k.samples,
+            k.unknown_share.map_or("-".into(), pct),
+            k.rms_force_n.map_or("-".into(), |f| format!("{f:.3}")),
+            k.rms_force_without_rule_n,
+            at(0),
+            at(1),
+            at(2),
+            at(3)
+        );
+    }
+}
+
+/// What the rule costs and leaves: the force before each trial's first
+/// unknown decision, the online accuracy and the assisted reductions.
+fn other_costs(o: &mut String, summary: &Summary, x: &other::OtherSummary) {
+    let verdict = |ok: bool| if ok { "met" } else { "NOT met" };
     if let Some(share) = x.force_share_before_unknown {
         let per_kind = x
             .kinds
