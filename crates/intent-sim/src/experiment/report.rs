@@ -235,6 +235,46 @@ fn ci(x: [f64; 2]) -> String {
     format!("[{:.1}, {:.1}]", 100.0 * x[0], 100.0 * x[1])
 }
 
+/// The confusion on held-out windows of the deployed codebook's largest
+/// training set, with the paper's Table 2 in brackets.
+fn confusion_table(o: &mut String, summary: &Summary) {
+    let deployed = summary.settings.deployed_codebook.to_string();
+    if let Some(r) = summary
+        .recognition
+        .get(&deployed)
+        .and_then(|m| m.values().last())
+    {
+        let _ = writeln!(
+            o,
+            "\nConfusion on held-out windows, codebook {deployed}, largest training set (rows: true, % of row); paper Table 2 in brackets (whole trials)"
+        );
+        let _ = writeln!(
+            o,
+            "  {:<11} {:>16} {:>16} {:>16} {:>16}",
+            "", "following", "aligning", "avoiding", "stopping"
+        );
+        for (c, row) in r.confusion.iter().enumerate() {
+            let n: usize = row.iter().sum();
+            let cells: Vec<String> = row
+                .iter()
+                .enumerate()
+                .map(|(j, &x)| {
+                    format!(
+                        "{:5.1} [{:5.1}]",
+                        100.0 * x as f64 / n.max(1) as f64,
+                        paper::TABLE2[c][j]
+                    )
+                })
+                .collect();
+            let _ = writeln!(
+                o,
+                "  {:<11} {:>16} {:>16} {:>16} {:>16}",
+                CLASS_NAMES[c], cells[0], cells[1], cells[2], cells[3]
+            );
+        }
+    }
+}
+
 /// The header, the recognition table and its confusion matrix.
 fn recognition_section(o: &mut String, summary: &Summary) {
     let _ = writeln!(
@@ -287,41 +327,7 @@ fn recognition_section(o: &mut String, summary: &Summary) {
         "  (test windows per class: {}; paper: 50 in total at 200, 100 at 500; paper codebook 256 or 32, unclear)",
         summary.data.test_per_class
     );
-    let deployed = summary.settings.deployed_codebook.to_string();
-    if let Some(r) = summary
-        .recognition
-        .get(&deployed)
-        .and_then(|m| m.values().last())
-    {
-        let _ = writeln!(
-            o,
-            "\nConfusion on held-out windows, codebook {deployed}, largest training set (rows: true, % of row); paper Table 2 in brackets (whole trials)"
-        );
-        let _ = writeln!(
-            o,
-            "  {:<11} {:>16} {:>16} {:>16} {:>16}",
-            "", "following", "aligning", "avoiding", "stopping"
-        );
-        for (c, row) in r.confusion.iter().enumerate() {
-            let n: usize = row.iter().sum();
-            let cells: Vec<String> = row
-                .iter()
-                .enumerate()
-                .map(|(j, &x)| {
-                    format!(
-                        "{:5.1} [{:5.1}]",
-                        100.0 * x as f64 / n.max(1) as f64,
-                        paper::TABLE2[c][j]
-                    )
-                })
-                .collect();
-            let _ = writeln!(
-                o,
-                "  {:<11} {:>16} {:>16} {:>16} {:>16}",
-                CLASS_NAMES[c], cells[0], cells[1], cells[2], cells[3]
-            );
-        }
-    }
+    confusion_table(o, summary);
 }
 
 /// The online evaluation and the head of the assistance table.
@@ -384,6 +390,41 @@ fn online_section(o: &mut String, summary: &Summary) {
     );
 }
 
+/// The decisions in the assisted loop against the true motion, all
+/// subjects, with the seconds of true motion per trial.
+fn in_loop_confusion(o: &mut String, summary: &Summary) {
+    let loop_confusion = &summary.assistance.in_loop_confusion;
+    if loop_confusion.iter().flatten().any(|&n| n > 0) {
+        let _ = writeln!(
+            o,
+            "\nDecisions in the assisted loop, all subjects (rows: true, % of row; seconds of true motion per trial)"
+        );
+        let _ = writeln!(
+            o,
+            "  {:<11} {:>10} {:>10} {:>10} {:>10} {:>9}",
+            "", "following", "aligning", "avoiding", "stopping", "s/trial"
+        );
+        let trials = (summary.assistance.subjects.len() * summary.settings.assist_trials).max(1);
+        for (c, row) in loop_confusion.iter().enumerate() {
+            let n: usize = row.iter().sum();
+            let cells: Vec<String> = row
+                .iter()
+                .map(|&x| format!("{:5.1}", 100.0 * x as f64 / n.max(1) as f64))
+                .collect();
+            let _ = writeln!(
+                o,
+                "  {:<11} {:>10} {:>10} {:>10} {:>10} {:>9.2}",
+                CLASS_NAMES.get(c).copied().unwrap_or("?"),
+                cells.first().map_or("", String::as_str),
+                cells.get(1).map_or("", String::as_str),
+                cells.get(2).map_or("", String::as_str),
+                cells.get(3).map_or("", String::as_str),
+                n as f64 * summary.settings.sample_period_s / trials as f64
+            );
+        }
+    }
+}
+
 /// The assistance rows and the in-loop confusion.
 fn assistance_section(o: &mut String, summary: &Summary) {
     // The paper's rows belong to its four subjects on its scene.
@@ -436,36 +477,7 @@ fn assistance_section(o: &mut String, summary: &Summary) {
             s.assisted.appropriate_assistance.map_or("-".into(), pct)
         );
     }
-    let loop_confusion = &summary.assistance.in_loop_confusion;
-    if loop_confusion.iter().flatten().any(|&n| n > 0) {
-        let _ = writeln!(
-            o,
-            "\nDecisions in the assisted loop, all subjects (rows: true, % of row; seconds of true motion per trial)"
-        );
-        let _ = writeln!(
-            o,
-            "  {:<11} {:>10} {:>10} {:>10} {:>10} {:>9}",
-            "", "following", "aligning", "avoiding", "stopping", "s/trial"
-        );
-        let trials = (summary.assistance.subjects.len() * summary.settings.assist_trials).max(1);
-        for (c, row) in loop_confusion.iter().enumerate() {
-            let n: usize = row.iter().sum();
-            let cells: Vec<String> = row
-                .iter()
-                .map(|&x| format!("{:5.1}", 100.0 * x as f64 / n.max(1) as f64))
-                .collect();
-            let _ = writeln!(
-                o,
-                "  {:<11} {:>10} {:>10} {:>10} {:>10} {:>9.2}",
-                CLASS_NAMES.get(c).copied().unwrap_or("?"),
-                cells.first().map_or("", String::as_str),
-                cells.get(1).map_or("", String::as_str),
-                cells.get(2).map_or("", String::as_str),
-                cells.get(3).map_or("", String::as_str),
-                n as f64 * summary.settings.sample_period_s / trials as f64
-            );
-        }
-    }
+    in_loop_confusion(o, summary);
 }
 
 /// The window-length curve.
