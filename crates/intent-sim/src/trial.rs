@@ -109,6 +109,30 @@ pub struct TrialConfig {
 pub const PATH_ERROR_MARGIN: f64 = 0.015;
 
 impl TrialConfig {
+    /// A positive servo period and time cap, and a sampling interval of at
+    /// least one step.
+    ///
+    /// # Errors
+    /// [`TrialError::Config`] naming the setting.
+    pub fn check(&self) -> Result<(), TrialError> {
+        let dt = self.device.dt;
+        if !(dt.is_finite() && dt > 0.0) {
+            return Err(TrialError::Config(format!(
+                "device.dt must be > 0 (got {dt})"
+            )));
+        }
+        if self.sample_every == 0 {
+            return Err(TrialError::Config("sample_every must be >= 1".into()));
+        }
+        if !(self.time_cap.is_finite() && self.time_cap > 0.0) {
+            return Err(TrialError::Config(format!(
+                "time_cap must be > 0 (got {})",
+                self.time_cap
+            )));
+        }
+        Ok(())
+    }
+
     /// The radius around `obstacle`'s centre left out of the path error in
     /// `scene`, m: obstacle radius + end-effector radius +
     /// [`TrialConfig::path_error_margin`] (geometry alone).
@@ -417,6 +441,19 @@ impl TrialLoop<'_> {
     }
 }
 
+impl Trace {
+    /// An empty trace with room for a trial of up to `max_steps` steps
+    /// (at most 30 s of them reserved).
+    fn for_trial(config: &TrialConfig, max_steps: usize) -> Self {
+        let steps = max_steps.min(30_000);
+        Self {
+            steps: Vec::with_capacity(if config.record_steps { steps } else { 0 }),
+            samples: Vec::with_capacity(steps / config.sample_every + 1),
+            events: Vec::new(),
+        }
+    }
+}
+
 /// Runs one closed-loop trial of `subject` in `scene` with `assistance`,
 /// seeded by `seed` (the operator's noise; the rest is deterministic).
 ///
@@ -431,21 +468,8 @@ pub fn run_trial(
     seed: u64,
 ) -> Result<TrialResult, TrialError> {
     scene.validate()?;
+    config.check()?;
     let dt = config.device.dt;
-    if !(dt.is_finite() && dt > 0.0) {
-        return Err(TrialError::Config(format!(
-            "device.dt must be > 0 (got {dt})"
-        )));
-    }
-    if config.sample_every == 0 {
-        return Err(TrialError::Config("sample_every must be >= 1".into()));
-    }
-    if !(config.time_cap.is_finite() && config.time_cap > 0.0) {
-        return Err(TrialError::Config(format!(
-            "time_cap must be > 0 (got {})",
-            config.time_cap
-        )));
-    }
     let max_steps = (config.time_cap / dt).ceil() as usize;
     let mut task = TaskProgress::new(scene);
     assistance.reset();
@@ -455,15 +479,7 @@ pub fn run_trial(
         tracker: ProgressTracker::new(scene),
         assistance,
         config,
-        trace: Trace {
-            steps: Vec::with_capacity(if config.record_steps {
-                max_steps.min(30_000)
-            } else {
-                0
-            }),
-            samples: Vec::with_capacity(max_steps.min(30_000) / config.sample_every + 1),
-            events: Vec::new(),
-        },
+        trace: Trace::for_trial(config, max_steps),
         decided: config.initial_label,
         nonfinite: 0,
     };
@@ -498,13 +514,43 @@ pub fn run_trial(
         positions.push((position, applied.assistance_force.norm(), applied.label));
     }
 
+    let metrics = TrialMetrics {
+        contacts: lp.device.contact_starts(),
+        contact_steps: lp.device.steps_in_contact(),
+        goal_entries: task.entries(),
+        nonfinite_assistance_steps: lp.nonfinite,
+        ..measure(
+            scene,
+            config,
+            &positions,
+            &lp.trace.events,
+            (left_home, completed_at, num_goals - 1),
+        )
+    };
+    Ok(TrialResult {
+        trace: lp.trace,
+        metrics,
+        operator: lp.operator.stats(),
+    })
+}
+
+/// The metrics of the samples `positions` (position, assistance force
+/// norm, label per step) between leaving home and the stay that completed
+/// the trial (`left_home`, `completed_at`: steps; `home`: the last goal's
+/// index); the device's and the task's counts are zero here, for the caller
+/// to fill in.
+fn measure(
+    scene: &Scene,
+    config: &TrialConfig,
+    positions: &[(Vec2, f64, usize)],
+    events: &[Event],
+    (left_home, completed_at, home): (Option<usize>, Option<usize>, usize),
+) -> TrialMetrics {
+    let dt = config.device.dt;
     let steps_run = positions.len();
-    let home = num_goals - 1;
     let end = match completed_at {
         // The stay that completed the trial began at the last entry home.
-        Some(k) => lp
-            .trace
-            .events
+        Some(k) => events
             .iter()
             .rev()
             .find_map(|e| match *e {
@@ -533,7 +579,7 @@ pub fn run_trial(
         }
     }
     let interval = end.saturating_sub(start).max(1) as f64;
-    let metrics = TrialMetrics {
+    TrialMetrics {
         completed: completed_at.is_some(),
         execution_time: end.saturating_sub(start) as f64 * dt,
         path_error: if error_n > 0 {
@@ -543,15 +589,10 @@ pub fn run_trial(
         },
         peak_assistance_force: force_peak,
         rms_assistance_force: (force_sq / interval).sqrt(),
-        contacts: lp.device.contact_starts(),
-        contact_steps: lp.device.steps_in_contact(),
-        goal_entries: task.entries(),
-        nonfinite_assistance_steps: lp.nonfinite,
+        contacts: 0,
+        contact_steps: 0,
+        goal_entries: 0,
+        nonfinite_assistance_steps: 0,
         simulated_time: steps_run as f64 * dt,
-    };
-    Ok(TrialResult {
-        trace: lp.trace,
-        metrics,
-        operator: lp.operator.stats(),
-    })
+    }
 }
