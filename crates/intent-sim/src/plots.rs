@@ -399,31 +399,16 @@ impl Figure for CurveFigure {
             .axis_desc_style((FONT, 16))
             .draw()
             .map_err(s)?;
-        type Get = fn(&CurvePoint) -> f64;
-        let acc_series: [(&str, Get, RGBColor); 2] = [
+        let acc_series: [(&str, CurveValue, RGBColor); 2] = [
             ("held-out windows", |p| 100.0 * p.window_accuracy, BLUE),
             ("online, whole trials", |p| 100.0 * p.online_accuracy, RED),
         ];
-        for (name, get, color) in acc_series {
-            let pts: Vec<(f64, f64)> = self
-                .points
-                .iter()
-                .map(|p| (p.frames as f64, get(p)))
-                .collect();
-            acc.draw_series(LineSeries::new(pts.clone(), color.stroke_width(2)))
-                .map_err(s)?
-                .label(name)
-                .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], color));
-            acc.draw_series(pts.into_iter().map(|q| Circle::new(q, 4, color.filled())))
-                .map_err(s)?;
-        }
-        acc.configure_series_labels()
-            .label_font((FONT, 14))
-            .background_style(WHITE.mix(0.85))
-            .border_style(BLACK)
-            .position(SeriesLabelPosition::LowerRight)
-            .draw()
-            .map_err(s)?;
+        draw_curve_series(
+            &mut acc,
+            &self.points,
+            acc_series,
+            SeriesLabelPosition::LowerRight,
+        )?;
         let l_max = self
             .points
             .iter()
@@ -443,32 +428,49 @@ impl Figure for CurveFigure {
             .axis_desc_style((FONT, 16))
             .draw()
             .map_err(s)?;
-        let lat_series: [(&str, Get, RGBColor); 2] = [
+        let lat_series: [(&str, CurveValue, RGBColor); 2] = [
             ("median", |p| p.latency_ms.median, BLUE),
             ("90th percentile", |p| p.latency_ms.p90, RED),
         ];
-        for (name, get, color) in lat_series {
-            let pts: Vec<(f64, f64)> = self
-                .points
-                .iter()
-                .map(|p| (p.frames as f64, get(p)))
-                .collect();
-            lat.draw_series(LineSeries::new(pts.clone(), color.stroke_width(2)))
-                .map_err(s)?
-                .label(name)
-                .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], color));
-            lat.draw_series(pts.into_iter().map(|q| Circle::new(q, 4, color.filled())))
-                .map_err(s)?;
-        }
-        lat.configure_series_labels()
-            .label_font((FONT, 14))
-            .background_style(WHITE.mix(0.85))
-            .border_style(BLACK)
-            .position(SeriesLabelPosition::UpperLeft)
-            .draw()
-            .map_err(s)?;
-        Ok(())
+        draw_curve_series(
+            &mut lat,
+            &self.points,
+            lat_series,
+            SeriesLabelPosition::UpperLeft,
+        )
     }
+}
+
+/// A value of a curve point, for one series of the window-length curve.
+type CurveValue = fn(&CurvePoint) -> f64;
+
+/// Series of the window-length curve (name, value, colour) as lines with
+/// markers over W, with their legend at `legend`.
+fn draw_curve_series<'a, DB: DrawingBackend + 'a>(
+    chart: &mut ChartContext<'a, DB, Cartesian2d<RangedCoordf64, RangedCoordf64>>,
+    points: &[CurvePoint],
+    series: [(&str, CurveValue, RGBColor); 2],
+    legend: SeriesLabelPosition,
+) -> Result<(), String> {
+    for (name, get, color) in series {
+        let pts: Vec<(f64, f64)> = points.iter().map(|p| (p.frames as f64, get(p))).collect();
+        chart
+            .draw_series(LineSeries::new(pts.clone(), color.stroke_width(2)))
+            .map_err(s)?
+            .label(name)
+            .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], color));
+        chart
+            .draw_series(pts.into_iter().map(|q| Circle::new(q, 4, color.filled())))
+            .map_err(s)?;
+    }
+    chart
+        .configure_series_labels()
+        .label_font((FONT, 14))
+        .background_style(WHITE.mix(0.85))
+        .border_style(BLACK)
+        .position(legend)
+        .draw()
+        .map_err(s)
 }
 
 /// Writes the figures of an experiment into `dir`: `fig8_velocity_unassisted`,
