@@ -221,14 +221,7 @@ impl Figure for VelocityFigure {
         for (c, name) in legend.enumerate() {
             legend_swatch(&mut chart, name, decision_color(c).filled())?;
         }
-        chart
-            .configure_series_labels()
-            .label_font((FONT, 14))
-            .background_style(WHITE.mix(0.85))
-            .border_style(BLACK)
-            .position(SeriesLabelPosition::UpperRight)
-            .draw()
-            .map_err(s)?;
+        series_legend(&mut chart, 14, SeriesLabelPosition::UpperRight)?;
         let note = if self.decisions.is_some() {
             "strips: ground-truth label (upper), recogniser decision (lower)"
         } else {
@@ -350,14 +343,7 @@ impl Figure for TrajectoryFigure {
             .map_err(s)?
             .label("end-effector")
             .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], BLUE));
-        chart
-            .configure_series_labels()
-            .label_font((FONT, 14))
-            .background_style(WHITE.mix(0.85))
-            .border_style(BLACK)
-            .position(SeriesLabelPosition::LowerRight)
-            .draw()
-            .map_err(s)?;
+        series_legend(&mut chart, 14, SeriesLabelPosition::LowerRight)?;
         Ok(())
     }
 }
@@ -441,6 +427,23 @@ impl Figure for CurveFigure {
     }
 }
 
+/// The legend of a chart's labelled series at `position`, in a font of
+/// `size` px on a light box.
+fn series_legend<'a, DB: DrawingBackend + 'a>(
+    chart: &mut ChartContext<'a, DB, Cartesian2d<RangedCoordf64, RangedCoordf64>>,
+    size: u32,
+    position: SeriesLabelPosition,
+) -> Result<(), String> {
+    chart
+        .configure_series_labels()
+        .label_font((FONT, size))
+        .background_style(WHITE.mix(0.85))
+        .border_style(BLACK)
+        .position(position)
+        .draw()
+        .map_err(s)
+}
+
 /// A value of a curve point, for one series of the window-length curve.
 type CurveValue = fn(&CurvePoint) -> f64;
 
@@ -463,14 +466,7 @@ fn draw_curve_series<'a, DB: DrawingBackend + 'a>(
             .draw_series(pts.into_iter().map(|q| Circle::new(q, 4, color.filled())))
             .map_err(s)?;
     }
-    chart
-        .configure_series_labels()
-        .label_font((FONT, 14))
-        .background_style(WHITE.mix(0.85))
-        .border_style(BLACK)
-        .position(legend)
-        .draw()
-        .map_err(s)
+    series_legend(chart, 14, legend)
 }
 
 /// Writes the figures of an experiment into `dir`: `fig8_velocity_unassisted`,
@@ -649,14 +645,7 @@ impl TimelineFigure {
             "decision unknown",
             DECISION_COLORS[NUM_CLASSES].filled(),
         )?;
-        chart
-            .configure_series_labels()
-            .label_font((FONT, 13))
-            .background_style(WHITE.mix(0.85))
-            .border_style(BLACK)
-            .position(SeriesLabelPosition::UpperRight)
-            .draw()
-            .map_err(s)?;
+        series_legend(&mut chart, 13, SeriesLabelPosition::UpperRight)?;
         self.draw_note(upper)
     }
 
@@ -799,13 +788,7 @@ fn draw_unknown_panel<DB: DrawingBackend>(
     .map_err(s)?
     .label(format!("threshold {:.4} (below: unknown)", trace.threshold))
     .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], BLACK));
-    stat.configure_series_labels()
-        .label_font((FONT, 13))
-        .background_style(WHITE.mix(0.85))
-        .border_style(BLACK)
-        .position(SeriesLabelPosition::UpperRight)
-        .draw()
-        .map_err(s)?;
+    series_legend(&mut stat, 13, SeriesLabelPosition::UpperRight)?;
     Ok(())
 }
 
