@@ -109,7 +109,7 @@ pub fn mcap_replay<'py>(
 ) -> PyResult<Bound<'py, PyDict>> {
     let model = crate::model::model_or_builtin(model)?;
     let scale = units_scale(units)?;
-    let wanted = reference_arg(reference)?;
+    let wanted = crate::recordings::reference_mode(reference)?;
     let file_scene = scene.map(|s| s.get().scene_value());
     let options = StreamOptions {
         topic,
@@ -169,18 +169,6 @@ fn units_scale(units: &str) -> PyResult<f64> {
         "mm" => Ok(1e-3),
         other => Err(input_error(format!(
             "`units` must be \"m\" or \"mm\", got {other:?}"
-        ))),
-    }
-}
-
-/// The reference asked for (`None`: the scene's when there is one).
-fn reference_arg(reference: Option<&str>) -> PyResult<Option<ReferenceMode>> {
-    match reference {
-        None => Ok(None),
-        Some("scene") => Ok(Some(ReferenceMode::Scene)),
-        Some("heading") => Ok(Some(ReferenceMode::Heading)),
-        Some(other) => Err(input_error(format!(
-            "`reference` must be \"scene\", \"heading\" or None, got {other:?}"
         ))),
     }
 }

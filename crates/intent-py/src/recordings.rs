@@ -275,7 +275,9 @@ fn recipe(
 
 /// The reference direction by its name (`None`: the scene's when there is
 /// one, else the heading).
-fn reference_mode(name: Option<&str>) -> PyResult<Option<intent::replay::ReferenceMode>> {
+pub(crate) fn reference_mode(
+    name: Option<&str>,
+) -> PyResult<Option<intent::replay::ReferenceMode>> {
     match name {
         None => Ok(None),
         Some("scene") => Ok(Some(intent::replay::ReferenceMode::Scene)),
