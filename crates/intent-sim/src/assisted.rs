@@ -170,12 +170,13 @@ impl Assistance for IntentAssistance<'_, '_> {
         velocity: Vec2,
         reference: Vec2,
     ) -> Option<usize> {
+        // The trial's reference is the loop's own (the same tracker over
+        // the same path, positions and goals): hand it over rather than
+        // compute it twice.
+        let pending = Some(self.acquired);
         let r = self
             .servo
-            .recognise(self.model, position, velocity, self.acquired);
-        // The loop's tracker follows the trial's: the same path, positions
-        // and goals, so the same reference.
-        debug_assert_eq!(r.reference, reference);
+            .recognise_with(self.model, Some(position), velocity, reference, pending);
         let recognizer = self.servo.recognizer();
         self.log.push(RecognitionSample {
             t,
