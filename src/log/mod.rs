@@ -6,8 +6,8 @@
 //! - [`source`]: which channels can feed the recogniser, and choosing one.
 //! - [`scan`]: a chosen channel streamed at the model rate in two passes
 //!   (planar or 3-D samples, labels from the project's label channel), so
-//!   memory does not grow with the log; [`stream`]: the same gathered into
-//!   planar velocity (and position) segments.
+//!   memory does not grow with the log; [`gather`]: the same gathered into
+//!   planar velocity (and position) segments of a [`stream`].
 //! - [`resample`]: the resampling and gap-splitting primitives.
 //! - [`own`]: the project's own JSON channels (written by
 //!   `intent_sim::record`), including reading a whole trial log back.
@@ -22,6 +22,7 @@
 pub mod annotate;
 pub mod cdr;
 pub mod csv;
+pub mod gather;
 pub mod own;
 pub mod plane;
 pub mod read;
@@ -34,17 +35,15 @@ pub mod stream;
 use std::path::PathBuf;
 
 pub use annotate::{same_file, AnnotatedWriter};
+pub use gather::{read_stream, read_stream_with_progress};
 pub use read::{
     read_log, read_summary, ChannelInfo, CountOnly, Fault, FaultKind, LogVisitor, MessageRef,
     ReadReport, SchemaInfo, SummaryInfo,
 };
-pub use recording::{read_csv_stream, stream_csv, Dims, RecordingInfo, RecordingOptions, Sample};
+pub use recording::{read_csv_stream, stream_csv, RecordingInfo, RecordingOptions, Sample};
 pub use scan::{scan_log, LogSample, LogScan, StreamEnd};
 pub use source::{candidates, Candidate, SourceKind};
-pub use stream::{
-    read_stream, read_stream_with_progress, Gap, Segment, StreamOptions, TimeBase, Units,
-    VelocityStream,
-};
+pub use stream::{Dims, Gap, Segment, StreamOptions, TimeBase, Units, VelocityStream};
 
 /// Errors of the log layer. Damage inside an MCAP file is not an error but
 /// a [`Fault`] in the [`ReadReport`]; these are the cases where nothing

@@ -13,21 +13,11 @@ use serde::Serialize;
 
 use super::csv::{for_each_row, CsvOptions, CsvSummary};
 use super::plane::{Plane, PlaneFit, Projection};
+use super::read::ReadReport;
 use super::resample::{Differentiator, GridPoint, StreamResampler};
-use super::stream::{Gap, Segment, TimeBase, VelocityStream};
+use super::source::{Candidate, SourceKind};
+use super::stream::{Dims, Gap, Segment, TimeBase, VelocityStream};
 use super::LogError;
-
-/// How many coordinates the models see.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize)]
-#[serde(rename_all = "snake_case")]
-pub enum Dims {
-    /// Positions mapped to the working plane (the paper's planar models).
-    #[default]
-    Two,
-    /// The 3-D positions as they are; the velocity is split against a 3-D
-    /// reference ([`intent_core::decompose::decompose_spatial`]).
-    Three,
-}
 
 /// How to read a CSV recording into samples.
 #[derive(Debug, Clone, PartialEq, Serialize)]
@@ -311,4 +301,53 @@ pub fn read_csv_stream(path: &Path, o: &RecordingOptions) -> Result<VelocityStre
         segments,
         TimeBase::LogTime,
     ))
+}
+
+impl VelocityStream {
+    /// The stream of a CSV recording read by
+    /// [`read_csv_stream`]: its report lists no channel
+    /// and counts the rows as messages; the source is the file itself.
+    pub fn from_csv(
+        path: &Path,
+        info: RecordingInfo,
+        segments: Vec<Segment>,
+        time_base: TimeBase,
+    ) -> Self {
+        let file_len = std::fs::metadata(path).map_or(0, |m| m.len());
+        let t = |ns: i64| u64::try_from(ns).unwrap_or(0);
+        let report = ReadReport {
+            path: path.to_path_buf(),
+            file_len,
+            profile: String::new(),
+            library: "csv".into(),
+            schemas: Default::default(),
+            channels: Default::default(),
+            messages: info.csv.rows,
+            chunks: 0,
+            compressions: Default::default(),
+            attachments: 0,
+            metadata: 0,
+            log_time_range: Some((t(info.csv.first_ns), t(info.csv.last_ns))),
+            faults: Vec::new(),
+        };
+        Self {
+            report,
+            source: Candidate {
+                topic: path.display().to_string(),
+                kind: SourceKind::Csv,
+                channel_ids: Vec::new(),
+                messages: info.csv.rows,
+            },
+            time_base,
+            rate_hz: info.rate_hz,
+            origin_ns: info.origin_ns,
+            segments,
+            gaps: info.gaps,
+            messages_used: info.csv.rows,
+            decode_errors: 0,
+            z_range: None,
+            projection: info.projection,
+            warnings: info.warnings,
+        }
+    }
 }

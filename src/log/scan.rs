@@ -27,10 +27,9 @@ use super::cdr;
 use super::own::{DeviceStateMsg, LabelMsg};
 use super::plane::{Plane, PlaneFit, Projection};
 use super::read::{read_log, ChannelInfo, LogVisitor, MessageRef, ReadReport, SchemaInfo};
-use super::recording::Dims;
 use super::resample::{Differentiator, GridPoint, StreamResampler};
 use super::source::{self, Candidate, SourceKind};
-use super::stream::{Gap, StreamOptions, TimeBase};
+use super::stream::{Dims, Gap, StreamOptions, TimeBase};
 use super::LogError;
 
 /// One decoded source message, in the log's units.

@@ -40,7 +40,6 @@
 //! before the first block, progress is 1.
 
 use crate::math::{exp, hypot};
-use crate::recognizer::RecognizerConfig;
 
 /// The running goal-progress statistic (module docs). Fixed size, no
 /// allocation.
@@ -83,12 +82,6 @@ impl GoalProgress {
             toward_goal: 0.0,
             along_path: 0.0,
         }
-    }
-
-    /// The tracker a recogniser of `config` keeps: blocks of one frame hop
-    /// at its sample rate.
-    pub fn for_recognizer(config: &RecognizerConfig) -> Self {
-        Self::new(config.framing.hop(), config.sample_rate_hz)
     }
 
     /// Forgets everything pushed (progress 1 again).

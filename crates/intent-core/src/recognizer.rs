@@ -937,3 +937,11 @@ fn copy_frame(frame: Option<&[f32]>, dst: &mut [f32; MAX_BINS]) -> bool {
         None => false,
     }
 }
+
+impl GoalProgress {
+    /// The tracker a recogniser of `config` keeps: blocks of one frame hop
+    /// at its sample rate.
+    pub fn for_recognizer(config: &RecognizerConfig) -> Self {
+        Self::new(config.framing.hop(), config.sample_rate_hz)
+    }
+}

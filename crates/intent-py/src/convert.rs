@@ -443,3 +443,17 @@ pub fn array2<T: Element>(
             pyo3::exceptions::PyRuntimeError::new_err(format!("internal shape error: {e}"))
         })
 }
+
+/// Planar points as a numpy array of shape (n, 2).
+pub(crate) fn rows2(
+    py: Python<'_>,
+    points: impl Iterator<Item = intent_core::Vec2>,
+) -> PyResult<Bound<'_, PyArray2<f64>>> {
+    let mut values = Vec::new();
+    for p in points {
+        values.push(p.x);
+        values.push(p.y);
+    }
+    let n = values.len() / 2;
+    array2(py, values, n, 2)
+}

@@ -8,6 +8,7 @@
 //! [`errors`]. The Python package `intent_assist` re-exports everything;
 //! its `_intent.pyi` stubs document the API.
 
+mod arbiter_settings;
 mod assist;
 mod convert;
 mod errors;
@@ -18,6 +19,7 @@ mod mcap;
 mod model;
 mod psd;
 mod recordings;
+mod scene;
 mod servo;
 mod sim;
 mod vq;
@@ -47,9 +49,10 @@ mod _intent {
     use crate::model::{velocity_components, PyIntentModel, Recognizer};
 
     #[pymodule_export]
-    use crate::sim::{
-        default_scene, deploy_settings, run_experiment, run_trial, subjects, PyScene,
-    };
+    use crate::scene::{default_scene, PyScene};
+
+    #[pymodule_export]
+    use crate::sim::{deploy_settings, run_experiment, run_trial, subjects};
 
     #[pymodule_export]
     use crate::servo::ServoLoop;

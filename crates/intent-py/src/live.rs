@@ -15,7 +15,7 @@ use pyo3::types::PyDict;
 
 use crate::errors::{input_error, Failure};
 use crate::model::{model_or_builtin, PyIntentModel};
-use crate::sim::PyScene;
+use crate::scene::PyScene;
 
 type Outcome = Result<Report, String>;
 

@@ -100,7 +100,7 @@ pub fn mcap_replay<'py>(
     py: Python<'py>,
     path: PathBuf,
     model: Option<&Bound<'py, crate::model::PyIntentModel>>,
-    scene: Option<&Bound<'py, crate::sim::PyScene>>,
+    scene: Option<&Bound<'py, crate::scene::PyScene>>,
     topic: Option<String>,
     reference: Option<&str>,
     heading_window: f64,

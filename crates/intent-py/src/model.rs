@@ -248,7 +248,9 @@ impl PyIntentModel {
     ) -> PyResult<Self> {
         let gate = window_context(context)?;
         let assistance = match assistance.filter(|a| !a.is_none()) {
-            Some(a) => crate::assist::config_with(ArbiterConfig::default(), a, "assistance")?,
+            Some(a) => {
+                crate::arbiter_settings::config_with(ArbiterConfig::default(), a, "assistance")?
+            }
             None => ArbiterConfig::default(),
         };
         let features = self::features(features, log_floor as f32)?;
@@ -309,7 +311,7 @@ impl PyIntentModel {
     fn train_sim(
         py: Python<'_>,
         seed: u64,
-        scene: Option<&Bound<'_, crate::sim::PyScene>>,
+        scene: Option<&Bound<'_, crate::scene::PyScene>>,
         features: &str,
         log_floor: f64,
         window: i64,
@@ -343,7 +345,7 @@ impl PyIntentModel {
         };
         s.context = deployed_context(context, gate)?;
         if let Some(a) = assistance.filter(|a| !a.is_none()) {
-            s.assistance = crate::assist::config_with(s.assistance, a, "assistance")?;
+            s.assistance = crate::arbiter_settings::config_with(s.assistance, a, "assistance")?;
         }
         let scene = scene.map_or_else(SimScene::paper_default, |s| s.get().scene_value());
         let env = ExperimentConfig {
@@ -442,7 +444,7 @@ impl PyIntentModel {
     /// constructor arguments (SI units).
     #[getter]
     fn assistance<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
-        crate::assist::config_dict(py, &self.model.assistance)
+        crate::arbiter_settings::config_dict(py, &self.model.assistance)
     }
 
     /// The adaptations of the emissions to a person, oldest first (the
@@ -633,7 +635,7 @@ impl Recognizer {
     #[pyo3(signature = (model, scene = None))]
     fn new(
         model: &Bound<'_, PyIntentModel>,
-        scene: Option<&Bound<'_, crate::sim::PyScene>>,
+        scene: Option<&Bound<'_, crate::scene::PyScene>>,
     ) -> PyResult<Self> {
         let model = Arc::clone(&model.get().model);
         let scene = scene.map(|s| s.get().scene_value());

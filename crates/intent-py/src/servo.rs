@@ -18,7 +18,7 @@ use pyo3::types::PyDict;
 use crate::convert::{array1, array2, floats, i64_array};
 use crate::errors::{input_error, Failure, Outcome};
 use crate::model::{model_error, model_or_builtin, system_of, PyIntentModel};
-use crate::sim::PyScene;
+use crate::scene::PyScene;
 
 /// Status of a step: 0 ran, 1 rejected (NaN or infinite values), 2
 /// rejected (a stamp not after the previous one).

@@ -5,159 +5,21 @@
 use std::path::PathBuf;
 use std::sync::Arc;
 
-use intent_core::{Intent, Vec2};
+use intent_core::Intent;
 use intent_sim::assisted::{IntentAssistance, ObserveOnly, RecognitionSample};
 use intent_sim::experiment::{self, ExperimentOptions};
 use intent_sim::operator::Subject;
 use intent_sim::record::{self, RecordError};
-use intent_sim::scene::{Scene as SimScene, SceneError, Units};
+use intent_sim::scene::Scene as SimScene;
 use intent_sim::to_log;
 use intent_sim::trial::{run_trial as sim_run_trial, TrialConfig, TrialError, TrialResult};
-use numpy::PyArray2;
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyString, PyTuple};
 
-use crate::convert::{array1, array2};
+use crate::convert::{array1, array2, rows2};
 use crate::errors::{input_error, Failure, Outcome};
 use crate::model::{model_error, model_or_builtin, system_of, PyIntentModel};
-
-fn scene_error(error: SceneError) -> Failure {
-    match error {
-        SceneError::Io { .. } | SceneError::Parse { .. } => Failure::file(error.to_string()),
-        SceneError::Invalid { .. } => Failure::file(error.to_string()),
-    }
-}
-
-/// A validated planar task scene (SI units).
-#[pyclass(module = "intent_assist", name = "Scene", frozen)]
-pub struct PyScene {
-    scene: Arc<SimScene>,
-}
-
-fn rows2(py: Python<'_>, points: impl Iterator<Item = Vec2>) -> PyResult<Bound<'_, PyArray2<f64>>> {
-    let mut values = Vec::new();
-    for p in points {
-        values.push(p.x);
-        values.push(p.y);
-    }
-    let n = values.len() / 2;
-    array2(py, values, n, 2)
-}
-
-impl PyScene {
-    /// A copy of the scene.
-    pub(crate) fn scene_value(&self) -> SimScene {
-        (*self.scene).clone()
-    }
-}
-
-#[pymethods]
-impl PyScene {
-    /// The paper's scene (§5.1).
-    #[staticmethod]
-    fn default() -> Self {
-        Self {
-            scene: Arc::new(SimScene::paper_default()),
-        }
-    }
-
-    /// Reads a scene file (JSON).
-    #[staticmethod]
-    fn from_file(path: PathBuf) -> PyResult<Self> {
-        let scene = SimScene::from_json_file(&path).map_err(|e| match e {
-            SceneError::Io { .. } => scene_error(e),
-            other => Failure::file(format!("{}: {other}", path.display())),
-        })?;
-        Ok(Self {
-            scene: Arc::new(scene),
-        })
-    }
-
-    /// A scene from JSON text.
-    #[staticmethod]
-    fn from_json(text: &str) -> PyResult<Self> {
-        let scene = SimScene::from_json_str(text).map_err(|e| Failure::input(e.to_string()))?;
-        Ok(Self {
-            scene: Arc::new(scene),
-        })
-    }
-
-    /// The scene as JSON text, lengths in "m" or "mm".
-    #[pyo3(signature = (units = "m"))]
-    fn to_json(&self, units: &str) -> PyResult<String> {
-        let units = match units {
-            "m" => Units::Metres,
-            "mm" => Units::Millimetres,
-            other => {
-                return Err(input_error(format!(
-                    "`units` must be \"m\" or \"mm\", got {other:?}"
-                )))
-            }
-        };
-        Ok(self.scene.to_json_string(units))
-    }
-
-    /// Start and end point, m, shape (2,).
-    #[getter]
-    fn origin<'py>(&self, py: Python<'py>) -> Bound<'py, numpy::PyArray1<f64>> {
-        array1(py, vec![self.scene.origin.x, self.scene.origin.y])
-    }
-
-    /// Targets in visiting order, rows [x, y, radius], m.
-    #[getter]
-    fn targets<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray2<f64>>> {
-        let v: Vec<f64> = self
-            .scene
-            .targets
-            .iter()
-            .flat_map(|t| [t.center.x, t.center.y, t.radius])
-            .collect();
-        array2(py, v, self.scene.targets.len(), 3)
-    }
-
-    /// Obstacles, rows [x, y, radius], m.
-    #[getter]
-    fn obstacles<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray2<f64>>> {
-        let v: Vec<f64> = self
-            .scene
-            .obstacles
-            .iter()
-            .flat_map(|o| [o.center.x, o.center.y, o.radius])
-            .collect();
-        array2(py, v, self.scene.obstacles.len(), 3)
-    }
-
-    /// The nominal path: origin → targets → origin, m, shape (k, 2).
-    #[getter]
-    fn path<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray2<f64>>> {
-        rows2(py, self.scene.nominal_path().into_iter())
-    }
-
-    /// Radius of the end-effector, m.
-    #[getter]
-    fn end_effector_radius(&self) -> f64 {
-        self.scene.end_effector_radius
-    }
-
-    fn __repr__(&self) -> String {
-        format!(
-            "Scene(targets={}, obstacles={})",
-            self.scene.targets.len(),
-            self.scene.obstacles.len()
-        )
-    }
-
-    fn __reduce__<'py>(slf: &Bound<'py, Self>) -> PyResult<(Bound<'py, PyAny>, (String,))> {
-        let from_json = slf.get_type().getattr("from_json")?;
-        Ok((from_json, (slf.get().scene.to_json_string(Units::Metres),)))
-    }
-}
-
-/// The paper's scene (§5.1).
-#[pyfunction]
-pub fn default_scene() -> PyScene {
-    PyScene::default()
-}
+use crate::scene::PyScene;
 
 /// Names of the four simulated subjects, in index order.
 #[pyfunction]
