@@ -26,7 +26,7 @@
 //! ε > 0, which is the point of the pseudo-count.
 
 use super::forward::LogAccumulator;
-use super::model::{HmmMut, HmmView};
+use super::model::{HmmMut, HmmView, Shape};
 use super::window::Window;
 use super::workspace::{baum_welch_workspace_len, check_buffer};
 use crate::Error;
@@ -217,55 +217,8 @@ pub fn baum_welch(
     history: &mut [f64],
 ) -> Result<BaumWelchReport, Error> {
     let shape = model.shape;
-    let n = shape.n_states();
-    if settings.max_iterations == 0 {
-        return Err(Error::ZeroSize {
-            what: "max_iterations",
-        });
-    }
-    if !(settings.tol >= 0.0 && settings.tol.is_finite()) {
-        return Err(Error::OutOfRange { what: "tol" });
-    }
-    let eps = settings.emission_pseudo_count;
-    if !(eps >= 0.0 && eps.is_finite()) {
-        return Err(Error::OutOfRange {
-            what: "emission_pseudo_count",
-        });
-    }
-    if let Some(k) = settings.fixed_start {
-        if k >= n {
-            return Err(Error::OutOfRange {
-                what: "fixed_start (not a state)",
-            });
-        }
-    }
-    if data.n_streams() != shape.n_streams() {
-        return Err(Error::Mismatch {
-            what: "streams of the training data vs the model",
-            expected: shape.n_streams(),
-            actual: data.n_streams(),
-        });
-    }
-    let mut position = 0;
-    for window in data.iter() {
-        window
-            .check_symbols(shape.n_symbols())
-            .map_err(|e| match e {
-                Error::SymbolOutOfRange {
-                    stream,
-                    position: p,
-                    symbol,
-                    n_symbols,
-                } => Error::SymbolOutOfRange {
-                    stream,
-                    position: position + p,
-                    symbol,
-                    n_symbols,
-                },
-                other => other,
-            })?;
-        position += window.len();
-    }
+    check_settings(settings, shape.n_states())?;
+    check_data(data, &shape)?;
     check_buffer(
         "workspace",
         baum_welch_workspace_len(&shape, data.max_len()),
@@ -298,6 +251,66 @@ pub fn baum_welch(
         }
     }
     Ok(report)
+}
+
+/// The settings' errors of [`baum_welch`], for a model of `n_states` states.
+fn check_settings(settings: &BaumWelchSettings, n_states: usize) -> Result<(), Error> {
+    if settings.max_iterations == 0 {
+        return Err(Error::ZeroSize {
+            what: "max_iterations",
+        });
+    }
+    if !(settings.tol >= 0.0 && settings.tol.is_finite()) {
+        return Err(Error::OutOfRange { what: "tol" });
+    }
+    let eps = settings.emission_pseudo_count;
+    if !(eps >= 0.0 && eps.is_finite()) {
+        return Err(Error::OutOfRange {
+            what: "emission_pseudo_count",
+        });
+    }
+    if let Some(k) = settings.fixed_start {
+        if k >= n_states {
+            return Err(Error::OutOfRange {
+                what: "fixed_start (not a state)",
+            });
+        }
+    }
+    Ok(())
+}
+
+/// The data's errors of [`baum_welch`] against the model's shape; a symbol
+/// out of range is located by its tuple index over the concatenated
+/// sequences, as the caller sees them.
+fn check_data(data: &Sequences<'_>, shape: &Shape<'_>) -> Result<(), Error> {
+    if data.n_streams() != shape.n_streams() {
+        return Err(Error::Mismatch {
+            what: "streams of the training data vs the model",
+            expected: shape.n_streams(),
+            actual: data.n_streams(),
+        });
+    }
+    let mut position = 0;
+    for window in data.iter() {
+        window
+            .check_symbols(shape.n_symbols())
+            .map_err(|e| match e {
+                Error::SymbolOutOfRange {
+                    stream,
+                    position: p,
+                    symbol,
+                    n_symbols,
+                } => Error::SymbolOutOfRange {
+                    stream,
+                    position: position + p,
+                    symbol,
+                    n_symbols,
+                },
+                other => other,
+            })?;
+        position += window.len();
+    }
+    Ok(())
 }
 
 /// Splits the workspace into (start, transition, emission) accumulators and
