@@ -442,45 +442,69 @@ fn sum_fixed<const N: usize>(x: &[f64; N]) -> f64 {
 /// (ũ_t = ((ũ_{t−1} A) ∘ b(O_t)) / c_{t−1}, so the division leaves the serial
 /// chain; α̂_t = ũ_t / c_t is stored off the chain). Equal to the dynamic path
 /// to rounding.
-// Index loops: (i, j) address the transition array and the flat lattices.
-#[allow(clippy::needless_range_loop)]
 fn sequence_fixed<const N: usize>(
     view: &HmmView<'_>,
     symbols: &[u16],
-    lat: Lattices<'_>,
+    mut lat: Lattices<'_>,
     acc: &mut Accumulators<'_>,
 ) -> f64 {
-    let s_count = view.shape.n_streams();
-    // at[j][i] = a_ij: column j of A as a row, for the forward dot products.
+    let (a, at) = transition_arrays::<N>(view.transition);
+    fill_emissions(view, symbols, N, lat.emissions);
+    let Some(log_p) = forward_fixed::<N>(view.start, &at, &mut lat) else {
+        return f64::NEG_INFINITY;
+    };
+    backward_fixed::<N>(view, &a, symbols, &lat, acc);
+    log_p
+}
+
+/// A (row i = a_i·) and its transpose (row j = a_·j, for the forward dot
+/// products) as register arrays.
+// Index loops: (i, j) address the transpose.
+#[allow(clippy::needless_range_loop)]
+#[inline(always)]
+fn transition_arrays<const N: usize>(transition: &[f64]) -> ([[f64; N]; N], [[f64; N]; N]) {
     let mut a = [[0.0; N]; N];
     let mut at = [[0.0; N]; N];
-    for (i, (row, src)) in a
-        .iter_mut()
-        .zip(view.transition.chunks_exact(N))
-        .enumerate()
-    {
+    for (i, (row, src)) in a.iter_mut().zip(transition.chunks_exact(N)).enumerate() {
         row.copy_from_slice(src);
         for j in 0..N {
             at[j][i] = src[j];
         }
     }
-    let t_len = lat.scales.len();
+    (a, at)
+}
+
+/// b_j(O_t) for every step t and state j, into the T×`n` lattice.
+#[inline(always)]
+fn fill_emissions(view: &HmmView<'_>, symbols: &[u16], n: usize, emissions: &mut [f64]) {
     for (tuple, e) in symbols
-        .chunks_exact(s_count)
-        .zip(lat.emissions.chunks_exact_mut(N))
+        .chunks_exact(view.shape.n_streams())
+        .zip(emissions.chunks_exact_mut(n))
     {
         emissions_of(view, tuple, e);
     }
-    // Forward (Rabiner's scaling, normalisation deferred by one step).
+}
+
+/// The forward pass of [`sequence_fixed`] (Rabiner's scaling, normalisation
+/// deferred by one step), filling α̂ and c; returns ln P(O), or `None` when
+/// some c_t is not positive (an impossible sequence).
+// Index loops: (i, j) address the transpose and the flat lattices.
+#[allow(clippy::needless_range_loop)]
+#[inline(always)]
+fn forward_fixed<const N: usize>(
+    start: &[f64],
+    at: &[[f64; N]; N],
+    lat: &mut Lattices<'_>,
+) -> Option<f64> {
     let mut log_p = LogAccumulator::new();
     let mut u = [0.0; N];
     let mut r_prev = 1.0;
-    for t in 0..t_len {
+    for t in 0..lat.scales.len() {
         let e = &lat.emissions[t * N..(t + 1) * N];
         let mut v = [0.0; N];
         for j in 0..N {
             let into = if t == 0 {
-                view.start[j]
+                start[j]
             } else {
                 let mut terms = [0.0; N];
                 for i in 0..N {
@@ -492,7 +516,7 @@ fn sequence_fixed<const N: usize>(
         }
         let c = sum_fixed(&v);
         if c.partial_cmp(&0.0) != Some(core::cmp::Ordering::Greater) {
-            return f64::NEG_INFINITY;
+            return None;
         }
         let r = 1.0 / c;
         let alpha_t = &mut lat.alpha[t * N..(t + 1) * N];
@@ -513,9 +537,24 @@ fn sequence_fixed<const N: usize>(
         lat.scales[t] = c;
         log_p.push(c);
     }
-    // Backward, accumulating γ and ξ.
+    Some(log_p.total())
+}
+
+/// The backward pass of [`sequence_fixed`] over the lattices of a possible
+/// sequence: the rolling β̂, accumulating γ and ξ.
+// Index loops: (i, j) address the transition array and the flat lattices.
+#[allow(clippy::needless_range_loop)]
+#[inline(always)]
+fn backward_fixed<const N: usize>(
+    view: &HmmView<'_>,
+    a: &[[f64; N]; N],
+    symbols: &[u16],
+    lat: &Lattices<'_>,
+    acc: &mut Accumulators<'_>,
+) {
+    let s_count = view.shape.n_streams();
     let mut beta = [1.0; N];
-    for t in (0..t_len).rev() {
+    for t in (0..lat.scales.len()).rev() {
         let alpha_t = &lat.alpha[t * N..(t + 1) * N];
         let mut gamma = [0.0; N];
         for j in 0..N {
@@ -552,36 +591,36 @@ fn sequence_fixed<const N: usize>(
             beta[i] = sum_fixed(&aw);
         }
     }
-    log_p.total()
 }
 
 /// One sequence's E-step for any N (module docs give the recursions);
 /// `rolling` holds 3·N scratch values. Returns ln P(O), or −∞ (nothing
 /// accumulated) for an impossible sequence.
-// Index loops: (i, j) address the transition matrix and the flat lattices.
-#[allow(clippy::needless_range_loop)]
 fn sequence_dynamic(
     view: &HmmView<'_>,
     symbols: &[u16],
-    lat: Lattices<'_>,
+    mut lat: Lattices<'_>,
     rolling: &mut [f64],
     acc: &mut Accumulators<'_>,
 ) -> f64 {
+    fill_emissions(view, symbols, view.shape.n_states(), lat.emissions);
+    let Some(log_p) = forward_dynamic(view, &mut lat) else {
+        return f64::NEG_INFINITY;
+    };
+    backward_dynamic(view, symbols, &lat, rolling, acc);
+    log_p
+}
+
+/// The scaled forward pass of [`sequence_dynamic`], filling α̂ and c;
+/// returns ln P(O), or `None` when some c_t is not positive (an impossible
+/// sequence).
+// Index loops: (i, j) address the transition matrix and the flat lattices.
+#[allow(clippy::needless_range_loop)]
+fn forward_dynamic(view: &HmmView<'_>, lat: &mut Lattices<'_>) -> Option<f64> {
     let n = view.shape.n_states();
-    let s_count = view.shape.n_streams();
     let a = view.transition;
-    let t_len = lat.scales.len();
-    let (beta, rest) = rolling.split_at_mut(n);
-    let (w, rest) = rest.split_at_mut(n);
-    let gamma = &mut rest[..n];
-    for (tuple, e) in symbols
-        .chunks_exact(s_count)
-        .zip(lat.emissions.chunks_exact_mut(n))
-    {
-        emissions_of(view, tuple, e);
-    }
     let mut log_p = LogAccumulator::new();
-    for t in 0..t_len {
+    for t in 0..lat.scales.len() {
         let (done, rest) = lat.alpha.split_at_mut(t * n);
         let v = &mut rest[..n];
         let e = &lat.emissions[t * n..(t + 1) * n];
@@ -600,14 +639,35 @@ fn sequence_dynamic(
         }
         let c: f64 = v.iter().sum();
         if c.partial_cmp(&0.0) != Some(core::cmp::Ordering::Greater) {
-            return f64::NEG_INFINITY;
+            return None;
         }
         normalise_by(v, c);
         lat.scales[t] = c;
         log_p.push(c);
     }
+    Some(log_p.total())
+}
+
+/// The backward pass of [`sequence_dynamic`] over the lattices of a possible
+/// sequence: the rolling β̂ (in `rolling`, 3·N scratch values), accumulating
+/// γ and ξ.
+// Index loops: (i, j) address the transition matrix and the flat lattices.
+#[allow(clippy::needless_range_loop)]
+fn backward_dynamic(
+    view: &HmmView<'_>,
+    symbols: &[u16],
+    lat: &Lattices<'_>,
+    rolling: &mut [f64],
+    acc: &mut Accumulators<'_>,
+) {
+    let n = view.shape.n_states();
+    let s_count = view.shape.n_streams();
+    let a = view.transition;
+    let (beta, rest) = rolling.split_at_mut(n);
+    let (w, rest) = rest.split_at_mut(n);
+    let gamma = &mut rest[..n];
     beta.fill(1.0);
-    for t in (0..t_len).rev() {
+    for t in (0..lat.scales.len()).rev() {
         let alpha_t = &lat.alpha[t * n..(t + 1) * n];
         for j in 0..n {
             gamma[j] = alpha_t[j] * beta[j];
@@ -642,7 +702,6 @@ fn sequence_dynamic(
             beta[i] = b;
         }
     }
-    log_p.total()
 }
 
 /// Divides a count row by its sum (plus `eps` per entry), keeping zeros of
