@@ -223,14 +223,28 @@ pub fn train(
     workspace: LbgWorkspace<'_>,
     history: &mut [LbgStep],
 ) -> Result<LbgReport, Error> {
-    let size = params.size;
+    check_params(dim, params)?;
+    let n = count_vectors(vectors, dim, params.size)?;
+    if codebook.len() != params.size * dim {
+        return Err(Error::LengthMismatch {
+            what: "codebook",
+            expected: params.size * dim,
+            actual: codebook.len(),
+        });
+    }
+    let (mut state, order) = State::new(vectors, dim, n, params, codebook, workspace, history)?;
+    Ok(state.run(params, order))
+}
+
+/// The errors of `dim` and `params` in [`train`].
+fn check_params(dim: usize, params: &LbgParams) -> Result<(), Error> {
     if dim == 0 {
         return Err(Error::ZeroSize { what: "dim" });
     }
-    if size == 0 {
+    if params.size == 0 {
         return Err(Error::ZeroSize { what: "size" });
     }
-    if size > MAX_CODEWORDS {
+    if params.size > MAX_CODEWORDS {
         return Err(Error::OutOfRange { what: "size" });
     }
     if !(params.tol >= 0.0 && params.tol.is_finite()) {
@@ -242,6 +256,12 @@ pub fn train(
             what: "split_epsilon",
         });
     }
+    Ok(())
+}
+
+/// The number of training vectors of `dim` (> 0) components in `vectors`,
+/// checked to be whole, at least `size` and finite.
+fn count_vectors(vectors: &[f32], dim: usize, size: usize) -> Result<usize, Error> {
     if vectors.len() % dim != 0 {
         return Err(Error::LengthMismatch {
             what: "vectors",
@@ -257,65 +277,7 @@ pub fn train(
         });
     }
     check_finite_f32("vectors", vectors)?;
-    if codebook.len() != size * dim {
-        return Err(Error::LengthMismatch {
-            what: "codebook",
-            expected: size * dim,
-            actual: codebook.len(),
-        });
-    }
-    let need = LbgWorkspace::required_len(n, dim, size);
-    let LbgWorkspace { f64s, f32s, u16s } = workspace;
-    check_len("workspace.f64s", f64s.len(), need.f64s)?;
-    check_len("workspace.f32s", f32s.len(), need.f32s)?;
-    check_len("workspace.u16s", u16s.len(), need.u16s)?;
-
-    let (sums, rest) = f64s.split_at_mut(size * dim);
-    let (counts, rest) = rest.split_at_mut(size);
-    let (cell_dist, _) = rest.split_at_mut(size);
-    let (labels, rest) = u16s.split_at_mut(n);
-    let (order, _) = rest.split_at_mut(size);
-    let (previous, _) = f32s.split_at_mut(size * dim);
-
-    let mut state = State {
-        vectors,
-        dim,
-        n,
-        codebook,
-        previous,
-        sums,
-        counts,
-        cell_dist,
-        labels,
-        rng: SplitMix64::new(params.seed),
-        history,
-        history_total: 0,
-    };
-
-    let floor = state.init_mean();
-    let mut k = 1usize;
-    let mut distortion = state.assign_live(k);
-    state.record(k, distortion);
-    let mut iterations = 0usize;
-    let mut converged = true;
-    while k < size {
-        let m = params.schedule.splits(k, size);
-        state.split(k, m, eps, floor, order);
-        k += m;
-        let (d, iters, done) = state.lloyd(k, params.max_iter, params.tol);
-        distortion = d;
-        iterations += iters;
-        converged &= done;
-    }
-    let dead = state.counts.iter().take(k).filter(|c| **c == 0.0).count();
-    Ok(LbgReport {
-        history_len: state.history_total.min(state.history.len()),
-        history_total: state.history_total,
-        iterations,
-        distortion,
-        converged,
-        dead_codewords: dead,
-    })
+    Ok(n)
 }
 
 fn check_len(what: &'static str, actual: usize, required: usize) -> Result<(), Error> {
@@ -329,9 +291,9 @@ fn check_len(what: &'static str, actual: usize, required: usize) -> Result<(), E
     Ok(())
 }
 
-/// The buffers of one training run. All lengths were checked in [`train`]:
-/// `codebook`, `previous`, `sums` hold `size × dim`, `counts` and
-/// `cell_dist` hold `size`, `labels` holds `n`.
+/// The buffers of one training run, their lengths checked by [`train`] and
+/// [`State::new`]: `codebook`, `previous`, `sums` hold `size × dim`,
+/// `counts` and `cell_dist` hold `size`, `labels` holds `n`.
 struct State<'v, 'w, 'h> {
     vectors: &'v [f32],
     dim: usize,
@@ -345,6 +307,79 @@ struct State<'v, 'w, 'h> {
     rng: SplitMix64,
     history: &'h mut [LbgStep],
     history_total: usize,
+}
+
+impl<'v, 'w, 'h> State<'v, 'w, 'h> {
+    /// The run's buffers for `n` vectors of `dim` components carved out of
+    /// `workspace` (checked long enough), and the split-order scratch of one
+    /// slot per codeword.
+    fn new(
+        vectors: &'v [f32],
+        dim: usize,
+        n: usize,
+        params: &LbgParams,
+        codebook: &'w mut [f32],
+        workspace: LbgWorkspace<'w>,
+        history: &'h mut [LbgStep],
+    ) -> Result<(Self, &'w mut [u16]), Error> {
+        let size = params.size;
+        let need = LbgWorkspace::required_len(n, dim, size);
+        let LbgWorkspace { f64s, f32s, u16s } = workspace;
+        check_len("workspace.f64s", f64s.len(), need.f64s)?;
+        check_len("workspace.f32s", f32s.len(), need.f32s)?;
+        check_len("workspace.u16s", u16s.len(), need.u16s)?;
+
+        let (sums, rest) = f64s.split_at_mut(size * dim);
+        let (counts, rest) = rest.split_at_mut(size);
+        let (cell_dist, _) = rest.split_at_mut(size);
+        let (labels, rest) = u16s.split_at_mut(n);
+        let (order, _) = rest.split_at_mut(size);
+        let (previous, _) = f32s.split_at_mut(size * dim);
+        let state = State {
+            vectors,
+            dim,
+            n,
+            codebook,
+            previous,
+            sums,
+            counts,
+            cell_dist,
+            labels,
+            rng: SplitMix64::new(params.seed),
+            history,
+            history_total: 0,
+        };
+        Ok((state, order))
+    }
+
+    /// The whole training from the mean to `params.size` codewords, with
+    /// `order` as the split-order scratch.
+    fn run(&mut self, params: &LbgParams, order: &mut [u16]) -> LbgReport {
+        let floor = self.init_mean();
+        let mut k = 1usize;
+        let mut distortion = self.assign_live(k);
+        self.record(k, distortion);
+        let mut iterations = 0usize;
+        let mut converged = true;
+        while k < params.size {
+            let m = params.schedule.splits(k, params.size);
+            self.split(k, m, params.split_epsilon, floor, order);
+            k += m;
+            let (d, iters, done) = self.lloyd(k, params.max_iter, params.tol);
+            distortion = d;
+            iterations += iters;
+            converged &= done;
+        }
+        let dead = self.counts.iter().take(k).filter(|c| **c == 0.0).count();
+        LbgReport {
+            history_len: self.history_total.min(self.history.len()),
+            history_total: self.history_total,
+            iterations,
+            distortion,
+            converged,
+            dead_codewords: dead,
+        }
+    }
 }
 
 impl State<'_, '_, '_> {
