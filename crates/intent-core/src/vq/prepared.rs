@@ -69,6 +69,9 @@ fn block_count(size: usize) -> usize {
 /// The index, low, high and component regions of a buffer.
 type Regions<'b> = (&'b mut [f32], &'b mut [f32], &'b mut [f32], &'b mut [f32]);
 
+/// [`Regions`] to read.
+type ReadRegions<'b> = (&'b [f32], &'b [f32], &'b [f32], &'b [f32]);
+
 /// Splits a buffer of at least `required_len(size, dim)` elements into its
 /// regions.
 fn split_mut(buffer: &mut [f32], blocks: usize, dim: usize) -> Option<Regions<'_>> {
@@ -101,6 +104,92 @@ fn f32_up(v: f64) -> f32 {
         f32::from_bits(f.to_bits() + 1)
     } else {
         f
+    }
+}
+
+/// Splits a laid-out buffer (as [`split_mut`] did) into its index, low,
+/// high and component regions.
+fn split(buffer: &[f32], blocks: usize, dim: usize) -> Option<ReadRegions<'_>> {
+    let (indices, rest) = buffer.split_at_checked(blocks * LANES)?;
+    let (lows, rest) = rest.split_at(blocks.min(rest.len()));
+    let (highs, rest) = rest.split_at(blocks.min(rest.len()));
+    let rows = rest.get(..blocks * dim * LANES).unwrap_or(&[]);
+    Some((indices, lows, highs, rows))
+}
+
+/// Codeword `i` of `codebook` (empty past the end).
+fn codeword<'c>(codebook: &Codebook<'c>, i: usize) -> &'c [f32] {
+    let dim = codebook.dim();
+    codebook
+        .as_slice()
+        .get(i * dim..(i + 1) * dim)
+        .unwrap_or(&[])
+}
+
+/// Fills `indices` (one block-padded slot per codeword) with the original
+/// indices (exact in f32 up to 2²⁴ ≥ MAX_CODEWORDS) sorted by norm, then
+/// index: a total, deterministic order. The padding repeats the last.
+fn sort_by_norm(codebook: &Codebook<'_>, indices: &mut [f32]) {
+    let (sorted, padding) = indices.split_at_mut(codebook.size());
+    for (i, slot) in sorted.iter_mut().enumerate() {
+        *slot = i as f32;
+    }
+    sorted.sort_unstable_by(|a, b| {
+        let (a, b) = (*a as usize, *b as usize);
+        norm2(codeword(codebook, a))
+            .total_cmp(&norm2(codeword(codebook, b)))
+            .then(a.cmp(&b))
+    });
+    let last = sorted.last().copied().unwrap_or(0.0);
+    padding.fill(last);
+}
+
+/// Writes each block's components (component-major, in the order of
+/// `indices`) into `rows` and its norm bounds, rounded outward to f32, into
+/// `lows` and `highs`.
+fn fill_blocks(
+    codebook: &Codebook<'_>,
+    indices: &[f32],
+    lows: &mut [f32],
+    highs: &mut [f32],
+    rows: &mut [f32],
+) {
+    let dim = codebook.dim();
+    for (b, lanes) in indices.chunks_exact(LANES).enumerate() {
+        let mut low = f64::INFINITY;
+        let mut high = 0.0f64;
+        for (l, &index) in lanes.iter().enumerate() {
+            let c = codeword(codebook, index as usize);
+            let n = crate::math::sqrt(norm2(c));
+            low = low.min(n);
+            high = high.max(n);
+            for (k, v) in c.iter().enumerate() {
+                if let Some(slot) = rows.get_mut((b * dim + k) * LANES + l) {
+                    *slot = *v;
+                }
+            }
+        }
+        if let (Some(lo), Some(hi)) = (lows.get_mut(b), highs.get_mut(b)) {
+            *lo = f32_down(low);
+            *hi = f32_up(high);
+        }
+    }
+}
+
+/// The factor by which the best exact distance is grown into a bound on the
+/// true squared distance of a skipped block, for `dim` components (+∞,
+/// which disables pruning, when `dim` is too large for the bound).
+///
+/// Exact distance d̂ ≥ D·(1 − u)^(dim+2) − dim·2⁻¹⁴⁹ for the true squared
+/// distance D (one rounding for the difference, one for the square, dim − 1
+/// for the sum; subnormal products lose at most 2⁻¹⁵⁰ each). So
+/// D > (best + η)/(1 − (dim+2)u) implies d̂ > best.
+fn distance_growth(dim: usize) -> f64 {
+    let a = (dim as f64 + 2.0) * F32_UNIT;
+    if a < 0.25 {
+        (1.0 + 2.0 * a) * (1.0 + 1e-12)
+    } else {
+        f64::INFINITY
     }
 }
 
@@ -142,69 +231,23 @@ impl<'a> PreparedCodebook<'a> {
                 actual: buffer.len(),
             });
         }
+        // The regions always fit after the length check; this error stands
+        // in for a panic.
+        let unsplittable = Error::BufferTooSmall {
+            what: "prepared codebook buffer",
+            required,
+            actual: required,
+        };
         let blocks = block_count(size);
-        let words = codebook.as_slice();
-        let row = |i: usize| words.get(i * dim..(i + 1) * dim).unwrap_or(&[]);
         let Some((indices, lows, highs, rows)) = split_mut(buffer, blocks, dim) else {
-            return Err(Error::BufferTooSmall {
-                what: "prepared codebook buffer",
-                required,
-                actual: required,
-            });
+            return Err(unsplittable);
         };
-        // Sort the original indices (exact in f32 up to 2²⁴ ≥ MAX_CODEWORDS)
-        // by norm, then index: a total, deterministic order.
-        let (sorted, padding) = indices.split_at_mut(size);
-        for (i, slot) in sorted.iter_mut().enumerate() {
-            *slot = i as f32;
-        }
-        sorted.sort_unstable_by(|a, b| {
-            let (a, b) = (*a as usize, *b as usize);
-            norm2(row(a)).total_cmp(&norm2(row(b))).then(a.cmp(&b))
-        });
-        let last = sorted.last().copied().unwrap_or(0.0);
-        padding.fill(last);
-        // Components and norm bounds per block.
-        for (b, lanes) in indices.chunks_exact(LANES).enumerate() {
-            let mut low = f64::INFINITY;
-            let mut high = 0.0f64;
-            for (l, &index) in lanes.iter().enumerate() {
-                let c = row(index as usize);
-                let n = crate::math::sqrt(norm2(c));
-                low = low.min(n);
-                high = high.max(n);
-                for (k, v) in c.iter().enumerate() {
-                    if let Some(slot) = rows.get_mut((b * dim + k) * LANES + l) {
-                        *slot = *v;
-                    }
-                }
-            }
-            if let (Some(lo), Some(hi)) = (lows.get_mut(b), highs.get_mut(b)) {
-                *lo = f32_down(low);
-                *hi = f32_up(high);
-            }
-        }
-        // Exact distance d̂ ≥ D·(1 − u)^(dim+2) − dim·2⁻¹⁴⁹ for the true
-        // squared distance D (one rounding for the difference, one for the
-        // square, dim − 1 for the sum; subnormal products lose at most
-        // 2⁻¹⁵⁰ each). So D > (best + η)/(1 − (dim+2)u) implies d̂ > best.
-        let a = (dim as f64 + 2.0) * F32_UNIT;
-        let grow = if a < 0.25 {
-            (1.0 + 2.0 * a) * (1.0 + 1e-12)
-        } else {
-            f64::INFINITY
-        };
+        sort_by_norm(codebook, indices);
+        fill_blocks(codebook, indices, lows, highs, rows);
         let frozen: &'a [f32] = buffer;
-        let Some((indices, rest)) = frozen.split_at_checked(blocks * LANES) else {
-            return Err(Error::BufferTooSmall {
-                what: "prepared codebook buffer",
-                required,
-                actual: required,
-            });
+        let Some((indices, lows, highs, rows)) = split(frozen, blocks, dim) else {
+            return Err(unsplittable);
         };
-        let (lows, rest) = rest.split_at(blocks.min(rest.len()));
-        let (highs, rest) = rest.split_at(blocks.min(rest.len()));
-        let rows = rest.get(..blocks * dim * LANES).unwrap_or(&[]);
         Ok(Self {
             indices,
             lows,
@@ -212,7 +255,7 @@ impl<'a> PreparedCodebook<'a> {
             rows,
             dim,
             size,
-            grow,
+            grow: distance_growth(dim),
             eta: dim as f64 * F32_TINY,
             // f64 norms: ≤ (dim + 2) roundings of 2⁻⁵³ each, doubled.
             rel: (dim as f64 + 4.0) * f64::EPSILON,
