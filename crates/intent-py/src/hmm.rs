@@ -294,6 +294,85 @@ impl SeqView<'_> {
     }
 }
 
+/// The Baum–Welch settings of `fit` from its keywords, each checked.
+fn fit_settings(n_iter: i64, tol: f64, emission_floor: f64) -> PyResult<BaumWelchSettings> {
+    let max_iterations = size_arg("n_iter", n_iter)?;
+    if max_iterations == 0 {
+        return Err(input_error("`n_iter` must be at least 1"));
+    }
+    if !(tol >= 0.0 && tol.is_finite()) {
+        return Err(input_error(format!(
+            "`tol` must be finite and >= 0, got {tol}"
+        )));
+    }
+    if !(emission_floor >= 0.0 && emission_floor.is_finite()) {
+        return Err(input_error(format!(
+            "`emission_floor` must be finite and >= 0, got {emission_floor}"
+        )));
+    }
+    Ok(BaumWelchSettings {
+        max_iterations,
+        tol,
+        emission_pseudo_count: emission_floor,
+        fixed_start: None,
+    })
+}
+
+/// The symbols of all `views` back to back, each checked against
+/// `n_symbols`, and their lengths in tuples: the training set of `fit`.
+fn concatenate(views: &[SeqView<'_>], n_symbols: &[usize]) -> Outcome<(Vec<u16>, Vec<usize>)> {
+    let s_count = n_symbols.len();
+    let mut symbols = Vec::new();
+    let mut lengths = Vec::with_capacity(views.len());
+    for v in views {
+        let before = symbols.len();
+        v.view.append_symbols(&mut symbols, &v.name, &v.shape)?;
+        check_symbols(&symbols[before..], n_symbols, &v.name)?;
+        lengths.push((symbols.len() - before) / s_count);
+    }
+    Ok((symbols, lengths))
+}
+
+impl Params {
+    /// Trains these parameters in place on `data`; returns the
+    /// log-likelihood of every iteration and the report.
+    fn baum_welch(
+        &mut self,
+        data: &Sequences<'_>,
+        settings: &BaumWelchSettings,
+    ) -> Outcome<(Vec<f64>, hmm::BaumWelchReport)> {
+        let Params {
+            n_states,
+            n_symbols,
+            start,
+            transition,
+            emission,
+        } = self;
+        let shape = Shape::new(*n_states, n_symbols).map_err(|e| Failure::core("model", e))?;
+        let mut workspace = vec![0.0; baum_welch_workspace_len(&shape, data.max_len())];
+        let mut history = vec![0.0; settings.max_iterations];
+        let mut model = HmmMut::new(shape, start, transition, emission)
+            .map_err(|e| Failure::core("model", e))?;
+        let report = hmm::baum_welch(&mut model, data, settings, &mut workspace, &mut history)
+            .map_err(fit_failure)?;
+        history.truncate(report.iterations);
+        Ok((history, report))
+    }
+}
+
+/// A training error of `fit`, an impossible sequence named with what to
+/// change.
+fn fit_failure(e: intent_core::Error) -> Failure {
+    match e {
+        intent_core::Error::ImpossibleSequence { index } => Failure::input(format!(
+            "fit: sequences[{index}] has probability zero under the current model \
+             (it uses a symbol or transition with probability 0); start from a model \
+             without zero emission probabilities or fit with emission_floor > 0"
+        )),
+        other => Failure::core("fit", other),
+    }
+}
+
 impl MultiStreamHmm {
     /// A model of checked parameters without a training record.
     pub(crate) fn from_parts(
@@ -521,20 +600,7 @@ impl MultiStreamHmm {
         emission_floor: f64,
     ) -> PyResult<Bound<'py, Self>> {
         let py = slf.py();
-        let max_iterations = size_arg("n_iter", n_iter)?;
-        if max_iterations == 0 {
-            return Err(input_error("`n_iter` must be at least 1"));
-        }
-        if !(tol >= 0.0 && tol.is_finite()) {
-            return Err(input_error(format!(
-                "`tol` must be finite and >= 0, got {tol}"
-            )));
-        }
-        if !(emission_floor >= 0.0 && emission_floor.is_finite()) {
-            return Err(input_error(format!(
-                "`emission_floor` must be finite and >= 0, got {emission_floor}"
-            )));
-        }
+        let settings = fit_settings(n_iter, tol, emission_floor)?;
         let mut params = slf.borrow().params();
         let n_streams = params.n_symbols.len();
         let batch = read_batch(sequences, n_streams)?;
@@ -546,49 +612,11 @@ impl MultiStreamHmm {
             Some(b) => batch_views(b, n_streams)?,
             None => seq_views(&seqs, |i| format!("sequences[{i}]"))?,
         };
-        let settings = BaumWelchSettings {
-            max_iterations,
-            tol,
-            emission_pseudo_count: emission_floor,
-            fixed_start: None,
-        };
         let (params, history, report) = py.detach(move || -> Outcome<_> {
-            let s_count = params.n_symbols.len();
-            let mut symbols = Vec::new();
-            let mut lengths = Vec::with_capacity(views.len());
-            for v in &views {
-                let before = symbols.len();
-                v.view.append_symbols(&mut symbols, &v.name, &v.shape)?;
-                check_symbols(&symbols[before..], &params.n_symbols, &v.name)?;
-                lengths.push((symbols.len() - before) / s_count);
-            }
-            let data = Sequences::new(&symbols, &lengths, s_count)
+            let (symbols, lengths) = concatenate(&views, &params.n_symbols)?;
+            let data = Sequences::new(&symbols, &lengths, params.n_symbols.len())
                 .map_err(|e| Failure::core("sequences", e))?;
-            let Params {
-                n_states,
-                n_symbols,
-                start,
-                transition,
-                emission,
-            } = &mut params;
-            let shape = Shape::new(*n_states, n_symbols).map_err(|e| Failure::core("model", e))?;
-            let mut workspace = vec![0.0; baum_welch_workspace_len(&shape, data.max_len())];
-            let mut history = vec![0.0; max_iterations];
-            let mut model = HmmMut::new(shape, start, transition, emission)
-                .map_err(|e| Failure::core("model", e))?;
-            let report =
-                hmm::baum_welch(&mut model, &data, &settings, &mut workspace, &mut history)
-                    .map_err(|e| match e {
-                        intent_core::Error::ImpossibleSequence { index } => {
-                            Failure::input(format!(
-                        "fit: sequences[{index}] has probability zero under the current model \
-                         (it uses a symbol or transition with probability 0); start from a model \
-                         without zero emission probabilities or fit with emission_floor > 0"
-                    ))
-                        }
-                        other => Failure::core("fit", other),
-                    })?;
-            history.truncate(report.iterations);
+            let (history, report) = params.baum_welch(&data, &settings)?;
             Ok((params, history, report))
         })?;
         let mut this = slf.borrow_mut();
