@@ -654,51 +654,7 @@ impl Arbiter {
                 })
                 .collect())
         })?;
-        let d = PyDict::new(py);
-        let mut force = Vec::with_capacity(2 * n);
-        for o in &outputs {
-            force.push(o.force.x);
-            force.push(o.force.y);
-        }
-        d.set_item("force", array2(py, force, n, 2)?)?;
-        d.set_item(
-            "active",
-            array1(
-                py,
-                outputs.iter().map(|o| active_code(o.active).0).collect(),
-            ),
-        )?;
-        d.set_item(
-            "active_index",
-            array1(
-                py,
-                outputs.iter().map(|o| active_code(o.active).1).collect(),
-            ),
-        )?;
-        d.set_item(
-            "blend",
-            array1(py, outputs.iter().map(|o| o.blend).collect()),
-        )?;
-        d.set_item(
-            "saturated",
-            array1(py, outputs.iter().map(|o| o.flags.saturated).collect()),
-        )?;
-        d.set_item(
-            "rate_limited",
-            array1(py, outputs.iter().map(|o| o.flags.rate_limited).collect()),
-        )?;
-        d.set_item(
-            "blending",
-            array1(py, outputs.iter().map(|o| o.flags.blending).collect()),
-        )?;
-        d.set_item(
-            "fault",
-            array1(
-                py,
-                outputs.iter().map(|o| o.flags.fault.is_some()).collect(),
-            ),
-        )?;
-        Ok(d)
+        tick_arrays(py, &outputs, n)
     }
 
     fn __repr__(&self) -> String {
@@ -708,6 +664,45 @@ impl Arbiter {
             c.fixture_stiffness, c.blend_time, c.force_limit
         )
     }
+}
+
+/// The dictionary `update_many` returns: per key of `update`, one array
+/// over the `n` ticks of `outputs`.
+fn tick_arrays<'py>(
+    py: Python<'py>,
+    outputs: &[ArbiterOutput<Vec2>],
+    n: usize,
+) -> PyResult<Bound<'py, PyDict>> {
+    let d = PyDict::new(py);
+    let mut force = Vec::with_capacity(2 * n);
+    for o in outputs {
+        force.push(o.force.x);
+        force.push(o.force.y);
+    }
+    d.set_item("force", array2(py, force, n, 2)?)?;
+    d.set_item("active", column(py, outputs, |o| active_code(o.active).0))?;
+    d.set_item(
+        "active_index",
+        column(py, outputs, |o| active_code(o.active).1),
+    )?;
+    d.set_item("blend", column(py, outputs, |o| o.blend))?;
+    d.set_item("saturated", column(py, outputs, |o| o.flags.saturated))?;
+    d.set_item(
+        "rate_limited",
+        column(py, outputs, |o| o.flags.rate_limited),
+    )?;
+    d.set_item("blending", column(py, outputs, |o| o.flags.blending))?;
+    d.set_item("fault", column(py, outputs, |o| o.flags.fault.is_some()))?;
+    Ok(d)
+}
+
+/// One value per tick of `outputs`, as an array.
+fn column<'py, T: numpy::Element>(
+    py: Python<'py>,
+    outputs: &[ArbiterOutput<Vec2>],
+    value: impl Fn(&ArbiterOutput<Vec2>) -> T,
+) -> Bound<'py, numpy::PyArray1<T>> {
+    array1(py, outputs.iter().map(value).collect())
 }
 
 /// A (2,) point, NaN allowed (the arbiter turns it into a fault flag).
