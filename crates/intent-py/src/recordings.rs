@@ -5,6 +5,7 @@
 //! that gains (`intent adapt`, `intent eval --adapt-first`).
 
 use std::path::PathBuf;
+use std::sync::Arc;
 
 use intent::labels::{Intervals, LabelRules, LabelSource};
 use intent::log::csv::{Column, CsvOptions, LengthUnit, TimeUnit};
@@ -14,6 +15,7 @@ use intent::recordings::adapt::{adapt_on_recordings, adaptation_gain, gain_to_js
 use intent::recordings::{self as rec, cv, Input, WalkOptions};
 use intent_sim::adapt::AdaptSettings;
 use intent_sim::deploy::DeploySettings;
+use intent_sim::model::IntentModel;
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 
@@ -100,6 +102,41 @@ fn options(
         rate_hz: rate,
         max_gap_s: max_gap,
     })
+}
+
+/// How the recordings functions read their recordings: a CSV file with a
+/// header, comma-separated, in the plane (2-D), at `rate` Hz; `reference`
+/// the reference direction.
+fn walk_options(
+    reference: Option<intent::replay::ReferenceMode>,
+    time: &str,
+    units: &str,
+    px_size: Option<f64>,
+    plane: &str,
+    rate: f64,
+    max_gap: f64,
+) -> PyResult<WalkOptions> {
+    let recording = options(
+        None, true, ",", time, units, px_size, plane, 2, rate, max_gap,
+    )?;
+    Ok(WalkOptions {
+        recording,
+        reference,
+        ..WalkOptions::default()
+    })
+}
+
+/// The class names of `model`, or without one the simulator's.
+fn class_names(model: Option<&IntentModel>) -> Vec<String> {
+    model.map_or_else(
+        || {
+            intent_sim::operator::CLASS_NAMES
+                .iter()
+                .map(|c| c.to_string())
+                .collect()
+        },
+        |m| m.classes.clone(),
+    )
 }
 
 /// Reads a CSV recording at `rate` Hz: times (s since the first row),
@@ -319,6 +356,42 @@ pub fn recordings_evaluate(
 ) -> PyResult<String> {
     let cross = model.is_none() && group_by.is_some();
     let reference = reference_mode(reference)?;
+    let model = model_to_score(model, cross)?;
+    let settings = recipe(deploy, (codebook, states, window, windows_per_class))?;
+    let rate = model
+        .as_ref()
+        .map_or(settings.train.recognizer.sample_rate_hz, |(m, _)| {
+            m.recognizer.sample_rate_hz
+        });
+    let walk = walk_options(reference, time, units, px_size, plane, rate, max_gap)?;
+    let classes = class_names(model.as_ref().map(|(m, _)| &**m));
+    let label_options = LabelOptions {
+        labels: labels.as_deref(),
+        label_from_scene,
+        rules: label_rules(v_rest, t_rest),
+        scene: scene.as_deref(),
+    };
+    let run = py.detach(|| -> Result<String, Failure> {
+        let inputs = label_options.inputs(&paths, &classes)?;
+        let groups = match &group_by {
+            Some(r) => groups_of(&paths, r)?,
+            None => Vec::new(),
+        };
+        let scored = model.as_ref().map(|(m, name)| (&**m, *name));
+        let seeds = (seed, bootstrap_seed);
+        let by = group_by.as_deref();
+        evaluation_json(scored, &inputs, &groups, by, &settings, &walk, seeds)
+    });
+    run.map_err(PyErr::from)
+}
+
+/// The model [`recordings_evaluate`] scores and its name in the report:
+/// the given one, else the built-in one; none when the recipe is
+/// cross-validated instead (`cross`).
+fn model_to_score(
+    model: Option<&Bound<'_, crate::model::PyIntentModel>>,
+    cross: bool,
+) -> PyResult<Option<(Arc<IntentModel>, &'static str)>> {
     let name = if model.is_some() {
         "the given model"
     } else {
@@ -327,63 +400,40 @@ pub fn recordings_evaluate(
     let model = (!cross)
         .then(|| crate::model::model_or_builtin(model))
         .transpose()?;
-    let settings = recipe(deploy, (codebook, states, window, windows_per_class))?;
-    let rate = model
-        .as_ref()
-        .map_or(settings.train.recognizer.sample_rate_hz, |m| {
-            m.recognizer.sample_rate_hz
-        });
-    let recording = options(
-        None, true, ",", time, units, px_size, plane, 2, rate, max_gap,
-    )?;
-    let classes: Vec<String> = model.as_ref().map_or_else(
-        || {
-            intent_sim::operator::CLASS_NAMES
-                .iter()
-                .map(|c| c.to_string())
-                .collect()
-        },
-        |m| m.classes.clone(),
-    );
-    let label_options = LabelOptions {
-        labels: labels.as_deref(),
-        label_from_scene,
-        rules: label_rules(v_rest, t_rest),
-        scene: scene.as_deref(),
-    };
-    let run = py.detach(|| -> Result<String, Failure> {
-        let fail = |e: &dyn std::fmt::Display| Failure::input(e.to_string());
-        let inputs = label_options.inputs(&paths, &classes)?;
-        let groups = match &group_by {
-            Some(r) => groups_of(&paths, r)?,
-            None => Vec::new(),
-        };
-        let o = WalkOptions {
-            recording,
-            reference,
-            ..WalkOptions::default()
-        };
-        let e = match &model {
-            Some(m) => {
-                cv::evaluate_model(m, &inputs, &groups, &o, bootstrap_seed, &mut |_, _, _| {})
-            }
-            None => cv::leave_one_group_out(
-                &inputs,
-                &groups,
-                &settings,
-                &o,
-                seed,
-                |_, _, _| {},
-                &mut |_, _, _| {},
-            ),
-        }
-        .map_err(|e| fail(&e))?;
-        let warnings = e.warnings();
-        let name = model.as_ref().map(|_| name);
-        let value = rec::report::to_json(&e, name, group_by.as_deref(), &warnings);
-        serde_json::to_string(&value).map_err(|e| fail(&e))
-    });
-    run.map_err(PyErr::from)
+    Ok(model.map(|m| (m, name)))
+}
+
+/// The JSON text of `intent eval --json`: `model` (with its name) scored
+/// on `inputs`, or without one the recipe `settings` cross-validated
+/// leaving one of `groups` out; `seeds` are the training and the bootstrap
+/// seed.
+fn evaluation_json(
+    model: Option<(&IntentModel, &str)>,
+    inputs: &[Input],
+    groups: &[String],
+    group_by: Option<&str>,
+    settings: &DeploySettings,
+    o: &WalkOptions,
+    (seed, bootstrap_seed): (u64, u64),
+) -> Result<String, Failure> {
+    let fail = |e: &dyn std::fmt::Display| Failure::input(e.to_string());
+    let e = match model {
+        Some((m, _)) => cv::evaluate_model(m, inputs, groups, o, bootstrap_seed, &mut |_, _, _| {}),
+        None => cv::leave_one_group_out(
+            inputs,
+            groups,
+            settings,
+            o,
+            seed,
+            |_, _, _| {},
+            &mut |_, _, _| {},
+        ),
+    }
+    .map_err(|e| fail(&e))?;
+    let warnings = e.warnings();
+    let name = model.map(|(_, name)| name);
+    let value = rec::report::to_json(&e, name, group_by, &warnings);
+    serde_json::to_string(&value).map_err(|e| fail(&e))
 }
 
 /// `model` (default: the built-in one) adapted to the person of the
@@ -418,18 +468,8 @@ pub fn recordings_adapt(
     }
     let settings = adapt_settings(prior_weight, iterations)?;
     let model = crate::model::model_or_builtin(model)?;
-    let recording = options(
-        None,
-        true,
-        ",",
-        time,
-        units,
-        px_size,
-        plane,
-        2,
-        model.recognizer.sample_rate_hz,
-        max_gap,
-    )?;
+    let rate = model.recognizer.sample_rate_hz;
+    let walk = walk_options(None, time, units, px_size, plane, rate, max_gap)?;
     let label_options = LabelOptions {
         labels: labels.as_deref(),
         label_from_scene,
@@ -451,12 +491,8 @@ pub fn recordings_adapt(
                 )));
             }
         }
-        let o = WalkOptions {
-            recording,
-            ..WalkOptions::default()
-        };
         let (adapted, _) =
-            adapt_on_recordings(&model, &inputs, &o, &settings, unlabelled, &mut |_| {})
+            adapt_on_recordings(&model, &inputs, &walk, &settings, unlabelled, &mut |_| {})
                 .map_err(|e| fail(&e))?;
         Ok(adapted)
     });
@@ -500,22 +536,9 @@ pub fn recordings_adaptation_gain(
     let adapt = adapt_settings(prior_weight, iterations)?;
     let settings = recipe(deploy, (codebook, states, window, windows_per_class))?;
     let reference = reference_mode(reference)?;
-    let recording = options(
-        None,
-        true,
-        ",",
-        time,
-        units,
-        px_size,
-        plane,
-        2,
-        settings.train.recognizer.sample_rate_hz,
-        max_gap,
-    )?;
-    let classes: Vec<String> = intent_sim::operator::CLASS_NAMES
-        .iter()
-        .map(|c| c.to_string())
-        .collect();
+    let rate = settings.train.recognizer.sample_rate_hz;
+    let walk = walk_options(reference, time, units, px_size, plane, rate, max_gap)?;
+    let classes = class_names(None);
     let label_options = LabelOptions {
         labels: labels.as_deref(),
         label_from_scene,
@@ -531,16 +554,11 @@ pub fn recordings_adaptation_gain(
         let fail = |e: &dyn std::fmt::Display| Failure::input(e.to_string());
         let inputs = label_options.inputs(&paths, &classes)?;
         let groups = groups_of(&paths, &group_by)?;
-        let o = WalkOptions {
-            recording,
-            reference,
-            ..WalkOptions::default()
-        };
         let g = adaptation_gain(
             &inputs,
             &groups,
             &settings,
-            &o,
+            &walk,
             seed,
             &gain,
             bootstrap_seed,
