@@ -5,7 +5,8 @@
 //! same training data (written to a temporary file, removed afterwards) and
 //! its time and distortion are printed next to ours.
 
-use criterion::{BenchmarkId, Criterion, Throughput};
+use criterion::measurement::WallTime;
+use criterion::{BenchmarkGroup, BenchmarkId, Criterion, Throughput};
 use intent::core::vq::{
     lbg, required_history_len, Codebook, LbgParams, LbgStep, LbgWorkspace, PreparedCodebook,
 };
@@ -165,94 +166,134 @@ pub fn benches(c: &mut Criterion) {
 
     // One timed training run per size, with its distortion, next to the
     // scikit-learn reference on the same data.
-    let mut trained = Vec::new();
-    for &size in &sizes {
-        let params = LbgParams {
-            size,
-            ..LbgParams::default()
-        };
-        let mut t = Trainer::new(TRAIN_VECTORS, &params);
-        let start = Instant::now();
-        let report = t.train(&training, &params);
-        println!(
-            "intent LBG k={size}: {:.3} s, mean distortion {:.6}, {} iterations, converged {}",
-            start.elapsed().as_secs_f64(),
-            report.distortion,
-            report.iterations,
-            report.converged
-        );
-        trained.push(t.codebook);
-    }
+    let trained: Vec<Vec<f32>> = sizes
+        .iter()
+        .map(|&size| timed_codebook(&training, size))
+        .collect();
     sklearn_reference(&training, &sizes);
 
     // Codebooks trained on PSD-like data, encoded on more of the same.
     let psd_training = psd_like(45, TRAIN_VECTORS);
     let psd_queries = psd_like(46, ENCODE_VECTORS);
-    let mut psd_trained = Vec::new();
-    for &size in &sizes {
-        let params = LbgParams {
-            size,
-            ..LbgParams::default()
-        };
-        let mut t = Trainer::new(TRAIN_VECTORS, &params);
-        t.train(&psd_training, &params);
-        psd_trained.push(t.codebook);
-    }
+    let psd_trained: Vec<Vec<f32>> = sizes
+        .iter()
+        .map(|&size| codebook_of(&psd_training, size))
+        .collect();
 
     let mut group = c.benchmark_group("vq_encode");
     group.throughput(Throughput::Elements(ENCODE_VECTORS as u64));
     for (&size, words) in sizes.iter().zip(&trained) {
-        let cb = Codebook::new(words, DIM).unwrap();
-        let mut buf = vec![0.0f32; PreparedCodebook::required_len(size, DIM)];
-        let fast = PreparedCodebook::prepare(&cb, &mut buf).unwrap();
-        let mut symbols = vec![0u16; ENCODE_VECTORS];
-        group.bench_with_input(BenchmarkId::new("batch", size), &size, |b, _| {
-            b.iter(|| cb.encode(black_box(&queries), &mut symbols).unwrap())
-        });
-        group.bench_with_input(BenchmarkId::new("prepared", size), &size, |b, _| {
-            b.iter(|| fast.encode(black_box(&queries), &mut symbols).unwrap())
-        });
-        group.bench_with_input(BenchmarkId::new("batch_uniform", size), &size, |b, _| {
-            b.iter(|| cb.encode(black_box(&uniform), &mut symbols).unwrap())
-        });
-        group.bench_with_input(BenchmarkId::new("prepared_uniform", size), &size, |b, _| {
-            b.iter(|| fast.encode(black_box(&uniform), &mut symbols).unwrap())
-        });
-        group.bench_with_input(BenchmarkId::new("one_at_a_time", size), &size, |b, _| {
-            b.iter(|| {
-                let mut acc = 0usize;
-                for x in black_box(&queries).chunks_exact(DIM) {
-                    acc += cb.nearest(x).unwrap().index;
-                }
-                acc
-            })
-        });
+        bench_encode_mixture(&mut group, size, words, &queries, &uniform);
     }
     for (&size, words) in sizes.iter().zip(&psd_trained) {
-        let cb = Codebook::new(words, DIM).unwrap();
-        let mut buf = vec![0.0f32; PreparedCodebook::required_len(size, DIM)];
-        let fast = PreparedCodebook::prepare(&cb, &mut buf).unwrap();
-        let mut symbols = vec![0u16; ENCODE_VECTORS];
-        group.bench_with_input(BenchmarkId::new("batch_psd", size), &size, |b, _| {
-            b.iter(|| cb.encode(black_box(&psd_queries), &mut symbols).unwrap())
-        });
-        group.bench_with_input(BenchmarkId::new("prepared_psd", size), &size, |b, _| {
-            b.iter(|| fast.encode(black_box(&psd_queries), &mut symbols).unwrap())
-        });
+        bench_encode_psd(&mut group, size, words, &psd_queries);
     }
     group.finish();
 
+    bench_training(c, &training, &sizes);
+}
+
+/// A codebook of `size` codewords trained on `vectors` with the default
+/// settings.
+fn codebook_of(vectors: &[f32], size: usize) -> Vec<f32> {
+    let params = LbgParams {
+        size,
+        ..LbgParams::default()
+    };
+    let mut t = Trainer::new(TRAIN_VECTORS, &params);
+    t.train(vectors, &params);
+    t.codebook
+}
+
+/// [`codebook_of`], printing the training's time and what it reached.
+fn timed_codebook(vectors: &[f32], size: usize) -> Vec<f32> {
+    let params = LbgParams {
+        size,
+        ..LbgParams::default()
+    };
+    let mut t = Trainer::new(TRAIN_VECTORS, &params);
+    let start = Instant::now();
+    let report = t.train(vectors, &params);
+    println!(
+        "intent LBG k={size}: {:.3} s, mean distortion {:.6}, {} iterations, converged {}",
+        start.elapsed().as_secs_f64(),
+        report.distortion,
+        report.iterations,
+        report.converged
+    );
+    t.codebook
+}
+
+/// Encoding with the codebook `words` of `size` codewords (trained on the
+/// mixture): its queries and uniform ones, as a batch, prepared and one
+/// vector at a time.
+fn bench_encode_mixture(
+    group: &mut BenchmarkGroup<'_, WallTime>,
+    size: usize,
+    words: &[f32],
+    queries: &[f32],
+    uniform: &[f32],
+) {
+    let cb = Codebook::new(words, DIM).unwrap();
+    let mut buf = vec![0.0f32; PreparedCodebook::required_len(size, DIM)];
+    let fast = PreparedCodebook::prepare(&cb, &mut buf).unwrap();
+    let mut symbols = vec![0u16; ENCODE_VECTORS];
+    group.bench_with_input(BenchmarkId::new("batch", size), &size, |b, _| {
+        b.iter(|| cb.encode(black_box(queries), &mut symbols).unwrap())
+    });
+    group.bench_with_input(BenchmarkId::new("prepared", size), &size, |b, _| {
+        b.iter(|| fast.encode(black_box(queries), &mut symbols).unwrap())
+    });
+    group.bench_with_input(BenchmarkId::new("batch_uniform", size), &size, |b, _| {
+        b.iter(|| cb.encode(black_box(uniform), &mut symbols).unwrap())
+    });
+    group.bench_with_input(BenchmarkId::new("prepared_uniform", size), &size, |b, _| {
+        b.iter(|| fast.encode(black_box(uniform), &mut symbols).unwrap())
+    });
+    group.bench_with_input(BenchmarkId::new("one_at_a_time", size), &size, |b, _| {
+        b.iter(|| {
+            let mut acc = 0usize;
+            for x in black_box(queries).chunks_exact(DIM) {
+                acc += cb.nearest(x).unwrap().index;
+            }
+            acc
+        })
+    });
+}
+
+/// Encoding PSD-like `queries` with the codebook `words` of `size`
+/// codewords trained on the same kind of data, as a batch and prepared.
+fn bench_encode_psd(
+    group: &mut BenchmarkGroup<'_, WallTime>,
+    size: usize,
+    words: &[f32],
+    queries: &[f32],
+) {
+    let cb = Codebook::new(words, DIM).unwrap();
+    let mut buf = vec![0.0f32; PreparedCodebook::required_len(size, DIM)];
+    let fast = PreparedCodebook::prepare(&cb, &mut buf).unwrap();
+    let mut symbols = vec![0u16; ENCODE_VECTORS];
+    group.bench_with_input(BenchmarkId::new("batch_psd", size), &size, |b, _| {
+        b.iter(|| cb.encode(black_box(queries), &mut symbols).unwrap())
+    });
+    group.bench_with_input(BenchmarkId::new("prepared_psd", size), &size, |b, _| {
+        b.iter(|| fast.encode(black_box(queries), &mut symbols).unwrap())
+    });
+}
+
+/// LBG training on `training`, one benchmark per codebook size.
+fn bench_training(c: &mut Criterion, training: &[f32], sizes: &[usize]) {
     let mut group = c.benchmark_group("vq_lbg");
     group.sample_size(10);
     group.throughput(Throughput::Elements(TRAIN_VECTORS as u64));
-    for &size in &sizes {
+    for &size in sizes {
         let params = LbgParams {
             size,
             ..LbgParams::default()
         };
         let mut t = Trainer::new(TRAIN_VECTORS, &params);
         group.bench_with_input(BenchmarkId::new("train_20000x9", size), &size, |b, _| {
-            b.iter(|| t.train(black_box(&training), &params).distortion)
+            b.iter(|| t.train(black_box(training), &params).distortion)
         });
     }
     group.finish();
