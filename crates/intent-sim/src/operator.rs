@@ -499,6 +499,28 @@ struct SubMovement {
     governed: bool,
 }
 
+impl SubMovement {
+    /// The duration factor this sub-movement runs at, given the governor's
+    /// `pace` for following (0) and avoiding (1): 1 if not governed.
+    fn pace(&self, pace: [f64; 2]) -> f64 {
+        match (self.governed, self.label) {
+            (false, _) => 1.0,
+            (true, AVOIDING) => pace[1],
+            (true, _) => pace[0],
+        }
+    }
+}
+
+/// The planned part of the equilibrium point at one step.
+struct Superposed {
+    /// Base plus the running sub-movements' displacements so far, m.
+    position: Vec2,
+    /// Their superposed planned velocity, m/s.
+    velocity: Vec2,
+    /// Label of the sub-movement with the largest planned speed, if any runs.
+    dominant: Option<usize>,
+}
+
 /// Minimum-jerk position profile s(τ) = 10τ³ − 15τ⁴ + 6τ⁵ (Flash & Hogan 1985).
 pub fn min_jerk(tau: f64) -> f64 {
     let t = tau.clamp(0.0, 1.0);
@@ -577,89 +599,151 @@ pub fn classes_that_occur(scene: &Scene, subjects: &[Subject]) -> [bool; NUM_CLA
 pub fn plan_segment(scene: &Scene, subject: &Subject, from: Vec2, goal: &Goal) -> Vec<Leg> {
     let mut legs = Vec::new();
     let Some(u) = normalize(goal.center - from) else {
-        legs.push(Leg {
-            to: goal.center,
-            label: ALIGNING,
-            width: 2.0 * subject.target_margin * goal.radius,
-            chain: 0.0,
-        });
+        legs.push(homing_leg(subject, goal));
         return legs;
     };
-    let length = (goal.center - from).norm();
+    let segment = Segment {
+        from,
+        to: goal.center,
+        u,
+        length: (goal.center - from).norm(),
+    };
+    let mut cursor = 0.0;
+    for obstacle in blocking_obstacles(scene, subject, &segment) {
+        let entry = (obstacle.along - obstacle.clearance).max(cursor);
+        if entry > cursor + subject.path_tolerance {
+            legs.push(following_leg(subject, from + u * entry));
+        }
+        cursor = push_detour(&mut legs, subject, &segment, &obstacle, entry);
+    }
+    let approach = (segment.length - subject.align_distance).max(cursor);
+    if approach > cursor + subject.path_tolerance {
+        legs.push(following_leg(subject, from + u * approach));
+    }
+    legs.push(homing_leg(subject, goal));
+    legs
+}
+
+/// A straight path segment of the plan.
+#[derive(Clone, Copy)]
+struct Segment {
+    /// Start, m.
+    from: Vec2,
+    /// End, m.
+    to: Vec2,
+    /// Unit direction.
+    u: Vec2,
+    /// Length, m.
+    length: f64,
+}
+
+/// An obstacle within reach of a segment, which the plan detours round.
+struct Blocking {
+    /// Distance along the segment of the obstacle centre's projection, m.
+    along: f64,
+    /// Obstacle centre, m.
+    center: Vec2,
+    /// Unit normal of the segment on the side the detour passes.
+    side: Vec2,
+    /// Radius of the clearance circle the detour's via-points lie on, m.
+    clearance: f64,
+}
+
+/// The obstacles within reach of `segment`'s interior, in order along it.
+fn blocking_obstacles(scene: &Scene, subject: &Subject, segment: &Segment) -> Vec<Blocking> {
+    let Segment {
+        from,
+        to,
+        u,
+        length,
+    } = *segment;
     let n = u.perp();
-    let follow_w = 2.0 * subject.path_tolerance;
-    let avoid_w = 2.0 * subject.obstacle_margin;
-    // Obstacles near the segment, in order along it.
-    let mut blocking: Vec<(f64, Vec2, Vec2, f64)> = scene
+    let mut blocking: Vec<Blocking> = scene
         .obstacles
         .iter()
         .filter_map(|o| {
             let clearance = o.radius + scene.end_effector_radius + subject.obstacle_margin;
-            let (q, s) = closest_point_on_segment(o.center, from, goal.center);
+            let (q, s) = closest_point_on_segment(o.center, from, to);
             let along = s * length;
             let interior = along > 0.0 && along < length;
             ((o.center - q).norm() < clearance && interior).then(|| {
                 // Pass on the side of the segment (the shorter detour).
                 let side = if (q - o.center).dot(n) >= 0.0 { n } else { -n };
-                (along, o.center, side, clearance)
+                Blocking {
+                    along,
+                    center: o.center,
+                    side,
+                    clearance,
+                }
             })
         })
         .collect();
-    blocking.sort_by(|a, b| a.0.total_cmp(&b.0));
-    let mut cursor = 0.0;
-    for (along, center, side, clearance) in blocking {
-        let entry = (along - clearance).max(cursor);
-        if entry > cursor + subject.path_tolerance {
-            legs.push(Leg {
-                to: from + u * entry,
-                label: FOLLOWING,
-                width: follow_w,
-                chain: 0.0,
-            });
-        }
-        let first = legs.len();
-        let mut prev = from + u * entry;
-        let mut chain = 0.0;
-        for (c, s) in DETOUR_ARC {
-            let to = center + (u * c + side * s) * clearance;
-            chain += (to - prev).norm();
-            prev = to;
-            legs.push(Leg {
-                to,
-                label: AVOIDING,
-                width: avoid_w,
-                chain: 0.0,
-            });
-        }
-        let exit = (along + clearance).min(length);
-        chain += (from + u * exit - prev).norm();
+    blocking.sort_by(|a, b| a.along.total_cmp(&b.along));
+    blocking
+}
+
+/// Appends the detour round `obstacle` to `legs`: from the entry point
+/// `entry` (m along `segment`) through the via-points on the clearance
+/// circle to the exit point, all legs one via-point movement. Returns the
+/// exit point's distance along the segment, m.
+fn push_detour(
+    legs: &mut Vec<Leg>,
+    subject: &Subject,
+    segment: &Segment,
+    obstacle: &Blocking,
+    entry: f64,
+) -> f64 {
+    let Segment {
+        from, u, length, ..
+    } = *segment;
+    let avoid_w = 2.0 * subject.obstacle_margin;
+    let first = legs.len();
+    let mut prev = from + u * entry;
+    let mut chain = 0.0;
+    for (c, s) in DETOUR_ARC {
+        let to = obstacle.center + (u * c + obstacle.side * s) * obstacle.clearance;
+        chain += (to - prev).norm();
+        prev = to;
         legs.push(Leg {
-            to: from + u * exit,
+            to,
             label: AVOIDING,
             width: avoid_w,
             chain: 0.0,
         });
-        for leg in &mut legs[first..] {
-            leg.chain = chain;
-        }
-        cursor = exit;
     }
-    let approach = (length - subject.align_distance).max(cursor);
-    if approach > cursor + subject.path_tolerance {
-        legs.push(Leg {
-            to: from + u * approach,
-            label: FOLLOWING,
-            width: follow_w,
-            chain: 0.0,
-        });
-    }
+    let exit = (obstacle.along + obstacle.clearance).min(length);
+    chain += (from + u * exit - prev).norm();
     legs.push(Leg {
+        to: from + u * exit,
+        label: AVOIDING,
+        width: avoid_w,
+        chain: 0.0,
+    });
+    for leg in &mut legs[first..] {
+        leg.chain = chain;
+    }
+    exit
+}
+
+/// A transport reach along the segment to `to` (m), timed on its own.
+fn following_leg(subject: &Subject, to: Vec2) -> Leg {
+    Leg {
+        to,
+        label: FOLLOWING,
+        width: 2.0 * subject.path_tolerance,
+        chain: 0.0,
+    }
+}
+
+/// The homing reach into `goal`'s centre, as wide as the operator's
+/// target margin.
+fn homing_leg(subject: &Subject, goal: &Goal) -> Leg {
+    Leg {
         to: goal.center,
         label: ALIGNING,
         width: 2.0 * subject.target_margin * goal.radius,
         chain: 0.0,
-    });
-    legs
+    }
 }
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -910,69 +994,20 @@ impl Operator {
 
     /// Advances the operator by one servo step at time `t` (s).
     pub fn step(&mut self, t: f64, sensed: Sensed) -> Command {
-        // Perception through the feedback delay.
-        let slot = (self.step as usize) % self.history.len();
-        let (perceived, perceived_acquired) = self.history[slot];
-        self.history[slot] = (sensed.position, sensed.goals_acquired);
-        self.step += 1;
-
-        // Advance the running sub-movements; the governed ones at the
-        // governor's current pace (module docs), then retire finished ones.
+        let (perceived, perceived_acquired) = self.perceive(sensed);
+        // The pace is read once, before planning updates the governor's
+        // averages: the running sub-movements advance and contribute at the
+        // same pace within a step.
         let pace = [
             self.governor_factor(FOLLOWING),
             self.governor_factor(AVOIDING),
         ];
-        let factor_of = |m: &SubMovement| match (m.governed, m.label) {
-            (false, _) => 1.0,
-            (true, AVOIDING) => pace[1],
-            (true, _) => pace[0],
-        };
-        let mut finished = false;
-        for m in &mut self.active {
-            let factor = factor_of(m);
-            m.tau = (m.tau + self.dt / (m.duration * factor)).min(1.0);
-            finished |= m.tau >= 1.0;
-        }
-        if finished {
-            let mut base = self.base;
-            let mut corrective_done = false;
-            self.active.retain(|m| {
-                if m.tau >= 1.0 {
-                    base += m.displacement;
-                    corrective_done |= m.corrective;
-                    false
-                } else {
-                    true
-                }
-            });
-            self.base = base;
-            self.last_end_time = t;
-            if corrective_done {
-                self.correction_ready_time = t + self.subject.feedback_delay;
-            }
-        }
-
+        self.advance(t, pace);
         self.plan(t, perceived, perceived_acquired);
-
-        // Equilibrium point: base + superposed sub-movements.
-        let mut x_eq = self.base;
-        let mut v_eq = Vec2::ZERO;
-        // The running sub-movement that contributes the largest planned
-        // speed labels the step (ties go to the later one).
-        let mut dominant: Option<(f64, usize)> = None;
-        for m in &self.active {
-            let factor = factor_of(m);
-            let rate = min_jerk_rate(m.tau) / (m.duration * factor);
-            x_eq += m.displacement * min_jerk(m.tau);
-            v_eq += m.displacement * rate;
-            let speed = m.displacement.norm() * rate;
-            if dominant.is_none_or(|(v, _)| speed >= v) {
-                dominant = Some((speed, m.label));
-            }
-        }
-
-        let mut label = match (dominant, self.mode) {
-            (Some((_, l)), _) => l,
+        let planned = self.superposed(pace);
+        let (mut x_eq, mut v_eq) = (planned.position, planned.velocity);
+        let mut label = match (planned.dominant, self.mode) {
+            (Some(l), _) => l,
             (None, Mode::Homing { content: false }) => ALIGNING,
             _ => STOPPING,
         };
@@ -982,10 +1017,91 @@ impl Operator {
             v_eq += velocity;
             label = OTHER;
         }
+        self.wander(v_eq);
+        let tremor = self.tremor_offset();
+        let equilibrium = x_eq + self.drift + tremor;
+        // Across the planned motion (the superposed sub-movements' velocity):
+        // along it the stretch drives the hand; at rest, all of it.
+        let heading = normalize(v_eq).unwrap_or(Vec2::ZERO);
+        self.let_go(equilibrium - sensed.position, heading);
+        let force = (equilibrium - sensed.position) * self.subject.hand_stiffness
+            + (v_eq - sensed.velocity) * self.subject.hand_damping;
+        Command {
+            force,
+            label,
+            equilibrium,
+        }
+    }
 
-        // Signal-dependent wander: a leaky random walk of the equilibrium
-        // point driven by noise ∝ planned speed, smoothed by a short
-        // first-order stage so it stays differentiable, then tremor.
+    /// Perception through the feedback delay: records what is sensed now and
+    /// returns the position (m) and acquisition count sensed one delay ago.
+    fn perceive(&mut self, sensed: Sensed) -> (Vec2, usize) {
+        let slot = (self.step as usize) % self.history.len();
+        let seen = self.history[slot];
+        self.history[slot] = (sensed.position, sensed.goals_acquired);
+        self.step += 1;
+        seen
+    }
+
+    /// Advances the running sub-movements by one step, the governed ones at
+    /// `pace` (module docs), and retires the finished ones into the base.
+    fn advance(&mut self, t: f64, pace: [f64; 2]) {
+        let mut finished = false;
+        for m in &mut self.active {
+            let factor = m.pace(pace);
+            m.tau = (m.tau + self.dt / (m.duration * factor)).min(1.0);
+            finished |= m.tau >= 1.0;
+        }
+        if !finished {
+            return;
+        }
+        let mut base = self.base;
+        let mut corrective_done = false;
+        self.active.retain(|m| {
+            if m.tau >= 1.0 {
+                base += m.displacement;
+                corrective_done |= m.corrective;
+                false
+            } else {
+                true
+            }
+        });
+        self.base = base;
+        self.last_end_time = t;
+        if corrective_done {
+            self.correction_ready_time = t + self.subject.feedback_delay;
+        }
+    }
+
+    /// The planned equilibrium: the base plus the superposed running
+    /// sub-movements at `pace`, and the label of the dominant one.
+    fn superposed(&self, pace: [f64; 2]) -> Superposed {
+        let mut position = self.base;
+        let mut velocity = Vec2::ZERO;
+        // The running sub-movement that contributes the largest planned
+        // speed labels the step (ties go to the later one).
+        let mut dominant: Option<(f64, usize)> = None;
+        for m in &self.active {
+            let factor = m.pace(pace);
+            let rate = min_jerk_rate(m.tau) / (m.duration * factor);
+            position += m.displacement * min_jerk(m.tau);
+            velocity += m.displacement * rate;
+            let speed = m.displacement.norm() * rate;
+            if dominant.is_none_or(|(v, _)| speed >= v) {
+                dominant = Some((speed, m.label));
+            }
+        }
+        Superposed {
+            position,
+            velocity,
+            dominant: dominant.map(|(_, l)| l),
+        }
+    }
+
+    /// Signal-dependent wander: a leaky random walk of the equilibrium point
+    /// driven by noise ∝ the planned speed of `v_eq` (m/s), smoothed by a
+    /// short first-order stage so it stays differentiable.
+    fn wander(&mut self, v_eq: Vec2) {
         let speed = v_eq.norm();
         let intensity = self.subject.drift_noise * (speed + self.subject.drift_floor);
         let decay = (-self.dt / self.subject.drift_time).exp();
@@ -994,6 +1110,11 @@ impl Operator {
         self.drift_source = self.drift_source * decay + Vec2::new(gx, gy) * kick;
         let smooth = 1.0 - (-self.dt / DRIFT_SMOOTHING).exp();
         self.drift = self.drift + (self.drift_source - self.drift) * smooth;
+    }
+
+    /// Advances the tremor resonators by one step and returns the tremor's
+    /// offset of the equilibrium point, m.
+    fn tremor_offset(&mut self) -> Vec2 {
         let omega = 2.0 * std::f64::consts::PI * self.subject.tremor_frequency;
         // White noise of intensity g² through x'' + 2ζωx' + ω²x gives
         // var(x) = g²/(4ζω³): choose g for the requested RMS.
@@ -1009,18 +1130,7 @@ impl Operator {
             res.x += res.v * self.dt;
             *axis = res.x;
         }
-        let equilibrium = x_eq + self.drift + Vec2::new(tremor[0], tremor[1]);
-        // Across the planned motion (the superposed sub-movements' velocity):
-        // along it the stretch drives the hand; at rest, all of it.
-        let heading = normalize(v_eq).unwrap_or(Vec2::ZERO);
-        self.let_go(equilibrium - sensed.position, heading);
-        let force = (equilibrium - sensed.position) * self.subject.hand_stiffness
-            + (v_eq - sensed.velocity) * self.subject.hand_damping;
-        Command {
-            force,
-            label,
-            equilibrium,
-        }
+        Vec2::new(tremor[0], tremor[1])
     }
 
     /// Effort (module docs): smooths the felt hand-spring `stretch` (m) and
