@@ -186,20 +186,55 @@ pub(super) fn recognition_table(
         stage: Stage::Pool,
         total: 0,
     });
-    let TablePools {
-        spec,
-        train_pool,
-        train_index,
-        test_pool,
-        test_index,
-    } = table_pools(config, env, &test_env, train_pool, progress)?;
+    let pools = table_pools(config, env, &test_env, train_pool, progress)?;
     progress(Progress::End);
-    let (w, len) = (spec.frames, spec.samples());
 
-    let train_order = shuffled(&train_index, mix(&[config.seed, PURPOSE_SPLIT, 0]));
-    let test_order = shuffled(&test_index, mix(&[config.seed, PURPOSE_SPLIT, 1]));
+    let train_order = shuffled(&pools.train_index, mix(&[config.seed, PURPOSE_SPLIT, 0]));
+    let test_order = shuffled(&pools.test_index, mix(&[config.seed, PURPOSE_SPLIT, 1]));
     let test_chosen = take(&test_order, config.test_per_class);
-    let test_windows = windows_of(&test_pool, &test_chosen, len);
+    let test_windows = windows_of(&pools.test_pool, &test_chosen, pools.spec.samples());
+    let test = TestWindows {
+        chosen: &test_chosen,
+        windows: &test_windows,
+    };
+    let trained = train_table_models(config, env, &pools, &train_order, &test, progress)?;
+    let (recognition, largest) = tabulate(config, trained);
+    drop(test_windows);
+    Ok(Table {
+        test_env,
+        window: pools.spec.frames,
+        train_pool_per_class: pools.train_index.iter().map(Vec::len).collect(),
+        test_pool_per_class: pools.test_index.iter().map(Vec::len).collect(),
+        train_pool: pools.train_pool,
+        test_pool: pools.test_pool,
+        recognition,
+        largest,
+    })
+}
+
+/// The held-out windows every model of the table is scored on.
+struct TestWindows<'a> {
+    /// (class, trial, start) of each window, for the interval over trials.
+    chosen: &'a [(usize, usize, usize)],
+    /// The windows, in the same order.
+    windows: &'a [TrainingWindow<'a>],
+}
+
+/// A model of the table: its codebook size, training windows per class,
+/// scores and the model itself.
+type Trained = (usize, usize, RecognitionResult, IntentModel);
+
+/// Trains every (codebook, training size) of the table in parallel on the
+/// first windows of `train_order` and scores each on `test`.
+fn train_table_models(
+    config: &ExperimentConfig,
+    env: &PoolEnv,
+    pools: &TablePools,
+    train_order: &WindowIndex,
+    test: &TestWindows<'_>,
+    progress: &(dyn Fn(Progress) + Sync),
+) -> Result<Vec<Trained>, ExperimentError> {
+    let (w, len) = (pools.spec.frames, pools.spec.samples());
     let jobs: Vec<(usize, usize)> = config
         .codebook_sizes
         .iter()
@@ -209,14 +244,13 @@ pub(super) fn recognition_table(
         stage: Stage::Training,
         total: jobs.len() as u64,
     });
-    type Trained = (usize, usize, RecognitionResult, IntentModel);
     let trained: Result<Vec<Trained>, ExperimentError> = jobs
         .par_iter()
         .map(|&(k, n)| {
-            let tw = windows_of(&train_pool, &take(&train_order, n), len);
+            let tw = windows_of(&pools.train_pool, &take(train_order, n), len);
             let model =
                 train_occurring(&tw, &CLASS_NAMES, &env.occurs, &settings_for(config, w, k))?;
-            let (accuracy, confusion, right) = evaluate_windows(&model, &test_windows)?;
+            let (accuracy, confusion, right) = evaluate_windows(&model, test.windows)?;
             let ci_seed = mix(&[config.seed, PURPOSE_SPLIT, 7, k as u64, n as u64]);
             progress(Progress::Advance(1));
             Ok((
@@ -224,7 +258,7 @@ pub(super) fn recognition_table(
                 n,
                 RecognitionResult {
                     accuracy,
-                    accuracy_ci95: window_accuracy_ci95(&test_chosen, &right, ci_seed),
+                    accuracy_ci95: window_accuracy_ci95(test.chosen, &right, ci_seed),
                     confusion,
                     train_windows_per_class: env
                         .occurs
@@ -237,10 +271,22 @@ pub(super) fn recognition_table(
         })
         .collect();
     progress(Progress::End);
+    trained
+}
+
+/// The table's results by codebook size and training size, and the model
+/// of the deployed codebook size with the largest training set.
+fn tabulate(
+    config: &ExperimentConfig,
+    trained: Vec<Trained>,
+) -> (
+    BTreeMap<String, BTreeMap<String, RecognitionResult>>,
+    Option<IntentModel>,
+) {
     let mut recognition: BTreeMap<String, BTreeMap<String, RecognitionResult>> = BTreeMap::new();
     let max_train = config.train_sizes.last().copied().unwrap_or(0);
     let mut largest = None;
-    for (k, n, result, model) in trained? {
+    for (k, n, result, model) in trained {
         if k == config.deploy.train.codebook_size && n == max_train {
             largest = Some(model);
         }
@@ -249,17 +295,7 @@ pub(super) fn recognition_table(
             .or_default()
             .insert(format!("train_{n}"), result);
     }
-    drop(test_windows);
-    Ok(Table {
-        test_env,
-        window: w,
-        train_pool_per_class: train_index.iter().map(Vec::len).collect(),
-        test_pool_per_class: test_index.iter().map(Vec::len).collect(),
-        train_pool,
-        test_pool,
-        recognition,
-        largest,
-    })
+    (recognition, largest)
 }
 
 /// The deployed model on `test_per_class` held-out windows per class of
