@@ -261,7 +261,7 @@ const PURPOSE_BOOTSTRAP: u64 = 7;
 /// The assistance trials' results.
 pub(super) struct AssistanceRuns {
     pub(super) summary: AssistanceSummary,
-    pub(super) examples: Vec<(AssistRun, Vec<RecognitionSample>)>,
+    pub(super) examples: Vec<Example>,
 }
 
 /// Every subject × trial × condition, plus the two recorded example trials
@@ -271,19 +271,55 @@ pub(super) fn assistance_trials(
     model: &IntentModel,
     progress: &(dyn Fn(Progress) + Sync),
 ) -> Result<AssistanceRuns, ExperimentError> {
-    let n_subjects = config.evaluated_subjects().len();
-    let step_dt = config.trial.device.dt;
+    let tasks = assistance_tasks(config);
+    let (runs, examples) = run_assistance_trials(config, model, &tasks, progress)?;
+    let by_task = RunsByTask {
+        tasks: &tasks,
+        runs: &runs,
+    };
+    let subjects = (0..config.evaluated_subjects().len())
+        .map(|s| subject_summary(config, &by_task, s))
+        .collect();
+    Ok(AssistanceRuns {
+        summary: AssistanceSummary {
+            subjects,
+            in_loop_confusion: by_task.in_loop_confusion(),
+        },
+        examples,
+    })
+}
+
+/// One assistance trial to run: subject (0-based), trial, condition.
+type Task = (usize, usize, Condition);
+
+/// A recorded example trial and its decisions.
+pub(super) type Example = (AssistRun, Vec<RecognitionSample>);
+
+/// Every subject × assistance trial × condition, in the order their
+/// results are kept.
+fn assistance_tasks(config: &ExperimentConfig) -> Vec<Task> {
     let conditions = [
         Condition::Unassisted,
         Condition::Assisted,
         Condition::Oracle,
     ];
-    let tasks: Vec<(usize, usize, Condition)> = (0..n_subjects)
+    (0..config.evaluated_subjects().len())
         .flat_map(|s| {
             (0..config.assist_trials)
                 .flat_map(move |i| conditions.into_iter().map(move |c| (s, i, c)))
         })
-        .collect();
+        .collect()
+}
+
+/// Runs `tasks` and the two example trials with `model`'s system, in
+/// parallel (results in input order), as the assistance stage of
+/// `progress`.
+fn run_assistance_trials(
+    config: &ExperimentConfig,
+    model: &IntentModel,
+    tasks: &[Task],
+    progress: &(dyn Fn(Progress) + Sync),
+) -> Result<(Vec<AssistRun>, Vec<Example>), ExperimentError> {
     progress(Progress::Begin {
         stage: Stage::Assistance,
         total: tasks.len() as u64 + 2,
@@ -316,72 +352,83 @@ pub(super) fn assistance_trials(
     })?;
     let runs = runs?;
     progress(Progress::End);
-    let pick = |s: usize, c: Condition| -> Vec<&AssistRun> {
-        tasks
+    Ok((runs, examples?))
+}
+
+/// The assistance trials run, each result beside its task.
+struct RunsByTask<'a> {
+    tasks: &'a [Task],
+    runs: &'a [AssistRun],
+}
+
+impl RunsByTask<'_> {
+    /// The runs of subject `s` in condition `c`, in trial order.
+    fn pick(&self, s: usize, c: Condition) -> Vec<&AssistRun> {
+        self.tasks
             .iter()
-            .zip(&runs)
+            .zip(self.runs)
             .filter(|((ts, _, tc), _)| *ts == s && *tc == c)
             .map(|(_, r)| r)
             .collect()
-    };
-    let subjects = (0..n_subjects)
-        .map(|s| {
-            let boot = |k: u64| mix(&[config.seed, PURPOSE_BOOTSTRAP, s as u64, k]);
-            let summary =
-                |c, acc, k| condition_summary(&pick(s, c), acc, step_dt, &config.scene, boot(k));
-            let unassisted = summary(Condition::Unassisted, false, 0);
-            let assisted = summary(Condition::Assisted, true, 1);
-            let oracle = summary(Condition::Oracle, false, 2);
-            let metric = |c, f: fn(&TrialResult) -> f64| -> Vec<f64> {
-                pick(s, c).iter().map(|r| f(&r.result)).collect()
-            };
-            let error = |r: &TrialResult| r.metrics.path_error;
-            let time = |r: &TrialResult| r.metrics.execution_time;
-            let n = config.assist_trials;
-            let ci = |c, f: fn(&TrialResult) -> f64, k| {
-                let (before, after) = (metric(Condition::Unassisted, f), metric(c, f));
-                bootstrap_ci95(n, boot(k), |idx| paired_reduction(&before, &after, idx))
-            };
-            SubjectSummary {
-                id: s + 1,
-                name: config.evaluated_subjects()[s].name.clone(),
-                path_error_reduction_pct: reduction(
-                    unassisted.path_error_mm.mean,
-                    assisted.path_error_mm.mean,
-                ),
-                time_reduction_pct: reduction(unassisted.time_s.mean, assisted.time_s.mean),
-                path_error_reduction_ci95: ci(Condition::Assisted, error, 3),
-                time_reduction_ci95: ci(Condition::Assisted, time, 4),
-                oracle_path_error_reduction_pct: reduction(
-                    unassisted.path_error_mm.mean,
-                    oracle.path_error_mm.mean,
-                ),
-                oracle_time_reduction_pct: reduction(unassisted.time_s.mean, oracle.time_s.mean),
-                oracle_time_reduction_ci95: ci(Condition::Oracle, time, 5),
-                trial_seeds: (0..config.assist_trials)
-                    .map(|i| assist_trial_seed(config.seed, s, i))
-                    .collect(),
-                unassisted,
-                assisted,
-                oracle,
-            }
-        })
-        .collect();
-    let mut in_loop_confusion = vec![vec![0usize; NUM_CLASSES]; NUM_CLASSES];
-    for ((_, _, c), r) in tasks.iter().zip(&runs) {
-        if *c == Condition::Assisted {
-            for (row, counts) in in_loop_confusion.iter_mut().zip(&r.confusion) {
-                for (cell, n) in row.iter_mut().zip(counts) {
-                    *cell += n;
+    }
+
+    /// Samples by (true label, decision in force) over every assisted run.
+    fn in_loop_confusion(&self) -> Vec<Vec<usize>> {
+        let mut confusion = vec![vec![0usize; NUM_CLASSES]; NUM_CLASSES];
+        for ((_, _, c), r) in self.tasks.iter().zip(self.runs) {
+            if *c == Condition::Assisted {
+                for (row, counts) in confusion.iter_mut().zip(&r.confusion) {
+                    for (cell, n) in row.iter_mut().zip(counts) {
+                        *cell += n;
+                    }
                 }
             }
         }
+        confusion
     }
-    Ok(AssistanceRuns {
-        summary: AssistanceSummary {
-            subjects,
-            in_loop_confusion,
-        },
-        examples: examples?,
-    })
+}
+
+/// Subject `s`'s three conditions and the reductions assistance and the
+/// oracle give, with their bootstrap intervals.
+fn subject_summary(config: &ExperimentConfig, runs: &RunsByTask<'_>, s: usize) -> SubjectSummary {
+    let step_dt = config.trial.device.dt;
+    let boot = |k: u64| mix(&[config.seed, PURPOSE_BOOTSTRAP, s as u64, k]);
+    let summary =
+        |c, acc, k| condition_summary(&runs.pick(s, c), acc, step_dt, &config.scene, boot(k));
+    let unassisted = summary(Condition::Unassisted, false, 0);
+    let assisted = summary(Condition::Assisted, true, 1);
+    let oracle = summary(Condition::Oracle, false, 2);
+    let metric = |c, f: fn(&TrialResult) -> f64| -> Vec<f64> {
+        runs.pick(s, c).iter().map(|r| f(&r.result)).collect()
+    };
+    let error = |r: &TrialResult| r.metrics.path_error;
+    let time = |r: &TrialResult| r.metrics.execution_time;
+    let n = config.assist_trials;
+    let ci = |c, f: fn(&TrialResult) -> f64, k| {
+        let (before, after) = (metric(Condition::Unassisted, f), metric(c, f));
+        bootstrap_ci95(n, boot(k), |idx| paired_reduction(&before, &after, idx))
+    };
+    SubjectSummary {
+        id: s + 1,
+        name: config.evaluated_subjects()[s].name.clone(),
+        path_error_reduction_pct: reduction(
+            unassisted.path_error_mm.mean,
+            assisted.path_error_mm.mean,
+        ),
+        time_reduction_pct: reduction(unassisted.time_s.mean, assisted.time_s.mean),
+        path_error_reduction_ci95: ci(Condition::Assisted, error, 3),
+        time_reduction_ci95: ci(Condition::Assisted, time, 4),
+        oracle_path_error_reduction_pct: reduction(
+            unassisted.path_error_mm.mean,
+            oracle.path_error_mm.mean,
+        ),
+        oracle_time_reduction_pct: reduction(unassisted.time_s.mean, oracle.time_s.mean),
+        oracle_time_reduction_ci95: ci(Condition::Oracle, time, 5),
+        trial_seeds: (0..config.assist_trials)
+            .map(|i| assist_trial_seed(config.seed, s, i))
+            .collect(),
+        unassisted,
+        assisted,
+        oracle,
+    }
 }
