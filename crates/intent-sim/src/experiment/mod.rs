@@ -189,7 +189,7 @@ mod unknown_scan;
 pub use crate::deploy::DeployedContext;
 pub use crate::run::{ExperimentError, Progress, Stage};
 pub use assistance::assist_trial_seed;
-use assistance::assistance_trials;
+use assistance::{assistance_trials, Example};
 use curve::window_curve;
 pub use online::{online_eval, replay_log, LatencyTally};
 pub use options::ExperimentOptions;
@@ -490,45 +490,16 @@ pub fn run_experiment(
 ) -> Result<ExperimentOutput, ExperimentError> {
     config.validate()?;
     let env = config.pool_env();
-    let n_subjects = config.evaluated_subjects().len();
     let sample_dt = config.trial.device.dt * config.trial.sample_every as f64;
 
     // The deployed model first: its unassisted trials begin the table's pool.
-    let (deployed, pool, deployed_per_class) = if config.paper {
-        (None, Pool::new(PURPOSE_TRAIN), Vec::new())
-    } else {
-        progress(Progress::Begin {
-            stage: Stage::Deploy,
-            total: (config.deploy.unassisted_trials + config.deploy.assisted_trials) as u64,
-        });
-        let d = train_deployed(&config.deploy, &env, progress)?;
-        progress(Progress::End);
-        (Some(d.model), d.unassisted, d.windows_per_class)
-    };
+    let (deployed, pool, deployed_per_class) = deploy_stage(config, &env, progress)?;
     let mut table = recognition_table(config, &env, pool, progress)?;
     let model = match deployed {
         Some(m) => m,
         None => paper_model(config, &mut table)?,
     };
-
-    progress(Progress::Begin {
-        stage: Stage::Online,
-        total: table.test_pool.trials.len() as u64,
-    });
-    let (mut online, latency) = online_eval(
-        &model,
-        &config.scene,
-        &table.test_pool.trials,
-        n_subjects,
-        sample_dt,
-        mix(&[config.seed, PURPOSE_SPLIT, 9]),
-        progress,
-    )?;
-    let (accuracy, ci, false_rejection) = table::deployed_windows(config, &model, &mut table)?;
-    online.deployed_window_accuracy = Some((accuracy, ci));
-    online.unknown_false_rejection = false_rejection;
-    progress(Progress::End);
-
+    let (online, latency) = online_stage(config, &model, &mut table, sample_dt, progress)?;
     let assistance = assistance_trials(config, &model, progress)?;
     let window_curve = window_curve(config, &env, &mut table, progress)?;
     let other = if config.other_trials > 0 {
@@ -544,15 +515,9 @@ pub fn run_experiment(
         None
     };
 
-    let mut examples = assistance.examples;
-    let (assisted_ex, assisted_log) = examples
-        .pop()
-        .ok_or_else(|| ExperimentError::Config("example trials missing".into()))?;
-    let (unassisted_ex, _) = examples
-        .pop()
-        .ok_or_else(|| ExperimentError::Config("example trials missing".into()))?;
-    let unassisted_log = replay_log(&model, &config.scene, &unassisted_ex.result)?;
-    let deploy = &config.deploy;
+    let examples = example_trials(config, &model, assistance.examples)?;
+    let data = data_summary(config, &env, &table);
+    let settings = settings_summary(config, &model, table.window, sample_dt, deployed_per_class);
     let summary = Summary {
         seed: config.seed,
         classes: CLASS_NAMES.iter().map(|s| s.to_string()).collect(),
@@ -561,37 +526,8 @@ pub fn run_experiment(
         latency_ms: latency,
         online,
         window_curve,
-        data: DataSummary {
-            train_trials: table.train_pool.trials.len(),
-            test_trials: table.test_pool.trials.len(),
-            train_pool_per_class: table.train_pool_per_class,
-            test_pool_per_class: table.test_pool_per_class,
-            test_per_class: config.test_per_class,
-            label_share: label_share(table.test_pool.trials.iter(), 0),
-            classes_occur: env.occurs.to_vec(),
-        },
-        settings: SettingsSummary {
-            table_window_frames: table.window,
-            window_frames: model.recognizer.window,
-            features: model.recognizer.features,
-            hysteresis_s: model.recognizer.hysteresis_s,
-            deployed_train_per_class: if config.paper {
-                model
-                    .training
-                    .as_ref()
-                    .map_or_else(Vec::new, |t| t.windows_per_class.clone())
-            } else {
-                deployed_per_class
-            },
-            deployed_assisted_trials: deploy.assisted_trials,
-            deployed_context: deploy.context,
-            assist_trials: config.assist_trials,
-            sample_period_s: sample_dt,
-            n_states: deploy.train.n_states,
-            emission_pseudo_count: deploy.train.baum_welch.emission_pseudo_count,
-            deployed_codebook: model.codebooks.first().map_or(0, |c| c.size()),
-            arbiter: model.assistance,
-        },
+        data,
+        settings,
         quick: config.quick,
         paper: config.paper,
         new_subjects: config.new_subjects.len(),
@@ -600,13 +536,130 @@ pub fn run_experiment(
     Ok(ExperimentOutput {
         summary,
         model,
-        examples: ExampleTrials {
-            subject: 0,
-            seed: assist_trial_seed(config.seed, 0, 0),
-            unassisted: unassisted_ex.result,
-            assisted: assisted_ex.result,
-            assisted_log,
-            unassisted_log,
-        },
+        examples,
     })
+}
+
+/// The deployed model trained apart (module docs, "The deployed model"),
+/// the pool of its unassisted trials and its training windows per class;
+/// in paper mode no model, an empty pool and no counts.
+fn deploy_stage(
+    config: &ExperimentConfig,
+    env: &PoolEnv,
+    progress: &(dyn Fn(Progress) + Sync),
+) -> Result<(Option<IntentModel>, Pool, Vec<usize>), ExperimentError> {
+    if config.paper {
+        return Ok((None, Pool::new(PURPOSE_TRAIN), Vec::new()));
+    }
+    progress(Progress::Begin {
+        stage: Stage::Deploy,
+        total: (config.deploy.unassisted_trials + config.deploy.assisted_trials) as u64,
+    });
+    let d = train_deployed(&config.deploy, env, progress)?;
+    progress(Progress::End);
+    Ok((Some(d.model), d.unassisted, d.windows_per_class))
+}
+
+/// The deployed model online over the table's test trials (module docs,
+/// "Online evaluation"), with its accuracy on held-out windows of its own W
+/// and its `unknown` rule's false-rejection rate.
+fn online_stage(
+    config: &ExperimentConfig,
+    model: &IntentModel,
+    table: &mut Table,
+    sample_dt: f64,
+    progress: &(dyn Fn(Progress) + Sync),
+) -> Result<(OnlineSummary, LatencySummary), ExperimentError> {
+    progress(Progress::Begin {
+        stage: Stage::Online,
+        total: table.test_pool.trials.len() as u64,
+    });
+    let (mut online, latency) = online_eval(
+        model,
+        &config.scene,
+        &table.test_pool.trials,
+        config.evaluated_subjects().len(),
+        sample_dt,
+        mix(&[config.seed, PURPOSE_SPLIT, 9]),
+        progress,
+    )?;
+    let (accuracy, ci, false_rejection) = table::deployed_windows(config, model, table)?;
+    online.deployed_window_accuracy = Some((accuracy, ci));
+    online.unknown_false_rejection = false_rejection;
+    progress(Progress::End);
+    Ok((online, latency))
+}
+
+/// The two recorded example trials (subject 0, trial 0) out of the
+/// assistance runs' `examples` (unassisted, then assisted), with the
+/// deployed model's decisions replayed over the unassisted one.
+fn example_trials(
+    config: &ExperimentConfig,
+    model: &IntentModel,
+    mut examples: Vec<Example>,
+) -> Result<ExampleTrials, ExperimentError> {
+    let (assisted_ex, assisted_log) = examples
+        .pop()
+        .ok_or_else(|| ExperimentError::Config("example trials missing".into()))?;
+    let (unassisted_ex, _) = examples
+        .pop()
+        .ok_or_else(|| ExperimentError::Config("example trials missing".into()))?;
+    let unassisted_log = replay_log(model, &config.scene, &unassisted_ex.result)?;
+    Ok(ExampleTrials {
+        subject: 0,
+        seed: assist_trial_seed(config.seed, 0, 0),
+        unassisted: unassisted_ex.result,
+        assisted: assisted_ex.result,
+        assisted_log,
+        unassisted_log,
+    })
+}
+
+/// How much data the table had: trials, windows per class, label shares.
+fn data_summary(config: &ExperimentConfig, env: &PoolEnv, table: &Table) -> DataSummary {
+    DataSummary {
+        train_trials: table.train_pool.trials.len(),
+        test_trials: table.test_pool.trials.len(),
+        train_pool_per_class: table.train_pool_per_class.clone(),
+        test_pool_per_class: table.test_pool_per_class.clone(),
+        test_per_class: config.test_per_class,
+        label_share: label_share(table.test_pool.trials.iter(), 0),
+        classes_occur: env.occurs.to_vec(),
+    }
+}
+
+/// The settings the run used: the table's W (`table_window`, frames), the
+/// deployed `model`'s, the sample period (`sample_dt`, s) and the deployed
+/// training windows per class (`deployed_per_class`; in paper mode the
+/// table model's own).
+fn settings_summary(
+    config: &ExperimentConfig,
+    model: &IntentModel,
+    table_window: usize,
+    sample_dt: f64,
+    deployed_per_class: Vec<usize>,
+) -> SettingsSummary {
+    let deploy = &config.deploy;
+    SettingsSummary {
+        table_window_frames: table_window,
+        window_frames: model.recognizer.window,
+        features: model.recognizer.features,
+        hysteresis_s: model.recognizer.hysteresis_s,
+        deployed_train_per_class: if config.paper {
+            model
+                .training
+                .as_ref()
+                .map_or_else(Vec::new, |t| t.windows_per_class.clone())
+        } else {
+            deployed_per_class
+        },
+        deployed_assisted_trials: deploy.assisted_trials,
+        deployed_context: deploy.context,
+        assist_trials: config.assist_trials,
+        sample_period_s: sample_dt,
+        n_states: deploy.train.n_states,
+        emission_pseudo_count: deploy.train.baum_welch.emission_pseudo_count,
+        deployed_codebook: model.codebooks.first().map_or(0, |c| c.size()),
+        arbiter: model.assistance,
+    }
 }
