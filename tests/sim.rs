@@ -989,9 +989,9 @@ mod other_motion {
 
     use intent::core::geometry::{Vec2, Vector};
     use intent::sim::experiment::{assist_trial_seed, bulk_trial};
-    use intent::sim::operator::Subject;
+    use intent::sim::operator::{Subject, OTHER};
     use intent::sim::other_motion::{
-        run_other_trial, OtherKind, OtherPlan, OTHER, OTHER_DURATION_S, REPOSITION_JUMP_M,
+        run_other_trial, OtherKind, OtherPlan, OTHER_DURATION_S, REPOSITION_JUMP_M,
         REPOSITION_JUMP_S, REPOSITION_RADIUS_M, SCRIBBLE_RADIUS_M,
     };
     use intent::sim::scene::Scene;
@@ -1030,7 +1030,7 @@ mod other_motion {
             // Unassisted: no force, and the stylus starts where the plan does.
             assert_eq!(r.metrics.rms_assistance_force, 0.0);
             // The device body stores f32-rounded positions.
-            assert!((r.trace.steps[0].position - plan.start).norm() < DEVICE_ROUNDING_M);
+            assert!((r.trace.steps[0].position - plan.hand.start).norm() < DEVICE_ROUNDING_M);
         }
     }
 
@@ -1123,11 +1123,12 @@ mod other_motion {
 
     /// Slope of the least-squares line of log speed on log curvature.
     fn power_law_exponent(plan: &OtherPlan, from_s: f64) -> f64 {
-        let k0 = (from_s / plan.dt) as usize;
+        let k0 = (from_s / plan.hand.dt) as usize;
         let mut pts = Vec::new();
-        for k in k0.max(1)..plan.velocities.len() - 1 {
-            let v = plan.velocities[k];
-            let a = (plan.velocities[k + 1] - plan.velocities[k - 1]) * (0.5 / plan.dt);
+        for k in k0.max(1)..plan.hand.velocities.len() - 1 {
+            let v = plan.hand.velocities[k];
+            let a =
+                (plan.hand.velocities[k + 1] - plan.hand.velocities[k - 1]) * (0.5 / plan.hand.dt);
             let speed = v.norm();
             let kappa = (v.x * a.y - v.y * a.x).abs() / speed.powi(3);
             pts.push((kappa.ln(), speed.ln()));
@@ -1155,7 +1156,7 @@ mod other_motion {
         let mut tested = 0;
         for seed in 0..40 {
             let plan = OtherPlan::draw(OtherKind::Circle, &scene, subject, DT, seed).unwrap();
-            let kappa: Vec<f64> = plan.velocities[1000..]
+            let kappa: Vec<f64> = plan.hand.velocities[1000..]
                 .windows(3)
                 .map(|w| {
                     let a = (w[2] - w[0]) * (0.5 / DT);
@@ -1189,7 +1190,10 @@ mod other_motion {
             2,
         )
         .unwrap();
-        let speeds: Vec<f64> = plan.velocities[1000..].iter().map(|v| v.norm()).collect();
+        let speeds: Vec<f64> = plan.hand.velocities[1000..]
+            .iter()
+            .map(|v| v.norm())
+            .collect();
         let (lo, hi) = speeds
             .iter()
             .fold((f64::INFINITY, 0.0f64), |(l, h), &s| (l.min(s), h.max(s)));
@@ -1206,16 +1210,19 @@ mod other_motion {
         let scribble = OtherPlan::draw(OtherKind::Scribble, &scene, subject, DT, 4).unwrap();
         // Superposed strokes can overshoot an aim point only by a fraction.
         assert!(scribble
+            .hand
             .offsets
             .iter()
             .all(|x| x.norm() <= 1.5 * SCRIBBLE_RADIUS_M));
         let jumps = OtherPlan::draw(OtherKind::Reposition, &scene, subject, DT, 4).unwrap();
         assert!(jumps
+            .hand
             .offsets
             .iter()
             .all(|x| x.norm() <= REPOSITION_RADIUS_M + 1e-9));
         // Minimum-jerk peak speed 1.875·D/T, within the jumps' ranges.
         let peak = jumps
+            .hand
             .velocities
             .iter()
             .map(|v| v.norm())
@@ -1224,7 +1231,12 @@ mod other_motion {
         let hi = 1.875 * REPOSITION_JUMP_M[1] / REPOSITION_JUMP_S[0];
         assert!(peak >= lo && peak <= hi + 1e-9, "{peak}");
         // It pauses between jumps: part of the time the plan stands still.
-        let still = jumps.velocities.iter().filter(|v| v.norm() < 1e-6).count();
-        assert!(still > jumps.velocities.len() / 10);
+        let still = jumps
+            .hand
+            .velocities
+            .iter()
+            .filter(|v| v.norm() < 1e-6)
+            .count();
+        assert!(still > jumps.hand.velocities.len() / 10);
     }
 }

@@ -175,12 +175,60 @@ use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use rand_distr::{Distribution, StandardNormal};
 
-use crate::other_motion::{OtherPlan, OTHER};
 use crate::scene::{Goal, Scene};
 
 pub use intent_system::classes::{
     ALIGNING, AVOIDING, CLASS_NAMES, FOLLOWING, NUM_CLASSES, STOPPING,
 };
+
+/// Ground-truth label index of a motion that is none of the four classes
+/// (one past the last class, the recogniser's `unknown` index).
+pub const OTHER: usize = NUM_CLASSES;
+
+/// Number of ground-truth labels: the four classes and [`OTHER`].
+pub const NUM_LABELS: usize = NUM_CLASSES + 1;
+
+/// Label names in index order: the four classes, then "other".
+pub const LABEL_NAMES: [&str; NUM_LABELS] =
+    ["following", "aligning", "avoiding", "stopping", "other"];
+
+/// An open-loop plan of the hand's equilibrium point, relative to where the
+/// stylus rests when it starts, at every servo step: what the operator
+/// performs instead of the task ([`Operator::with_other`]; the motions
+/// that are none of the four are drawn by [`crate::other_motion`]).
+#[derive(Clone, Debug, PartialEq)]
+pub struct EquilibriumPlan {
+    /// Where the stylus rests when it starts, m.
+    pub start: Vec2,
+    /// The goal the task waits for meanwhile (index into [`Scene::goals`]).
+    pub pending: usize,
+    /// Servo period of the plan, s.
+    pub dt: f64,
+    /// Planned equilibrium offset from `start` per servo step, m.
+    pub offsets: Vec<Vec2>,
+    /// Planned equilibrium velocity per servo step, m/s.
+    pub velocities: Vec<Vec2>,
+}
+
+impl EquilibriumPlan {
+    /// The planned (offset m, velocity m/s) at time `t` (s) from the start;
+    /// the last step's offset at rest after the end.
+    pub fn at(&self, t: f64) -> (Vec2, Vec2) {
+        let k = (t / self.dt).round().max(0.0) as usize;
+        match (self.offsets.get(k), self.velocities.get(k)) {
+            (Some(&x), Some(&v)) => (x, v),
+            _ => (
+                self.offsets.last().copied().unwrap_or(Vec2::ZERO),
+                Vec2::ZERO,
+            ),
+        }
+    }
+
+    /// Duration of the plan, s.
+    pub fn duration(&self) -> f64 {
+        self.offsets.len() as f64 * self.dt
+    }
+}
 
 /// Parameters of one synthetic subject. SI units; see the module docs for
 /// what each mechanism is and where it comes from.
@@ -828,7 +876,7 @@ pub struct Operator {
     stats: OperatorStats,
     /// A motion that is none of the four, instead of the task
     /// ([`Operator::with_other`]).
-    other: Option<Box<OtherPlan>>,
+    other: Option<Box<EquilibriumPlan>>,
 }
 
 impl Operator {
@@ -884,7 +932,7 @@ impl Operator {
         subject: &Subject,
         dt: f64,
         seed: u64,
-        plan: OtherPlan,
+        plan: EquilibriumPlan,
     ) -> Self {
         let mut op = Self::new(scene, subject, dt, seed);
         op.base = plan.start;

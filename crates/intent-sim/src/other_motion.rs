@@ -2,8 +2,8 @@
 //! stylus when they are not doing the task (draw circles and
 //! figure-eights, scribble, rest with the hand trembling, jump the stylus
 //! to another place). Every sample of them carries the ground-truth label
-//! [`OTHER`], a label index past the four classes (the recogniser's
-//! `unknown` decision has the same index, C = 4).
+//! [`OTHER`](crate::operator::OTHER), a label index past the four classes
+//! (the recogniser's `unknown` decision has the same index, C = 4).
 //!
 //! A motion is a plan of the hand's equilibrium point
 //! ([`OtherPlan`]): the same [`Operator`] holds the stylus through its
@@ -76,24 +76,13 @@ use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
 use crate::device::Device;
-use crate::operator::{min_jerk, min_jerk_rate, Operator, Subject, NUM_CLASSES};
+use crate::operator::{min_jerk, min_jerk_rate, EquilibriumPlan, Operator, Subject};
 use crate::pool::mix;
 use crate::scene::Scene;
 use crate::trial::{
     Assistance, ProgressTracker, Trace, TrialConfig, TrialError, TrialLoop, TrialMetrics,
     TrialResult,
 };
-
-/// Ground-truth label index of a motion that is none of the four classes
-/// (one past the last class, the recogniser's `unknown` index).
-pub const OTHER: usize = NUM_CLASSES;
-
-/// Number of ground-truth labels: the four classes and [`OTHER`].
-pub const NUM_LABELS: usize = NUM_CLASSES + 1;
-
-/// Label names in index order: the four classes, then "other".
-pub const LABEL_NAMES: [&str; NUM_LABELS] =
-    ["following", "aligning", "avoiding", "stopping", "other"];
 
 /// How long each motion lasts, s.
 pub const OTHER_DURATION_S: f64 = 6.0;
@@ -176,43 +165,16 @@ impl OtherKind {
     }
 }
 
-/// One planned motion: the hand's equilibrium point, relative to the start,
-/// at every servo step.
+/// One planned motion: what it is, and the hand's equilibrium point along it.
 #[derive(Clone, Debug, PartialEq)]
 pub struct OtherPlan {
     /// What it is.
     pub kind: OtherKind,
-    /// Where the stylus rests when it starts, m.
-    pub start: Vec2,
-    /// The goal the task waits for meanwhile (index into [`Scene::goals`]).
-    pub pending: usize,
-    /// Servo period of the plan, s.
-    pub dt: f64,
-    /// Planned equilibrium offset from `start` per servo step, m.
-    pub offsets: Vec<Vec2>,
-    /// Planned equilibrium velocity per servo step, m/s.
-    pub velocities: Vec<Vec2>,
+    /// Where the hand's equilibrium goes, step by step.
+    pub hand: EquilibriumPlan,
 }
 
 impl OtherPlan {
-    /// The planned (offset m, velocity m/s) at time `t` (s) from the start;
-    /// the last step's offset at rest after the end.
-    pub fn at(&self, t: f64) -> (Vec2, Vec2) {
-        let k = (t / self.dt).round().max(0.0) as usize;
-        match (self.offsets.get(k), self.velocities.get(k)) {
-            (Some(&x), Some(&v)) => (x, v),
-            _ => (
-                self.offsets.last().copied().unwrap_or(Vec2::ZERO),
-                Vec2::ZERO,
-            ),
-        }
-    }
-
-    /// Duration of the plan, s.
-    pub fn duration(&self) -> f64 {
-        self.offsets.len() as f64 * self.dt
-    }
-
     /// A plan of `kind` for `subject` in `scene` at servo period `dt` (s),
     /// drawn with `seed` (module docs: start point, parameters).
     ///
@@ -266,14 +228,14 @@ impl OtherPlan {
             });
             if clear {
                 let pending = pending.min(scene.goals().len().saturating_sub(1));
-                return Ok(Self {
-                    kind,
+                let hand = EquilibriumPlan {
                     start,
                     pending,
                     dt,
                     offsets,
                     velocities,
-                });
+                };
+                return Ok(Self { kind, hand });
             }
         }
         Err(TrialError::Config(format!(
@@ -504,9 +466,9 @@ pub const PURPOSE_OTHER: u64 = 20;
 /// Runs `subject` through the motion of `plan` in `scene` with
 /// `assistance`, at the loop of [`crate::trial::run_trial`] (1 kHz servo,
 /// [`TrialConfig::sample_every`] recognition), for the plan's duration.
-/// The task stands still meanwhile: goal `plan.pending` stays pending and
-/// nothing is acquired. Every step's label is [`OTHER`]. The metrics hold
-/// the assistance force (peak and RMS over the whole motion), the
+/// The task stands still meanwhile: goal `plan.hand.pending` stays pending
+/// and nothing is acquired. Every step's label is
+/// [`OTHER`](crate::operator::OTHER). The metrics hold the assistance force (peak and RMS over the whole motion), the
 /// contacts and the simulated time; `completed` is true and the path error
 /// is 0 (there is no path to follow).
 ///
@@ -531,11 +493,11 @@ pub fn run_other_trial(
     if config.sample_every == 0 {
         return Err(TrialError::Config("sample_every must be >= 1".into()));
     }
-    let steps = (plan.duration() / dt).round() as usize;
+    let steps = (plan.hand.duration() / dt).round() as usize;
     assistance.reset();
     let mut lp = TrialLoop {
-        device: Device::new(scene, &config.device, subject.hand_mass, plan.start),
-        operator: Operator::with_other(scene, subject, dt, seed, plan.clone()),
+        device: Device::new(scene, &config.device, subject.hand_mass, plan.hand.start),
+        operator: Operator::with_other(scene, subject, dt, seed, plan.hand.clone()),
         tracker: ProgressTracker::new(scene),
         assistance,
         config,
@@ -552,7 +514,7 @@ pub fn run_other_trial(
         let position = lp.device.position();
         let velocity = lp.device.velocity();
         let f = lp
-            .step(k, position, velocity, plan.pending)
+            .step(k, position, velocity, plan.hand.pending)
             .assistance_force
             .norm();
         force_sq += f * f;
