@@ -468,8 +468,8 @@ pub const PURPOSE_OTHER: u64 = 20;
 /// [`TrialConfig::sample_every`] recognition), for the plan's duration.
 /// The task stands still meanwhile: goal `plan.hand.pending` stays pending
 /// and nothing is acquired. Every step's label is
-/// [`OTHER`](crate::operator::OTHER). The metrics hold the assistance force (peak and RMS over the whole motion), the
-/// contacts and the simulated time; `completed` is true and the path error
+/// [`OTHER`](crate::operator::OTHER). The metrics hold the assistance force
+/// (peak and RMS over the whole motion), the contacts and the simulated time; `completed` is true and the path error
 /// is 0 (there is no path to follow).
 ///
 /// # Errors
