@@ -306,106 +306,27 @@ pub(super) fn other_section(
 ) -> Result<OtherSummary, ExperimentError> {
     let rule = model.recognizer.unknown;
     let plain = without_rule(model);
-    let n_subjects = config.evaluated_subjects().len();
-    let per_model = (n_subjects * OtherKind::ALL.len() * config.other_trials) as u64;
     let sample_dt = config.trial.device.dt * config.trial.sample_every as f64;
     let with_rule = rule.is_some();
     progress(Progress::Begin {
         stage: Stage::Other,
-        total: per_model * (1 + u64::from(with_rule))
-            + if with_rule {
-                (n_subjects * config.assist_trials + test.len()) as u64
-            } else {
-                0
-            },
+        total: section_work(config, test.len(), with_rule),
     });
-    let models: Vec<&IntentModel> = if with_rule {
-        vec![&plain, model]
-    } else {
-        vec![model]
-    };
-    let mut runs = other_runs(config, &models, progress)?;
-    let ruled = if with_rule { runs.pop() } else { None };
-    let unruled = runs.pop().unwrap_or_default();
-    let boot = |k: u64| mix(&[config.seed, PURPOSE_OTHER_BOOTSTRAP, k]);
-
+    let (unruled, ruled) = runs_without_and_with(config, model, &plain, progress)?;
     let kinds = OtherKind::ALL
         .iter()
         .enumerate()
-        .map(|(k, &kind)| {
-            let pick = |runs: &[OtherRun]| -> Vec<usize> {
-                (0..runs.len()).filter(|&i| runs[i].kind == k).collect()
-            };
-            let idx = pick(&unruled);
-            let samples: usize = idx.iter().map(|&i| unruled[i].counted).sum();
-            let ruled = ruled.as_ref().map(|r| (r, pick(r)));
-            let times = ruled.as_ref().map(|(r, i)| times_to_unknown(r, i));
-            OtherKindSummary {
-                kind,
-                trials: idx.len(),
-                samples,
-                unknown_share: ruled.as_ref().map(|(r, i)| unknown_share(r, i)),
-                decisions_without_rule: (0..NUM_CLASSES)
-                    .map(|c| {
-                        idx.iter().map(|&i| unruled[i].decided[c]).sum::<usize>() as f64
-                            / samples.max(1) as f64
-                    })
-                    .collect(),
-                rms_force_n: ruled.as_ref().map(|(r, i)| rms(r, i)),
-                rms_force_without_rule_n: rms(&unruled, &idx),
-                force_share_before_unknown: ruled.as_ref().map(|(r, i)| share_before_unknown(r, i)),
-                median_time_to_unknown_s: times.as_deref().map(super::report::median),
-                mean_time_to_unknown_s: times
-                    .as_deref()
-                    .map(|t| t.iter().sum::<f64>() / t.len().max(1) as f64),
-            }
-        })
+        .map(|(k, &kind)| kind_summary(k, kind, &unruled, ruled.as_deref()))
         .collect();
-    let all: Vec<usize> = (0..unruled.len()).collect();
-    let rms_without = rms(&unruled, &all);
+    let pooled = pooled(config, &unruled, ruled.as_deref());
 
-    // Without the rule on the known trials: online, and the assisted loop.
-    let (online_without, assisted_without) = if with_rule {
-        let (o, _) = online_eval(
-            &plain,
-            &config.scene,
-            test,
-            n_subjects,
-            sample_dt,
-            mix(&[config.seed, PURPOSE_SPLIT, 9]),
-            progress,
-        )?;
-        (
-            o.accuracy,
-            condition_means(config, &plain, Condition::Assisted, progress)?,
-        )
-    } else {
-        let means = assistance
-            .subjects
-            .iter()
-            .map(|s| (s.assisted.path_error_mm.mean, s.assisted.time_s.mean))
-            .collect();
-        (online.accuracy, means)
-    };
+    let plain = with_rule.then_some(&plain);
+    let (online_without, assisted_without) =
+        known_without_rule(config, plain, test, online, assistance, progress)?;
     progress(Progress::End);
-    let (pe_without, time_without): (Vec<f64>, Vec<f64>) = assistance
-        .subjects
-        .iter()
-        .zip(&assisted_without)
-        .map(|(s, &(pe, t))| {
-            (
-                reduction(s.unassisted.path_error_mm.mean, pe),
-                reduction(s.unassisted.time_s.mean, t),
-            )
-        })
-        .unzip();
-    let change = |with: &dyn Fn(&SubjectSummary) -> f64, without: &[f64]| -> Vec<f64> {
-        assistance
-            .subjects
-            .iter()
-            .zip(without)
-            .map(|(s, w)| with(s) - w)
-            .collect()
+    let (pe_without, time_without) = reductions_without_rule(assistance, &assisted_without);
+    let change = |with: fn(&SubjectSummary) -> f64, without: &[f64]| {
+        with_rule.then(|| reduction_changes(assistance, with, without))
     };
     Ok(OtherSummary {
         trials_per_kind: config.other_trials,
@@ -413,26 +334,192 @@ pub(super) fn other_section(
         counted_after_s: config.deploy.window_spec().samples() as f64 * sample_dt,
         rule,
         kinds,
-        unknown_share: ruled.as_ref().map(|r| unknown_share(r, &all)),
-        unknown_share_ci95: ruled
-            .as_ref()
-            .map(|r| bootstrap_ci95(r.len(), boot(0), |idx| unknown_share(r, idx))),
-        rms_force_n: ruled.as_ref().map(|r| rms(r, &all)),
-        rms_force_without_rule_n: rms_without,
-        force_ratio: ruled.as_ref().map(|r| rms(r, &all) / rms_without),
-        force_ratio_ci95: ruled
-            .as_ref()
-            .map(|r| bootstrap_ci95(r.len(), boot(1), |idx| rms(r, idx) / rms(&unruled, idx))),
-        force_share_before_unknown: ruled.as_ref().map(|r| share_before_unknown(r, &all)),
+        unknown_share: pooled.unknown_share,
+        unknown_share_ci95: pooled.unknown_share_ci95,
+        rms_force_n: pooled.rms_force_n,
+        rms_force_without_rule_n: pooled.rms_force_without_rule_n,
+        force_ratio: pooled.force_ratio,
+        force_ratio_ci95: pooled.force_ratio_ci95,
+        force_share_before_unknown: pooled.force_share_before_unknown,
         online_accuracy_without_rule: online_without,
         online_accuracy_drop_pts: with_rule.then_some(100.0 * (online_without - online.accuracy)),
-        path_error_reduction_change_pts: with_rule
-            .then(|| change(&|s| s.path_error_reduction_pct, &pe_without)),
-        time_reduction_change_pts: with_rule
-            .then(|| change(&|s| s.time_reduction_pct, &time_without)),
+        path_error_reduction_change_pts: change(|s| s.path_error_reduction_pct, &pe_without),
+        time_reduction_change_pts: change(|s| s.time_reduction_pct, &time_without),
         path_error_reduction_without_rule_pct: pe_without,
         time_reduction_without_rule_pct: time_without,
     })
+}
+
+/// The section's figures over every kind pooled ([`OtherSummary`]'s fields
+/// of the same names): with the rule only when there are `ruled` runs.
+struct Pooled {
+    unknown_share: Option<f64>,
+    unknown_share_ci95: Option<[f64; 2]>,
+    rms_force_n: Option<f64>,
+    rms_force_without_rule_n: f64,
+    force_ratio: Option<f64>,
+    force_ratio_ci95: Option<[f64; 2]>,
+    force_share_before_unknown: Option<f64>,
+}
+
+/// [`Pooled`] of the runs without the rule (`unruled`) and with it
+/// (`ruled`), the intervals over trials.
+fn pooled(config: &ExperimentConfig, unruled: &[OtherRun], ruled: Option<&[OtherRun]>) -> Pooled {
+    let boot = |k: u64| mix(&[config.seed, PURPOSE_OTHER_BOOTSTRAP, k]);
+    let all: Vec<usize> = (0..unruled.len()).collect();
+    let rms_without = rms(unruled, &all);
+    Pooled {
+        unknown_share: ruled.map(|r| unknown_share(r, &all)),
+        unknown_share_ci95: ruled
+            .map(|r| bootstrap_ci95(r.len(), boot(0), |idx| unknown_share(r, idx))),
+        rms_force_n: ruled.map(|r| rms(r, &all)),
+        rms_force_without_rule_n: rms_without,
+        force_ratio: ruled.map(|r| rms(r, &all) / rms_without),
+        force_ratio_ci95: ruled
+            .map(|r| bootstrap_ci95(r.len(), boot(1), |idx| rms(r, idx) / rms(unruled, idx))),
+        force_share_before_unknown: ruled.map(|r| share_before_unknown(r, &all)),
+    }
+}
+
+/// Per subject, `with` (a reduction with the rule, %) minus the same
+/// without it (`without`), points.
+fn reduction_changes(
+    assistance: &AssistanceSummary,
+    with: fn(&SubjectSummary) -> f64,
+    without: &[f64],
+) -> Vec<f64> {
+    assistance
+        .subjects
+        .iter()
+        .zip(without)
+        .map(|(s, w)| with(s) - w)
+        .collect()
+}
+
+/// The other-motion runs of the deployed system without its rule
+/// (`plain`) and, if it has one, with it (`model`).
+fn runs_without_and_with(
+    config: &ExperimentConfig,
+    model: &IntentModel,
+    plain: &IntentModel,
+    progress: &(dyn Fn(Progress) + Sync),
+) -> Result<(Vec<OtherRun>, Option<Vec<OtherRun>>), ExperimentError> {
+    let with_rule = model.recognizer.unknown.is_some();
+    let models: Vec<&IntentModel> = if with_rule {
+        vec![plain, model]
+    } else {
+        vec![model]
+    };
+    let mut runs = other_runs(config, &models, progress)?;
+    let ruled = if with_rule { runs.pop() } else { None };
+    let unruled = runs.pop().unwrap_or_default();
+    Ok((unruled, ruled))
+}
+
+/// The section's units of work for its progress stage: the other-motion
+/// trials of each system, and with a rule the known trials run again
+/// without it (the assisted trials and the `test_trials` held-out ones).
+fn section_work(config: &ExperimentConfig, test_trials: usize, with_rule: bool) -> u64 {
+    let n_subjects = config.evaluated_subjects().len();
+    let per_model = (n_subjects * OtherKind::ALL.len() * config.other_trials) as u64;
+    per_model * (1 + u64::from(with_rule))
+        + if with_rule {
+            (n_subjects * config.assist_trials + test_trials) as u64
+        } else {
+            0
+        }
+}
+
+/// Kind `k`'s figures from the runs without the rule (`unruled`) and, if
+/// the system has one, with it (`ruled`).
+fn kind_summary(
+    k: usize,
+    kind: OtherKind,
+    unruled: &[OtherRun],
+    ruled: Option<&[OtherRun]>,
+) -> OtherKindSummary {
+    let pick = |runs: &[OtherRun]| -> Vec<usize> {
+        (0..runs.len()).filter(|&i| runs[i].kind == k).collect()
+    };
+    let idx = pick(unruled);
+    let samples: usize = idx.iter().map(|&i| unruled[i].counted).sum();
+    let ruled = ruled.map(|r| (r, pick(r)));
+    let times = ruled.as_ref().map(|(r, i)| times_to_unknown(r, i));
+    OtherKindSummary {
+        kind,
+        trials: idx.len(),
+        samples,
+        unknown_share: ruled.as_ref().map(|(r, i)| unknown_share(r, i)),
+        decisions_without_rule: (0..NUM_CLASSES)
+            .map(|c| {
+                idx.iter().map(|&i| unruled[i].decided[c]).sum::<usize>() as f64
+                    / samples.max(1) as f64
+            })
+            .collect(),
+        rms_force_n: ruled.as_ref().map(|(r, i)| rms(r, i)),
+        rms_force_without_rule_n: rms(unruled, &idx),
+        force_share_before_unknown: ruled.as_ref().map(|(r, i)| share_before_unknown(r, i)),
+        median_time_to_unknown_s: times.as_deref().map(super::report::median),
+        mean_time_to_unknown_s: times
+            .as_deref()
+            .map(|t| t.iter().sum::<f64>() / t.len().max(1) as f64),
+    }
+}
+
+/// The known trials without the rule: the online accuracy on `test` and,
+/// per subject, the assisted mean path error (mm) and time (s). With
+/// `plain` (the deployed model without its rule) they are run again; a
+/// system without a rule has them already in `online` and `assistance`.
+fn known_without_rule(
+    config: &ExperimentConfig,
+    plain: Option<&IntentModel>,
+    test: &[PoolTrial],
+    online: &OnlineSummary,
+    assistance: &AssistanceSummary,
+    progress: &(dyn Fn(Progress) + Sync),
+) -> Result<(f64, Vec<(f64, f64)>), ExperimentError> {
+    let Some(plain) = plain else {
+        let means = assistance
+            .subjects
+            .iter()
+            .map(|s| (s.assisted.path_error_mm.mean, s.assisted.time_s.mean))
+            .collect();
+        return Ok((online.accuracy, means));
+    };
+    let sample_dt = config.trial.device.dt * config.trial.sample_every as f64;
+    let (o, _) = online_eval(
+        plain,
+        &config.scene,
+        test,
+        config.evaluated_subjects().len(),
+        sample_dt,
+        mix(&[config.seed, PURPOSE_SPLIT, 9]),
+        progress,
+    )?;
+    Ok((
+        o.accuracy,
+        condition_means(config, plain, Condition::Assisted, progress)?,
+    ))
+}
+
+/// Per subject, the assisted path-error and time reductions (%) of
+/// `assisted_without` (mean path error mm, time s, without the rule)
+/// against the unassisted trials of `assistance`.
+fn reductions_without_rule(
+    assistance: &AssistanceSummary,
+    assisted_without: &[(f64, f64)],
+) -> (Vec<f64>, Vec<f64>) {
+    assistance
+        .subjects
+        .iter()
+        .zip(assisted_without)
+        .map(|(s, &(pe, t))| {
+            (
+                reduction(s.unassisted.path_error_mm.mean, pe),
+                reduction(s.unassisted.time_s.mean, t),
+            )
+        })
+        .unzip()
 }
 
 /// One candidate `unknown` rule measured on one tuning seed
