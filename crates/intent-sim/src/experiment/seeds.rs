@@ -187,43 +187,56 @@ fn spread(per_seed: &[Vec<f64>], seed: u64) -> Spread {
     }
 }
 
-impl SeedsSummary {
-    /// The summary of `summaries` (one per seed, in order).
-    pub fn of(summaries: &[Summary]) -> Self {
-        let rows: Vec<SeedRow> = summaries.iter().map(SeedRow::of).collect();
-        let seed = mix(&rows.iter().map(|r| r.seed).collect::<Vec<_>>());
-        let mut out = BTreeMap::new();
-        let mut add = |name: String, f: &dyn Fn(&SeedRow) -> Vec<f64>| {
-            let per: Vec<Vec<f64>> = rows.iter().map(f).collect();
-            let k = out.len() as u64;
-            out.insert(name, spread(&per, mix(&[seed, k])));
-        };
-        let keys: Vec<String> = rows
+/// The spreads of a multi-seed summary as they are added: each figure's
+/// bootstrap seed follows from `seed` and the order it is added in.
+struct Spreads<'r> {
+    rows: &'r [SeedRow],
+    seed: u64,
+    out: BTreeMap<String, Spread>,
+}
+
+impl Spreads<'_> {
+    /// Adds the spread of figure `name`, `f` giving its values in a row.
+    fn add(&mut self, name: String, f: &dyn Fn(&SeedRow) -> Vec<f64>) {
+        let per: Vec<Vec<f64>> = self.rows.iter().map(f).collect();
+        let k = self.out.len() as u64;
+        self.out.insert(name, spread(&per, mix(&[self.seed, k])));
+    }
+
+    /// The table accuracies (the first row's keys), online accuracy,
+    /// latency, the reductions, in-loop accuracy and contacts.
+    fn add_headline_figures(&mut self) {
+        let keys: Vec<String> = self
+            .rows
             .first()
             .map(|r| r.table_accuracy.keys().cloned().collect())
             .unwrap_or_default();
         for key in keys {
-            add(format!("table_accuracy {key}"), &|r| {
+            self.add(format!("table_accuracy {key}"), &|r| {
                 r.table_accuracy.get(&key).copied().into_iter().collect()
             });
         }
-        add("online_accuracy".into(), &|r| vec![r.online_accuracy]);
-        add("latency_median_ms".into(), &|r| vec![r.latency_median_ms]);
-        add("path_error_reduction_pct".into(), &|r| {
+        self.add("online_accuracy".into(), &|r| vec![r.online_accuracy]);
+        self.add("latency_median_ms".into(), &|r| vec![r.latency_median_ms]);
+        self.add("path_error_reduction_pct".into(), &|r| {
             r.path_error_reduction_pct.clone()
         });
-        add("time_reduction_pct".into(), &|r| {
+        self.add("time_reduction_pct".into(), &|r| {
             r.time_reduction_pct.clone()
         });
-        add("oracle_time_reduction_pct".into(), &|r| {
+        self.add("oracle_time_reduction_pct".into(), &|r| {
             r.oracle_time_reduction_pct.clone()
         });
-        add("in_loop_accuracy".into(), &|r| r.in_loop_accuracy.clone());
-        add("contacts_unassisted".into(), &|r| {
+        self.add("in_loop_accuracy".into(), &|r| r.in_loop_accuracy.clone());
+        self.add("contacts_unassisted".into(), &|r| {
             r.contacts_unassisted.clone()
         });
-        add("contacts_assisted".into(), &|r| r.contacts_assisted.clone());
-        // The unknown rule's figures, when every run measured them.
+        self.add("contacts_assisted".into(), &|r| r.contacts_assisted.clone());
+    }
+
+    /// The unknown rule's figures, when every run measured them.
+    fn add_unknown_rule_figures(&mut self) {
+        let rows = self.rows;
         let optional: [(&str, Figure); 5] = [
             ("unknown_false_rejection", |r| r.unknown_false_rejection),
             ("other_unknown_share", |r| r.other_unknown_share),
@@ -235,7 +248,7 @@ impl SeedsSummary {
         ];
         for (name, f) in optional {
             if !rows.is_empty() && rows.iter().all(|r| f(r).is_some()) {
-                add(name.into(), &|r| f(r).into_iter().collect());
+                self.add(name.into(), &|r| f(r).into_iter().collect());
             }
         }
         if !rows.is_empty()
@@ -243,44 +256,64 @@ impl SeedsSummary {
                 .iter()
                 .all(|r| !r.path_error_reduction_change_pts.is_empty())
         {
-            add("path_error_reduction_change_pts".into(), &|r| {
+            self.add("path_error_reduction_change_pts".into(), &|r| {
                 r.path_error_reduction_change_pts.clone()
             });
-            add("time_reduction_change_pts".into(), &|r| {
+            self.add("time_reduction_change_pts".into(), &|r| {
                 r.time_reduction_change_pts.clone()
             });
         }
-        let mut met = TargetsMet {
-            pairs: 0,
-            error: 0,
-            time: 0,
-            all: 0,
-            improved: 0,
-            runs_improved: 0,
-        };
-        for r in &rows {
-            let better =
-                |k: usize| r.path_error_reduction_pct[k] > 0.0 && r.time_reduction_pct[k] > 0.0;
-            met.runs_improved += usize::from((0..r.path_error_reduction_pct.len()).all(better));
-            for k in 0..r.path_error_reduction_pct.len() {
-                met.improved += usize::from(better(k));
-                let (error_target, time_target) = super::report::TARGET_REDUCTIONS_PCT;
-                let e = r.path_error_reduction_pct[k] >= error_target;
-                let t = r.time_reduction_pct[k] >= time_target;
-                let c = r.contacts_assisted[k] < r.contacts_unassisted[k]
-                    || r.contacts_unassisted[k] == 0.0;
-                met.pairs += 1;
-                met.error += usize::from(e);
-                met.time += usize::from(t);
-                met.all += usize::from(e && t && c);
-            }
+    }
+}
+
+/// How often `rows`' subjects met the targets ([`TargetsMet`]).
+fn targets_met(rows: &[SeedRow]) -> TargetsMet {
+    let mut met = TargetsMet {
+        pairs: 0,
+        error: 0,
+        time: 0,
+        all: 0,
+        improved: 0,
+        runs_improved: 0,
+    };
+    for r in rows {
+        let better =
+            |k: usize| r.path_error_reduction_pct[k] > 0.0 && r.time_reduction_pct[k] > 0.0;
+        met.runs_improved += usize::from((0..r.path_error_reduction_pct.len()).all(better));
+        for k in 0..r.path_error_reduction_pct.len() {
+            met.improved += usize::from(better(k));
+            let (error_target, time_target) = super::report::TARGET_REDUCTIONS_PCT;
+            let e = r.path_error_reduction_pct[k] >= error_target;
+            let t = r.time_reduction_pct[k] >= time_target;
+            let c = r.contacts_assisted[k] < r.contacts_unassisted[k]
+                || r.contacts_unassisted[k] == 0.0;
+            met.pairs += 1;
+            met.error += usize::from(e);
+            met.time += usize::from(t);
+            met.all += usize::from(e && t && c);
         }
+    }
+    met
+}
+
+impl SeedsSummary {
+    /// The summary of `summaries` (one per seed, in order).
+    pub fn of(summaries: &[Summary]) -> Self {
+        let rows: Vec<SeedRow> = summaries.iter().map(SeedRow::of).collect();
+        let mut spreads = Spreads {
+            rows: &rows,
+            seed: mix(&rows.iter().map(|r| r.seed).collect::<Vec<_>>()),
+            out: BTreeMap::new(),
+        };
+        spreads.add_headline_figures();
+        spreads.add_unknown_rule_figures();
+        let spread = spreads.out;
         Self {
             seeds: rows.iter().map(|r| r.seed).collect(),
             quick: summaries.iter().all(|s| s.quick),
+            targets_met: targets_met(&rows),
             rows,
-            spread: out,
-            targets_met: met,
+            spread,
         }
     }
 
