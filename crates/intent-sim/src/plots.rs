@@ -278,63 +278,9 @@ impl Figure for TrajectoryFigure {
             .axis_desc_style((FONT, 16))
             .draw()
             .map_err(s)?;
-        let path: Vec<(f64, f64)> = self
-            .scene
-            .nominal_path()
-            .iter()
-            .map(|p| (p.x * 1e3, p.y * 1e3))
-            .collect();
-        chart
-            .draw_series(std::iter::once(PathElement::new(
-                path,
-                RGBColor(150, 150, 150).stroke_width(2),
-            )))
-            .map_err(s)?
-            .label("nominal path")
-            .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], RGBColor(150, 150, 150)));
-        let green = RGBColor(44, 160, 44);
-        chart
-            .draw_series(
-                self.scene
-                    .targets
-                    .iter()
-                    .map(|t| Polygon::new(circle(t.center, t.radius), green.mix(0.35).filled())),
-            )
-            .map_err(s)?
-            .label("object / destination")
-            .legend(move |(x, y)| {
-                Rectangle::new([(x, y - 5), (x + 20, y + 5)], green.mix(0.35).filled())
-            });
-        chart
-            .draw_series(std::iter::once(Polygon::new(
-                circle(self.scene.origin, self.scene.home_radius),
-                BLACK.mix(0.12).filled(),
-            )))
-            .map_err(s)?;
-        for o in &self.scene.obstacles {
-            chart
-                .draw_series(std::iter::once(Polygon::new(
-                    circle(o.center, o.radius),
-                    RED.mix(0.35).filled(),
-                )))
-                .map_err(s)?;
-            chart
-                .draw_series(DashedLineSeries::new(
-                    circle(
-                        o.center,
-                        o.radius + self.scene.end_effector_radius + self.path_error_margin,
-                    ),
-                    4,
-                    4,
-                    RED.mix(0.6).stroke_width(1),
-                ))
-                .map_err(s)?;
-        }
-        legend_swatch(
-            &mut chart,
-            "obstacle (dashed: field radius)",
-            RED.mix(0.35).filled(),
-        )?;
+        draw_nominal_path(&mut chart, &self.scene)?;
+        draw_goals(&mut chart, &self.scene)?;
+        draw_obstacles(&mut chart, &self.scene, self.path_error_margin)?;
         chart
             .draw_series(LineSeries::new(
                 self.positions.iter().map(|p| (p.x * 1e3, p.y * 1e3)),
@@ -346,6 +292,84 @@ impl Figure for TrajectoryFigure {
         series_legend(&mut chart, 14, SeriesLabelPosition::LowerRight)?;
         Ok(())
     }
+}
+
+/// The scene's nominal path, in grey, with its legend entry.
+fn draw_nominal_path<DB: DrawingBackend>(
+    chart: &mut ChartContext<'_, DB, Cartesian2d<RangedCoordf64, RangedCoordf64>>,
+    scene: &Scene,
+) -> Result<(), String> {
+    let path: Vec<(f64, f64)> = scene
+        .nominal_path()
+        .iter()
+        .map(|p| (p.x * 1e3, p.y * 1e3))
+        .collect();
+    chart
+        .draw_series(std::iter::once(PathElement::new(
+            path,
+            RGBColor(150, 150, 150).stroke_width(2),
+        )))
+        .map_err(s)?
+        .label("nominal path")
+        .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], RGBColor(150, 150, 150)));
+    Ok(())
+}
+
+/// The scene's targets (green, with their legend entry) and home zone.
+fn draw_goals<DB: DrawingBackend>(
+    chart: &mut ChartContext<'_, DB, Cartesian2d<RangedCoordf64, RangedCoordf64>>,
+    scene: &Scene,
+) -> Result<(), String> {
+    let green = RGBColor(44, 160, 44);
+    chart
+        .draw_series(
+            scene
+                .targets
+                .iter()
+                .map(|t| Polygon::new(circle(t.center, t.radius), green.mix(0.35).filled())),
+        )
+        .map_err(s)?
+        .label("object / destination")
+        .legend(move |(x, y)| {
+            Rectangle::new([(x, y - 5), (x + 20, y + 5)], green.mix(0.35).filled())
+        });
+    chart
+        .draw_series(std::iter::once(Polygon::new(
+            circle(scene.origin, scene.home_radius),
+            BLACK.mix(0.12).filled(),
+        )))
+        .map_err(s)?;
+    Ok(())
+}
+
+/// The scene's obstacles (red) and, dashed, the clearance `margin` (m)
+/// beyond contact that the path error leaves out, with their legend entry.
+fn draw_obstacles<DB: DrawingBackend>(
+    chart: &mut ChartContext<'_, DB, Cartesian2d<RangedCoordf64, RangedCoordf64>>,
+    scene: &Scene,
+    margin: f64,
+) -> Result<(), String> {
+    for o in &scene.obstacles {
+        chart
+            .draw_series(std::iter::once(Polygon::new(
+                circle(o.center, o.radius),
+                RED.mix(0.35).filled(),
+            )))
+            .map_err(s)?;
+        chart
+            .draw_series(DashedLineSeries::new(
+                circle(o.center, o.radius + scene.end_effector_radius + margin),
+                4,
+                4,
+                RED.mix(0.6).stroke_width(1),
+            ))
+            .map_err(s)?;
+    }
+    legend_swatch(
+        chart,
+        "obstacle (dashed: field radius)",
+        RED.mix(0.35).filled(),
+    )
 }
 
 /// Recognition accuracy and decision latency over the window length W.
