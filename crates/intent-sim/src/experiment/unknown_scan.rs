@@ -200,6 +200,19 @@ fn write_rows(
 #[ignore = "writes the scan of docs/unknown.md's horizon and filler table (minutes)"]
 fn unknown_scan() {
     let path = std::env::var("INTENT_SCAN_OUT").unwrap_or_else(|_| "unknown_scan.csv".into());
+    let seeds = scan_seeds();
+    let mut out = std::io::BufWriter::new(std::fs::File::create(&path).expect("output"));
+    let mut samples = std::env::var("INTENT_SCAN_SAMPLES")
+        .ok()
+        .map(|p| std::io::BufWriter::new(std::fs::File::create(p).expect("samples output")));
+    for seed in seeds {
+        scan_seed(seed, &mut out, &mut samples);
+    }
+}
+
+/// The tuning seeds of `INTENT_SCAN_SEEDS` (comma-separated; 0–3 when
+/// unset).
+fn scan_seeds() -> Vec<u64> {
     let seeds: Vec<u64> = std::env::var("INTENT_SCAN_SEEDS")
         .unwrap_or_else(|_| "0,1,2,3".into())
         .split(',')
@@ -209,81 +222,122 @@ fn unknown_scan() {
         seeds.iter().all(|&s| s < 1000),
         "evaluation seeds are not for tuning"
     );
-    let mut out = std::io::BufWriter::new(std::fs::File::create(&path).expect("output"));
-    let mut samples = std::env::var("INTENT_SCAN_SAMPLES")
-        .ok()
-        .map(|p| std::io::BufWriter::new(std::fs::File::create(p).expect("samples output")));
-    for seed in seeds {
-        let mut config = ExperimentOptions {
-            seed,
-            ..Default::default()
+    seeds
+}
+
+/// Where and how one seed's trials are written.
+struct Scan<'a, W: Write, S: Write> {
+    out: &'a mut W,
+    samples: &'a mut Option<S>,
+    seed: u64,
+    /// Window length and hop, samples.
+    len: usize,
+    hop: usize,
+    /// The deployed model and the filler model.
+    models: (&'a IntentModel, &'a IntentModel),
+}
+
+impl<W: Write, S: Write> Scan<'_, W, S> {
+    /// Writes trial `trial` of `group`: its windows from sample `from` on,
+    /// and its samples.
+    fn trial(&mut self, group: &str, trial: usize, pol: (&[f64], &[f64], &[usize]), from: usize) {
+        let head = (self.seed, group, trial);
+        let (p, o, l) = pol;
+        let w = windows(p, o, l, from, self.len, self.hop);
+        write_rows(self.out, head, &w, self.models);
+        write_samples(self.samples, head, pol);
+    }
+}
+
+/// The scan of one tuning seed: held-out known trials, assisted trials and
+/// other motions (module docs).
+fn scan_seed(seed: u64, out: &mut impl Write, samples: &mut Option<impl Write>) {
+    let mut config = ExperimentOptions {
+        seed,
+        ..Default::default()
+    }
+    .config()
+    .expect("config");
+    config.deploy.unknown = None;
+    let env = config.pool_env();
+    let deployed = crate::deploy::train_deployed(&config.deploy, &env, &|_| {}).expect("model");
+    let spec = config.deploy.window_spec();
+    let (len, hop) = (spec.samples(), config.deploy.train.recognizer.framing.hop());
+    let filler = filler_model(&config, &deployed, &filler_windows(&config, len, hop));
+    let model = &deployed.model;
+    let mut scan = Scan {
+        out,
+        samples,
+        seed,
+        len,
+        hop,
+        models: (model, &filler),
+    };
+    let mut test = Pool::new(PURPOSE_TEST);
+    test.simulate(&config.test_env(), 48, &|_| {})
+        .expect("test trials");
+    for (k, t) in test.trials.iter().enumerate() {
+        scan.trial("test", k, (&t.parallel, &t.orthogonal, &t.labels), 0);
+    }
+    let system = System::from_model(model, Some(&config.scene)).expect("system");
+    model
+        .with_views(|views| {
+            let d = Deployed {
+                views,
+                system: &system,
+            };
+            for s in 0..config.evaluated_subjects().len() {
+                scan_assisted(&config, d, s, &mut scan);
+                scan_other(&config, d, s, &mut scan);
+            }
+        })
+        .expect("views");
+}
+
+/// Subject `s`'s first six assistance trials with the deployed system.
+fn scan_assisted(
+    config: &ExperimentConfig,
+    d: Deployed<'_, '_>,
+    s: usize,
+    scan: &mut Scan<'_, impl Write, impl Write>,
+) {
+    for i in 0..6 {
+        let seed_i = assist_trial_seed(scan.seed, s, i);
+        let (run, _) =
+            assist_trial(config, d, s, Condition::Assisted, seed_i, false).expect("assisted trial");
+        let (p, o, l) = components(&run.result);
+        scan.trial("assisted", s * 100 + i, (&p, &o, &l), 0);
+    }
+}
+
+/// Subject `s`'s first three trials of every other motion with the
+/// deployed system, from the motion's start on.
+fn scan_other(
+    config: &ExperimentConfig,
+    d: Deployed<'_, '_>,
+    s: usize,
+    scan: &mut Scan<'_, impl Write, impl Write>,
+) {
+    let subject = &config.evaluated_subjects()[s];
+    for (k, kind) in OtherKind::ALL.iter().enumerate() {
+        for i in 0..3 {
+            let ts = other_trial_seed(scan.seed, s, *kind, i);
+            let dt = config.trial.device.dt;
+            let plan =
+                OtherPlan::draw(*kind, &config.scene, subject, dt, mix(&[ts, 0])).expect("plan");
+            let mut a = IntentAssistance::new(d.views, d.system.clone(), &config.scene).expect("a");
+            let r = run_other_trial(
+                &config.scene,
+                subject,
+                &plan,
+                &mut a,
+                &config.trial,
+                mix(&[ts, 1]),
+            )
+            .expect("other trial");
+            let (p, o, l) = components(&r);
+            let from = l.iter().position(|&x| x == OTHER).unwrap_or(l.len());
+            scan.trial(kind.name(), s * 100 + k * 10 + i, (&p, &o, &l), from);
         }
-        .config()
-        .expect("config");
-        config.deploy.unknown = None;
-        let env = config.pool_env();
-        let deployed = crate::deploy::train_deployed(&config.deploy, &env, &|_| {}).expect("model");
-        let spec = config.deploy.window_spec();
-        let (len, hop) = (spec.samples(), config.deploy.train.recognizer.framing.hop());
-        let filler = filler_model(&config, &deployed, &filler_windows(&config, len, hop));
-        let model = &deployed.model;
-        let models = (model, &filler);
-        let mut test = Pool::new(PURPOSE_TEST);
-        test.simulate(&config.test_env(), 48, &|_| {})
-            .expect("test trials");
-        for (k, t) in test.trials.iter().enumerate() {
-            let w = windows(&t.parallel, &t.orthogonal, &t.labels, 0, len, hop);
-            write_rows(&mut out, (seed, "test", k), &w, models);
-            let trial = (&t.parallel[..], &t.orthogonal[..], &t.labels[..]);
-            write_samples(&mut samples, (seed, "test", k), trial);
-        }
-        let system = System::from_model(model, Some(&config.scene)).expect("system");
-        let subjects = config.evaluated_subjects();
-        model
-            .with_views(|views| {
-                let d = Deployed {
-                    views,
-                    system: &system,
-                };
-                for (s, subject) in subjects.iter().enumerate() {
-                    for i in 0..6 {
-                        let seed_i = assist_trial_seed(seed, s, i);
-                        let (run, _) =
-                            assist_trial(&config, d, s, Condition::Assisted, seed_i, false)
-                                .expect("assisted trial");
-                        let (p, o, l) = components(&run.result);
-                        write_samples(&mut samples, (seed, "assisted", s * 100 + i), (&p, &o, &l));
-                        let w = windows(&p, &o, &l, 0, len, hop);
-                        write_rows(&mut out, (seed, "assisted", s * 100 + i), &w, models);
-                    }
-                    for (k, kind) in OtherKind::ALL.iter().enumerate() {
-                        for i in 0..3 {
-                            let ts = other_trial_seed(seed, s, *kind, i);
-                            let dt = config.trial.device.dt;
-                            let plan =
-                                OtherPlan::draw(*kind, &config.scene, subject, dt, mix(&[ts, 0]))
-                                    .expect("plan");
-                            let mut a = IntentAssistance::new(views, system.clone(), &config.scene)
-                                .expect("a");
-                            let r = run_other_trial(
-                                &config.scene,
-                                subject,
-                                &plan,
-                                &mut a,
-                                &config.trial,
-                                mix(&[ts, 1]),
-                            )
-                            .expect("other trial");
-                            let (p, o, l) = components(&r);
-                            let from = l.iter().position(|&x| x == OTHER).unwrap_or(l.len());
-                            let w = windows(&p, &o, &l, from, len, hop);
-                            let trial = s * 100 + k * 10 + i;
-                            write_samples(&mut samples, (seed, kind.name(), trial), (&p, &o, &l));
-                            write_rows(&mut out, (seed, kind.name(), trial), &w, models);
-                        }
-                    }
-                }
-            })
-            .expect("views");
     }
 }
