@@ -27,4 +27,5 @@ mod regressions;
 mod replay;
 mod safety;
 mod sim;
+mod structure;
 mod vq;
