@@ -142,7 +142,9 @@ fn long_rust_functions(source: &str) -> Vec<(String, usize, usize)> {
         let mut depth = 0i64;
         let mut opened = false;
         for (end, body) in lines.iter().enumerate().skip(start) {
-            if !opened && body.contains(';') && !body.contains('{') {
+            // A declaration without a body (a trait's) ends its line with `;`;
+            // a `;` inside a signature (`[f64; 4]`) does not.
+            if !opened && body.trim_end().ends_with(';') {
                 break;
             }
             for c in body.chars() {
@@ -232,6 +234,13 @@ fn the_length_counter_sees_braces_in_code_only() {
         long_rust_functions(&source),
         vec![("long".to_owned(), 1, 84)]
     );
+    let arrays = format!("fn table(\n    a: [[f64; 4]; 4],\n) -> f64 {{\n{body}}}\n");
+    assert_eq!(
+        long_rust_functions(&arrays),
+        vec![("table".to_owned(), 1, 86)]
+    );
+    let declared = format!("trait T {{\n    fn f(&self) -> [u8; 2];\n}}\nfn g() {{}}\n{body}");
+    assert!(long_rust_functions(&declared).is_empty());
     let test = format!("#[test]\nfn long() {{\n{body}}}\n");
     assert!(long_rust_functions(&test).is_empty());
     let python = format!(
