@@ -45,7 +45,9 @@ fn topology_name(topology: Topology) -> &'static str {
     }
 }
 
-fn parse_topology(name: &str, max_jump: i64) -> PyResult<Topology> {
+/// The HMM topology by name (left-right with jumps of at most `max_jump`
+/// states, or ergodic).
+pub(crate) fn parse_topology(name: &str, max_jump: i64) -> PyResult<Topology> {
     match name {
         "left-right" => Ok(Topology::LeftRight {
             max_jump: size_arg("max_jump", max_jump)?,

@@ -33,6 +33,7 @@ use pyo3::types::{PyDict, PyList};
 
 use crate::convert::{array1, array2, floats, i64_array, show_shape, small_f64, FloatView};
 use crate::errors::{input_error, Failure, Outcome};
+use crate::hmm::parse_topology;
 use crate::psd::size_arg;
 
 /// The built-in model, parsed once.
@@ -256,7 +257,7 @@ impl PyIntentModel {
         let features = self::features(features, log_floor as f32)?;
         let window = size_arg("window", window)?;
         let recognizer = window_recognizer((k, hop), features, window, sample_rate, hysteresis)?;
-        let topology = topology_arg(topology, max_jump)?;
+        let topology = parse_topology(topology, max_jump)?;
         let codebook_size = size_arg("codebook_size", codebook_size)?;
         let lbg = LbgParams {
             size: codebook_size,
@@ -872,20 +873,6 @@ fn window_context(context: &str) -> PyResult<Option<ContextPrior>> {
         ))),
         other => Err(input_error(format!(
             "`context` must be \"none\" or \"gate\", got {other:?}"
-        ))),
-    }
-}
-
-/// The HMM topology by name (left-right with jumps of at most `max_jump`
-/// states, or ergodic).
-fn topology_arg(topology: &str, max_jump: i64) -> PyResult<Topology> {
-    match topology {
-        "left-right" => Ok(Topology::LeftRight {
-            max_jump: size_arg("max_jump", max_jump)?,
-        }),
-        "ergodic" => Ok(Topology::Ergodic),
-        other => Err(input_error(format!(
-            "`topology` must be \"left-right\" or \"ergodic\", got {other:?}"
         ))),
     }
 }
