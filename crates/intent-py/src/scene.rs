@@ -4,6 +4,7 @@
 use std::path::PathBuf;
 use std::sync::Arc;
 
+use intent_core::Vec2;
 use intent_system::scene::{Scene as SimScene, SceneError, Units};
 use numpy::PyArray2;
 use pyo3::prelude::*;
@@ -29,6 +30,16 @@ impl PyScene {
     pub(crate) fn scene_value(&self) -> SimScene {
         (*self.scene).clone()
     }
+}
+
+/// Discs (centre m, radius m) as a numpy array of rows [x, y, radius].
+fn disc_rows<'py>(
+    py: Python<'py>,
+    discs: impl Iterator<Item = (Vec2, f64)>,
+) -> PyResult<Bound<'py, PyArray2<f64>>> {
+    let values: Vec<f64> = discs.flat_map(|(c, r)| [c.x, c.y, r]).collect();
+    let n = values.len() / 3;
+    array2(py, values, n, 3)
 }
 
 #[pymethods]
@@ -86,25 +97,15 @@ impl PyScene {
     /// Targets in visiting order, rows [x, y, radius], m.
     #[getter]
     fn targets<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray2<f64>>> {
-        let v: Vec<f64> = self
-            .scene
-            .targets
-            .iter()
-            .flat_map(|t| [t.center.x, t.center.y, t.radius])
-            .collect();
-        array2(py, v, self.scene.targets.len(), 3)
+        let discs = self.scene.targets.iter().map(|t| (t.center, t.radius));
+        disc_rows(py, discs)
     }
 
     /// Obstacles, rows [x, y, radius], m.
     #[getter]
     fn obstacles<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray2<f64>>> {
-        let v: Vec<f64> = self
-            .scene
-            .obstacles
-            .iter()
-            .flat_map(|o| [o.center.x, o.center.y, o.radius])
-            .collect();
-        array2(py, v, self.scene.obstacles.len(), 3)
+        let discs = self.scene.obstacles.iter().map(|o| (o.center, o.radius));
+        disc_rows(py, discs)
     }
 
     /// The nominal path: origin → targets → origin, m, shape (k, 2).
