@@ -237,19 +237,8 @@ fn bench_encode_mixture(
     let cb = Codebook::new(words, DIM).unwrap();
     let mut buf = vec![0.0f32; PreparedCodebook::required_len(size, DIM)];
     let fast = PreparedCodebook::prepare(&cb, &mut buf).unwrap();
-    let mut symbols = vec![0u16; ENCODE_VECTORS];
-    group.bench_with_input(BenchmarkId::new("batch", size), &size, |b, _| {
-        b.iter(|| cb.encode(black_box(queries), &mut symbols).unwrap())
-    });
-    group.bench_with_input(BenchmarkId::new("prepared", size), &size, |b, _| {
-        b.iter(|| fast.encode(black_box(queries), &mut symbols).unwrap())
-    });
-    group.bench_with_input(BenchmarkId::new("batch_uniform", size), &size, |b, _| {
-        b.iter(|| cb.encode(black_box(uniform), &mut symbols).unwrap())
-    });
-    group.bench_with_input(BenchmarkId::new("prepared_uniform", size), &size, |b, _| {
-        b.iter(|| fast.encode(black_box(uniform), &mut symbols).unwrap())
-    });
+    bench_batch_and_prepared(group, size, (&cb, &fast), queries, "");
+    bench_batch_and_prepared(group, size, (&cb, &fast), uniform, "_uniform");
     group.bench_with_input(BenchmarkId::new("one_at_a_time", size), &size, |b, _| {
         b.iter(|| {
             let mut acc = 0usize;
@@ -272,13 +261,29 @@ fn bench_encode_psd(
     let cb = Codebook::new(words, DIM).unwrap();
     let mut buf = vec![0.0f32; PreparedCodebook::required_len(size, DIM)];
     let fast = PreparedCodebook::prepare(&cb, &mut buf).unwrap();
+    bench_batch_and_prepared(group, size, (&cb, &fast), queries, "_psd");
+}
+
+/// Encoding `queries` as one batch with the plain codebook and with its
+/// prepared form: benchmarks `batch{suffix}` and `prepared{suffix}`.
+fn bench_batch_and_prepared(
+    group: &mut BenchmarkGroup<'_, WallTime>,
+    size: usize,
+    (cb, fast): (&Codebook<'_>, &PreparedCodebook<'_>),
+    queries: &[f32],
+    suffix: &str,
+) {
     let mut symbols = vec![0u16; ENCODE_VECTORS];
-    group.bench_with_input(BenchmarkId::new("batch_psd", size), &size, |b, _| {
-        b.iter(|| cb.encode(black_box(queries), &mut symbols).unwrap())
-    });
-    group.bench_with_input(BenchmarkId::new("prepared_psd", size), &size, |b, _| {
-        b.iter(|| fast.encode(black_box(queries), &mut symbols).unwrap())
-    });
+    group.bench_with_input(
+        BenchmarkId::new(format!("batch{suffix}"), size),
+        &size,
+        |b, _| b.iter(|| cb.encode(black_box(queries), &mut symbols).unwrap()),
+    );
+    group.bench_with_input(
+        BenchmarkId::new(format!("prepared{suffix}"), size),
+        &size,
+        |b, _| b.iter(|| fast.encode(black_box(queries), &mut symbols).unwrap()),
+    );
 }
 
 /// LBG training on `training`, one benchmark per codebook size.
