@@ -484,15 +484,8 @@ pub fn run_other_trial(
     seed: u64,
 ) -> Result<TrialResult, TrialError> {
     scene.validate()?;
+    config.check_loop()?;
     let dt = config.device.dt;
-    if !(dt.is_finite() && dt > 0.0) {
-        return Err(TrialError::Config(format!(
-            "device.dt must be > 0 (got {dt})"
-        )));
-    }
-    if config.sample_every == 0 {
-        return Err(TrialError::Config("sample_every must be >= 1".into()));
-    }
     let steps = (plan.hand.duration() / dt).round() as usize;
     assistance.reset();
     let mut lp = TrialLoop {

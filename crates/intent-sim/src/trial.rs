@@ -115,6 +115,24 @@ impl TrialConfig {
     /// # Errors
     /// [`TrialError::Config`] naming the setting.
     pub fn check(&self) -> Result<(), TrialError> {
+        self.check_loop()?;
+        if !(self.time_cap.is_finite() && self.time_cap > 0.0) {
+            return Err(TrialError::Config(format!(
+                "time_cap must be > 0 (got {})",
+                self.time_cap
+            )));
+        }
+        Ok(())
+    }
+
+    /// A positive servo period and a sampling interval of at least one
+    /// step: what every loop of this configuration needs, with or without
+    /// a time cap ([`crate::other_motion::run_other_trial`] runs for its
+    /// plan's duration).
+    ///
+    /// # Errors
+    /// [`TrialError::Config`] naming the setting.
+    pub fn check_loop(&self) -> Result<(), TrialError> {
         let dt = self.device.dt;
         if !(dt.is_finite() && dt > 0.0) {
             return Err(TrialError::Config(format!(
@@ -123,12 +141,6 @@ impl TrialConfig {
         }
         if self.sample_every == 0 {
             return Err(TrialError::Config("sample_every must be >= 1".into()));
-        }
-        if !(self.time_cap.is_finite() && self.time_cap > 0.0) {
-            return Err(TrialError::Config(format!(
-                "time_cap must be > 0 (got {})",
-                self.time_cap
-            )));
         }
         Ok(())
     }
