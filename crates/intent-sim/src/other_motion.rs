@@ -459,6 +459,24 @@ pub fn other_trial_seed(seed: u64, subject: usize, kind: OtherKind, i: usize) ->
     mix(&[seed, PURPOSE_OTHER, subject as u64, k as u64, i as u64])
 }
 
+/// The plan of the other-motion trial of seed `trial_seed`
+/// ([`other_trial_seed`]) at servo period `dt` (s), and the operator's seed
+/// for it: the one split of a trial's seed into the plan's draws and the
+/// operator's noise.
+///
+/// # Errors
+/// As [`OtherPlan::draw`].
+pub fn trial_plan(
+    kind: OtherKind,
+    scene: &Scene,
+    subject: &Subject,
+    dt: f64,
+    trial_seed: u64,
+) -> Result<(OtherPlan, u64), TrialError> {
+    let plan = OtherPlan::draw(kind, scene, subject, dt, mix(&[trial_seed, 0]))?;
+    Ok((plan, mix(&[trial_seed, 1])))
+}
+
 /// Seed purpose of the other-motion trials (distinct from every purpose of
 /// [`crate::pool`]).
 pub const PURPOSE_OTHER: u64 = 20;

@@ -39,7 +39,7 @@ use crate::deploy::UnknownCalibration;
 use crate::model::IntentModel;
 use crate::operator::NUM_CLASSES;
 use crate::operator::OTHER;
-use crate::other_motion::{other_trial_seed, run_other_trial, OtherKind, OtherPlan};
+use crate::other_motion::{other_trial_seed, run_other_trial, trial_plan, OtherKind, OtherPlan};
 use crate::pool::{mix, PoolTrial};
 use crate::system::System;
 use crate::trial::{TrialConfig, TrialResult};
@@ -219,14 +219,13 @@ fn other_runs(
         .par_iter()
         .map(|&(s, k, i)| {
             let seed = other_trial_seed(config.seed, s, OtherKind::ALL[k], i);
-            let plan = OtherPlan::draw(
+            Ok(trial_plan(
                 OtherKind::ALL[k],
                 &config.scene,
                 &subjects[s],
                 dt,
-                mix(&[seed, 0]),
-            )?;
-            Ok((plan, mix(&[seed, 1])))
+                seed,
+            )?)
         })
         .collect();
     let plans = plans?;

@@ -24,7 +24,7 @@ use super::*;
 use crate::assisted::IntentAssistance;
 use crate::model::{train, TrainingWindow};
 use crate::operator::OTHER;
-use crate::other_motion::{other_trial_seed, run_other_trial, OtherKind, OtherPlan};
+use crate::other_motion::{other_trial_seed, run_other_trial, trial_plan, OtherKind};
 use crate::pool::{mix, Pool, PURPOSE_TEST};
 use crate::system::System;
 use crate::trial::{NoAssistance, TrialResult};
@@ -83,15 +83,15 @@ fn filler_windows(config: &ExperimentConfig, len: usize, hop: usize) -> Vec<(Vec
             for i in 0..FILLER_TRIALS {
                 let seed = other_trial_seed(config.seed + FILLER_SEED_OFFSET, s, kind, i);
                 let dt = config.trial.device.dt;
-                let plan = OtherPlan::draw(kind, &config.scene, subject, dt, mix(&[seed, 0]))
-                    .expect("plan");
+                let (plan, operator_seed) =
+                    trial_plan(kind, &config.scene, subject, dt, seed).expect("plan");
                 let r = run_other_trial(
                     &config.scene,
                     subject,
                     &plan,
                     &mut NoAssistance,
                     &config.trial,
-                    mix(&[seed, 1]),
+                    operator_seed,
                 )
                 .expect("trial");
                 let (p, o, l) = components(&r);
@@ -324,8 +324,8 @@ fn scan_other(
         for i in 0..3 {
             let ts = other_trial_seed(scan.seed, s, *kind, i);
             let dt = config.trial.device.dt;
-            let plan =
-                OtherPlan::draw(*kind, &config.scene, subject, dt, mix(&[ts, 0])).expect("plan");
+            let (plan, operator_seed) =
+                trial_plan(*kind, &config.scene, subject, dt, ts).expect("plan");
             let mut a = IntentAssistance::new(d.views, d.system.clone(), &config.scene).expect("a");
             let r = run_other_trial(
                 &config.scene,
@@ -333,7 +333,7 @@ fn scan_other(
                 &plan,
                 &mut a,
                 &config.trial,
-                mix(&[ts, 1]),
+                operator_seed,
             )
             .expect("other trial");
             let (p, o, l) = components(&r);
