@@ -3,6 +3,7 @@
 use criterion::{criterion_group, criterion_main};
 
 mod assist;
+mod goal;
 mod hmm;
 mod log;
 mod psd;
@@ -17,6 +18,7 @@ criterion_group!(
     vq::benches,
     hmm::benches,
     assist::benches,
+    goal::benches,
     log::benches,
     sim::benches,
     recognizer::benches,

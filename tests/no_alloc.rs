@@ -21,6 +21,8 @@ pub fn count_allocations<T>(f: impl FnOnce() -> T) -> (T, u32) {
 mod assist;
 #[path = "no_alloc/decompose.rs"]
 mod decompose;
+#[path = "no_alloc/goal.rs"]
+mod goal;
 #[path = "no_alloc/hmm.rs"]
 mod hmm;
 #[path = "no_alloc/psd.rs"]

@@ -11,6 +11,7 @@ mod decompose;
 mod deps;
 mod errors;
 mod experiment;
+mod goal;
 mod gofitts;
 mod hmm;
 mod log;

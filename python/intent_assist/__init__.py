@@ -6,6 +6,8 @@ numpy in, numpy out, over the Rust core ``intent-core``:
 - PSD framing of a velocity component: :func:`psd_frames`, :class:`PsdFramer`;
 - vector quantisation (LBG): :class:`Codebook`;
 - multi-stream discrete HMMs (Baum-Welch, scoring, Viterbi): :class:`MultiStreamHmm`;
+- goal inference: :class:`GoalInference`, the posterior over candidate
+  goals from the hand's positions and velocities;
 - the intent classifier (PSD → codebooks → one HMM per class, scikit-learn
   conventions, JSON model file): :class:`IntentClassifier` over
   :class:`IntentModel`, and the online :class:`Recognizer`;
@@ -38,6 +40,7 @@ from ._intent import (
     INTENTS,
     Arbiter,
     Codebook,
+    GoalInference,
     InputError,
     IntentError,
     IntentFileError,
@@ -68,6 +71,7 @@ __all__ = [
     "INTENTS",
     "Arbiter",
     "Codebook",
+    "GoalInference",
     "InputError",
     "IntentError",
     "IntentClassifier",

@@ -36,6 +36,7 @@ __all__ = [
     "PsdFramer",
     "Codebook",
     "MultiStreamHmm",
+    "GoalInference",
     "attractive_field",
     "damping_force",
     "path_fixture_force",
@@ -277,6 +278,58 @@ class Codebook:
         """
     def __len__(self) -> int:
         """Number of codewords."""
+
+# --- goal inference (docs/goals.md) -----------------------------------------
+
+@final
+class GoalInference:
+    """Which of several candidate goals the hand is heading for: the
+    maximum-entropy straight-line posterior (Dragan & Srinivasa 2013)
+    evaluated at the position reached in ``lookahead_s`` at the current
+    velocity, P(g) ∝ prior_g · exp(−β(|x + τv − g| − |S − g|)) with S the
+    movement's start (the first position after construction or
+    :meth:`reset`). Defaults: the core's (τ = 0.3 s, β = 5 /m, uniform
+    prior), chosen on the mousetrap tuning people. At most 8 goals.
+    """
+
+    def __new__(
+        cls,
+        goals: _ArrayLike,
+        prior: Optional[Sequence[float]] = None,
+        lookahead_s: Optional[float] = None,
+        rationality_per_m: Optional[float] = None,
+    ) -> "GoalInference":
+        """``goals``: (n_goals, 2) positions, m; ``prior``: non-negative
+        weights (normalised), one per goal.
+
+        Raises:
+            InputError: no goal or more than 8, a prior of the wrong length,
+                negative or all zero, or a setting out of range.
+        """
+    @property
+    def lookahead_s(self) -> float:
+        """τ, s."""
+    @property
+    def rationality_per_m(self) -> float:
+        """β, 1/m."""
+    @property
+    def goals(self) -> npt.NDArray[np.float64]:
+        """The goals, (n_goals, 2), m."""
+    @property
+    def posterior(self) -> npt.NDArray[np.float64]:
+        """P(goal | motion so far), (n_goals,)."""
+    def reset(self) -> None:
+        """Starts a new movement (the posterior returns to the prior)."""
+    def update(self, position: tuple[float, float], velocity: tuple[float, float]) -> npt.NDArray[np.float64]:
+        """One update from a position (m) and a velocity (m/s); the posterior.
+
+        Raises:
+            InputError: a non-finite position or velocity.
+        """
+    def run(self, positions: _ArrayLike, velocities: _ArrayLike) -> npt.NDArray[np.float64]:
+        """A whole movement: :meth:`reset`, then an update per row of
+        ``positions`` (n, 2; m) and ``velocities`` (n, 2; m/s); the
+        posteriors, (n, n_goals)."""
 
 # --- multi-stream discrete HMM (paper §3.2) ----------------------------------
 

@@ -21,6 +21,7 @@ pub mod assist;
 pub mod decompose;
 mod error;
 pub mod geometry;
+pub mod goal;
 pub mod hmm;
 pub mod math;
 pub mod progress;

@@ -12,6 +12,7 @@ mod arbiter_settings;
 mod assist;
 mod convert;
 mod errors;
+mod goal;
 mod hmm;
 #[cfg(feature = "live")]
 mod live;
@@ -39,6 +40,9 @@ mod _intent {
 
     #[pymodule_export]
     use crate::hmm::MultiStreamHmm;
+
+    #[pymodule_export]
+    use crate::goal::GoalInference;
 
     #[pymodule_export]
     use crate::assist::{

@@ -5,6 +5,7 @@ run the benchmark (see :mod:`intent_assist.people` and
     python -m intent_assist.people import mousetrap SRC OUT [--subjects 1-30] [--px-size M]
     python -m intent_assist.people import gofitts SRC OUT
     python -m intent_assist.people bench --data DIR --out OUT [--subjects 1-30|31-60|all] [--intent BIN]
+    python -m intent_assist.people goals --data DIR --out OUT [--subjects 1-30|31-60|all]
 """
 
 from __future__ import annotations
@@ -15,7 +16,8 @@ import sys
 from pathlib import Path
 from typing import List, Optional, Sequence
 
-from .bench import format_table, parse_subjects, run_bench
+from .bench import ensure_mousetrap, format_table, parse_subjects, run_bench
+from .goals import format_goals, read_trials, score_goals
 from .gofitts import import_gofitts
 from .mousetrap import PX_SIZE_M, import_mousetrap
 
@@ -46,7 +48,24 @@ def _parser() -> argparse.ArgumentParser:
     b.add_argument("--seed", type=int, default=0, help="recipe, classifier and bootstrap seed")
     b.add_argument("--resamples", type=int, default=1000, help="bootstrap resamples over people")
     b.add_argument("--no-gofitts", action="store_true", help="leave out the GoFitts smoke test")
+    g = sub.add_parser("goals", help="goal inference on the mousetrap people: which button, how early")
+    g.add_argument("--data", type=Path, required=True, help="folder holding mousetrap/")
+    g.add_argument("--out", type=Path, required=True, help="output folder (the import, goals.json)")
+    g.add_argument("--subjects", type=_subjects, default="1-30", help="mousetrap people (default 1-30, the tuning people)")
+    g.add_argument("--seed", type=int, default=0, help="bootstrap seed")
+    g.add_argument("--resamples", type=int, default=1000, help="bootstrap resamples over people")
     return p
+
+
+def _goals(a: argparse.Namespace) -> int:
+    folder = a.out / "mousetrap"
+    ensure_mousetrap(a.data / "mousetrap", folder, a.subjects)
+    trials = [t for t in read_trials(folder) if t.subject in set(a.subjects)]
+    scores = score_goals(trials, seed=a.seed, resamples=a.resamples)
+    print(format_goals(scores))
+    (a.out / "goals.json").write_text(json.dumps(scores, indent=2) + "\n")
+    print(f"\nwritten: {a.out / 'goals.json'}")
+    return 0
 
 
 def main(argv: Optional[Sequence[str]] = None) -> int:
@@ -63,6 +82,8 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
     subjects = a.subjects
     if any(s > 30 for s in subjects):
         print("note: subjects 31-60 are evaluation people: tune nothing on these figures", file=sys.stderr)
+    if a.command == "goals":
+        return _goals(a)
     bench = run_bench(a.data, a.out, subjects=subjects, intent=a.intent, seed=a.seed, resamples=a.resamples,
                       gofitts_too=not a.no_gofitts)
     for name, data in bench["data_sets"].items():

@@ -35,7 +35,7 @@ from .. import reference
 from ..scoring import CLASSES, read_samples, score
 from . import gofitts, mousetrap
 
-__all__ = ["find_intent", "parse_subjects", "run_bench", "HmmRun", "format_table"]
+__all__ = ["ensure_mousetrap", "find_intent", "parse_subjects", "run_bench", "HmmRun", "format_table"]
 
 MAX_GAP = str(mousetrap.MAX_GAP_S)
 
@@ -119,7 +119,7 @@ def _index(folder: Path) -> List[Dict[str, str]]:
         return list(csv.DictReader(f))
 
 
-def _ensure_mousetrap(src: Path, folder: Path, subjects: Sequence[int]) -> Optional[Dict[str, Any]]:
+def ensure_mousetrap(src: Path, folder: Path, subjects: Sequence[int]) -> Optional[Dict[str, Any]]:
     """Imports the people missing from ``folder`` (with those already there);
     the import summary, or None when nothing was missing."""
     have = {int(r["subject"]) for r in _index(folder)} if (folder / "trials.csv").exists() else set()
@@ -195,7 +195,7 @@ def run_bench(data_dir: Path, out_dir: Path, *, subjects: Sequence[int], intent:
     data_dir, out_dir = Path(data_dir), Path(out_dir)
     mt = out_dir / "mousetrap"
     log(f"mousetrap: subjects {subjects[0]}-{subjects[-1]} ({len(subjects)} people)")
-    imported = _ensure_mousetrap(data_dir / "mousetrap", mt, subjects)
+    imported = ensure_mousetrap(data_dir / "mousetrap", mt, subjects)
     stems = [r["stem"] for r in _index(mt) if int(r["subject"]) in set(subjects)]
     bench: Dict[str, Any] = {"intent": binary, "seed": seed, "bootstrap_resamples": resamples, "data_sets": {}}
     bench["data_sets"]["mousetrap"] = {

@@ -1,0 +1,281 @@
+//! Goal inference: which of the scene's candidate goals the hand is heading
+//! for, as a posterior updated from the position and velocity so far.
+//!
+//! # Definition
+//! The maximum-entropy straight-line model of Dragan & Srinivasa ("A
+//! policy-blending formalism for shared control", IJRR 2013): a person
+//! heading for goal g from the movement's start S, now at x, is taken to
+//! prefer short paths, P(path | g) ∝ exp(−β·length). With straight-line
+//! costs the path-so-far term is the same for every goal and cancels, so
+//!
+//! ```text
+//! P(g | S → x) ∝ P(g) · exp(−β·(|x̂ − g| − |S − g|)),    x̂ = x + τ·v
+//! ```
+//!
+//! evaluated not at the current position but at the position x̂ the hand
+//! reaches in τ at its current velocity v: the position alone answers only
+//! "which side of the start is the hand on", and the velocity says where
+//! it is going. β (1/m) sets how fast the posterior commits per metre of
+//! evidence, τ (s) how far ahead the velocity counts. Before any motion
+//! (x = S, v = 0) the posterior is the prior.
+//!
+//! τ = 0.3 s and β = 5 /m were chosen on the mousetrap tuning people
+//! (subjects 1–30; docs/goals.md): τ by the share of samples whose most
+//! probable goal is right at fixed fractions of each movement (flat from
+//! 0.2 to 0.4 s), β by the log-loss of the two-button posterior over every
+//! sample after movement onset.
+//!
+//! # Examples
+//! ```
+//! use intent_core::goal::{GoalInference, GoalInferenceConfig};
+//! use intent_core::{Vec2, Vector};
+//!
+//! let goals = [Vec2::new(-0.2, 0.2), Vec2::new(0.2, 0.2)];
+//! let mut inference = GoalInference::uniform(GoalInferenceConfig::default(), goals.len())?;
+//! inference.update(&goals, Vec2::new(0.0, 0.0), Vec2::ZERO)?;
+//! assert_eq!(inference.posterior(), &[0.5, 0.5]);
+//! inference.update(&goals, Vec2::new(0.02, 0.02), Vec2::new(0.3, 0.3))?;
+//! assert_eq!(inference.most_probable().0, 1);
+//! # Ok::<(), intent_core::Error>(())
+//! ```
+
+use crate::geometry::{Vec2, Vector};
+use crate::math::{exp, ln, sqrt};
+use crate::Error;
+
+/// Most candidate goals one inference holds.
+pub const MAX_GOALS: usize = 8;
+
+/// The model's two settings (module docs).
+#[derive(Clone, Copy, Debug, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[cfg_attr(feature = "serde", serde(default, deny_unknown_fields))]
+pub struct GoalInferenceConfig {
+    /// τ: how far ahead the current velocity moves the evaluated position, s (≥ 0).
+    pub lookahead_s: f64,
+    /// β: the rationality of the path-length model, 1/m (> 0): the log-odds
+    /// one metre of path-length difference is worth.
+    pub rationality_per_m: f64,
+}
+
+impl Default for GoalInferenceConfig {
+    fn default() -> Self {
+        Self {
+            lookahead_s: 0.3,
+            rationality_per_m: 5.0,
+        }
+    }
+}
+
+impl GoalInferenceConfig {
+    /// Checks the settings.
+    ///
+    /// # Errors
+    /// [`Error::OutOfRange`] for a lookahead that is not finite and ≥ 0, or a
+    /// rationality that is not finite and > 0.
+    pub fn validate(&self) -> Result<(), Error> {
+        if !(self.lookahead_s.is_finite() && self.lookahead_s >= 0.0) {
+            return Err(Error::OutOfRange {
+                what: "goal inference lookahead_s (must be finite and >= 0)",
+            });
+        }
+        if !(self.rationality_per_m.is_finite() && self.rationality_per_m > 0.0) {
+            return Err(Error::OutOfRange {
+                what: "goal inference rationality_per_m (must be finite and > 0)",
+            });
+        }
+        Ok(())
+    }
+}
+
+/// The running goal posterior of one movement. Fixed size, no allocation.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct GoalInference {
+    config: GoalInferenceConfig,
+    goals: usize,
+    log_prior: [f64; MAX_GOALS],
+    /// |S − g| of every goal, m, once the movement's start is known.
+    start_distance: Option<[f64; MAX_GOALS]>,
+    posterior: [f64; MAX_GOALS],
+}
+
+impl GoalInference {
+    /// Coordinates beyond this many metres saturate, so that every distance
+    /// stays finite on absurd input.
+    const MAX_COORDINATE_M: f64 = 1e9;
+
+    /// An inference over `prior.len()` goals (1..=[`MAX_GOALS`]) with the
+    /// given prior weights (non-negative, finite, not all zero; normalised
+    /// here). A goal of prior 0 is never probable.
+    ///
+    /// # Errors
+    /// The config's [`GoalInferenceConfig::validate`] errors;
+    /// [`Error::Empty`] or [`Error::BufferTooSmall`] for no goal or more
+    /// than [`MAX_GOALS`]; [`Error::NonFinite`] or [`Error::OutOfRange`]
+    /// for a bad prior.
+    pub fn new(config: GoalInferenceConfig, prior: &[f64]) -> Result<Self, Error> {
+        config.validate()?;
+        let goals = check_goal_count(prior.len())?;
+        if let Some(index) = prior.iter().position(|p| !p.is_finite()) {
+            return Err(Error::NonFinite {
+                what: "goal prior",
+                index,
+            });
+        }
+        let total: f64 = prior.iter().sum();
+        if prior.iter().any(|&p| p < 0.0) || total <= 0.0 || !total.is_finite() {
+            return Err(Error::OutOfRange {
+                what: "goal prior (weights must be >= 0 with a positive finite sum)",
+            });
+        }
+        let mut log_prior = [f64::NEG_INFINITY; MAX_GOALS];
+        let mut posterior = [0.0; MAX_GOALS];
+        for ((l, p), w) in log_prior.iter_mut().zip(posterior.iter_mut()).zip(prior) {
+            *p = w / total;
+            *l = ln(*p);
+        }
+        Ok(Self {
+            config,
+            goals,
+            log_prior,
+            start_distance: None,
+            posterior,
+        })
+    }
+
+    /// An inference over `goals` goals of equal prior.
+    ///
+    /// # Errors
+    /// As [`GoalInference::new`].
+    pub fn uniform(config: GoalInferenceConfig, goals: usize) -> Result<Self, Error> {
+        check_goal_count(goals)?;
+        Self::new(config, &[1.0; MAX_GOALS][..goals])
+    }
+
+    /// The settings.
+    pub fn config(&self) -> GoalInferenceConfig {
+        self.config
+    }
+
+    /// Number of candidate goals.
+    pub fn goal_count(&self) -> usize {
+        self.goals
+    }
+
+    /// Starts a new movement: the next update's position is its start S,
+    /// and the posterior returns to the prior.
+    pub fn reset(&mut self) {
+        self.start_distance = None;
+        for (p, l) in self.posterior.iter_mut().zip(&self.log_prior) {
+            *p = exp(*l);
+        }
+    }
+
+    /// Updates the posterior from the hand's position (m) and velocity
+    /// (m/s) with the goals' positions (m, in the prior's order). The first
+    /// update after construction or [`GoalInference::reset`] fixes the
+    /// movement's start at `position`.
+    ///
+    /// # Errors
+    /// [`Error::LengthMismatch`] unless `goals` holds one position per goal;
+    /// [`Error::NonFinite`] for a non-finite position, velocity or goal (the
+    /// posterior is then unchanged).
+    pub fn update(&mut self, goals: &[Vec2], position: Vec2, velocity: Vec2) -> Result<(), Error> {
+        if goals.len() != self.goals {
+            return Err(Error::LengthMismatch {
+                what: "goals",
+                expected: self.goals,
+                actual: goals.len(),
+            });
+        }
+        check_finite("goals", goals)?;
+        check_finite("position and velocity", &[position, velocity])?;
+        let position = saturate(position);
+        let start = *self
+            .start_distance
+            .get_or_insert_with(|| distances(goals, position));
+        let ahead = saturate(position + velocity * self.config.lookahead_s);
+        let now = distances(goals, ahead);
+        let beta = self.config.rationality_per_m;
+        let mut log_posterior = [f64::NEG_INFINITY; MAX_GOALS];
+        for g in 0..self.goals {
+            log_posterior[g] = self.log_prior[g] - beta * (now[g] - start[g]);
+        }
+        softmax(
+            &log_posterior[..self.goals],
+            &mut self.posterior[..self.goals],
+        );
+        Ok(())
+    }
+
+    /// P(g | motion so far) of every goal, in the prior's order; sums to 1.
+    pub fn posterior(&self) -> &[f64] {
+        &self.posterior[..self.goals]
+    }
+
+    /// The most probable goal's index and its probability (the confidence);
+    /// the first of equally probable goals.
+    pub fn most_probable(&self) -> (usize, f64) {
+        let mut best = (0, self.posterior[0]);
+        for (g, &p) in self.posterior().iter().enumerate().skip(1) {
+            if p > best.1 {
+                best = (g, p);
+            }
+        }
+        best
+    }
+}
+
+fn check_goal_count(goals: usize) -> Result<usize, Error> {
+    if goals == 0 {
+        return Err(Error::Empty { what: "goals" });
+    }
+    if goals > MAX_GOALS {
+        return Err(Error::BufferTooSmall {
+            what: "goals (at most MAX_GOALS)",
+            required: goals,
+            actual: MAX_GOALS,
+        });
+    }
+    Ok(goals)
+}
+
+fn check_finite(what: &'static str, points: &[Vec2]) -> Result<(), Error> {
+    match points.iter().position(|p| !p.is_finite()) {
+        Some(index) => Err(Error::NonFinite { what, index }),
+        None => Ok(()),
+    }
+}
+
+fn saturate(p: Vec2) -> Vec2 {
+    let m = GoalInference::MAX_COORDINATE_M;
+    Vec2::new(p.x.clamp(-m, m), p.y.clamp(-m, m))
+}
+
+fn distances(goals: &[Vec2], from: Vec2) -> [f64; MAX_GOALS] {
+    let mut out = [0.0; MAX_GOALS];
+    for (d, g) in out.iter_mut().zip(goals) {
+        // Saturated coordinates keep the squares far from overflow.
+        let g = saturate(*g);
+        let (dx, dy) = (g.x - from.x, g.y - from.y);
+        *d = sqrt(dx * dx + dy * dy);
+    }
+    out
+}
+
+/// Normalised exp of `log_weights` into `out`; at least one entry is finite
+/// (a goal of positive prior at a finite distance), so the sum is ≥ 1.
+fn softmax(log_weights: &[f64], out: &mut [f64]) {
+    let top = log_weights
+        .iter()
+        .copied()
+        .fold(f64::NEG_INFINITY, f64::max);
+    let mut total = 0.0;
+    for (o, l) in out.iter_mut().zip(log_weights) {
+        *o = exp(l - top);
+        total += *o;
+    }
+    for o in out.iter_mut() {
+        *o /= total;
+    }
+}

@@ -1,0 +1,90 @@
+"""Goal inference on real people (intent_assist.people.goals): the trials
+read with both buttons in a fixed order, the native inference against its
+formula computed here, the scoring's timing rule on a made-up trial, and
+bands on tuning people 1-3 that a wrong model fails."""
+
+from __future__ import annotations
+
+import csv
+
+import numpy as np
+import pytest
+
+import intent_assist as ia
+from intent_assist.people import import_mousetrap
+from intent_assist.people.goals import (FRACTIONS, Trial, format_goals, last_midline_crossing, read_trials,
+                                        score_goals, time_to_stay_right_s)
+
+from test_people import MOUSETRAP, TUNING, pytestmark  # noqa: F401  (the same data and skip rule)
+
+
+@pytest.fixture(scope="module")
+def trials(tmp_path_factory):
+    out = tmp_path_factory.mktemp("mousetrap-goals")
+    import_mousetrap(MOUSETRAP, out, subjects=TUNING)
+    return read_trials(out)
+
+
+def test_every_trial_has_both_buttons_left_first_and_the_clicked_one(trials):
+    with (MOUSETRAP / "KH2017_trials.csv").open(newline="") as f:
+        rows = [r for r in csv.DictReader(f) if int(r["subject"]) in TUNING]
+    assert len(trials) == len(rows) == 19 * len(TUNING)
+    for t, row in zip(sorted(trials, key=lambda t: (t.subject, t.stem)), rows):
+        assert (t.subject, t.condition) == (int(row["subject"]), row["condition"].lower())
+        assert t.goals[0, 0] < 0 < t.goals[1, 0] and t.goals[0, 1] == t.goals[1, 1]
+        assert t.clicked == int(row["response"] == row["category_right"]), t.stem
+        assert t.positions.shape == (len(t.t), 2) and 0 < t.onset < len(t.t)
+
+
+def by_formula(trial: Trial, lookahead_s: float, beta: float) -> np.ndarray:
+    """P(g) ∝ exp(−β(|x + τv − g| − |S − g|)) (uniform prior), written out."""
+    ahead = trial.positions + lookahead_s * trial.velocities
+    now = np.linalg.norm(ahead[:, None, :] - trial.goals[None], axis=2)
+    start = np.linalg.norm(trial.positions[0][None, :] - trial.goals, axis=1)
+    w = np.exp(-beta * (now - start[None, :]))
+    return w / w.sum(axis=1, keepdims=True)
+
+
+def test_the_native_inference_is_its_formula_with_the_cores_defaults(trials):
+    for trial in trials[:5]:
+        model = ia.GoalInference(trial.goals)
+        assert (model.lookahead_s, model.rationality_per_m) == (0.3, 5.0)
+        got = model.run(trial.positions, trial.velocities)
+        np.testing.assert_allclose(got, by_formula(trial, 0.3, 5.0), rtol=1e-12, atol=1e-15)
+        np.testing.assert_allclose(model.posterior, got[-1])
+    with pytest.raises(ia.InputError):
+        ia.GoalInference(np.zeros((9, 2)))
+    with pytest.raises(ia.InputError):
+        ia.GoalInference([[0.0, 0.0]], prior=[0.0])
+    with pytest.raises(ia.InputError):
+        ia.GoalInference([[0.0, 0.0], [1.0, 0.0]]).update((np.nan, 0.0), (0.0, 0.0))
+
+
+def test_staying_right_is_timed_from_the_last_midline_crossing():
+    t = np.arange(8) * 0.01
+    x = np.array([0.0, 0.005, 0.01, -0.01, -0.02, 0.01, 0.02, 0.03])
+    trial = Trial("made-up", 1, "atypical", t, np.stack([x, t], 1), np.array([[-0.2, 0.1], [0.2, 0.1]]), 1)
+    crossing = last_midline_crossing(trial)
+    assert crossing == 5  # the cursor's last side (right) starts at sample 5
+    predicted = np.array([1, 1, 1, 0, 0, 0, 0, 1])
+    assert time_to_stay_right_s(trial, predicted, crossing) == pytest.approx(0.02)
+    assert time_to_stay_right_s(trial, np.ones(8, int), crossing) == 0.0
+
+
+def test_inference_beats_the_position_alone_on_three_tuning_people(trials):
+    scores = score_goals(trials, resamples=100)
+    text = format_goals(scores)
+    assert "typical trials" in text and "inference" in text
+    for condition in ("typical", "atypical"):
+        ours = scores["inference"][condition]["accuracy_at_fraction"]
+        line = scores["straight line"][condition]["accuracy_at_fraction"]
+        for f in map(str, FRACTIONS):
+            lo, hi = ours[f]["ci95"]
+            assert lo <= ours[f]["value"] <= hi
+            # measured on subjects 1-3: the lookahead is never worse than
+            # the position alone at any fraction
+            assert ours[f]["value"] >= line[f]["value"] - 1e-12, (condition, f)
+    typical = scores["inference"]["typical"]["accuracy_at_fraction"]
+    # measured on subjects 1-3 (39 typical trials): 89.7 % at half the
+    # movement, 100 % at 90 %; the other button's model scores ~10-30 %
+    assert typical["0.5"]["value"] >= 0.85 and typical["0.9"]["value"] >= 0.95
