@@ -19,6 +19,9 @@
 //!   instead while the hand is within
 //!   [`intent_sim::scene::PATH_CAPTURE_RADIUS`] of it
 //!   ([`Scene::path_reference`]).
+//!   In a scene of candidate goals (`"order": "any"`) the reference
+//!   points at the goal inferred from the motion so far
+//!   ([`intent_system::goal::GoalTrack`]) and no goal is pending.
 //! - [`ReferenceMode::Heading`]: the direction of recent motion, the mean
 //!   velocity over the last [`ReplayOptions::heading_window_s`] (current
 //!   sample included). An approximation: the reference of the paper is the
@@ -77,6 +80,7 @@ use intent_sim::assisted::AssistGeometry;
 use intent_sim::scene::Scene;
 use intent_sim::system::System;
 use intent_sim::trial::{ProgressTracker, TaskProgress};
+use intent_system::goal::GoalTrack;
 use intent_system::servo::ServoLoop;
 use serde::Serialize;
 
@@ -539,6 +543,9 @@ pub struct References<'s> {
     acquired: Option<usize>,
     /// The scene, when it has explicit paths ([`Scene::path_reference`]).
     paths: Option<&'s Scene>,
+    /// The inferred goal of a scene of candidate goals (order `any`), with
+    /// positions, whatever the reference mode.
+    goals: Option<GoalTrack>,
 }
 
 impl<'s> References<'s> {
@@ -568,6 +575,9 @@ impl<'s> References<'s> {
         } else {
             ReferenceMode::Heading
         };
+        let goals = scene
+            .filter(|_| has_positions)
+            .and_then(|s| GoalTrack::for_scene(&s.scene));
         let scene = scene.filter(|_| mode == ReferenceMode::Scene);
         let heading_n = intent_system::heading::heading_samples(heading_window_s, rate_hz);
         Ok(Self {
@@ -581,7 +591,14 @@ impl<'s> References<'s> {
             heading: Heading::new(heading_n),
             acquired: None,
             paths: scene.map(|s| &s.scene).filter(|s| !s.paths.is_empty()),
+            goals,
         })
+    }
+
+    /// The most probable goal (target index) and its probability at the
+    /// last sample with a position, in a scene of candidate goals.
+    pub fn goal(&self) -> Option<(usize, f64)> {
+        self.goals.as_ref().map(GoalTrack::most_probable)
     }
 
     /// The goal the task waits for at the last sample (the number of goals
@@ -610,6 +627,20 @@ impl<'s> References<'s> {
     /// The reference for the sample at `t_ns` (stream time base) / `t_s`
     /// (s since the stream start), in time order.
     pub fn next(&mut self, t_ns: i64, t_s: f64, position: Option<Vec2>, velocity: Vec2) -> Vec2 {
+        let inferred = position
+            .zip(self.goals.as_mut())
+            .map(|(p, g)| g.update(p, velocity));
+        if let (Some(p), Some(_), Some(_)) = (position, inferred, self.tracker.as_ref()) {
+            // Candidate goals: the reference points at the inferred one;
+            // no goal is pending (there is no order to progress along), so
+            // the context and the arbiter see every target.
+            self.acquired = None;
+            let toward_goal = self.goals.as_ref().and_then(|g| g.direction(p));
+            return self
+                .paths
+                .and_then(|s| s.path_reference(p))
+                .unwrap_or(toward_goal.unwrap_or(Vec2::ZERO));
+        }
         match (position, self.tracker.as_mut()) {
             (Some(p), Some(tracker)) => {
                 let acquired = match self.task {

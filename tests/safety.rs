@@ -65,6 +65,7 @@ fn random_scene(r: &mut StdRng) -> Scene {
             targets,
             obstacles: Vec::new(),
             paths: Vec::new(),
+            order: Default::default(),
         };
         let path = scene.nominal_path();
         for i in 0..r.random_range(0..=2) {

@@ -6,6 +6,9 @@ bands on tuning people 1-3 that a wrong model fails."""
 from __future__ import annotations
 
 import csv
+import json
+import subprocess
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -15,14 +18,19 @@ from intent_assist.people import import_mousetrap
 from intent_assist.people.goals import (FRACTIONS, Trial, format_goals, last_midline_crossing, read_trials,
                                         score_goals, time_to_stay_right_s)
 
-from test_people import MOUSETRAP, TUNING, pytestmark  # noqa: F401  (the same data and skip rule)
+from test_people import MOUSETRAP, TUNING, intent_binary, pytestmark  # noqa: F401  (the same data and skip rule)
 
 
 @pytest.fixture(scope="module")
-def trials(tmp_path_factory):
+def imported(tmp_path_factory):
     out = tmp_path_factory.mktemp("mousetrap-goals")
     import_mousetrap(MOUSETRAP, out, subjects=TUNING)
-    return read_trials(out)
+    return out
+
+
+@pytest.fixture(scope="module")
+def trials(imported):
+    return read_trials(imported)
 
 
 def test_every_trial_has_both_buttons_left_first_and_the_clicked_one(trials):
@@ -88,3 +96,53 @@ def test_inference_beats_the_position_alone_on_three_tuning_people(trials):
     # measured on subjects 1-3 (39 typical trials): 89.7 % at half the
     # movement, 100 % at 90 %; the other button's model scores ~10-30 %
     assert typical["0.5"]["value"] >= 0.85 and typical["0.9"]["value"] >= 0.95
+
+
+def recomputed_goal_score(rows, scene):
+    """docs/recordings.md's goal rule on one recording's `--samples` rows,
+    with the native inference over the scene's targets."""
+    t = np.array([float(r["t_s"]) for r in rows])
+    p = np.array([[float(r["x_m"]), float(r["y_m"])] for r in rows])
+    v = np.array([[float(r["vx_mps"]), float(r["vy_mps"])] for r in rows])
+    centres = np.array([g["center"] for g in scene["targets"]])
+    radii = np.array([g["radius"] for g in scene["targets"]])
+    predicted = np.argmax(ia.GoalInference(centres).run(p, v), axis=1)
+    inside = [np.nonzero(np.hypot(*(centres - q).T) <= radii)[0] for q in p]
+    reached = next(int(i[0]) for i in reversed(inside) if len(i))
+    onset = int(np.argmax(np.hypot(*(p - p[0]).T) >= 0.0027))
+    end = len(p) - 1
+    right = [bool(predicted[onset + int(round(f * (end - onset)))] == reached) for f in FRACTIONS]
+    wrong = np.nonzero(predicted[onset:] != reached)[0]
+    settle = 0.0 if not len(wrong) else (None if onset + wrong[-1] == end else t[onset + wrong[-1] + 1] - t[onset])
+    return reached, right, settle
+
+
+def test_intent_eval_goal_metrics_are_recomputed_from_its_samples(imported, tmp_path):
+    binary = intent_binary()
+    recordings = sorted((imported / "recordings").glob("*.csv"))
+    out_json, out_samples = tmp_path / "eval.json", tmp_path / "samples.csv"
+    r = subprocess.run([binary, "eval", *map(str, recordings), "--scene", str(imported / "goal-scenes" / "{stem}.json"),
+                        "--labels", str(imported / "labels" / "{stem}.csv"), "--max-gap", "0.5",
+                        "--json", str(out_json), "--samples", str(out_samples)], capture_output=True, text=True)
+    assert r.returncode in (0, 3), r.stderr
+    report = json.loads(out_json.read_text())
+    with out_samples.open(newline="") as f:
+        rows = list(csv.DictReader(f))
+    by_recording = {}
+    for row in rows:
+        by_recording.setdefault(row["recording"], []).append(row)
+    assert report["goal"]["recordings"] == len(recordings)
+    clicked = {t.stem: t.clicked for t in read_trials(imported)}
+    hits = np.zeros(len(FRACTIONS))
+    for entry in report["per_recording"]:
+        scene = json.loads((imported / "goal-scenes" / (Path(entry["file"]).stem + ".json")).read_text())
+        reached, right, settle = recomputed_goal_score(by_recording[entry["file"]], scene)
+        assert entry["goal"]["reached"] == reached == clicked[Path(entry["file"]).stem], entry["file"]
+        assert entry["goal"]["right_at_fraction"] == right, entry["file"]
+        if settle is None:
+            assert entry["goal"]["time_to_stay_right_s"] is None
+        else:
+            assert entry["goal"]["time_to_stay_right_s"] == pytest.approx(settle, abs=1e-9)
+        hits += right
+    for k, f in enumerate(FRACTIONS):
+        assert report["goal"]["accuracy_at_fraction"][str(f)]["value"] == pytest.approx(hits[k] / len(recordings))

@@ -6,6 +6,8 @@
 //! 2. **aligning** inside the pending goal's field radius (its radius plus
 //!    `target_margin`); the pending goal advances by the trial's rule
 //!    ([`intent_sim::trial::TaskProgress`]: stay in the goal for its dwell);
+//!    in a scene of candidate goals (`"order": "any"`) inside any target's
+//!    field radius;
 //! 3. **avoiding** inside an obstacle's field radius (its radius plus
 //!    `obstacle_margin`);
 //! 4. **following** otherwise.
@@ -106,11 +108,21 @@ impl<'s, T> SceneLabeller<'s, T> {
 
     /// Rules 2–4 at `p` with the pending goal.
     fn place_label(&self, p: Vec2) -> u8 {
-        let goals = self.progress.goals();
-        if let Some(g) = goals.get(self.progress.acquired()) {
-            if (p - g.center).norm() <= g.radius + self.rules.target_margin {
-                return ALIGNING as u8;
-            }
+        let within =
+            |center: Vec2, radius: f64| (p - center).norm() <= radius + self.rules.target_margin;
+        let aligning = if self.scene.order.is_fixed() {
+            let goals = self.progress.goals();
+            goals
+                .get(self.progress.acquired())
+                .is_some_and(|g| within(g.center, g.radius))
+        } else {
+            self.scene
+                .targets
+                .iter()
+                .any(|t| within(t.center, t.radius))
+        };
+        if aligning {
+            return ALIGNING as u8;
         }
         let near = self
             .scene

@@ -13,6 +13,7 @@
 
 pub mod adapt;
 pub mod cv;
+pub mod goal;
 pub mod report;
 pub mod score;
 pub mod train;
@@ -128,6 +129,9 @@ pub struct Walked {
     pub reference: Vec2,
     /// Goals acquired so far, while the scene reference runs.
     pub pending: Option<usize>,
+    /// The most probable of a scene's candidate goals (`"order": "any"`,
+    /// target index) after this sample, from the positions so far.
+    pub goal: Option<usize>,
 }
 
 /// An item with its label, in sample order.
@@ -256,6 +260,10 @@ where
         let position = raw.position.map(|p| Vec2::new(p[0], p[1]));
         let refs = (&mut self.refs, &mut self.heading3);
         let (velocity, reference, pending) = Self::components(refs, raw.t_ns, t_s, position, v);
+        // The 3-D heading path does not step the planar references.
+        let goal = (self.heading3.is_none() && position.is_some())
+            .then(|| self.refs.goal().map(|(g, _)| g))
+            .flatten();
         let walked = Walked {
             t_ns,
             t_s,
@@ -264,6 +272,7 @@ where
             velocity,
             reference,
             pending,
+            goal,
         };
         self.samples += 1;
         let item = match (self.first)(&walked) {

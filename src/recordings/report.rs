@@ -4,7 +4,8 @@
 use serde_json::{json, Map, Value};
 
 use super::cv::Evaluation;
-use super::score::WithCi;
+use super::goal::FRACTIONS;
+use super::score::{GoalPooled, WithCi};
 use crate::replay::ReferenceMode;
 
 fn named<T: Into<Value> + Clone>(classes: &[String], values: &[T]) -> Map<String, Value> {
@@ -17,6 +18,23 @@ fn named<T: Into<Value> + Clone>(classes: &[String], values: &[T]) -> Map<String
 
 fn ci(w: &WithCi) -> Value {
     json!({"value": w.value, "ci95": w.ci95})
+}
+
+fn goal_json(g: &GoalPooled) -> Value {
+    let at: Map<String, Value> = FRACTIONS
+        .iter()
+        .zip(&g.accuracy_at_fraction)
+        .map(|(f, w)| (f.to_string(), ci(w)))
+        .collect();
+    json!({
+        "recordings": g.recordings,
+        "accuracy_at_fraction": at,
+        "time_to_stay_right_ms": {
+            "median": g.time_to_stay_right_median_ms,
+            "p90": g.time_to_stay_right_p90_ms,
+            "never_right": g.never_right,
+        },
+    })
 }
 
 /// The object `intent eval --json` writes and Python's
@@ -57,6 +75,7 @@ pub fn to_json(
                 "labelled": r.labelled,
                 "accuracy": (t > 0).then(|| h as f64 / t as f64),
                 "reference": match r.reference { ReferenceMode::Scene => "scene", ReferenceMode::Heading => "heading" },
+                "goal": r.goal,
             })
         })
         .collect();
@@ -78,6 +97,7 @@ pub fn to_json(
         },
         "time_per_decided_class_s": decided,
         "time_per_label_s": named(c, &p.label_time_s),
+        "goal": p.goal.as_ref().map(goal_json),
         "folds": e.folds,
         "per_recording": per_recording,
         "warnings": warnings,

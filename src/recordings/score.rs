@@ -16,7 +16,7 @@
 use std::path::PathBuf;
 
 use intent_core::{Vec2, Vector};
-use intent_sim::experiment::stats::{bootstrap_ci95, pooled_ratio};
+use intent_sim::experiment::stats::{bootstrap_ci95, percentile, pooled_ratio};
 use intent_sim::experiment::{LatencySummary, LatencyTally};
 use intent_sim::model::IntentModel;
 use intent_sim::scene::Scene;
@@ -24,6 +24,7 @@ use intent_sim::system::System;
 use intent_system::servo::recognise_sample;
 use serde::Serialize;
 
+use super::goal::{GoalSamples, GoalScore, FRACTIONS};
 use super::{walk, Format, Input, RecordingError, WalkOptions};
 use crate::replay::ReferenceMode;
 
@@ -122,6 +123,9 @@ pub struct RecordingScore {
     pub reference: ReferenceMode,
     /// Warnings of the reading.
     pub warnings: Vec<String>,
+    /// Which goal was reached and when the inference knew it, in a scene
+    /// of candidate goals ([`super::goal`]).
+    pub goal: Option<GoalScore>,
 }
 
 /// The scene to score `input` in: its own, else an MCAP log's recorded one.
@@ -186,6 +190,7 @@ impl RecordingScore {
             missed: 0,
             reference: ReferenceMode::Heading,
             warnings: Vec::new(),
+            goal: None,
         }
     }
 
@@ -229,6 +234,8 @@ pub fn score_recording(
     let mut s = RecordingScore::empty(input.path.clone(), n);
     let mut tally = LatencyTally::default();
     let mut feed = LatencyFeed::default();
+    let goal_scene = scene.clone().filter(|s| !s.order.is_fixed());
+    let mut goal_samples = GoalSamples::default();
     let input = Input {
         scene,
         ..input.clone()
@@ -253,6 +260,9 @@ pub fn score_recording(
                     Ok(out) => out.decision,
                     Err(_) => recognizer.decision(),
                 };
+                if let (Some(p), Some(g)) = (w.position, w.goal) {
+                    goal_samples.push(w.t_s, p, g);
+                }
                 let goal = w.pending.and_then(|k| goals.get(k));
                 Ok(ScoredSample {
                     t_s: w.t_s,
@@ -280,6 +290,7 @@ pub fn score_recording(
     s.missed = tally.missed;
     s.reference = info.reference;
     s.warnings = info.warnings;
+    s.goal = goal_scene.and_then(|scene| goal_samples.score(&scene));
     Ok(s)
 }
 
@@ -321,6 +332,9 @@ pub struct Pooled {
     pub undecided_time_s: f64,
     /// Time labelled as each class, s.
     pub label_time_s: Vec<f64>,
+    /// Goal inference pooled over the recordings in scenes of candidate
+    /// goals (none without such recordings).
+    pub goal: Option<GoalPooled>,
 }
 
 fn ratio(h: u64, t: u64) -> Option<f64> {
@@ -391,5 +405,63 @@ pub fn pool(classes: &[String], scores: &[RecordingScore], seed: u64) -> Pooled 
         decided_time_s,
         undecided_time_s,
         label_time_s,
+        goal: pool_goals(scores.iter().filter_map(|s| s.goal.as_ref()), seed),
     }
+}
+
+/// Goal scores pooled over recordings ([`super::goal`]).
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct GoalPooled {
+    /// Recordings scored.
+    pub recordings: usize,
+    /// Share right at each of [`FRACTIONS`], in order.
+    pub accuracy_at_fraction: Vec<WithCi>,
+    /// Median time from onset to staying right, ms (none: no recording stays right).
+    pub time_to_stay_right_median_ms: Option<f64>,
+    /// 90th percentile of the same, ms.
+    pub time_to_stay_right_p90_ms: Option<f64>,
+    /// Recordings whose prediction is wrong at the end.
+    pub never_right: usize,
+}
+
+/// Pools the recordings' goal scores (`None` when none was scored);
+/// `seed` seeds the bootstrap.
+pub fn pool_goals<'a>(
+    scores: impl Iterator<Item = &'a GoalScore>,
+    seed: u64,
+) -> Option<GoalPooled> {
+    let scores: Vec<&GoalScore> = scores.collect();
+    if scores.is_empty() {
+        return None;
+    }
+    let accuracy_at_fraction = (0..FRACTIONS.len())
+        .map(|k| {
+            let hits: Vec<usize> = scores
+                .iter()
+                .map(|s| s.right_at_fraction[k] as usize)
+                .collect();
+            let totals = vec![1; hits.len()];
+            let ci = bootstrap_ci95(hits.len(), seed.wrapping_add(k as u64), |idx| {
+                pooled_ratio(&hits, &totals, idx)
+            });
+            WithCi {
+                value: Some(hits.iter().sum::<usize>() as f64 / hits.len() as f64),
+                ci95: ci.iter().all(|v| v.is_finite()).then_some(ci),
+            }
+        })
+        .collect();
+    let mut times: Vec<f64> = scores
+        .iter()
+        .filter_map(|s| s.time_to_stay_right_s)
+        .map(|t| t * 1e3)
+        .collect();
+    times.sort_by(f64::total_cmp);
+    let any = !times.is_empty();
+    Some(GoalPooled {
+        recordings: scores.len(),
+        accuracy_at_fraction,
+        time_to_stay_right_median_ms: any.then(|| percentile(&times, 0.5)),
+        time_to_stay_right_p90_ms: any.then(|| percentile(&times, 0.9)),
+        never_right: scores.len() - times.len(),
+    })
 }

@@ -78,7 +78,7 @@ use rand_chacha::ChaCha8Rng;
 use serde::{Deserialize, Serialize};
 
 use crate::operator::{plan_segment, Subject};
-use crate::scene::{Obstacle, Scene, SceneError, Target, PAPER_DWELL, PAPER_HOME_DWELL};
+use crate::scene::{GoalOrder, Obstacle, Scene, SceneError, Target, PAPER_DWELL, PAPER_HOME_DWELL};
 
 /// A closed interval a length is drawn from uniformly, m.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
@@ -324,6 +324,7 @@ impl SceneRanges {
             targets: Vec::with_capacity(n_targets),
             obstacles: Vec::with_capacity(n_obstacles),
             paths: Vec::new(),
+            order: GoalOrder::Fixed,
         };
         for i in 0..n_targets {
             let target = (0..TRIES_PER_ITEM)

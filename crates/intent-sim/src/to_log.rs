@@ -14,7 +14,7 @@ use intent_core::Vec2;
 
 use crate::assisted::RecognitionSample;
 use crate::record::{Circle, ServoStep, TaskSample, TrialLog, TrialSample, TrialScene, CLASSES};
-use crate::scene::{Obstacle, Scene, SceneError, Target};
+use crate::scene::{GoalOrder, Obstacle, Scene, SceneError, Target};
 use crate::trial::Trace;
 
 /// Why a trace could not be turned into a log.
@@ -127,6 +127,7 @@ pub fn scene_from_trial_scene(s: &TrialScene, dwell: f64) -> Result<Scene, Scene
             })
             .collect(),
         paths: Vec::new(),
+        order: GoalOrder::Fixed,
     };
     scene.validate()?;
     Ok(scene)

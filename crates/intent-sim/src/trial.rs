@@ -480,6 +480,12 @@ pub fn run_trial(
     seed: u64,
 ) -> Result<TrialResult, TrialError> {
     scene.validate()?;
+    if !scene.order.is_fixed() {
+        return Err(TrialError::Config(
+            "scene order \"any\" is not simulated: the operator visits the targets in the listed order"
+                .into(),
+        ));
+    }
     config.check()?;
     let dt = config.device.dt;
     let max_steps = (config.time_cap / dt).ceil() as usize;

@@ -11,6 +11,7 @@
 //!   scene context of the decision.
 //! - [`context`]: the learned scene-context table.
 //! - [`heading`]: the heading reference of a stream without a scene.
+//! - [`goal`]: the goal the person is heading for in a scene of candidate goals.
 //! - [`system`]: the one constructor of the deployed system from a model file.
 //! - [`task`]: goal acquisition and the recogniser's reference direction.
 //! - [`unknown`]: calibrating the `unknown` decision.
@@ -29,6 +30,7 @@ pub mod builtin;
 pub mod classes;
 pub mod context;
 pub mod device;
+pub mod goal;
 pub mod heading;
 pub mod model;
 pub mod rating;

@@ -36,6 +36,12 @@
 //! - `targets` (at least one): visited in the listed order. A target is
 //!   acquired when the end-effector centre stays within `radius` of `center`
 //!   for `dwell` seconds without a break (leaving resets the clock).
+//! - `order` (optional): `"fixed"` (the default: the targets are goals one
+//!   after another in the listed order, the paper's task) or `"any"` (the
+//!   targets are candidate goals and the person chooses one: the reference
+//!   direction points at the goal inferred from the motion so far,
+//!   [`intent_core::goal`]; recordings are scored for which goal was
+//!   reached). The simulator runs fixed-order scenes only.
 //! - `obstacles` (may be empty): fixed discs the end-effector collides with.
 //! - `paths` (optional, may be empty): named polylines in the file's units,
 //!   each at least two points with no two consecutive points equal. A curve
@@ -147,6 +153,27 @@ pub struct Scene {
     /// Explicit paths (may be empty).
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub paths: Vec<ScenePath>,
+    /// Whether the targets are goals in order or candidates to choose from.
+    #[serde(default, skip_serializing_if = "GoalOrder::is_fixed")]
+    pub order: GoalOrder,
+}
+
+/// In which order a scene's targets are the goal (module docs, `order`).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum GoalOrder {
+    /// One after another in the listed order (the paper's task).
+    #[default]
+    Fixed,
+    /// Any one of them, the person's choice.
+    Any,
+}
+
+impl GoalOrder {
+    /// True for [`GoalOrder::Fixed`].
+    pub fn is_fixed(&self) -> bool {
+        *self == GoalOrder::Fixed
+    }
 }
 
 /// Length unit of a scene file.
@@ -212,6 +239,8 @@ struct SceneFile {
     obstacles: Vec<ObstacleFile>,
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
     paths: Vec<PathFile>,
+    #[serde(default, skip_serializing_if = "GoalOrder::is_fixed")]
+    order: GoalOrder,
 }
 
 const MM: f64 = 1e-3;
@@ -290,6 +319,7 @@ impl Scene {
                 radius: 15.0 * MM,
             }],
             paths: Vec::new(),
+            order: GoalOrder::Fixed,
         }
     }
 
@@ -366,6 +396,7 @@ impl Scene {
                     points: q.points.iter().map(|&v| p(v)).collect(),
                 })
                 .collect(),
+            order: self.order,
         };
         // Serialising plain numbers and strings to a String cannot fail.
         serde_json::to_string_pretty(&file).unwrap_or_default()
@@ -418,6 +449,7 @@ impl Scene {
             targets,
             obstacles,
             paths,
+            order: f.order,
         };
         scene.validate()?;
         Ok(scene)
@@ -437,6 +469,16 @@ impl Scene {
         check_positive("end_effector_radius", self.end_effector_radius)?;
         if self.targets.is_empty() {
             return Err(invalid("targets", "must hold at least one target"));
+        }
+        let most = intent_core::goal::MAX_GOALS;
+        if self.order == GoalOrder::Any && self.targets.len() > most {
+            return Err(invalid(
+                "targets",
+                format!(
+                    "must hold at most {most} targets with order \"any\" (got {})",
+                    self.targets.len()
+                ),
+            ));
         }
         for (i, t) in self.targets.iter().enumerate() {
             point(&format!("targets[{i}].center"), t.center)?;

@@ -159,8 +159,9 @@ impl ServoLoop {
     /// [`DEFAULT_HEADING_WINDOW_S`] when there is no scene.
     ///
     /// # Errors
-    /// The arbiter's settings errors, and a recognition rate whose period
-    /// does not fit the nanosecond clock (1 ns to 292 years).
+    /// The arbiter's settings errors, a recognition rate whose period
+    /// does not fit the nanosecond clock (1 ns to 292 years), and a scene
+    /// of candidate goals (`"order": "any"`).
     pub fn new(system: System, scene: Option<&Scene>) -> Result<Self, intent_core::Error> {
         Self::with_heading_window(system, scene, DEFAULT_HEADING_WINDOW_S)
     }
@@ -175,6 +176,12 @@ impl ServoLoop {
         scene: Option<&Scene>,
         heading_window_s: f64,
     ) -> Result<Self, intent_core::Error> {
+        if scene.is_some_and(|s| !s.order.is_fixed()) {
+            return Err(intent_core::Error::OutOfRange {
+                what: "scene order \"any\" (assistance toward an inferred goal is not built: \
+                       such scenes score recordings, intent eval)",
+            });
+        }
         let rate = system.recognizer.config().sample_rate_hz;
         let period = (1e9 / rate).round();
         // A validated rate is finite and > 0; a rate above 1 GHz or below

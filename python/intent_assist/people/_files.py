@@ -8,7 +8,7 @@ import csv
 import json
 import shutil
 from pathlib import Path
-from typing import Any, Dict, Iterable, Mapping, Sequence
+from typing import Any, Dict, Iterable, Mapping, Sequence, Tuple
 
 import numpy as np
 import numpy.typing as npt
@@ -18,6 +18,7 @@ from .resample import seconds_text
 __all__ = ["prepare", "write_recording", "write_scene", "write_index", "write_provenance", "summary"]
 
 SUBDIRS = ("recordings", "scenes", "labels")
+"""The folders of every import; mousetrap adds ``goal-scenes/``."""
 
 
 def prepare(out_dir: Path) -> None:
@@ -35,22 +36,28 @@ def write_recording(path: Path, t_ns: npt.ArrayLike, xy: npt.NDArray[np.float64]
 
 
 def write_scene(path: Path, *, origin: Sequence[float], target: Sequence[float], radius_m: float,
-                home_radius_m: float, name: str = "target", dwell_s: float = 0.0) -> None:
+                home_radius_m: float, name: str = "target", dwell_s: float = 0.0,
+                candidates: Sequence[Tuple[str, Sequence[float]]] = ()) -> None:
     """A scene file (format of ``intent_sim::scene``, units m): start at
     ``origin``, one pending goal ``target`` (a disc of ``radius_m`` with
     dwell ``dwell_s``, s; 0: acquired on entry), home zone
     ``home_radius_m`` with dwell 0, end-effector radius 0.5 mm, no
-    obstacles."""
+    obstacles. With ``candidates`` ((name, centre) pairs) instead of
+    ``target``/``name``, the targets are those discs, candidate goals of
+    the person's choice (``"order": "any"``)."""
+    targets = [(name, target)] if not candidates else list(candidates)
     scene: Dict[str, Any] = {
         "units": "m",
         "origin": [float(origin[0]), float(origin[1])],
         "home_radius": float(home_radius_m),
         "home_dwell": 0.0,
         "end_effector_radius": 0.5e-3,
-        "targets": [{"name": name, "center": [float(target[0]), float(target[1])],
-                     "radius": float(radius_m), "dwell": float(dwell_s)}],
+        "targets": [{"name": n, "center": [float(c[0]), float(c[1])], "radius": float(radius_m),
+                     "dwell": float(dwell_s)} for n, c in targets],
         "obstacles": [],
     }
+    if candidates:
+        scene["order"] = "any"
     path.write_text(json.dumps(scene, indent=2) + "\n")
 
 

@@ -24,6 +24,12 @@ Per trial, stem ``s{subject:02d}-t{trial:02d}``:
   home zone 120 px, dwell 0; no obstacles. The scene format has no place
   for a goal that is not pending, so the other button is not in the
   scene: it is in ``trials.csv`` (``other_x_m``, ``other_y_m``).
+- ``goal-scenes/STEM.json``: the same with both buttons as candidate
+  goals (``"order": "any"``, left then right), each a disc of
+  ``BUTTON_COVER_RADIUS_PX`` (195 px, covering the whole button, so the
+  click is the last target entered), for goal inference: which
+  button was clicked is not in it (``intent eval --scene
+  goal-scenes/{stem}.json`` reports the ``goal`` metrics).
 - ``labels/STEM.csv``: intervals ``start_s,end_s,label`` by the fixed rule
   of :mod:`intent_assist.people.labels` on the Rust reader's 100 Hz grid
   (:mod:`intent_assist.people.resample`; gap limit ``MAX_GAP_S`` = 0.5 s,
@@ -66,6 +72,10 @@ BUTTONS_PX = {"left": (-665.0, -440.0), "right": (665.0, -440.0)}
 """Button centres, screen px, (0, 0) at the centre, y down (SOURCES.md)."""
 BUTTON_RADIUS_PX = 120.0
 """Radius of the disc standing for a button (about 350 × 170 px), px."""
+BUTTON_COVER_RADIUS_PX = 195.0
+"""Radius of the disc that covers a whole button (half its 350 × 170 px
+diagonal), px: every click lies in it, so in ``goal-scenes/`` the button
+clicked is the last target entered."""
 TARGET_MARGIN_M = 0.030
 """The aligning rule's margin beyond the button radius, m (the deployed target-field margin)."""
 V_REST, T_REST_S = 0.01, 0.2
@@ -146,6 +156,10 @@ def _import_trial(meta: Dict[str, str], rows: npt.NDArray[np.int64], out: Path,
     radius = BUTTON_RADIUS_PX * px
     _files.write_scene(out / "scenes" / f"{name}.json", origin=xy[0], target=goal, radius_m=radius,
                        home_radius_m=radius, name=f"{side} button", dwell_s=BUTTON_DWELL_S)
+    (out / "goal-scenes").mkdir(exist_ok=True)
+    _files.write_scene(out / "goal-scenes" / f"{name}.json", origin=xy[0], target=goal,
+                       radius_m=BUTTON_COVER_RADIUS_PX * px, home_radius_m=radius, dwell_s=BUTTON_DWELL_S,
+                       candidates=[(f"{s} button", button_m(s, px)) for s in SIDES])
     grid = resample(t_ns, xy, rate_hz=RATE_HZ, max_gap_s=MAX_GAP_S)
     labels = rule_labels(grid, goal, radius + TARGET_MARGIN_M, v_rest=V_REST, t_rest_s=T_REST_S)
     (out / "labels" / f"{name}.csv").write_text(intervals_text(grid.t_ns, labels, rate_hz=RATE_HZ))
@@ -171,7 +185,8 @@ def _provenance(px: float, summary: Dict[str, Any]) -> List[str]:
         "`recordings/` (t s since the trial's first row; x, y in m = px × "
         f"{px:g} m, y flipped to point up), `scenes/` (origin = first position, the clicked "
         "button as the one pending goal: a disc of 120 px radius at (±665, −440) px screen "
-        "coordinates, dwell 60 s so that it stays pending until the click; the other button is only in `trials.csv`), `labels/` "
+        "coordinates, dwell 60 s so that it stays pending until the click; the other button is only in `trials.csv`), "
+        "`goal-scenes/` (both buttons as candidate goals, `\"order\": \"any\"`), `labels/` "
         "(intervals by a fixed rule on the 100 Hz grid: stopping while the speed stays below "
         "0.01 m/s for at least 0.2 s, else aligning within 120 px + 30 mm of the clicked "
         "button's centre, else following), `trials.csv` (index, true goal).",

@@ -390,6 +390,9 @@ impl ExperimentConfig {
     /// [`ExperimentError::Config`] naming the field.
     pub fn validate(&self) -> Result<(), ExperimentError> {
         let bad = |m: &str| Err(ExperimentError::Config(m.to_string()));
+        if !self.scene.order.is_fixed() {
+            return bad("scene order \"any\" is not simulated: the operator visits the targets in the listed order");
+        }
         if self.subjects.is_empty() {
             return bad("subjects must not be empty");
         }

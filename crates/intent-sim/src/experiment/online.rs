@@ -12,7 +12,7 @@ use crate::system::System;
 use crate::trial::TrialResult;
 use intent_system::servo::recognise_sample;
 
-use super::stats::{bootstrap_ci95, pooled_ratio};
+use super::stats::{bootstrap_ci95, percentile, pooled_ratio};
 use super::*;
 
 /// Decisions of the online recogniser of `system` (built from `model`)
@@ -103,15 +103,6 @@ impl LatencyTally {
             median_by_class,
         }
     }
-}
-
-/// Nearest-rank percentile of sorted values (0 for none).
-pub(super) fn percentile(sorted: &[f64], q: f64) -> f64 {
-    if sorted.is_empty() {
-        return 0.0;
-    }
-    let rank = (q * sorted.len() as f64).ceil() as usize;
-    sorted[rank.clamp(1, sorted.len()) - 1]
 }
 
 /// Online accuracy, confusion and latency of `model`'s system in `scene`

@@ -60,3 +60,12 @@ pub fn pooled_ratio(hits: &[usize], totals: &[usize], idx: &[usize]) -> f64 {
         f64::NAN
     }
 }
+
+/// Nearest-rank percentile of sorted values (0 for none).
+pub fn percentile(sorted: &[f64], q: f64) -> f64 {
+    if sorted.is_empty() {
+        return 0.0;
+    }
+    let rank = (q * sorted.len() as f64).ceil() as usize;
+    sorted[rank.clamp(1, sorted.len()) - 1]
+}

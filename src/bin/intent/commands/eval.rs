@@ -189,6 +189,34 @@ fn table(args: &Args, model_name: &str, e: &Evaluation) -> String {
     o
 }
 
+/// Goal inference's lines of the table, for recordings in scenes of
+/// candidate goals (docs/recordings.md, "Which goal").
+fn goal_table(p: &intent::recordings::score::Pooled) -> String {
+    let mut o = String::new();
+    let Some(g) = &p.goal else { return o };
+    say!(o, "goal:       which target, in {} recordings of scenes with order \"any\" (the last one entered is the truth)", g.recordings);
+    for (f, w) in intent::recordings::goal::FRACTIONS
+        .iter()
+        .zip(&g.accuracy_at_fraction)
+    {
+        say!(
+            o,
+            "  right at {:>3.0} % of the movement: {}",
+            100.0 * f,
+            interval(w)
+        );
+    }
+    let ms = |v: Option<f64>| v.map_or_else(|| "-".into(), |v| format!("{v:.0} ms"));
+    say!(
+        o,
+        "  from onset to staying right: median {}, p90 {} ({} recordings wrong at the end)",
+        ms(g.time_to_stay_right_median_ms),
+        ms(g.time_to_stay_right_p90_ms),
+        g.never_right
+    );
+    o
+}
+
 /// The `--samples` CSV, a row per scored sample (docs/recordings.md).
 struct SampleRows<'c> {
     classes: &'c [String],
@@ -285,6 +313,7 @@ fn write_reports(
 ) -> Result<()> {
     let warnings = evaluation.warnings();
     let mut text = table(args, model_name, evaluation);
+    text.push_str(&goal_table(&evaluation.pooled));
     if let Some(r) = &reference {
         text.push_str(&super::reference::table(r, classes));
     }

@@ -1,0 +1,65 @@
+//! The goal the person is heading for in a scene whose targets are
+//! candidates (`"order": "any"`): [`intent_core::goal`] over the targets'
+//! centres, from the hand's positions and velocities since the movement
+//! began.
+
+use intent_core::goal::{GoalInference, GoalInferenceConfig};
+use intent_core::Vec2;
+
+use crate::scene::{GoalOrder, Scene};
+
+/// The posterior over a scene's candidate goals (module docs).
+#[derive(Clone, Debug)]
+pub struct GoalTrack {
+    inference: GoalInference,
+    centres: Vec<Vec2>,
+}
+
+impl GoalTrack {
+    /// A track over `scene`'s targets with the core's default settings and
+    /// a uniform prior, or `None` for a fixed-order scene (its goal is
+    /// known: the next target in order).
+    pub fn for_scene(scene: &Scene) -> Option<Self> {
+        if scene.order == GoalOrder::Fixed {
+            return None;
+        }
+        // A validated scene of order "any" holds 1..=MAX_GOALS targets.
+        let inference =
+            GoalInference::uniform(GoalInferenceConfig::default(), scene.targets.len()).ok()?;
+        Some(Self {
+            inference,
+            centres: scene.targets.iter().map(|t| t.center).collect(),
+        })
+    }
+
+    /// Updates with the hand's position (m) and velocity (m/s); a
+    /// non-finite sample leaves the posterior as it was. Returns the most
+    /// probable goal's target index.
+    pub fn update(&mut self, position: Vec2, velocity: Vec2) -> usize {
+        // A non-finite sample is skipped: the posterior stays the last one.
+        let _ = self.inference.update(&self.centres, position, velocity);
+        self.most_probable().0
+    }
+
+    /// The most probable goal's target index and its probability.
+    pub fn most_probable(&self) -> (usize, f64) {
+        self.inference.most_probable()
+    }
+
+    /// P(goal | motion so far) per target, in the scene's order.
+    pub fn posterior(&self) -> &[f64] {
+        self.inference.posterior()
+    }
+
+    /// Unit direction from `position` to the most probable goal's centre
+    /// (`None` on it).
+    pub fn direction(&self, position: Vec2) -> Option<Vec2> {
+        let centre = self.centres[self.most_probable().0];
+        intent_core::geometry::normalize(centre - position)
+    }
+
+    /// A new movement starts at the next update's position.
+    pub fn reset(&mut self) {
+        self.inference.reset();
+    }
+}
