@@ -10,7 +10,7 @@ from intent_assist import eval as ev
 KEYS = {
     "mode", "model", "group_by", "recordings", "classes", "samples", "labelled", "decided",
     "accuracy", "accuracy_by_class", "confusion", "latency_ms", "time_per_decided_class_s",
-    "time_per_label_s", "folds", "per_recording", "warnings",
+    "time_per_label_s", "goal", "folds", "per_recording", "warnings",
 }
 
 
@@ -42,6 +42,7 @@ def test_evaluate_and_cross_validate_simulated_csv_recordings(tmp_path):
     paths, labels, scene = simulated_recordings(tmp_path, 4)
     scored = ev.evaluate(paths, labels=labels, scene=scene)
     assert set(scored) == KEYS and scored["mode"] == "model"
+    assert scored["goal"] is None  # a fixed-order scene: no goal to infer
     assert scored["labelled"] > 0 and 0.5 < scored["accuracy"]["value"] <= 1.0
     lo, hi = scored["accuracy"]["ci95"]
     assert lo <= scored["accuracy"]["value"] <= hi
