@@ -271,6 +271,9 @@ pub struct Step<'a> {
     /// frame, a share 0 to 1, or −1 to 1 for the goal progress); NaN
     /// without a rule or before the first scoring.
     pub unknown_statistic: f64,
+    /// P(goal | motion so far) per target in a scene of candidate goals
+    /// (`"order": "any"`, positions); empty otherwise.
+    pub goal_posterior: &'a [f64],
     /// The arbiter's force, N: with `servo_rate`, of the sample's own servo
     /// step, or of the last step when it has none (module docs).
     pub force: Vec2,
@@ -599,6 +602,12 @@ impl<'s> References<'s> {
     /// last sample with a position, in a scene of candidate goals.
     pub fn goal(&self) -> Option<(usize, f64)> {
         self.goals.as_ref().map(GoalTrack::most_probable)
+    }
+
+    /// The goal posterior behind [`References::goal`] (empty without
+    /// candidate goals).
+    pub fn goal_posterior(&self) -> &[f64] {
+        self.goals.as_ref().map_or(&[], GoalTrack::posterior)
     }
 
     /// The goal the task waits for at the last sample (the number of goals
@@ -964,6 +973,7 @@ impl<'a> Replayer<'a> {
             log_likelihoods: self.forces.servo.recognizer().log_likelihoods(),
             unknown_rule: self.forces.servo.recognizer().config().unknown,
             unknown_statistic: self.forces.servo.recognizer().unknown_statistic(),
+            goal_posterior: self.references.goal_posterior(),
             force,
             servo_rate: !matches!(at_sample, AtSample::Off),
             label: s.label,

@@ -215,9 +215,9 @@ fn errors_exit_1_and_usage_errors_exit_2() {
 
 /// Every message of a log as (topic, channel id, sequence, log time,
 /// publish time, payload), in file order.
-type Msg = (String, u16, u32, u64, u64, Vec<u8>);
+pub(super) type Msg = (String, u16, u32, u64, u64, Vec<u8>);
 
-fn all_messages(path: &Path) -> (Vec<Msg>, intent::log::ReadReport) {
+pub(super) fn all_messages(path: &Path) -> (Vec<Msg>, intent::log::ReadReport) {
     struct Collect(Vec<Msg>);
     impl intent::log::LogVisitor for Collect {
         fn message(&mut self, m: intent::log::MessageRef<'_>) -> Result<(), intent::log::LogError> {

@@ -213,3 +213,62 @@ fn intent_eval_reports_which_goal_and_points_the_reference_at_it() {
     let last = detour_rows.last().unwrap();
     assert!(last[11] == "aligning" || last[11] == "stopping", "{last:?}");
 }
+
+#[test]
+fn an_annotated_replay_carries_the_goal_posterior() {
+    let dir = tempfile::tempdir().unwrap();
+    let scene_path = dir.path().join("any.json");
+    std::fs::write(&scene_path, two_buttons(r#""order": "any","#)).unwrap();
+    let detour = dir.path().join("detour.csv");
+    let samples = reach(true);
+    write_recording(&detour, &samples);
+    let out = dir.path().join("annotated.mcap");
+    let o = intent(&[
+        "replay",
+        detour.to_str().unwrap(),
+        "--scene",
+        scene_path.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert!(
+        matches!(code(&o), 0 | 3),
+        "{}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    let (messages, _) = super::cli::all_messages(&out);
+    let goal: Vec<serde_json::Value> = messages
+        .iter()
+        .filter(|m| m.0 == "/intent/replay/goal")
+        .map(|m| serde_json::from_slice(&m.5).unwrap())
+        .collect();
+    assert_eq!(goal.len(), samples.len());
+    for m in &goal {
+        let p: Vec<f64> = serde_json::from_value(m["posterior"].clone()).unwrap();
+        assert_eq!(p.len(), 2);
+        assert!((p[0] + p[1] - 1.0).abs() < 1e-12);
+        let best = m["most_probable"].as_u64().unwrap() as usize;
+        assert_eq!(m["confidence"].as_f64().unwrap(), p[best]);
+    }
+    assert_eq!(
+        goal[45]["most_probable"], 0,
+        "heading left during the detour"
+    );
+    assert_eq!(goal.last().unwrap()["most_probable"], 1);
+    // A fixed-order scene gets no goal channel.
+    std::fs::write(&scene_path, two_buttons("")).unwrap();
+    let fixed = dir.path().join("fixed.mcap");
+    let o = intent(&[
+        "replay",
+        detour.to_str().unwrap(),
+        "--scene",
+        scene_path.to_str().unwrap(),
+        "--out",
+        fixed.to_str().unwrap(),
+    ]);
+    assert!(matches!(code(&o), 0 | 3));
+    assert!(!super::cli::all_messages(&fixed)
+        .0
+        .iter()
+        .any(|m| m.0.ends_with("/goal")));
+}

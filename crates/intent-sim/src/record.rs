@@ -102,6 +102,39 @@ pub const ASSISTANCE_FORCE: ChannelSpec = ChannelSpec {
 "##,
 };
 
+/// The posterior over a scene's candidate goals per sample (scenes of
+/// `"order": "any"`; `intent_core::goal`).
+pub const GOAL_POSTERIOR: ChannelSpec = ChannelSpec {
+    topic: "/intent/goal",
+    schema_name: "intent.GoalPosterior",
+    schema: r##"{
+  "$schema": "https://json-schema.org/draft/2020-12/schema",
+  "title": "intent.GoalPosterior",
+  "description": "Which of the scene's candidate goals the hand is heading for, inferred from the motion so far, at one sample.",
+  "type": "object",
+  "properties": {
+    "t": {"type": "number", "description": "Sample time in seconds since the start of the trial"},
+    "posterior": {"type": "array", "items": {"type": "number", "minimum": 0, "maximum": 1}, "description": "P(goal | motion so far) per target, in the scene's order"},
+    "most_probable": {"type": "integer", "minimum": 0, "description": "Index of the most probable target"},
+    "confidence": {"type": "number", "minimum": 0, "maximum": 1, "description": "Its probability"}
+  },
+  "required": ["t", "posterior", "most_probable", "confidence"]
+}
+"##,
+};
+
+/// The `intent.GoalPosterior` message for one sample (JSON bytes); the
+/// first of equally probable goals is the most probable.
+pub fn goal_message(t: f64, posterior: &[f64]) -> Vec<u8> {
+    let (best, confidence) = posterior.iter().enumerate().fold(
+        (0, f64::NEG_INFINITY),
+        |b, (g, &p)| if p > b.1 { (g, p) } else { b },
+    );
+    json!({"t": t, "posterior": posterior, "most_probable": best, "confidence": confidence.max(0.0)})
+        .to_string()
+        .into_bytes()
+}
+
 /// Ground-truth intent label per sample: class index and name.
 pub const LABEL: ChannelSpec = ChannelSpec {
     topic: "/intent/label",

@@ -13,6 +13,7 @@ use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 
 use anyhow::{bail, Context as _, Result};
+use intent::core::goal::MAX_GOALS;
 use intent::core::recognizer::UnknownRule;
 use intent::labels::LabelSource;
 use intent::log::{self, AnnotatedWriter, StreamOptions};
@@ -356,6 +357,8 @@ struct Channels {
     label: Option<u16>,
     /// The device state (a CSV recording's annotated log).
     state: Option<u16>,
+    /// The goal posterior (a scene of candidate goals).
+    goal: Option<u16>,
     /// The model's unknown rule (its statistic and threshold are written).
     unknown: Option<UnknownRule>,
 }
@@ -365,6 +368,13 @@ struct Channels {
 const REPLAY_LABEL: record::ChannelSpec = record::ChannelSpec {
     topic: "/intent/replay/label",
     ..record::LABEL
+};
+
+/// The goal channel an annotated copy of a scene of candidate goals gets
+/// (schema `intent.GoalPosterior`).
+const REPLAY_GOAL: record::ChannelSpec = record::ChannelSpec {
+    topic: "/intent/replay/goal",
+    ..record::GOAL_POSTERIOR
 };
 
 /// Writes one replayed sample, with its label, into the annotated copy.
@@ -390,6 +400,10 @@ fn annotate(
     )?;
     if let (Some(ch), Some(l)) = (c.label, label) {
         w.write(ch, t_log, &record::label_message(r.t_s, l))?;
+    }
+    if let Some(ch) = c.goal.filter(|_| r.goals > 0) {
+        let message = record::goal_message(r.t_s, &r.goal_posterior[..r.goals]);
+        w.write(ch, t_log, &message)?;
     }
     if let Some(ch) = c.state {
         let p = r.position.unwrap_or_default();
@@ -430,6 +444,9 @@ struct Replayed {
     force: intent::core::Vec2,
     position: Option<intent::core::Vec2>,
     velocity: intent::core::Vec2,
+    /// The goal posterior in its first `goals` entries.
+    goal_posterior: [f64; MAX_GOALS],
+    goals: usize,
 }
 
 impl Replayed {
@@ -442,6 +459,9 @@ impl Replayed {
         for (d, s) in log_likelihoods.iter_mut().zip(step.log_likelihoods) {
             *d = *s;
         }
+        let mut goal_posterior = [0.0; MAX_GOALS];
+        let goals = step.goal_posterior.len().min(MAX_GOALS);
+        goal_posterior[..goals].copy_from_slice(&step.goal_posterior[..goals]);
         Self {
             t_ns: step.t_ns,
             t_s: step.t_s,
@@ -453,6 +473,8 @@ impl Replayed {
             force: step.force,
             position: step.position,
             velocity: step.velocity,
+            goal_posterior,
+            goals,
         }
     }
 }
@@ -655,6 +677,7 @@ fn open_channels(
     writer: Option<&mut AnnotatedWriter>,
     write_labels: bool,
     csv: bool,
+    goals: bool,
     unknown: Option<UnknownRule>,
 ) -> Result<Option<Channels>> {
     let Some(w) = writer else {
@@ -668,6 +691,9 @@ fn open_channels(
             .transpose()?,
         state: csv
             .then(|| w.add_json_channel(&record::DEVICE_STATE))
+            .transpose()?,
+        goal: goals
+            .then(|| w.add_json_channel(&REPLAY_GOAL))
             .transpose()?,
         unknown,
     }))
@@ -946,7 +972,8 @@ pub fn run(args: &Args) -> Result<Outcome> {
         label_source,
         LabelSource::Intervals(_) | LabelSource::Scene(_)
     );
-    let channels = open_channels(writer.as_mut(), write_labels, csv, unknown)?;
+    let goals = has_positions && scene.as_ref().is_some_and(|s| !s.0.scene.order.is_fixed());
+    let channels = open_channels(writer.as_mut(), write_labels, csv, goals, unknown)?;
     let system = System::from_model(&model, scene.as_ref().map(|s| &s.0.scene))?;
     let origin_ns = match &scan {
         Some(s) => s.origin_ns,
