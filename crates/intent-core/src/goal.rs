@@ -272,7 +272,8 @@ fn softmax(log_weights: &[f64], out: &mut [f64]) {
         .fold(f64::NEG_INFINITY, f64::max);
     let mut total = 0.0;
     for (o, l) in out.iter_mut().zip(log_weights) {
-        *o = exp(l - top);
+        // exp(0) is exactly 1: the largest weights need no exp.
+        *o = if *l == top { 1.0 } else { exp(l - top) };
         total += *o;
     }
     for o in out.iter_mut() {
