@@ -24,6 +24,7 @@ from sklearn.ensemble import HistGradientBoostingClassifier
 from sklearn.model_selection import GroupKFold
 
 from intent_assist.scoring import read_samples
+from people_ablation import refit  # the same script folder
 
 CLASSES = ("following", "aligning", "stopping")
 FRAME_LEN, HOP, LOG_FLOOR, CODEWORDS = 8, 2, 1e-8, 32
@@ -97,11 +98,8 @@ def folds(samples, y):
 
 
 def reference_on(x, samples, y, seed):
-    decided = np.full(len(y), -1)
-    for train, test in folds(samples, y):
-        model = HistGradientBoostingClassifier(random_state=seed).fit(x[train], y[train])
-        decided[test] = model.predict(x[test])
-    return decided
+    """The reference refitted on `x` (people_ablation's folds), as class indices."""
+    return np.array([CLASSES.index(d) if d in CLASSES else -1 for d in refit(samples, x, seed)])
 
 
 def reference_on_symbols(streams, samples, y, seed):

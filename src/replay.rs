@@ -636,19 +636,19 @@ impl<'s> References<'s> {
     /// The reference for the sample at `t_ns` (stream time base) / `t_s`
     /// (s since the stream start), in time order.
     pub fn next(&mut self, t_ns: i64, t_s: f64, position: Option<Vec2>, velocity: Vec2) -> Vec2 {
-        let inferred = position
-            .zip(self.goals.as_mut())
-            .map(|(p, g)| g.update(p, velocity));
-        if let (Some(p), Some(_), Some(_)) = (position, inferred, self.tracker.as_ref()) {
-            // Candidate goals: the reference points at the inferred one;
-            // no goal is pending (there is no order to progress along), so
-            // the context and the arbiter see every target.
-            self.acquired = None;
-            let toward_goal = self.goals.as_ref().and_then(|g| g.direction(p));
-            return self
-                .paths
-                .and_then(|s| s.path_reference(p))
-                .unwrap_or(toward_goal.unwrap_or(Vec2::ZERO));
+        if let (Some(p), Some(goals)) = (position, self.goals.as_mut()) {
+            goals.update(p, velocity);
+            if self.tracker.is_some() {
+                // Candidate goals: the reference points at the inferred one;
+                // no goal is pending (there is no order to progress along),
+                // so the context and the arbiter see every target.
+                self.acquired = None;
+                let toward_goal = goals.direction(p).unwrap_or(Vec2::ZERO);
+                return self
+                    .paths
+                    .and_then(|s| s.path_reference(p))
+                    .unwrap_or(toward_goal);
+            }
         }
         match (position, self.tracker.as_mut()) {
             (Some(p), Some(tracker)) => {

@@ -146,6 +146,19 @@ fn write_recording(path: &std::path::Path, samples: &[(f64, Vec2)]) {
     std::fs::write(path, text).unwrap();
 }
 
+/// Runs `intent` with `args` (paths as they are) and checks it finished
+/// (exit 0, or 3 with warnings); its stdout.
+fn run_ok(args: &[&dyn AsRef<std::ffi::OsStr>]) -> String {
+    let args: Vec<&str> = args.iter().map(|a| a.as_ref().to_str().unwrap()).collect();
+    let o = intent(&args);
+    assert!(
+        matches!(code(&o), 0 | 3),
+        "{}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    stdout(&o)
+}
+
 #[test]
 fn intent_eval_reports_which_goal_and_points_the_reference_at_it() {
     let dir = tempfile::tempdir().unwrap();
@@ -159,24 +172,19 @@ fn intent_eval_reports_which_goal_and_points_the_reference_at_it() {
     write_recording(&detour, &reach(true));
     let json = dir.path().join("eval.json");
     let samples = dir.path().join("samples.csv");
-    let o = intent(&[
-        "eval",
-        straight.to_str().unwrap(),
-        detour.to_str().unwrap(),
-        "--scene",
-        scene_path.to_str().unwrap(),
-        "--label-from-scene",
-        "--json",
-        json.to_str().unwrap(),
-        "--samples",
-        samples.to_str().unwrap(),
+    let text = run_ok(&[
+        &"eval",
+        &straight,
+        &detour,
+        &"--scene",
+        &scene_path,
+        &"--label-from-scene",
+        &"--json",
+        &json,
+        &"--samples",
+        &samples,
     ]);
-    assert!(
-        matches!(code(&o), 0 | 3),
-        "{}",
-        String::from_utf8_lossy(&o.stderr)
-    );
-    assert!(stdout(&o).contains("goal:"), "{}", stdout(&o));
+    assert!(text.contains("goal:"), "{text}");
     let v: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(&json).unwrap()).unwrap();
     let goal = &v["goal"];
@@ -223,19 +231,7 @@ fn an_annotated_replay_carries_the_goal_posterior() {
     let samples = reach(true);
     write_recording(&detour, &samples);
     let out = dir.path().join("annotated.mcap");
-    let o = intent(&[
-        "replay",
-        detour.to_str().unwrap(),
-        "--scene",
-        scene_path.to_str().unwrap(),
-        "--out",
-        out.to_str().unwrap(),
-    ]);
-    assert!(
-        matches!(code(&o), 0 | 3),
-        "{}",
-        String::from_utf8_lossy(&o.stderr)
-    );
+    run_ok(&[&"replay", &detour, &"--scene", &scene_path, &"--out", &out]);
     let (messages, _) = super::cli::all_messages(&out);
     let goal: Vec<serde_json::Value> = messages
         .iter()
@@ -258,15 +254,14 @@ fn an_annotated_replay_carries_the_goal_posterior() {
     // A fixed-order scene gets no goal channel.
     std::fs::write(&scene_path, two_buttons("")).unwrap();
     let fixed = dir.path().join("fixed.mcap");
-    let o = intent(&[
-        "replay",
-        detour.to_str().unwrap(),
-        "--scene",
-        scene_path.to_str().unwrap(),
-        "--out",
-        fixed.to_str().unwrap(),
+    run_ok(&[
+        &"replay",
+        &detour,
+        &"--scene",
+        &scene_path,
+        &"--out",
+        &fixed,
     ]);
-    assert!(matches!(code(&o), 0 | 3));
     assert!(!super::cli::all_messages(&fixed)
         .0
         .iter()

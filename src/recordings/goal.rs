@@ -16,7 +16,12 @@
 //! Recordings that never enter a target, or never move [`ONSET_M`], are
 //! not scored. Pooled over recordings: the share right at each fraction
 //! with its 95 % bootstrap interval over recordings, and the median and
-//! 90th percentile (nearest rank) of the times to stay right.
+//! 90th percentile (nearest rank) of the times to stay right
+//! ([`super::score::pool_goals`]).
+//!
+//! The score needs the whole movement (its end fixes the fractions), so
+//! [`GoalSamples`] keeps every sample's time, position and prediction (32
+//! bytes a sample) for recordings in scenes of candidate goals only.
 
 use intent_core::{Vec2, Vector};
 use intent_sim::scene::Scene;

@@ -234,7 +234,7 @@ pub fn score_recording(
     let mut s = RecordingScore::empty(input.path.clone(), n);
     let mut tally = LatencyTally::default();
     let mut feed = LatencyFeed::default();
-    let goal_scene = scene.clone().filter(|s| !s.order.is_fixed());
+    let goal_scene = scene.as_ref().filter(|s| !s.order.is_fixed()).cloned();
     let mut goal_samples = GoalSamples::default();
     let input = Input {
         scene,

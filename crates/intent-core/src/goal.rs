@@ -216,14 +216,20 @@ impl GoalInference {
     /// The most probable goal's index and its probability (the confidence);
     /// the first of equally probable goals.
     pub fn most_probable(&self) -> (usize, f64) {
-        let mut best = (0, self.posterior[0]);
-        for (g, &p) in self.posterior().iter().enumerate().skip(1) {
-            if p > best.1 {
-                best = (g, p);
-            }
-        }
-        best
+        most_probable(self.posterior())
     }
+}
+
+/// The index and value of the largest entry of a posterior, the first of
+/// equal ones; (0, 0) for an empty one.
+pub fn most_probable(posterior: &[f64]) -> (usize, f64) {
+    let mut best = (0, posterior.first().copied().unwrap_or(0.0));
+    for (g, &p) in posterior.iter().enumerate().skip(1) {
+        if p > best.1 {
+            best = (g, p);
+        }
+    }
+    best
 }
 
 fn check_goal_count(goals: usize) -> Result<usize, Error> {

@@ -6,16 +6,13 @@ use intent_core::Vec2;
 use numpy::{PyArray1, PyArray2};
 use pyo3::prelude::*;
 
-use crate::convert::{array1, array2, floats};
+use crate::convert::{array1, array2, small_f64};
 use crate::errors::{input_error, Failure, Outcome};
 
 /// Points of an (n, 2) array argument.
 fn points(obj: &Bound<'_, PyAny>, name: &str, rows: Option<usize>) -> PyResult<Vec<Vec2>> {
-    let a = floats(obj, name)?;
     let spelled = rows.map_or("(n, 2)".to_owned(), |n| format!("({n}, 2)"));
-    a.require(&[rows, Some(2)], &spelled)?;
-    let shape = a.shape().to_vec();
-    let values = a.view()?.to_f64(name, &shape)?;
+    let (values, _) = small_f64(obj, name, &[rows, Some(2)], &spelled)?;
     Ok(values
         .chunks_exact(2)
         .map(|p| Vec2::new(p[0], p[1]))

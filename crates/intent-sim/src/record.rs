@@ -126,11 +126,8 @@ pub const GOAL_POSTERIOR: ChannelSpec = ChannelSpec {
 /// The `intent.GoalPosterior` message for one sample (JSON bytes); the
 /// first of equally probable goals is the most probable.
 pub fn goal_message(t: f64, posterior: &[f64]) -> Vec<u8> {
-    let (best, confidence) = posterior.iter().enumerate().fold(
-        (0, f64::NEG_INFINITY),
-        |b, (g, &p)| if p > b.1 { (g, p) } else { b },
-    );
-    json!({"t": t, "posterior": posterior, "most_probable": best, "confidence": confidence.max(0.0)})
+    let (best, confidence) = intent_core::goal::most_probable(posterior);
+    json!({"t": t, "posterior": posterior, "most_probable": best, "confidence": confidence})
         .to_string()
         .into_bytes()
 }

@@ -33,12 +33,10 @@ impl GoalTrack {
     }
 
     /// Updates with the hand's position (m) and velocity (m/s); a
-    /// non-finite sample leaves the posterior as it was. Returns the most
-    /// probable goal's target index.
-    pub fn update(&mut self, position: Vec2, velocity: Vec2) -> usize {
-        // A non-finite sample is skipped: the posterior stays the last one.
+    /// non-finite sample leaves the posterior as it was (the core refuses
+    /// it, and a stream goes on).
+    pub fn update(&mut self, position: Vec2, velocity: Vec2) {
         let _ = self.inference.update(&self.centres, position, velocity);
-        self.most_probable().0
     }
 
     /// The most probable goal's target index and its probability.
