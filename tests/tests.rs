@@ -12,6 +12,7 @@ mod deps;
 mod errors;
 mod experiment;
 mod goal;
+mod goal_directed;
 mod goal_eval;
 mod gofitts;
 mod hmm;

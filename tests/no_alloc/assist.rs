@@ -70,3 +70,69 @@ fn laws_and_arbiter_are_allocation_free() {
     assert!(faults > 0, "the poisoned scene must have been seen");
     assert_eq!(allocations, 0);
 }
+
+#[test]
+fn goal_directed_assistance_is_allocation_free() {
+    use intent::core::assist::{
+        Arbiter, ArbiterConfig, EffectorState, GoalArbitration, GoalDirected, Intent, LawSet,
+        Scene, Sphere,
+    };
+    use intent::core::geometry::Vec2;
+    let goals: [Sphere; 3] =
+        core::array::from_fn(|g| Sphere::new(Vec2::new(0.05 * g as f64, 0.2), 0.01));
+    let (force, allocations) = count_allocations(|| {
+        let config = ArbiterConfig::default();
+        let mut arbiter = Arbiter::new(config).ok()?;
+        let (fixture, field, obstacle, stopping) = (
+            config.path_fixture(),
+            config.target_field_law(),
+            config.obstacle_field_law(),
+            config.stopping_law(),
+        );
+        let mut weights = [0.0; 3];
+        let mut force = Vec2::default();
+        for i in 0..1000 {
+            let p = [0.2, 0.3, 0.5];
+            let w = GoalArbitration::Posterior.weights(&p, &mut weights).ok()?;
+            let (follow, align) = (
+                GoalDirected {
+                    law: &fixture,
+                    start: Vec2::default(),
+                    goals: &goals,
+                    weights: w,
+                },
+                GoalDirected {
+                    law: &field,
+                    start: Vec2::default(),
+                    goals: &goals,
+                    weights: w,
+                },
+            );
+            let laws = LawSet {
+                following: &follow,
+                aligning: &align,
+                avoiding: &obstacle,
+                stopping: &stopping,
+            };
+            let state =
+                EffectorState::new(Vec2::new(1e-4 * i as f64, 2e-4 * i as f64), Vec2::default());
+            let intent = if i % 2 == 0 {
+                Intent::Following
+            } else {
+                Intent::Aligning
+            };
+            force = arbiter
+                .update_with(
+                    &laws,
+                    Some(intent),
+                    &state,
+                    &Scene::new(&[], &[], &[]),
+                    0.001,
+                )
+                .force;
+        }
+        Some(force)
+    });
+    assert!(force.is_some());
+    assert_eq!(allocations, 0);
+}

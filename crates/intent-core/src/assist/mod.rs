@@ -45,6 +45,7 @@ mod context;
 mod damping;
 mod field;
 mod fixture;
+mod goal_directed;
 mod intent;
 
 pub use arbiter::{saturate, Arbiter, ArbiterConfig, ArbiterOutput, Flags, LawSet};
@@ -54,6 +55,7 @@ pub use field::{
     attractive_field, nearest_sphere, repulsive_field, FieldParams, ObstacleField, TargetField,
 };
 pub use fixture::{fixture_gate, path_fixture_force, project_on_path, PathFixture, PathProjection};
+pub use goal_directed::{GoalArbitration, GoalDirected};
 pub use intent::Intent;
 
 use crate::geometry::{Vec2, Vector};

@@ -1,0 +1,197 @@
+//! Assistance toward candidate goals (`intent_core::assist::GoalDirected`,
+//! `GoalArbitration`): one-hot weights give the single-goal law bit for bit,
+//! any weights give the weighted sum of the laws computed directly, and the
+//! weights of each arbitration are as documented.
+
+use intent::core::assist::{
+    attractive_field, path_fixture_force, ActiveLaw, Arbiter, ArbiterConfig, EffectorState,
+    GoalArbitration, GoalDirected, Intent, Law, PathFixture, Scene, Sphere, TargetField,
+};
+use intent::core::geometry::{Vec2, Vector};
+use intent::core::Error;
+use proptest::prelude::*;
+
+const START: Vec2 = Vec2::new(0.0, 0.0);
+const GOALS: [Sphere; 3] = [
+    Sphere::new(Vec2::new(-0.08, 0.1), 0.01),
+    Sphere::new(Vec2::new(0.0, 0.12), 0.01),
+    Sphere::new(Vec2::new(0.08, 0.1), 0.01),
+];
+
+fn fixture() -> PathFixture {
+    ArbiterConfig::default().path_fixture()
+}
+
+fn field() -> TargetField {
+    ArbiterConfig::default().target_field_law()
+}
+
+fn evaluate(law: &dyn Law, weights: &[f64], at: Vec2) -> Result<(Vec2, ActiveLaw), Error> {
+    let directed = GoalDirected {
+        law,
+        start: START,
+        goals: &GOALS,
+        weights,
+    };
+    let out = directed.evaluate(
+        &EffectorState::new(at, Vec2::new(0.0, 0.1)),
+        &Scene::new(&[], &[], &[]),
+    )?;
+    Ok((out.force, out.active))
+}
+
+/// Goal `g`'s fixture force at `p`, from the core's pure function.
+fn fixture_toward(g: usize, p: Vec2) -> Vec2 {
+    let k = ArbiterConfig::default().fixture_stiffness;
+    path_fixture_force(p, &[START, GOALS[g].centre], k).unwrap_or_else(|e| unreachable!("{e}"))
+}
+
+/// Goal `g`'s attractive field at `p`, from the core's pure function.
+fn field_toward(g: usize, p: Vec2) -> Vec2 {
+    let f = ArbiterConfig::default().target_field;
+    let radius = f.field_radius(GOALS[g].radius);
+    attractive_field(p, GOALS[g].centre, radius, f.stiffness, f.core_radius)
+        .unwrap_or_else(|e| unreachable!("{e}"))
+}
+
+#[test]
+fn one_hot_weights_are_the_single_goal_view_bit_for_bit() {
+    let at = Vec2::new(0.05, 0.09);
+    for g in 0..GOALS.len() {
+        let mut weights = [0.0; 3];
+        weights[g] = 1.0;
+        let path = [START, GOALS[g].centre];
+        let view = Scene::new(&path, &GOALS[g..=g], &[]);
+        let state = EffectorState::new(at, Vec2::new(0.0, 0.1));
+        for law in [&fixture() as &dyn Law, &field()] {
+            let single = law
+                .evaluate(&state, &view)
+                .unwrap_or_else(|e| unreachable!("{e}"));
+            let (force, _) = evaluate(law, &weights, at).unwrap_or_else(|e| unreachable!("{e}"));
+            assert_eq!(force.x.to_bits(), single.force.x.to_bits(), "goal {g}");
+            assert_eq!(force.y.to_bits(), single.force.y.to_bits(), "goal {g}");
+        }
+    }
+}
+
+#[test]
+fn the_heaviest_goal_names_the_target_field() {
+    // Inside goal 2's field: its index is reported, not the view's 0.
+    let at = GOALS[2].centre + Vec2::new(0.012, 0.0);
+    let (_, active) =
+        evaluate(&field(), &[0.2, 0.1, 0.7], at).unwrap_or_else(|e| unreachable!("{e}"));
+    assert_eq!(active, ActiveLaw::TargetField { index: 2 });
+    let (force, active) = evaluate(&field(), &[0.0; 3], at).unwrap_or_else(|e| unreachable!("{e}"));
+    assert_eq!((force, active), (Vec2::ZERO, ActiveLaw::None));
+}
+
+#[test]
+fn weights_are_checked() {
+    let at = Vec2::new(0.01, 0.05);
+    assert!(matches!(
+        evaluate(&fixture(), &[1.0, 0.0], at),
+        Err(Error::LengthMismatch { .. })
+    ));
+    assert!(matches!(
+        evaluate(&fixture(), &[1.0, -0.1, 0.0], at),
+        Err(Error::OutOfRange { .. })
+    ));
+    assert!(matches!(
+        evaluate(&fixture(), &[1.0, f64::NAN, 0.0], at),
+        Err(Error::NonFinite { index: 1, .. })
+    ));
+    let mut out = [0.0; 2];
+    assert!(matches!(
+        GoalArbitration::Posterior.weights(&[0.2, 0.3, 0.5], &mut out),
+        Err(Error::BufferTooSmall {
+            required: 3,
+            actual: 2,
+            ..
+        })
+    ));
+    assert!(GoalArbitration::Posterior.weights(&[], &mut out).is_err());
+    assert_eq!(out, [0.0; 2], "an error leaves the output as it was");
+}
+
+#[test]
+fn each_arbitration_weights_as_documented() {
+    let mut out = [9.0; 4];
+    let w = GoalArbitration::Posterior
+        .weights(&[0.2, 0.5, 0.3], &mut out)
+        .unwrap_or_else(|e| unreachable!("{e}"));
+    assert_eq!(w, &[0.2, 0.5, 0.3]);
+    let w = GoalArbitration::MostProbable
+        .weights(&[0.2, 0.5, 0.3], &mut out)
+        .unwrap_or_else(|e| unreachable!("{e}"));
+    assert_eq!(w, &[0.0, 0.5, 0.0]);
+    assert_eq!(out[3], 9.0, "only the posterior's length is written");
+}
+
+#[test]
+fn through_the_arbiter_the_posterior_force_stays_within_the_limit() {
+    let mut arbiter = Arbiter::new(ArbiterConfig::paper()).unwrap_or_else(|e| unreachable!("{e}"));
+    let fixture = fixture();
+    let directed = GoalDirected {
+        law: &fixture,
+        start: START,
+        goals: &GOALS,
+        weights: &[0.3, 0.3, 0.4],
+    };
+    let field = field();
+    let laws = intent::core::assist::LawSet {
+        following: &directed,
+        aligning: &field,
+        avoiding: &field,
+        stopping: &field,
+    };
+    // 20 cm off every path: each fixture asks for far more than 3.3 N.
+    let state = EffectorState::new(Vec2::new(0.3, -0.1), Vec2::ZERO);
+    let out = arbiter.update_with(
+        &laws,
+        Some(Intent::Following),
+        &state,
+        &Scene::new(&[], &[], &[]),
+        0.001,
+    );
+    assert!(out.flags.fault.is_none() && out.flags.saturated);
+    assert!(out.force.norm() <= ArbiterConfig::paper().force_limit);
+}
+
+fn posterior() -> impl Strategy<Value = [f64; 3]> {
+    [0.0..1.0f64, 0.0..1.0f64, 0.0..1.0f64].prop_filter_map("not all zero", |w| {
+        let sum: f64 = w.iter().sum();
+        (sum > 1e-6).then(|| w.map(|x| x / sum))
+    })
+}
+
+proptest! {
+    #[test]
+    fn the_force_is_the_weighted_sum_of_each_goals_law(
+        w in posterior(),
+        x in -0.15..0.15f64,
+        y in -0.05..0.2f64,
+    ) {
+        let at = Vec2::new(x, y);
+        let (fixture_force, _) = evaluate(&fixture(), &w, at).unwrap_or_else(|e| unreachable!("{e}"));
+        let (field_force, _) = evaluate(&field(), &w, at).unwrap_or_else(|e| unreachable!("{e}"));
+        let mut want_fixture = Vec2::ZERO;
+        let mut want_field = Vec2::ZERO;
+        for g in 0..3 {
+            want_fixture += fixture_toward(g, at) * w[g];
+            want_field += field_toward(g, at) * w[g];
+        }
+        prop_assert!((fixture_force - want_fixture).norm() <= 1e-12);
+        prop_assert!((field_force - want_field).norm() <= 1e-12);
+    }
+
+    #[test]
+    fn most_probable_weights_are_one_hot_on_the_argmax(w in posterior()) {
+        let mut out = [0.0; 3];
+        let got = GoalArbitration::MostProbable.weights(&w, &mut out).unwrap_or_else(|e| unreachable!("{e}"));
+        let (best, confidence) = intent::core::goal::most_probable(&w);
+        for (k, &x) in got.iter().enumerate() {
+            prop_assert_eq!(x, if k == best { confidence } else { 0.0 });
+        }
+        prop_assert!(w.iter().all(|&p| p <= confidence));
+    }
+}
