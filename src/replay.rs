@@ -80,6 +80,7 @@ use intent_sim::assisted::AssistGeometry;
 use intent_sim::scene::Scene;
 use intent_sim::system::System;
 use intent_sim::trial::{ProgressTracker, TaskProgress};
+use intent_core::goal::GoalInferenceConfig;
 use intent_system::goal::GoalTrack;
 use intent_system::servo::ServoLoop;
 use serde::Serialize;
@@ -580,7 +581,7 @@ impl<'s> References<'s> {
         };
         let goals = scene
             .filter(|_| has_positions)
-            .and_then(|s| GoalTrack::for_scene(&s.scene));
+            .and_then(|s| GoalTrack::for_scene(&s.scene, GoalInferenceConfig::default()));
         let scene = scene.filter(|_| mode == ReferenceMode::Scene);
         let heading_n = intent_system::heading::heading_samples(heading_window_s, rate_hz);
         Ok(Self {
@@ -596,6 +597,16 @@ impl<'s> References<'s> {
             paths: scene.map(|s| &s.scene).filter(|s| !s.paths.is_empty()),
             goals,
         })
+    }
+
+    /// The same references with the goal inferred by `config` (a model's
+    /// [`intent_system::goal::GoalSettings::inference`]) instead of the
+    /// core's defaults.
+    pub fn with_goal_inference(mut self, config: GoalInferenceConfig) -> Self {
+        if let Some(track) = self.goals.as_mut() {
+            track.set_config(config);
+        }
+        self
     }
 
     /// The most probable goal (target index) and its probability at the
@@ -862,7 +873,8 @@ impl<'a> Replayer<'a> {
             has_positions,
             rate_hz,
             options.heading_window_s,
-        )?;
+        )?
+        .with_goal_inference(system.goals.inference);
         let mut system = system.clone();
         if !has_positions {
             system.context = None;

@@ -200,6 +200,7 @@ pub(crate) fn model_from_slices(m: &ModelSlices<'_>) -> Result<IntentModel, Load
         context: context_settings(&m.context, m.learned_offsets),
         assistance: arbiter_config(&m.assistance),
         training: None,
+        goals: Default::default(),
         adaptations: Vec::new(),
     };
     model.validate().map_err(|e| invalid(e.to_string()))?;

@@ -88,6 +88,10 @@ pub struct DeploySettings {
     pub context: DeployedContext,
     /// The arbiter (stored in the model file's `assistance`).
     pub assistance: ArbiterConfig,
+    /// Goal inference and assistance toward the inferred goal (the model
+    /// file's `goals`).
+    #[serde(default)]
+    pub goals: intent_system::goal::GoalSettings,
     /// How the recogniser's `unknown` decision is calibrated, or `None`
     /// for a recogniser that always decides one of the classes.
     pub unknown: Option<UnknownCalibration>,
@@ -128,6 +132,7 @@ impl Default for DeploySettings {
             window_labels: crate::windows::WindowLabels::Pure,
             context: DeployedContext::LearnedAndGate(ContextPrior::default()),
             assistance: default_assistance(),
+            goals: Default::default(),
             // Not DEFAULT_UNKNOWN: it meets neither safety target (docs/unknown.md,
             // "Knowing when it does not know"), and every headline figure
             // of the README is of the system without it.
@@ -470,6 +475,7 @@ pub fn train_deployed(
     let trials = || unassisted.trials.iter().chain(&assisted.trials);
     model.priors = occurring_priors(label_share(trials(), 1), &env.occurs);
     model.assistance = settings.assistance;
+    model.goals = settings.goals;
     let mut context = ContextSamples::new(settings.context, Some(&env.scene));
     for (position, label, pending) in trials().flat_map(|t| t.context_samples()) {
         context.add(position, label, pending);

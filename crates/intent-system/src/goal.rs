@@ -3,10 +3,25 @@
 //! centres, from the hand's positions and velocities since the movement
 //! began.
 
+use intent_core::assist::GoalArbitration;
 use intent_core::goal::{GoalInference, GoalInferenceConfig};
 use intent_core::Vec2;
+use serde::{Deserialize, Serialize};
 
 use crate::scene::{GoalOrder, Scene};
+
+/// The model file's goal settings: how the goal is inferred and how
+/// assistance acts toward it, in scenes of candidate goals.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct GoalSettings {
+    /// The inference's look-ahead (s) and rationality (1/m); core defaults.
+    #[serde(default)]
+    pub inference: GoalInferenceConfig,
+    /// How the posterior weights the fixture and the target field toward
+    /// each candidate (default: the whole posterior).
+    #[serde(default)]
+    pub arbitration: GoalArbitration,
+}
 
 /// The posterior over a scene's candidate goals (module docs).
 #[derive(Clone, Debug)]
@@ -16,16 +31,16 @@ pub struct GoalTrack {
 }
 
 impl GoalTrack {
-    /// A track over `scene`'s targets with the core's default settings and
-    /// a uniform prior, or `None` for a fixed-order scene (its goal is
+    /// A track over `scene`'s targets with the inference settings `config`
+    /// and a uniform prior, or `None` for a fixed-order scene (its goal is
     /// known: the next target in order).
-    pub fn for_scene(scene: &Scene) -> Option<Self> {
+    pub fn for_scene(scene: &Scene, config: GoalInferenceConfig) -> Option<Self> {
         if scene.order == GoalOrder::Fixed {
             return None;
         }
         // A validated scene of order "any" holds 1..=MAX_GOALS targets.
         let inference =
-            GoalInference::uniform(GoalInferenceConfig::default(), scene.targets.len()).ok()?;
+            GoalInference::uniform(config, scene.targets.len()).ok()?;
         Some(Self {
             inference,
             centres: scene.targets.iter().map(|t| t.center).collect(),
@@ -54,6 +69,14 @@ impl GoalTrack {
     pub fn direction(&self, position: Vec2) -> Option<Vec2> {
         let centre = self.centres[self.most_probable().0];
         intent_core::geometry::normalize(centre - position)
+    }
+
+    /// The inference's settings from now on (a validated config; an
+    /// invalid one is ignored), starting a new movement.
+    pub fn set_config(&mut self, config: GoalInferenceConfig) {
+        if let Ok(inference) = GoalInference::uniform(config, self.inference.goal_count()) {
+            self.inference = inference;
+        }
     }
 
     /// A new movement starts at the next update's position.

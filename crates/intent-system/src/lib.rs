@@ -31,6 +31,7 @@ pub mod classes;
 pub mod context;
 pub mod device;
 pub mod goal;
+pub mod goal_assist;
 pub mod heading;
 pub mod model;
 pub mod rating;

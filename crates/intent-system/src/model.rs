@@ -38,6 +38,7 @@ use intent_core::vq::{lbg, Codebook, LbgParams, LbgWorkspace, PreparedCodebook};
 use serde::{Deserialize, Serialize};
 
 use crate::context::LearnedTable;
+use crate::goal::GoalSettings;
 
 /// Tag in every model file.
 pub const MODEL_FORMAT: &str = "intent-model";
@@ -232,6 +233,11 @@ pub struct IntentModel {
     pub context: ContextSettings,
     /// The arbiter's settings (fixture, fields, blending, damping, limits), SI.
     pub assistance: ArbiterConfig,
+    /// Goal inference and assistance toward the inferred goal in scenes of
+    /// candidate goals ([`crate::goal`]); files without the key load the
+    /// defaults.
+    #[serde(default)]
+    pub goals: GoalSettings,
     /// Training record, if the model was trained by this crate.
     pub training: Option<TrainingInfo>,
     /// Adaptations of the emissions to a person, oldest first
@@ -264,6 +270,7 @@ impl From<ModelV1> for IntentModel {
             hmms: m.hmms,
             context: ContextSettings::NONE,
             assistance: ArbiterConfig::default(),
+            goals: GoalSettings::default(),
             training: m.training,
             adaptations: Vec::new(),
         }
@@ -372,6 +379,7 @@ pub fn train(
         hmms,
         context: ContextSettings::NONE,
         assistance: ArbiterConfig::default(),
+        goals: GoalSettings::default(),
         training: Some(TrainingInfo {
             settings: *settings,
             windows_per_class: framed.per_class,
@@ -715,6 +723,10 @@ impl IntentModel {
             )));
         }
         check_distribution("priors", &self.priors)?;
+        self.goals
+            .inference
+            .validate()
+            .map_err(|e| ModelError::Invalid(format!("goals: {e}")))?;
         for (c, h) in self.hmms.iter().enumerate() {
             check_hmm_rows(c, h)?;
         }

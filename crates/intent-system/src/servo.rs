@@ -27,6 +27,7 @@ use intent_core::{Intent, Vec2, Vector};
 
 use crate::assist::{advance_pending, apply_context, AssistGeometry, SceneContext};
 use crate::classes::STOPPING;
+use crate::goal_assist::CandidateAssist;
 use crate::heading::{heading_samples, Heading, DEFAULT_HEADING_WINDOW_S};
 use crate::scene::Scene;
 use crate::system::System;
@@ -151,6 +152,8 @@ pub struct ServoLoop {
     sample_period_ns: i64,
     positions: PositionRing,
     heading: Heading<Vec2>,
+    /// Assistance toward the inferred goal, in a scene of candidate goals.
+    candidates: Option<CandidateAssist>,
 }
 
 impl ServoLoop {
@@ -159,9 +162,8 @@ impl ServoLoop {
     /// [`DEFAULT_HEADING_WINDOW_S`] when there is no scene.
     ///
     /// # Errors
-    /// The arbiter's settings errors, a recognition rate whose period
-    /// does not fit the nanosecond clock (1 ns to 292 years), and a scene
-    /// of candidate goals (`"order": "any"`).
+    /// The arbiter's settings errors and a recognition rate whose period
+    /// does not fit the nanosecond clock (1 ns to 292 years).
     pub fn new(system: System, scene: Option<&Scene>) -> Result<Self, intent_core::Error> {
         Self::with_heading_window(system, scene, DEFAULT_HEADING_WINDOW_S)
     }
@@ -176,12 +178,6 @@ impl ServoLoop {
         scene: Option<&Scene>,
         heading_window_s: f64,
     ) -> Result<Self, intent_core::Error> {
-        if scene.is_some_and(|s| !s.order.is_fixed()) {
-            return Err(intent_core::Error::OutOfRange {
-                what: "scene order \"any\" (assistance toward an inferred goal is not built: \
-                       such scenes score recordings, intent eval)",
-            });
-        }
         let rate = system.recognizer.config().sample_rate_hz;
         let period = (1e9 / rate).round();
         // A validated rate is finite and > 0; a rate above 1 GHz or below
@@ -206,6 +202,7 @@ impl ServoLoop {
             sample_period_ns: period as i64,
             positions: PositionRing::new(),
             heading: Heading::new(heading_samples(heading_window_s, rate)),
+            candidates: scene.and_then(|s| CandidateAssist::for_scene(s, system.goals)),
         })
     }
 
@@ -219,6 +216,9 @@ impl ServoLoop {
         self.pending = None;
         self.clock = None;
         self.positions.clear();
+        if let Some(c) = self.candidates.as_mut() {
+            c.reset();
+        }
     }
 
     /// A new stream segment (after a gap): recogniser, arbiter, heading and
@@ -328,6 +328,14 @@ impl ServoLoop {
         velocity: Vec2,
         acquired: usize,
     ) -> Recognition {
+        if let Some(c) = self.candidates.as_mut() {
+            if c.observe(position, velocity, self.pending) {
+                self.arbiter.restart_blend();
+            }
+            let reference = c.reference(position, self.pending);
+            let pending = c.context_pending(self.pending);
+            return self.recognise_with(views, Some(position), velocity, reference, pending);
+        }
         let reference = match self.scene.as_mut() {
             Some(s) => s.tracker.update(position, acquired),
             None => self.heading.push(velocity),
@@ -395,12 +403,17 @@ impl ServoLoop {
         velocity: Vec2,
         dt: f64,
     ) -> ArbiterOutput {
-        self.arbiter.update(
-            Intent::from_index(label),
-            &EffectorState { position, velocity },
-            &self.geometry.pending_view(self.pending),
-            dt,
-        )
+        let intent = Intent::from_index(label);
+        let state = EffectorState { position, velocity };
+        match &self.candidates {
+            Some(c) => c.arbitrate(&mut self.arbiter, intent, &state, self.pending, dt),
+            None => self.arbiter.update(
+                intent,
+                &state,
+                &self.geometry.pending_view(self.pending),
+                dt,
+            ),
+        }
     }
 
     /// The class the arbiter acts on: the latest decision, stopping before
@@ -432,6 +445,13 @@ impl ServoLoop {
     /// unknown statistic).
     pub fn recognizer(&self) -> &Recognizer {
         &self.recognizer
+    }
+
+    /// In a scene of candidate goals: P(goal | motion so far) per target
+    /// and the weight of each target's laws in the force (`None` in a
+    /// fixed-order scene or without one).
+    pub fn goals(&self) -> Option<(&[f64], &[f64])> {
+        self.candidates.as_ref().map(|c| (c.posterior(), c.weights()))
     }
 
     /// Recognition period, ns.

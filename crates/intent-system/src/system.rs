@@ -29,6 +29,7 @@ use intent_core::Vec2;
 use crate::assist::{AssistGeometry, FieldGate, SceneContext};
 use crate::classes::NUM_CLASSES;
 use crate::context::{LearnedContext, LearnedTable};
+use crate::goal::GoalSettings;
 use crate::model::{ContextSettings, IntentModel, ModelError};
 use crate::scene::Scene;
 
@@ -43,6 +44,9 @@ pub struct System {
     pub arbiter: ArbiterConfig,
     /// The scene's geometry as the arbiter sees it (empty without a scene).
     pub geometry: AssistGeometry,
+    /// Goal inference and assistance toward the inferred goal (the model's
+    /// `goals`), used in a scene of candidate goals.
+    pub goals: GoalSettings,
 }
 
 impl System {
@@ -70,6 +74,7 @@ impl System {
             context,
             arbiter,
             geometry,
+            goals: model.goals,
         })
     }
 }

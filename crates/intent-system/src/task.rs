@@ -72,13 +72,22 @@ impl ProgressTracker {
 /// The task's goal bookkeeping at the trial's rule: the end-effector centre
 /// must stay within the pending goal's radius for the goal's dwell time
 /// without a break (leaving resets the clock); then the goal is acquired and
-/// the next one is pending. [`crate::servo`] checks it at every servo step, as the simulator's trial
+/// the next one is pending. In a scene of candidate goals (`"order":
+/// "any"`) any one target is the first goal: the one the hand dwells in is
+/// acquired ([`TaskProgress::reached`]), and home (goal index = the number
+/// of targets) is pending next. [`crate::servo`] checks it at every servo step, as the simulator's trial
 /// does, so every front end sees the same pending goal.
 #[derive(Clone, Debug)]
 pub struct TaskProgress {
     goals: Vec<Goal>,
+    /// Targets that are candidates for the first goal (0: the fixed order).
+    candidates: usize,
+    /// The candidate acquired, in a scene of candidate goals.
+    reached: Option<usize>,
     acquired: usize,
     inside_since: Option<f64>,
+    /// The goal whose dwell `inside_since` times.
+    dwelling: usize,
     entries: usize,
 }
 
@@ -97,8 +106,15 @@ impl TaskProgress {
     pub fn new(scene: &Scene) -> Self {
         Self {
             goals: scene.goals(),
+            candidates: if scene.order.is_fixed() {
+                0
+            } else {
+                scene.targets.len()
+            },
+            reached: None,
             acquired: 0,
             inside_since: None,
+            dwelling: 0,
             entries: 0,
         }
     }
@@ -106,6 +122,7 @@ impl TaskProgress {
     /// Back to the start: goal 0 pending, no entries (no allocation).
     pub fn reset(&mut self) {
         self.acquired = 0;
+        self.reached = None;
         self.inside_since = None;
         self.entries = 0;
     }
@@ -116,27 +133,71 @@ impl TaskProgress {
     #[inline]
     pub fn update(&mut self, t: f64, p: Vec2) -> TaskStep {
         let mut step = TaskStep::default();
-        let Some(goal) = self.goals.get(self.acquired) else {
+        let Some(index) = self.dwelling_goal(p) else {
+            return step;
+        };
+        let Some(goal) = self.goals.get(index) else {
             return step;
         };
         let inside = (p - goal.center).norm() <= goal.radius;
         match (inside, self.inside_since) {
             (true, None) => {
                 self.inside_since = Some(t);
+                self.dwelling = index;
                 self.entries += 1;
-                step.entered = Some(self.acquired);
+                step.entered = Some(index);
             }
             (false, Some(_)) => self.inside_since = None,
             _ => {}
         }
         if let Some(t0) = self.inside_since {
             if t - t0 >= goal.dwell {
-                step.acquired = Some(self.acquired);
-                self.acquired += 1;
+                step.acquired = Some(index);
+                self.acquire(index);
                 self.inside_since = None;
             }
         }
         step
+    }
+
+    /// The goal whose dwell `p` (m) is timed against: the pending one, or
+    /// while a candidate is to be chosen the one being dwelt in, else the
+    /// first whose disc holds `p` (the first candidate when none does).
+    #[inline]
+    fn dwelling_goal(&self, p: Vec2) -> Option<usize> {
+        if self.acquired >= self.goals.len() {
+            return None;
+        }
+        if self.acquired > 0 || self.candidates == 0 {
+            return Some(self.acquired);
+        }
+        if self.inside_since.is_some() {
+            return Some(self.dwelling);
+        }
+        let holds = |g: &Goal| (p - g.center).norm() <= g.radius;
+        Some(
+            self.goals
+                .get(..self.candidates)
+                .and_then(|c| c.iter().position(holds))
+                .unwrap_or(0),
+        )
+    }
+
+    /// Goal `index` is acquired: the next in order, or after a candidate,
+    /// home.
+    fn acquire(&mut self, index: usize) {
+        if self.acquired == 0 && self.candidates > 0 {
+            self.reached = Some(index);
+            self.acquired = self.candidates;
+        } else {
+            self.acquired += 1;
+        }
+    }
+
+    /// The candidate the hand dwelt in first, in a scene of candidate goals
+    /// (`None` before it, and in a fixed-order scene).
+    pub fn reached(&self) -> Option<usize> {
+        self.reached
     }
 
     /// Goals acquired so far (goal `acquired()` of [`Scene::goals`] is pending).

@@ -17,7 +17,7 @@ from pathlib import Path
 from typing import List, Optional, Sequence
 
 from .bench import ensure_mousetrap, format_table, parse_subjects, run_bench
-from .goals import format_goals, read_trials, score_goals
+from .goals import changes_of_mind, format_changes_of_mind, format_goals, read_trials, score_goals
 from .gofitts import import_gofitts
 from .mousetrap import PX_SIZE_M, import_mousetrap
 
@@ -64,7 +64,10 @@ def _goals(a: argparse.Namespace) -> int:
     scores = score_goals(trials, seed=a.seed, resamples=a.resamples)
     print(format_goals(scores))
     (a.out / "goals.json").write_text(json.dumps(scores, indent=2) + "\n")
-    print(f"\nwritten: {a.out / 'goals.json'}")
+    rates = changes_of_mind(trials)
+    print("\n" + format_changes_of_mind(rates))
+    (a.out / "changes_of_mind.json").write_text(json.dumps(rates, indent=2) + "\n")
+    print(f"\nwritten: {a.out / 'goals.json'}, {a.out / 'changes_of_mind.json'}")
     return 0
 
 

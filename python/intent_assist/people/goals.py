@@ -30,14 +30,15 @@ from __future__ import annotations
 import csv
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any, Callable, Dict, List, Sequence
+from typing import Any, Callable, Dict, List, Optional, Sequence
 
 import numpy as np
 
 from .._intent import GoalInference
 from .mousetrap import PX_SIZE_M
 
-__all__ = ["FRACTIONS", "PREDICTORS", "Trial", "read_trials", "score_goals", "format_goals"]
+__all__ = ["FRACTIONS", "PREDICTORS", "Trial", "read_trials", "score_goals", "format_goals", "changes_of_mind",
+           "format_changes_of_mind"]
 
 FRACTIONS = (0.25, 0.5, 0.75, 0.9)
 """Fractions of the movement (onset → click) at which predictions are scored."""
@@ -214,4 +215,57 @@ def format_goals(scores: Dict[str, Any]) -> str:
             settle = s["time_to_stay_right_ms"]
             timing = "-" if settle["median"] is None else f"{settle['median']:.0f}, {settle['p90']:.0f}"
             lines.append(f"  {name:14s} {'  '.join(cells)}   {timing} ({settle['trials']} crossings)")
+    return "\n".join(lines)
+
+
+COMMITTED_SHARE = 0.25
+"""A change of mind: the cursor got this share of the way from the midline
+to the button not clicked (a quarter of the lateral distance, 45 mm on
+the mousetrap screen) before it reached the clicked one."""
+DECILES = tuple(range(0, 101, 10))
+"""The percentiles of the turning point reported (0, 10, …, 100)."""
+
+
+def _turn_fraction(trial: Trial) -> Optional[float]:
+    """For a change of mind (:data:`COMMITTED_SHARE`), the fraction of the
+    movement (onset → click) at the cursor's farthest point on the wrong
+    side, where its lateral velocity turns toward the clicked button;
+    ``None`` for a trial without one."""
+    middle = trial.goals[:, 0].mean()
+    half = abs(trial.goals[1, 0] - trial.goals[0, 0]) / 2
+    toward_final = np.sign(trial.goals[trial.clicked, 0] - middle)
+    wrong_side = (middle - trial.positions[:, 0]) * toward_final
+    onset, end = trial.onset, len(trial.t) - 1
+    if end <= onset or wrong_side[onset:].max() < COMMITTED_SHARE * half:
+        return None
+    turn = onset + int(np.argmax(wrong_side[onset:]))
+    return float((trial.t[turn] - trial.t[onset]) / (trial.t[end] - trial.t[onset]))
+
+
+def changes_of_mind(trials: Sequence[Trial]) -> Dict[str, Any]:
+    """How often people head for the other button first, and when they
+    turn (:func:`_turn_fraction`), per condition and pooled: the rate and
+    the deciles of the turning point as a fraction of the movement. The
+    simulator's operator changes its mind at the pooled figures of the
+    tuning people (``intent_sim::choice``)."""
+    out: Dict[str, Any] = {}
+    groups = {c: [t for t in trials if t.condition == c] for c in sorted({t.condition for t in trials})}
+    groups["all"] = list(trials)
+    for name, group in groups.items():
+        turns = [f for f in map(_turn_fraction, group) if f is not None]
+        out[name] = {
+            "trials": len(group),
+            "rate": len(turns) / len(group) if group else None,
+            "turn_fraction_deciles": [float(np.percentile(turns, q)) for q in DECILES] if turns else None,
+        }
+    return out
+
+
+def format_changes_of_mind(rates: Dict[str, Any]) -> str:
+    """The change-of-mind figures as text."""
+    lines = [f"changes of mind (the cursor {int(COMMITTED_SHARE * 100)} % of the way to the other button first); "
+             "turning point as a fraction of the movement, deciles"]
+    for name, r in rates.items():
+        deciles = "-" if r["turn_fraction_deciles"] is None else " ".join(f"{d:.2f}" for d in r["turn_fraction_deciles"])
+        lines.append(f"  {name:9s} {100 * r['rate']:5.1f} % of {r['trials']} trials   {deciles}")
     return "\n".join(lines)
