@@ -148,6 +148,12 @@ impl<'r, 'm> IntentAssistance<'r, 'm> {
     pub fn faults(&self) -> usize {
         self.faults
     }
+
+    /// In a scene of candidate goals, the weight of each target's laws in
+    /// the force now ([`ServoLoop::goals`]).
+    pub fn goal_weights(&self) -> Option<&[f64]> {
+        self.servo.goals().map(|(_, weights)| weights)
+    }
 }
 
 impl Assistance for IntentAssistance<'_, '_> {
@@ -170,13 +176,19 @@ impl Assistance for IntentAssistance<'_, '_> {
         velocity: Vec2,
         reference: Vec2,
     ) -> Option<usize> {
-        // The trial's reference is the loop's own (the same tracker over
-        // the same path, positions and goals): hand it over rather than
-        // compute it twice.
-        let pending = Some(self.acquired);
-        let r = self
-            .servo
-            .recognise_with(self.model, Some(position), velocity, reference, pending);
+        // In a fixed-order scene the trial's reference is the loop's own
+        // (the same tracker over the same path, positions and goals): hand
+        // it over rather than compute it twice. Among candidate goals the
+        // trial's points at the goal the operator chose, which the system
+        // does not know: the loop infers its own.
+        let r = if self.servo.goals().is_some() {
+            self.servo
+                .recognise(self.model, position, velocity, self.acquired)
+        } else {
+            let pending = Some(self.acquired);
+            self.servo
+                .recognise_with(self.model, Some(position), velocity, reference, pending)
+        };
         let recognizer = self.servo.recognizer();
         self.log.push(RecognitionSample {
             t,

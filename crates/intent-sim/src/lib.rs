@@ -30,6 +30,7 @@ pub use intent_system::{adapt, context, model, scene, system, unknown};
 
 pub mod assisted;
 pub mod builtin;
+pub mod choice;
 pub mod deploy;
 pub mod device;
 pub mod experiment;

@@ -877,6 +877,19 @@ pub struct Operator {
     /// A motion that is none of the four, instead of the task
     /// ([`Operator::with_other`]).
     other: Option<Box<EquilibriumPlan>>,
+    /// A change of mind to come ([`Operator::change_mind`]).
+    change: Option<MindChange>,
+}
+
+/// A change of mind during the first reach ([`Operator::change_mind`]).
+#[derive(Clone, Copy, Debug)]
+struct MindChange {
+    /// The goal the operator turns to.
+    goal: Goal,
+    /// When, as a fraction of the first reach's nominal Fitts time.
+    fraction: f64,
+    /// When, s (set once the first reach starts).
+    at: Option<f64>,
 }
 
 impl Operator {
@@ -919,7 +932,26 @@ impl Operator {
             tremor: [Resonator::default(); 2],
             stats: OperatorStats::default(),
             other: None,
+            change: None,
         }
+    }
+
+    /// Schedules a change of mind: `fraction` of the way through the
+    /// nominal duration of the first reach (Fitts' time for the distance
+    /// from the origin to the first goal at the goal's width, counted from
+    /// the reach's start), the first goal becomes `goal`. The operator then
+    /// plans the segment into `goal` from the end point of the legs already
+    /// planned and starts it at once, superposed on the movement under way,
+    /// which runs on unchanged: the superposition Flash & Henis (1991)
+    /// found in people's responses to a target that jumps mid-reach
+    /// (Henis & Flash 1995, "Mechanisms underlying the generation of
+    /// averaged modified trajectories", Biol. Cybern. 72).
+    pub fn change_mind(&mut self, goal: Goal, fraction: f64) {
+        self.change = Some(MindChange {
+            goal,
+            fraction,
+            at: None,
+        });
     }
 
     /// A fresh operator at rest at `plan.start` that performs `plan`, a
@@ -1051,6 +1083,7 @@ impl Operator {
             self.governor_factor(AVOIDING),
         ];
         self.advance(t, pace);
+        self.apply_change_of_mind(t, perceived);
         self.plan(t, perceived, perceived_acquired);
         let planned = self.superposed(pace);
         let (mut x_eq, mut v_eq) = (planned.position, planned.velocity);
@@ -1205,6 +1238,7 @@ impl Operator {
             Mode::Waiting { until_step } => {
                 if self.step >= until_step {
                     self.begin_segment(perceived);
+                    self.time_change_of_mind(t);
                 }
             }
             Mode::Transport | Mode::Homing { .. } => {
@@ -1227,6 +1261,51 @@ impl Operator {
                 }
             }
         }
+    }
+
+    /// At the first reach's start `t` (s): when the scheduled change of
+    /// mind happens.
+    fn time_change_of_mind(&mut self, t: f64) {
+        let Some(change) = self.change.as_mut().filter(|c| c.at.is_none()) else {
+            return;
+        };
+        let (Some(from), Some(goal)) = (self.path.first(), self.goals.first()) else {
+            return;
+        };
+        let reach = fitts_time(
+            self.subject.fitts_a,
+            self.subject.fitts_b,
+            (goal.center - *from).norm(),
+            2.0 * goal.radius,
+        );
+        change.at = Some(t + change.fraction * reach);
+    }
+
+    /// The scheduled change of mind, once its time `t` (s) has come, while
+    /// the first goal is pending ([`Operator::change_mind`]).
+    fn apply_change_of_mind(&mut self, t: f64, perceived: Vec2) {
+        let Some(change) = self.change else {
+            return;
+        };
+        if change.at.is_none_or(|at| t < at) {
+            return;
+        }
+        self.change = None;
+        if self.goal_index != 0 || self.mode == Mode::Done {
+            return;
+        }
+        let goal = change.goal;
+        if let (Some(g), Some(vertex)) = (self.goals.first_mut(), self.path.get_mut(1)) {
+            *g = goal;
+            *vertex = goal.center;
+        }
+        self.legs = plan_segment(&self.scene, &self.subject, self.last_via, &goal);
+        self.route.clear();
+        self.route.push(perceived);
+        self.route.extend(self.legs.iter().map(|l| l.to));
+        self.next_leg = 0;
+        self.leg_id = None;
+        self.mode = Mode::Transport;
     }
 
     fn transport(&mut self, t: f64, perceived: Vec2) {

@@ -520,14 +520,15 @@ pub fn run_other_trial(
         decided: config.initial_label,
         nonfinite: 0,
     };
-    let (mut force_sq, mut force_peak) = (0.0, 0.0f64);
+    let (mut force_sq, mut force_peak, mut resisting_work) = (0.0, 0.0f64, 0.0);
     for k in 0..steps {
         let position = lp.device.position();
         let velocity = lp.device.velocity();
-        let f = lp
+        let force = lp
             .step(k, position, velocity, plan.hand.pending)
-            .assistance_force
-            .norm();
+            .assistance_force;
+        let f = force.norm();
+        resisting_work += (-force.dot(velocity)).max(0.0) * dt;
         force_sq += f * f;
         force_peak = force_peak.max(f);
     }
@@ -537,6 +538,7 @@ pub fn run_other_trial(
         path_error: 0.0,
         peak_assistance_force: force_peak,
         rms_assistance_force: (force_sq / steps.max(1) as f64).sqrt(),
+        resisting_work,
         contacts: lp.device.contact_starts(),
         contact_steps: lp.device.steps_in_contact(),
         goal_entries: 0,

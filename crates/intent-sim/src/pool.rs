@@ -44,6 +44,8 @@ pub const PURPOSE_SPLIT: u64 = 4;
 pub const PURPOSE_MODEL: u64 = 5;
 /// Seed purpose of the oracle-assisted training trials.
 pub const PURPOSE_DEPLOY: u64 = 6;
+/// Seed purpose of the operator's choice of goal in a scene of candidates.
+pub const PURPOSE_CHOICE: u64 = 7;
 
 /// What every trial of a pool shares.
 #[derive(Clone, Debug)]

@@ -329,6 +329,10 @@ pub struct TrialMetrics {
     pub peak_assistance_force: f64,
     /// RMS assistance force norm, N.
     pub rms_assistance_force: f64,
+    /// Work the assistance did against the hand's motion over the
+    /// execution interval, ∫ max(0, −F·v) dt, J: the harm of assistance
+    /// that pulls where the person is not going.
+    pub resisting_work: f64,
     /// Contact starts with obstacles.
     pub contacts: usize,
     /// Steps (ms) spent in contact with an obstacle.
@@ -482,18 +486,32 @@ pub fn run_trial(
     scene.validate()?;
     if !scene.order.is_fixed() {
         return Err(TrialError::Config(
-            "scene order \"any\" is not simulated: the operator visits the targets in the listed order"
+            "scene order \"any\": the goal is the operator's choice, so run it with \
+             intent_sim::choice::run_choice_trial"
                 .into(),
         ));
     }
     config.check()?;
+    let operator = Operator::new(scene, subject, config.device.dt, seed);
+    Ok(run_with(scene, operator, subject, assistance, config))
+}
+
+/// The trial of `operator` in the (validated) `scene` with a checked
+/// `config`.
+pub(crate) fn run_with(
+    scene: &Scene,
+    operator: Operator,
+    subject: &Subject,
+    assistance: &mut dyn Assistance,
+    config: &TrialConfig,
+) -> TrialResult {
     let dt = config.device.dt;
     let max_steps = (config.time_cap / dt).ceil() as usize;
     let mut task = TaskProgress::new(scene);
     assistance.reset();
     let mut lp = TrialLoop {
         device: Device::new(scene, &config.device, subject.hand_mass, scene.origin),
-        operator: Operator::new(scene, subject, dt, seed),
+        operator,
         tracker: ProgressTracker::new(scene),
         assistance,
         config,
@@ -503,7 +521,7 @@ pub fn run_trial(
     };
     let num_goals = task.goals().len();
     // Per-step scratch for the metrics.
-    let mut positions: Vec<(Vec2, f64, usize)> = Vec::with_capacity(max_steps.min(30_000));
+    let mut positions: Vec<StepSample> = Vec::with_capacity(max_steps.min(30_000));
     let mut left_home: Option<usize> = None;
     let mut completed_at: Option<usize> = None;
 
@@ -529,7 +547,12 @@ pub fn run_trial(
         if applied.contacts.started > 0 {
             lp.trace.events.push(Event::Contact { t: t + dt });
         }
-        positions.push((position, applied.assistance_force.norm(), applied.label));
+        positions.push(StepSample {
+            position,
+            force: applied.assistance_force.norm(),
+            resisting_power: (-applied.assistance_force.dot(velocity)).max(0.0),
+            label: applied.label,
+        });
     }
 
     let metrics = TrialMetrics {
@@ -545,22 +568,34 @@ pub fn run_trial(
             (left_home, completed_at, num_goals - 1),
         )
     };
-    Ok(TrialResult {
+    TrialResult {
         trace: lp.trace,
         metrics,
         operator: lp.operator.stats(),
-    })
+    }
 }
 
-/// The metrics of the samples `positions` (position, assistance force
-/// norm, label per step) between leaving home and the stay that completed
+/// What the metrics read of one servo step.
+struct StepSample {
+    /// The hand's position, m.
+    position: Vec2,
+    /// The assistance force's norm, N.
+    force: f64,
+    /// The power of the assistance against the hand's velocity, max(0,
+    /// −F·v), W.
+    resisting_power: f64,
+    /// The operator's label.
+    label: usize,
+}
+
+/// The metrics of the samples `positions` between leaving home and the stay that completed
 /// the trial (`left_home`, `completed_at`: steps; `home`: the last goal's
 /// index); the device's and the task's counts are zero here, for the caller
 /// to fill in.
 fn measure(
     scene: &Scene,
     config: &TrialConfig,
-    positions: &[(Vec2, f64, usize)],
+    positions: &[StepSample],
     events: &[Event],
     (left_home, completed_at, home): (Option<usize>, Option<usize>, usize),
 ) -> TrialMetrics {
@@ -583,9 +618,12 @@ fn measure(
     let mut error_n = 0usize;
     let mut force_sq = 0.0;
     let mut force_peak: f64 = 0.0;
+    let mut resisting_work = 0.0;
     let path = scene.nominal_path();
-    for &(p, f, label) in positions.get(start..end.min(steps_run)).unwrap_or(&[]) {
+    for step in positions.get(start..end.min(steps_run)).unwrap_or(&[]) {
+        let (p, f, label) = (step.position, step.force, step.label);
         force_sq += f * f;
+        resisting_work += step.resisting_power * dt;
         force_peak = force_peak.max(f);
         let excluded = scene
             .obstacles
@@ -607,6 +645,7 @@ fn measure(
         },
         peak_assistance_force: force_peak,
         rms_assistance_force: (force_sq / interval).sqrt(),
+        resisting_work,
         contacts: 0,
         contact_steps: 0,
         goal_entries: 0,

@@ -172,6 +172,7 @@ use crate::scene::Scene;
 use crate::trial::TrialConfig;
 
 pub mod ablation;
+pub mod choice;
 mod assistance;
 mod curve;
 mod online;

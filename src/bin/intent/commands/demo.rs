@@ -14,7 +14,7 @@ use std::time::Instant;
 use anyhow::{Context, Result};
 use indicatif::{ProgressBar, ProgressStyle};
 use intent::sim::experiment::{self, ExperimentConfig, ExperimentOptions, Progress, Stage};
-use intent::sim::scene::{Scene, Units};
+use intent::sim::scene::{GoalOrder, Scene, Units};
 use intent::sim::to_log;
 use intent::sim::{plots, record};
 
@@ -97,14 +97,14 @@ pub struct Args {
 }
 
 /// Progress display: one bar per stage on a terminal, one line per stage otherwise.
-struct Bars {
+pub(super) struct Bars {
     terminal: bool,
     current: Mutex<Option<ProgressBar>>,
 }
 
 impl Bars {
     /// Creates the output folder and the progress display.
-    fn start(out: &Path) -> Result<Self> {
+    pub(super) fn start(out: &Path) -> Result<Self> {
         std::fs::create_dir_all(out)
             .with_context(|| format!("cannot create output folder {}", out.display()))?;
         Ok(Self {
@@ -113,7 +113,7 @@ impl Bars {
         })
     }
 
-    fn report(&self, p: Progress) {
+    pub(super) fn report(&self, p: Progress) {
         let Ok(mut current) = self.current.lock() else {
             return;
         };
@@ -265,7 +265,7 @@ fn run_sweep(args: &Args, runs: Vec<Run>) -> Result<Outcome> {
     Ok(Outcome::Success)
 }
 
-fn write_file(path: &Path, text: &str) -> Result<()> {
+pub(super) fn write_file(path: &Path, text: &str) -> Result<()> {
     std::fs::write(path, text).with_context(|| format!("cannot write {}", path.display()))
 }
 
@@ -358,6 +358,9 @@ fn run_unknown_tuning(args: &Args) -> Result<Outcome> {
 pub fn run(args: &Args) -> Result<Outcome> {
     if args.unknown_tuning {
         return run_unknown_tuning(args);
+    }
+    if config_for(args, args.seed, None)?.scene.order == GoalOrder::Any {
+        return super::choice::run(args, &|seed| config_for(args, seed, None));
     }
     if let Some((first, last)) = args.seeds {
         return run_sweep(args, seed_runs(args, first, last)?);

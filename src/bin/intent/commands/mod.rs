@@ -1,6 +1,7 @@
 //! One module per subcommand; each exposes `Args` (clap) and `run`.
 
 pub mod adapt;
+pub mod choice;
 mod common;
 pub mod demo;
 pub mod eval;
