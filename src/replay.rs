@@ -74,13 +74,13 @@
 //! At every segment start the recogniser, the arbiter and the heading are
 //! reset; task progress is kept.
 
+use intent_core::goal::GoalInferenceConfig;
 use intent_core::recognizer::{RecognizerModel, UnknownRule, UnknownStatistic};
 use intent_core::{Vec2, Vector};
 use intent_sim::assisted::AssistGeometry;
 use intent_sim::scene::Scene;
 use intent_sim::system::System;
 use intent_sim::trial::{ProgressTracker, TaskProgress};
-use intent_core::goal::GoalInferenceConfig;
 use intent_system::goal::GoalTrack;
 use intent_system::servo::ServoLoop;
 use serde::Serialize;

@@ -24,9 +24,10 @@ fn by_formula(
     v: Vec2,
 ) -> [f64; 2] {
     let ahead = x + v * c.lookahead_s;
+    let scale = ((s - goals[0]).norm() + (s - goals[1]).norm()) / 2.0;
+    let beta = c.rationality / scale;
     let w: [f64; 2] = core::array::from_fn(|g| {
-        prior[g]
-            * (-c.rationality_per_m * ((ahead - goals[g]).norm() - (s - goals[g]).norm())).exp()
+        prior[g] * (-beta * ((ahead - goals[g]).norm() - (s - goals[g]).norm())).exp()
     });
     [w[0] / (w[0] + w[1]), w[1] / (w[0] + w[1])]
 }
@@ -60,7 +61,7 @@ fn one_goal_is_certain_and_a_zero_prior_never_probable() {
 fn it_matches_the_formula_and_reset_returns_to_the_prior() {
     let c = GoalInferenceConfig {
         lookahead_s: 0.2,
-        rationality_per_m: 7.0,
+        rationality: 7.0,
     };
     let mut i = GoalInference::new(c, &[1.0, 2.0]).unwrap_or_else(|e| unreachable!("{e}"));
     let s = Vec2::new(0.01, -0.1);
@@ -94,11 +95,11 @@ fn bad_settings_and_inputs_are_errors_and_leave_the_posterior() {
             ..c
         },
         GoalInferenceConfig {
-            rationality_per_m: 0.0,
+            rationality: 0.0,
             ..c
         },
         GoalInferenceConfig {
-            rationality_per_m: f64::INFINITY,
+            rationality: f64::INFINITY,
             ..c
         },
     ] {
@@ -150,10 +151,10 @@ proptest! {
         goals in prop::collection::vec(finite_point(), MAX_GOALS),
         path in prop::collection::vec((finite_point(), finite_point()), 1..20),
         lookahead_s in 0.0f64..5.0,
-        rationality_per_m in 1e-3f64..1e3,
+        rationality in 1e-3f64..1e3,
     ) {
         prop_assume!(prior.iter().sum::<f64>() > 0.0);
-        let config = GoalInferenceConfig { lookahead_s, rationality_per_m };
+        let config = GoalInferenceConfig { lookahead_s, rationality };
         let mut i = GoalInference::new(config, &prior).unwrap_or_else(|e| unreachable!("{e}"));
         for (x, v) in path {
             i.update(&goals[..prior.len()], x, v).unwrap_or_else(|e| unreachable!("{e}"));
@@ -194,4 +195,38 @@ proptest! {
             t += dt;
         }
     }
+}
+
+#[test]
+fn the_posterior_does_not_depend_on_the_scale_of_the_reach() {
+    let path = [
+        (Vec2::new(0.0, 0.0), Vec2::ZERO),
+        (Vec2::new(0.01, 0.03), Vec2::new(0.1, 0.25)),
+        (Vec2::new(-0.02, 0.08), Vec2::new(-0.2, 0.1)),
+    ];
+    for k in [0.25, 0.5, 3.0] {
+        let (mut one, mut scaled) = (inference(&[1.0, 1.0]), inference(&[1.0, 1.0]));
+        let goals = TWO.map(|g| g * k);
+        for (x, v) in path {
+            one.update(&TWO, x, v)
+                .unwrap_or_else(|e| unreachable!("{e}"));
+            scaled
+                .update(&goals, x * k, v * k)
+                .unwrap_or_else(|e| unreachable!("{e}"));
+            assert!(
+                (one.posterior()[0] - scaled.posterior()[0]).abs() < 1e-12,
+                "scale {k}"
+            );
+        }
+    }
+    // Every goal at the start: no scale, the prior stays.
+    let mut at_start = inference(&[1.0, 3.0]);
+    let here = [Vec2::new(0.1, 0.1); 2];
+    at_start
+        .update(&here, Vec2::new(0.1, 0.1), Vec2::ZERO)
+        .unwrap_or_else(|e| unreachable!("{e}"));
+    at_start
+        .update(&here, Vec2::new(0.3, 0.1), Vec2::new(1.0, 0.0))
+        .unwrap_or_else(|e| unreachable!("{e}"));
+    assert!((at_start.posterior()[1] - 0.75).abs() < 1e-15);
 }

@@ -1,5 +1,5 @@
-//! Scenes of candidate goals (`"order": "any"`): the scene field, the
-//! simulator and servo loop refusing them, the labeller, the reference
+//! Scenes of candidate goals (`"order": "any"`): the scene field, which
+//! trial runs them, the labeller, the reference
 //! toward the inferred goal, and `intent eval`'s `goal` metrics against a
 //! computation written out here.
 
@@ -52,7 +52,7 @@ fn the_order_field_defaults_to_fixed_round_trips_and_bounds_the_targets() {
 }
 
 #[test]
-fn the_simulator_and_the_servo_loop_refuse_candidate_goals() {
+fn the_plain_trial_refuses_candidate_goals_and_the_choice_trial_fixed_ones() {
     let any = scene(r#""order": "any","#);
     let config = intent::sim::trial::TrialConfig::default();
     let subject = intent::sim::operator::Subject::paper_subjects()[0].clone();
@@ -63,11 +63,34 @@ fn the_simulator_and_the_servo_loop_refuse_candidate_goals() {
         &config,
         0,
     );
+    assert!(r.unwrap_err().to_string().contains("run_choice_trial"));
+    let choice = intent::sim::choice::GoalChoice {
+        goal: 0,
+        first: None,
+    };
+    let fixed = scene("");
+    let r = intent::sim::choice::run_choice_trial(
+        &fixed,
+        &choice,
+        &subject,
+        &mut intent::sim::trial::NoAssistance,
+        &config,
+        0,
+    );
     assert!(r.unwrap_err().to_string().contains("\"any\""));
-    let model = intent::system::builtin::builtin_model().unwrap();
-    let system = intent::sim::system::System::from_model(&model, Some(&any)).unwrap();
-    let servo = intent::system::servo::ServoLoop::new(system, Some(&any));
-    assert!(servo.is_err());
+    let beyond = intent::sim::choice::GoalChoice {
+        goal: 2,
+        first: None,
+    };
+    let r = intent::sim::choice::run_choice_trial(
+        &any,
+        &beyond,
+        &subject,
+        &mut intent::sim::trial::NoAssistance,
+        &config,
+        0,
+    );
+    assert!(r.is_err());
 }
 
 /// Straight to the right button at 0.25 m/s after 0.2 s at rest, with a

@@ -297,7 +297,7 @@ class GoalInference:
         goals: _ArrayLike,
         prior: Optional[Sequence[float]] = None,
         lookahead_s: Optional[float] = None,
-        rationality_per_m: Optional[float] = None,
+        rationality: Optional[float] = None,
     ) -> "GoalInference":
         """``goals``: (n_goals, 2) positions, m; ``prior``: non-negative
         weights (normalised), one per goal.
@@ -310,8 +310,8 @@ class GoalInference:
     def lookahead_s(self) -> float:
         """τ, s."""
     @property
-    def rationality_per_m(self) -> float:
-        """β, 1/m."""
+    def rationality(self) -> float:
+        """ρ, dimensionless (β = ρ / the mean start-to-goal distance)."""
     @property
     def goals(self) -> npt.NDArray[np.float64]:
         """The goals, (n_goals, 2), m."""

@@ -44,21 +44,22 @@ def test_every_trial_has_both_buttons_left_first_and_the_clicked_one(trials):
         assert t.positions.shape == (len(t.t), 2) and 0 < t.onset < len(t.t)
 
 
-def by_formula(trial: Trial, lookahead_s: float, beta: float) -> np.ndarray:
-    """P(g) ∝ exp(−β(|x + τv − g| − |S − g|)) (uniform prior), written out."""
+def by_formula(trial: Trial, lookahead_s: float, rationality: float) -> np.ndarray:
+    """P(g) ∝ exp(−β(|x + τv − g| − |S − g|)), β = ρ / mean |S − g|
+    (uniform prior), written out."""
     ahead = trial.positions + lookahead_s * trial.velocities
     now = np.linalg.norm(ahead[:, None, :] - trial.goals[None], axis=2)
     start = np.linalg.norm(trial.positions[0][None, :] - trial.goals, axis=1)
-    w = np.exp(-beta * (now - start[None, :]))
+    w = np.exp(-rationality / start.mean() * (now - start[None, :]))
     return w / w.sum(axis=1, keepdims=True)
 
 
 def test_the_native_inference_is_its_formula_with_the_cores_defaults(trials):
     for trial in trials[:5]:
         model = ia.GoalInference(trial.goals)
-        assert (model.lookahead_s, model.rationality_per_m) == (0.3, 5.0)
+        assert (model.lookahead_s, model.rationality) == (0.3, 1.46)
         got = model.run(trial.positions, trial.velocities)
-        np.testing.assert_allclose(got, by_formula(trial, 0.3, 5.0), rtol=1e-12, atol=1e-15)
+        np.testing.assert_allclose(got, by_formula(trial, 0.3, 1.46), rtol=1e-12, atol=1e-15)
         np.testing.assert_allclose(model.posterior, got[-1])
     with pytest.raises(ia.InputError):
         ia.GoalInference(np.zeros((9, 2)))

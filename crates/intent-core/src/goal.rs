@@ -9,21 +9,26 @@
 //! costs the path-so-far term is the same for every goal and cancels, so
 //!
 //! ```text
-//! P(g | S → x) ∝ P(g) · exp(−β·(|x̂ − g| − |S − g|)),    x̂ = x + τ·v
+//! P(g | S → x) ∝ P(g) · exp(−β·(|x̂ − g| − |S − g|)),    x̂ = x + τ·v,
+//! β = ρ / D,   D = the mean over the goals of |S − g|
 //! ```
 //!
 //! evaluated not at the current position but at the position x̂ the hand
 //! reaches in τ at its current velocity v: the position alone answers only
 //! "which side of the start is the hand on", and the velocity says where
-//! it is going. β (1/m) sets how fast the posterior commits per metre of
-//! evidence, τ (s) how far ahead the velocity counts. Before any motion
-//! (x = S, v = 0) the posterior is the prior.
+//! it is going. τ (s) sets how far ahead the velocity counts. The
+//! rationality ρ is dimensionless: path-length differences count relative
+//! to the scale of the reach, because people's deviations from the
+//! shortest path grow with the movement's amplitude (signal-dependent
+//! noise: Harris & Wolpert 1998; a reach scaled down by half is as
+//! decided half-way as the original). Before any motion (x = S, v = 0) the
+//! posterior is the prior; with every goal at the start it stays there.
 //!
-//! τ = 0.3 s and β = 5 /m were chosen on the mousetrap tuning people
+//! τ = 0.3 s and ρ = 1.46 were chosen on the mousetrap tuning people
 //! (subjects 1–30; docs/goals.md): τ by the share of samples whose most
 //! probable goal is right at fixed fractions of each movement (flat from
-//! 0.2 to 0.4 s), β by the log-loss of the two-button posterior over every
-//! sample after movement onset.
+//! 0.2 to 0.4 s), ρ by the log-loss of the two-button posterior over every
+//! sample after movement onset (D ≈ 0.29 m there, so β ≈ 5 /m).
 //!
 //! # Examples
 //! ```
@@ -53,16 +58,17 @@ pub const MAX_GOALS: usize = 8;
 pub struct GoalInferenceConfig {
     /// τ: how far ahead the current velocity moves the evaluated position, s (≥ 0).
     pub lookahead_s: f64,
-    /// β: the rationality of the path-length model, 1/m (> 0): the log-odds
-    /// one metre of path-length difference is worth.
-    pub rationality_per_m: f64,
+    /// ρ: the rationality of the path-length model, dimensionless (> 0):
+    /// the log-odds a path-length difference of the mean start-to-goal
+    /// distance is worth (module docs).
+    pub rationality: f64,
 }
 
 impl Default for GoalInferenceConfig {
     fn default() -> Self {
         Self {
             lookahead_s: 0.3,
-            rationality_per_m: 5.0,
+            rationality: 1.46,
         }
     }
 }
@@ -79,9 +85,9 @@ impl GoalInferenceConfig {
                 what: "goal inference lookahead_s (must be finite and >= 0)",
             });
         }
-        if !(self.rationality_per_m.is_finite() && self.rationality_per_m > 0.0) {
+        if !(self.rationality.is_finite() && self.rationality > 0.0) {
             return Err(Error::OutOfRange {
-                what: "goal inference rationality_per_m (must be finite and > 0)",
+                what: "goal inference rationality (must be finite and > 0)",
             });
         }
         Ok(())
@@ -94,8 +100,9 @@ pub struct GoalInference {
     config: GoalInferenceConfig,
     goals: usize,
     log_prior: [f64; MAX_GOALS],
-    /// |S − g| of every goal, m, once the movement's start is known.
-    start_distance: Option<[f64; MAX_GOALS]>,
+    /// |S − g| of every goal, m, and β (1/m), once the movement's start is
+    /// known.
+    start: Option<([f64; MAX_GOALS], f64)>,
     posterior: [f64; MAX_GOALS],
 }
 
@@ -138,7 +145,7 @@ impl GoalInference {
             config,
             goals,
             log_prior,
-            start_distance: None,
+            start: None,
             posterior,
         })
     }
@@ -165,7 +172,7 @@ impl GoalInference {
     /// Starts a new movement: the next update's position is its start S,
     /// and the posterior returns to the prior.
     pub fn reset(&mut self) {
-        self.start_distance = None;
+        self.start = None;
         for (p, l) in self.posterior.iter_mut().zip(&self.log_prior) {
             *p = exp(*l);
         }
@@ -191,12 +198,20 @@ impl GoalInference {
         check_finite("goals", goals)?;
         check_finite("position and velocity", &[position, velocity])?;
         let position = saturate(position);
-        let start = *self
-            .start_distance
-            .get_or_insert_with(|| distances(goals, position));
+        let (rationality, n) = (self.config.rationality, self.goals);
+        let (start, beta) = *self.start.get_or_insert_with(|| {
+            let start = distances(goals, position);
+            let scale = start[..n].iter().sum::<f64>() / n as f64;
+            // Every goal at the start: no scale, no evidence.
+            let beta = if scale > 0.0 {
+                rationality / scale
+            } else {
+                0.0
+            };
+            (start, beta)
+        });
         let ahead = saturate(position + velocity * self.config.lookahead_s);
         let now = distances(goals, ahead);
-        let beta = self.config.rationality_per_m;
         let mut log_posterior = [f64::NEG_INFINITY; MAX_GOALS];
         for g in 0..self.goals {
             log_posterior[g] = self.log_prior[g] - beta * (now[g] - start[g]);

@@ -43,12 +43,12 @@ impl GoalInference {
 #[pymethods]
 impl GoalInference {
     #[new]
-    #[pyo3(signature = (goals, prior = None, lookahead_s = None, rationality_per_m = None))]
+    #[pyo3(signature = (goals, prior = None, lookahead_s = None, rationality = None))]
     fn new(
         goals: &Bound<'_, PyAny>,
         prior: Option<Vec<f64>>,
         lookahead_s: Option<f64>,
-        rationality_per_m: Option<f64>,
+        rationality: Option<f64>,
     ) -> PyResult<Self> {
         let goals = points(goals, "goals", None)?;
         if goals.is_empty() || goals.len() > MAX_GOALS {
@@ -60,7 +60,7 @@ impl GoalInference {
         let defaults = GoalInferenceConfig::default();
         let config = GoalInferenceConfig {
             lookahead_s: lookahead_s.unwrap_or(defaults.lookahead_s),
-            rationality_per_m: rationality_per_m.unwrap_or(defaults.rationality_per_m),
+            rationality: rationality.unwrap_or(defaults.rationality),
         };
         let prior = prior.unwrap_or_else(|| vec![1.0; goals.len()]);
         if prior.len() != goals.len() {
@@ -83,8 +83,8 @@ impl GoalInference {
 
     /// β, 1/m.
     #[getter]
-    fn rationality_per_m(&self) -> f64 {
-        self.state.config().rationality_per_m
+    fn rationality(&self) -> f64 {
+        self.state.config().rationality
     }
 
     /// The goals, (n_goals, 2), m.
@@ -137,10 +137,10 @@ impl GoalInference {
 
     fn __repr__(&self) -> String {
         format!(
-            "GoalInference(goals={}, lookahead_s={}, rationality_per_m={})",
+            "GoalInference(goals={}, lookahead_s={}, rationality={})",
             self.goals.len(),
             self.lookahead_s(),
-            self.rationality_per_m()
+            self.rationality()
         )
     }
 }

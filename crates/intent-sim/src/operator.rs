@@ -879,6 +879,9 @@ pub struct Operator {
     other: Option<Box<EquilibriumPlan>>,
     /// A change of mind to come ([`Operator::change_mind`]).
     change: Option<MindChange>,
+    /// After a change of mind, the sub-movement of the old plan that was
+    /// under way: while it runs the operator is turning, not steering.
+    turning: Option<u64>,
 }
 
 /// A change of mind during the first reach ([`Operator::change_mind`]).
@@ -933,6 +936,7 @@ impl Operator {
             stats: OperatorStats::default(),
             other: None,
             change: None,
+            turning: None,
         }
     }
 
@@ -1303,9 +1307,24 @@ impl Operator {
         self.route.clear();
         self.route.push(perceived);
         self.route.extend(self.legs.iter().map(|l| l.to));
+        self.turning = self.leg_id;
         self.next_leg = 0;
         self.leg_id = None;
         self.mode = Mode::Transport;
+    }
+
+    /// Whether the movement under way at a change of mind still runs: the
+    /// turn is the new sub-movement superposed on it, so the governor and
+    /// the corrections, which steer along one planned line, wait for it.
+    fn turning(&mut self) -> bool {
+        let Some(id) = self.turning else {
+            return false;
+        };
+        if self.active.iter().any(|m| m.id == id) {
+            return true;
+        }
+        self.turning = None;
+        false
     }
 
     fn transport(&mut self, t: f64, perceived: Vec2) {
@@ -1331,6 +1350,9 @@ impl Operator {
                     return;
                 }
             }
+        }
+        if self.turning() {
+            return;
         }
         // Perceived deviation from the intended line: governor and corrections.
         let (a, b) = self.current_line;

@@ -39,8 +39,7 @@ impl GoalTrack {
             return None;
         }
         // A validated scene of order "any" holds 1..=MAX_GOALS targets.
-        let inference =
-            GoalInference::uniform(config, scene.targets.len()).ok()?;
+        let inference = GoalInference::uniform(config, scene.targets.len()).ok()?;
         Some(Self {
             inference,
             centres: scene.targets.iter().map(|t| t.center).collect(),

@@ -12,8 +12,8 @@ use intent_core::assist::{
     Arbiter, ArbiterOutput, EffectorState, GoalArbitration, GoalDirected, LawSet, Scene as View,
     Sphere,
 };
-use intent_core::goal::MAX_GOALS;
 use intent_core::geometry::{normalize, Vector};
+use intent_core::goal::MAX_GOALS;
 use intent_core::{Intent, Vec2};
 
 use crate::goal::{GoalSettings, GoalTrack};
@@ -163,8 +163,7 @@ impl CandidateAssist {
 
     /// The candidate acquired, once the return path is fixed.
     pub fn reached(&self) -> Option<usize> {
-        self.return_path
-            .map(|_| self.track.most_probable().0)
+        self.return_path.map(|_| self.track.most_probable().0)
     }
 
     /// A new movement: uniform posterior, no target acquired.

@@ -451,7 +451,9 @@ impl ServoLoop {
     /// and the weight of each target's laws in the force (`None` in a
     /// fixed-order scene or without one).
     pub fn goals(&self) -> Option<(&[f64], &[f64])> {
-        self.candidates.as_ref().map(|c| (c.posterior(), c.weights()))
+        self.candidates
+            .as_ref()
+            .map(|c| (c.posterior(), c.weights()))
     }
 
     /// Recognition period, ns.

@@ -315,10 +315,20 @@ fn summarise(base: &[Run], runs: &[Run], metered: bool, seed: u64) -> ChoiceCond
         time_s: MeanStd::of(&time),
         path_error_mm: MeanStd::of(&error),
         resisting_work_mj: MeanStd::of(&of(|m| m.resisting_work * 1e3)),
-        rms_force_n: runs.iter().map(|r| r.metrics.rms_assistance_force).sum::<f64>() / n,
+        rms_force_n: runs
+            .iter()
+            .map(|r| r.metrics.rms_assistance_force)
+            .sum::<f64>()
+            / n,
         time_reduction_pct: reduction(base, runs, |m| m.execution_time, seed),
         path_error_reduction_pct: reduction(base, runs, |m| m.path_error, seed),
-        wrong_goal_impulse_share: metered.then(|| if directed > 0.0 { wrong / directed } else { 0.0 }),
+        wrong_goal_impulse_share: metered.then(|| {
+            if directed > 0.0 {
+                wrong / directed
+            } else {
+                0.0
+            }
+        }),
         wrong_goal_time_s: metered.then(|| wrong_time / n),
     }
 }
@@ -368,8 +378,14 @@ pub fn choice_report(s: &ChoiceSummary) -> String {
             against motion mJ  wrong-goal impulse  wrong-goal s\n";
     let rows = [
         ("unassisted".to_string(), &s.unassisted),
-        (format!("inferred goal ({})", name(s.arbitration)), &s.inferred),
-        (format!("inferred goal ({})", name(s.other_arbitration)), &s.inferred_other),
+        (
+            format!("inferred goal ({})", name(s.arbitration)),
+            &s.inferred,
+        ),
+        (
+            format!("inferred goal ({})", name(s.other_arbitration)),
+            &s.inferred_other,
+        ),
         ("true goal (oracle)".to_string(), &s.oracle_goal),
     ];
     for (label, c) in rows {

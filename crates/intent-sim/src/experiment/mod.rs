@@ -172,8 +172,8 @@ use crate::scene::Scene;
 use crate::trial::TrialConfig;
 
 pub mod ablation;
-pub mod choice;
 mod assistance;
+pub mod choice;
 mod curve;
 mod online;
 mod options;

@@ -60,20 +60,62 @@ pub fn run(args: &Args, config_for: &dyn Fn(u64) -> Result<ExperimentConfig>) ->
 /// The figures compared over seeds: name → per-seed value.
 fn figures(s: &ChoiceSummary) -> Vec<(&'static str, f64)> {
     vec![
-        ("inferred time reduction %", s.inferred.time_reduction_pct.value),
-        ("inferred path error reduction %", s.inferred.path_error_reduction_pct.value),
-        ("other arbitration time reduction %", s.inferred_other.time_reduction_pct.value),
-        ("other arbitration path error reduction %", s.inferred_other.path_error_reduction_pct.value),
-        ("oracle goal time reduction %", s.oracle_goal.time_reduction_pct.value),
-        ("oracle goal path error reduction %", s.oracle_goal.path_error_reduction_pct.value),
-        ("gap to oracle, time, points", s.gap_to_oracle_points[0].value),
-        ("gap to oracle, path error, points", s.gap_to_oracle_points[1].value),
-        ("wrong-goal impulse share %", 100.0 * s.inferred.wrong_goal_impulse_share.unwrap_or(0.0)),
-        ("other arbitration wrong-goal impulse share %", 100.0 * s.inferred_other.wrong_goal_impulse_share.unwrap_or(0.0)),
-        ("against motion, unassisted, mJ", s.unassisted.resisting_work_mj.mean),
-        ("against motion, inferred, mJ", s.inferred.resisting_work_mj.mean),
-        ("against motion, other arbitration, mJ", s.inferred_other.resisting_work_mj.mean),
-        ("against motion, oracle goal, mJ", s.oracle_goal.resisting_work_mj.mean),
+        (
+            "inferred time reduction %",
+            s.inferred.time_reduction_pct.value,
+        ),
+        (
+            "inferred path error reduction %",
+            s.inferred.path_error_reduction_pct.value,
+        ),
+        (
+            "other arbitration time reduction %",
+            s.inferred_other.time_reduction_pct.value,
+        ),
+        (
+            "other arbitration path error reduction %",
+            s.inferred_other.path_error_reduction_pct.value,
+        ),
+        (
+            "oracle goal time reduction %",
+            s.oracle_goal.time_reduction_pct.value,
+        ),
+        (
+            "oracle goal path error reduction %",
+            s.oracle_goal.path_error_reduction_pct.value,
+        ),
+        (
+            "gap to oracle, time, points",
+            s.gap_to_oracle_points[0].value,
+        ),
+        (
+            "gap to oracle, path error, points",
+            s.gap_to_oracle_points[1].value,
+        ),
+        (
+            "wrong-goal impulse share %",
+            100.0 * s.inferred.wrong_goal_impulse_share.unwrap_or(0.0),
+        ),
+        (
+            "other arbitration wrong-goal impulse share %",
+            100.0 * s.inferred_other.wrong_goal_impulse_share.unwrap_or(0.0),
+        ),
+        (
+            "against motion, unassisted, mJ",
+            s.unassisted.resisting_work_mj.mean,
+        ),
+        (
+            "against motion, inferred, mJ",
+            s.inferred.resisting_work_mj.mean,
+        ),
+        (
+            "against motion, other arbitration, mJ",
+            s.inferred_other.resisting_work_mj.mean,
+        ),
+        (
+            "against motion, oracle goal, mJ",
+            s.oracle_goal.resisting_work_mj.mean,
+        ),
     ]
 }
 
@@ -83,7 +125,8 @@ fn over_seeds(summaries: &[ChoiceSummary]) -> serde_json::Value {
     let names: Vec<&str> = summaries.first().map_or_else(Vec::new, |s| {
         figures(s).into_iter().map(|(n, _)| n).collect()
     });
-    let mean = |v: &[f64], idx: &[usize]| idx.iter().map(|&i| v[i]).sum::<f64>() / idx.len().max(1) as f64;
+    let mean =
+        |v: &[f64], idx: &[usize]| idx.iter().map(|&i| v[i]).sum::<f64>() / idx.len().max(1) as f64;
     let rows: Vec<serde_json::Value> = names
         .iter()
         .enumerate()
