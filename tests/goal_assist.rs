@@ -135,7 +135,11 @@ fn the_loop_infers_the_goal_reached_and_returns_home() {
         .with_views(|views| {
             for (k, &p) in path.iter().take(800).enumerate() {
                 let t = k as f64 * 0.001;
-                let v = if k == 0 { Vec2::ZERO } else { (p - path[k - 1]) * 1000.0 };
+                let v = if k == 0 {
+                    Vec2::ZERO
+                } else {
+                    (p - path[k - 1]) * 1000.0
+                };
                 let acquired = following.task_update(t, p);
                 if k % 10 == 0 {
                     following.recognise(views, p, v, acquired);
@@ -176,7 +180,10 @@ fn the_posterior_arbitration_weights_by_the_posterior() {
                 assert!((posterior.iter().sum::<f64>() - 1.0).abs() < 1e-12);
             }
             let posterior = servo.goals().unwrap().0;
-            assert!(posterior[0] > 0.6 && posterior[0] > posterior[1] + 0.3, "{posterior:?}");
+            assert!(
+                posterior[0] > 0.6 && posterior[0] > posterior[1] + 0.3,
+                "{posterior:?}"
+            );
         })
         .unwrap();
 }

@@ -4,6 +4,7 @@ mod util;
 
 mod adapt;
 mod assist;
+mod choice;
 mod cli;
 mod context;
 mod damaged;
@@ -30,7 +31,6 @@ mod recordings;
 mod regressions;
 mod replay;
 mod safety;
-mod scratch_debug;
 mod sim;
 mod structure;
 mod vq;

@@ -1027,6 +1027,15 @@ class ServoLoop:
         """The goal the arbiter acts for (index into the scene's goals; None
         without a scene or before the first step)."""
     @property
+    def goal_posterior(self) -> Optional[np.ndarray]:
+        """In a scene of candidate goals (``"order": "any"``): P(goal |
+        motion so far) per target, in the scene's order (None otherwise)."""
+    @property
+    def goal_weights(self) -> Optional[np.ndarray]:
+        """In a scene of candidate goals: the weight of each target's
+        fixture and field in the force (the model's ``goals.arbitration``;
+        None otherwise)."""
+    @property
     def posteriors(self) -> np.ndarray:
         """Posteriors of the latest scored window, in model class order."""
 

@@ -27,8 +27,8 @@ use crate::status::{
 use intent_system::classes::NUM_CLASSES;
 
 use crate::{
-    IntentDecision, IntentForce, IntentModelArrays, IntentSample, IntentSystem, INTENT_ABI_VERSION,
-    INTENT_SYSTEM_ALIGN, INTENT_SYSTEM_SIZE,
+    IntentDecision, IntentForce, IntentGoals, IntentModelArrays, IntentSample, IntentSystem,
+    INTENT_ABI_VERSION, INTENT_SYSTEM_ALIGN, INTENT_SYSTEM_SIZE,
 };
 
 /// What a model's views borrow, on the heap at a fixed address. The buffers
@@ -660,6 +660,35 @@ pub unsafe extern "C" fn intent_decision(
         // SAFETY: a live `State` (tag checked), not mutated during the call
         // (the caller's contract); `out` is writable and aligned.
         unsafe { out.write((*state).servo.decision()) };
+        INTENT_OK
+    })
+}
+
+/// The goal inference's state after the latest step, in a scene of
+/// candidate goals (`"order": "any"`): the posterior over the targets, the
+/// most probable one and the weight of each target's laws in the force;
+/// `n_goals` is 0 in a fixed-order scene. Allocation-free.
+///
+/// # Safety
+/// As `intent_decision`, with `out` NULL or pointing to a writable
+/// `IntentGoals`.
+#[no_mangle]
+pub unsafe extern "C" fn intent_goals(sys: *const IntentSystem, out: *mut IntentGoals) -> i32 {
+    if out.is_null() {
+        return INTENT_ERR_NULL;
+    }
+    if !out.is_aligned() {
+        return INTENT_ERR_STORAGE_ALIGN;
+    }
+    guarded(|| {
+        // SAFETY: the caller's contract.
+        let state = match unsafe { state(sys) } {
+            Ok(s) => s,
+            Err(status) => return status,
+        };
+        // SAFETY: a live `State` (tag checked), not mutated during the call
+        // (the caller's contract); `out` is writable and aligned.
+        unsafe { out.write((*state).servo.goals()) };
         INTENT_OK
     })
 }

@@ -118,10 +118,11 @@ mod load;
 mod servo;
 
 pub use ffi::{
-    intent_abi_version, intent_builtin_model_json, intent_decision, intent_paper_scene_json,
-    intent_reset, intent_servo_step, intent_set_device_rating, intent_set_max_force,
-    intent_status_str, intent_system_align, intent_system_check, intent_system_check_arrays,
-    intent_system_free, intent_system_init, intent_system_init_arrays, intent_system_size,
+    intent_abi_version, intent_builtin_model_json, intent_decision, intent_goals,
+    intent_paper_scene_json, intent_reset, intent_servo_step, intent_set_device_rating,
+    intent_set_max_force, intent_status_str, intent_system_align, intent_system_check,
+    intent_system_check_arrays, intent_system_free, intent_system_init, intent_system_init_arrays,
+    intent_system_size,
 };
 
 /// Version of this ABI: a change to a function's signature or to a
@@ -254,6 +255,30 @@ pub struct IntentDecision {
     /// Class natural-log likelihoods of the latest scored window (-∞
     /// allowed; 0 before the first).
     pub log_likelihoods: [f64; INTENT_MAX_CLASSES],
+}
+
+/// Most candidate goals a scene of order "any" may have (the core goal
+/// inference's capacity): the length of `IntentGoals::posterior`.
+pub const INTENT_MAX_GOALS: usize = 8;
+
+const _: () = assert!(INTENT_MAX_GOALS == intent_core::goal::MAX_GOALS);
+
+/// The goal inference's state after the latest step, in a scene of
+/// candidate goals (`"order": "any"`).
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct IntentGoals {
+    /// Candidate goals (the scene's targets); 0 for a fixed-order scene or
+    /// none, and then nothing else is set.
+    pub n_goals: i32,
+    /// Index of the most probable target (-1 when `n_goals` is 0).
+    pub most_probable: i32,
+    /// P(goal | motion so far) per target, in the scene's order (0 past
+    /// `n_goals`).
+    pub posterior: [f64; INTENT_MAX_GOALS],
+    /// The weight of each target's fixture and field in the force (the
+    /// model's `goals.arbitration`; 0 past `n_goals`).
+    pub weights: [f64; INTENT_MAX_GOALS],
 }
 
 /// `IntentHmmArrays::max_jump` of an ergodic class model (every transition

@@ -15,7 +15,7 @@ use intent_system::system::System;
 
 use crate::status::{INTENT_ERR_ARBITER_FAULT, INTENT_ERR_NON_FINITE, INTENT_ERR_TIME, INTENT_OK};
 use crate::{
-    IntentDecision, IntentForce, IntentSample, INTENT_ENABLE_HELD, INTENT_ENABLE_NONE,
+    IntentDecision, IntentForce, IntentGoals, IntentSample, INTENT_ENABLE_HELD, INTENT_ENABLE_NONE,
     INTENT_HEADING_WINDOW_S, INTENT_MAX_CLASSES,
 };
 
@@ -135,6 +135,28 @@ impl ServoSystem {
             posteriors,
             log_likelihoods,
         }
+    }
+}
+
+impl ServoSystem {
+    /// The goal inference's state after the latest step (`n_goals` 0 in a
+    /// fixed-order scene).
+    pub(crate) fn goals(&self) -> IntentGoals {
+        let mut out = IntentGoals {
+            most_probable: -1,
+            ..IntentGoals::default()
+        };
+        if let Some((posterior, weights)) = self.device.servo().goals() {
+            out.n_goals = index_i32(Some(posterior.len()));
+            out.most_probable = index_i32(Some(intent_core::goal::most_probable(posterior).0));
+            for (slot, &p) in out.posterior.iter_mut().zip(posterior) {
+                *slot = p;
+            }
+            for (slot, &w) in out.weights.iter_mut().zip(weights) {
+                *slot = w;
+            }
+        }
+        out
     }
 }
 

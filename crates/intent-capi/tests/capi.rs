@@ -16,6 +16,8 @@ mod c;
 mod common;
 #[path = "capi/errors.rs"]
 mod errors;
+#[path = "capi/goals.rs"]
+mod goals;
 #[path = "capi/header.rs"]
 mod header;
 #[path = "capi/safety.rs"]

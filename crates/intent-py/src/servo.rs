@@ -264,6 +264,23 @@ impl ServoLoop {
         self.device.servo().pending()
     }
 
+    /// In a scene of candidate goals (`"order": "any"`): P(goal | motion
+    /// so far) per target, in the scene's order (None otherwise).
+    #[getter]
+    fn goal_posterior<'py>(&self, py: Python<'py>) -> Option<Bound<'py, PyArray1<f64>>> {
+        let (posterior, _) = self.device.servo().goals()?;
+        Some(array1(py, posterior.to_vec()))
+    }
+
+    /// In a scene of candidate goals: the weight of each target's fixture
+    /// and field in the force (the model's `goals.arbitration`; None
+    /// otherwise).
+    #[getter]
+    fn goal_weights<'py>(&self, py: Python<'py>) -> Option<Bound<'py, PyArray1<f64>>> {
+        let (_, weights) = self.device.servo().goals()?;
+        Some(array1(py, weights.to_vec()))
+    }
+
     /// Posteriors of the latest scored window, in model class order.
     #[getter]
     fn posteriors<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {

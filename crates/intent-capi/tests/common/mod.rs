@@ -92,6 +92,15 @@ impl Handle {
         out
     }
 
+    /// The goal inference's state.
+    pub fn goals(&self) -> intent_capi::IntentGoals {
+        let mut out = intent_capi::IntentGoals::default();
+        // SAFETY: a live handle and a whole struct.
+        let status = unsafe { intent_capi::intent_goals(&*self.storage, &mut out) };
+        assert_eq!(status, 0);
+        out
+    }
+
     /// Sets the operator's force cap (N): the status.
     pub fn set_max_force(&mut self, newtons: f64) -> i32 {
         // SAFETY: a live handle.

@@ -18,12 +18,18 @@ use crate::Error;
 #[cfg_attr(feature = "serde", serde(rename_all = "snake_case"))]
 pub enum GoalArbitration {
     /// Policy blending (Dragan & Srinivasa 2013): the law toward the most
-    /// probable goal alone, scaled by that goal's probability.
+    /// probable goal alone, scaled by that goal's probability. The
+    /// default: on the tuning seeds of the three-goal scene it reduced
+    /// time by 33.5 % against 23.0 % for [`Posterior`](Self::Posterior),
+    /// did a fifth of its work against the hand (12 against 67 mJ per
+    /// trial) and pulled toward a wrong goal with 21 % of its goal-directed
+    /// impulse against 50 %, for 6 points less path-error reduction
+    /// (29.9 % against 35.7 %; docs/goals.md).
+    #[default]
     MostProbable,
     /// Every goal's law weighted by its probability: the force expected
     /// under the posterior, which pulls toward no goal in particular while
     /// the person is undecided.
-    #[default]
     Posterior,
 }
 

@@ -52,6 +52,9 @@ pub struct ChoiceCondition {
     pub time_reduction_pct: Reduction,
     /// Reduction of the mean path error against unassisted, %.
     pub path_error_reduction_pct: Reduction,
+    /// The two reductions (time, path error) over the trials in which
+    /// the operator did not change its mind, %.
+    pub decided_trials_reduction_pct: [Reduction; 2],
     /// Share of the goal-directed impulse toward a wrong goal (module
     /// docs); `None` for unassisted and the oracle goal.
     pub wrong_goal_impulse_share: Option<f64>,
@@ -233,7 +236,9 @@ fn choice_trials(
     progress(Progress::End);
     let column = |k: usize| runs.iter().map(|(_, row)| row[k]).collect::<Vec<Run>>();
     let base = column(0);
-    let condition = |k: usize, metered: bool| summarise(&base, &column(k), metered, config.seed);
+    let decided: Vec<bool> = runs.iter().map(|(c, _)| c.first.is_none()).collect();
+    let condition =
+        |k: usize, metered: bool| summarise(&base, &column(k), &decided, metered, config.seed);
     let (inferred, oracle) = (column(1), column(3));
     Ok(ChoiceSummary {
         seed: config.seed,
@@ -302,7 +307,21 @@ fn choice_trial(
 }
 
 /// The figures of `runs` against the unassisted `base` (same trials).
-fn summarise(base: &[Run], runs: &[Run], metered: bool, seed: u64) -> ChoiceCondition {
+fn summarise(
+    base: &[Run],
+    runs: &[Run],
+    decided: &[bool],
+    metered: bool,
+    seed: u64,
+) -> ChoiceCondition {
+    let pick = |rs: &[Run]| -> Vec<Run> {
+        rs.iter()
+            .zip(decided)
+            .filter(|(_, &d)| d)
+            .map(|(r, _)| *r)
+            .collect()
+    };
+    let (base_decided, runs_decided) = (pick(base), pick(runs));
     let of = |f: fn(&TrialMetrics) -> f64| runs.iter().map(|r| f(&r.metrics)).collect::<Vec<_>>();
     let (time, error) = (of(|m| m.execution_time), of(|m| m.path_error * 1e3));
     let n = runs.len().max(1) as f64;
@@ -322,6 +341,10 @@ fn summarise(base: &[Run], runs: &[Run], metered: bool, seed: u64) -> ChoiceCond
             / n,
         time_reduction_pct: reduction(base, runs, |m| m.execution_time, seed),
         path_error_reduction_pct: reduction(base, runs, |m| m.path_error, seed),
+        decided_trials_reduction_pct: [
+            reduction(&base_decided, &runs_decided, |m| m.execution_time, seed),
+            reduction(&base_decided, &runs_decided, |m| m.path_error, seed),
+        ],
         wrong_goal_impulse_share: metered.then(|| {
             if directed > 0.0 {
                 wrong / directed

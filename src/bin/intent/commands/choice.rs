@@ -85,6 +85,30 @@ fn figures(s: &ChoiceSummary) -> Vec<(&'static str, f64)> {
             s.oracle_goal.path_error_reduction_pct.value,
         ),
         (
+            "inferred, decided trials, time reduction %",
+            s.inferred.decided_trials_reduction_pct[0].value,
+        ),
+        (
+            "inferred, decided trials, path error reduction %",
+            s.inferred.decided_trials_reduction_pct[1].value,
+        ),
+        (
+            "other arbitration, decided trials, time reduction %",
+            s.inferred_other.decided_trials_reduction_pct[0].value,
+        ),
+        (
+            "other arbitration, decided trials, path error reduction %",
+            s.inferred_other.decided_trials_reduction_pct[1].value,
+        ),
+        (
+            "oracle goal, decided trials, time reduction %",
+            s.oracle_goal.decided_trials_reduction_pct[0].value,
+        ),
+        (
+            "oracle goal, decided trials, path error reduction %",
+            s.oracle_goal.decided_trials_reduction_pct[1].value,
+        ),
+        (
             "gap to oracle, time, points",
             s.gap_to_oracle_points[0].value,
         ),
@@ -153,7 +177,7 @@ fn over_seeds_report(all: &serde_json::Value) -> String {
     for row in all["over_seeds"].as_array().into_iter().flatten() {
         let ci = &row["ci95"];
         out += &format!(
-            "  {:46} {:7.2} [{:.2}, {:.2}]\n",
+            "  {:58} {:7.2} [{:.2}, {:.2}]\n",
             row["figure"].as_str().unwrap_or(""),
             row["mean"].as_f64().unwrap_or(f64::NAN),
             ci[0].as_f64().unwrap_or(f64::NAN),
