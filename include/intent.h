@@ -117,6 +117,10 @@
 // `IntentSample::enable`: the stylus is released: zero force.
 #define INTENT_ENABLE_RELEASED 2
 
+// Most candidate goals a scene of order "any" may have (the core goal
+// inference's capacity): the length of `IntentGoals::posterior`.
+#define INTENT_MAX_GOALS 8
+
 // `IntentHmmArrays::max_jump` of an ergodic class model (every transition
 // allowed); a value ≥ 0 is a left-right model with that largest jump.
 #define INTENT_TOPOLOGY_ERGODIC -1
@@ -402,6 +406,22 @@ typedef struct IntentDecision {
     double log_likelihoods[INTENT_MAX_CLASSES];
 } IntentDecision;
 
+// The goal inference's state after the latest step, in a scene of
+// candidate goals (`"order": "any"`).
+typedef struct IntentGoals {
+    // Candidate goals (the scene's targets); 0 for a fixed-order scene or
+    // none, and then nothing else is set.
+    int32_t n_goals;
+    // Index of the most probable target (-1 when `n_goals` is 0).
+    int32_t most_probable;
+    // P(goal | motion so far) per target, in the scene's order (0 past
+    // `n_goals`).
+    double posterior[INTENT_MAX_GOALS];
+    // The weight of each target's fixture and field in the force (the
+    // model's `goals.arbitration`; 0 past `n_goals`).
+    double weights[INTENT_MAX_GOALS];
+} IntentGoals;
+
 #ifdef __cplusplus
 extern "C" {
 #endif // __cplusplus
@@ -530,6 +550,16 @@ int32_t intent_servo_step(struct IntentSystem *sys,
 // storage), not being stepped by another thread; `out` must be NULL or
 // point to a writable `IntentDecision`.
 int32_t intent_decision(const struct IntentSystem *sys, struct IntentDecision *out);
+
+// The goal inference's state after the latest step, in a scene of
+// candidate goals (`"order": "any"`): the posterior over the targets, the
+// most probable one and the weight of each target's laws in the force;
+// `n_goals` is 0 in a fixed-order scene. Allocation-free.
+//
+// # Safety
+// As `intent_decision`, with `out` NULL or pointing to a writable
+// `IntentGoals`.
+int32_t intent_goals(const struct IntentSystem *sys, struct IntentGoals *out);
 
 // Back to the state right after `intent_system_init`: the recogniser, the
 // arbiter, the task and the clock start over (the next step is a first

@@ -882,8 +882,13 @@ impl<'a> Replayer<'a> {
         if scene.is_none() || !has_positions {
             system.geometry = AssistGeometry::empty();
         }
+        // Among candidate goals the loop needs the scene to act toward the
+        // inferred one; in a fixed order the replay drives the task itself.
+        let candidates = scene
+            .map(|s| &s.scene)
+            .filter(|s| has_positions && !s.order.is_fixed());
         let forces = ForceLoop {
-            servo: ServoLoop::new(system, None).map_err(ReplayError::Core)?,
+            servo: ServoLoop::new(system, candidates).map_err(ReplayError::Core)?,
             faults: 0,
             last: Vec2::ZERO,
         };

@@ -176,9 +176,9 @@ proptest! {
         let (field_force, _) = evaluate(&field(), &w, at).unwrap_or_else(|e| unreachable!("{e}"));
         let mut want_fixture = Vec2::ZERO;
         let mut want_field = Vec2::ZERO;
-        for g in 0..3 {
-            want_fixture += fixture_toward(g, at) * w[g];
-            want_field += field_toward(g, at) * w[g];
+        for (g, &weight) in w.iter().enumerate() {
+            want_fixture += fixture_toward(g, at) * weight;
+            want_field += field_toward(g, at) * weight;
         }
         prop_assert!((fixture_force - want_fixture).norm() <= 1e-12);
         prop_assert!((field_force - want_field).norm() <= 1e-12);

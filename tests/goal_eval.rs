@@ -274,6 +274,34 @@ fn an_annotated_replay_carries_the_goal_posterior() {
         "heading left during the detour"
     );
     assert_eq!(goal.last().unwrap()["most_probable"], 1);
+    // The replayed arbiter acts toward the inferred goal: on the final
+    // approach to the right button it never pushes away from it.
+    let force: Vec<[f64; 2]> = messages
+        .iter()
+        .filter(|m| m.0 == "/intent/replay/force")
+        .map(|m| {
+            let v: serde_json::Value = serde_json::from_slice(&m.5).unwrap();
+            [
+                v["force"]["x"].as_f64().unwrap(),
+                v["force"]["y"].as_f64().unwrap(),
+            ]
+        })
+        .collect();
+    assert_eq!(force.len(), samples.len());
+    let right = Vec2::new(0.15, 0.2);
+    let approach: Vec<f64> = samples
+        .iter()
+        .zip(&force)
+        .zip(&goal)
+        .filter(|((s, _), g)| {
+            g["most_probable"] == 1 && (right - s.1).x.hypot((right - s.1).y) < 0.05
+        })
+        .map(|((s, f), _)| f[0] * (right - s.1).x + f[1] * (right - s.1).y)
+        .collect();
+    assert!(
+        approach.len() > 10 && approach.iter().all(|&d| d >= -1e-9),
+        "{approach:?}"
+    );
     // A fixed-order scene gets no goal channel.
     std::fs::write(&scene_path, two_buttons("")).unwrap();
     let fixed = dir.path().join("fixed.mcap");

@@ -1476,6 +1476,9 @@ class LiveSession:
         unknown_topic: std_msgs/Float64MultiArray [statistic, threshold]
             of the model's unknown rule, published only with a rule
             (default ``/intent/unknown``).
+        goal_topic: std_msgs/Float64MultiArray, P(goal | motion so far)
+            per target, published only in a scene of candidate goals
+            (``"order": "any"``; default ``/intent/goal``).
         units: ``"m"`` or ``"mm"`` (default: m, mm for OmniState).
         plane: ``"xy"``, ``"xz"`` or ``"yz"``: the device axes of the model's plane.
         domain: DDS domain id (default: ``ROS_DOMAIN_ID``, else 0).
@@ -1511,6 +1514,7 @@ class LiveSession:
         decision_topic: str = "/intent/decision",
         posterior_topic: str = "/intent/posterior",
         unknown_topic: Optional[str] = None,
+        goal_topic: Optional[str] = None,
         units: Optional[str] = None,
         plane: str = "xy",
         domain: Optional[int] = None,

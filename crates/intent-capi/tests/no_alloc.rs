@@ -1,6 +1,7 @@
 //! The servo path allocates nothing: `intent_servo_step` over a whole
 //! assisted trial (with and without a given velocity, with and without a
-//! scene), `intent_decision` and `intent_reset`, under a global allocator
+//! scene, in a scene of candidate goals), `intent_decision`,
+//! `intent_goals` and `intent_reset`, under a global allocator
 //! that counts every (de)allocation on the calling thread.
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::indexing_slicing)]
 
@@ -34,10 +35,12 @@ fn a_whole_trial_of_servo_steps_allocates_nothing() {
     let trial = assisted_trial(&scene, 0, 7);
     let steps = &trial.trace.steps;
     assert!(steps.len() > 1000, "a real trial ({} steps)", steps.len());
+    let candidates = include_str!("../../../examples/scenes/three-goals.json");
     for (scene, with_velocity) in [
         (Some(scene.as_str()), true),
         (Some(scene.as_str()), false),
         (None, true),
+        (Some(candidates), false),
     ] {
         let mut handle = Handle::new(BUILTIN_MODEL_JSON, scene).unwrap();
         for round in 0..2 {
@@ -48,6 +51,7 @@ fn a_whole_trial_of_servo_steps_allocates_nothing() {
                     assert_eq!(status, 0, "step {k}");
                     recognised += out.recognised;
                     std::hint::black_box(handle.decision());
+                    std::hint::black_box(handle.goals());
                 }
                 handle.reset();
             });

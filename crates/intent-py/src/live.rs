@@ -100,7 +100,7 @@ impl LiveSession {
     #[pyo3(signature = (model=None, scene=None, *, pose_topic="/phantom/pose",
         pose_msg="pose", force_topic="/phantom/force_feedback",
         force_msg="omni-feedback", decision_topic="/intent/decision",
-        posterior_topic="/intent/posterior", unknown_topic=None, units=None, plane="xy", domain=None,
+        posterior_topic="/intent/posterior", unknown_topic=None, goal_topic=None, units=None, plane="xy", domain=None,
         networks=None, max_pose_age=0.05, match_timeout=60.0, record=None, max_force=None,
         enable=None, button_topic="/phantom/button", device=None))]
     #[allow(clippy::too_many_arguments)]
@@ -114,6 +114,7 @@ impl LiveSession {
         decision_topic: &str,
         posterior_topic: &str,
         unknown_topic: Option<&str>,
+        goal_topic: Option<&str>,
         units: Option<&str>,
         plane: &str,
         domain: Option<u16>,
@@ -145,6 +146,9 @@ impl LiveSession {
                 posterior: posterior_topic.to_string(),
                 unknown: unknown_topic
                     .unwrap_or(intent_ros2::node::UNKNOWN_TOPIC)
+                    .to_string(),
+                goal: goal_topic
+                    .unwrap_or(intent_ros2::node::GOAL_TOPIC)
                     .to_string(),
                 enable,
                 domain,

@@ -121,6 +121,9 @@ pub struct Sample<'a> {
     /// With the model's unknown rule: the rule and its statistic at the
     /// latest scoring (NaN before the first).
     pub unknown: Option<(UnknownRule, f64)>,
+    /// In a scene of candidate goals: P(goal | motion so far) per target
+    /// (empty otherwise).
+    pub goal_posterior: &'a [f64],
 }
 
 /// One arbiter step (a pose).
@@ -400,6 +403,7 @@ impl<'v, 'm> LiveLoop<'v, 'm> {
                     .config()
                     .unknown
                     .map(|rule| (rule, recognizer.unknown_statistic())),
+                goal_posterior: self.servo.goals().map_or(&[], |(posterior, _)| posterior),
             });
         }
     }

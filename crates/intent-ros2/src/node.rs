@@ -374,6 +374,10 @@ pub struct Topics {
     /// threshold), published only with the model's unknown rule (default
     /// [`UNKNOWN_TOPIC`]).
     pub unknown: String,
+    /// Goal-posterior topic (`std_msgs/Float64MultiArray`, one probability
+    /// per target), published only in a scene of candidate goals (default
+    /// [`GOAL_TOPIC`]).
+    pub goal: String,
     /// The enable (deadman) input's topic (`omni_msgs/OmniButtonEvent`,
     /// the drivers' `/phantom/button`): assistance acts only while a
     /// stylus button is held. `None`: no enable source.
@@ -397,6 +401,7 @@ impl Topics {
             &self.decision,
             &self.posterior,
             &self.unknown,
+            &self.goal,
         ]
         .into_iter()
         .chain(&self.enable)
@@ -409,6 +414,9 @@ impl Topics {
 
 /// Default unknown-statistic topic.
 pub const UNKNOWN_TOPIC: &str = "/intent/unknown";
+
+/// Default goal-posterior topic.
+pub const GOAL_TOPIC: &str = "/intent/goal";
 
 /// A one-dimensional `Float64MultiArray` of `data` with dimension `label`.
 fn labelled_array(label: &str, data: &[f64]) -> Float64MultiArray {
@@ -440,6 +448,8 @@ pub struct LiveNode {
     pub posterior: Publisher<Float64MultiArray>,
     /// The unknown-statistic publisher.
     pub unknown: Publisher<Float64MultiArray>,
+    /// The goal-posterior publisher.
+    pub goal: Publisher<Float64MultiArray>,
     /// The button subscription of the enable input, if there is one.
     pub enable: Option<Subscription<OmniButtonEvent>>,
 }
@@ -469,6 +479,7 @@ impl LiveNode {
             msg::FLOAT64_MULTI_ARRAY,
             "unknown",
         )?;
+        let goal = decision_publisher(&mut node, &topics.goal, msg::FLOAT64_MULTI_ARRAY, "goal")?;
         let enable = match &topics.enable {
             Some(topic) => Some(button_subscription(&mut node, topic)?),
             None => None,
@@ -491,6 +502,7 @@ impl LiveNode {
             decision,
             posterior,
             unknown,
+            goal,
             enable,
         })
     }
@@ -523,13 +535,15 @@ impl LiveNode {
         self.pose.publisher_count(&self.node) > 0 && self.force.subscription_count(&self.node) > 0
     }
 
-    /// Publishes a decision (`None`: `undecided`), the posteriors and, with
-    /// `unknown` = (statistic, threshold), the unknown statistic.
+    /// Publishes a decision (`None`: `undecided`), the posteriors, with
+    /// `unknown` = (statistic, threshold) the unknown statistic, and a
+    /// non-empty goal posterior.
     pub fn publish_decision(
         &self,
         decision: Option<&str>,
         posteriors: &[f64],
         unknown: Option<(f64, f64)>,
+        goals: &[f64],
     ) {
         // Losing a decision message does not touch the force path.
         let _ = self.decision.publish(StringMsg {
@@ -541,6 +555,9 @@ impl LiveNode {
                 "statistic_threshold",
                 &[statistic, threshold],
             ));
+        }
+        if !goals.is_empty() {
+            let _ = self.goal.publish(labelled_array("goal", goals));
         }
     }
 }

@@ -6,6 +6,7 @@ use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::{Duration, Instant, SystemTime, UNIX_EPOCH};
 
 use intent_core::Vec2;
+use intent_core::goal::MAX_GOALS;
 use intent_core::recognizer::MAX_CLASSES;
 use intent_system::model::IntentModel;
 use intent_system::scene::Scene;
@@ -148,6 +149,9 @@ struct Tap {
     n_classes: usize,
     /// With the model's unknown rule: (statistic, threshold).
     unknown: Option<(f64, f64)>,
+    /// The goal posterior, in a scene of candidate goals.
+    goals: [f64; MAX_GOALS],
+    n_goals: usize,
     samples: u64,
 }
 
@@ -161,6 +165,10 @@ impl Observer for Tap {
             .map(|(rule, statistic)| (statistic, rule.threshold));
         self.n_classes = s.posteriors.len().min(MAX_CLASSES);
         for (d, v) in self.posteriors.iter_mut().zip(s.posteriors) {
+            *d = *v;
+        }
+        self.n_goals = s.goal_posterior.len().min(MAX_GOALS);
+        for (d, v) in self.goals.iter_mut().zip(s.goal_posterior) {
             *d = *v;
         }
         if let Some(r) = self.recorder.as_mut() {
@@ -213,6 +221,8 @@ pub fn run(
             posteriors: [0.0; MAX_CLASSES],
             n_classes: 0,
             unknown: None,
+            goals: [0.0; MAX_GOALS],
+            n_goals: 0,
             samples: 0,
         };
         let mut report = serve(
@@ -396,6 +406,7 @@ fn serve_poses(
                     name,
                     tap.posteriors.get(..tap.n_classes).unwrap_or(&[]),
                     tap.unknown,
+                    tap.goals.get(..tap.n_goals).unwrap_or(&[]),
                 );
             }
         }

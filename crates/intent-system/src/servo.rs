@@ -328,13 +328,11 @@ impl ServoLoop {
         velocity: Vec2,
         acquired: usize,
     ) -> Recognition {
-        if let Some(c) = self.candidates.as_mut() {
-            if c.observe(position, velocity, self.pending) {
-                self.arbiter.restart_blend();
-            }
+        self.observe_goals(position, velocity);
+        if let Some(c) = self.candidates.as_ref() {
             let reference = c.reference(position, self.pending);
             let pending = c.context_pending(self.pending);
-            return self.recognise_with(views, Some(position), velocity, reference, pending);
+            return self.push(views, Some(position), velocity, reference, pending);
         }
         let reference = match self.scene.as_mut() {
             Some(s) => s.tracker.update(position, acquired),
@@ -345,11 +343,38 @@ impl ServoLoop {
     }
 
     /// Step 2 with the reference and the pending goal given by the caller
-    /// (a replay takes them from the recording): the scene context at
-    /// `position` (m; none without one) for goal `pending`, then one
+    /// (a replay takes them from the recording): in a scene of candidate
+    /// goals the goal posterior moves with `position`; the scene context
+    /// at `position` (m; none without one) for goal `pending`, then one
     /// recogniser push of `velocity` (m/s) against `reference` (unit or
     /// zero). A decision replaces the one in force.
     pub fn recognise_with(
+        &mut self,
+        views: &RecognizerModel<'_>,
+        position: Option<Vec2>,
+        velocity: Vec2,
+        reference: Vec2,
+        pending: Option<usize>,
+    ) -> Recognition {
+        if let Some(p) = position {
+            self.observe_goals(p, velocity);
+        }
+        self.push(views, position, velocity, reference, pending)
+    }
+
+    /// The goal posterior's sample at `position` (m) with `velocity` (m/s),
+    /// in a scene of candidate goals; a jump of the weights to another
+    /// goal restarts the arbiter's blend.
+    fn observe_goals(&mut self, position: Vec2, velocity: Vec2) {
+        if let Some(c) = self.candidates.as_mut() {
+            if c.observe(position, velocity, self.pending) {
+                self.arbiter.restart_blend();
+            }
+        }
+    }
+
+    /// The context and the recogniser push of [`ServoLoop::recognise_with`].
+    fn push(
         &mut self,
         views: &RecognizerModel<'_>,
         position: Option<Vec2>,

@@ -130,6 +130,11 @@ pub struct Args {
     /// an unknown rule.
     #[arg(long, value_name = "T", default_value = intent_ros2::node::UNKNOWN_TOPIC)]
     pub unknown_topic: String,
+    /// Goal-posterior topic (std_msgs/Float64MultiArray, one probability
+    /// per target), published only in a scene of candidate goals
+    /// (`"order": "any"`).
+    #[arg(long, value_name = "T", default_value = intent_ros2::node::GOAL_TOPIC)]
+    pub goal_topic: String,
     /// Length unit of the driver's positions and velocities; default m for
     /// PoseStamped/TwistStamped, mm for OmniState (the drivers' default).
     #[arg(long, value_enum)]
@@ -222,6 +227,7 @@ impl Args {
                 decision: self.decision_topic.clone(),
                 posterior: self.posterior_topic.clone(),
                 unknown: self.unknown_topic.clone(),
+                goal: self.goal_topic.clone(),
                 enable: (self.enable == EnableArg::Button).then(|| self.button_topic.clone()),
                 domain: intent_ros2::node::domain_id(
                     self.domain,
