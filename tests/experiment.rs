@@ -620,3 +620,33 @@ fn the_chosen_rule_on_an_evaluation_seed() {
     assert!(pe.abs() <= 4.0 && time.abs() <= 3.0, "{pe} {time}");
     assert!((0.0..=0.03).contains(&frr), "{frr}");
 }
+
+/// Digests of the quick experiment of seed 3, assisted and oracle trials of
+/// every subject, recorded before scenes of candidate goals existed (at
+/// `bafb817`): the fixed-order experiment is unchanged bit for bit.
+#[test]
+fn assisted_trials_are_bit_identical_to_before_candidate_goals() {
+    let golden = [
+        (
+            ["d0616fc3438206f5", "d32241036f529ca6"],
+            ["2b817039bf7ebd6d", "a53905e7b428309b"],
+        ),
+        (
+            ["c9e6eb17e4d62f55", "faf2c93875ac7970"],
+            ["2521bfb44b76a9c8", "4b1bd201e0912805"],
+        ),
+        (
+            ["194d58b7c448d7db", "6af6156172278683"],
+            ["1cf86b2de249b5f5", "964dfe9fa30bf0be"],
+        ),
+        (
+            ["359a1dd6b99815a5", "d493538b65f11f4d"],
+            ["ec6ecfc48ef7a878", "ed3b71e5e531b062"],
+        ),
+    ];
+    let summary = quick_summary(3);
+    for (s, (assisted, oracle)) in summary.assistance.subjects.iter().zip(golden) {
+        assert_eq!(s.assisted.digests, assisted);
+        assert_eq!(s.oracle.digests, oracle);
+    }
+}

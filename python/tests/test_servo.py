@@ -1,6 +1,8 @@
 """intent_assist.ServoLoop: the deployed system's one servo loop with its
 safety layer, against the simulator's own assisted trial."""
 
+from pathlib import Path
+
 import numpy as np
 import pytest
 
@@ -85,3 +87,31 @@ def test_the_touchs_rating_lowers_sustained_force_and_never_raises_one(trial):
         with pytest.raises(ia.InputError, match="device"):
             ia.ServoLoop(device=bad)
 
+
+
+THREE_GOALS = Path(__file__).resolve().parents[2] / "examples" / "scenes" / "three-goals.json"
+
+
+def test_among_candidate_goals_the_loop_reports_the_posterior_of_the_native_inference():
+    scene = ia.Scene.from_file(str(THREE_GOALS))
+    loop = ia.ServoLoop(scene=scene, device="none")
+    goal = np.array([0.08, 0.06])
+    s = np.minimum(np.arange(900) / 800.0, 1.0)
+    positions = goal[None, :] * (s * s * (3 - 2 * s))[:, None]
+    times = np.arange(900, dtype=np.int64) * 1_000_000
+    posteriors = []
+    for k in range(900):
+        loop.step(int(times[k]), positions[k])
+        posteriors.append(loop.goal_posterior)
+    # A recognition sample every 10 ms updates the posterior with the
+    # loop's velocity estimate (the position change over one period): the
+    # inference alone on those samples gives the same numbers.
+    inference = ia.GoalInference(np.array([[-0.08, 0.06], [0.0, 0.1], [0.08, 0.06]]))
+    for k in range(0, 900, 10):
+        v = (positions[k] - positions[k - 10]) / 0.01 if k else np.zeros(2)
+        inference.update(positions[k], v)
+        np.testing.assert_allclose(posteriors[k], inference.posterior, rtol=1e-12, atol=1e-15)
+    assert all(abs(p.sum() - 1) < 1e-12 for p in posteriors)
+    assert int(np.argmax(posteriors[-1])) == 2
+    np.testing.assert_array_equal(loop.goal_weights, np.where(np.arange(3) == 2, posteriors[-1].max(), 0.0))
+    assert ia.ServoLoop(scene=ia.default_scene()).goal_posterior is None
