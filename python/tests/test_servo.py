@@ -109,7 +109,7 @@ def test_among_candidate_goals_the_loop_reports_the_posterior_of_the_native_infe
     inference = ia.GoalInference(np.array([[-0.08, 0.06], [0.0, 0.1], [0.08, 0.06]]))
     for k in range(0, 900, 10):
         v = (positions[k] - positions[k - 10]) / 0.01 if k else np.zeros(2)
-        inference.update(positions[k], v)
+        inference.update(tuple(positions[k]), tuple(v))
         np.testing.assert_allclose(posteriors[k], inference.posterior, rtol=1e-12, atol=1e-15)
     assert all(abs(p.sum() - 1) < 1e-12 for p in posteriors)
     assert int(np.argmax(posteriors[-1])) == 2
