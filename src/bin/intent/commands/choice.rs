@@ -57,96 +57,54 @@ pub fn run(args: &Args, config_for: &dyn Fn(u64) -> Result<ExperimentConfig>) ->
     Ok(Outcome::Success)
 }
 
-/// The figures compared over seeds: name → per-seed value.
-fn figures(s: &ChoiceSummary) -> Vec<(&'static str, f64)> {
-    vec![
-        (
-            "inferred time reduction %",
-            s.inferred.time_reduction_pct.value,
-        ),
-        (
-            "inferred path error reduction %",
-            s.inferred.path_error_reduction_pct.value,
-        ),
-        (
-            "other arbitration time reduction %",
-            s.inferred_other.time_reduction_pct.value,
-        ),
-        (
-            "other arbitration path error reduction %",
-            s.inferred_other.path_error_reduction_pct.value,
-        ),
-        (
-            "oracle goal time reduction %",
-            s.oracle_goal.time_reduction_pct.value,
-        ),
-        (
-            "oracle goal path error reduction %",
-            s.oracle_goal.path_error_reduction_pct.value,
-        ),
-        (
-            "inferred, decided trials, time reduction %",
-            s.inferred.decided_trials_reduction_pct[0].value,
-        ),
-        (
-            "inferred, decided trials, path error reduction %",
-            s.inferred.decided_trials_reduction_pct[1].value,
-        ),
-        (
-            "other arbitration, decided trials, time reduction %",
-            s.inferred_other.decided_trials_reduction_pct[0].value,
-        ),
-        (
-            "other arbitration, decided trials, path error reduction %",
-            s.inferred_other.decided_trials_reduction_pct[1].value,
-        ),
-        (
-            "oracle goal, decided trials, time reduction %",
-            s.oracle_goal.decided_trials_reduction_pct[0].value,
-        ),
-        (
-            "oracle goal, decided trials, path error reduction %",
-            s.oracle_goal.decided_trials_reduction_pct[1].value,
-        ),
-        (
-            "gap to oracle, time, points",
-            s.gap_to_oracle_points[0].value,
-        ),
-        (
-            "gap to oracle, path error, points",
-            s.gap_to_oracle_points[1].value,
-        ),
-        (
-            "wrong-goal impulse share %",
-            100.0 * s.inferred.wrong_goal_impulse_share.unwrap_or(0.0),
-        ),
-        (
-            "other arbitration wrong-goal impulse share %",
-            100.0 * s.inferred_other.wrong_goal_impulse_share.unwrap_or(0.0),
-        ),
-        (
-            "against motion, unassisted, mJ",
-            s.unassisted.resisting_work_mj.mean,
-        ),
-        (
-            "against motion, inferred, mJ",
-            s.inferred.resisting_work_mj.mean,
-        ),
-        (
-            "against motion, other arbitration, mJ",
-            s.inferred_other.resisting_work_mj.mean,
-        ),
-        (
-            "against motion, oracle goal, mJ",
-            s.oracle_goal.resisting_work_mj.mean,
-        ),
-    ]
+/// The figures compared over seeds: name → the seed's value.
+fn figures(s: &ChoiceSummary) -> Vec<(String, f64)> {
+    let conditions = [
+        ("inferred", &s.inferred),
+        ("other arbitration", &s.inferred_other),
+        ("oracle goal", &s.oracle_goal),
+    ];
+    let mut out = Vec::new();
+    for (name, c) in conditions {
+        let [time, error] = c.decided_trials_reduction_pct;
+        out.extend([
+            (
+                format!("{name}, time reduction %"),
+                c.time_reduction_pct.value,
+            ),
+            (
+                format!("{name}, path error reduction %"),
+                c.path_error_reduction_pct.value,
+            ),
+            (
+                format!("{name}, decided trials, time reduction %"),
+                time.value,
+            ),
+            (
+                format!("{name}, decided trials, path error reduction %"),
+                error.value,
+            ),
+            (
+                format!("{name}, against motion, mJ"),
+                c.resisting_work_mj.mean,
+            ),
+        ]);
+        if let Some(share) = c.wrong_goal_impulse_share {
+            out.push((format!("{name}, wrong-goal impulse share %"), 100.0 * share));
+        }
+    }
+    let [time, error] = s.gap_to_oracle_points;
+    out.extend([
+        ("gap to oracle, time, points".to_string(), time.value),
+        ("gap to oracle, path error, points".to_string(), error.value),
+    ]);
+    out
 }
 
 /// Every seed's summary and each figure's mean over seeds with its 95 %
 /// bootstrap interval over seeds.
 fn over_seeds(summaries: &[ChoiceSummary]) -> serde_json::Value {
-    let names: Vec<&str> = summaries.first().map_or_else(Vec::new, |s| {
+    let names: Vec<String> = summaries.first().map_or_else(Vec::new, |s| {
         figures(s).into_iter().map(|(n, _)| n).collect()
     });
     let mean =
