@@ -114,8 +114,10 @@ fn the_loop_infers_the_goal_reached_and_returns_home() {
             posterior[2] > posterior[0] && posterior[2] > posterior[1],
             "{posterior:?}"
         );
-        // Most probable × confidence: one weight, the goal's probability.
-        assert_eq!(weights.as_slice(), &[0.0, 0.0, posterior[2]]);
+        // Most probable × confidence above chance: one weight.
+        let above_chance = (posterior[2] - 1.0 / 3.0) * 1.5;
+        assert_eq!(&weights[..2], &[0.0, 0.0]);
+        assert!((weights[2] - above_chance).abs() < 1e-12, "{weights:?}");
     }
     let acquired_at = history
         .iter()

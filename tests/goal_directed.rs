@@ -120,11 +120,21 @@ fn each_arbitration_weights_as_documented() {
         .weights(&[0.2, 0.5, 0.3], &mut out)
         .unwrap_or_else(|e| unreachable!("{e}"));
     assert_eq!(w, &[0.2, 0.5, 0.3]);
+    // Confidence above chance: (0.5 − 1/3) / (1 − 1/3) = 0.25.
     let w = GoalArbitration::MostProbable
         .weights(&[0.2, 0.5, 0.3], &mut out)
         .unwrap_or_else(|e| unreachable!("{e}"));
-    assert_eq!(w, &[0.0, 0.5, 0.0]);
+    assert_eq!(w[0], 0.0);
+    assert!((w[1] - 0.25).abs() < 1e-15 && w[2] == 0.0, "{w:?}");
     assert_eq!(out[3], 9.0, "only the posterior's length is written");
+    let uniform = GoalArbitration::MostProbable
+        .weights(&[0.25; 4], &mut out)
+        .unwrap_or_else(|e| unreachable!("{e}"));
+    assert_eq!(uniform, &[0.0; 4], "no pull while undecided");
+    let one = GoalArbitration::MostProbable
+        .weights(&[1.0], &mut out)
+        .unwrap_or_else(|e| unreachable!("{e}"));
+    assert_eq!(one, &[1.0]);
 }
 
 #[test]
@@ -189,8 +199,13 @@ proptest! {
         let mut out = [0.0; 3];
         let got = GoalArbitration::MostProbable.weights(&w, &mut out).unwrap_or_else(|e| unreachable!("{e}"));
         let (best, confidence) = intent::core::goal::most_probable(&w);
+        let above_chance = ((confidence - 1.0 / 3.0) * 1.5).clamp(0.0, 1.0);
         for (k, &x) in got.iter().enumerate() {
-            prop_assert_eq!(x, if k == best { confidence } else { 0.0 });
+            if k == best {
+                prop_assert!((x - above_chance).abs() < 1e-12);
+            } else {
+                prop_assert_eq!(x, 0.0);
+            }
         }
         prop_assert!(w.iter().all(|&p| p <= confidence));
     }

@@ -113,5 +113,6 @@ def test_among_candidate_goals_the_loop_reports_the_posterior_of_the_native_infe
         np.testing.assert_allclose(posteriors[k], inference.posterior, rtol=1e-12, atol=1e-15)
     assert all(abs(p.sum() - 1) < 1e-12 for p in posteriors)
     assert int(np.argmax(posteriors[-1])) == 2
-    np.testing.assert_array_equal(loop.goal_weights, np.where(np.arange(3) == 2, posteriors[-1].max(), 0.0))
+    above_chance = (posteriors[-1].max() - 1 / 3) * 1.5
+    np.testing.assert_allclose(loop.goal_weights, np.where(np.arange(3) == 2, above_chance, 0.0), rtol=1e-12)
     assert ia.ServoLoop(scene=ia.default_scene()).goal_posterior is None

@@ -18,13 +18,17 @@ use crate::Error;
 #[cfg_attr(feature = "serde", serde(rename_all = "snake_case"))]
 pub enum GoalArbitration {
     /// Policy blending (Dragan & Srinivasa 2013): the law toward the most
-    /// probable goal alone, scaled by that goal's probability. The
-    /// default: on the tuning seeds of the three-goal scene it reduced
-    /// time by 33.5 % against 23.0 % for [`Posterior`](Self::Posterior),
-    /// did a fifth of its work against the hand (12 against 67 mJ per
-    /// trial) and pulled toward a wrong goal with 21 % of its goal-directed
-    /// impulse against 50 %, for 6 points less path-error reduction
-    /// (29.9 % against 35.7 %; docs/goals.md).
+    /// probable goal alone, scaled by the confidence above chance,
+    /// α = (c − 1/n)/(1 − 1/n) for its probability c among n goals (0
+    /// while the posterior is uniform, 1 when certain; one goal: 1). The
+    /// default, chosen on the tuning seeds of the three-goal scene
+    /// (docs/goals.md): against [`Posterior`](Self::Posterior) it reduced
+    /// time by 32.1 % against 23.0 %, did a ninth of the work against the
+    /// hand (7.4 against 67 mJ per trial) and pulled toward a wrong goal
+    /// with 13 % of its goal-directed impulse against 50 %, for 5 points
+    /// less path-error reduction (30.5 % against 35.7 %). Scaling by c
+    /// itself gained 1.4 points of time for 60 % more work against the
+    /// hand and 21 % toward a wrong goal.
     #[default]
     MostProbable,
     /// Every goal's law weighted by its probability: the force expected
@@ -56,7 +60,13 @@ impl GoalArbitration {
         match self {
             Self::Posterior => out.copy_from_slice(posterior),
             Self::MostProbable => {
-                let (best, confidence) = crate::goal::most_probable(posterior);
+                let (best, c) = crate::goal::most_probable(posterior);
+                let chance = 1.0 / n as f64;
+                let confidence = if n > 1 {
+                    ((c - chance) / (1.0 - chance)).clamp(0.0, 1.0)
+                } else {
+                    1.0
+                };
                 for (k, w) in out.iter_mut().enumerate() {
                     *w = if k == best { confidence } else { 0.0 };
                 }
