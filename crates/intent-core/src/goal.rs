@@ -199,7 +199,7 @@ impl GoalInference {
         check_finite("position and velocity", &[position, velocity])?;
         let position = saturate(position);
         let (rationality, n) = (self.config.rationality, self.goals);
-        let (start, beta) = *self.start.get_or_insert_with(|| {
+        let (start, beta) = self.start.get_or_insert_with(|| {
             let start = distances(goals, position);
             let scale = start[..n].iter().sum::<f64>() / n as f64;
             // Every goal at the start: no scale, no evidence.
@@ -213,8 +213,8 @@ impl GoalInference {
         let ahead = saturate(position + velocity * self.config.lookahead_s);
         let now = distances(goals, ahead);
         let mut log_posterior = [f64::NEG_INFINITY; MAX_GOALS];
-        for g in 0..self.goals {
-            log_posterior[g] = self.log_prior[g] - beta * (now[g] - start[g]);
+        for g in 0..n {
+            log_posterior[g] = self.log_prior[g] - *beta * (now[g] - start[g]);
         }
         softmax(
             &log_posterior[..self.goals],
