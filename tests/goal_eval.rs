@@ -243,6 +243,33 @@ fn intent_eval_reports_which_goal_and_points_the_reference_at_it() {
     // Aligning inside either button's field radius, by the labeller's rule.
     let last = detour_rows.last().unwrap();
     assert!(last[11] == "aligning" || last[11] == "stopping", "{last:?}");
+    // The goal is inferred with the evaluated model's settings: without
+    // lookahead the detour stays wrong for longer.
+    let mut model = intent::system::builtin::builtin_model().unwrap();
+    model.goals.inference.lookahead_s = 0.0;
+    let model_path = dir.path().join("no-lookahead.json");
+    model.save(&model_path).unwrap();
+    let slow = dir.path().join("slow.json");
+    run_ok(&[
+        &"eval",
+        &straight,
+        &detour,
+        &"--scene",
+        &scene_path,
+        &"--label-from-scene",
+        &"--model",
+        &model_path,
+        &"--json",
+        &slow,
+    ]);
+    let s: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&slow).unwrap()).unwrap();
+    let settle = |v: &serde_json::Value| {
+        v["per_recording"][1]["goal"]["time_to_stay_right_s"]
+            .as_f64()
+            .unwrap()
+    };
+    assert!(settle(&s) > settle(&v), "{} vs {}", settle(&s), settle(&v));
 }
 
 #[test]

@@ -98,6 +98,9 @@ pub struct WalkOptions {
     pub reference: Option<ReferenceMode>,
     /// Averaging time of the heading reference, s.
     pub heading_window_s: f64,
+    /// The goal inference in a scene of candidate goals (the evaluated
+    /// model's `goals.inference`).
+    pub goal_inference: intent_core::goal::GoalInferenceConfig,
 }
 
 impl Default for WalkOptions {
@@ -108,6 +111,7 @@ impl Default for WalkOptions {
             mcap_scale: 1.0,
             reference: None,
             heading_window_s: replay::DEFAULT_HEADING_WINDOW_S,
+            goal_inference: Default::default(),
         }
     }
 }
@@ -403,7 +407,8 @@ fn walker<'s, T, F, G>(
         ReferenceMode::Heading
     });
     let rate = o.recording.rate_hz;
-    let refs = References::new(mode, scene, has_positions, rate, o.heading_window_s)?;
+    let refs = References::new(mode, scene, has_positions, rate, o.heading_window_s)?
+        .with_goal_inference(o.goal_inference);
     let labeller = match &input.labels {
         LabelSource::Scene(rules) => {
             rules.validate().map_err(RecordingError::Invalid)?;

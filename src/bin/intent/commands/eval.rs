@@ -358,6 +358,9 @@ pub fn run(args: &Args) -> Result<Outcome> {
             m.recognizer.sample_rate_hz
         });
     let mut o = walk_options(&args.recording, args.topic.as_deref(), rate)?;
+    o.goal_inference = model
+        .as_ref()
+        .map_or(settings.goals.inference, |m| m.goals.inference);
     o.reference = args.reference.map(|r| match r {
         ReferenceArg::Scene => ReferenceMode::Scene,
         ReferenceArg::Heading => ReferenceMode::Heading,
