@@ -10,16 +10,9 @@ use intent::sim::choice::{
     TURN_FRACTION_DECILES,
 };
 use intent::sim::operator::Subject;
-use intent::sim::scene::Scene;
 use intent::sim::trial::{run_trial, Assistance, Event, NoAssistance, TrialConfig};
 
-fn three_goals() -> Scene {
-    Scene::from_json_file(concat!(
-        env!("CARGO_MANIFEST_DIR"),
-        "/examples/scenes/three-goals.json"
-    ))
-    .unwrap()
-}
+use super::util::three_goals;
 
 #[test]
 fn choices_follow_the_documented_rates() {

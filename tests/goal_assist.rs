@@ -11,13 +11,7 @@ use intent::system::servo::{ServoLoop, ServoSample};
 use intent::system::system::System;
 use intent::system::task::TaskProgress;
 
-fn three_goals() -> Scene {
-    Scene::from_json_file(concat!(
-        env!("CARGO_MANIFEST_DIR"),
-        "/examples/scenes/three-goals.json"
-    ))
-    .unwrap()
-}
+use super::util::three_goals;
 
 #[test]
 fn any_target_dwelt_in_is_acquired_then_home_is_pending() {

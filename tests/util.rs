@@ -52,3 +52,12 @@ pub fn with_assistance_of<R>(
         })
         .unwrap()
 }
+
+/// The shipped scene of three candidate goals (examples/scenes/three-goals.json).
+pub fn three_goals() -> Scene {
+    Scene::from_json_file(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/examples/scenes/three-goals.json"
+    ))
+    .unwrap()
+}

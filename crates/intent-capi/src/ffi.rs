@@ -120,6 +120,32 @@ fn guarded(f: impl FnOnce() -> i32) -> i32 {
     catch_unwind(AssertUnwindSafe(f)).unwrap_or(INTENT_ERR_PANIC)
 }
 
+/// A read-only query of a handle's servo system: `read`'s answer written
+/// to `out`; NULL or misaligned pointers and dead handles refused.
+///
+/// # Safety
+/// `sys` as for [`state`], not mutated during the call; `out` NULL or
+/// pointing to a writable `T`.
+unsafe fn query<T>(sys: *const IntentSystem, out: *mut T, read: fn(&ServoSystem) -> T) -> i32 {
+    if out.is_null() {
+        return INTENT_ERR_NULL;
+    }
+    if !out.is_aligned() {
+        return INTENT_ERR_STORAGE_ALIGN;
+    }
+    guarded(|| {
+        // SAFETY: the caller's contract.
+        let state = match unsafe { state(sys) } {
+            Ok(s) => s,
+            Err(status) => return status,
+        };
+        // SAFETY: a live `State` (tag checked), not mutated during the call
+        // (the caller's contract); `out` is writable and aligned.
+        unsafe { out.write(read(&(*state).servo)) };
+        INTENT_OK
+    })
+}
+
 /// Whether `p` is aligned to the storage's alignment.
 fn aligned<T>(p: *const T) -> bool {
     p.addr() % INTENT_SYSTEM_ALIGN == 0
@@ -645,23 +671,8 @@ pub unsafe extern "C" fn intent_decision(
     sys: *const IntentSystem,
     out: *mut IntentDecision,
 ) -> i32 {
-    if out.is_null() {
-        return INTENT_ERR_NULL;
-    }
-    if !out.is_aligned() {
-        return INTENT_ERR_STORAGE_ALIGN;
-    }
-    guarded(|| {
-        // SAFETY: the caller's contract.
-        let state = match unsafe { state(sys) } {
-            Ok(s) => s,
-            Err(status) => return status,
-        };
-        // SAFETY: a live `State` (tag checked), not mutated during the call
-        // (the caller's contract); `out` is writable and aligned.
-        unsafe { out.write((*state).servo.decision()) };
-        INTENT_OK
-    })
+    // SAFETY: the caller's contract.
+    unsafe { query(sys, out, ServoSystem::decision) }
 }
 
 /// The goal inference's state after the latest step, in a scene of
@@ -674,23 +685,8 @@ pub unsafe extern "C" fn intent_decision(
 /// `IntentGoals`.
 #[no_mangle]
 pub unsafe extern "C" fn intent_goals(sys: *const IntentSystem, out: *mut IntentGoals) -> i32 {
-    if out.is_null() {
-        return INTENT_ERR_NULL;
-    }
-    if !out.is_aligned() {
-        return INTENT_ERR_STORAGE_ALIGN;
-    }
-    guarded(|| {
-        // SAFETY: the caller's contract.
-        let state = match unsafe { state(sys) } {
-            Ok(s) => s,
-            Err(status) => return status,
-        };
-        // SAFETY: a live `State` (tag checked), not mutated during the call
-        // (the caller's contract); `out` is writable and aligned.
-        unsafe { out.write((*state).servo.goals()) };
-        INTENT_OK
-    })
+    // SAFETY: the caller's contract.
+    unsafe { query(sys, out, ServoSystem::goals) }
 }
 
 /// Back to the state right after `intent_system_init`: the recogniser, the

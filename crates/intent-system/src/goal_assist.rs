@@ -16,6 +16,7 @@ use intent_core::geometry::{normalize, Vector};
 use intent_core::goal::MAX_GOALS;
 use intent_core::{Intent, Vec2};
 
+use crate::assist::AssistGeometry;
 use crate::goal::{GoalSettings, GoalTrack};
 use crate::scene::Scene;
 
@@ -42,25 +43,22 @@ impl CandidateAssist {
     /// `None` for a fixed-order scene.
     pub fn for_scene(scene: &Scene, settings: GoalSettings) -> Option<Self> {
         let track = GoalTrack::for_scene(scene, settings.inference)?;
-        let mut weights = [0.0; MAX_GOALS];
-        let n = scene.targets.len();
-        weights.iter_mut().take(n).for_each(|w| *w = 1.0 / n as f64);
+        // The geometry's targets are the scene's goals: the candidates, then home.
+        let AssistGeometry {
+            mut targets,
+            obstacles,
+            ..
+        } = AssistGeometry::of(scene);
+        let home = targets.pop()?;
         let mut assist = Self {
             track,
             arbitration: settings.arbitration,
-            candidates: scene
-                .targets
-                .iter()
-                .map(|t| Sphere::new(t.center, t.radius))
-                .collect(),
-            obstacles: scene
-                .obstacles
-                .iter()
-                .map(|o| Sphere::new(o.center, o.radius))
-                .collect(),
+            candidates: targets,
+            obstacles,
             origin: scene.origin,
-            home: [Sphere::new(scene.origin, scene.home_radius)],
-            weights,
+            home: [home],
+            // Set by `reweigh` below.
+            weights: [0.0; MAX_GOALS],
             heaviest: None,
             return_path: None,
         };

@@ -25,7 +25,7 @@ use crate::assisted::IntentAssistance;
 use crate::choice::{realised, run_choice_trial, CandidateProgress, GoalChoice};
 use crate::model::IntentModel;
 use crate::operator::{ALIGNING, FOLLOWING};
-use crate::scene::GoalOrder;
+use crate::scene::{GoalOrder, Scene};
 use crate::system::System;
 use crate::trial::{Assistance, NoAssistance, TrialMetrics};
 
@@ -155,8 +155,39 @@ impl Assistance for Metered<'_, '_> {
 #[derive(Clone, Copy)]
 enum Arm {
     Unassisted,
-    Inferred(GoalArbitration),
+    /// Goal inferred, by [`Systems::inferred`]'s entry of this index.
+    Inferred(usize),
     OracleGoal,
+}
+
+/// The deployed systems the trials run, built once: in the scene of
+/// candidates under each arbitration (the model's first), and in the scene
+/// of each target alone (with that scene).
+struct Systems {
+    inferred: [System; 2],
+    oracle: Vec<(Scene, System)>,
+}
+
+impl Systems {
+    fn of(model: &IntentModel, scene: &Scene) -> Result<Self, ExperimentError> {
+        let with = |arbitration| {
+            let mut m = model.clone();
+            m.goals.arbitration = arbitration;
+            System::from_model(&m, Some(scene))
+        };
+        let own = model.goals.arbitration;
+        let oracle = (0..scene.targets.len())
+            .map(|g| {
+                let task = realised(scene, g);
+                let system = System::from_model(model, Some(&task))?;
+                Ok((task, system))
+            })
+            .collect::<Result<_, ExperimentError>>()?;
+        Ok(Self {
+            inferred: [with(own)?, with(other(own))?],
+            oracle,
+        })
+    }
 }
 
 /// The other arbitration than `a`.
@@ -207,10 +238,11 @@ fn choice_trials(
     let own = model.goals.arbitration;
     let arms = [
         Arm::Unassisted,
-        Arm::Inferred(own),
-        Arm::Inferred(other(own)),
+        Arm::Inferred(0),
+        Arm::Inferred(1),
         Arm::OracleGoal,
     ];
+    let systems = Systems::of(model, &config.scene)?;
     progress(Progress::Begin {
         stage: Stage::Assistance,
         total: (tasks.len() * arms.len()) as u64,
@@ -224,7 +256,7 @@ fn choice_trials(
                 let row = arms
                     .iter()
                     .map(|&arm| {
-                        let r = choice_trial(config, model, views, s, arm, &choice, seed);
+                        let r = choice_trial(config, &systems, views, s, arm, &choice, seed);
                         progress(Progress::Advance(1));
                         r
                     })
@@ -257,7 +289,7 @@ fn choice_trials(
 /// One trial of subject `subject` under `arm`.
 fn choice_trial(
     config: &ExperimentConfig,
-    model: &IntentModel,
+    systems: &Systems,
     views: &intent_core::recognizer::RecognizerModel<'_>,
     subject: usize,
     arm: Arm,
@@ -275,10 +307,8 @@ fn choice_trial(
             metrics: run(&mut NoAssistance)?.metrics,
             wrong: [0.0; 3],
         },
-        Arm::Inferred(arbitration) => {
-            let mut m = model.clone();
-            m.goals.arbitration = arbitration;
-            let system = System::from_model(&m, Some(scene))?;
+        Arm::Inferred(k) => {
+            let system = systems.inferred[k].clone();
             let mut metered = Metered {
                 inner: CandidateProgress {
                     inner: IntentAssistance::new(views, system, scene)?,
@@ -295,9 +325,8 @@ fn choice_trial(
             }
         }
         Arm::OracleGoal => {
-            let task = realised(scene, choice.goal);
-            let system = System::from_model(model, Some(&task))?;
-            let mut a = IntentAssistance::new(views, system, &task)?;
+            let (task, system) = &systems.oracle[choice.goal];
+            let mut a = IntentAssistance::new(views, system.clone(), task)?;
             Run {
                 metrics: run(&mut a)?.metrics,
                 wrong: [0.0; 3],
