@@ -650,3 +650,37 @@ fn assisted_trials_are_bit_identical_to_before_candidate_goals() {
         assert_eq!(s.oracle.digests, oracle);
     }
 }
+
+/// The still rule on a quick run of tuning seed 3, with the goal-progress
+/// rule: rest tremor is decided stopping or unknown nearly throughout and
+/// pushes next to nothing, where the same system without the still rule
+/// pulls a resting hand near a target (docs/unknown.md, "Holding still").
+/// The restated figures are what they say: shares, a time within the
+/// motion, a finite ratio.
+#[test]
+fn a_still_rule_makes_rest_tremor_stopping_without_force() {
+    use intent::sim::deploy::{DEFAULT_STILL, DEFAULT_UNKNOWN};
+    use intent::sim::other_motion::OTHER_DURATION_S;
+    let mut config = ExperimentConfig::quick();
+    config.seed = 3;
+    config.deploy.unknown = Some(DEFAULT_UNKNOWN);
+    let plain = run_experiment(&config, &|_| {}).unwrap().summary;
+    config.deploy.still = Some(DEFAULT_STILL);
+    let still = run_experiment(&config, &|_| {}).unwrap().summary;
+    let (p, s) = (plain.other.unwrap(), still.other.unwrap());
+    println!(
+        "rest tremor stopping or unknown {:.3} -> {:.3}, RMS force {:.3} -> {:.3} N",
+        p.rest_still_share, s.rest_still_share, p.rest_rms_force_n, s.rest_rms_force_n
+    );
+    assert!(s.rest_still_share >= 0.95, "{}", s.rest_still_share);
+    assert!(s.rest_rms_force_n <= 0.05, "{}", s.rest_rms_force_n);
+    assert!(p.rest_rms_force_n > 2.0 * s.rest_rms_force_n);
+    for x in [&p, &s] {
+        let [lo, hi] = x.rest_still_share_ci95;
+        assert!(lo <= x.rest_still_share && x.rest_still_share <= hi);
+        assert!((0.0..=1.0).contains(&x.moving_unknown_share.unwrap()));
+        let t = x.time_to_unknown_p90_s.unwrap();
+        assert!((0.0..=OTHER_DURATION_S).contains(&t), "{t}");
+        assert!(x.force_ratio_after_unknown.unwrap().is_finite());
+    }
+}

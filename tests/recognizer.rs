@@ -507,3 +507,82 @@ fn the_goal_progress_statistic_is_tracked_over_every_sample() {
         }
     });
 }
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(24))]
+    /// A still rule that never fires changes no decision or posterior; one
+    /// that always fires decides its class from the first decision on,
+    /// over an unknown rule that always fires too (holding still is
+    /// stopping); the posteriors stay the scores'.
+    #[test]
+    fn a_still_rule_decides_its_class_only_while_still(seed in 0u64..1000) {
+        use intent::core::recognizer::{UnknownRule, UnknownStatistic};
+        use intent::core::stillness::StillRule;
+        with_random_model(seed, |model| -> Result<(), TestCaseError> {
+        let mut r = rng(seed ^ 0x571);
+        let n = 300;
+        let v: Vec<Vec2> = (0..n).map(|_| Vec2::new(r.random_range(-0.2..0.2), r.random_range(-0.2..0.2))).collect();
+        let d = Vec2::new(1.0, 0.0);
+        let base = RecognizerConfig { window: 4, min_frames: 2, hysteresis_s: 0.08, ..RecognizerConfig::default() };
+        let run = |cfg: RecognizerConfig| {
+            let mut rec = Recognizer::new(cfg, model).unwrap();
+            v.iter()
+                .map(|&a| {
+                    let o = rec.push(model, a, d).unwrap();
+                    (o.decision, rec.posteriors().to_vec())
+                })
+                .collect::<Vec<_>>()
+        };
+        let still = |speed_mps| Some(StillRule { speed_mps, duration_s: 0.0, class: 2 });
+        let plain = run(base);
+        let never = run(RecognizerConfig { still: still(f64::MIN_POSITIVE), ..base });
+        prop_assert_eq!(&plain, &never);
+        let unknown = Some(UnknownRule { statistic: UnknownStatistic::PosteriorMargin, threshold: 1e300 });
+        let always = run(RecognizerConfig { still: still(1e300), unknown, ..base });
+        for ((p, pp), (a, ap)) in plain.iter().zip(&always) {
+            prop_assert_eq!(p.is_some(), a.is_some());
+            if a.is_some() {
+                prop_assert_eq!(*a, Some(2));
+            }
+            prop_assert_eq!(pp, ap);
+        }
+        Ok(())
+        })?;
+    }
+}
+
+#[test]
+fn a_still_rule_waits_for_its_duration_and_names_a_class_of_the_model() {
+    use intent::core::stillness::StillRule;
+    with_model(|model| {
+        // Class 1 explains motion along x; the rule makes a still hand class 1
+        // (the moving class, so that only the rule can decide it) once it
+        // has been still for 0.4 s: five 0.08 s blocks, decided at the first
+        // scoring after the fifth block, sample 40.
+        let rule = StillRule {
+            speed_mps: 0.005,
+            duration_s: 0.4,
+            class: 1,
+        };
+        let cfg = RecognizerConfig {
+            still: Some(rule),
+            ..config(0.0)
+        };
+        let mut r = Recognizer::new(cfg, model).unwrap();
+        let v = still_then_moving(100, 0);
+        let decisions: Vec<Option<usize>> = v
+            .iter()
+            .map(|&a| r.push(model, a, Vec2::new(1.0, 0.0)).unwrap().decision)
+            .collect();
+        assert_eq!(first_decision(&decisions, 0), Some(23));
+        assert_eq!(first_decision(&decisions, 1), Some(39));
+        let bad = RecognizerConfig {
+            still: Some(StillRule { class: 2, ..rule }),
+            ..cfg
+        };
+        assert!(matches!(
+            Recognizer::new(bad, model),
+            Err(Error::OutOfRange { .. })
+        ));
+    });
+}

@@ -32,5 +32,6 @@ mod regressions;
 mod replay;
 mod safety;
 mod sim;
+mod stillness;
 mod structure;
 mod vq;

@@ -458,6 +458,7 @@ pub fn train_on_recordings(
     for w in &kept.held_out {
         held_out[w.label] += 1;
     }
+    model.recognizer.still = settings.still;
     if let Some(calibration) = settings.unknown {
         model.recognizer.unknown = Some(calibrated_rule(&model, calibration, &kept.held_out)?);
         for (c, name) in CLASS_NAMES.iter().enumerate() {

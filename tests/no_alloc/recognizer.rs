@@ -3,6 +3,7 @@
 use super::count_allocations;
 use intent::core::hmm::{HmmView, Shape};
 use intent::core::recognizer::{Recognizer, RecognizerConfig, RecognizerModel};
+use intent::core::stillness::StillRule;
 use intent::core::vq::Codebook;
 use intent::core::Vec2;
 
@@ -19,9 +20,15 @@ fn recogniser_push_is_allocation_free() {
     let cb = Codebook::new(&book, 9).unwrap();
     let priors = [0.5f64.ln(); 2];
     let model = RecognizerModel::new(cb, cb, &views, &priors).unwrap();
+    // With a still rule, so that its tracker is on the measured path too.
     let config = RecognizerConfig {
         window: 6,
         min_frames: 2,
+        still: Some(StillRule {
+            speed_mps: 0.05,
+            duration_s: 0.16,
+            class: 0,
+        }),
         ..RecognizerConfig::default()
     };
     let mut r = Recognizer::new(config, &model).unwrap();

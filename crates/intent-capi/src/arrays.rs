@@ -103,6 +103,8 @@ fn recognizer_config(r: &IntentRecognizerSettings) -> Result<RecognizerConfig, L
             statistic,
             threshold: r.unknown_threshold,
         }),
+        // The arrays carry no still rule (docs/capi.md): a model file does.
+        still: None,
     })
 }
 

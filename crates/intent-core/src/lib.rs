@@ -28,6 +28,7 @@ pub mod progress;
 pub mod psd;
 pub mod recognizer;
 pub mod rng;
+pub mod stillness;
 pub mod vq;
 
 pub use assist::Intent;

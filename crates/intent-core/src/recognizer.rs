@@ -47,6 +47,7 @@ use crate::geometry::{self, Vec2, Vector};
 use crate::hmm::{check_log_weights, posteriors_from_log_likelihoods, Classifier, HmmView, Window};
 use crate::progress::GoalProgress;
 use crate::psd::{FrameConfig, Framer, MAX_BINS};
+use crate::stillness::{StillRule, Stillness};
 use crate::vq::{Codebook, Nearest, PreparedCodebook};
 use crate::Error;
 
@@ -247,6 +248,13 @@ pub struct RecognizerConfig {
         serde(default, skip_serializing_if = "Option::is_none")
     )]
     pub unknown: Option<UnknownRule>,
+    /// When holding still decides a class (stopping) whatever the scores
+    /// ([`StillRule`]); `None` leaves every decision to the scores.
+    #[cfg_attr(
+        feature = "serde",
+        serde(default, skip_serializing_if = "Option::is_none")
+    )]
+    pub still: Option<StillRule>,
 }
 
 impl Default for RecognizerConfig {
@@ -259,6 +267,7 @@ impl Default for RecognizerConfig {
             sample_rate_hz: 100.0,
             hysteresis_s: 0.16,
             unknown: None,
+            still: None,
         }
     }
 }
@@ -302,6 +311,9 @@ impl RecognizerConfig {
             });
         }
         if let Some(rule) = &self.unknown {
+            rule.validate()?;
+        }
+        if let Some(rule) = &self.still {
             rule.validate()?;
         }
         self.features.validate()
@@ -530,6 +542,7 @@ pub struct Recognizer {
     /// The unknown rule's statistic at the latest scoring (NaN before).
     unknown_statistic: f64,
     progress: GoalProgress,
+    stillness: Stillness,
     leader: Option<usize>,
     challenger: Option<usize>,
     challenger_frames: u32,
@@ -545,9 +558,18 @@ impl Recognizer {
     /// # Errors
     /// The config's errors ([`RecognizerConfig::validate`]);
     /// [`Error::Mismatch`] if the model's feature dimension is not the
-    /// framing's k/2 + 1.
+    /// framing's k/2 + 1; [`Error::OutOfRange`] for a still rule's class
+    /// that is not one of the model's.
     pub fn new(config: RecognizerConfig, model: &RecognizerModel<'_>) -> Result<Self, Error> {
         config.validate()?;
+        if config
+            .still
+            .is_some_and(|rule| rule.class >= model.n_classes())
+        {
+            return Err(Error::OutOfRange {
+                what: "still.class (must be one of the model's classes)",
+            });
+        }
         if model.feature_dim() != config.framing.n_bins() {
             return Err(Error::Mismatch {
                 what: "codebook dimension vs PSD bins of the framing",
@@ -569,6 +591,7 @@ impl Recognizer {
             reference: None,
             unknown_statistic: f64::NAN,
             progress: GoalProgress::for_recognizer(&config),
+            stillness: Stillness::for_recognizer(&config),
             leader: None,
             challenger: None,
             challenger_frames: 0,
@@ -599,6 +622,7 @@ impl Recognizer {
         self.reference = None;
         self.unknown_statistic = f64::NAN;
         self.progress.reset();
+        self.stillness.reset();
         self.leader = None;
         self.challenger = None;
         self.challenger_frames = 0;
@@ -744,6 +768,9 @@ impl Recognizer {
         if self.tracks_progress() {
             self.progress.push(parts.parallel, parts.orthogonal);
         }
+        if self.config.still.is_some() {
+            self.stillness.push(velocity.x, velocity.y);
+        }
         let mut output = Output {
             decision: self.decision,
             posterior: self.decided_posterior(),
@@ -886,6 +913,13 @@ impl Recognizer {
                 leader = Some(c);
             }
         }
+        // Holding still is stopping (task motion), whatever the scores and
+        // the unknown rule say.
+        if let Some(rule) = self.config.still {
+            if self.stillness.is_still_for(rule.duration_s) {
+                leader = Some(rule.class);
+            }
+        }
         self.leader = leader;
         let Some(leader) = leader else {
             return Ok(false);
@@ -943,5 +977,15 @@ impl GoalProgress {
     /// at its sample rate.
     pub fn for_recognizer(config: &RecognizerConfig) -> Self {
         Self::new(config.framing.hop(), config.sample_rate_hz)
+    }
+}
+
+impl Stillness {
+    /// The tracker a recogniser of `config` keeps: blocks of one frame hop
+    /// at its sample rate, still below its rule's speed (never still
+    /// without a rule).
+    pub fn for_recognizer(config: &RecognizerConfig) -> Self {
+        let speed = config.still.map_or(0.0, |rule| rule.speed_mps);
+        Self::new(config.framing.hop(), config.sample_rate_hz, speed)
     }
 }

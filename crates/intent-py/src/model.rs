@@ -917,6 +917,7 @@ fn window_recognizer(
         sample_rate_hz,
         hysteresis_s,
         unknown: None,
+        still: None,
     };
     recognizer
         .validate()

@@ -27,6 +27,7 @@
 
 use intent_core::assist::{ArbiterConfig, ContextPrior};
 use intent_core::recognizer::{Features, RecognizerConfig, UnknownStatistic};
+use intent_core::stillness::StillRule;
 use rand::seq::SliceRandom;
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
@@ -95,6 +96,10 @@ pub struct DeploySettings {
     /// How the recogniser's `unknown` decision is calibrated, or `None`
     /// for a recogniser that always decides one of the classes.
     pub unknown: Option<UnknownCalibration>,
+    /// When holding still decides stopping whatever the scores (the model
+    /// file's `recognizer.still`, [`StillRule`]), or `None`.
+    #[serde(default)]
+    pub still: Option<StillRule>,
 }
 
 /// The calibration of the `unknown` decision
@@ -137,6 +142,7 @@ impl Default for DeploySettings {
             // "Knowing when it does not know"), and every headline figure
             // of the README is of the system without it.
             unknown: None,
+            still: None,
         }
     }
 }
@@ -166,6 +172,23 @@ impl Default for DeploySettings {
 pub const DEFAULT_UNKNOWN: UnknownCalibration = UnknownCalibration {
     statistic: UnknownStatistic::GoalProgress,
     false_rejection: 0.01,
+};
+
+/// The still rule chosen for holding still: a block mean slower than
+/// 5 mm/s over the scored window's 0.24 s (three 0.08 s blocks) decides
+/// stopping ([`intent_core::stillness`], `intent train --still`). Not
+/// [`DeploySettings::default`]'s: the simulated operator's pauses while
+/// homing are labelled aligning, so on the evaluation seeds it costs 3.9
+/// points of online accuracy (docs/unknown.md, "Holding still").
+///
+/// Chosen on the tuning seeds 0–9 between 3 and 5 mm/s (with
+/// [`DEFAULT_UNKNOWN`]): 5 mm/s is the one that meets both rest-tremor
+/// targets (100.0 % decided stopping, 0.001 N RMS; 3 mm/s: 96.4 %,
+/// 0.15 N).
+pub const DEFAULT_STILL: StillRule = StillRule {
+    speed_mps: 0.005,
+    duration_s: 0.24,
+    class: crate::operator::STOPPING,
 };
 
 /// The deployed system's arbiter: the paper's fixture (500 N/m, §4.1), a
@@ -257,6 +280,15 @@ impl DeploySettings {
         ] {
             if n == 0 {
                 return Err(format!("{name} must be >= 1"));
+            }
+        }
+        if let Some(rule) = &self.still {
+            rule.validate().map_err(|e| format!("still: {e}"))?;
+            if rule.class >= NUM_CLASSES {
+                return Err(format!(
+                    "still.class = {} must be a class index below {NUM_CLASSES}",
+                    rule.class
+                ));
             }
         }
         if let Some(u) = &self.unknown {
@@ -494,6 +526,7 @@ pub fn train_deployed(
     if let Some(calibration) = settings.unknown {
         deployed.model.recognizer.unknown = Some(deployed.calibrate(calibration)?);
     }
+    deployed.model.recognizer.still = settings.still;
     deployed.model.validate()?;
     Ok(deployed)
 }

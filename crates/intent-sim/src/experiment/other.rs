@@ -38,25 +38,34 @@ use crate::assisted::IntentAssistance;
 use crate::deploy::UnknownCalibration;
 use crate::model::IntentModel;
 use crate::operator::NUM_CLASSES;
-use crate::operator::OTHER;
+use crate::operator::{OTHER, STOPPING};
 use crate::other_motion::{other_trial_seed, run_other_trial, trial_plan, OtherKind, OtherPlan};
 use crate::pool::{mix, PoolTrial};
 use crate::system::System;
 use crate::trial::{TrialConfig, TrialResult};
 
 use super::assistance::{condition_means, reduction, Condition};
-use super::stats::{bootstrap_ci95, pooled_ratio};
+use super::stats::{bootstrap_ci95, percentile, pooled_ratio};
 use super::*;
 
-/// The targets: at least this share of `other` samples decided
-/// `unknown`.
-pub const TARGET_UNKNOWN_SHARE: f64 = 0.90;
+/// The targets: at least this share of the moving kinds' `other` samples
+/// (every kind but rest tremor) decided `unknown`.
+pub const TARGET_MOVING_UNKNOWN_SHARE: f64 = 0.95;
+/// At least this share of rest tremor's samples decided stopping or
+/// `unknown` (holding still is stillness, whatever the task).
+pub const TARGET_REST_STILL_SHARE: f64 = 0.95;
+/// Largest RMS assistance force during rest tremor, N.
+pub const TARGET_REST_RMS_FORCE_N: f64 = 0.05;
+/// Largest p90 over the moving kinds' trials of the time from the start to
+/// the first `unknown` decision, s.
+pub const TARGET_TIME_TO_UNKNOWN_P90_S: f64 = 0.35;
 /// Largest fall of the online accuracy on the known classes, points.
 pub const TARGET_ACCURACY_DROP_PTS: f64 = 3.0;
 /// Largest change of an assisted path-error or time reduction, points.
 pub const TARGET_REDUCTION_CHANGE_PTS: f64 = 2.0;
-/// Largest RMS assistance force during other motion, as a share of the
-/// system's without the rule.
+/// Largest RMS assistance force during other motion after each trial's
+/// first `unknown` decision, as a share of the system's without the rule
+/// over the same steps.
 pub const TARGET_FORCE_RATIO: f64 = 0.10;
 
 /// Seed purpose of the section's bootstrap resamples.
@@ -77,6 +86,10 @@ pub struct OtherKindSummary {
     /// stopping) was the decision in force without the rule; the rest had
     /// no decision yet.
     pub decisions_without_rule: Vec<f64>,
+    /// The same with the rule (the four classes, then `unknown`; `None`
+    /// without a rule).
+    #[serde(default)]
+    pub decisions_with_rule: Option<Vec<f64>>,
     /// RMS assistance force over the motions with the rule, N.
     pub rms_force_n: Option<f64>,
     /// The same without the rule, N.
@@ -124,6 +137,37 @@ pub struct OtherSummary {
     /// all kinds that came before each trial's first `unknown` decision,
     /// 0 to 1.
     pub force_share_before_unknown: Option<f64>,
+    /// With the rule: the share of the moving kinds' counted samples (every
+    /// kind but rest tremor) decided `unknown`.
+    #[serde(default)]
+    pub moving_unknown_share: Option<f64>,
+    /// Its 95 % bootstrap interval over trials.
+    #[serde(default)]
+    pub moving_unknown_share_ci95: Option<[f64; 2]>,
+    /// With the rule: the p90 over the moving kinds' trials of the time
+    /// from the start to the first `unknown` decision, s (a trial without
+    /// one counts as the motion's duration).
+    #[serde(default)]
+    pub time_to_unknown_p90_s: Option<f64>,
+    /// With the rule: the RMS force over every step from each trial's
+    /// first `unknown` decision on, as a share of the system's without the
+    /// rule over the same steps (all kinds pooled).
+    #[serde(default)]
+    pub force_ratio_after_unknown: Option<f64>,
+    /// Its 95 % paired bootstrap interval over trials.
+    #[serde(default)]
+    pub force_ratio_after_unknown_ci95: Option<[f64; 2]>,
+    /// Rest tremor's counted samples decided stopping or `unknown` (with
+    /// the rule when there is one).
+    #[serde(default)]
+    pub rest_still_share: f64,
+    /// Its 95 % bootstrap interval over trials.
+    #[serde(default)]
+    pub rest_still_share_ci95: [f64; 2],
+    /// RMS assistance force during rest tremor (with the rule when there
+    /// is one), N.
+    #[serde(default)]
+    pub rest_rms_force_n: f64,
     /// Online accuracy on the held-out known trials without the rule.
     pub online_accuracy_without_rule: f64,
     /// The online accuracy without the rule minus with it, points.
@@ -154,6 +198,11 @@ struct OtherRun {
     /// Time from the start to the first `unknown` decision (the motion's
     /// duration when there was none), s.
     time_to_unknown_s: f64,
+    /// The squared assistance force of every servo step, N².
+    step_force_sq: Vec<f64>,
+    /// The first step at or after the first `unknown` decision (the step
+    /// count when there was none).
+    first_unknown_step: usize,
 }
 
 /// The counts of one finished other-motion trial (its steps recorded),
@@ -180,11 +229,12 @@ fn counts(kind: usize, result: &TrialResult, from: usize) -> OtherRun {
         .iter()
         .find(|s| s.decision == Some(NUM_CLASSES))
         .map_or(f64::INFINITY, |s| s.t);
-    let before_sq: f64 = steps
+    let step_force_sq: Vec<f64> = steps
         .iter()
-        .take_while(|s| s.t < first_unknown)
         .map(|s| s.assistance_force.norm_squared())
-        .sum();
+        .collect();
+    let first_unknown_step = steps.iter().take_while(|s| s.t < first_unknown).count();
+    let before_sq: f64 = step_force_sq.iter().take(first_unknown_step).sum();
     OtherRun {
         kind,
         counted,
@@ -192,6 +242,8 @@ fn counts(kind: usize, result: &TrialResult, from: usize) -> OtherRun {
         force_sq: rms * rms,
         force_sq_before_unknown: before_sq / steps.len().max(1) as f64,
         time_to_unknown_s: first_unknown.min(result.metrics.execution_time),
+        step_force_sq,
+        first_unknown_step,
     }
 }
 
@@ -341,6 +393,14 @@ pub(super) fn other_section(
         force_ratio: pooled.force_ratio,
         force_ratio_ci95: pooled.force_ratio_ci95,
         force_share_before_unknown: pooled.force_share_before_unknown,
+        moving_unknown_share: pooled.moving_unknown_share,
+        moving_unknown_share_ci95: pooled.moving_unknown_share_ci95,
+        time_to_unknown_p90_s: pooled.time_to_unknown_p90_s,
+        force_ratio_after_unknown: pooled.force_ratio_after_unknown,
+        force_ratio_after_unknown_ci95: pooled.force_ratio_after_unknown_ci95,
+        rest_still_share: pooled.rest_still_share,
+        rest_still_share_ci95: pooled.rest_still_share_ci95,
+        rest_rms_force_n: pooled.rest_rms_force_n,
         online_accuracy_without_rule: online_without,
         online_accuracy_drop_pts: with_rule.then_some(100.0 * (online_without - online.accuracy)),
         path_error_reduction_change_pts: change(|s| s.path_error_reduction_pct, &pe_without),
@@ -360,6 +420,14 @@ struct Pooled {
     force_ratio: Option<f64>,
     force_ratio_ci95: Option<[f64; 2]>,
     force_share_before_unknown: Option<f64>,
+    moving_unknown_share: Option<f64>,
+    moving_unknown_share_ci95: Option<[f64; 2]>,
+    time_to_unknown_p90_s: Option<f64>,
+    force_ratio_after_unknown: Option<f64>,
+    force_ratio_after_unknown_ci95: Option<[f64; 2]>,
+    rest_still_share: f64,
+    rest_still_share_ci95: [f64; 2],
+    rest_rms_force_n: f64,
 }
 
 /// [`Pooled`] of the runs without the rule (`unruled`) and with it
@@ -378,6 +446,92 @@ fn pooled(config: &ExperimentConfig, unruled: &[OtherRun], ruled: Option<&[Other
         force_ratio_ci95: ruled
             .map(|r| bootstrap_ci95(r.len(), boot(1), |idx| rms(r, idx) / rms(unruled, idx))),
         force_share_before_unknown: ruled.map(|r| share_before_unknown(r, &all)),
+        ..restated(config, unruled, ruled)
+    }
+}
+
+/// The restated figures of [`Pooled`] (the moving kinds' unknown share and
+/// time to it, the force after the first `unknown` decision, rest tremor),
+/// the others left empty.
+fn restated(config: &ExperimentConfig, unruled: &[OtherRun], ruled: Option<&[OtherRun]>) -> Pooled {
+    let boot = |k: u64| mix(&[config.seed, PURPOSE_OTHER_BOOTSTRAP, k]);
+    let all: Vec<usize> = (0..unruled.len()).collect();
+    let rest = kind_runs(unruled, OtherKind::RestTremor);
+    let moving: Vec<usize> = all.iter().copied().filter(|i| !rest.contains(i)).collect();
+    let system = ruled.unwrap_or(unruled);
+    let rest_share = |idx: &[usize]| still_share(system, &pick(&rest, idx));
+    let moving_share = |r: &[OtherRun], idx: &[usize]| unknown_share(r, &pick(&moving, idx));
+    let after = |r: &[OtherRun], idx: &[usize]| force_ratio_after(r, unruled, &pick(&all, idx));
+    Pooled {
+        unknown_share: None,
+        unknown_share_ci95: None,
+        rms_force_n: None,
+        rms_force_without_rule_n: 0.0,
+        force_ratio: None,
+        force_ratio_ci95: None,
+        force_share_before_unknown: None,
+        moving_unknown_share: ruled.map(|r| moving_share(r, &index(&moving))),
+        moving_unknown_share_ci95: ruled
+            .map(|r| bootstrap_ci95(moving.len(), boot(2), |idx| moving_share(r, idx))),
+        time_to_unknown_p90_s: ruled.map(|r| {
+            let mut t = times_to_unknown(r, &moving);
+            t.sort_by(f64::total_cmp);
+            percentile(&t, 0.9)
+        }),
+        force_ratio_after_unknown: ruled.map(|r| after(r, &index(&all))),
+        force_ratio_after_unknown_ci95: ruled
+            .map(|r| bootstrap_ci95(all.len(), boot(3), |idx| after(r, idx))),
+        rest_still_share: rest_share(&index(&rest)),
+        rest_still_share_ci95: bootstrap_ci95(rest.len(), boot(4), rest_share),
+        rest_rms_force_n: rms(system, &rest),
+    }
+}
+
+/// The indices of the runs of `kind`.
+fn kind_runs(runs: &[OtherRun], kind: OtherKind) -> Vec<usize> {
+    let k = OtherKind::ALL.iter().position(|&x| x == kind);
+    (0..runs.len())
+        .filter(|&i| Some(runs[i].kind) == k)
+        .collect()
+}
+
+/// `0..of.len()`: the positions of a subset, for resampling it.
+fn index(of: &[usize]) -> Vec<usize> {
+    (0..of.len()).collect()
+}
+
+/// The subset's run indices at the resampled positions `idx`.
+fn pick(subset: &[usize], idx: &[usize]) -> Vec<usize> {
+    idx.iter().map(|&j| subset[j]).collect()
+}
+
+/// Pooled share of counted samples of `runs` (indices `idx`) decided
+/// stopping or `unknown`.
+fn still_share(runs: &[OtherRun], idx: &[usize]) -> f64 {
+    let hits: Vec<usize> = runs
+        .iter()
+        .map(|r| r.decided[STOPPING] + r.decided[NUM_CLASSES])
+        .collect();
+    let totals: Vec<usize> = runs.iter().map(|r| r.counted).collect();
+    pooled_ratio(&hits, &totals, idx)
+}
+
+/// The RMS force of `ruled` (indices `idx`) over the steps from each run's
+/// first `unknown` decision on, over that of the same steps of `unruled`
+/// (0 when neither pushed there; infinite when only `ruled` did).
+fn force_ratio_after(ruled: &[OtherRun], unruled: &[OtherRun], idx: &[usize]) -> f64 {
+    let (mut with, mut without) = (0.0, 0.0);
+    for &i in idx {
+        let from = ruled[i].first_unknown_step;
+        with += ruled[i].step_force_sq.iter().skip(from).sum::<f64>();
+        without += unruled[i].step_force_sq.iter().skip(from).sum::<f64>();
+    }
+    if without > 0.0 {
+        (with / without).sqrt()
+    } else if with > 0.0 {
+        f64::INFINITY
+    } else {
+        0.0
     }
 }
 
@@ -456,6 +610,14 @@ fn kind_summary(
                     / samples.max(1) as f64
             })
             .collect(),
+        decisions_with_rule: ruled.as_ref().map(|(r, i)| {
+            let samples: usize = i.iter().map(|&j| r[j].counted).sum();
+            (0..=NUM_CLASSES)
+                .map(|c| {
+                    i.iter().map(|&j| r[j].decided[c]).sum::<usize>() as f64 / samples.max(1) as f64
+                })
+                .collect()
+        }),
         rms_force_n: ruled.as_ref().map(|(r, i)| rms(r, i)),
         rms_force_without_rule_n: rms(unruled, &idx),
         force_share_before_unknown: ruled.as_ref().map(|(r, i)| share_before_unknown(r, i)),
@@ -790,5 +952,35 @@ mod tests {
         assert_eq!(run.force_sq_before_unknown, run.force_sq);
         assert_eq!(run.time_to_unknown_s, r.metrics.execution_time);
         assert_eq!(share_before_unknown(&[run], &[0]), 1.0);
+    }
+
+    /// The force after the first `unknown` decision is compared with the
+    /// system without the rule on the same steps: 1 N against 3 N is a
+    /// third; the still share counts `unknown` (and stopping) samples.
+    #[test]
+    fn the_force_after_the_first_unknown_decision_is_paired_step_by_step() {
+        let scene = Scene::paper_default();
+        let subject = &Subject::paper_subjects()[0];
+        let config = TrialConfig {
+            record_steps: true,
+            ..TrialConfig::default()
+        };
+        let plan =
+            OtherPlan::draw(OtherKind::RestTremor, &scene, subject, config.device.dt, 5).unwrap();
+        let run = |unknown_from_s: f64| {
+            let mut a = SwitchesToUnknown { unknown_from_s };
+            let r = run_other_trial(&scene, subject, &plan, &mut a, &config, 5).unwrap();
+            counts(3, &r, 24)
+        };
+        let (ruled, unruled) = ([run(2.0)], [run(f64::INFINITY)]);
+        let ratio = force_ratio_after(&ruled, &unruled, &[0]);
+        assert!((ratio - 1.0 / 3.0).abs() < 1e-12, "{ratio}");
+        assert_eq!(force_ratio_after(&unruled, &unruled, &[0]), 0.0);
+        let unknown = ruled[0].decided[NUM_CLASSES];
+        assert_eq!(unknown, ruled[0].counted - (200 - 24));
+        let share = still_share(&ruled, &[0]);
+        assert!((share - unknown as f64 / ruled[0].counted as f64).abs() < 1e-12);
+        assert_eq!(still_share(&unruled, &[0]), 0.0);
+        assert_eq!(kind_runs(&ruled, OtherKind::RestTremor), vec![0]);
     }
 }

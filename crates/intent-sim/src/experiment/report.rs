@@ -39,26 +39,57 @@ fn other_section(o: &mut String, summary: &Summary) {
     );
     other_kinds_table(o, x);
     let verdict = |ok: bool| if ok { "met" } else { "NOT met" };
-    if let (Some(share), Some(c)) = (x.unknown_share, x.unknown_share_ci95) {
+    if let (Some(share), Some(c)) = (x.moving_unknown_share, x.moving_unknown_share_ci95) {
         let _ = writeln!(
             o,
-            "  decided unknown: {} {} (target ≥ {:.0} %: {})",
+            "  decided unknown: {} of every kind; of the moving kinds {} {} (target ≥ {:.0} %: {})",
+            x.unknown_share.map_or("-".into(), pct),
             pct(share),
             ci(c),
-            100.0 * other::TARGET_UNKNOWN_SHARE,
-            verdict(share >= other::TARGET_UNKNOWN_SHARE)
+            100.0 * other::TARGET_MOVING_UNKNOWN_SHARE,
+            verdict(share >= other::TARGET_MOVING_UNKNOWN_SHARE)
         );
     }
+    let _ = writeln!(
+        o,
+        "  rest tremor decided stopping or unknown: {} {} (target ≥ {:.0} %: {}), RMS force {:.3} N (target ≤ {:.2} N: {})",
+        pct(x.rest_still_share),
+        ci(x.rest_still_share_ci95),
+        100.0 * other::TARGET_REST_STILL_SHARE,
+        verdict(x.rest_still_share >= other::TARGET_REST_STILL_SHARE),
+        x.rest_rms_force_n,
+        other::TARGET_REST_RMS_FORCE_N,
+        verdict(x.rest_rms_force_n <= other::TARGET_REST_RMS_FORCE_N)
+    );
     if let (Some(r), Some(c)) = (x.force_ratio, x.force_ratio_ci95) {
         let _ = writeln!(
             o,
-            "  RMS assistance force during them: {:.3} N with the rule, {:.3} N without: {} {} of it (target ≤ {:.0} %: {})",
+            "  RMS assistance force during them: {:.3} N with the rule, {:.3} N without: {} {} of it",
             x.rms_force_n.unwrap_or(f64::NAN),
             x.rms_force_without_rule_n,
             pct(r),
             ci(c),
+        );
+    }
+    if let (Some(r), Some(c)) = (
+        x.force_ratio_after_unknown,
+        x.force_ratio_after_unknown_ci95,
+    ) {
+        let _ = writeln!(
+            o,
+            "  after each trial's first unknown decision: {} {} of the force without the rule on the same steps (target ≤ {:.0} %: {})",
+            pct(r),
+            ci(c),
             100.0 * other::TARGET_FORCE_RATIO,
             verdict(r <= other::TARGET_FORCE_RATIO)
+        );
+    }
+    if let Some(t) = x.time_to_unknown_p90_s {
+        let _ = writeln!(
+            o,
+            "  time from a moving motion's start to its first unknown decision, p90: {t:.2} s (target ≤ {:.2} s: {})",
+            other::TARGET_TIME_TO_UNKNOWN_P90_S,
+            verdict(t <= other::TARGET_TIME_TO_UNKNOWN_P90_S)
         );
     }
     other_costs(o, summary, x);

@@ -49,6 +49,22 @@ pub struct SeedRow {
     /// motion that came before each trial's first `unknown` decision.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub other_force_share_before_unknown: Option<f64>,
+    /// Share of the moving kinds' `other` samples decided `unknown`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub other_moving_unknown_share: Option<f64>,
+    /// p90 of the time to the first `unknown` decision of a moving kind, s.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub other_time_to_unknown_p90_s: Option<f64>,
+    /// RMS force after each trial's first `unknown` decision, as a share of
+    /// the system's without the rule on the same steps.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub other_force_ratio_after_unknown: Option<f64>,
+    /// Share of rest tremor decided stopping or `unknown`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub rest_still_share: Option<f64>,
+    /// RMS assistance force during rest tremor, N.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub rest_rms_force_n: Option<f64>,
     /// Online accuracy without the rule minus with it, points.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub online_accuracy_drop_pts: Option<f64>,
@@ -96,6 +112,14 @@ impl SeedRow {
                 .other
                 .as_ref()
                 .and_then(|o| o.force_share_before_unknown),
+            other_moving_unknown_share: s.other.as_ref().and_then(|o| o.moving_unknown_share),
+            other_time_to_unknown_p90_s: s.other.as_ref().and_then(|o| o.time_to_unknown_p90_s),
+            other_force_ratio_after_unknown: s
+                .other
+                .as_ref()
+                .and_then(|o| o.force_ratio_after_unknown),
+            rest_still_share: s.other.as_ref().map(|o| o.rest_still_share),
+            rest_rms_force_n: s.other.as_ref().map(|o| o.rest_rms_force_n),
             online_accuracy_drop_pts: s.other.as_ref().and_then(|o| o.online_accuracy_drop_pts),
             path_error_reduction_change_pts: s
                 .other
@@ -237,9 +261,20 @@ impl Spreads<'_> {
     /// The unknown rule's figures, when every run measured them.
     fn add_unknown_rule_figures(&mut self) {
         let rows = self.rows;
-        let optional: [(&str, Figure); 5] = [
+        let optional: [(&str, Figure); 10] = [
             ("unknown_false_rejection", |r| r.unknown_false_rejection),
             ("other_unknown_share", |r| r.other_unknown_share),
+            ("other_moving_unknown_share", |r| {
+                r.other_moving_unknown_share
+            }),
+            ("other_time_to_unknown_p90_s", |r| {
+                r.other_time_to_unknown_p90_s
+            }),
+            ("other_force_ratio_after_unknown", |r| {
+                r.other_force_ratio_after_unknown
+            }),
+            ("rest_still_share", |r| r.rest_still_share),
+            ("rest_rms_force_n", |r| r.rest_rms_force_n),
             ("other_force_ratio", |r| r.other_force_ratio),
             ("other_force_share_before_unknown", |r| {
                 r.other_force_share_before_unknown

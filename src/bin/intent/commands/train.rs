@@ -16,7 +16,7 @@ use intent::core::recognizer::{Features, UnknownStatistic};
 use intent::recordings::train::{train_on_recordings, TrainInfo};
 use intent::recordings::{Input, WalkOptions};
 use intent::sim::deploy::{
-    self, DeploySettings, DeployedContext, UnknownCalibration, DEFAULT_UNKNOWN,
+    self, DeploySettings, DeployedContext, UnknownCalibration, DEFAULT_STILL, DEFAULT_UNKNOWN,
 };
 use intent::sim::experiment::{ExperimentConfig, Progress};
 use intent::sim::model::IntentModel;
@@ -204,6 +204,11 @@ pub struct RecipeArgs {
     /// the goal progress).
     #[arg(long, value_enum, requires = "unknown_rate")]
     pub unknown_statistic: Option<UnknownStatisticArg>,
+    /// Decide stopping while the hand holds still, whatever the scores
+    /// (`intent_sim::deploy::DEFAULT_STILL`: every 0.08 s block mean of the
+    /// velocity below 5 mm/s over the last 0.24 s; default: off).
+    #[arg(long)]
+    pub still: bool,
 }
 
 /// Arguments of `intent train`.
@@ -328,6 +333,7 @@ impl RecipeArgs {
                 false_rejection,
             });
         }
+        s.still = args.still.then_some(DEFAULT_STILL);
         s
     }
 
