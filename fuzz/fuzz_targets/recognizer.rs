@@ -17,6 +17,7 @@ use intent_core::recognizer::{
     Features, Output, Recognizer, RecognizerConfig, RecognizerModel, UnknownRule, UnknownStatistic,
 };
 use intent_core::rng::SplitMix64;
+use intent_core::stillness::StillRule;
 use intent_core::vq::Codebook;
 use intent_core::{Vec2, Vector};
 use libfuzzer_sys::arbitrary::{self, Arbitrary};
@@ -42,6 +43,7 @@ struct Input {
     hysteresis_s: f64,
     codeword_scale: f32,
     unknown: Option<(u8, f64)>,
+    still: Option<(f64, f64, u8)>,
     samples: Vec<[f64; 4]>,
     raw: Vec<f32>,
 }
@@ -211,6 +213,11 @@ fn recognizer_config(input: &Input, framing: FrameConfig) -> RecognizerConfig {
                 _ => UnknownStatistic::GoalProgress,
             },
             threshold,
+        }),
+        still: input.still.map(|(speed_mps, duration_s, class)| StillRule {
+            speed_mps,
+            duration_s,
+            class: usize::from(class % 9),
         }),
     }
 }
