@@ -51,8 +51,9 @@ import numpy.typing as npt
 
 from ._intent import psd_frames, velocity_components
 
-__all__ = ["DIP_SHARE", "FIELDS", "ONSET_SHARE", "REST_GUARD_S", "SMOOTHING_SAMPLES", "ReachStatistics", "endpoint_spread",
-           "mousetrap_reaches", "operator_reaches", "reach_statistics", "summarise"]
+__all__ = ["DIP_SHARE", "FIELDS", "ONSET_SHARE", "REST_GUARD_S", "SHAPE_FIELDS", "SMOOTHING_SAMPLES", "ReachStatistics",
+           "FEATURE_SETS", "compare", "endpoint_spread", "mousetrap_reaches", "operator_reaches", "reach_features", "reach_statistics",
+           "summarise", "two_sample_auc"]
 
 SMOOTHING_SAMPLES = 5
 """Centred moving average of the speed, samples (50 ms at 100 Hz): a mouse
@@ -303,24 +304,86 @@ def summarise(reaches: Sequence[ReachStatistics]) -> dict:
     return out
 
 
+SHAPE_FIELDS = ("time_to_peak", "skew", "corrections", "vo_vp_fast", "vo_vp_whole", "deviation")
+"""The dimensionless scalar statistics: a reach's shape whatever its speed
+scale (a mouse's pointer acceleration, a stylus's inertia)."""
+
+
+FEATURE_SETS = ("shape", "shape+spectrum", "all")
+"""What :func:`reach_features` puts in a row: the :data:`SHAPE_FIELDS`
+(dimensionless, time normalised per reach); those and each stream's
+spectrum over its total (the spectrum's shape, in the recogniser's bins of
+absolute frequency, so it keeps the movement's time scale); or every
+statistic of :data:`FIELDS` and the spectra's shape."""
+
+
+def reach_features(reaches: Sequence[ReachStatistics], features: str = "shape") -> np.ndarray:
+    """One row per reach of the ``features`` set of :data:`FEATURE_SETS`. A
+    non-finite value is NaN (the default classifier takes NaN)."""
+    if features not in FEATURE_SETS:
+        raise ValueError(f"features = {features!r} is none of {FEATURE_SETS}")
+    names = SHAPE_FIELDS if features != "all" else FIELDS
+    rows = []
+    for r in reaches:
+        row = [float(getattr(r, n)) for n in names]
+        if features != "shape":
+            for x in (r.spectrum_parallel, r.spectrum_orthogonal):
+                total = float(np.sum(x))
+                row.extend(x / total if np.isfinite(total) and total > 0 else np.full(len(x), np.nan))
+        rows.append(row)
+    out = np.asarray(rows, dtype=np.float64).reshape(len(rows), -1)
+    out[~np.isfinite(out)] = np.nan
+    return out
+
+
+def two_sample_auc(people: Sequence[ReachStatistics], operator: Sequence[ReachStatistics], *,
+                   features: str = "shape", folds: int = 5, seed: int = 0) -> float:
+    """How well a default classifier tells the operator's reaches from the
+    people's: ``HistGradientBoostingClassifier(random_state=seed)`` on
+    :func:`reach_features`, ``folds``-fold stratified cross-validation
+    (shuffled with ``seed``), ROC AUC of the held-out probabilities pooled
+    over the folds. 0.5: indistinguishable; 1: always told apart."""
+    import importlib
+
+    from .reference import _thread_limit, default_classifier
+
+    # Imported by name, as `reference` does: scikit-learn is the optional
+    # `reference` extra and has no type stubs.
+    roc_auc_score = importlib.import_module("sklearn.metrics").roc_auc_score
+    StratifiedKFold = importlib.import_module("sklearn.model_selection").StratifiedKFold
+
+    x = np.vstack([reach_features(people, features), reach_features(operator, features)])
+    y = np.r_[np.zeros(len(people)), np.ones(len(operator))]
+    score = np.zeros(len(y))
+    split = StratifiedKFold(n_splits=folds, shuffle=True, random_state=seed)
+    with _thread_limit(1):
+        for train, test in split.split(x, y):
+            model = default_classifier(seed).fit(x[train], y[train])
+            score[test] = model.predict_proba(x[test])[:, 1]
+    return float(roc_auc_score(y, score))
+
+
 def compare(mousetrap_folder: "str | Path", subjects: Sequence[int], *, seeds: Sequence[int] = range(5)) -> dict:
     """The statistics of the people of an imported mousetrap folder
-    (``subjects``) beside the operator's in the same geometry (the first
-    trial's start-to-button offset and button radius, mirrored for the
-    other button): ``{"people": summarise(...), "operator": ...}``."""
+    (``subjects``) beside the operator's in the same geometry (the median
+    over their trials of the start-to-button offset, the button's radius,
+    mirrored for the other button): ``{"people": summarise(...), "operator": ...}``, and the
+    two-sample AUC of :func:`two_sample_auc` for each of
+    :data:`FEATURE_SETS` (``auc``)."""
     import csv
 
     folder = Path(mousetrap_folder)
     with open(folder / "trials.csv", newline="") as f:
-        first = next(csv.DictReader(f))
-    scene = json.loads((folder / "scenes" / f"{first['stem']}.json").read_text())
-    origin = np.asarray(scene["origin"], float)
-    button = np.asarray(scene["targets"][0]["center"], float)
-    offset = (abs(float(button[0] - origin[0])), float(button[1] - origin[1]))
+        stems = [r["stem"] for r in csv.DictReader(f) if int(r["subject"]) in set(subjects)]
+    scenes = [json.loads((folder / "scenes" / f"{stem}.json").read_text()) for stem in stems]
+    d = np.array([np.subtract(sc["targets"][0]["center"], sc["origin"]) for sc in scenes])
+    offset = (float(np.median(np.abs(d[:, 0]))), float(np.median(d[:, 1])))
+    radius = float(scenes[0]["targets"][0]["radius"])
     people = mousetrap_reaches(folder, subjects)
-    operator = operator_reaches(offset, float(scene["targets"][0]["radius"]), seeds=seeds)
+    operator = operator_reaches(offset, radius, seeds=seeds)
     return {"subjects": list(subjects), "offset_m": list(offset), "people": summarise(people),
-            "operator": summarise(operator)}
+            "operator": summarise(operator),
+            "auc": {f: two_sample_auc(people, operator, features=f) for f in FEATURE_SETS}}
 
 
 def _main(argv: Optional[Sequence[str]] = None) -> None:
@@ -341,6 +404,8 @@ def _main(argv: Optional[Sequence[str]] = None) -> None:
         cell = lambda s: f"{s['median']:9.4f} [{s['q25']:9.4f}, {s['q75']:9.4f}]"  # noqa: E731
         print(f"{name:<22} {cell(p[name]):>34} {cell(o[name]):>34}")
     print(f"reaches: people {p['peak_speed_mps']['n']}, operator {o['peak_speed_mps']['n']}")
+    aucs = ", ".join(f"{v:.3f} on {k}" for k, v in result["auc"].items())
+    print(f"telling the operator from the people (ROC AUC, 0.5 = indistinguishable): {aucs}")
     if a.json:
         Path(a.json).write_text(json.dumps(result, indent=2) + "\n")
 

@@ -143,3 +143,35 @@ def test_the_mousetrap_reaches_are_the_imported_trials_on_the_grid(tmp_path):
     s = kin.summarise(reaches)
     assert s["peak_speed_mps"]["n"] == 19 and 0.3 < s["peak_speed_mps"]["median"] < 5.0
     assert kin.mousetrap_reaches(tmp_path, [2]) == []
+
+
+def _reaches(rng, n, second_share):
+    """Minimum-jerk reaches of random duration, a share of them with a
+    second, corrective reach."""
+    out = []
+    for i in range(n):
+        t = np.arange(0.0, 2.5, 1 / RATE)
+        T = rng.uniform(0.5, 1.0)
+        x = 0.1 * min_jerk((t - 0.2) / T)
+        if i < second_share * n:
+            x = 0.085 * min_jerk((t - 0.2) / T) + 0.015 * min_jerk((t - 0.3 - T) / 0.4)
+        y = rng.normal(0, 1e-4) * np.sin(np.pi * min_jerk((t - 0.2) / T))
+        out.append(kin.reach_statistics(t, np.column_stack([x, y]), target=(0.1, 0.0), competitor=(0.0, 0.1)))
+    return out
+
+
+def test_the_two_sample_auc_tells_apart_only_what_differs():
+    pytest.importorskip("sklearn")
+    rng = np.random.default_rng(7)
+    same = kin.two_sample_auc(_reaches(rng, 60, 0.0), _reaches(rng, 60, 0.0))
+    apart = kin.two_sample_auc(_reaches(rng, 60, 0.0), _reaches(rng, 60, 1.0))
+    assert 0.3 < same < 0.7, same
+    assert apart > 0.95, apart
+    n = len(kin.SHAPE_FIELDS)
+    assert kin.reach_features(_reaches(rng, 3, 0.0)).shape == (3, n)
+    f = kin.reach_features(_reaches(rng, 3, 0.0), "shape+spectrum")
+    assert f.shape == (3, n + 2 * 9)
+    np.testing.assert_allclose(np.nansum(f[:, n:n + 9], axis=1), 1.0)
+    assert kin.reach_features(_reaches(rng, 3, 0.0), "all").shape == (3, len(kin.FIELDS) + 2 * 9)
+    with pytest.raises(ValueError):
+        kin.reach_features([], "speed")

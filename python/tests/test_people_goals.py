@@ -147,3 +147,35 @@ def test_intent_eval_goal_metrics_are_recomputed_from_its_samples(imported, tmp_
         hits += right
     for k, f in enumerate(FRACTIONS):
         assert report["goal"]["accuracy_at_fraction"][str(f)]["value"] == pytest.approx(hits[k] / len(recordings))
+
+
+def test_python_and_intent_eval_score_goals_with_the_models_inference(imported, tmp_path):
+    """`intent_assist.eval.evaluate` and `intent eval` score goals with the
+    evaluated model's `goals.inference`: a model with another look-ahead
+    gives other figures, the same from both (the rationality would not do:
+    it scales every goal's evidence alike and leaves the most probable
+    goal, which the figures score, as it is)."""
+    from intent_assist import eval as ev
+
+    binary = intent_binary()
+    recordings = sorted((imported / "recordings").glob("*.csv"))[:19]
+    data = json.loads(ia.IntentModel.builtin().to_json())
+    data["goals"]["inference"]["lookahead_s"] = 0.0
+    model_path = tmp_path / "model.json"
+    model_path.write_text(json.dumps(data))
+    common = ["--scene", str(imported / "goal-scenes" / "{stem}.json"), "--labels",
+              str(imported / "labels" / "{stem}.csv"), "--max-gap", "0.5"]
+    goals = []
+    for model in (None, model_path):
+        out = tmp_path / f"eval-{len(goals)}.json"
+        extra = ["--model", str(model)] if model else []
+        r = subprocess.run([binary, "eval", *map(str, recordings), *common, *extra, "--json", str(out)],
+                           capture_output=True, text=True)
+        assert r.returncode in (0, 3), r.stderr
+        cli = json.loads(out.read_text())["goal"]
+        py = ev.evaluate(recordings, model=ia.IntentModel.load(str(model)) if model else None,
+                         scene=str(imported / "goal-scenes" / "{stem}.json"),
+                         labels=str(imported / "labels" / "{stem}.csv"), max_gap=0.5)["goal"]
+        assert py == cli
+        goals.append(cli)
+    assert goals[0] != goals[1]

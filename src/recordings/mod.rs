@@ -116,6 +116,21 @@ impl Default for WalkOptions {
     }
 }
 
+impl WalkOptions {
+    /// These options with the goal inference of the evaluated `model`, or
+    /// of the recipe's `settings` when a recipe is cross-validated
+    /// instead (`model` none): what `intent eval` and Python's
+    /// `recordings_evaluate` score goals with.
+    pub fn with_goals_of(
+        mut self,
+        model: Option<&intent_sim::model::IntentModel>,
+        settings: &intent_sim::deploy::DeploySettings,
+    ) -> Self {
+        self.goal_inference = model.map_or(settings.goals.inference, |m| m.goals.inference);
+        self
+    }
+}
+
 /// One sample as the recogniser gets it.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Walked {

@@ -363,7 +363,8 @@ pub fn recordings_evaluate(
         .map_or(settings.train.recognizer.sample_rate_hz, |(m, _)| {
             m.recognizer.sample_rate_hz
         });
-    let walk = walk_options(reference, time, units, px_size, plane, rate, max_gap)?;
+    let walk = walk_options(reference, time, units, px_size, plane, rate, max_gap)?
+        .with_goals_of(model.as_ref().map(|(m, _)| &**m), &settings);
     let classes = class_names(model.as_ref().map(|(m, _)| &**m));
     let label_options = LabelOptions {
         labels: labels.as_deref(),

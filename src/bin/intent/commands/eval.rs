@@ -357,10 +357,8 @@ pub fn run(args: &Args) -> Result<Outcome> {
         .map_or(settings.train.recognizer.sample_rate_hz, |m| {
             m.recognizer.sample_rate_hz
         });
-    let mut o = walk_options(&args.recording, args.topic.as_deref(), rate)?;
-    o.goal_inference = model
-        .as_ref()
-        .map_or(settings.goals.inference, |m| m.goals.inference);
+    let mut o = walk_options(&args.recording, args.topic.as_deref(), rate)?
+        .with_goals_of(model.as_ref(), &settings);
     o.reference = args.reference.map(|r| match r {
         ReferenceArg::Scene => ReferenceMode::Scene,
         ReferenceArg::Heading => ReferenceMode::Heading,
