@@ -18,6 +18,7 @@
 #![deny(missing_docs)]
 
 pub mod assist;
+pub mod block_mean;
 pub mod decompose;
 mod error;
 pub mod geometry;

@@ -39,17 +39,15 @@
 //! of the tuning seeds 0–9 (docs/unknown.md);
 //! before the first block, progress is 1.
 
+use crate::block_mean::{rate_or_default, BlockMean};
 use crate::math::{exp, hypot};
 
 /// The running goal-progress statistic (module docs). Fixed size, no
 /// allocation.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct GoalProgress {
-    block: usize,
+    blocks: BlockMean,
     decay: f64,
-    in_block: usize,
-    sum_parallel: f64,
-    sum_orthogonal: f64,
     toward_goal: f64,
     along_path: f64,
 }
@@ -60,25 +58,14 @@ impl GoalProgress {
     /// d₀, the slack added to both distances, m: a path much shorter than
     /// it counts as holding still.
     pub const SLACK_M: f64 = 0.005;
-    /// Largest velocity component summed, m/s (larger ones saturate, so
-    /// sums stay finite): far above any hand.
-    const MAX_COMPONENT: f64 = 1e6;
-
     /// A tracker over blocks of `block_samples` samples (0 counts as 1) at
     /// `sample_rate_hz` (a non-finite or non-positive rate counts as 100 Hz).
     pub fn new(block_samples: usize, sample_rate_hz: f64) -> Self {
-        let block = block_samples.max(1);
-        let rate = if sample_rate_hz.is_finite() && sample_rate_hz > 0.0 {
-            sample_rate_hz
-        } else {
-            100.0
-        };
+        let blocks = BlockMean::new(block_samples);
+        let block_s = blocks.block() as f64 / rate_or_default(sample_rate_hz);
         Self {
-            block,
-            decay: exp(-(block as f64 / rate) / Self::TIME_CONSTANT_S),
-            in_block: 0,
-            sum_parallel: 0.0,
-            sum_orthogonal: 0.0,
+            blocks,
+            decay: exp(-block_s / Self::TIME_CONSTANT_S),
             toward_goal: 0.0,
             along_path: 0.0,
         }
@@ -86,48 +73,27 @@ impl GoalProgress {
 
     /// Forgets everything pushed (progress 1 again).
     pub fn reset(&mut self) {
-        *self = Self {
-            in_block: 0,
-            sum_parallel: 0.0,
-            sum_orthogonal: 0.0,
-            toward_goal: 0.0,
-            along_path: 0.0,
-            ..*self
-        };
+        self.blocks.reset();
+        self.toward_goal = 0.0;
+        self.along_path = 0.0;
     }
 
     /// Pushes one sample's components along (`parallel`) and across
     /// (`orthogonal`) the reference, m/s. A non-finite component counts
     /// as 0.
     pub fn push(&mut self, parallel: f64, orthogonal: f64) {
-        self.sum_parallel += Self::saturate(parallel);
-        self.sum_orthogonal += Self::saturate(orthogonal);
-        self.in_block += 1;
-        if self.in_block < self.block {
+        let Some((p, o)) = self.blocks.push(parallel, orthogonal) else {
             return;
-        }
-        let n = self.block as f64;
-        let (p, o) = (self.sum_parallel / n, self.sum_orthogonal / n);
+        };
         let speed = hypot(p, o);
         let keep = self.decay;
         self.toward_goal = keep * self.toward_goal + (1.0 - keep) * p;
         self.along_path = keep * self.along_path + (1.0 - keep) * speed;
-        self.in_block = 0;
-        self.sum_parallel = 0.0;
-        self.sum_orthogonal = 0.0;
     }
 
     /// The statistic, −1 to 1 (module docs).
     pub fn value(&self) -> f64 {
         let tau = Self::TIME_CONSTANT_S;
         (tau * self.toward_goal + Self::SLACK_M) / (tau * self.along_path + Self::SLACK_M)
-    }
-
-    fn saturate(x: f64) -> f64 {
-        if x.is_finite() {
-            x.clamp(-Self::MAX_COMPONENT, Self::MAX_COMPONENT)
-        } else {
-            0.0
-        }
     }
 }

@@ -11,15 +11,15 @@
 //!
 //! # Definition
 //! The 100 Hz velocity (m/s) is averaged over blocks of `block` samples
-//! (one frame hop, so the statistic is fresh at every scoring). A block's
-//! mean velocity damps the tremor (a 0.08 s mean keeps about 45 % of an
-//! 8 Hz tremor's speed, 24 % at 10 Hz) while keeping any movement that
-//! goes somewhere. A block is *still* when the speed of its mean velocity
+//! (one frame hop, so the statistic is fresh at every scoring;
+//! [`crate::block_mean`], as the goal progress does), which damps the
+//! tremor while keeping any movement that goes somewhere. A block is *still* when the speed of its mean velocity
 //! is below the rule's `speed_mps`; [`Stillness::still_s`] is the length of
 //! the run of consecutive still blocks ending at the latest complete block,
 //! s. It is the same quantity the real-people labelling rule of
 //! docs/people.md thresholds (a speed below 0.01 m/s for at least 0.2 s).
 
+use crate::block_mean::{rate_or_default, BlockMean};
 use crate::error::Error;
 use crate::math::hypot;
 
@@ -66,72 +66,44 @@ impl StillRule {
 /// allocation.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Stillness {
-    block: usize,
+    blocks: BlockMean,
     block_s: f64,
     speed_mps: f64,
-    in_block: usize,
-    sum_x: f64,
-    sum_y: f64,
     still_blocks: u64,
 }
 
 impl Stillness {
-    /// Largest velocity component summed, m/s (larger ones saturate, so
-    /// sums stay finite): far above any hand.
-    const MAX_COMPONENT: f64 = 1e6;
-
     /// A tracker over blocks of `block_samples` samples (0 counts as 1) at
     /// `sample_rate_hz` (a non-finite or non-positive rate counts as
     /// 100 Hz), a block being still below `speed_mps` (m/s).
     pub fn new(block_samples: usize, sample_rate_hz: f64, speed_mps: f64) -> Self {
-        let block = block_samples.max(1);
-        let rate = if sample_rate_hz.is_finite() && sample_rate_hz > 0.0 {
-            sample_rate_hz
-        } else {
-            100.0
-        };
+        let blocks = BlockMean::new(block_samples);
         Self {
-            block,
-            block_s: block as f64 / rate,
+            block_s: blocks.block() as f64 / rate_or_default(sample_rate_hz),
+            blocks,
             speed_mps,
-            in_block: 0,
-            sum_x: 0.0,
-            sum_y: 0.0,
             still_blocks: 0,
         }
     }
 
     /// Forgets everything pushed (no still run).
     pub fn reset(&mut self) {
-        *self = Self {
-            in_block: 0,
-            sum_x: 0.0,
-            sum_y: 0.0,
-            still_blocks: 0,
-            ..*self
-        };
+        self.blocks.reset();
+        self.still_blocks = 0;
     }
 
     /// Pushes one velocity sample's components, m/s. A non-finite
     /// component counts as 0.
     pub fn push(&mut self, x: f64, y: f64) {
-        self.sum_x += Self::saturate(x);
-        self.sum_y += Self::saturate(y);
-        self.in_block += 1;
-        if self.in_block < self.block {
+        let Some((mean_x, mean_y)) = self.blocks.push(x, y) else {
             return;
-        }
-        let n = self.block as f64;
-        let speed = hypot(self.sum_x / n, self.sum_y / n);
+        };
         // NaN compares false: an undefined speed is not still.
-        self.still_blocks = if speed < self.speed_mps {
+        self.still_blocks = if hypot(mean_x, mean_y) < self.speed_mps {
             self.still_blocks.saturating_add(1)
         } else {
             0
         };
-        self.in_block = 0;
-        self.sum_x = 0.0;
-        self.sum_y = 0.0;
     }
 
     /// The run of still blocks ending at the latest complete block, s.
@@ -144,13 +116,5 @@ impl Stillness {
     /// at least one block.
     pub fn is_still_for(&self, duration_s: f64) -> bool {
         self.still_blocks > 0 && self.still_s() >= duration_s - 1e-9
-    }
-
-    fn saturate(x: f64) -> f64 {
-        if x.is_finite() {
-            x.clamp(-Self::MAX_COMPONENT, Self::MAX_COMPONENT)
-        } else {
-            0.0
-        }
     }
 }

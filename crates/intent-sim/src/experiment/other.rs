@@ -371,6 +371,7 @@ pub(super) fn other_section(
         .map(|(k, &kind)| kind_summary(k, kind, &unruled, ruled.as_deref()))
         .collect();
     let pooled = pooled(config, &unruled, ruled.as_deref());
+    let restated = restated(config, &unruled, ruled.as_deref());
 
     let plain = with_rule.then_some(&plain);
     let (online_without, assisted_without) =
@@ -393,14 +394,14 @@ pub(super) fn other_section(
         force_ratio: pooled.force_ratio,
         force_ratio_ci95: pooled.force_ratio_ci95,
         force_share_before_unknown: pooled.force_share_before_unknown,
-        moving_unknown_share: pooled.moving_unknown_share,
-        moving_unknown_share_ci95: pooled.moving_unknown_share_ci95,
-        time_to_unknown_p90_s: pooled.time_to_unknown_p90_s,
-        force_ratio_after_unknown: pooled.force_ratio_after_unknown,
-        force_ratio_after_unknown_ci95: pooled.force_ratio_after_unknown_ci95,
-        rest_still_share: pooled.rest_still_share,
-        rest_still_share_ci95: pooled.rest_still_share_ci95,
-        rest_rms_force_n: pooled.rest_rms_force_n,
+        moving_unknown_share: restated.moving_unknown_share,
+        moving_unknown_share_ci95: restated.moving_unknown_share_ci95,
+        time_to_unknown_p90_s: restated.time_to_unknown_p90_s,
+        force_ratio_after_unknown: restated.force_ratio_after_unknown,
+        force_ratio_after_unknown_ci95: restated.force_ratio_after_unknown_ci95,
+        rest_still_share: restated.rest_still_share,
+        rest_still_share_ci95: restated.rest_still_share_ci95,
+        rest_rms_force_n: restated.rest_rms_force_n,
         online_accuracy_without_rule: online_without,
         online_accuracy_drop_pts: with_rule.then_some(100.0 * (online_without - online.accuracy)),
         path_error_reduction_change_pts: change(|s| s.path_error_reduction_pct, &pe_without),
@@ -420,6 +421,12 @@ struct Pooled {
     force_ratio: Option<f64>,
     force_ratio_ci95: Option<[f64; 2]>,
     force_share_before_unknown: Option<f64>,
+}
+
+/// The section's figures for the restated targets ([`OtherSummary`]'s
+/// fields of the same names): the moving kinds' unknown share and time to
+/// it, the force after the first `unknown` decision, rest tremor.
+struct Restated {
     moving_unknown_share: Option<f64>,
     moving_unknown_share_ci95: Option<[f64; 2]>,
     time_to_unknown_p90_s: Option<f64>,
@@ -446,14 +453,17 @@ fn pooled(config: &ExperimentConfig, unruled: &[OtherRun], ruled: Option<&[Other
         force_ratio_ci95: ruled
             .map(|r| bootstrap_ci95(r.len(), boot(1), |idx| rms(r, idx) / rms(unruled, idx))),
         force_share_before_unknown: ruled.map(|r| share_before_unknown(r, &all)),
-        ..restated(config, unruled, ruled)
     }
 }
 
-/// The restated figures of [`Pooled`] (the moving kinds' unknown share and
-/// time to it, the force after the first `unknown` decision, rest tremor),
-/// the others left empty.
-fn restated(config: &ExperimentConfig, unruled: &[OtherRun], ruled: Option<&[OtherRun]>) -> Pooled {
+/// [`Restated`] of the runs without the rule (`unruled`) and with it
+/// (`ruled`; rest tremor is scored on the system as it is when there is no
+/// rule), the intervals over trials.
+fn restated(
+    config: &ExperimentConfig,
+    unruled: &[OtherRun],
+    ruled: Option<&[OtherRun]>,
+) -> Restated {
     let boot = |k: u64| mix(&[config.seed, PURPOSE_OTHER_BOOTSTRAP, k]);
     let all: Vec<usize> = (0..unruled.len()).collect();
     let rest = kind_runs(unruled, OtherKind::RestTremor);
@@ -462,14 +472,7 @@ fn restated(config: &ExperimentConfig, unruled: &[OtherRun], ruled: Option<&[Oth
     let rest_share = |idx: &[usize]| still_share(system, &pick(&rest, idx));
     let moving_share = |r: &[OtherRun], idx: &[usize]| unknown_share(r, &pick(&moving, idx));
     let after = |r: &[OtherRun], idx: &[usize]| force_ratio_after(r, unruled, &pick(&all, idx));
-    Pooled {
-        unknown_share: None,
-        unknown_share_ci95: None,
-        rms_force_n: None,
-        rms_force_without_rule_n: 0.0,
-        force_ratio: None,
-        force_ratio_ci95: None,
-        force_share_before_unknown: None,
+    Restated {
         moving_unknown_share: ruled.map(|r| moving_share(r, &index(&moving))),
         moving_unknown_share_ci95: ruled
             .map(|r| bootstrap_ci95(moving.len(), boot(2), |idx| moving_share(r, idx))),
