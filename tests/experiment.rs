@@ -356,6 +356,61 @@ fn deploy_overrides_merge_by_field_path_and_name_the_bad_field() {
 /// (raw power, W = 10, uniform priors) deployed with no context, no
 /// hysteresis and the paper's instant 20 N/m assistance, on the same trials.
 #[test]
+fn a_population_draws_the_new_subjects_twenty_unless_counted() {
+    use intent::sim::experiment::ExperimentOptions;
+    use intent::sim::experiment::POPULATION_SUBJECTS;
+    use intent::sim::population::Population;
+    let people = Population::named("people").unwrap();
+    let options = |n, population: Option<Population>| ExperimentOptions {
+        seed: 4,
+        quick: true,
+        new_subjects: n,
+        population,
+        ..ExperimentOptions::default()
+    };
+    let drawn = options(0, Some(people.clone()))
+        .config()
+        .unwrap()
+        .new_subjects;
+    assert_eq!(drawn, people.draw(4, POPULATION_SUBJECTS).unwrap());
+    let three = options(3, Some(people.clone()))
+        .config()
+        .unwrap()
+        .new_subjects;
+    assert_eq!(three, people.draw(4, 3).unwrap());
+    let default = options(3, None).config().unwrap().new_subjects;
+    assert_eq!(default, Population::default().draw(4, 3).unwrap());
+    assert_ne!(three, default);
+    assert!(options(0, None).config().unwrap().new_subjects.is_empty());
+}
+
+#[test]
+fn the_sample_velocity_setting_reaches_the_trials() {
+    use intent::sim::experiment::ExperimentOptions;
+    use intent::sim::trial::SampleVelocity;
+    let config = |deploy| {
+        ExperimentOptions {
+            quick: true,
+            deploy,
+            ..ExperimentOptions::default()
+        }
+        .config()
+        .unwrap()
+    };
+    let positions = config(Some(serde_json::json!({"sample_velocity": "positions"})));
+    assert_eq!(positions.deploy.sample_velocity, SampleVelocity::Positions);
+    assert_eq!(positions.trial.sample_velocity, SampleVelocity::Positions);
+    let json = serde_json::to_value(&positions.deploy).unwrap();
+    assert_eq!(json["sample_velocity"], "positions");
+    let device = config(None);
+    assert_eq!(device.trial.sample_velocity, SampleVelocity::Device);
+    assert_eq!(
+        serde_json::to_value(&device.deploy).unwrap()["sample_velocity"],
+        "device"
+    );
+}
+
+#[test]
 fn paper_mode_deploys_the_tables_model_with_the_papers_assistance() {
     use intent::core::assist::ArbiterConfig;
     use intent::core::recognizer::Features;

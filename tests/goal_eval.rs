@@ -134,7 +134,7 @@ fn a_goal_score_is_its_definition() {
     for (i, (t, p)) in samples.iter().enumerate() {
         g.push(*t, *p, usize::from(i >= 60));
     }
-    let s = g.score(&any).unwrap();
+    let s = g.score(&any, None).unwrap();
     assert_eq!(s.reached, 1);
     let onset = samples
         .iter()
@@ -153,12 +153,12 @@ fn a_goal_score_is_its_definition() {
     for (t, p) in &samples {
         wrong.push(*t, *p, 0);
     }
-    assert_eq!(wrong.score(&any).unwrap().time_to_stay_right_s, None);
+    assert_eq!(wrong.score(&any, None).unwrap().time_to_stay_right_s, None);
     let mut short = GoalSamples::default();
     for (t, p) in samples.iter().take(40) {
         short.push(*t, *p, 1);
     }
-    assert!(short.score(&any).is_none());
+    assert!(short.score(&any, None).is_none());
 }
 
 fn write_recording(path: &std::path::Path, samples: &[(f64, Vec2)]) {
@@ -270,6 +270,91 @@ fn intent_eval_reports_which_goal_and_points_the_reference_at_it() {
             .unwrap()
     };
     assert!(settle(&s) > settle(&v), "{} vs {}", settle(&s), settle(&v));
+}
+
+#[test]
+fn the_labels_goal_column_is_the_truth_and_a_goal_the_scene_lacks_is_a_warning() {
+    let dir = tempfile::tempdir().unwrap();
+    let scene_path = dir.path().join("any.json");
+    std::fs::write(&scene_path, two_buttons(r#""order": "any","#)).unwrap();
+    let straight = dir.path().join("straight.csv");
+    let samples = reach(false);
+    write_recording(&straight, &samples);
+    let end = samples.last().unwrap().0 + 0.01;
+    let eval = |goal: &str| {
+        let labels = dir.path().join("labels.csv");
+        std::fs::write(
+            &labels,
+            format!(
+                "start_s,end_s,label,goal\n0,0.2,stopping,{goal}\n0.2,{end},following,{goal}\n"
+            ),
+        )
+        .unwrap();
+        let json = dir.path().join("eval.json");
+        let o = intent(&[
+            "eval",
+            straight.to_str().unwrap(),
+            "--scene",
+            scene_path.to_str().unwrap(),
+            "--labels",
+            labels.to_str().unwrap(),
+            "--json",
+            json.to_str().unwrap(),
+        ]);
+        assert!(
+            matches!(code(&o), 0 | 3),
+            "{}",
+            String::from_utf8_lossy(&o.stderr)
+        );
+        let v: serde_json::Value =
+            serde_json::from_str(&std::fs::read_to_string(&json).unwrap()).unwrap();
+        (v, String::from_utf8_lossy(&o.stderr).into_owned())
+    };
+    // The reach ends in the right button; labelled "left", the inference
+    // heading right is wrong throughout.
+    let (left, _) = eval("left");
+    assert_eq!(left["per_recording"][0]["goal"]["reached"], 0);
+    assert_eq!(
+        left["per_recording"][0]["goal"]["right_at_fraction"],
+        serde_json::json!([false, false, false, false])
+    );
+    let (right, _) = eval("right");
+    assert_eq!(right["per_recording"][0]["goal"]["reached"], 1);
+    let (none, stderr) = eval("middle");
+    assert!(none["per_recording"][0]["goal"].is_null(), "{none}");
+    assert!(
+        stderr.contains("goal `middle` is no target of the scene"),
+        "{stderr}"
+    );
+}
+
+#[test]
+fn an_interval_files_goals_must_agree() {
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("labels.csv");
+    let classes: Vec<String> = ["following", "stopping"].map(String::from).to_vec();
+    std::fs::write(
+        &path,
+        "0,1,stopping,left\n1,2,following\n2,3,following,left\n",
+    )
+    .unwrap();
+    let i = intent::labels::Intervals::load(&path, &classes).unwrap();
+    assert_eq!(i.goal(), Some("left"));
+    std::fs::write(&path, "0,1,stopping,left\n1,2,following,right\n").unwrap();
+    let e = intent::labels::Intervals::load(&path, &classes).unwrap_err();
+    assert_eq!(e.line, 2);
+    assert!(
+        e.problem
+            .contains("goal `right` differs from line 1's `left`"),
+        "{e}"
+    );
+    std::fs::write(&path, "0,1,stopping\n").unwrap();
+    assert_eq!(
+        intent::labels::Intervals::load(&path, &classes)
+            .unwrap()
+            .goal(),
+        None
+    );
 }
 
 #[test]

@@ -227,6 +227,12 @@ fn fixture(dir: &Path) -> Fixture {
 /// the receive clock's timing, and what is compared here is the loop and
 /// the watchdog (the rating has its own tests).
 fn run_session(dir: &Path, scene: &Path, model: &Path) {
+    run_session_collecting(dir, scene, model, "/intent/unknown");
+}
+
+/// [`run_session`], the peer collecting the `Float64MultiArray` messages of
+/// `array_topic`.
+fn run_session_collecting(dir: &Path, scene: &Path, model: &Path, array_topic: &str) {
     let script = r#"set -e
 ip link set lo up
 "$BIN" live --model "$MODEL" --scene "$SCENE" --pose-topic /phantom/pose --pose-msg pose \
@@ -237,7 +243,7 @@ LIVE=$!
 ( sleep 1.5; ls -l /proc/$LIVE/fd >"$DIR/live.fds" 2>&1
   cat /proc/net/udp /proc/net/udp6 /proc/net/tcp /proc/net/tcp6 >"$DIR/sockets.txt" 2>/dev/null ) &
 status=0
-"$PY" "$PEER" "$DIR/poses.csv" "$DIR/peer.json" /phantom/pose /phantom/force_command /intent/unknown || status=$?
+"$PY" "$PEER" "$DIR/poses.csv" "$DIR/peer.json" /phantom/pose /phantom/force_command "$ARRAY_TOPIC" || status=$?
 kill -INT $LIVE
 wait $LIVE || echo "live exit $?" >>"$DIR/live.err"
 exit $status
@@ -254,6 +260,7 @@ exit $status
             Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/live/peer.py"),
         )
         .env("CYCLONEDDS_URI", CYCLONE_LO)
+        .env("ARRAY_TOPIC", array_topic)
         .env(
             "PEER_PAUSE",
             PAUSES.map(|(k, ms)| format!("{k}:{ms}")).join(","),
@@ -639,6 +646,61 @@ fn live_answers_a_cyclone_peer_as_replay_does() {
 /// namespace when one can be made (nothing can leave it even if a refusal
 /// came too late), else directly, since every case here is refused before
 /// a DDS entity exists.
+/// In a scene of candidate goals, `intent live` publishes the goal
+/// posterior on `/intent/goal` over DDS, and every posterior the peer
+/// receives is one the replay of the session's recording infers.
+#[test]
+fn live_publishes_the_goal_posterior_over_dds_as_replay_infers_it() {
+    if let Err(why) = unshare_works() {
+        eprintln!("SKIPPED live_publishes_the_goal_posterior_over_dds_as_replay_infers_it: {why}");
+        return;
+    }
+    let dir = tempfile::tempdir().expect("tempdir");
+    let fixture = fixture(dir.path());
+    let mut candidates = fixture.scene.clone();
+    candidates.order = intent::sim::scene::GoalOrder::Any;
+    let scene = dir.path().join("candidates.json");
+    std::fs::write(
+        &scene,
+        candidates.to_json_string(intent::sim::scene::Units::Metres),
+    )
+    .expect("scene");
+    run_session_collecting(dir.path(), &scene, &fixture.model_path, "/intent/goal");
+    let peer: Value = serde_json::from_str(
+        &std::fs::read_to_string(dir.path().join("peer.json")).expect("peer.json"),
+    )
+    .expect("peer json");
+    let published = peer["unknown"].as_array().expect("array messages");
+    let rec = dir.path().join("rec.mcap");
+    let (_, ann) = replay_recording_in(dir.path(), &rec, &fixture.model_path, Some(&scene));
+    let replayed: Vec<Vec<f64>> = json_messages(&ann, "/intent/replay/goal")
+        .iter()
+        .map(|(_, m)| serde_json::from_value(m["posterior"].clone()).expect("posterior"))
+        .collect();
+    let samples = json_messages(&rec, record::RECOGNISER_OUTPUT.topic).len();
+    assert!(
+        published.len() > samples / 2,
+        "{} goal messages for {samples} samples",
+        published.len()
+    );
+    let targets = candidates.targets.len();
+    for m in published {
+        assert_eq!(m["label"], "goal");
+        let p: Vec<f64> = serde_json::from_value(m["data"].clone()).expect("data");
+        assert_eq!(p.len(), targets);
+        assert!((p.iter().sum::<f64>() - 1.0).abs() < 1e-12, "{p:?}");
+        assert!(
+            replayed.contains(&p),
+            "a published posterior the replay does not infer: {p:?}"
+        );
+    }
+    // The hand moves toward the first target: the posterior leaves the prior.
+    let first: Vec<f64> = serde_json::from_value(published[0]["data"].clone()).expect("data");
+    let last: Vec<f64> =
+        serde_json::from_value(published.last().expect("one")["data"].clone()).expect("data");
+    assert_ne!(first, last);
+}
+
 fn live_refusal(args: &[&str]) -> (Option<i32>, String) {
     live_refusal_in(args, "")
 }
@@ -881,16 +943,27 @@ fn record_in_process(
 
 /// `intent replay` of `rec` with `model`: (summary JSON, annotated copy).
 fn replay_recording(dir: &Path, rec: &Path, model: &Path) -> (Value, PathBuf) {
+    replay_recording_in(dir, rec, model, None)
+}
+
+/// [`replay_recording`], in `scene` when given instead of the recorded one.
+fn replay_recording_in(
+    dir: &Path,
+    rec: &Path,
+    model: &Path,
+    scene: Option<&Path>,
+) -> (Value, PathBuf) {
     let ann = dir.join(format!(
         "{}-ann.mcap",
         rec.file_stem().unwrap().to_string_lossy()
     ));
     let summary = dir.join("summary.json");
-    let out = Command::new(bin())
-        .arg("replay")
-        .arg(rec)
-        .arg("--model")
-        .arg(model)
+    let mut cmd = Command::new(bin());
+    cmd.arg("replay").arg(rec).arg("--model").arg(model);
+    if let Some(scene) = scene {
+        cmd.arg("--scene").arg(scene);
+    }
+    let out = cmd
         .arg("--out")
         .arg(&ann)
         .arg("--json")

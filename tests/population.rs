@@ -5,7 +5,7 @@ use std::path::{Path, PathBuf};
 
 use intent::sim::operator::{Subject, SubjectError, MIN_START_DELAY};
 use intent::sim::population::{
-    ParamRange, Population, PopulationError, Spread, BASE_DAMPING_RATIO,
+    ParamRange, Population, PopulationError, Spread, BASE_DAMPING_RATIO, PEOPLE_POPULATION,
 };
 use intent::sim::scene::Scene;
 use intent::sim::trial::{run_trial, NoAssistance, TrialConfig};
@@ -338,4 +338,72 @@ fn the_gofitts_fit_quoted_in_the_population_docs_holds() {
     let a = my - b * mx;
     assert!((a - 0.38).abs() <= QUOTED_ROUNDING, "a = {a}");
     assert!((b - 0.45).abs() <= QUOTED_ROUNDING, "b = {b}");
+}
+
+#[test]
+fn the_people_population_parses_validates_and_draws_the_default_but_where_it_was_fitted() {
+    let people = Population::named("people").unwrap();
+    people.validate().unwrap();
+    let provenance = people
+        .provenance
+        .as_ref()
+        .expect("a fitted population says how");
+    assert!(provenance.method.contains("mousetrap subjects 1-30"));
+    let devices: Vec<&str> = provenance.devices.iter().map(|d| d.name.as_str()).collect();
+    assert_eq!(devices, ["stylus", "mouse"]);
+    let default = Population::default();
+    let fitted = ["drift_noise", "overlap", "target_margin", "start_delay"];
+    for ((name, a), (_, b)) in people.ranges().iter().zip(default.ranges().iter()) {
+        assert!(
+            a == b || fitted.contains(name),
+            "{name} changed but was not fitted"
+        );
+    }
+    // Same seed, same streams: the subjects differ from the default's only
+    // in the fitted parameters.
+    for (p, d) in people
+        .draw(3, 5)
+        .unwrap()
+        .iter()
+        .zip(Population::default().draw(3, 5).unwrap())
+    {
+        let mut p = p.clone();
+        p.drift_noise = d.drift_noise;
+        assert_eq!(p, d);
+    }
+    assert!(matches!(
+        Population::named("nobody"),
+        Err(PopulationError::Name(_))
+    ));
+    // A population file is parsed and validated in one place.
+    assert!(matches!(
+        Population::from_json_str("{}"),
+        Err(PopulationError::Json(_))
+    ));
+    let mut text: serde_json::Value = serde_json::from_str(PEOPLE_POPULATION).unwrap();
+    text["start_delay"] = serde_json::json!({"lo": 0.1, "hi": 0.2, "spread": "Uniform"});
+    assert!(matches!(
+        Population::from_json_str(&text.to_string()),
+        Err(PopulationError::Subject(_))
+    ));
+}
+
+#[test]
+fn an_optional_range_is_drawn_on_its_own_stream_position_and_checked() {
+    let mut p = Population {
+        overlap: Some(ParamRange::uniform(0.4, 0.6)),
+        ..Population::default()
+    };
+    let (with, without) = (
+        p.draw(9, 4).unwrap(),
+        Population::default().draw(9, 4).unwrap(),
+    );
+    for (a, b) in with.iter().zip(&without) {
+        assert!((0.4..=0.6).contains(&a.overlap));
+        let mut a = a.clone();
+        a.overlap = b.overlap;
+        assert_eq!(&a, b, "the 13 drawn before it are unchanged");
+    }
+    p.start_delay = Some(ParamRange::uniform(0.5, 1.0));
+    assert!(matches!(p.validate(), Err(PopulationError::Subject(_))));
 }

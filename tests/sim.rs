@@ -1240,3 +1240,38 @@ mod other_motion {
         assert!(still > jumps.hand.velocities.len() / 10);
     }
 }
+
+#[test]
+fn samples_from_positions_carry_the_backward_difference_and_the_device_trial_is_unchanged() {
+    use intent::sim::trial::SampleVelocity;
+    let scene = Scene::paper_default();
+    let subject = &Subject::paper_subjects()[1];
+    let device = TrialConfig {
+        record_steps: true,
+        ..TrialConfig::default()
+    };
+    let positions = TrialConfig {
+        sample_velocity: SampleVelocity::Positions,
+        ..device.clone()
+    };
+    let a = run_trial(&scene, subject, &mut NoAssistance, &device, 7).unwrap();
+    let b = run_trial(&scene, subject, &mut NoAssistance, &positions, 7).unwrap();
+    // Without assistance nothing acts on the velocity: the same motion.
+    assert_eq!(a.metrics, b.metrics);
+    assert_eq!(a.trace.samples.len(), b.trace.samples.len());
+    let period = device.sample_every as f64 * device.device.dt;
+    assert_eq!(b.trace.samples[0].velocity, Vec2::ZERO);
+    let mut differ = 0;
+    for (k, (x, y)) in a.trace.samples.iter().zip(&b.trace.samples).enumerate() {
+        assert_eq!(x.position, y.position);
+        if k > 0 {
+            let q = b.trace.samples[k - 1].position;
+            assert_eq!(y.velocity, (y.position - q) * (1.0 / period), "sample {k}");
+        }
+        differ += usize::from(x.velocity != y.velocity);
+        // The device velocity is the step's, not a difference.
+        let step = &a.trace.steps[k * device.sample_every];
+        assert_eq!(x.velocity, step.velocity);
+    }
+    assert!(differ > a.trace.samples.len() / 2);
+}

@@ -59,7 +59,10 @@ from ._intent import (
     psd_frames,
     repulsive_field,
     run_experiment,
+    draw_subjects,
+    population,
     run_trial,
+    subject_parameters,
     subjects,
     velocity_components,
 )
@@ -93,7 +96,10 @@ __all__ = [
     "psd_frames",
     "repulsive_field",
     "run_experiment",
+    "draw_subjects",
+    "population",
     "run_trial",
+    "subject_parameters",
     "subjects",
     "velocity_components",
 ]

@@ -59,7 +59,10 @@ __all__ = [
     "recordings_evaluate",
     "recordings_read_csv",
     "run_experiment",
+    "population",
+    "draw_subjects",
     "run_trial",
+    "subject_parameters",
     "subjects",
     "Scene",
     "__version__",
@@ -1212,9 +1215,45 @@ def subjects() -> list[str]:
     """Names of the four simulated subjects (different speed, noise and
     tremor), in index order."""
 
+def population(name: str = "default") -> dict:
+    """A population of new subjects (``intent demo --new-subjects N
+    --population NAME``) as the dict of its file: ``"default"`` (ranges
+    around the four paper subjects) or ``"people"`` (fitted to the mousetrap
+    tuning people). Per drawn parameter a range ``{"lo", "hi", "spread"}``
+    in the parameter's unit (:func:`subject_parameters`), and for a fitted
+    one its ``provenance``: the method and each device's speed scale
+    (median peak speed m/s and movement time s).
+
+    Raises:
+        InputError: no population has this name.
+    """
+
+def draw_subjects(population: Union[None, str, dict] = None, *, seed: int = 0, n: int = 20) -> list[dict]:
+    """``n`` new subjects drawn from ``population`` (a name of
+    :func:`population` or a population dict; default ``"default"``) with
+    ``seed``, as ``intent demo --new-subjects n --population ... --seed
+    seed`` draws them: subject dicts (:func:`subject_parameters`), each one
+    for :func:`run_trial`.
+
+    Raises:
+        InputError: no population of that name, or one that cannot be drawn.
+    """
+
+def subject_parameters(subject: Union[None, int, str, dict] = None) -> dict:
+    """The parameters of a simulated subject (an index into
+    :func:`subjects`, a name, or a dict as :func:`run_trial` takes it;
+    default subject 1), SI units: Fitts ``fitts_a`` (s) and ``fitts_b``
+    (s/bit), ``hand_mass`` (kg), ``hand_stiffness`` (N/m), delays (s),
+    ``tremor_amplitude`` (m), ``target_margin`` (fraction of a goal's
+    radius), ... (``intent_sim::operator::Subject``).
+
+    Raises:
+        InputError: an unknown subject, parameter or an invalid value.
+    """
+
 def run_trial(
     scene: Optional[Scene] = None,
-    subject: Union[None, int, str] = None,
+    subject: Union[None, int, str, dict] = None,
     assist: Literal["off", "on", "oracle"] = "off",
     seed: int = 0,
     *,
@@ -1236,7 +1275,9 @@ def run_trial(
 
     Args:
         scene: the task (default: the paper's).
-        subject: index into :func:`subjects` or a name (default: subject 1).
+        subject: index into :func:`subjects`, a name, or a dict of
+            parameters (:func:`subject_parameters`' keys; those not given
+            are the base subject's) (default: subject 1).
         assist: ``"off"`` (no force; the recogniser still runs and its
             decisions are recorded), ``"on"`` (the recogniser decides the
             intent, the arbiter applies its law) or ``"oracle"`` (the
@@ -1266,7 +1307,13 @@ def run_trial(
         ``execution_time`` (s), ``path_error`` (m), peak and RMS assistance
         force (N), contacts, goal entries, sub-movement counts; ``digest``: a
         16-digit hex hash of the 100 Hz samples including the decisions
-        (equal for equal trials, with or without ``record_steps``).
+        (equal for equal trials, with or without ``record_steps``). In a
+        scene of candidate goals (``"order": "any"``, ``assist="off"``
+        only) the operator chooses its goal from the seed as the
+        experiment does, at times heading for another one first: ``goal``
+        (target index), ``first_goal`` and ``turn_fraction`` (the change of
+        mind, or ``None``); the task and labels are those of the chosen
+        target alone.
 
     Raises:
         InputError: an unknown subject or mode, a model whose classes are
@@ -1305,7 +1352,8 @@ def run_experiment(
     scene: Optional[Scene] = None,
     random_scene: Optional[int] = None,
     new_subjects: int = 0,
-    subjects: Optional[Sequence[Union[int, str]]] = None,
+    population: Union[None, str, dict] = None,
+    subjects: Optional[Sequence[Union[int, str, dict]]] = None,
     deploy: Union[None, dict, str] = None,
     return_model: Literal[False] = False,
 ) -> dict:
@@ -1333,8 +1381,13 @@ def run_experiment(
         new_subjects: train on the four subjects, run the held-out and
             assistance trials with this many new subjects drawn from the
             documented population with ``seed`` (``--new-subjects``).
+        population: the population they are drawn from (``--population``):
+            a name of :func:`population` or a population dict; given
+            alone, 20 new subjects.
         subjects: the subjects to simulate, as indices into
-            :func:`subjects` or names, each once (default: all four). In the
+            :func:`subjects`, names or subject dicts
+            (:func:`subject_parameters`, :func:`draw_subjects`), each once
+            (default: all four). In the
             result ``assistance["subjects"][i]["id"]`` numbers the chosen
             subjects 1..n in the order given; ``name`` says which one it is.
         deploy: overrides of the deployed system's settings (``intent demo
@@ -1381,7 +1434,8 @@ def run_experiment(
     scene: Optional[Scene] = None,
     random_scene: Optional[int] = None,
     new_subjects: int = 0,
-    subjects: Optional[Sequence[Union[int, str]]] = None,
+    population: Union[None, str, dict] = None,
+    subjects: Optional[Sequence[Union[int, str, dict]]] = None,
     deploy: Union[None, dict, str] = None,
     return_model: Literal[True],
 ) -> tuple[dict, IntentModel]:

@@ -52,7 +52,8 @@ import numpy.typing as npt
 from ._intent import psd_frames, velocity_components
 
 __all__ = ["DIP_SHARE", "FIELDS", "ONSET_SHARE", "REST_GUARD_S", "SHAPE_FIELDS", "SMOOTHING_SAMPLES", "ReachStatistics",
-           "FEATURE_SETS", "compare", "endpoint_spread", "mousetrap_reaches", "operator_reaches", "reach_features", "reach_statistics",
+           "FEATURE_SETS", "compare", "endpoint_spread", "gofitts_reaches", "mousetrap_reaches", "operator_reaches", "reach_features", "reach_statistics",
+           "trial_reach",
            "summarise", "two_sample_auc"]
 
 SMOOTHING_SAMPLES = 5
@@ -264,6 +265,43 @@ def mousetrap_reaches(folder: "str | Path", subjects: Optional[Sequence[int]] = 
     return out
 
 
+def gofitts_reaches(folder: "str | Path") -> tuple:
+    """``(reaches, rows)``: the reaches of an imported GoFitts folder
+    (``python -m intent_assist.people import gofitts``), each trial's
+    recording on the reader's 100 Hz grid from its first row to its click
+    (of a trial split by a gap, its longest segment), to its
+    target (no competitor); ``rows`` are the trials' rows of
+    ``trials.csv`` (amplitude ``a_px`` and width ``w_px`` of each)."""
+    import csv
+
+    from .people.gofitts import MAX_GAP_S as GOFITTS_MAX_GAP_S
+    from .people.resample import resample
+
+    folder = Path(folder)
+    with open(folder / "trials.csv", newline="") as f:
+        rows = list(csv.DictReader(f))
+    out = []
+    for r in rows:
+        data = np.loadtxt(folder / "recordings" / f"{r['stem']}.csv", delimiter=",", skiprows=1, ndmin=2)
+        grid = resample(np.round(data[:, 0] * 1e9).astype(np.int64), data[:, 1:3], max_gap_s=GOFITTS_MAX_GAP_S)
+        # A trial split by a gap: its longest segment (the reach; the other
+        # is a pause at one end).
+        ids, counts = np.unique(grid.segment, return_counts=True)
+        keep = grid.segment == ids[np.argmax(counts)]
+        out.append(reach_statistics(grid.t_s[keep], grid.position[keep], (float(r["goal_x_m"]), float(r["goal_y_m"]))))
+    return out, rows
+
+
+def trial_reach(trial: dict, target: Sequence[float], competitor: Optional[Sequence[float]] = None) -> ReachStatistics:
+    """The reach of a simulated trial (a :func:`intent_assist.run_trial`
+    result): its 100 Hz positions from the start to the first goal's
+    acquisition (the whole trial when it never acquires it), to
+    ``target`` (m), ``competitor`` the goal not taken."""
+    done = np.flatnonzero(trial["segment"] >= 1)
+    end = int(done[0]) if len(done) else len(trial["time"])
+    return reach_statistics(trial["time"][:end], trial["position"][:end], target, competitor)
+
+
 def operator_reaches(offset_m: Sequence[float], radius_m: float, *, seeds: Sequence[int] = range(5),
                      mirrored: bool = True) -> list:
     """The synthetic operator's reaches in a two-button geometry: a target of
@@ -286,9 +324,7 @@ def operator_reaches(offset_m: Sequence[float], radius_m: float, *, seeds: Seque
         for subject in range(len(subjects())):
             for seed in seeds:
                 r = run_trial(scene, subject, "off", int(seed), record_steps=False)
-                done = np.flatnonzero(r["segment"] >= 1)
-                end = int(done[0]) if len(done) else len(r["time"])
-                out.append(reach_statistics(r["time"][:end], r["position"][:end], target, competitor))
+                out.append(trial_reach(r, target, competitor))
     return out
 
 

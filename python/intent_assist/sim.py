@@ -12,6 +12,6 @@ experiment (what ``intent demo`` runs).
     sim.deploy_settings()["assistance"]["fixture_stiffness"]   # 500.0 N/m: the names deploy takes
 """
 
-from ._intent import Scene, default_scene, deploy_settings, run_experiment, run_trial, subjects
+from ._intent import Scene, default_scene, deploy_settings, draw_subjects, population, run_experiment, run_trial, subject_parameters, subjects
 
-__all__ = ["Scene", "default_scene", "deploy_settings", "run_experiment", "run_trial", "subjects"]
+__all__ = ["Scene", "default_scene", "deploy_settings", "draw_subjects", "population", "run_experiment", "run_trial", "subject_parameters", "subjects"]

@@ -157,7 +157,9 @@ def test_labels_follow_the_rule_at_every_grid_sample(mt):
         assert goal == (665 * PX * (1 if r["side"] == "right" else -1), 440 * PX)
         want = brute_force_labels(grid["t"], grid["segment"], grid["position"], grid["velocity"], goal,
                                   120 * PX + 0.030)
-        intervals = [(float(a), float(b), lab) for a, b, lab in csv_rows(out / "labels" / f"{r['stem']}.csv")]
+        rows = csv_rows(out / "labels" / f"{r['stem']}.csv")
+        assert {row[3] for row in rows} == {f"{r['side']} button"}  # the goal column: the clicked button
+        intervals = [(float(a), float(b), lab) for a, b, lab, _ in rows]
         got = [label_at(intervals, t) for t in grid["t"]]
         assert got == want, r["stem"]
         for lab in want:

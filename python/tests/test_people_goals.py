@@ -44,6 +44,14 @@ def test_every_trial_has_both_buttons_left_first_and_the_clicked_one(trials):
         assert t.positions.shape == (len(t.t), 2) and 0 < t.onset < len(t.t)
 
 
+def test_every_label_file_names_the_clicked_button_as_its_goal(imported):
+    for t in read_trials(imported):
+        scene = json.loads((imported / "goal-scenes" / f"{t.stem}.json").read_text())
+        with (imported / "labels" / f"{t.stem}.csv").open(newline="") as f:
+            rows = list(csv.DictReader(f))
+        assert {r["goal"] for r in rows} == {scene["targets"][t.clicked]["name"]}, t.stem
+
+
 def by_formula(trial: Trial, lookahead_s: float, rationality: float) -> np.ndarray:
     """P(g) ∝ exp(−β(|x + τv − g| − |S − g|)), β = ρ / mean |S − g|
     (uniform prior), written out."""

@@ -9,6 +9,9 @@
 //!   (left out of training and scoring).
 //! - `label` is a class name of the model (`following`, `aligning`,
 //!   `avoiding`, `stopping` for the paper's four).
+//! - An optional fourth field `goal` names the target of the scene the
+//!   recording went to (its truth for goal inference, docs/goals.md); the
+//!   rows that give it must agree.
 //! - An optional header row (its first field not a number), `#` comments,
 //!   blank lines ignored. Intervals may come in any order; overlapping
 //!   ones, `end_s <= start_s`, NaN and unknown labels are errors naming the
@@ -33,6 +36,8 @@ pub struct IntervalError {
 pub struct Intervals {
     /// (start ns, end ns, class), since the recording's first sample.
     spans: Vec<(i64, i64, u8)>,
+    /// The target the recording went to, by name (the optional `goal` field).
+    goal: Option<String>,
 }
 
 /// A forward-only lookup into [`Intervals`] for times in increasing order.
@@ -88,6 +93,7 @@ impl Intervals {
         }
         Ok(Self {
             spans: spans.into_iter().map(|s| (s.0, s.1, s.2)).collect(),
+            goal: None,
         })
     }
 
@@ -111,6 +117,7 @@ impl Intervals {
             .from_path(path)
             .map_err(|e| err(0, format!("cannot be read: {e}")))?;
         let (mut triples, mut lines) = (Vec::new(), Vec::new());
+        let mut goal: Option<(String, u64)> = None;
         for (i, record) in reader.records().enumerate() {
             let record = record.map_err(|e| {
                 let line = e.position().map_or(0, |p| p.line());
@@ -147,13 +154,32 @@ impl Intervals {
                         ),
                     )
                 })?;
+            if let Some(name) = record.get(3).filter(|f| !f.is_empty()) {
+                match &goal {
+                    Some((g, at)) if g != name => {
+                        return Err(err(
+                            line,
+                            format!("goal `{name}` differs from line {at}'s `{g}`"),
+                        ))
+                    }
+                    Some(_) => {}
+                    None => goal = Some((name.to_string(), line)),
+                }
+            }
             triples.push((a, b, class));
             lines.push(line);
         }
         if triples.is_empty() {
             return Err(err(0, "holds no interval".into()));
         }
-        Self::from_triples(path, &triples, &lines)
+        let mut intervals = Self::from_triples(path, &triples, &lines)?;
+        intervals.goal = goal.map(|(g, _)| g);
+        Ok(intervals)
+    }
+
+    /// The target the recording went to, by name, when the file says.
+    pub fn goal(&self) -> Option<&str> {
+        self.goal.as_deref()
     }
 
     /// Number of intervals.

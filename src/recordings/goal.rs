@@ -1,7 +1,8 @@
 //! Which goal? Goal inference scored on recordings in a scene of
 //! candidate goals (`"order": "any"`).
 //!
-//! The truth is the last goal entered: the target whose disc held the last
+//! The truth is the goal the labels name (an interval file's `goal`
+//! field), else the last goal entered: the target whose disc held the last
 //! sample that was inside any target (for a mouse reach, the button
 //! clicked). It is an outcome and feeds nothing the inference sees. Per
 //! recording, from the movement's onset (the first sample at least
@@ -62,10 +63,11 @@ impl GoalSamples {
         self.predicted.push(predicted);
     }
 
-    /// The score in `scene` (module docs), or `None` when the recording
+    /// The score in `scene` (module docs) with the truth the target named
+    /// `truth` (none: the last goal entered), or `None` when the recording
     /// cannot be scored.
-    pub fn score(&self, scene: &Scene) -> Option<GoalScore> {
-        let reached = self.last_goal_entered(scene)?;
+    pub fn score(&self, scene: &Scene, truth: Option<usize>) -> Option<GoalScore> {
+        let reached = truth.or_else(|| self.last_goal_entered(scene))?;
         let first = *self.positions.first()?;
         let onset = self
             .positions

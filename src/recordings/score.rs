@@ -26,6 +26,7 @@ use serde::Serialize;
 
 use super::goal::{GoalSamples, GoalScore, FRACTIONS};
 use super::{walk, Format, Input, RecordingError, WalkOptions};
+use crate::labels::LabelSource;
 use crate::replay::ReferenceMode;
 
 /// Samples of a run held before a recognised run is handed to the tally
@@ -290,8 +291,30 @@ pub fn score_recording(
     s.missed = tally.missed;
     s.reference = info.reference;
     s.warnings = info.warnings;
-    s.goal = goal_scene.and_then(|scene| goal_samples.score(&scene));
+    if let Some(scene) = goal_scene {
+        match labelled_goal(&input.labels, &scene) {
+            Ok(truth) => s.goal = goal_samples.score(&scene, truth),
+            Err(warning) => s.warnings.push(warning),
+        }
+    }
     Ok(s)
+}
+
+/// The target index the labels name as the recording's goal (`None`: they
+/// name none), or a warning when the scene has no target of that name.
+fn labelled_goal(labels: &LabelSource, scene: &Scene) -> Result<Option<usize>, String> {
+    let LabelSource::Intervals(intervals) = labels else {
+        return Ok(None);
+    };
+    let Some(name) = intervals.goal() else {
+        return Ok(None);
+    };
+    match scene.targets.iter().position(|t| t.name == name) {
+        Some(k) => Ok(Some(k)),
+        None => Err(format!(
+            "the labels' goal `{name}` is no target of the scene; goal inference not scored"
+        )),
+    }
 }
 
 /// A figure with its 95 % bootstrap interval.

@@ -56,7 +56,10 @@ mod _intent {
     use crate::scene::{default_scene, PyScene};
 
     #[pymodule_export]
-    use crate::sim::{deploy_settings, run_experiment, run_trial, subjects};
+    use crate::sim::{
+        deploy_settings, draw_subjects, population, run_experiment, run_trial, subject_parameters,
+        subjects,
+    };
 
     #[pymodule_export]
     use crate::servo::ServoLoop;

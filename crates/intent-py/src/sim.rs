@@ -7,8 +7,10 @@ use std::sync::Arc;
 
 use intent_core::Intent;
 use intent_sim::assisted::{IntentAssistance, ObserveOnly, RecognitionSample};
+use intent_sim::choice::{realised, run_choice_trial, GoalChoice};
 use intent_sim::experiment::{self, ExperimentOptions};
 use intent_sim::operator::Subject;
+use intent_sim::population::Population;
 use intent_sim::record::{self, RecordError};
 use intent_sim::scene::Scene as SimScene;
 use intent_sim::to_log;
@@ -32,6 +34,9 @@ pub fn subjects() -> Vec<String> {
 
 fn subject_arg(obj: &Bound<'_, PyAny>) -> PyResult<Subject> {
     let all = Subject::paper_subjects();
+    if let Ok(fields) = obj.cast::<PyDict>() {
+        return subject_from_fields(fields);
+    }
     if let Ok(name) = obj.cast::<PyString>() {
         let name: String = name.extract()?;
         return all
@@ -39,9 +44,11 @@ fn subject_arg(obj: &Bound<'_, PyAny>) -> PyResult<Subject> {
             .find(|s| s.name == name)
             .ok_or_else(|| input_error(format!("unknown subject {name:?}; see subjects()")));
     }
-    let index: i64 = obj
-        .extract()
-        .map_err(|_| input_error("`subject` must be an index 0..3 or a name from subjects()"))?;
+    let index: i64 = obj.extract().map_err(|_| {
+        input_error(
+            "`subject` must be an index 0..3, a name from subjects() or a dict of parameters",
+        )
+    })?;
     usize::try_from(index)
         .ok()
         .and_then(|i| all.get(i).cloned())
@@ -51,6 +58,114 @@ fn subject_arg(obj: &Bound<'_, PyAny>) -> PyResult<Subject> {
                 all.len() - 1
             ))
         })
+}
+
+/// The Python object (dicts, lists, floats) of a value's JSON text
+/// (`serde_json::to_string` of it).
+fn to_python<'py>(
+    py: Python<'py>,
+    json: serde_json::Result<String>,
+    what: &str,
+) -> PyResult<Bound<'py, PyAny>> {
+    let json = json.map_err(|e| input_error(format!("{what}: {e}")))?;
+    py.import("json")?.call_method1("loads", (json,))
+}
+
+/// The JSON text of a Python object, by Python's own encoder
+/// (`allow_nan=False`: a NaN is refused here, naming `what`).
+fn json_text(obj: &Bound<'_, PyAny>, what: &str) -> PyResult<String> {
+    let kwargs = PyDict::new(obj.py());
+    kwargs.set_item("allow_nan", false)?;
+    obj.py()
+        .import("json")?
+        .call_method("dumps", (obj,), Some(&kwargs))
+        .map_err(|e| input_error(format!("`{what}` must be JSON-able: {e}")))?
+        .extract()
+}
+
+/// A subject from a dict of parameters: the given fields over
+/// [`Subject::base`]'s, validated.
+fn subject_from_fields(fields: &Bound<'_, PyDict>) -> PyResult<Subject> {
+    let json = json_text(fields.as_any(), "subject")?;
+    let given: serde_json::Map<String, serde_json::Value> =
+        serde_json::from_str(&json).map_err(|e| input_error(format!("`subject`: {e}")))?;
+    let mut merged = match serde_json::to_value(Subject::base("subject")) {
+        Ok(serde_json::Value::Object(m)) => m,
+        _ => {
+            return Err(input_error(
+                "`subject`: the base subject does not serialise",
+            ))
+        }
+    };
+    for (key, value) in given {
+        if !merged.contains_key(&key) {
+            return Err(input_error(format!(
+                "`subject`: unknown parameter {key:?}; see subject_parameters()"
+            )));
+        }
+        merged.insert(key, value);
+    }
+    let subject: Subject = serde_json::from_value(serde_json::Value::Object(merged))
+        .map_err(|e| input_error(format!("`subject`: {e}")))?;
+    subject
+        .validate()
+        .map_err(|e| input_error(format!("`subject`: {e}")))?;
+    Ok(subject)
+}
+
+/// A population of new subjects by name (`default`: the documented
+/// ranges; `people`: fitted to the mousetrap tuning people) as the dict of
+/// its file.
+#[pyfunction]
+#[pyo3(signature = (name = "default"))]
+pub fn population<'py>(py: Python<'py>, name: &str) -> PyResult<Bound<'py, PyAny>> {
+    let population = Population::named(name).map_err(|e| input_error(e.to_string()))?;
+    to_python(py, serde_json::to_string(&population), "population")
+}
+
+/// `n` new subjects drawn from a population (a name or a population
+/// dict) with `seed`, as `intent demo --new-subjects n --population ...
+/// --seed seed` draws them: a list of subject dicts (`subject_parameters`).
+#[pyfunction]
+#[pyo3(signature = (population = None, *, seed = 0, n = 20))]
+pub fn draw_subjects<'py>(
+    py: Python<'py>,
+    population: Option<&Bound<'py, PyAny>>,
+    seed: u64,
+    n: usize,
+) -> PyResult<Bound<'py, PyAny>> {
+    let population = match population.filter(|p| !p.is_none()) {
+        Some(p) => population_arg(p)?,
+        None => Population::default(),
+    };
+    let subjects = population
+        .draw(seed, n)
+        .map_err(|e| input_error(e.to_string()))?;
+    to_python(py, serde_json::to_string(&subjects), "subjects")
+}
+
+/// A population by name ([`Population::named`]) or as the dict of its file.
+fn population_arg(obj: &Bound<'_, PyAny>) -> PyResult<Population> {
+    let population = match obj.extract::<String>() {
+        Ok(name) => Population::named(&name),
+        Err(_) => Population::from_json_str(&json_text(obj, "population")?),
+    };
+    population.map_err(|e| input_error(e.to_string()))
+}
+
+/// The parameters of a subject (an index, a name or a dict, as
+/// `run_trial` takes it; default subject 1) as a dict, SI units.
+#[pyfunction]
+#[pyo3(signature = (subject = None))]
+pub fn subject_parameters<'py>(
+    py: Python<'py>,
+    subject: Option<&Bound<'py, PyAny>>,
+) -> PyResult<Bound<'py, PyAny>> {
+    let subject = match subject {
+        Some(s) if !s.is_none() => subject_arg(s)?,
+        _ => Subject::paper_subjects().swap_remove(0),
+    };
+    to_python(py, serde_json::to_string(&subject), "`subject`")
 }
 
 fn trial_error(e: TrialError) -> Failure {
@@ -104,14 +219,24 @@ pub fn run_trial<'py>(
         ..intent_sim::experiment::bulk_trial()
     };
     check_trial_model(&model, &config, mode, record.is_some())?;
-    let system = system_of(&model, Some(&scene))?;
+    let choice = scene_choice(&scene, mode, seed)?;
+    let task = match &choice {
+        Some(c) => Arc::new(realised(&scene, c.goal)),
+        None => Arc::clone(&scene),
+    };
+    let system = system_of(&model, Some(&task))?;
     let n_classes = model.n_classes();
     let (result, recognition) = py.detach(move || -> Outcome<_> {
         let (result, recognition) = model
             .with_views(|views| -> Outcome<(TrialResult, Vec<RecognitionSample>)> {
-                let assistance = IntentAssistance::new(views, system, &scene)
+                let assistance = IntentAssistance::new(views, system, &task)
                     .map_err(|e| Failure::core("assistance", e))?;
-                if mode == Assist::Off {
+                if let Some(choice) = &choice {
+                    let mut a = ObserveOnly(assistance);
+                    let r = run_choice_trial(&scene, choice, &subject, &mut a, &config, seed)
+                        .map_err(trial_error)?;
+                    Ok((r, a.0.log))
+                } else if mode == Assist::Off {
                     let mut a = ObserveOnly(assistance);
                     let r = sim_run_trial(&scene, &subject, &mut a, &config, seed)
                         .map_err(trial_error)?;
@@ -125,19 +250,7 @@ pub fn run_trial<'py>(
             })
             .map_err(|e| model_error(e, false))??;
         if let Some(path) = &record {
-            let log = to_log::trial_log(
-                &scene,
-                &result.trace,
-                Some(&recognition),
-                config.sample_every,
-            )
-            .map_err(|e| Failure::input(format!("recording the trial: {e}")))?;
-            let task = to_log::task_samples(&result.trace);
-            record::write_trial_file_with_task(path, &log, &task).map_err(|e| match e {
-                // Its message already names the file.
-                RecordError::Io { .. } => Failure::file(e.to_string()),
-                other => Failure::file(format!("{}: {other}", path.display())),
-            })?;
+            write_trial_record(path, &task, &result, &recognition, config.sample_every)?;
         }
         Ok((result, recognition))
     })?;
@@ -149,7 +262,52 @@ pub fn run_trial<'py>(
             row
         })
         .collect();
-    trial_dict(py, &result, posteriors, n_classes)
+    let d = trial_dict(py, &result, posteriors, n_classes)?;
+    if let Some(c) = choice {
+        set_choice(&d, &c)?;
+    }
+    Ok(d)
+}
+
+/// A choice trial's goal and change of mind in its result dict.
+fn set_choice(d: &Bound<'_, PyDict>, c: &GoalChoice) -> PyResult<()> {
+    d.set_item("goal", c.goal)?;
+    d.set_item("first_goal", c.first.map(|(k, _)| k))?;
+    d.set_item("turn_fraction", c.first.map(|(_, f)| f))
+}
+
+/// Writes a trial to `path` as `intent sim --out` does.
+fn write_trial_record(
+    path: &std::path::Path,
+    task: &SimScene,
+    result: &TrialResult,
+    recognition: &[RecognitionSample],
+    sample_every: usize,
+) -> Outcome<()> {
+    let log = to_log::trial_log(task, &result.trace, Some(recognition), sample_every)
+        .map_err(|e| Failure::input(format!("recording the trial: {e}")))?;
+    let steps = to_log::task_samples(&result.trace);
+    record::write_trial_file_with_task(path, &log, &steps).map_err(|e| match e {
+        // Its message already names the file.
+        RecordError::Io { .. } => Failure::file(e.to_string()),
+        other => Failure::file(format!("{}: {other}", path.display())),
+    })
+}
+
+/// The operator's choice in a scene of candidate goals (`"order": "any"`),
+/// drawn from the trial seed as the experiment draws it; `None` for a
+/// fixed order. Such a trial runs unassisted: assistance toward an
+/// inferred goal is the experiment's (`intent demo`).
+fn scene_choice(scene: &SimScene, mode: Assist, seed: u64) -> PyResult<Option<GoalChoice>> {
+    if scene.order.is_fixed() {
+        return Ok(None);
+    }
+    if mode != Assist::Off {
+        return Err(input_error(
+            "a scene of candidate goals (\"order\": \"any\") runs with assist=\"off\" only",
+        ));
+    }
+    Ok(Some(GoalChoice::draw(scene.targets.len(), seed)))
 }
 
 /// The assistance condition by name.
@@ -208,11 +366,11 @@ fn check_trial_model(
 fn subjects_arg(obj: &Bound<'_, PyAny>) -> PyResult<Vec<Subject>> {
     if obj.is_instance_of::<PyString>() {
         return Err(input_error(
-            "`subjects` must be a list of subject indices 0..3 or names from subjects(), not a string",
+            "`subjects` must be a list of subject indices 0..3, names from subjects() or subject dicts, not a string",
         ));
     }
     let items = obj.try_iter().map_err(|_| {
-        input_error("`subjects` must be a list of subject indices 0..3 or names from subjects()")
+        input_error("`subjects` must be a list of subject indices 0..3, names from subjects() or subject dicts")
     })?;
     let mut chosen: Vec<Subject> = Vec::new();
     for item in items {
@@ -240,15 +398,8 @@ pub(crate) fn deploy_arg(obj: Option<&Bound<'_, PyAny>>) -> PyResult<Option<serd
     let text: String = if obj.is_instance_of::<PyString>() {
         obj.extract()?
     } else if obj.is_instance_of::<PyDict>() {
-        // Python's own encoder: the dict may hold any JSON-able values;
-        // allow_nan=False so a NaN is refused here, naming the argument.
-        let kwargs = PyDict::new(obj.py());
-        kwargs.set_item("allow_nan", false)?;
-        obj.py()
-            .import("json")?
-            .call_method("dumps", (obj,), Some(&kwargs))
-            .map_err(|e| input_error(format!("`deploy` must be JSON-able: {e}")))?
-            .extract()?
+        // The dict may hold any JSON-able values.
+        json_text(obj, "deploy")?
     } else {
         return Err(input_error(
             "`deploy` must be a dict of deploy settings by field path (or its JSON text)",
@@ -288,10 +439,11 @@ pub fn deploy_settings<'py>(
 /// it and the deployed model, the `model.json` of `intent demo`). The
 /// keywords are `intent demo`'s flags: `paper` (`--paper`), `scene`
 /// (`--scene`), `random_scene` (the scene of one scene seed, as each run of
-/// `--random-scenes`), `new_subjects` (`--new-subjects`), `deploy`
+/// `--random-scenes`), `new_subjects` (`--new-subjects`), `population`
+/// (`--population`: a name or a population dict), `deploy`
 /// (`--set`, overrides of the deployed system's settings by field path).
 #[pyfunction]
-#[pyo3(signature = (*, seed = 0, quick = false, paper = false, scene = None, random_scene = None, new_subjects = 0, subjects = None, deploy = None, return_model = false))]
+#[pyo3(signature = (*, seed = 0, quick = false, paper = false, scene = None, random_scene = None, new_subjects = 0, population = None, subjects = None, deploy = None, return_model = false))]
 #[allow(clippy::too_many_arguments)]
 pub fn run_experiment<'py>(
     py: Python<'py>,
@@ -301,6 +453,7 @@ pub fn run_experiment<'py>(
     scene: Option<&Bound<'py, PyScene>>,
     random_scene: Option<u64>,
     new_subjects: usize,
+    population: Option<&Bound<'py, PyAny>>,
     subjects: Option<&Bound<'py, PyAny>>,
     deploy: Option<&Bound<'py, PyAny>>,
     return_model: bool,
@@ -313,6 +466,7 @@ pub fn run_experiment<'py>(
         scene: scene.map(|s| s.get().scene_value()),
         random_scene,
         new_subjects,
+        population: population.map(population_arg).transpose()?,
         deploy: deploy_arg(deploy)?,
     };
     let mut config = options

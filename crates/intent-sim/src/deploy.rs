@@ -42,6 +42,7 @@ use crate::pool::{
 };
 use crate::run::{ExperimentError, Progress};
 use crate::scene::Scene;
+use crate::trial::SampleVelocity;
 use crate::unknown::KnownWindow;
 use crate::windows::WindowSpec;
 use intent_core::Vec2;
@@ -100,6 +101,12 @@ pub struct DeploySettings {
     /// file's `recognizer.still`, [`StillRule`]), or `None`.
     #[serde(default)]
     pub still: Option<StillRule>,
+    /// The velocity of the recognition samples the model is trained and
+    /// evaluated on ([`crate::trial::SampleVelocity`]: `device`, the
+    /// simulator's exact velocity, or `positions`, differentiated as from a
+    /// device that reports poses alone).
+    #[serde(default)]
+    pub sample_velocity: SampleVelocity,
 }
 
 /// The calibration of the `unknown` decision
@@ -143,6 +150,7 @@ impl Default for DeploySettings {
             // of the README is of the system without it.
             unknown: None,
             still: None,
+            sample_velocity: SampleVelocity::Device,
         }
     }
 }

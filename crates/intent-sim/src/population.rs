@@ -212,6 +212,13 @@ pub enum PopulationError {
         /// What is wrong with it.
         message: String,
     },
+    /// A population's JSON text does not parse
+    /// ([`Population::from_json_str`]).
+    #[error("population: not a population file: {0}")]
+    Json(String),
+    /// No population has this name ([`Population::named`]).
+    #[error("population: no population is named {0:?} (default, people)")]
+    Name(String),
     /// The ranges allow a subject that [`Subject::validate`] rejects.
     #[error("population: ranges allow an invalid subject: {0}")]
     Subject(#[from] SubjectError),
@@ -250,7 +257,59 @@ pub struct Population {
     /// Damping ratio ζ of the hand (dimensionless): each subject's damping
     /// is 2ζ√(stiffness·mass), N·s/m.
     pub hand_damping_ratio: f64,
+    /// Share of a sub-movement after which the next one starts
+    /// ([`Subject::overlap`]); `None`: [`Subject::base`]'s.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub overlap: Option<ParamRange>,
+    /// Share of a goal's radius the operator wants to be within
+    /// ([`Subject::target_margin`]); `None`: [`Subject::base`]'s.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub target_margin: Option<ParamRange>,
+    /// Rest before the first movement, s ([`Subject::start_delay`], at
+    /// least [`crate::operator::MIN_START_DELAY`]); `None`:
+    /// [`Subject::base`]'s.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub start_delay: Option<ParamRange>,
+    /// Where the ranges come from: a fitted population's method, data and
+    /// device speed scales ([`Provenance`]); `None` for the documented
+    /// default.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub provenance: Option<Provenance>,
 }
+
+/// How a fitted population was made, kept in its file beside the ranges.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Provenance {
+    /// The people and statistics fitted, and the method.
+    pub method: String,
+    /// The devices whose speed scale is known: a reach's shape is fitted in
+    /// dimensionless form, its speed is the device's.
+    pub devices: Vec<DeviceScale>,
+}
+
+/// The speed scale of one input device.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct DeviceScale {
+    /// `stylus` (the simulated haptic device) or `mouse`.
+    pub name: String,
+    /// Median peak speed of a reach in the fitted geometry, m/s.
+    pub peak_speed_mps: f64,
+    /// Median movement time (onset to offset) in the fitted geometry, s.
+    pub movement_time_s: f64,
+    /// Where the figures come from.
+    pub source: String,
+}
+
+/// The population fitted to the mousetrap tuning people (subjects 1–30)
+/// by `python -m intent_assist.operator_fit`: the file
+/// `populations/people.json` of this crate, frozen (its SHA-256 is in the
+/// README; docs/operator-vs-human.md gives the method and what it could
+/// not fit).
+pub const PEOPLE_POPULATION: &str = include_str!("../populations/people.json");
+
+/// Parameters a subject of a [`Population`] draws, in draw order: the
+/// 13 of every population, then the optional ones.
+pub const DRAWN: usize = 16;
 
 /// Damping ratio of [`Subject::base`]'s hand: 10 N·s/m / (2√(150 N/m ·
 /// 0.5 kg)) = 1/√3.
@@ -274,51 +333,108 @@ impl Default for Population {
             hand_mass: ParamRange::uniform(0.4, 0.6),
             hand_stiffness: ParamRange::log_uniform(120.0, 187.5),
             hand_damping_ratio: BASE_DAMPING_RATIO,
+            overlap: None,
+            target_margin: None,
+            start_delay: None,
+            provenance: None,
         }
     }
 }
 
 impl Population {
+    /// The population of a name: `default` ([`Population::default`]) or
+    /// `people` (fitted to the mousetrap tuning people,
+    /// [`PEOPLE_POPULATION`]).
+    ///
+    /// # Errors
+    /// [`PopulationError::Name`] for another name.
+    pub fn named(name: &str) -> Result<Population, PopulationError> {
+        match name {
+            "default" => Ok(Population::default()),
+            "people" => Population::from_json_str(PEOPLE_POPULATION),
+            other => Err(PopulationError::Name(other.to_string())),
+        }
+    }
+
+    /// A population from the JSON text of its file, validated.
+    ///
+    /// # Errors
+    /// [`PopulationError::Json`] for text that is not a population, and
+    /// those of [`Population::validate`].
+    pub fn from_json_str(text: &str) -> Result<Population, PopulationError> {
+        let p: Population =
+            serde_json::from_str(text).map_err(|e| PopulationError::Json(e.to_string()))?;
+        p.validate()?;
+        Ok(p)
+    }
+
     /// The ranges with their field names, in the order a subject's
-    /// parameters are drawn.
-    pub fn ranges(&self) -> [(&'static str, ParamRange); 13] {
-        [
-            ("fitts_a", self.fitts_a),
-            ("fitts_b", self.fitts_b),
-            ("endpoint_noise", self.endpoint_noise),
-            ("lateral_ratio", self.lateral_ratio),
-            ("drift_noise", self.drift_noise),
-            ("tremor_amplitude", self.tremor_amplitude),
-            ("tremor_frequency", self.tremor_frequency),
-            ("governor_gain", self.governor_gain),
-            ("governor_time", self.governor_time),
-            ("feedback_delay", self.feedback_delay),
-            ("reaction_time", self.reaction_time),
-            ("hand_mass", self.hand_mass),
-            ("hand_stiffness", self.hand_stiffness),
-        ]
+    /// parameters are drawn, each with its place in the draw (the index
+    /// into [`Population::at_quantiles`]'s quantiles); the optional ranges
+    /// only when given.
+    pub fn ranges(&self) -> Vec<(&'static str, ParamRange)> {
+        self.indexed_ranges()
+            .into_iter()
+            .map(|(_, n, r, _)| (n, r))
+            .collect()
+    }
+
+    fn indexed_ranges(&self) -> Vec<(usize, &'static str, ParamRange, SubjectField)> {
+        let every: [(&'static str, Option<ParamRange>, SubjectField); DRAWN] = [
+            ("fitts_a", Some(self.fitts_a), |s| &mut s.fitts_a),
+            ("fitts_b", Some(self.fitts_b), |s| &mut s.fitts_b),
+            ("endpoint_noise", Some(self.endpoint_noise), |s| {
+                &mut s.endpoint_noise
+            }),
+            ("lateral_ratio", Some(self.lateral_ratio), |s| {
+                &mut s.lateral_ratio
+            }),
+            ("drift_noise", Some(self.drift_noise), |s| {
+                &mut s.drift_noise
+            }),
+            ("tremor_amplitude", Some(self.tremor_amplitude), |s| {
+                &mut s.tremor_amplitude
+            }),
+            ("tremor_frequency", Some(self.tremor_frequency), |s| {
+                &mut s.tremor_frequency
+            }),
+            ("governor_gain", Some(self.governor_gain), |s| {
+                &mut s.governor_gain
+            }),
+            ("governor_time", Some(self.governor_time), |s| {
+                &mut s.governor_time
+            }),
+            ("feedback_delay", Some(self.feedback_delay), |s| {
+                &mut s.feedback_delay
+            }),
+            ("reaction_time", Some(self.reaction_time), |s| {
+                &mut s.reaction_time
+            }),
+            ("hand_mass", Some(self.hand_mass), |s| &mut s.hand_mass),
+            ("hand_stiffness", Some(self.hand_stiffness), |s| {
+                &mut s.hand_stiffness
+            }),
+            ("overlap", self.overlap, |s| &mut s.overlap),
+            ("target_margin", self.target_margin, |s| {
+                &mut s.target_margin
+            }),
+            ("start_delay", self.start_delay, |s| &mut s.start_delay),
+        ];
+        every
+            .into_iter()
+            .enumerate()
+            .filter_map(|(i, (name, r, field))| r.map(|r| (i, name, r, field)))
+            .collect()
     }
 
     /// The subject named `name` whose drawn parameters sit at quantiles `u`
-    /// (in [`Population::ranges`] order, each in [0, 1]); the others are
-    /// [`Subject::base`]'s.
-    pub fn at_quantiles(&self, name: &str, u: &[f64; 13]) -> Subject {
-        let r = self.ranges();
-        let v = |k: usize| r[k].1.quantile(u[k]);
+    /// (in draw order, each in [0, 1]; an optional range not given leaves
+    /// its quantile unused); the others are [`Subject::base`]'s.
+    pub fn at_quantiles(&self, name: &str, u: &[f64; DRAWN]) -> Subject {
         let mut s = Subject::base(name);
-        s.fitts_a = v(0);
-        s.fitts_b = v(1);
-        s.endpoint_noise = v(2);
-        s.lateral_ratio = v(3);
-        s.drift_noise = v(4);
-        s.tremor_amplitude = v(5);
-        s.tremor_frequency = v(6);
-        s.governor_gain = v(7);
-        s.governor_time = v(8);
-        s.feedback_delay = v(9);
-        s.reaction_time = v(10);
-        s.hand_mass = v(11);
-        s.hand_stiffness = v(12);
+        for (i, _, r, field) in self.indexed_ranges() {
+            *field(&mut s) = r.quantile(u[i]);
+        }
         s.hand_damping = 2.0 * self.hand_damping_ratio * math::sqrt(s.hand_stiffness * s.hand_mass);
         s
     }
@@ -340,11 +456,20 @@ impl Population {
                 message: format!("must be >= 0 (got {})", self.hand_damping_ratio),
             });
         }
+        for device in self.provenance.iter().flat_map(|p| &p.devices) {
+            let positive = |x: f64| x.is_finite() && x > 0.0;
+            if !(positive(device.peak_speed_mps) && positive(device.movement_time_s)) {
+                return Err(PopulationError::Range {
+                    field: "provenance.devices",
+                    message: format!("{}: speed and time must be finite and > 0", device.name),
+                });
+            }
+        }
         // Every check of Subject::validate bounds one parameter, and the
         // damping grows with both stiffness and mass, so the all-low and
         // all-high corners bound every subject the ranges allow.
-        self.at_quantiles("lowest", &[0.0; 13]).validate()?;
-        self.at_quantiles("highest", &[1.0; 13]).validate()?;
+        self.at_quantiles("lowest", &[0.0; DRAWN]).validate()?;
+        self.at_quantiles("highest", &[1.0; DRAWN]).validate()?;
         Ok(())
     }
 
@@ -370,13 +495,16 @@ impl Population {
     fn draw_one(&self, seed: u64, index: usize) -> Subject {
         let mut rng = ChaCha8Rng::seed_from_u64(seed);
         rng.set_stream(index as u64);
-        let mut u = [0.0; 13];
+        let mut u = [0.0; DRAWN];
         for q in &mut u {
             *q = rng.random::<f64>();
         }
         self.at_quantiles(&format!("new subject {}", index + 1), &u)
     }
 }
+
+/// The parameter of a subject a range sets.
+type SubjectField = fn(&mut Subject) -> &mut f64;
 
 impl Subject {
     /// `n` new subjects drawn with `seed` from the default [`Population`]

@@ -99,6 +99,29 @@ pub struct TrialConfig {
     pub oracle_labels: bool,
     /// Class handed to [`Assistance::force`] before the first decision.
     pub initial_label: usize,
+    /// The velocity of each recognition sample: the device's own, or the
+    /// positions differentiated as a device that reports poses alone gives
+    /// it ([`SampleVelocity`]).
+    #[serde(default)]
+    pub sample_velocity: SampleVelocity,
+}
+
+/// Where a recognition sample's velocity comes from. The arbiter's damping
+/// always has the device's velocity, as a device's servo loop has its own
+/// encoder rate.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum SampleVelocity {
+    /// The simulated device's velocity: exact, as a log of the simulator
+    /// holds it.
+    #[default]
+    Device,
+    /// The backward difference of the positions over one recognition
+    /// period, (p(t) − p(t − period)) / period, zero at the first sample:
+    /// what the servo loop estimates from poses alone
+    /// (`intent_system::servo`, no measured velocity) and `intent live`
+    /// from PoseStamped.
+    Positions,
 }
 
 /// Default [`TrialConfig::path_error_margin`], m: 15 mm beyond contact,
@@ -163,6 +186,7 @@ impl Default for TrialConfig {
             record_steps: true,
             oracle_labels: false,
             initial_label: STOPPING,
+            sample_velocity: SampleVelocity::Device,
         }
     }
 }
@@ -369,6 +393,8 @@ pub(crate) struct TrialLoop<'a> {
     pub(crate) trace: Trace,
     pub(crate) decided: usize,
     pub(crate) nonfinite: usize,
+    /// The position at the last recognition sample, m.
+    pub(crate) last_sample_position: Option<Vec2>,
 }
 
 /// What one servo step applied.
@@ -382,6 +408,19 @@ pub(crate) struct AppliedStep {
 }
 
 impl TrialLoop<'_> {
+    /// The velocity of the recognition sample at `position` (m), m/s
+    /// ([`TrialConfig::sample_velocity`]), given the device's.
+    fn sample_velocity(&mut self, position: Vec2) -> Option<Vec2> {
+        let last = self.last_sample_position.replace(position);
+        match self.config.sample_velocity {
+            SampleVelocity::Device => None,
+            SampleVelocity::Positions => {
+                let period = self.config.sample_every as f64 * self.config.device.dt;
+                Some(last.map_or(Vec2::ZERO, |q| (position - q) * (1.0 / period)))
+            }
+        }
+    }
+
     /// Servo step `k` at the hand's `position` (m) and `velocity` (m/s)
     /// with `goals_acquired` goals of the task done: the operator's
     /// command, the recognition sample when due (recorded), the assistance
@@ -408,6 +447,7 @@ impl TrialLoop<'_> {
         self.assistance.task_progress(goals_acquired);
         if k % config.sample_every == 0 {
             let reference = self.tracker.update(position, goals_acquired);
+            let velocity = self.sample_velocity(position).unwrap_or(velocity);
             let decision = self.assistance.observe(t, position, velocity, reference);
             if let Some(d) = decision {
                 self.decided = d;
@@ -518,6 +558,7 @@ pub(crate) fn run_with(
         trace: Trace::for_trial(config, max_steps),
         decided: config.initial_label,
         nonfinite: 0,
+        last_sample_position: None,
     };
     let num_goals = task.goals().len();
     // Per-step scratch for the metrics.

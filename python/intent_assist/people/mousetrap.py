@@ -30,7 +30,9 @@ Per trial, stem ``s{subject:02d}-t{trial:02d}``:
   click is the last target entered), for goal inference: which
   button was clicked is not in it (``intent eval --scene
   goal-scenes/{stem}.json`` reports the ``goal`` metrics).
-- ``labels/STEM.csv``: intervals ``start_s,end_s,label`` by the fixed rule
+- ``labels/STEM.csv``: intervals ``start_s,end_s,label,goal`` (``goal``
+  the clicked button, ``left button`` or ``right button``: the target of
+  ``goal-scenes/`` the reach went to) by the fixed rule
   of :mod:`intent_assist.people.labels` on the Rust reader's 100 Hz grid
   (:mod:`intent_assist.people.resample`; gap limit ``MAX_GAP_S`` = 0.5 s,
   the GoFitts mouse's: the largest step between rows in the data is
@@ -162,7 +164,8 @@ def _import_trial(meta: Dict[str, str], rows: npt.NDArray[np.int64], out: Path,
                        candidates=[(f"{s} button", button_m(s, px)) for s in SIDES])
     grid = resample(t_ns, xy, rate_hz=RATE_HZ, max_gap_s=MAX_GAP_S)
     labels = rule_labels(grid, goal, radius + TARGET_MARGIN_M, v_rest=V_REST, t_rest_s=T_REST_S)
-    (out / "labels" / f"{name}.csv").write_text(intervals_text(grid.t_ns, labels, rate_hz=RATE_HZ))
+    (out / "labels" / f"{name}.csv").write_text(
+        intervals_text(grid.t_ns, labels, rate_hz=RATE_HZ, goal=f"{side} button"))
     counts = Counter(labels)
     return {
         "stem": name, "subject": subject, "trial": trial, "condition": meta["condition"],

@@ -194,8 +194,10 @@ def rust_norm(v: FloatArray) -> FloatArray:
 
 
 def intervals_text(t_ns: npt.ArrayLike, labels: Sequence[Optional[str]], *,
-                   rate_hz: float = 100.0) -> str:
-    """An interval file (``start_s,end_s,label`` with a header) of the maximal
+                   rate_hz: float = 100.0, goal: Optional[str] = None) -> str:
+    """An interval file (``start_s,end_s,label`` with a header; with
+    ``goal``, a fourth field ``goal`` naming the target the recording went to
+    on every row, its truth for ``intent eval``'s goal metrics) of the maximal
     runs of equal labels over grid samples at ``t_ns`` (ns since the first
     grid sample, increasing). Boundaries lie half-way between consecutive grid
     samples (half a grid step before the first, clamped at 0, and after the
@@ -203,7 +205,8 @@ def intervals_text(t_ns: npt.ArrayLike, labels: Sequence[Optional[str]], *,
     reader's rounding; ``None`` samples are left out (unlabelled)."""
     t = [int(x) for x in np.asarray(t_ns, dtype=np.int64)]
     half = rust_round(0.5e9 / rate_hz)
-    lines = ["start_s,end_s,label"]
+    lines = ["start_s,end_s,label" + (",goal" if goal is not None else "")]
+    tail = "" if goal is None else f",{goal}"
     i = 0
     while i < len(t):
         if labels[i] is None:
@@ -214,6 +217,6 @@ def intervals_text(t_ns: npt.ArrayLike, labels: Sequence[Optional[str]], *,
             j += 1
         a = max(0, t[i] - half) if i == 0 or labels[i - 1] is None else (t[i - 1] + t[i]) // 2
         b = t[j] + half if j + 1 == len(t) or labels[j + 1] is None else (t[j] + t[j + 1]) // 2
-        lines.append(f"{seconds_text(a)},{seconds_text(b)},{labels[i]}")
+        lines.append(f"{seconds_text(a)},{seconds_text(b)},{labels[i]}{tail}")
         i = j + 1
     return "\n".join(lines) + "\n"

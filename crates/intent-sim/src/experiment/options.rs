@@ -7,6 +7,9 @@ use crate::population::Population;
 use crate::random_scene::random_scene;
 use crate::scene::Scene;
 
+/// New subjects drawn when a population is given without a count.
+pub const POPULATION_SUBJECTS: usize = 20;
+
 /// What a front end can choose about an experiment run.
 #[derive(Clone, Debug, Default)]
 pub struct ExperimentOptions {
@@ -25,6 +28,10 @@ pub struct ExperimentOptions {
     /// ([`ExperimentConfig::new_subjects`], drawn with the experiment seed);
     /// 0 for the training subjects themselves.
     pub new_subjects: usize,
+    /// The population the new subjects are drawn from; `None` for
+    /// [`Population::default`]. Given with `new_subjects` 0, it draws
+    /// [`POPULATION_SUBJECTS`].
+    pub population: Option<Population>,
     /// Overrides of the deployed system's settings, merged onto those of
     /// the run (quick, paper) by field path
     /// ([`crate::deploy::DeploySettings::with_overrides`]); `None` or an
@@ -54,6 +61,9 @@ impl ExperimentOptions {
         if let Some(overrides) = &self.deploy {
             config.deploy = config.deploy.with_overrides(overrides)?;
         }
+        // The trials give the recogniser the velocity the deployed model is
+        // trained and evaluated on.
+        config.trial.sample_velocity = config.deploy.sample_velocity;
         match (&self.scene, self.random_scene) {
             (Some(_), Some(_)) => {
                 return Err(ExperimentError::Config(
@@ -68,9 +78,17 @@ impl ExperimentOptions {
             }
             (None, None) => {}
         }
-        if self.new_subjects > 0 {
-            config.new_subjects = Population::default()
-                .draw(self.seed, self.new_subjects)
+        let n = match (self.new_subjects, &self.population) {
+            (0, Some(_)) => POPULATION_SUBJECTS,
+            (n, _) => n,
+        };
+        if n > 0 {
+            let default = Population::default();
+            config.new_subjects = self
+                .population
+                .as_ref()
+                .unwrap_or(&default)
+                .draw(self.seed, n)
                 .map_err(|e| ExperimentError::Config(format!("new subjects: {e}")))?;
         }
         Ok(config)

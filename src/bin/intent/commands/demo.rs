@@ -1,5 +1,5 @@
 //! `intent demo [--out DIR] [--seed N | --seeds A..B] [--quick] [--paper]
-//! [--scene FILE | --random-scenes N [--scene-seed S]] [--new-subjects N]
+//! [--scene FILE | --random-scenes N [--scene-seed S]] [--new-subjects N] [--population NAME|FILE]
 //! [--ablation]`: the paper's whole
 //! experiment in simulation (recognition tables, online accuracy and
 //! latency, assistance trials, window-length curve), printed beside the
@@ -14,6 +14,7 @@ use std::time::Instant;
 use anyhow::{Context, Result};
 use indicatif::{ProgressBar, ProgressStyle};
 use intent::sim::experiment::{self, ExperimentConfig, ExperimentOptions, Progress, Stage};
+use intent::sim::population::{Population, PopulationError};
 use intent::sim::scene::{GoalOrder, Scene, Units};
 use intent::sim::to_log;
 use intent::sim::{plots, record};
@@ -72,6 +73,13 @@ pub struct Args {
     /// population (intent_sim::population) with the experiment seed.
     #[arg(long, value_name = "N")]
     pub new_subjects: Option<usize>,
+    /// The population --new-subjects are drawn from: `default` (ranges
+    /// around the four paper subjects), `people` (fitted to the mousetrap
+    /// tuning people) or a population file (JSON, as
+    /// intent_assist.population()); without --new-subjects, 20 of them
+    /// (intent_sim::experiment::POPULATION_SUBJECTS).
+    #[arg(long, value_name = "NAME|FILE")]
+    pub population: Option<String>,
     /// Also run the ablation table: each difference from the paper switched
     /// back alone (context table, field gate, log power, W, hysteresis,
     /// blend, field stiffness, assisted training), one experiment each
@@ -204,10 +212,24 @@ fn config_for(args: &Args, seed: u64, random_scene: Option<u64>) -> Result<Exper
         scene,
         random_scene,
         new_subjects: args.new_subjects.unwrap_or(0),
+        population: args.population.as_deref().map(population_arg).transpose()?,
         deploy: (!args.set.is_empty())
             .then(|| serde_json::Value::Object(args.set.iter().cloned().collect())),
     };
     Ok(options.config()?)
+}
+
+/// A population by name, or from a file.
+fn population_arg(arg: &str) -> Result<Population> {
+    match Population::named(arg) {
+        Ok(p) => Ok(p),
+        Err(PopulationError::Name(_)) if Path::new(arg).is_file() => {
+            let text = std::fs::read_to_string(arg)
+                .with_context(|| format!("cannot read population {arg}"))?;
+            Population::from_json_str(&text).with_context(|| format!("population {arg}"))
+        }
+        Err(e) => Err(e.into()),
+    }
 }
 
 /// One experiment of a sweep: the folder it writes into and its settings.
