@@ -14,6 +14,10 @@ if ! command -v cc >/dev/null 2>&1 || ! command -v c++ >/dev/null 2>&1; then
     exit 1
 fi
 
+# Every package of the lock file, the Python crate's too: tests/deps.rs
+# reads the dependency graph offline (`cargo tree --offline`).
+cargo fetch --locked
+
 echo "== Rust: cargo test (workspace) =="
 cargo test --workspace --exclude intent-py
 
