@@ -792,6 +792,71 @@ fn sim_train_replay_usage_errors_exit_2_and_help_lists_every_flag() {
     assert!(stdout(&intent(&["replay", "--help"])).contains("built-in model"));
 }
 
+/// `intent train --sim --population`: the training subjects are drawn from
+/// the population (by name or from its file, alike), not the paper's four.
+#[test]
+fn train_sim_draws_its_subjects_from_a_population() {
+    let dir = tempfile::tempdir().unwrap();
+    let people_file =
+        Path::new(env!("CARGO_MANIFEST_DIR")).join("crates/intent-sim/populations/people.json");
+    let small = [
+        "train",
+        "--sim",
+        "--unassisted-trials",
+        "4",
+        "--assisted-trials",
+        "0",
+        "--codebook",
+        "8",
+        "--states",
+        "3",
+    ];
+    let train = |extra: &[&str], name: &str| {
+        let out = dir.path().join(name);
+        let o = intent(&[&small[..], extra, &["--out", out.to_str().unwrap()]].concat());
+        assert_eq!(code(&o), 0, "{extra:?}: {}", stderr(&o));
+        (std::fs::read_to_string(&out).unwrap(), stdout(&o))
+    };
+    let (paper, _) = train(&[], "paper.json");
+    let (named, said) = train(&["--population", "people"], "named.json");
+    let (from_file, _) = train(
+        &["--population", people_file.to_str().unwrap()],
+        "file.json",
+    );
+    assert!(
+        said.contains("4 subjects drawn from population people"),
+        "{said}"
+    );
+    assert_ne!(
+        named, paper,
+        "the population's subjects train another model"
+    );
+    assert_eq!(
+        named, from_file,
+        "a population by name and from its file train alike"
+    );
+    let (two, _) = train(&["--population", "people", "--subjects", "2"], "two.json");
+    assert_ne!(two, named);
+    let out = dir.path().join("x.json");
+    let o = intent(
+        &[
+            &small[..],
+            &["--subjects", "2", "--out", out.to_str().unwrap()],
+        ]
+        .concat(),
+    );
+    assert_eq!(code(&o), 2, "--subjects needs --population");
+    let o = intent(
+        &[
+            &small[..],
+            &["--population", "nobody", "--out", out.to_str().unwrap()],
+        ]
+        .concat(),
+    );
+    assert_eq!(code(&o), 1);
+    assert!(stderr(&o).contains("nobody"), "{}", stderr(&o));
+}
+
 #[test]
 fn train_sim_writes_a_loadable_versioned_model() {
     let dir = tempfile::tempdir().unwrap();

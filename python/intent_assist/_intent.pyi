@@ -70,6 +70,7 @@ __all__ = [
     "DEFAULT_PRIOR_WEIGHT",
     "HAS_LIVE",
     "INTENTS",
+    "POPULATION_TRAINING_SUBJECTS",
 ]
 
 __version__: Final[str]
@@ -87,6 +88,11 @@ DEFAULT_PRIOR_WEIGHT: Final[float]
 """τ of ``intent adapt --prior-weight`` and of
 :func:`intent_assist.eval.adapt`: the population model's weight against a
 person's data, in frames of evidence per state (20)."""
+
+POPULATION_TRAINING_SUBJECTS: Final[int]
+"""Subjects drawn from a population to train a model on (``intent train
+--sim --population``, :func:`intent_assist.operator_fit.train_on_population`):
+as many as the paper's four."""
 
 ACTIVE_LAWS: Final[list[str]]
 """Names of the arbiter's active-law codes, in code order: ``"none"``,

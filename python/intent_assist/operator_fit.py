@@ -50,7 +50,7 @@ from typing import Optional, Sequence
 import numpy as np
 
 from . import kinematics as K
-from ._intent import Scene, run_trial
+from ._intent import POPULATION_TRAINING_SUBJECTS, Scene, run_trial
 
 __all__ = ["FITTED", "PASSES", "PERCENTILES", "TRIALS_PER_SUBJECT", "VALIDATED", "FitResult", "Geometry", "fit",
            "operator_statistics", "person_statistics", "people_geometry", "simulated_reaches", "TRAINING_SUBJECTS",
@@ -448,8 +448,9 @@ def validate_gofitts(folder: "str | Path", populations: Sequence[str] = ("people
     return out
 
 
-TRAINING_SUBJECTS = 4
-"""Subjects drawn for :func:`train_on_population`: as many as the paper's."""
+TRAINING_SUBJECTS = POPULATION_TRAINING_SUBJECTS
+"""Subjects drawn for :func:`train_on_population`: as many as the paper's
+(the one default, ``intent_sim::experiment::POPULATION_TRAINING_SUBJECTS``)."""
 
 
 def train_on_population(population="people", *, seed: int = 0, n_subjects: int = TRAINING_SUBJECTS,
@@ -462,7 +463,8 @@ def train_on_population(population="people", *, seed: int = 0, n_subjects: int =
     (``quick``: the reduced run of ``intent demo --quick``;
     ``sample_velocity``: the deploy setting, ``"positions"`` to train on the
     velocity differentiated from the positions, as a device reporting poses
-    gives it)."""
+    gives it). With the device's velocity it trains the model of ``intent
+    train --sim --population POPULATION --seed SEED`` (the same file)."""
     from ._intent import draw_subjects, run_experiment
 
     subjects = draw_subjects(population, seed=seed, n=n_subjects)

@@ -85,6 +85,10 @@ mod _intent {
             intent_sim::adapt::DEFAULT_PRIOR_WEIGHT,
         )?;
         m.add(
+            "POPULATION_TRAINING_SUBJECTS",
+            intent_sim::experiment::POPULATION_TRAINING_SUBJECTS,
+        )?;
+        m.add(
             "INTENTS",
             intent_core::Intent::ALL
                 .iter()

@@ -193,7 +193,7 @@ pub use assistance::assist_trial_seed;
 use assistance::{assistance_trials, Example};
 use curve::window_curve;
 pub use online::{online_eval, replay_log, LatencyTally};
-pub use options::{ExperimentOptions, POPULATION_SUBJECTS};
+pub use options::{ExperimentOptions, POPULATION_SUBJECTS, POPULATION_TRAINING_SUBJECTS};
 pub use report::report;
 pub use seeds::{SeedRow, SeedsSummary, Spread, TargetsMet};
 pub use summary::*;

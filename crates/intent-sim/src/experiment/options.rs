@@ -10,6 +10,11 @@ use crate::scene::Scene;
 /// New subjects drawn when a population is given without a count.
 pub const POPULATION_SUBJECTS: usize = 20;
 
+/// Subjects drawn from a population to train a model on (`intent train
+/// --sim --population`, Python's `operator_fit.train_on_population`): as
+/// many as the paper's four.
+pub const POPULATION_TRAINING_SUBJECTS: usize = 4;
+
 /// What a front end can choose about an experiment run.
 #[derive(Clone, Debug, Default)]
 pub struct ExperimentOptions {

@@ -1,5 +1,5 @@
-//! Helpers shared by `sim`, `train` and `replay`: the model to use, progress
-//! bars, warnings.
+//! Helpers shared by `sim`, `train`, `demo` and `replay`: the model and the
+//! population to use, progress bars, warnings.
 
 use std::io::IsTerminal;
 use std::path::Path;
@@ -9,6 +9,7 @@ use anyhow::{anyhow, bail, Context, Result};
 use indicatif::{ProgressBar, ProgressStyle};
 use intent::sim::builtin;
 use intent::sim::model::IntentModel;
+use intent::sim::population::{Population, PopulationError};
 
 /// The model from `path`, or the built-in one; with a short description.
 pub fn load_model(path: Option<&Path>) -> Result<(IntentModel, String)> {
@@ -22,6 +23,19 @@ pub fn load_model(path: Option<&Path>) -> Result<(IntentModel, String)> {
             builtin::builtin_model().context("the built-in model")?,
             "built-in (the deployed system of `intent demo`, seed 0)".to_string(),
         )),
+    }
+}
+
+/// A population by name ([`Population::named`]), or from a population file.
+pub fn population_arg(arg: &str) -> Result<Population> {
+    match Population::named(arg) {
+        Ok(p) => Ok(p),
+        Err(PopulationError::Name(_)) if Path::new(arg).is_file() => {
+            let text = std::fs::read_to_string(arg)
+                .with_context(|| format!("cannot read population {arg}"))?;
+            Population::from_json_str(&text).with_context(|| format!("population {arg}"))
+        }
+        Err(e) => Err(e.into()),
     }
 }
 

@@ -14,7 +14,6 @@ use std::time::Instant;
 use anyhow::{Context, Result};
 use indicatif::{ProgressBar, ProgressStyle};
 use intent::sim::experiment::{self, ExperimentConfig, ExperimentOptions, Progress, Stage};
-use intent::sim::population::{Population, PopulationError};
 use intent::sim::scene::{GoalOrder, Scene, Units};
 use intent::sim::to_log;
 use intent::sim::{plots, record};
@@ -212,24 +211,15 @@ fn config_for(args: &Args, seed: u64, random_scene: Option<u64>) -> Result<Exper
         scene,
         random_scene,
         new_subjects: args.new_subjects.unwrap_or(0),
-        population: args.population.as_deref().map(population_arg).transpose()?,
+        population: args
+            .population
+            .as_deref()
+            .map(super::common::population_arg)
+            .transpose()?,
         deploy: (!args.set.is_empty())
             .then(|| serde_json::Value::Object(args.set.iter().cloned().collect())),
     };
     Ok(options.config()?)
-}
-
-/// A population by name, or from a file.
-fn population_arg(arg: &str) -> Result<Population> {
-    match Population::named(arg) {
-        Ok(p) => Ok(p),
-        Err(PopulationError::Name(_)) if Path::new(arg).is_file() => {
-            let text = std::fs::read_to_string(arg)
-                .with_context(|| format!("cannot read population {arg}"))?;
-            Population::from_json_str(&text).with_context(|| format!("population {arg}"))
-        }
-        Err(e) => Err(e.into()),
-    }
 }
 
 /// One experiment of a sweep: the folder it writes into and its settings.

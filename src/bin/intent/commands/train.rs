@@ -5,7 +5,9 @@
 //! an interval file or the scene labeller, `docs/recordings.md`); writes a version-2 model file (JSON,
 //! `docs/model.md`) atomically. Every setting's default is
 //! [`DeploySettings::default`]: with no other flag, `intent train --sim
-//! --seed N` writes the `model.json` of `intent demo --seed N`, bit for bit.
+//! --seed N` writes the `model.json` of `intent demo --seed N`, bit for bit;
+//! `--population NAME|FILE` trains on subjects drawn from a population in
+//! place of the four paper subjects.
 
 use std::path::{Path, PathBuf};
 
@@ -18,7 +20,7 @@ use intent::recordings::{Input, WalkOptions};
 use intent::sim::deploy::{
     self, DeploySettings, DeployedContext, UnknownCalibration, DEFAULT_STILL, DEFAULT_UNKNOWN,
 };
-use intent::sim::experiment::{ExperimentConfig, Progress};
+use intent::sim::experiment::{ExperimentConfig, Progress, POPULATION_TRAINING_SUBJECTS};
 use intent::sim::model::IntentModel;
 use intent::sim::operator::CLASS_NAMES;
 use intent::sim::scene::Scene;
@@ -236,6 +238,15 @@ pub struct Args {
     #[arg(long, value_name = "N", default_value_t = defaults().assisted_trials,
           conflicts_with = "logs")]
     pub assisted_trials: usize,
+    /// With --sim: train on subjects drawn from this population (with
+    /// --seed) instead of the four paper subjects: `default`, `people`
+    /// (fitted to the mousetrap tuning people) or a population file.
+    #[arg(long, value_name = "NAME|FILE", requires = "sim")]
+    pub population: Option<String>,
+    /// With --population: how many subjects are drawn.
+    #[arg(long, value_name = "N", default_value_t = POPULATION_TRAINING_SUBJECTS,
+          requires = "population", value_parser = clap::builder::RangedU64ValueParser::<usize>::new().range(1..))]
+    pub subjects: usize,
     /// The model file's settings.
     #[command(flatten)]
     pub recipe: RecipeArgs,
@@ -430,12 +441,21 @@ fn train_in_simulation(
     file_scene: Option<Scene>,
 ) -> Result<(IntentModel, usize, String)> {
     let scene = file_scene.unwrap_or_else(Scene::paper_default);
-    let env = ExperimentConfig {
-        seed: args.recipe.seed,
+    let seed = args.recipe.seed;
+    let mut config = ExperimentConfig {
+        seed,
         scene,
         ..ExperimentConfig::default()
+    };
+    let mut who = String::new();
+    if let Some(name) = &args.population {
+        config.subjects = common::population_arg(name)?.draw(seed, args.subjects)?;
+        who = format!(
+            " of {} subjects drawn from population {name}",
+            args.subjects
+        );
     }
-    .pool_env();
+    let env = config.pool_env();
     let bar = common::bar(
         (settings.unassisted_trials + settings.assisted_trials) as u64,
         "simulating",
@@ -448,8 +468,8 @@ fn train_in_simulation(
     bar.finish_and_clear();
     let n: usize = deployed.windows_per_class.iter().sum();
     let source = format!(
-        "{} unassisted and {} oracle-assisted simulated trials (seed {})",
-        settings.unassisted_trials, settings.assisted_trials, args.recipe.seed
+        "{} unassisted and {} oracle-assisted simulated trials{who} (seed {seed})",
+        settings.unassisted_trials, settings.assisted_trials
     );
     Ok((deployed.model, n, source))
 }
