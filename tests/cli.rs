@@ -730,6 +730,14 @@ fn sim_train_replay_usage_errors_exit_2_and_help_lists_every_flag() {
             "m.json",
         ],
         &["train", "--sim", "--codebook", "0", "--out", "m.json"],
+        &[
+            "train",
+            "a.csv",
+            "--reference",
+            "heading",
+            "--out",
+            "m.json",
+        ],
         &["replay"],
         &["replay", "a.mcap", "--reference", "north"],
         &["replay", "a.mcap", "--units", "inches"],
@@ -837,6 +845,11 @@ fn train_sim_draws_its_subjects_from_a_population() {
     );
     let (two, _) = train(&["--population", "people", "--subjects", "2"], "two.json");
     assert_ne!(two, named);
+    let (heading, _) = train(&["--reference", "heading"], "heading.json");
+    assert_ne!(
+        heading, paper,
+        "samples against the heading train another model"
+    );
     let out = dir.path().join("x.json");
     let o = intent(
         &[

@@ -385,9 +385,9 @@ fn a_population_draws_the_new_subjects_twenty_unless_counted() {
 }
 
 #[test]
-fn the_sample_velocity_setting_reaches_the_trials() {
+fn the_sample_velocity_and_reference_settings_reach_the_trials() {
     use intent::sim::experiment::ExperimentOptions;
-    use intent::sim::trial::SampleVelocity;
+    use intent::sim::trial::{SampleReference, SampleVelocity};
     let config = |deploy| {
         ExperimentOptions {
             quick: true,
@@ -402,8 +402,15 @@ fn the_sample_velocity_setting_reaches_the_trials() {
     assert_eq!(positions.trial.sample_velocity, SampleVelocity::Positions);
     let json = serde_json::to_value(&positions.deploy).unwrap();
     assert_eq!(json["sample_velocity"], "positions");
+    let heading = config(Some(serde_json::json!({"reference": "heading"})));
+    assert_eq!(heading.trial.reference, SampleReference::Heading);
+    assert_eq!(
+        serde_json::to_value(&heading.deploy).unwrap()["reference"],
+        "heading"
+    );
     let device = config(None);
     assert_eq!(device.trial.sample_velocity, SampleVelocity::Device);
+    assert_eq!(device.trial.reference, SampleReference::Scene);
     assert_eq!(
         serde_json::to_value(&device.deploy).unwrap()["sample_velocity"],
         "device"

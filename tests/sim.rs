@@ -1275,3 +1275,45 @@ fn samples_from_positions_carry_the_backward_difference_and_the_device_trial_is_
     }
     assert!(differ > a.trace.samples.len() / 2);
 }
+
+#[test]
+fn heading_samples_are_decomposed_against_the_mean_of_the_last_quarter_second() {
+    use intent::sim::trial::SampleReference;
+    let scene = Scene::paper_default();
+    let subject = &Subject::paper_subjects()[1];
+    let along_path = TrialConfig {
+        record_steps: false,
+        ..TrialConfig::default()
+    };
+    let heading = TrialConfig {
+        reference: SampleReference::Heading,
+        ..along_path.clone()
+    };
+    let a = run_trial(&scene, subject, &mut NoAssistance, &along_path, 7).unwrap();
+    let b = run_trial(&scene, subject, &mut NoAssistance, &heading, 7).unwrap();
+    // Without assistance the reference changes no motion.
+    assert_eq!(a.metrics, b.metrics);
+    // 0.25 s at the 100 Hz recognition rate.
+    let n = 25;
+    let mut differ = 0;
+    for (k, (x, y)) in a.trace.samples.iter().zip(&b.trace.samples).enumerate() {
+        assert_eq!((x.position, x.velocity), (y.position, y.velocity));
+        let recent = &b.trace.samples[k.saturating_sub(n - 1)..=k];
+        let sum = recent.iter().fold(Vec2::ZERO, |s, r| s + r.velocity);
+        let want = if sum.norm() > 0.0 {
+            sum * (1.0 / sum.norm())
+        } else {
+            Vec2::ZERO
+        };
+        assert!(
+            (y.reference - want).norm() < 1e-12,
+            "sample {k}: {:?} against {want:?}",
+            y.reference
+        );
+        differ += usize::from((x.reference - y.reference).norm() > 1e-3);
+    }
+    assert!(
+        differ > a.trace.samples.len() / 10,
+        "{differ} samples differ"
+    );
+}

@@ -211,15 +211,18 @@ impl GoalInference {
             (start, beta)
         });
         let ahead = saturate(position + velocity * self.config.lookahead_s);
-        let now = distances(goals, ahead);
         let mut log_posterior = [f64::NEG_INFINITY; MAX_GOALS];
-        for g in 0..n {
-            log_posterior[g] = self.log_prior[g] - *beta * (now[g] - start[g]);
+        let mut top = f64::NEG_INFINITY;
+        for (((l, goal), lp), s) in log_posterior
+            .iter_mut()
+            .zip(goals)
+            .zip(&self.log_prior)
+            .zip(start.iter())
+        {
+            *l = lp - *beta * (distance(*goal, ahead) - s);
+            top = top.max(*l);
         }
-        softmax(
-            &log_posterior[..self.goals],
-            &mut self.posterior[..self.goals],
-        );
+        softmax(&log_posterior[..n], top, &mut self.posterior[..n]);
         Ok(())
     }
 
@@ -276,21 +279,22 @@ fn saturate(p: Vec2) -> Vec2 {
 fn distances(goals: &[Vec2], from: Vec2) -> [f64; MAX_GOALS] {
     let mut out = [0.0; MAX_GOALS];
     for (d, g) in out.iter_mut().zip(goals) {
-        // Saturated coordinates keep the squares far from overflow.
-        let g = saturate(*g);
-        let (dx, dy) = (g.x - from.x, g.y - from.y);
-        *d = sqrt(dx * dx + dy * dy);
+        *d = distance(*g, from);
     }
     out
 }
 
-/// Normalised exp of `log_weights` into `out`; at least one entry is finite
-/// (a goal of positive prior at a finite distance), so the sum is ≥ 1.
-fn softmax(log_weights: &[f64], out: &mut [f64]) {
-    let top = log_weights
-        .iter()
-        .copied()
-        .fold(f64::NEG_INFINITY, f64::max);
+/// |g − from|, m; saturated coordinates keep the squares far from overflow.
+fn distance(goal: Vec2, from: Vec2) -> f64 {
+    let g = saturate(goal);
+    let (dx, dy) = (g.x - from.x, g.y - from.y);
+    sqrt(dx * dx + dy * dy)
+}
+
+/// Normalised exp of `log_weights` (whose largest is `top`) into `out`; at
+/// least one entry is finite (a goal of positive prior at a finite
+/// distance), so the sum is ≥ 1.
+fn softmax(log_weights: &[f64], top: f64, out: &mut [f64]) {
     let mut total = 0.0;
     for (o, l) in out.iter_mut().zip(log_weights) {
         // exp(0) is exactly 1: the largest weights need no exp.

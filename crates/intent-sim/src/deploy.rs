@@ -42,7 +42,7 @@ use crate::pool::{
 };
 use crate::run::{ExperimentError, Progress};
 use crate::scene::Scene;
-use crate::trial::SampleVelocity;
+use crate::trial::{SampleReference, SampleVelocity};
 use crate::unknown::KnownWindow;
 use crate::windows::WindowSpec;
 use intent_core::Vec2;
@@ -107,6 +107,13 @@ pub struct DeploySettings {
     /// device that reports poses alone).
     #[serde(default)]
     pub sample_velocity: SampleVelocity,
+    /// The direction the recognition samples' velocity components are
+    /// taken against in the trials the model is trained and evaluated on
+    /// ([`crate::trial::SampleReference`]: `scene`, the task's path, or
+    /// `heading`, the recent motion, for a model that reads recordings
+    /// without a scene).
+    #[serde(default)]
+    pub reference: SampleReference,
 }
 
 /// The calibration of the `unknown` decision
@@ -151,6 +158,7 @@ impl Default for DeploySettings {
             unknown: None,
             still: None,
             sample_velocity: SampleVelocity::Device,
+            reference: SampleReference::Scene,
         }
     }
 }

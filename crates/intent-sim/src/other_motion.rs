@@ -520,6 +520,7 @@ pub fn run_other_trial(
         decided: config.initial_label,
         nonfinite: 0,
         last_sample_position: None,
+        heading: TrialLoop::heading(config),
     };
     let (mut force_sq, mut force_peak, mut resisting_work) = (0.0, 0.0f64, 0.0);
     for k in 0..steps {

@@ -33,6 +33,7 @@
 
 use intent_core::Vec2;
 use intent_core::Vector;
+use intent_system::heading::{heading_samples, Heading, DEFAULT_HEADING_WINDOW_S};
 
 use crate::device::{Device, DeviceParams, StepContacts};
 use crate::operator::{Operator, OperatorStats, Sensed, Subject, FOLLOWING, STOPPING};
@@ -104,6 +105,27 @@ pub struct TrialConfig {
     /// it ([`SampleVelocity`]).
     #[serde(default)]
     pub sample_velocity: SampleVelocity,
+    /// The direction the recognition samples' velocity components are
+    /// taken against ([`SampleReference`]).
+    #[serde(default)]
+    pub reference: SampleReference,
+}
+
+/// The direction a recognition sample's velocity is decomposed against.
+/// The assistance's laws keep the scene's geometry either way.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum SampleReference {
+    /// Along the scene's nominal path (the task-progress tracker), as the
+    /// paper takes it.
+    #[default]
+    Scene,
+    /// The direction of the mean sample velocity over the last
+    /// [`intent_system::heading::DEFAULT_HEADING_WINDOW_S`] (0.25 s): what
+    /// `intent eval --reference heading` and the servo loop without a
+    /// scene take from a recording, so that a model trained this way reads
+    /// motion without knowing the task.
+    Heading,
 }
 
 /// Where a recognition sample's velocity comes from. The arbiter's damping
@@ -187,6 +209,7 @@ impl Default for TrialConfig {
             oracle_labels: false,
             initial_label: STOPPING,
             sample_velocity: SampleVelocity::Device,
+            reference: SampleReference::Scene,
         }
     }
 }
@@ -395,6 +418,8 @@ pub(crate) struct TrialLoop<'a> {
     pub(crate) nonfinite: usize,
     /// The position at the last recognition sample, m.
     pub(crate) last_sample_position: Option<Vec2>,
+    /// The recent sample velocities, for [`SampleReference::Heading`].
+    pub(crate) heading: Heading<Vec2>,
 }
 
 /// What one servo step applied.
@@ -408,6 +433,12 @@ pub(crate) struct AppliedStep {
 }
 
 impl TrialLoop<'_> {
+    /// An empty heading of the trial's recognition rate.
+    pub(crate) fn heading(config: &TrialConfig) -> Heading<Vec2> {
+        let rate_hz = 1.0 / (config.sample_every as f64 * config.device.dt);
+        Heading::new(heading_samples(DEFAULT_HEADING_WINDOW_S, rate_hz))
+    }
+
     /// The velocity of the recognition sample at `position` (m), m/s
     /// ([`TrialConfig::sample_velocity`]), given the device's.
     fn sample_velocity(&mut self, position: Vec2) -> Option<Vec2> {
@@ -446,8 +477,12 @@ impl TrialLoop<'_> {
         );
         self.assistance.task_progress(goals_acquired);
         if k % config.sample_every == 0 {
-            let reference = self.tracker.update(position, goals_acquired);
+            let along_path = self.tracker.update(position, goals_acquired);
             let velocity = self.sample_velocity(position).unwrap_or(velocity);
+            let reference = match config.reference {
+                SampleReference::Scene => along_path,
+                SampleReference::Heading => self.heading.push(velocity),
+            };
             let decision = self.assistance.observe(t, position, velocity, reference);
             if let Some(d) = decision {
                 self.decided = d;
@@ -559,6 +594,7 @@ pub(crate) fn run_with(
         decided: config.initial_label,
         nonfinite: 0,
         last_sample_position: None,
+        heading: TrialLoop::heading(config),
     };
     let num_goals = task.goals().len();
     // Per-step scratch for the metrics.

@@ -25,9 +25,11 @@ use intent::sim::model::IntentModel;
 use intent::sim::operator::CLASS_NAMES;
 use intent::sim::scene::Scene;
 use intent::sim::system::System;
+use intent::sim::trial::SampleReference;
 use intent::sim::windows::WindowLabels;
 
 use super::common::{self, say};
+use super::replay::ReferenceArg;
 use super::Outcome;
 
 /// Feature transform of the PSD bins.
@@ -241,8 +243,20 @@ pub struct Args {
     /// With --sim: train on subjects drawn from this population (with
     /// --seed) instead of the four paper subjects: `default`, `people`
     /// (fitted to the mousetrap tuning people) or a population file.
-    #[arg(long, value_name = "NAME|FILE", requires = "sim")]
+    #[arg(long, value_name = "NAME|FILE", conflicts_with = "logs")]
     pub population: Option<String>,
+    /// With --sim: the direction the simulated samples' velocity is
+    /// decomposed against: `scene` (the task's path, as the paper) or
+    /// `heading` (the last 0.25 s of motion, as `intent eval --reference
+    /// heading` reads a recording without a scene; with `--context none`
+    /// a model for recordings without a scene).
+    #[arg(
+        long,
+        value_enum,
+        value_name = "scene|heading",
+        conflicts_with = "logs"
+    )]
+    pub reference: Option<ReferenceArg>,
     /// With --population: how many subjects are drawn.
     #[arg(long, value_name = "N", default_value_t = POPULATION_TRAINING_SUBJECTS,
           requires = "population", value_parser = clap::builder::RangedU64ValueParser::<usize>::new().range(1..))]
@@ -275,6 +289,12 @@ pub fn settings(args: &Args) -> DeploySettings {
     let mut s = args.recipe.settings();
     s.unassisted_trials = args.unassisted_trials;
     s.assisted_trials = args.assisted_trials;
+    if let Some(r) = args.reference {
+        s.reference = match r {
+            ReferenceArg::Scene => SampleReference::Scene,
+            ReferenceArg::Heading => SampleReference::Heading,
+        };
+    }
     s
 }
 
@@ -447,6 +467,9 @@ fn train_in_simulation(
         scene,
         ..ExperimentConfig::default()
     };
+    // The trials give the recogniser the samples the settings train on.
+    config.trial.sample_velocity = settings.sample_velocity;
+    config.trial.reference = settings.reference;
     let mut who = String::new();
     if let Some(name) = &args.population {
         config.subjects = common::population_arg(name)?.draw(seed, args.subjects)?;
