@@ -32,10 +32,12 @@ def test_stubtest_passes(tmp_path):
 
 
 def test_package_exports_and_typing_marker():
-    # as intent_assist.mcap.*, intent_assist.live.LiveSession, intent_assist.io / .eval
+    # as intent_assist.mcap.*, intent_assist.live.LiveSession, intent_assist.io / .eval,
+    # intent_assist.operator_fit.TRAINING_SUBJECTS
     native = set(_intent.__all__) - {
         "mcap_inspect", "mcap_replay", "LiveSession", "recordings_read_csv", "recordings_evaluate",
         "recordings_adapt", "recordings_adaptation_gain", "DEFAULT_PRIOR_WEIGHT", "HAS_LIVE",
+        "POPULATION_TRAINING_SUBJECTS",
     }
     assert set(ia.__all__) == native | {"IntentClassifier", "mcap", "sim"}
     assert ia.mcap.replay is _intent.mcap_replay and ia.sim.run_trial is _intent.run_trial
