@@ -411,6 +411,14 @@ fn the_sample_velocity_and_reference_settings_reach_the_trials() {
     let device = config(None);
     assert_eq!(device.trial.sample_velocity, SampleVelocity::Device);
     assert_eq!(device.trial.reference, SampleReference::Scene);
+    assert!(device.validate().is_ok() && heading.validate().is_ok());
+    // A deploy setting the trials do not carry is refused, not reported.
+    let mut mismatched = device.clone();
+    mismatched.deploy.reference = SampleReference::Heading;
+    assert!(mismatched.validate().is_err());
+    let mut mismatched = device.clone();
+    mismatched.trial.sample_velocity = SampleVelocity::Positions;
+    assert!(mismatched.validate().is_err());
     assert_eq!(
         serde_json::to_value(&device.deploy).unwrap()["sample_velocity"],
         "device"

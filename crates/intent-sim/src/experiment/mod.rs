@@ -415,6 +415,14 @@ impl ExperimentConfig {
         if self.assist_trials == 0 {
             return bad("assist_trials must be > 0");
         }
+        // The deployed model is trained and evaluated on the trials'
+        // samples: a deploy setting the trials do not carry would be
+        // reported without taking effect.
+        if self.trial.sample_velocity != self.deploy.sample_velocity
+            || self.trial.reference != self.deploy.reference
+        {
+            return bad("trial.sample_velocity and trial.reference must equal deploy.sample_velocity and deploy.reference");
+        }
         if self.deploy.unassisted_trials == 0 || self.deploy.windows_per_class == 0 {
             return bad("deploy.unassisted_trials and deploy.windows_per_class must be > 0");
         }

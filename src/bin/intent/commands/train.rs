@@ -228,7 +228,8 @@ pub struct Args {
     )]
     pub logs: Vec<PathBuf>,
     /// Train on simulated trials as `intent demo` does (unassisted and
-    /// oracle-assisted trials of the four subjects) instead of recordings.
+    /// oracle-assisted trials of the four paper subjects, or of
+    /// --population) instead of recordings.
     #[arg(long)]
     pub sim: bool,
     /// With --sim: unassisted training trials.
@@ -249,7 +250,9 @@ pub struct Args {
     /// decomposed against: `scene` (the task's path, as the paper) or
     /// `heading` (the last 0.25 s of motion, as `intent eval --reference
     /// heading` reads a recording without a scene; with `--context none`
-    /// a model for recordings without a scene).
+    /// a model for recordings without a scene). The model file does not
+    /// record it: evaluate and replay such a model with `--reference
+    /// heading`.
     #[arg(
         long,
         value_enum,
