@@ -42,7 +42,7 @@ use crate::pool::{
 };
 use crate::run::{ExperimentError, Progress};
 use crate::scene::Scene;
-use crate::trial::{SampleReference, SampleVelocity};
+use crate::trial::{SampleReference, SampleVelocity, TrialConfig};
 use crate::unknown::KnownWindow;
 use crate::windows::WindowSpec;
 use intent_core::Vec2;
@@ -225,6 +225,13 @@ pub fn default_assistance() -> ArbiterConfig {
 }
 
 impl DeploySettings {
+    /// Gives `trial` the recognition samples this model is trained and
+    /// evaluated on: [`Self::sample_velocity`] and [`Self::reference`].
+    pub fn carry_samples(&self, trial: &mut TrialConfig) {
+        trial.sample_velocity = self.sample_velocity;
+        trial.reference = self.reference;
+    }
+
     /// The training settings for experiment seed `seed`: these settings with
     /// the derived training seed.
     pub fn train_settings(&self, seed: u64) -> TrainSettings {

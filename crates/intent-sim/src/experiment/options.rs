@@ -68,8 +68,7 @@ impl ExperimentOptions {
         }
         // The trials give the recogniser the velocity the deployed model is
         // trained and evaluated on.
-        config.trial.sample_velocity = config.deploy.sample_velocity;
-        config.trial.reference = config.deploy.reference;
+        config.deploy.carry_samples(&mut config.trial);
         match (&self.scene, self.random_scene) {
             (Some(_), Some(_)) => {
                 return Err(ExperimentError::Config(

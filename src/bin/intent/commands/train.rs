@@ -471,8 +471,7 @@ fn train_in_simulation(
         ..ExperimentConfig::default()
     };
     // The trials give the recogniser the samples the settings train on.
-    config.trial.sample_velocity = settings.sample_velocity;
-    config.trial.reference = settings.reference;
+    settings.carry_samples(&mut config.trial);
     let mut who = String::new();
     if let Some(name) = &args.population {
         config.subjects = common::population_arg(name)?.draw(seed, args.subjects)?;
