@@ -7,6 +7,7 @@ use intent::core::assist::GoalArbitration;
 use intent::core::geometry::{Vec2, Vector};
 use intent::sim::scene::Scene;
 use intent::system::builtin::builtin_model;
+use intent::system::model::IntentModel;
 use intent::system::servo::{ServoLoop, ServoSample};
 use intent::system::system::System;
 use intent::system::task::TaskProgress;
@@ -108,10 +109,13 @@ fn the_loop_infers_the_goal_reached_and_returns_home() {
             posterior[2] > posterior[0] && posterior[2] > posterior[1],
             "{posterior:?}"
         );
-        // Most probable × confidence above chance: one weight.
+        // Most probable × confidence above chance, ramped from the
+        // threshold: one weight.
+        let t = model.goals.confidence_threshold;
         let above_chance = (posterior[2] - 1.0 / 3.0) * 1.5;
+        let ramped = ((above_chance - t) / (1.0 - t)).max(0.0);
         assert_eq!(&weights[..2], &[0.0, 0.0]);
-        assert!((weights[2] - above_chance).abs() < 1e-12, "{weights:?}");
+        assert!((weights[2] - ramped).abs() < 1e-12, "{weights:?}");
     }
     let acquired_at = history
         .iter()
@@ -191,4 +195,54 @@ fn a_fixed_order_scene_has_no_goal_posterior() {
     let system = System::from_model(&model, Some(&scene)).unwrap();
     let servo = ServoLoop::new(system, Some(&scene)).unwrap();
     assert!(servo.goals().is_none());
+}
+
+#[test]
+fn the_model_files_confidence_threshold_ramps_the_weights_and_is_checked() {
+    let (model, _) = servo(GoalArbitration::MostProbable);
+    let mut json: serde_json::Value = serde_json::from_str(&model.to_json()).unwrap();
+    json["goals"]
+        .as_object_mut()
+        .unwrap()
+        .remove("confidence_threshold");
+    let loaded = IntentModel::from_json(&json.to_string()).unwrap();
+    assert_eq!(
+        loaded.goals.confidence_threshold,
+        intent::core::assist::DEFAULT_CONFIDENCE_THRESHOLD,
+        "a file without the key loads the default"
+    );
+    for bad in [1.0, -0.5] {
+        json["goals"]["confidence_threshold"] = bad.into();
+        let err = IntentModel::from_json(&json.to_string()).unwrap_err();
+        assert!(err.to_string().contains("confidence threshold"), "{err}");
+    }
+    let scene = three_goals();
+    let mut model = model;
+    model.goals.confidence_threshold = 0.5;
+    let system = System::from_model(&model, Some(&scene)).unwrap();
+    let mut servo = ServoLoop::new(system, Some(&scene)).unwrap();
+    let path = reach(scene.targets[0].center, 0.0);
+    let mut acted = false;
+    model
+        .with_views(|views| {
+            for (k, &p) in path.iter().take(900).enumerate() {
+                let sample = ServoSample {
+                    time_ns: k as i64 * 1_000_000,
+                    position: p,
+                    velocity: None,
+                };
+                servo.step(views, &sample).unwrap();
+                let (posterior, weights) = servo.goals().unwrap();
+                let (best, c) = intent::core::goal::most_probable(posterior);
+                let above_chance = ((c - 1.0 / 3.0) * 1.5).clamp(0.0, 1.0);
+                let want = ((above_chance - 0.5) / 0.5).max(0.0);
+                assert!(
+                    (weights[best] - want).abs() < 1e-12,
+                    "{weights:?} {posterior:?}"
+                );
+                acted |= want > 0.0;
+            }
+        })
+        .unwrap();
+    assert!(acted, "the reach became confident enough to act");
 }

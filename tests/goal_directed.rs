@@ -102,14 +102,16 @@ fn weights_are_checked() {
     ));
     let mut out = [0.0; 2];
     assert!(matches!(
-        GoalArbitration::Posterior.weights(&[0.2, 0.3, 0.5], &mut out),
+        GoalArbitration::Posterior.weights(&[0.2, 0.3, 0.5], 0.0, &mut out),
         Err(Error::BufferTooSmall {
             required: 3,
             actual: 2,
             ..
         })
     ));
-    assert!(GoalArbitration::Posterior.weights(&[], &mut out).is_err());
+    assert!(GoalArbitration::Posterior
+        .weights(&[], 0.0, &mut out)
+        .is_err());
     assert_eq!(out, [0.0; 2], "an error leaves the output as it was");
 }
 
@@ -117,24 +119,53 @@ fn weights_are_checked() {
 fn each_arbitration_weights_as_documented() {
     let mut out = [9.0; 4];
     let w = GoalArbitration::Posterior
-        .weights(&[0.2, 0.5, 0.3], &mut out)
+        .weights(&[0.2, 0.5, 0.3], 0.9, &mut out)
         .unwrap_or_else(|e| unreachable!("{e}"));
-    assert_eq!(w, &[0.2, 0.5, 0.3]);
+    assert_eq!(w, &[0.2, 0.5, 0.3], "the posterior ignores the threshold");
     // Confidence above chance: (0.5 − 1/3) / (1 − 1/3) = 0.25.
     let w = GoalArbitration::MostProbable
-        .weights(&[0.2, 0.5, 0.3], &mut out)
+        .weights(&[0.2, 0.5, 0.3], 0.0, &mut out)
         .unwrap_or_else(|e| unreachable!("{e}"));
     assert_eq!(w[0], 0.0);
     assert!((w[1] - 0.25).abs() < 1e-15 && w[2] == 0.0, "{w:?}");
     assert_eq!(out[3], 9.0, "only the posterior's length is written");
     let uniform = GoalArbitration::MostProbable
-        .weights(&[0.25; 4], &mut out)
+        .weights(&[0.25; 4], 0.0, &mut out)
         .unwrap_or_else(|e| unreachable!("{e}"));
     assert_eq!(uniform, &[0.0; 4], "no pull while undecided");
     let one = GoalArbitration::MostProbable
-        .weights(&[1.0], &mut out)
+        .weights(&[1.0], 0.5, &mut out)
         .unwrap_or_else(|e| unreachable!("{e}"));
     assert_eq!(one, &[1.0]);
+}
+
+#[test]
+fn the_confidence_threshold_ramps_the_most_probable_goals_weight() {
+    let mut out = [9.0; 3];
+    // Above chance 0.25; from a threshold of 0.2: (0.25 − 0.2) / 0.8.
+    let w = GoalArbitration::MostProbable
+        .weights(&[0.2, 0.5, 0.3], 0.2, &mut out)
+        .unwrap_or_else(|e| unreachable!("{e}"));
+    assert!(
+        (w[1] - 0.0625).abs() < 1e-15 && w[0] == 0.0 && w[2] == 0.0,
+        "{w:?}"
+    );
+    let below = GoalArbitration::MostProbable
+        .weights(&[0.2, 0.5, 0.3], 0.3, &mut out)
+        .unwrap_or_else(|e| unreachable!("{e}"));
+    assert_eq!(below, &[0.0; 3], "nothing below the threshold");
+    let certain = GoalArbitration::MostProbable
+        .weights(&[0.0, 1.0, 0.0], 0.6, &mut out)
+        .unwrap_or_else(|e| unreachable!("{e}"));
+    assert_eq!(certain, &[0.0, 1.0, 0.0], "full weight when certain");
+    for bad in [-0.1, 1.0, f64::NAN, f64::INFINITY] {
+        let mut out = [9.0; 3];
+        assert!(matches!(
+            GoalArbitration::MostProbable.weights(&[0.2, 0.5, 0.3], bad, &mut out),
+            Err(Error::OutOfRange { .. })
+        ));
+        assert_eq!(out, [9.0; 3], "an error leaves the output as it was");
+    }
 }
 
 #[test]
@@ -195,14 +226,15 @@ proptest! {
     }
 
     #[test]
-    fn most_probable_weights_are_one_hot_on_the_argmax(w in posterior()) {
+    fn most_probable_weights_are_one_hot_on_the_argmax(w in posterior(), t in 0.0..0.99f64) {
         let mut out = [0.0; 3];
-        let got = GoalArbitration::MostProbable.weights(&w, &mut out).unwrap_or_else(|e| unreachable!("{e}"));
+        let got = GoalArbitration::MostProbable.weights(&w, t, &mut out).unwrap_or_else(|e| unreachable!("{e}"));
         let (best, confidence) = intent::core::goal::most_probable(&w);
         let above_chance = ((confidence - 1.0 / 3.0) * 1.5).clamp(0.0, 1.0);
+        let ramped = ((above_chance - t) / (1.0 - t)).max(0.0);
         for (k, &x) in got.iter().enumerate() {
             if k == best {
-                prop_assert!((x - above_chance).abs() < 1e-12);
+                prop_assert!((x - ramped).abs() < 1e-12);
             } else {
                 prop_assert_eq!(x, 0.0);
             }

@@ -93,7 +93,9 @@ fn goal_directed_assistance_is_allocation_free() {
         let mut force = Vec2::default();
         for i in 0..1000 {
             let p = [0.2, 0.3, 0.5];
-            let w = GoalArbitration::Posterior.weights(&p, &mut weights).ok()?;
+            let w = GoalArbitration::MostProbable
+                .weights(&p, 0.2, &mut weights)
+                .ok()?;
             let (follow, align) = (
                 GoalDirected {
                     law: &fixture,

@@ -45,7 +45,7 @@
 //! ```
 
 use crate::geometry::{Vec2, Vector};
-use crate::math::{exp, ln, sqrt};
+use crate::math::{exp2, log2, sqrt};
 use crate::Error;
 
 /// Most candidate goals one inference holds.
@@ -99,9 +99,14 @@ impl GoalInferenceConfig {
 pub struct GoalInference {
     config: GoalInferenceConfig,
     goals: usize,
-    log_prior: [f64; MAX_GOALS],
-    /// |S − g| of every goal, m, and β (1/m), once the movement's start is
-    /// known.
+    /// The normalised prior.
+    prior: [f64; MAX_GOALS],
+    /// log₂ of the prior: the posterior is normalised in base 2, whose
+    /// `exp2` is table-driven and needs no division (a third of `exp`'s
+    /// cost; the same posterior to a few ulp).
+    log2_prior: [f64; MAX_GOALS],
+    /// |S − g| of every goal, m, and β·log₂e (1/m), once the movement's
+    /// start is known.
     start: Option<([f64; MAX_GOALS], f64)>,
     posterior: [f64; MAX_GOALS],
 }
@@ -135,18 +140,19 @@ impl GoalInference {
                 what: "goal prior (weights must be >= 0 with a positive finite sum)",
             });
         }
-        let mut log_prior = [f64::NEG_INFINITY; MAX_GOALS];
-        let mut posterior = [0.0; MAX_GOALS];
-        for ((l, p), w) in log_prior.iter_mut().zip(posterior.iter_mut()).zip(prior) {
+        let mut log2_prior = [f64::NEG_INFINITY; MAX_GOALS];
+        let mut normalised = [0.0; MAX_GOALS];
+        for ((l, p), w) in log2_prior.iter_mut().zip(normalised.iter_mut()).zip(prior) {
             *p = w / total;
-            *l = ln(*p);
+            *l = log2(*p);
         }
         Ok(Self {
             config,
             goals,
-            log_prior,
+            prior: normalised,
+            log2_prior,
             start: None,
-            posterior,
+            posterior: normalised,
         })
     }
 
@@ -173,9 +179,7 @@ impl GoalInference {
     /// and the posterior returns to the prior.
     pub fn reset(&mut self) {
         self.start = None;
-        for (p, l) in self.posterior.iter_mut().zip(&self.log_prior) {
-            *p = exp(*l);
-        }
+        self.posterior = self.prior;
     }
 
     /// Updates the posterior from the hand's position (m) and velocity
@@ -199,30 +203,30 @@ impl GoalInference {
         check_finite("position and velocity", &[position, velocity])?;
         let position = saturate(position);
         let (rationality, n) = (self.config.rationality, self.goals);
-        let (start, beta) = self.start.get_or_insert_with(|| {
+        let (start, beta_bits) = self.start.get_or_insert_with(|| {
             let start = distances(goals, position);
             let scale = start[..n].iter().sum::<f64>() / n as f64;
             // Every goal at the start: no scale, no evidence.
-            let beta = if scale > 0.0 {
-                rationality / scale
+            let beta_bits = if scale > 0.0 {
+                rationality / scale * core::f64::consts::LOG2_E
             } else {
                 0.0
             };
-            (start, beta)
+            (start, beta_bits)
         });
         let ahead = saturate(position + velocity * self.config.lookahead_s);
-        let mut log_posterior = [f64::NEG_INFINITY; MAX_GOALS];
+        let mut log2_posterior = [f64::NEG_INFINITY; MAX_GOALS];
         let mut top = f64::NEG_INFINITY;
-        for (((l, goal), lp), s) in log_posterior
+        for (((l, goal), lp), s) in log2_posterior
             .iter_mut()
             .zip(goals)
-            .zip(&self.log_prior)
+            .zip(&self.log2_prior)
             .zip(start.iter())
         {
-            *l = lp - *beta * (distance(*goal, ahead) - s);
+            *l = lp - *beta_bits * (distance(*goal, ahead) - s);
             top = top.max(*l);
         }
-        softmax(&log_posterior[..n], top, &mut self.posterior[..n]);
+        softmax2(&log2_posterior[..n], top, &mut self.posterior[..n]);
         Ok(())
     }
 
@@ -291,17 +295,18 @@ fn distance(goal: Vec2, from: Vec2) -> f64 {
     sqrt(dx * dx + dy * dy)
 }
 
-/// Normalised exp of `log_weights` (whose largest is `top`) into `out`; at
+/// Normalised 2^`log2_weights` (whose largest is `top`) into `out`; at
 /// least one entry is finite (a goal of positive prior at a finite
 /// distance), so the sum is ≥ 1.
-fn softmax(log_weights: &[f64], top: f64, out: &mut [f64]) {
+fn softmax2(log2_weights: &[f64], top: f64, out: &mut [f64]) {
     let mut total = 0.0;
-    for (o, l) in out.iter_mut().zip(log_weights) {
-        // exp(0) is exactly 1: the largest weights need no exp.
-        *o = if *l == top { 1.0 } else { exp(l - top) };
+    for (o, l) in out.iter_mut().zip(log2_weights) {
+        // 2^0 is exactly 1: the largest weights need none.
+        *o = if *l == top { 1.0 } else { exp2(l - top) };
         total += *o;
     }
+    let scale = 1.0 / total;
     for o in out.iter_mut() {
-        *o /= total;
+        *o *= scale;
     }
 }

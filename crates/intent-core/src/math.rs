@@ -15,6 +15,18 @@ pub fn exp(x: f64) -> f64 {
     libm::exp(x)
 }
 
+/// Base-2 logarithm (f64).
+#[inline]
+pub fn log2(x: f64) -> f64 {
+    libm::log2(x)
+}
+
+/// 2 to the power `x` (f64).
+#[inline]
+pub fn exp2(x: f64) -> f64 {
+    libm::exp2(x)
+}
+
 /// Square root (f64).
 #[inline]
 pub fn sqrt(x: f64) -> f64 {

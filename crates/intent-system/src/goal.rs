@@ -3,7 +3,9 @@
 //! centres, from the hand's positions and velocities since the movement
 //! began.
 
-use intent_core::assist::GoalArbitration;
+use intent_core::assist::{
+    check_confidence_threshold, GoalArbitration, DEFAULT_CONFIDENCE_THRESHOLD,
+};
 use intent_core::goal::{GoalInference, GoalInferenceConfig};
 use intent_core::Vec2;
 use serde::{Deserialize, Serialize};
@@ -12,15 +14,48 @@ use crate::scene::{GoalOrder, Scene};
 
 /// The model file's goal settings: how the goal is inferred and how
 /// assistance acts toward it, in scenes of candidate goals.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 pub struct GoalSettings {
-    /// The inference's look-ahead (s) and rationality (1/m); core defaults.
+    /// The inference's look-ahead (s) and rationality (dimensionless); core
+    /// defaults.
     #[serde(default)]
     pub inference: GoalInferenceConfig,
     /// How the posterior weights the fixture and the target field toward
-    /// each candidate (default: the whole posterior).
+    /// each candidate (default: the most probable goal's, by its
+    /// confidence).
     #[serde(default)]
     pub arbitration: GoalArbitration,
+    /// The confidence above chance at which the most probable goal's laws
+    /// start to act, dimensionless in [0, 1) (core default
+    /// [`DEFAULT_CONFIDENCE_THRESHOLD`]; the posterior arbitration ignores it).
+    #[serde(default = "default_confidence_threshold")]
+    pub confidence_threshold: f64,
+}
+
+impl Default for GoalSettings {
+    fn default() -> Self {
+        Self {
+            inference: GoalInferenceConfig::default(),
+            arbitration: GoalArbitration::default(),
+            confidence_threshold: DEFAULT_CONFIDENCE_THRESHOLD,
+        }
+    }
+}
+
+fn default_confidence_threshold() -> f64 {
+    DEFAULT_CONFIDENCE_THRESHOLD
+}
+
+impl GoalSettings {
+    /// Checks the settings.
+    ///
+    /// # Errors
+    /// The inference config's errors; [`intent_core::Error::OutOfRange`]
+    /// for a confidence threshold outside [0, 1).
+    pub fn validate(&self) -> Result<(), intent_core::Error> {
+        self.inference.validate()?;
+        check_confidence_threshold(self.confidence_threshold)
+    }
 }
 
 /// The posterior over a scene's candidate goals (module docs).

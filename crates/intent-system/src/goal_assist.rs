@@ -26,6 +26,8 @@ use crate::scene::Scene;
 pub struct CandidateAssist {
     track: GoalTrack,
     arbitration: GoalArbitration,
+    /// The most probable goal's confidence threshold (validated).
+    confidence_threshold: f64,
     candidates: Vec<Sphere>,
     obstacles: Vec<Sphere>,
     origin: Vec2,
@@ -53,6 +55,7 @@ impl CandidateAssist {
         let mut assist = Self {
             track,
             arbitration: settings.arbitration,
+            confidence_threshold: settings.confidence_threshold,
             candidates: targets,
             obstacles,
             origin: scene.origin,
@@ -176,7 +179,11 @@ impl CandidateAssist {
         let n = self.candidates.len();
         if self
             .arbitration
-            .weights(self.track.posterior(), &mut self.weights[..n])
+            .weights(
+                self.track.posterior(),
+                self.confidence_threshold,
+                &mut self.weights[..n],
+            )
             .is_ok()
         {
             self.heaviest = Some(intent_core::goal::most_probable(self.weights()).0);

@@ -724,7 +724,6 @@ impl IntentModel {
         }
         check_distribution("priors", &self.priors)?;
         self.goals
-            .inference
             .validate()
             .map_err(|e| ModelError::Invalid(format!("goals: {e}")))?;
         for (c, h) in self.hmms.iter().enumerate() {

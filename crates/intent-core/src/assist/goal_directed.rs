@@ -18,17 +18,19 @@ use crate::Error;
 #[cfg_attr(feature = "serde", serde(rename_all = "snake_case"))]
 pub enum GoalArbitration {
     /// Policy blending (Dragan & Srinivasa 2013): the law toward the most
-    /// probable goal alone, scaled by the confidence above chance,
-    /// α = (c − 1/n)/(1 − 1/n) for its probability c among n goals (0
-    /// while the posterior is uniform, 1 when certain; one goal: 1). The
+    /// probable goal alone, scaled by its confidence above chance,
+    /// a = (c − 1/n)/(1 − 1/n) for its probability c among n goals (0
+    /// while the posterior is uniform, 1 when certain; one goal: 1), ramped
+    /// from a confidence threshold t: α = clamp((a − t)/(1 − t), 0, 1),
+    /// nothing below t (Dragan & Srinivasa's "timid" arbitration). The
     /// default, chosen on the tuning seeds of the three-goal scene
-    /// (docs/goals.md): against [`Posterior`](Self::Posterior) it reduced
-    /// time by 32.1 % against 23.0 %, did a ninth of the work against the
-    /// hand (7.4 against 67 mJ per trial) and pulled toward a wrong goal
-    /// with 13 % of its goal-directed impulse against 50 %, for 5 points
-    /// less path-error reduction (30.5 % against 35.7 %). Scaling by c
-    /// itself gained 1.4 points of time for 60 % more work against the
-    /// hand and 21 % toward a wrong goal.
+    /// (docs/goals.md): with t = 0.2 against [`Posterior`](Self::Posterior)
+    /// it reduced time by 30.5 % against 23.0 %, did a seventeenth of the
+    /// work against the hand (4.0 against 67 mJ per trial) and pulled
+    /// toward a wrong goal with 7 % of its goal-directed impulse against
+    /// 50 %, for 7 points less path-error reduction (28.6 % against
+    /// 35.7 %). Without the threshold (t = 0) it gained 1.6 points of time
+    /// for 85 % more work against the hand and 13 % toward a wrong goal.
     #[default]
     MostProbable,
     /// Every goal's law weighted by its probability: the force expected
@@ -39,15 +41,24 @@ pub enum GoalArbitration {
 
 impl GoalArbitration {
     /// The weight of each goal's law for `posterior` (one probability per
-    /// goal), written to `out[..posterior.len()]` and returned.
+    /// goal) with the [`MostProbable`](Self::MostProbable) confidence
+    /// threshold `confidence_threshold` (dimensionless, in [0, 1); the
+    /// posterior arbitration ignores it), written to
+    /// `out[..posterior.len()]` and returned.
     ///
     /// # Errors
     /// [`Error::Empty`] for an empty posterior; [`Error::BufferTooSmall`]
     /// when `out` is shorter than it; [`Error::NonFinite`] or
     /// [`Error::OutOfRange`] for a probability that is not finite or is
-    /// negative (`out` is then unchanged).
-    pub fn weights<'o>(self, posterior: &[f64], out: &'o mut [f64]) -> Result<&'o [f64], Error> {
+    /// negative, or a threshold outside [0, 1) (`out` is then unchanged).
+    pub fn weights<'o>(
+        self,
+        posterior: &[f64],
+        confidence_threshold: f64,
+        out: &'o mut [f64],
+    ) -> Result<&'o [f64], Error> {
         check_weights("goal posterior", posterior)?;
+        check_confidence_threshold(confidence_threshold)?;
         let n = posterior.len();
         let available = out.len();
         let Some(out) = out.get_mut(..n) else {
@@ -62,17 +73,38 @@ impl GoalArbitration {
             Self::MostProbable => {
                 let (best, c) = crate::goal::most_probable(posterior);
                 let chance = 1.0 / n as f64;
-                let confidence = if n > 1 {
+                let above_chance = if n > 1 {
                     ((c - chance) / (1.0 - chance)).clamp(0.0, 1.0)
                 } else {
                     1.0
                 };
+                let t = confidence_threshold;
+                let confidence = ((above_chance - t) / (1.0 - t)).clamp(0.0, 1.0);
                 for (k, w) in out.iter_mut().enumerate() {
                     *w = if k == best { confidence } else { 0.0 };
                 }
             }
         }
         Ok(out)
+    }
+}
+
+/// The confidence above chance at which [`GoalArbitration::MostProbable`]
+/// starts to act, dimensionless (docs/goals.md: chosen on the tuning seeds
+/// of the three-goal scene).
+pub const DEFAULT_CONFIDENCE_THRESHOLD: f64 = 0.2;
+
+/// Checks a [`GoalArbitration::weights`] confidence threshold: finite, in [0, 1).
+///
+/// # Errors
+/// [`Error::OutOfRange`] otherwise.
+pub fn check_confidence_threshold(threshold: f64) -> Result<(), Error> {
+    if (0.0..1.0).contains(&threshold) {
+        Ok(())
+    } else {
+        Err(Error::OutOfRange {
+            what: "goal confidence threshold (must be in [0, 1))",
+        })
     }
 }
 

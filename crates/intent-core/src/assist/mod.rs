@@ -55,7 +55,9 @@ pub use field::{
     attractive_field, nearest_sphere, repulsive_field, FieldParams, ObstacleField, TargetField,
 };
 pub use fixture::{fixture_gate, path_fixture_force, project_on_path, PathFixture, PathProjection};
-pub use goal_directed::{GoalArbitration, GoalDirected};
+pub use goal_directed::{
+    check_confidence_threshold, GoalArbitration, GoalDirected, DEFAULT_CONFIDENCE_THRESHOLD,
+};
 pub use intent::Intent;
 
 use crate::geometry::{Vec2, Vector};
