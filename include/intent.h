@@ -418,7 +418,8 @@ typedef struct IntentGoals {
     // `n_goals`).
     double posterior[INTENT_MAX_GOALS];
     // The weight of each target's fixture and field in the force (the
-    // model's `goals.arbitration`; 0 past `n_goals`).
+    // model's `goals.arbitration` and `goals.confidence_threshold`; 0
+    // past `n_goals`).
     double weights[INTENT_MAX_GOALS];
 } IntentGoals;
 

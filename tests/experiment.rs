@@ -309,6 +309,15 @@ fn deploy_overrides_merge_by_field_path_and_name_the_bad_field() {
         json!({"assistance": {"nope": 1}}),
         &["no setting `assistance.nope`"],
     );
+    // Checked before any training: the goal settings too.
+    refused(
+        json!({"goals.confidence_threshold": 1.0}),
+        &["goals:", "confidence threshold"],
+    );
+    let timid = quick
+        .with_overrides(&json!({"goals.confidence_threshold": 0.4}))
+        .unwrap();
+    assert_eq!(timid.goals.confidence_threshold, 0.4);
     refused(
         json!({"stiffness": 1}),
         &["no setting `stiffness`", "assistance"],

@@ -230,3 +230,44 @@ fn the_posterior_does_not_depend_on_the_scale_of_the_reach() {
         .unwrap_or_else(|e| unreachable!("{e}"));
     assert!((at_start.posterior()[1] - 0.75).abs() < 1e-15);
 }
+
+#[test]
+fn an_extreme_rationality_or_scale_keeps_a_distribution_and_the_zero_prior() {
+    let config = GoalInferenceConfig {
+        lookahead_s: 0.3,
+        rationality: f64::MAX,
+    };
+    // Goals 1 m to 1e-300 m from the start: β overflows without its cap,
+    // and 0·∞ at the start would be NaN.
+    for scale in [1e-9, 1e-300, 1.0] {
+        let goals = [
+            Vec2::new(-scale, scale),
+            Vec2::new(scale, scale),
+            Vec2::new(0.0, -scale),
+        ];
+        let mut i =
+            GoalInference::new(config, &[1.0, 1.0, 0.0]).unwrap_or_else(|e| unreachable!("{e}"));
+        for (x, v) in [
+            (Vec2::ZERO, Vec2::ZERO),
+            (Vec2::new(0.0, -scale), Vec2::new(0.0, -1.0)),
+            (Vec2::new(0.5 * scale, 0.5 * scale), Vec2::ZERO),
+        ] {
+            i.update(&goals, x, v)
+                .unwrap_or_else(|e| unreachable!("{e}"));
+            let p = i.posterior();
+            assert!(
+                p.iter().all(|q| q.is_finite() && *q >= 0.0),
+                "{scale}: {p:?}"
+            );
+            assert!(
+                (p.iter().sum::<f64>() - 1.0).abs() < 1e-12,
+                "{scale}: {p:?}"
+            );
+            assert_eq!(p[2], 0.0, "a goal of prior 0 is never probable ({scale})");
+        }
+        // At 1e-300 m the squares of the distances underflow: no evidence.
+        if scale > 1e-100 {
+            assert_eq!(i.most_probable().0, 1, "{scale}: the hand went right");
+        }
+    }
+}

@@ -218,6 +218,11 @@ fn the_model_files_confidence_threshold_ramps_the_weights_and_is_checked() {
     }
     let scene = three_goals();
     let mut model = model;
+    model.goals.confidence_threshold = 1.5;
+    let refused = System::from_model(&model, Some(&scene))
+        .err()
+        .expect("refused");
+    assert!(refused.to_string().contains("goals:"), "{refused}");
     model.goals.confidence_threshold = 0.5;
     let system = System::from_model(&model, Some(&scene)).unwrap();
     let mut servo = ServoLoop::new(system, Some(&scene)).unwrap();

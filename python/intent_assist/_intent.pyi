@@ -1042,8 +1042,8 @@ class ServoLoop:
     @property
     def goal_weights(self) -> Optional[np.ndarray]:
         """In a scene of candidate goals: the weight of each target's
-        fixture and field in the force (the model's ``goals.arbitration``;
-        None otherwise)."""
+        fixture and field in the force (the model's ``goals.arbitration``
+        and ``goals.confidence_threshold``; None otherwise)."""
     @property
     def posteriors(self) -> np.ndarray:
         """Posteriors of the latest scored window, in model class order."""

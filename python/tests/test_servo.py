@@ -1,6 +1,7 @@
 """intent_assist.ServoLoop: the deployed system's one servo loop with its
 safety layer, against the simulator's own assisted trial."""
 
+import json
 from pathlib import Path
 
 import numpy as np
@@ -113,6 +114,11 @@ def test_among_candidate_goals_the_loop_reports_the_posterior_of_the_native_infe
         np.testing.assert_allclose(posteriors[k], inference.posterior, rtol=1e-12, atol=1e-15)
     assert all(abs(p.sum() - 1) < 1e-12 for p in posteriors)
     assert int(np.argmax(posteriors[-1])) == 2
+    # The most probable goal's confidence above chance, ramped from the
+    # model file's threshold.
+    threshold = json.loads(ia.IntentModel.builtin().to_json())["goals"]["confidence_threshold"]
     above_chance = (posteriors[-1].max() - 1 / 3) * 1.5
-    np.testing.assert_allclose(loop.goal_weights, np.where(np.arange(3) == 2, above_chance, 0.0), rtol=1e-12)
+    weight = max(0.0, (above_chance - threshold) / (1 - threshold))
+    assert weight > 0
+    np.testing.assert_allclose(loop.goal_weights, np.where(np.arange(3) == 2, weight, 0.0), rtol=1e-12)
     assert ia.ServoLoop(scene=ia.default_scene()).goal_posterior is None

@@ -93,9 +93,13 @@ fn goal_directed_assistance_is_allocation_free() {
         let mut force = Vec2::default();
         for i in 0..1000 {
             let p = [0.2, 0.3, 0.5];
-            let w = GoalArbitration::MostProbable
-                .weights(&p, 0.2, &mut weights)
-                .ok()?;
+            // Every goal's law summed, then the most probable one's alone.
+            let arbitration = if i % 2 == 0 {
+                GoalArbitration::Posterior
+            } else {
+                GoalArbitration::MostProbable
+            };
+            let w = arbitration.weights(&p, 0.2, &mut weights).ok()?;
             let (follow, align) = (
                 GoalDirected {
                     law: &fixture,

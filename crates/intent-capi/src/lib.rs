@@ -277,7 +277,8 @@ pub struct IntentGoals {
     /// `n_goals`).
     pub posterior: [f64; INTENT_MAX_GOALS],
     /// The weight of each target's fixture and field in the force (the
-    /// model's `goals.arbitration`; 0 past `n_goals`).
+    /// model's `goals.arbitration` and `goals.confidence_threshold`; 0
+    /// past `n_goals`).
     pub weights: [f64; INTENT_MAX_GOALS],
 }
 

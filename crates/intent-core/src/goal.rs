@@ -102,8 +102,7 @@ pub struct GoalInference {
     /// The normalised prior.
     prior: [f64; MAX_GOALS],
     /// log₂ of the prior: the posterior is normalised in base 2, whose
-    /// `exp2` is table-driven and needs no division (a third of `exp`'s
-    /// cost; the same posterior to a few ulp).
+    /// `exp2` is table-driven and needs no division (docs/goals.md).
     log2_prior: [f64; MAX_GOALS],
     /// |S − g| of every goal, m, and β·log₂e (1/m), once the movement's
     /// start is known.
@@ -115,6 +114,8 @@ impl GoalInference {
     /// Coordinates beyond this many metres saturate, so that every distance
     /// stays finite on absurd input.
     const MAX_COORDINATE_M: f64 = 1e9;
+    /// β·log₂e saturates here (1/m), far beyond any reach's scale.
+    const MAX_BETA_BITS: f64 = 1e290;
 
     /// An inference over `prior.len()` goals (1..=[`MAX_GOALS`]) with the
     /// given prior weights (non-negative, finite, not all zero; normalised
@@ -207,8 +208,10 @@ impl GoalInference {
             let start = distances(goals, position);
             let scale = start[..n].iter().sum::<f64>() / n as f64;
             // Every goal at the start: no scale, no evidence.
+            // Capped, so that β·(|x̂ − g| − |S − g|) stays finite for any
+            // rationality and scale (distances stay below 3e9 m).
             let beta_bits = if scale > 0.0 {
-                rationality / scale * core::f64::consts::LOG2_E
+                (rationality / scale * core::f64::consts::LOG2_E).min(Self::MAX_BETA_BITS)
             } else {
                 0.0
             };

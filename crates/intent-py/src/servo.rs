@@ -273,8 +273,8 @@ impl ServoLoop {
     }
 
     /// In a scene of candidate goals: the weight of each target's fixture
-    /// and field in the force (the model's `goals.arbitration`; None
-    /// otherwise).
+    /// and field in the force (the model's `goals.arbitration` and
+    /// `goals.confidence_threshold`; None otherwise).
     #[getter]
     fn goal_weights<'py>(&self, py: Python<'py>) -> Option<Bound<'py, PyArray1<f64>>> {
         let (_, weights) = self.device.servo().goals()?;

@@ -295,6 +295,7 @@ impl DeploySettings {
         if let DeployedContext::FieldGate(g) | DeployedContext::LearnedAndGate(g) = &self.context {
             g.validate().map_err(|e| format!("context: {e}"))?;
         }
+        self.goals.validate().map_err(|e| format!("goals: {e}"))?;
         for (name, n) in [
             ("train.codebook_size", self.train.codebook_size),
             ("train.n_states", self.train.n_states),

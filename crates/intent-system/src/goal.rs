@@ -27,7 +27,8 @@ pub struct GoalSettings {
     pub arbitration: GoalArbitration,
     /// The confidence above chance at which the most probable goal's laws
     /// start to act, dimensionless in [0, 1) (core default
-    /// [`DEFAULT_CONFIDENCE_THRESHOLD`]; the posterior arbitration ignores it).
+    /// [`DEFAULT_CONFIDENCE_THRESHOLD`]; the posterior arbitration ignores its
+    /// value, but it is still checked).
     #[serde(default = "default_confidence_threshold")]
     pub confidence_threshold: f64,
 }

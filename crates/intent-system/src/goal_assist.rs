@@ -34,7 +34,8 @@ pub struct CandidateAssist {
     home: [Sphere; 1],
     /// The weight of each candidate's laws (the first `candidates.len()`).
     weights: [f64; MAX_GOALS],
-    /// The candidate whose laws weigh most, at the last observation.
+    /// The candidate whose laws weigh most at the last observation; `None`
+    /// while every weight is zero.
     heaviest: Option<usize>,
     /// From the acquired candidate to the origin, once one is acquired.
     return_path: Option<[Vec2; 2]>,
@@ -79,8 +80,9 @@ impl CandidateAssist {
     /// while goal `pending` is to be reached: the posterior moves while the
     /// task is choosing; the first sample after a candidate is acquired
     /// fixes the return path from the most probable one. Returns whether
-    /// the weights jumped to another goal (the caller then restarts the
-    /// arbiter's blend: a fixture on another segment would step).
+    /// the goal whose laws weigh most changed, to or from none included
+    /// (the caller then restarts the arbiter's blend: a fixture on another
+    /// segment would step).
     pub fn observe(&mut self, position: Vec2, velocity: Vec2, pending: Option<usize>) -> bool {
         if self.choosing(pending) {
             self.track.update(position, velocity);
@@ -186,7 +188,9 @@ impl CandidateAssist {
             )
             .is_ok()
         {
-            self.heaviest = Some(intent_core::goal::most_probable(self.weights()).0);
+            // All weights zero (below the confidence threshold): no goal pulls.
+            let (best, weight) = intent_core::goal::most_probable(self.weights());
+            self.heaviest = (weight > 0.0).then_some(best);
         }
     }
 }

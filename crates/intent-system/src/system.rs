@@ -62,6 +62,10 @@ impl System {
         arbiter
             .validate()
             .map_err(|e| ModelError::Invalid(format!("assistance: {e}")))?;
+        model
+            .goals
+            .validate()
+            .map_err(|e| ModelError::Invalid(format!("goals: {e}")))?;
         let (geometry, context) = match scene {
             Some(scene) => (
                 AssistGeometry::of(scene),

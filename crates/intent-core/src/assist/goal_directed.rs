@@ -43,7 +43,8 @@ impl GoalArbitration {
     /// The weight of each goal's law for `posterior` (one probability per
     /// goal) with the [`MostProbable`](Self::MostProbable) confidence
     /// threshold `confidence_threshold` (dimensionless, in [0, 1); the
-    /// posterior arbitration ignores it), written to
+    /// posterior arbitration ignores its value, but it is still checked),
+    /// written to
     /// `out[..posterior.len()]` and returned.
     ///
     /// # Errors
