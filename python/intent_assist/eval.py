@@ -55,7 +55,8 @@ def cross_validate(recordings: Sequence[_Path], *, group_by: str, **options: Any
     ``v_rest``, ``t_rest``, the recipe (``codebook``, ``states``,
     ``window``, ``windows_per_class``, ``seed``; ``deploy``: any other
     setting as overrides by field path, as ``sim.run_experiment`` takes
-    them, e.g. :data:`PEOPLE_RECIPE`), ``reference`` (``"scene"`` or
+    them, e.g. :data:`PEOPLE_RECIPE`; ``reference`` and ``sample_velocity``,
+    which shape simulated samples only, are refused), ``reference`` (``"scene"`` or
     ``"heading"``; default the scene's when there is one), ``bootstrap_seed`` and
     the CSV units (``time``, ``units``, ``px_size``, ``plane``,
     ``max_gap``). Raises ``InputError`` naming the file (and line) of a bad

@@ -294,6 +294,17 @@ def test_py_12_run_experiment_bad_subjects_and_scene_options():
             ia.sim.run_experiment(quick=True, deploy=deploy)  # type: ignore[arg-type]
         with raises_input(match):
             ia.sim.deploy_settings(deploy)  # type: ignore[arg-type]
+    # On recordings, the settings that shape simulated samples only are
+    # refused (they would be reported without taking effect), before any file is read.
+    from intent_assist import eval as ev
+    for deploy, match in (
+        ({"reference": "heading"}, r"`deploy` sets `reference`.*pass reference="),
+        ({"sample_velocity": "positions"}, r"`deploy` sets `sample_velocity`.*differentiated"),
+    ):
+        with raises_input(match):
+            ev.cross_validate(["no-such.csv"], group_by=r"(s\d+)-", deploy=deploy)
+        with raises_input(match):
+            ev.adaptation_gain(["no-such.csv"], group_by=r"(s\d+)-", deploy=deploy)
     # No obstacle: avoiding cannot occur, so it is left out and never decided.
     scene = json.loads(ia.default_scene().to_json())
     scene["obstacles"] = []

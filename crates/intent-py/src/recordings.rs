@@ -307,7 +307,27 @@ fn recipe(
         settings.train.recognizer.min_frames = w;
     }
     settings.windows_per_class = windows_per_class.unwrap_or(settings.windows_per_class);
+    refuse_simulated_only(&settings)?;
     Ok(settings)
+}
+
+/// Refuses the deploy settings that shape simulated samples only: on
+/// recordings they would be reported without having taken effect.
+fn refuse_simulated_only(settings: &DeploySettings) -> PyResult<()> {
+    let defaults = DeploySettings::default();
+    if settings.reference != defaults.reference {
+        return Err(crate::errors::input_error(
+            "`deploy` sets `reference`, which applies to simulated samples only: \
+             pass reference=\"scene\" or \"heading\" for recordings",
+        ));
+    }
+    if settings.sample_velocity != defaults.sample_velocity {
+        return Err(crate::errors::input_error(
+            "`deploy` sets `sample_velocity`, which applies to simulated samples only: \
+             a recording's velocity is differentiated from its positions",
+        ));
+    }
+    Ok(())
 }
 
 /// The reference direction by its name (`None`: the scene's when there is
