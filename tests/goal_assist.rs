@@ -166,9 +166,28 @@ fn the_posterior_arbitration_weights_by_the_posterior() {
     let scene = three_goals();
     let (model, mut servo) = servo(GoalArbitration::Posterior);
     let path = reach(scene.targets[0].center, 0.0);
+    step_through(&model, &mut servo, &path[..900], |posterior, weights| {
+        assert_eq!(posterior, weights);
+        assert!((posterior.iter().sum::<f64>() - 1.0).abs() < 1e-12);
+    });
+    let posterior = servo.goals().unwrap().0;
+    assert!(
+        posterior[0] > 0.6 && posterior[0] > posterior[1] + 0.3,
+        "{posterior:?}"
+    );
+}
+
+/// Steps `servo` through `path` (1 kHz samples, positions only), calling
+/// `each` with the goal posterior and the weights after every step.
+fn step_through(
+    model: &IntentModel,
+    servo: &mut ServoLoop,
+    path: &[Vec2],
+    mut each: impl FnMut(&[f64], &[f64]),
+) {
     model
         .with_views(|views| {
-            for (k, &p) in path.iter().take(900).enumerate() {
+            for (k, &p) in path.iter().enumerate() {
                 let sample = ServoSample {
                     time_ns: k as i64 * 1_000_000,
                     position: p,
@@ -176,14 +195,8 @@ fn the_posterior_arbitration_weights_by_the_posterior() {
                 };
                 servo.step(views, &sample).unwrap();
                 let (posterior, weights) = servo.goals().unwrap();
-                assert_eq!(posterior, weights);
-                assert!((posterior.iter().sum::<f64>() - 1.0).abs() < 1e-12);
+                each(posterior, weights);
             }
-            let posterior = servo.goals().unwrap().0;
-            assert!(
-                posterior[0] > 0.6 && posterior[0] > posterior[1] + 0.3,
-                "{posterior:?}"
-            );
         })
         .unwrap();
 }
@@ -228,26 +241,15 @@ fn the_model_files_confidence_threshold_ramps_the_weights_and_is_checked() {
     let mut servo = ServoLoop::new(system, Some(&scene)).unwrap();
     let path = reach(scene.targets[0].center, 0.0);
     let mut acted = false;
-    model
-        .with_views(|views| {
-            for (k, &p) in path.iter().take(900).enumerate() {
-                let sample = ServoSample {
-                    time_ns: k as i64 * 1_000_000,
-                    position: p,
-                    velocity: None,
-                };
-                servo.step(views, &sample).unwrap();
-                let (posterior, weights) = servo.goals().unwrap();
-                let (best, c) = intent::core::goal::most_probable(posterior);
-                let above_chance = ((c - 1.0 / 3.0) * 1.5).clamp(0.0, 1.0);
-                let want = ((above_chance - 0.5) / 0.5).max(0.0);
-                assert!(
-                    (weights[best] - want).abs() < 1e-12,
-                    "{weights:?} {posterior:?}"
-                );
-                acted |= want > 0.0;
-            }
-        })
-        .unwrap();
+    step_through(&model, &mut servo, &path[..900], |posterior, weights| {
+        let (best, c) = intent::core::goal::most_probable(posterior);
+        let above_chance = ((c - 1.0 / 3.0) * 1.5).clamp(0.0, 1.0);
+        let want = ((above_chance - 0.5) / 0.5).max(0.0);
+        assert!(
+            (weights[best] - want).abs() < 1e-12,
+            "{weights:?} {posterior:?}"
+        );
+        acted |= want > 0.0;
+    });
     assert!(acted, "the reach became confident enough to act");
 }

@@ -139,25 +139,27 @@ fn each_arbitration_weights_as_documented() {
     assert_eq!(one, &[1.0]);
 }
 
+/// The most probable arbitration's weights of `posterior` from `threshold`.
+fn most_probable_weights(posterior: &[f64], threshold: f64) -> Vec<f64> {
+    let mut out = vec![9.0; posterior.len()];
+    GoalArbitration::MostProbable
+        .weights(posterior, threshold, &mut out)
+        .unwrap_or_else(|e| unreachable!("{e}"));
+    out
+}
+
 #[test]
 fn the_confidence_threshold_ramps_the_most_probable_goals_weight() {
-    let mut out = [9.0; 3];
     // Above chance 0.25; from a threshold of 0.2: (0.25 − 0.2) / 0.8.
-    let w = GoalArbitration::MostProbable
-        .weights(&[0.2, 0.5, 0.3], 0.2, &mut out)
-        .unwrap_or_else(|e| unreachable!("{e}"));
+    let w = most_probable_weights(&[0.2, 0.5, 0.3], 0.2);
     assert!(
         (w[1] - 0.0625).abs() < 1e-15 && w[0] == 0.0 && w[2] == 0.0,
         "{w:?}"
     );
-    let below = GoalArbitration::MostProbable
-        .weights(&[0.2, 0.5, 0.3], 0.3, &mut out)
-        .unwrap_or_else(|e| unreachable!("{e}"));
-    assert_eq!(below, &[0.0; 3], "nothing below the threshold");
-    let certain = GoalArbitration::MostProbable
-        .weights(&[0.0, 1.0, 0.0], 0.6, &mut out)
-        .unwrap_or_else(|e| unreachable!("{e}"));
-    assert_eq!(certain, &[0.0, 1.0, 0.0], "full weight when certain");
+    let below = most_probable_weights(&[0.2, 0.5, 0.3], 0.3);
+    assert_eq!(below, [0.0; 3], "nothing below the threshold");
+    let certain = most_probable_weights(&[0.0, 1.0, 0.0], 0.6);
+    assert_eq!(certain, [0.0, 1.0, 0.0], "full weight when certain");
     for bad in [-0.1, 1.0, f64::NAN, f64::INFINITY] {
         let mut out = [9.0; 3];
         assert!(matches!(

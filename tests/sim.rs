@@ -1241,11 +1241,20 @@ mod other_motion {
     }
 }
 
+/// One unassisted trial of paper subject 1 on the paper scene (seed 7)
+/// under each config, which must give the same metrics.
+fn unassisted_pair(a: &TrialConfig, b: &TrialConfig) -> (TrialResult, TrialResult) {
+    let scene = Scene::paper_default();
+    let subject = &Subject::paper_subjects()[1];
+    let run = |c| run_trial(&scene, subject, &mut NoAssistance, c, 7).unwrap();
+    let pair = (run(a), run(b));
+    assert_eq!(pair.0.metrics, pair.1.metrics);
+    pair
+}
+
 #[test]
 fn samples_from_positions_carry_the_backward_difference_and_the_device_trial_is_unchanged() {
     use intent::sim::trial::SampleVelocity;
-    let scene = Scene::paper_default();
-    let subject = &Subject::paper_subjects()[1];
     let device = TrialConfig {
         record_steps: true,
         ..TrialConfig::default()
@@ -1254,10 +1263,8 @@ fn samples_from_positions_carry_the_backward_difference_and_the_device_trial_is_
         sample_velocity: SampleVelocity::Positions,
         ..device.clone()
     };
-    let a = run_trial(&scene, subject, &mut NoAssistance, &device, 7).unwrap();
-    let b = run_trial(&scene, subject, &mut NoAssistance, &positions, 7).unwrap();
     // Without assistance nothing acts on the velocity: the same motion.
-    assert_eq!(a.metrics, b.metrics);
+    let (a, b) = unassisted_pair(&device, &positions);
     assert_eq!(a.trace.samples.len(), b.trace.samples.len());
     let period = device.sample_every as f64 * device.device.dt;
     assert_eq!(b.trace.samples[0].velocity, Vec2::ZERO);
@@ -1279,8 +1286,6 @@ fn samples_from_positions_carry_the_backward_difference_and_the_device_trial_is_
 #[test]
 fn heading_samples_are_decomposed_against_the_mean_of_the_last_quarter_second() {
     use intent::sim::trial::SampleReference;
-    let scene = Scene::paper_default();
-    let subject = &Subject::paper_subjects()[1];
     let along_path = TrialConfig {
         record_steps: false,
         ..TrialConfig::default()
@@ -1289,10 +1294,8 @@ fn heading_samples_are_decomposed_against_the_mean_of_the_last_quarter_second() 
         reference: SampleReference::Heading,
         ..along_path.clone()
     };
-    let a = run_trial(&scene, subject, &mut NoAssistance, &along_path, 7).unwrap();
-    let b = run_trial(&scene, subject, &mut NoAssistance, &heading, 7).unwrap();
     // Without assistance the reference changes no motion.
-    assert_eq!(a.metrics, b.metrics);
+    let (a, b) = unassisted_pair(&along_path, &heading);
     // 0.25 s at the 100 Hz recognition rate.
     let n = 25;
     let mut differ = 0;

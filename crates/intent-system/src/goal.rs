@@ -14,22 +14,21 @@ use crate::scene::{GoalOrder, Scene};
 
 /// The model file's goal settings: how the goal is inferred and how
 /// assistance acts toward it, in scenes of candidate goals.
+/// A file without a key loads that key's default.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default)]
 pub struct GoalSettings {
     /// The inference's look-ahead (s) and rationality (dimensionless); core
     /// defaults.
-    #[serde(default)]
     pub inference: GoalInferenceConfig,
     /// How the posterior weights the fixture and the target field toward
     /// each candidate (default: the most probable goal's, by its
     /// confidence).
-    #[serde(default)]
     pub arbitration: GoalArbitration,
     /// The confidence above chance at which the most probable goal's laws
     /// start to act, dimensionless in [0, 1) (core default
     /// [`DEFAULT_CONFIDENCE_THRESHOLD`]; the posterior arbitration ignores its
     /// value, but it is still checked).
-    #[serde(default = "default_confidence_threshold")]
     pub confidence_threshold: f64,
 }
 
@@ -41,10 +40,6 @@ impl Default for GoalSettings {
             confidence_threshold: DEFAULT_CONFIDENCE_THRESHOLD,
         }
     }
-}
-
-fn default_confidence_threshold() -> f64 {
-    DEFAULT_CONFIDENCE_THRESHOLD
 }
 
 impl GoalSettings {
